@@ -1,0 +1,461 @@
+"""Delaunay refinement of a constrained Delaunay triangulation (Triangle's ``-q -a``).
+
+:func:`refine` takes a counter-clockwise 2D :class:`~jaxmesh.TriMesh` whose
+``segments`` are constrained edges (the output of :func:`jaxmesh.triangulate`, or
+any valid triangulation, Triangle's ``-r``) and inserts Steiner points until
+
+- no triangle has an angle below ``min_angle`` (except the *exempt* ones next to
+  small input angles, reported),
+- no triangle is larger than its area bound (global ``max_area``, the region's
+  bound in ``cell_data["max_area"]``, and the sizing function ``size``),
+- no subsegment is encroached.
+
+The algorithm (Ruppert's, with Üngör's off-centers, concentric shells and the
+Miller-Pav-Walkington rule for small angles) is described in
+:mod:`jaxmesh.refine._kernels`. Boundary edges of the mesh that are not
+segments (the convex hull of a point set) are constrained too, as in Triangle.
+
+Termination: every loop in the kernel is capped; the number of Steiner points is
+capped by ``max_steiner`` (default: see :func:`default_max_steiner`), and reaching
+the cap gives a warning and the mesh reached so far, with the triangles still
+below ``min_angle`` listed in ``info.unresolved``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+import numpy as np
+
+from ..delaunay import _cdt_kernels as _ck
+from ..errors import MeshError
+from ..flips import _lawson_kernels as _lk
+from ..mesh import TriMesh, trusted
+from ..topology import neighbors
+from . import _kernels as _k
+
+__all__ = ["refine", "RefineInfo", "INSERTION_RULES", "default_max_steiner"]
+
+#: Insertion rules: ``"offcenter"`` (Üngör, the default) and ``"circumcenter"`` (Ruppert).
+INSERTION_RULES = ("offcenter", "circumcenter")
+
+#: Off-center distance from the shortest edge's midpoint, as a fraction of ``|pq| cot(min_angle / 2)``
+#: (0.5 would make the new triangle's angle exactly ``min_angle``).
+OFFCENTER_FACTOR = 0.475
+
+#: Small input angles (degrees): the apexes the Miller-Pav-Walkington rule and Shewchuk's rule look at.
+SMALL_INPUT_ANGLE = 60.0
+
+#: Rounds of refinement against the sizing function before giving up.
+MAX_SIZE_ROUNDS = 32
+
+#: Insertions per kernel call (the progress bar advances between calls).
+CHUNK = 200_000
+
+
+@dataclasses.dataclass(frozen=True)
+class RefineInfo:
+    """What :func:`refine` did.
+
+    n_steiner: vertices inserted (``n_segment_steiner`` of them on segments).
+    exempt: triangles (indices into the output) left below ``min_angle`` because of
+        a small input angle; ``exempt_angle`` (degrees) the smallest input angle at
+        the apex responsible, ``exempt_apex`` that vertex.
+    unresolved: triangles below ``min_angle`` or above their area bound for any
+        other reason (the Steiner cap, ``boundary_steiner=False``, a subsegment too
+        short to split in floating point); empty after a normal run.
+    status: ``"done"`` or ``"steiner_cap"``.
+    size_rounds: refinement rounds against the sizing function (0 without one).
+    """
+
+    n_steiner: int = 0
+    n_segment_steiner: int = 0
+    exempt: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, np.int64))
+    exempt_angle: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    exempt_apex: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, np.int64))
+    unresolved: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, np.int64))
+    status: str = "done"
+    size_rounds: int = 0
+
+
+def default_max_steiner(n_vertices: int, domain_area: float, smallest_area_bound: float) -> int:
+    """The default Steiner cap: ``100 n + 10,000``, plus ``8 A / a`` for a domain of area A
+    and smallest area bound a (a finite bound needs about ``2 A / a`` triangles)."""
+    cap = 100 * n_vertices + 10_000
+    if math.isfinite(smallest_area_bound) and smallest_area_bound > 0:
+        cap += int(min(8.0 * domain_area / smallest_area_bound, 2**40))
+    return cap
+
+
+class _State:
+    """The growable arrays of one refinement."""
+
+    def __init__(self, mesh: TriMesh, vcap: int, cap: int):
+        p = mesh.points
+        t = np.ascontiguousarray(mesh.triangles, np.int64)
+        n, m = len(p), len(t)
+        self.x = np.empty(vcap)
+        self.y = np.empty(vcap)
+        self.x[:n] = p[:, 0]
+        self.y[:n] = p[:, 1]
+        self.tri = np.zeros((cap, 3), np.int64)
+        self.tri[:m] = t
+        self.nbr = np.full((cap, 3), -1, np.int64)
+        self.con = np.full((cap, 3), -1, np.int64)
+        self.tint = np.zeros((cap, 3), np.int64)
+        self.tint[:, 1] = _k.DROP_NONE
+        self.tflt = np.zeros((cap, 3))
+        self.mark = np.zeros(cap, np.int64)
+        self.vt = np.full(vcap, -1, np.int64)
+        self.vkind = np.full(vcap, _k.FREE, np.int64)
+        self.vkind[:n] = _k.INPUT
+        self.vpiece = np.full(vcap, -1, np.int64)
+        self.vmap = np.zeros((vcap, 3), np.int64)
+        self.state = np.zeros(8, np.int64)
+        self.state[_k.S_NV] = n
+        self.state[_k.S_NTRI] = m
+
+    def grow(self, vcap: int, cap: int) -> None:
+        for name in ("x", "y", "vt", "vkind", "vpiece", "vmap"):
+            a = getattr(self, name)
+            b = np.empty((vcap,) + a.shape[1:], a.dtype)
+            b[: len(a)] = a
+            if name == "vt":
+                b[len(a):] = -1
+            elif name == "vkind":
+                b[len(a):] = _k.FREE
+            elif name == "vpiece":
+                b[len(a):] = -1
+            elif name == "vmap":
+                b[len(a):] = 0
+            setattr(self, name, b)
+        for name, fill in (("tri", 0), ("nbr", -1), ("con", -1), ("tint", 0), ("tflt", 0.0), ("mark", 0)):
+            a = getattr(self, name)
+            b = np.full((cap,) + a.shape[1:], fill, a.dtype)
+            b[: len(a)] = a
+            setattr(self, name, b)
+        self.tint[self.state[_k.S_NTRI]:, 1] = _k.DROP_NONE
+
+    @property
+    def vcap(self) -> int:
+        return len(self.x)
+
+    @property
+    def cap(self) -> int:
+        return len(self.tri)
+
+
+def _edge_keys(u: np.ndarray, v: np.ndarray, n: int) -> np.ndarray:
+    return np.minimum(u, v) * n + np.maximum(u, v)
+
+
+def _constraints(mesh: TriMesh, nbr: np.ndarray):
+    """``con (m, 3)`` (piece index or -1) and the pieces ``(pa, pb, source)``: the mesh's
+    segments (``source`` = their row) and its boundary edges that are not segments
+    (``source`` -1)."""
+    tri = mesh.triangles
+    n = len(mesh.points)
+    seg = np.asarray(mesh.segments, np.int64).reshape(-1, 2)
+    u = tri[:, [1, 2, 0]].ravel()
+    v = tri[:, [2, 0, 1]].ravel()
+    ekey = _edge_keys(u, v, n)
+    skey = _edge_keys(seg[:, 0], seg[:, 1], n)
+    order = np.argsort(skey, kind="stable")
+    sk = skey[order]
+    pos = np.minimum(np.searchsorted(sk, ekey), max(len(sk) - 1, 0))
+    hit = (sk[pos] == ekey) if len(sk) else np.zeros(len(ekey), bool)
+    con = np.where(hit, order[pos] if len(sk) else -1, -1).astype(np.int64)
+    found = np.zeros(len(seg), bool)
+    found[con[hit]] = True
+    if not found.all():
+        i = int(np.flatnonzero(~found)[0])
+        raise MeshError(f"segment {i} {seg[i].tolist()} is not an edge of the mesh")
+    boundary = (nbr.ravel() < 0) & (con < 0)
+    idx = np.flatnonzero(boundary)
+    con[idx] = len(seg) + np.arange(len(idx))
+    pa = np.concatenate([seg[:, 0], u[idx]])
+    pb = np.concatenate([seg[:, 1], v[idx]])
+    source = np.concatenate([np.arange(len(seg)), np.full(len(idx), -1)]).astype(np.int64)
+    return con.reshape(-1, 3), pa.astype(np.int64), pb.astype(np.int64), source
+
+
+def _triangle_areas(x, y, tri):
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    return 0.5 * ((x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a]))
+
+
+def _min_angles_deg(x, y, tri):
+    p = np.stack([x[tri], y[tri]], axis=-1)
+    e = [np.linalg.norm(p[:, (j + 2) % 3] - p[:, (j + 1) % 3], axis=1) for j in range(3)]
+    area2 = 2.0 * np.abs(_triangle_areas(x, y, tri))
+    lmin = np.minimum(np.minimum(e[0], e[1]), e[2])
+    lprod = e[0] * e[1] * e[2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.clip(area2 * lmin / lprod, 0.0, 1.0)  # sin of the angle opposite the shortest edge
+    return np.degrees(np.arcsin(s))
+
+
+def _size_bound(size, size_is_area: bool, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
+    h = np.asarray(size(np.stack([cx, cy], axis=1)), np.float64).reshape(-1)
+    if h.shape != cx.shape:
+        raise MeshError(f"size must return one value per point: got shape {h.shape} for {len(cx)} points")
+    bad = ~(h > 0)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise MeshError(f"size returned {h[i]} at ({cx[i]:.17g}, {cy[i]:.17g}); it must be positive (inf for none)")
+    return h if size_is_area else (math.sqrt(3.0) / 4.0) * h * h
+
+
+def refine(
+    mesh: TriMesh,
+    *,
+    min_angle: float | None = None,
+    max_area: float | None = None,
+    size=None,
+    size_is_area: bool = False,
+    max_steiner: int | None = None,
+    boundary_steiner: bool = True,
+    conforming: bool = False,
+    insertion: str = "offcenter",
+    offcenter_factor: float = OFFCENTER_FACTOR,
+    progress: bool = False,
+    shell_angle: float = 90.0,
+) -> tuple[TriMesh, RefineInfo]:
+    """Delaunay refinement of a 2D constrained Delaunay triangulation.
+
+    mesh: a counter-clockwise 2D :class:`~jaxmesh.TriMesh`; ``segments`` are kept as
+        unions of output edges; ``cell_data["region"]`` and ``cell_data["max_area"]``
+        (NaN: none) are carried by the triangles that replace them. The mesh is
+        first made constrained Delaunay by flips when it is not.
+    min_angle: degrees, in [0, 60); None or 0 for no angle bound. Ruppert's
+        analysis guarantees termination up to about 20.7 degrees (26.5 with
+        off-centers in practice); up to 34 degrees works on most inputs, as with
+        Triangle; beyond that the Steiner cap usually ends the run.
+    max_area: global area bound (combined with the regions' bounds).
+    size: sizing function ``f(points (k, 2)) -> (k,)`` (NumPy or JAX, vectorised):
+        the desired edge length at each point, or the desired area with
+        ``size_is_area``. A triangle is split while its area exceeds the bound at
+        its centroid (``sqrt(3)/4 h^2`` for edge length h, an equilateral
+        triangle's area); refinement runs in rounds, re-evaluating ``size`` on all
+        triangles, until every triangle obeys it (at most :data:`MAX_SIZE_ROUNDS`).
+    max_steiner: cap on inserted vertices (default :func:`default_max_steiner`).
+    boundary_steiner: False forbids new vertices on boundary segments (Triangle's
+        ``-Y``); encroached boundary subsegments are then left, and triangles that
+        would need such a vertex are listed in ``info.unresolved``.
+    conforming: encroachment by diametral circles instead of lenses, so that every
+        constrained edge is locally Delaunay and the mesh is truly Delaunay
+        (Triangle's ``-D``).
+    insertion: one of :data:`INSERTION_RULES`.
+    offcenter_factor: see :data:`OFFCENTER_FACTOR`.
+    progress: show a tqdm bar of inserted vertices.
+
+    Returns ``(mesh, info)``: the refined :class:`~jaxmesh.TriMesh` (input points
+    first, in order, then the Steiner points; ``point_data["source"]`` is the
+    input vertex, -1 for Steiner points) and a :class:`RefineInfo`.
+    """
+    if not isinstance(mesh, TriMesh) or mesh.points.shape[1] != 2:
+        raise MeshError("refine needs a 2D TriMesh (the output of jaxmesh.triangulate)")
+    if insertion not in INSERTION_RULES:
+        raise MeshError(f"unknown insertion rule {insertion!r}; choose one of {INSERTION_RULES}")
+    theta = 0.0 if min_angle is None else float(min_angle)
+    if not (0.0 <= theta < 60.0):
+        raise MeshError(f"min_angle must be in [0, 60) degrees, got {min_angle}")
+    if max_area is not None and not (float(max_area) > 0):
+        raise MeshError(f"max_area must be positive, got {max_area}")
+    if size is not None and not callable(size):
+        raise MeshError("size must be a callable f(points (k, 2)) -> (k,)")
+    if not (0.0 < offcenter_factor <= 0.5):
+        raise MeshError(f"offcenter_factor must be in (0, 0.5], got {offcenter_factor}")
+    tri0 = np.ascontiguousarray(mesh.triangles, np.int64)
+    n, m = len(mesh.points), len(tri0)
+    if m == 0:
+        return mesh, RefineInfo()
+
+    x0 = np.ascontiguousarray(mesh.points[:, 0])
+    y0 = np.ascontiguousarray(mesh.points[:, 1])
+    if (_lk.orientations(x0, y0, tri0) <= 0).any():
+        i = int(np.flatnonzero(_lk.orientations(x0, y0, tri0) <= 0)[0])
+        raise MeshError(f"triangle {i} {tri0[i].tolist()} is not strictly counter-clockwise")
+    nbr0 = neighbors(tri0, n)
+    if (nbr0 == -2).any():
+        i, j = np.argwhere(nbr0 == -2)[0]
+        raise MeshError(f"edge opposite vertex {j} of triangle {i} is shared by more than two triangles")
+    con0, pa, pb, piece_src = _constraints(mesh, nbr0)
+
+    region = np.asarray(mesh.cell_data.get("region", np.zeros(m)), np.float64)
+    fixed = np.full(m, np.inf)
+    if "max_area" in mesh.cell_data:
+        ma = np.asarray(mesh.cell_data["max_area"], np.float64)
+        fixed = np.where(np.isfinite(ma) & (ma > 0), ma, np.inf)
+    if max_area is not None:
+        fixed = np.minimum(fixed, float(max_area))
+    area0 = _triangle_areas(x0, y0, tri0)
+    domain_area = float(area0.sum())
+    if max_steiner is None:
+        smallest = float(fixed.min())
+        if size is not None:
+            c = mesh.points[tri0].mean(axis=1)
+            smallest = min(smallest, float(_size_bound(size, size_is_area, c[:, 0], c[:, 1]).min()))
+        max_steiner = default_max_steiner(n, domain_area, smallest)
+    max_steiner = int(max_steiner)
+
+    finite = fixed[np.isfinite(fixed)]
+    estimate = 2 * n + 2 * m + 1024
+    if len(finite):
+        estimate += int(min(3.0 * domain_area / finite.min(), 4 * max_steiner + 16))
+    vcap = estimate
+    cap = 2 * vcap + m
+    st = _State(mesh, vcap, cap)
+    st.nbr[:m] = nbr0
+    st.con[:m] = con0
+    st.vt[:n] = _ck.vertex_triangles(tri0, n)[:n]
+    st.tflt[:m, 0] = region
+    st.tflt[:m, 1] = fixed
+    st.tflt[:m, 2] = fixed
+
+    # constrained Delaunay first (a -r input may not be)
+    _lk.make_delaunay_kernel(x0, y0, st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], 64 * m * m + 1000)
+
+    pang = _k.piece_angles(st.x[:n], st.y[:n], st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], pa, pb)
+    lens = 45.0 if conforming else min(max(theta, 0.0), 45.0)
+    par = np.array([
+        math.sin(math.radians(theta)) ** 2,
+        math.cos(math.radians(2.0 * lens)) ** 2 if lens < 45.0 else 0.0,
+        offcenter_factor / math.tan(math.radians(theta) / 2.0) if (insertion == "offcenter" and theta > 0) else 0.0,
+        math.cos(math.radians(SMALL_INPUT_ANGLE)),
+        shell_angle,
+    ])
+    st.state[_k.S_STEINER] = 0
+    st.state[_k.S_MAX_STEINER] = max_steiner
+    st.state[_k.S_CHUNK] = CHUNK
+    st.state[_k.S_BOUNDARY_STEINER] = 1 if boundary_steiner else 0
+
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(desc="refine", unit=" vertices", leave=False)
+    status = _k.DONE
+    rounds = 0
+    try:
+        while True:
+            status = _run(st, pa, pb, pang, par, bar)
+            if status != _k.DONE or size is None:
+                break
+            rounds += 1
+            if not _apply_size(st, size, size_is_area):
+                break
+            if rounds >= MAX_SIZE_ROUNDS:
+                warnings.warn(f"refine: the sizing function still asks for smaller triangles after "
+                              f"{MAX_SIZE_ROUNDS} rounds", stacklevel=2)
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+    return _output(mesh, st, pa, pb, piece_src, pang, theta, status, rounds, max_steiner)
+
+
+def _run(st: _State, pa, pb, pang, par, bar) -> int:
+    for _ in range(10_000):
+        before = int(st.state[_k.S_STEINER])
+        status = _k.refine(st.x, st.y, st.tri, st.nbr, st.con, st.vt, st.tint, st.tflt, st.vkind, st.vpiece,
+                           st.vmap, st.mark, pa, pb, pang, par, st.state)
+        if bar is not None:
+            bar.update(int(st.state[_k.S_STEINER]) - before)
+        if status == _k.NEED_ROOM:
+            st.grow(2 * st.vcap, 2 * st.cap)
+        elif status != _k.PAUSED:
+            break
+    if status == _k.ITERATION_CAP:
+        raise MeshError("internal error: refinement hit its iteration cap (please report this input)")
+    return status
+
+
+def _apply_size(st: _State, size, size_is_area: bool) -> bool:
+    """Set the area bounds from the sizing function; True when some triangle exceeds its bound."""
+    k = int(st.state[_k.S_NTRI])
+    tri = st.tri[:k]
+    cx = (st.x[tri[:, 0]] + st.x[tri[:, 1]] + st.x[tri[:, 2]]) / 3.0
+    cy = (st.y[tri[:, 0]] + st.y[tri[:, 1]] + st.y[tri[:, 2]]) / 3.0
+    bound = np.minimum(st.tflt[:k, 1], _size_bound(size, size_is_area, cx, cy))
+    st.tflt[:k, 2] = bound
+    return bool((_triangle_areas(st.x, st.y, tri) > bound).any())
+
+
+def _segment_edges(x, y, tri, nbr, con, pa, pb):
+    """The constrained edges, each once, ``(edges (k, 2), piece (k,))``: ordered by piece
+    and along it, each directed like its piece."""
+    t_idx, j_idx = np.nonzero((con >= 0) & ((nbr < 0) | (nbr > np.arange(len(tri))[:, None])))
+    u = tri[t_idx, (j_idx + 1) % 3]
+    v = tri[t_idx, (j_idx + 2) % 3]
+    piece = con[t_idx, j_idx]
+    dx = x[pb[piece]] - x[pa[piece]]
+    dy = y[pb[piece]] - y[pa[piece]]
+    tu = (x[u] - x[pa[piece]]) * dx + (y[u] - y[pa[piece]]) * dy
+    tv = (x[v] - x[pa[piece]]) * dx + (y[v] - y[pa[piece]]) * dy
+    swap = tv < tu
+    u, v = np.where(swap, v, u), np.where(swap, u, v)
+    order = np.lexsort((np.minimum(tu, tv), piece))
+    return np.stack([u[order], v[order]], axis=1).astype(np.int64), piece[order]
+
+
+def _output(mesh: TriMesh, st: _State, pa, pb, piece_src, pang, theta, status, rounds, max_steiner):
+    nv = int(st.state[_k.S_NV])
+    k = int(st.state[_k.S_NTRI])
+    n = len(mesh.points)
+    x = np.ascontiguousarray(st.x[:nv])
+    y = np.ascontiguousarray(st.y[:nv])
+    tri = st.tri[:k].copy()
+    nbr = st.nbr[:k]
+    con = st.con[:k]
+    edges, owner = _segment_edges(x, y, tri, nbr, con, pa, pb)
+    keep = piece_src[owner] >= 0
+    edges = edges[keep]
+    seg_rows = piece_src[owner[keep]]
+    segment_data = {key: np.asarray(val)[seg_rows] for key, val in mesh.segment_data.items()}
+    if "source" not in segment_data:
+        segment_data["source"] = seg_rows
+    point_data = {}
+    for key, val in mesh.point_data.items():
+        val = np.asarray(val)
+        out = np.zeros((nv,) + val.shape[1:], val.dtype)
+        out[:n] = val
+        if key == "source":
+            out[n:] = -1
+        point_data[key] = out
+    if "source" not in point_data:
+        point_data["source"] = np.concatenate([np.arange(n), np.full(nv - n, -1)]).astype(np.int64)
+    cell_data = {"region": st.tflt[:k, 0].copy()}
+    if "max_area" in mesh.cell_data:
+        fixed = st.tflt[:k, 1].copy()
+        cell_data["max_area"] = np.where(np.isfinite(fixed), fixed, np.nan)
+    out = trusted(TriMesh, points=np.stack([x, y], axis=1), triangles=tri, segments=np.ascontiguousarray(edges),
+                  point_data=point_data, cell_data=cell_data, segment_data=segment_data)
+
+    angles = _min_angles_deg(x, y, tri)
+    drop = st.tint[:k, 1]
+    below = angles < theta if theta > 0 else np.zeros(k, bool)
+    too_big = _triangle_areas(x, y, tri) > st.tflt[:k, 2] * (1 + 1e-12)
+    exempt = np.flatnonzero(below & (drop >= 0) & ~too_big)
+    unresolved = np.flatnonzero((below | too_big) & ~np.isin(np.arange(k), exempt))
+    apex = drop[exempt]
+    vertex_angle = np.full(nv, 360.0)
+    np.minimum.at(vertex_angle, pa, pang[:, 0])
+    np.minimum.at(vertex_angle, pb, pang[:, 1])
+    info = RefineInfo(
+        n_steiner=nv - n,
+        n_segment_steiner=int((st.vkind[n:nv] == _k.SEGMENT).sum()),
+        exempt=exempt,
+        exempt_angle=vertex_angle[apex],
+        exempt_apex=apex,
+        unresolved=unresolved,
+        status="steiner_cap" if status == _k.STEINER_CAP else "done",
+        size_rounds=rounds,
+    )
+    if status == _k.STEINER_CAP:
+        warnings.warn(f"refine: stopped at the Steiner cap ({max_steiner} vertices) with {len(unresolved)} "
+                      f"triangle(s) below min_angle={theta} or above their area bound; the requested angle may "
+                      "be out of reach (above ~34 degrees) or the cap too low (max_steiner)", stacklevel=3)
+    return out, info

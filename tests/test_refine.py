@@ -1,0 +1,352 @@
+"""Delaunay refinement (jaxmesh.refine): the guarantees of issue 4, checked independently.
+
+Every check recomputes what it needs from the output arrays: angles from dot
+products (not the kernel's sine formula), areas with ``math.fsum``, orientation
+and the Delaunay property with the exact predicates, segment recovery by chaining
+output edges, holes by point-in-triangle tests of the seeds.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import jaxmesh
+from conftest import data_file
+from jaxmesh import MeshError, PSLG
+from jaxmesh.predicates import incircle_array, orient2d_array
+from jaxmesh.refine import refine
+from jaxmesh.topology import boundary_edges, neighbors
+
+
+# --------------------------------------------------------------------------- independent checks
+
+
+def angles_deg(mesh) -> np.ndarray:
+    """(m, 3) interior angles from dot products."""
+    P = mesh.points[mesh.triangles]
+    out = np.empty((len(P), 3))
+    for j in range(3):
+        u = P[:, (j + 1) % 3] - P[:, j]
+        v = P[:, (j + 2) % 3] - P[:, j]
+        c = (u * v).sum(1) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
+        out[:, j] = np.degrees(np.arccos(np.clip(c, -1, 1)))
+    return out
+
+
+def areas(mesh) -> np.ndarray:
+    P = mesh.points[mesh.triangles]
+    return 0.5 * ((P[:, 1, 0] - P[:, 0, 0]) * (P[:, 2, 1] - P[:, 0, 1]) - (P[:, 1, 1] - P[:, 0, 1]) * (P[:, 2, 0] - P[:, 0, 0]))
+
+
+def assert_valid(mesh, cdt, *, delaunay_constrained=True):
+    """CCW (exact), conforming, same area as the CDT, constrained Delaunay (exact)."""
+    P, T = mesh.points, mesh.triangles
+    assert P.dtype == np.float64 and T.dtype == np.int64
+    o = orient2d_array(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]])
+    assert (o > 0).all(), "a triangle is not strictly counter-clockwise"
+    nb = neighbors(T)
+    assert (nb != -2).all()
+    a0 = math.fsum(areas(cdt))
+    assert math.isclose(math.fsum(areas(mesh)), a0, rel_tol=1e-12)
+    # every unconstrained interior edge is locally Delaunay (exact incircle)
+    seg = {tuple(e) for e in np.sort(mesh.segments, axis=1).tolist()}
+    t_idx, j_idx = np.nonzero(nb >= 0)
+    a = T[t_idx, (j_idx + 1) % 3]
+    b = T[t_idx, (j_idx + 2) % 3]
+    free = np.array([(min(u, v), max(u, v)) not in seg for u, v in zip(a.tolist(), b.tolist())], bool)
+    if delaunay_constrained:
+        t_idx, j_idx = t_idx[free], j_idx[free]
+    u = nb[t_idx, j_idx]
+    opp = T[u].copy()
+    d = np.where((opp != T[t_idx, (j_idx + 1) % 3, None]) & (opp != T[t_idx, (j_idx + 2) % 3, None]), opp, -1).max(1)
+    ic = incircle_array(P[T[t_idx, 0]], P[T[t_idx, 1]], P[T[t_idx, 2]], P[d])
+    assert (ic <= 0).all(), f"{int((ic > 0).sum())} edges are not locally Delaunay"
+
+
+def assert_quality(mesh, info, theta):
+    ang = angles_deg(mesh)
+    ok = np.ones(len(mesh.triangles), bool)
+    ok[info.exempt] = False
+    assert len(info.unresolved) == 0
+    if theta > 0 and ok.any():
+        assert ang[ok].min() >= theta - 1e-9
+        assert ang[ok].max() <= 180 - 2 * theta + 1e-9
+
+
+def assert_segments_kept(mesh, cdt):
+    """Each CDT segment is a chain of output segment edges from its one end to the other,
+    every piece with the same source, and no output segment edge from nowhere."""
+    src = np.asarray(mesh.segment_data["source"])
+    csrc = np.asarray(cdt.segment_data["source"])
+    P = mesh.points
+    for s in np.unique(csrc):
+        ends = cdt.segments[csrc == s]
+        pieces = mesh.segments[src == s]
+        # the pieces form paths whose endpoints are the CDT pieces' endpoints
+        deg = np.bincount(pieces.ravel(), minlength=len(P))
+        cdeg = np.bincount(ends.ravel(), minlength=len(P))
+        odd = np.flatnonzero(deg % 2)
+        assert set(odd.tolist()) == set(np.flatnonzero(cdeg % 2).tolist())
+        # all piece vertices lie on the source segments (within round-off)
+        for u, v in pieces.tolist():
+            for w in (u, v):
+                dmin = min(_dist_to_segment(P[w], P[a], P[b]) for a, b in ends.tolist())
+                scale = max(np.abs(P[ends.ravel()]).max(), 1.0)
+                assert dmin <= 1e-12 * scale
+    assert set(np.unique(src).tolist()) <= set(np.unique(csrc).tolist())
+
+
+def _dist_to_segment(p, a, b) -> float:
+    ab = b - a
+    t = np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0, 1)
+    return float(np.linalg.norm(p - (a + t * ab)))
+
+
+def inside_any(mesh, q) -> bool:
+    P = mesh.points[mesh.triangles]
+    o = [orient2d_array(P[:, (j + 1) % 3], P[:, (j + 2) % 3], np.repeat(q[None], len(P), 0)) for j in range(3)]
+    return bool(((o[0] > 0) & (o[1] > 0) & (o[2] > 0)).any())
+
+
+def read(name: str) -> PSLG:
+    return jaxmesh.read_pslg(data_file(f"pslg/{name}"))
+
+
+def cdt_of(pslg):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return jaxmesh.triangulate(pslg)
+
+
+SQUARE = PSLG(np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]]), np.array([[0, 1], [1, 2], [2, 3], [3, 0]]))
+
+
+def annulus(n_out=40, n_in=20, r_in=0.3) -> PSLG:
+    a = np.linspace(0, 2 * np.pi, n_out, endpoint=False)
+    b = np.linspace(0, 2 * np.pi, n_in, endpoint=False)
+    v = np.concatenate([np.c_[np.cos(a), np.sin(a)], r_in * np.c_[np.cos(b), np.sin(b)]])
+    s = np.concatenate([np.c_[np.arange(n_out), (np.arange(n_out) + 1) % n_out],
+                        n_out + np.c_[np.arange(n_in), (np.arange(n_in) + 1) % n_in]])
+    return PSLG(v, s, holes=np.zeros((1, 2)))
+
+
+# --------------------------------------------------------------------------- guarantees
+
+
+@pytest.mark.parametrize("theta", [0.0, 20.0, 30.0, 33.0])
+def test_square_and_annulus_guarantees(theta):
+    for pslg, area in ((SQUARE, 0.003), (annulus(), 0.01)):
+        cdt = cdt_of(pslg)
+        out, info = refine(cdt, min_angle=theta, max_area=area)
+        assert_valid(out, cdt)
+        assert_quality(out, info, theta)
+        assert areas(out).max() <= area * (1 + 1e-12)
+        assert_segments_kept(out, cdt)
+        assert info.n_steiner == len(out.points) - len(cdt.points) > 0
+        np.testing.assert_array_equal(out.points[: len(cdt.points)], cdt.points)
+        assert (out.point_data["source"][len(cdt.points):] == -1).all()
+
+
+def test_holes_stay_empty():
+    pslg = annulus()
+    out, _ = refine(cdt_of(pslg), min_angle=30, max_area=0.001)
+    assert not inside_any(out, np.zeros(2))
+    # and the hole is the same size: the outer ring's area minus the inner ring's
+    assert math.isclose(areas(out).sum(), areas(cdt_of(pslg)).sum(), rel_tol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["A.poly", "face.poly", "double_hex.poly", "poly2tri_dude.dat", "cdt_kidney.txt"])
+@pytest.mark.parametrize("theta", [20.0, 33.0])
+def test_real_pslgs(name, theta):
+    pslg = read(name)
+    cdt = cdt_of(pslg)
+    out, info = refine(cdt, min_angle=theta)
+    assert_valid(out, cdt)
+    assert_quality(out, info, theta)
+    assert_segments_kept(out, cdt)
+    for h in pslg.holes:
+        if not inside_any(cdt, h):
+            assert not inside_any(out, h)
+
+
+def test_real_pslg_at_35_degrees_terminates():
+    cdt = cdt_of(read("A.poly"))
+    out, info = refine(cdt, min_angle=35.0)
+    assert_valid(out, cdt)
+    assert info.status in ("done", "steiner_cap")
+    if info.status == "done":
+        assert_quality(out, info, 35.0)
+
+
+def test_unreachable_angle_stops_at_the_cap_with_a_warning():
+    cdt = cdt_of(SQUARE)
+    with pytest.warns(UserWarning, match="Steiner cap"):
+        out, info = refine(cdt, min_angle=50.0, max_steiner=500)
+    assert info.status == "steiner_cap"
+    assert info.n_steiner <= 500 + 1
+    assert len(info.unresolved) > 0
+    assert_valid(out, cdt)
+
+
+def test_small_input_angle_is_exempt_and_reported():
+    # a thin isosceles triangle: 5 degrees at vertex 0, 87.5 at the others
+    a = math.radians(5)
+    v = np.array([[0, 0], [1, 0], [math.cos(a), math.sin(a)]])
+    s = np.array([[0, 1], [1, 2], [2, 0]])
+    pslg = PSLG(v, s)
+    cdt = cdt_of(pslg)
+    out, info = refine(cdt, min_angle=30.0)
+    assert_valid(out, cdt)
+    assert len(info.exempt) > 0
+    assert info.exempt_apex.tolist() == [0] * len(info.exempt)
+    np.testing.assert_allclose(info.exempt_angle, 5.0, atol=1e-9)
+    assert_quality(out, info, 30.0)
+    # each exempt triangle is skinny, and the wedge is the only place with small angles
+    assert (angles_deg(out)[info.exempt].min(axis=1) < 30.0).all()
+
+
+def test_region_attributes_and_area_bounds():
+    v = np.array([[0, 0], [2, 0], [2, 1], [0, 1], [1, 0], [1, 1.0]])
+    s = np.array([[0, 4], [4, 1], [1, 2], [2, 5], [5, 3], [3, 0], [4, 5]])
+    regions = np.array([[0.5, 0.5, 7.0, 0.001], [1.5, 0.5, 9.0, np.nan]])
+    cdt = cdt_of(PSLG(v, s, regions=regions))
+    out, info = refine(cdt, min_angle=25.0)
+    c = out.points[out.triangles].mean(axis=1)
+    left = c[:, 0] < 1
+    np.testing.assert_array_equal(out.cell_data["region"], np.where(left, 7.0, 9.0))
+    a = areas(out)
+    assert a[left].max() <= 0.001 * (1 + 1e-12)
+    assert a[~left].max() > 0.001  # the right region has no bound
+    assert np.isnan(out.cell_data["max_area"][~left]).all()
+    assert_valid(out, cdt)
+
+
+def test_sizing_function():
+    def size(p):  # edge length: fine near the origin corner
+        return 0.02 + 0.2 * np.linalg.norm(p, axis=1)
+
+    cdt = cdt_of(SQUARE)
+    out, info = refine(cdt, min_angle=25.0, size=size)
+    c = out.points[out.triangles].mean(axis=1)
+    bound = math.sqrt(3) / 4 * size(c) ** 2
+    assert (areas(out) <= bound * (1 + 1e-12)).all()
+    assert info.size_rounds >= 1
+    near = np.linalg.norm(c, axis=1) < 0.2
+    assert areas(out)[near].mean() < areas(out)[~near].mean() / 4
+    assert_valid(out, cdt)
+    # the same with a JAX callable returning areas
+    import jax.numpy as jnp
+
+    out2, _ = refine(cdt, min_angle=25.0, size=lambda p: 1e-3 + 0 * jnp.asarray(p)[:, 0], size_is_area=True)
+    assert areas(out2).max() <= 1e-3 * (1 + 1e-12)
+
+
+def test_boundary_steiner_false_adds_no_boundary_vertex():
+    pslg = annulus(24, 12)
+    cdt = cdt_of(pslg)
+    out, info = refine(cdt, min_angle=25.0, max_area=0.01, boundary_steiner=False)
+    be = boundary_edges(out.triangles)
+    assert set(np.unique(be).tolist()) <= set(range(len(cdt.points)))
+    assert_valid(out, cdt)
+    # the free interior is still refined
+    assert info.n_steiner > 0 and areas(out).max() <= 0.01 * (1 + 1e-12) or len(info.unresolved) > 0
+
+
+def test_conforming_is_truly_delaunay():
+    cdt = cdt_of(read("face.poly"))
+    out, info = refine(cdt, min_angle=25.0, conforming=True)
+    assert_valid(out, cdt, delaunay_constrained=False)  # every edge, constrained or not
+    assert_quality(out, info, 25.0)
+
+
+def test_refining_an_existing_mesh_keeps_it_and_its_segments():
+    cdt = cdt_of(read("A.poly"))
+    coarse, _ = refine(cdt, min_angle=20.0)
+    fine, info = refine(coarse, min_angle=30.0, max_area=areas(coarse).mean() / 4)
+    np.testing.assert_array_equal(fine.points[: len(coarse.points)], coarse.points)
+    assert_valid(fine, coarse)
+    assert_quality(fine, info, 30.0)
+
+
+def test_circumcenter_rule_also_meets_the_guarantees():
+    cdt = cdt_of(read("face.poly"))
+    out, info = refine(cdt, min_angle=30.0, insertion="circumcenter")
+    assert_valid(out, cdt)
+    assert_quality(out, info, 30.0)
+
+
+def test_inputs_not_mutated_and_deterministic():
+    cdt = cdt_of(annulus())
+    before = (cdt.points.copy(), cdt.triangles.copy(), cdt.segments.copy())
+    a, _ = refine(cdt, min_angle=30, max_area=0.02)
+    b, _ = refine(cdt, min_angle=30, max_area=0.02)
+    np.testing.assert_array_equal(a.triangles, b.triangles)
+    np.testing.assert_array_equal(a.points, b.points)
+    for x, y in zip(before, (cdt.points, cdt.triangles, cdt.segments)):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_rotation_and_scale_invariant_counts_roughly():
+    # refinement is not exactly invariant (rounding, shells at powers of two), but a
+    # rotated, scaled copy needs about as many triangles
+    cdt = cdt_of(read("face.poly"))
+    n0 = len(refine(cdt, min_angle=30)[0].triangles)
+    c, s = math.cos(0.7), math.sin(0.7)
+    pslg = read("face.poly")
+    v = 1e6 * pslg.vertices @ np.array([[c, s], [-s, c]])
+    rot = PSLG(v, pslg.segments, holes=1e6 * pslg.holes @ np.array([[c, s], [-s, c]]))
+    n1 = len(refine(cdt_of(rot), min_angle=30)[0].triangles)
+    assert 0.7 < n1 / n0 < 1.4
+
+
+@pytest.mark.parametrize("bad, match", [
+    (dict(min_angle=61), "min_angle"),
+    (dict(min_angle=-1), "min_angle"),
+    (dict(max_area=0), "max_area"),
+    (dict(insertion="sinks"), "insertion"),
+    (dict(size=3.0), "size"),
+    (dict(size=lambda p: -np.ones(len(p))), "positive"),
+    (dict(size=lambda p: np.ones(3)), "one value per point"),
+])
+def test_bad_arguments(bad, match):
+    with pytest.raises(MeshError, match=match):
+        refine(cdt_of(SQUARE), **bad)
+
+
+# --------------------------------------------------------------------------- fuzz
+
+
+@st.composite
+def star_polygons(draw):
+    n = draw(st.integers(3, 14))
+    angles = np.sort(np.array(draw(st.lists(st.floats(0, 2 * np.pi, exclude_max=True), min_size=n, max_size=n, unique=True))))
+    radii = np.array(draw(st.lists(st.floats(0.2, 1.0), min_size=n, max_size=n)))
+    v = np.c_[radii * np.cos(angles), radii * np.sin(angles)]
+    return v
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(v=star_polygons(), theta=st.sampled_from([0.0, 15.0, 25.0, 30.0]), area=st.sampled_from([None, 0.05, 0.01]))
+def test_fuzz_star_polygons(v, theta, area):
+    n = len(v)
+    seg = np.c_[np.arange(n), (np.arange(n) + 1) % n]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            cdt = jaxmesh.triangulate(v, seg)
+        except MeshError:
+            return  # e.g. collinear or crossing input
+        if len(cdt.triangles) == 0:
+            return
+        out, info = refine(cdt, min_angle=theta, max_area=area, max_steiner=20000)
+    assert_valid(out, cdt)
+    if info.status == "done":
+        assert_quality(out, info, theta)
+        if area is not None:
+            assert areas(out).max() <= area * (1 + 1e-12)
