@@ -17,6 +17,10 @@ from .topology import boundary_edges, boundary_loops, euler_characteristic
 from .delaunay.cdt import triangulate
 from .flips import make_delaunay
 
+# refinement ----------------------------------------------------------------
+from . import refine
+from .refine import RefineInfo
+
 # delaunay ------------------------------------------------------------------
 # The function shadows the subpackage's attribute on purpose: ``jaxmesh.delaunay(points)``
 # is the function; ``from jaxmesh.delaunay import ...`` still reaches the subpackage.
@@ -86,6 +90,8 @@ __all__ = [
     "euler_characteristic",
     "triangulate",
     "make_delaunay",
+    "refine",
+    "RefineInfo",
     "delaunay",
     "quality",
     "quality_report",

@@ -350,3 +350,54 @@ def test_fuzz_star_polygons(v, theta, area):
         assert_quality(out, info, theta)
         if area is not None:
             assert areas(out).max() <= area * (1 + 1e-12)
+
+
+# --------------------------------------------------------------------------- through jaxmesh.triangulate
+
+
+def test_triangulate_keywords_equal_refine_of_the_cdt():
+    pslg = read("face.poly")
+    a = jaxmesh.triangulate(pslg, min_angle=30.0, max_area=20.0)
+    b, _ = refine(cdt_of(pslg), min_angle=30.0, max_area=20.0)
+    np.testing.assert_array_equal(a.triangles, b.triangles)
+    np.testing.assert_array_equal(a.points, b.points)
+
+
+def test_triangle_switches_equal_keywords():
+    pslg = read("face.poly")
+    a = jaxmesh.triangulate(pslg, triangle_switches="pq33a20")
+    b = jaxmesh.triangulate(pslg, min_angle=33.0, max_area=20.0)
+    np.testing.assert_array_equal(a.triangles, b.triangles)
+    c = jaxmesh.triangulate(pslg, triangle_switches="-p")
+    np.testing.assert_array_equal(c.triangles, cdt_of(pslg).triangles)
+    with pytest.raises(MeshError, match="u"):
+        jaxmesh.triangulate(pslg, triangle_switches="pqu")
+    with pytest.raises(MeshError, match="min_angle"):
+        jaxmesh.triangulate(pslg, triangle_switches="pq30", min_angle=20.0)
+    with pytest.raises(MeshError, match="TriMesh"):
+        jaxmesh.triangulate(pslg, triangle_switches="prq30")
+
+
+def test_return_info_holds_the_cdt_info():
+    out, info = jaxmesh.triangulate(SQUARE, min_angle=20.0, max_area=0.1, return_info=True)
+    assert info.cdt is not None and info.cdt.exterior_removed
+    assert info.n_steiner == len(out.points) - 4
+
+
+def test_refine_existing_mesh_with_a_new_constraint():
+    v = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.3, 0.6]])
+    pslg = PSLG(v, np.array([[0, 1], [1, 2], [2, 3], [3, 0]]))
+    coarse = jaxmesh.triangulate(pslg, min_angle=30.0, max_area=0.01)
+    fine, info = jaxmesh.triangulate(coarse, [[4, 1]], min_angle=33.0, return_info=True)
+    assert info.cdt is None
+    np.testing.assert_array_equal(fine.points[: len(coarse.points)], coarse.points)
+    new = fine.segments[fine.segment_data["source"] == 4]
+    # the chain of pieces runs from vertex 4 to vertex 1 along the line
+    deg = np.bincount(new.ravel(), minlength=len(fine.points))
+    assert set(np.flatnonzero(deg % 2).tolist()) == {1, 4}
+    P = fine.points
+    for w in np.unique(new):
+        assert _dist_to_segment(P[w], P[4], P[1]) <= 1e-15
+    assert_quality(fine, info, 33.0)
+    with pytest.raises(MeshError, match="crosses|inserted"):
+        jaxmesh.triangulate(fine, [[0, 2], [1, 3]], min_angle=20.0)

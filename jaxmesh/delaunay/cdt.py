@@ -354,9 +354,19 @@ def triangulate(
     regions=None,
     *,
     split_intersections: bool = False,
+    min_angle: float | None = None,
+    max_area: float | None = None,
+    size=None,
+    size_is_area: bool = False,
+    max_steiner: int | None = None,
+    boundary_steiner: bool = True,
+    conforming: bool = False,
+    insertion: str = "offcenter",
+    triangle_switches: str | None = None,
+    progress: bool = False,
     return_info: bool = False,
 ):
-    """Constrained Delaunay triangulation of a PSLG (Triangle's ``-p``, no refinement).
+    """Constrained Delaunay triangulation of a PSLG (Triangle's ``-p``), refined to quality
 
     pslg_or_vertices: a :class:`~jaxmesh.PSLG`, or ``vertices (n, 2)`` float64 with
     segments: (s, 2) int vertex pairs (duplicates tolerated, equal endpoints not);
@@ -404,9 +414,31 @@ def triangulate(
     The triangulation is then built like any other, so no triangle is inverted.
 
     Fewer than three distinct vertices, or all on one line, give no triangles.
-    Keyword arguments for quality refinement (minimum angle, maximum area) are
-    reserved for a later version.
+
+    Refinement (:func:`jaxmesh.refine.refine`, Ruppert's algorithm with Üngör's
+    off-centers): with ``min_angle`` (degrees), ``max_area`` (global; regions'
+    bounds always apply), ``size`` (a vectorised sizing function of position
+    returning the desired edge length, or area with ``size_is_area``),
+    ``max_steiner``, ``boundary_steiner=False`` (Triangle's ``-Y``),
+    ``conforming=True`` (``-D``), ``insertion`` ("offcenter" or "circumcenter"),
+    or ``triangle_switches`` (a Triangle switch string such as ``"pq33a0.01"``,
+    see :func:`jaxmesh.refine.switches.parse_triangle_switches`), the CDT is
+    refined; a :class:`~jaxmesh.TriMesh` as the first argument is refined as it is
+    (Triangle's ``-r``), with ``segments`` as extra constraints. ``return_info``
+    then returns a :class:`~jaxmesh.refine.RefineInfo` (its ``exempt`` triangles
+    are those left below ``min_angle`` next to small input angles, with the angle
+    responsible). ``progress`` shows a tqdm bar.
     """
+    refine_kwargs = dict(min_angle=min_angle, max_area=max_area, size=size, size_is_area=size_is_area,
+                         max_steiner=max_steiner, boundary_steiner=boundary_steiner, conforming=conforming,
+                         insertion=insertion)
+    from ..refine import api as _refine_api
+
+    if (triangle_switches is not None or isinstance(pslg_or_vertices, TriMesh)
+            or _refine_api.wants_refinement(refine_kwargs)):
+        return _refine_api.quality_triangulate(
+            pslg_or_vertices, segments, holes, regions, split_intersections=split_intersections,
+            return_info=return_info, progress=progress, triangle_switches=triangle_switches, kwargs=refine_kwargs)
     pslg = _as_pslg(pslg_or_vertices, segments, holes, regions)
     v = pslg.vertices
     split = split_intersections and len(pslg.segments) > 1

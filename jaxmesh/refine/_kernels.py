@@ -630,7 +630,6 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
         bucket, js = _badness(x, y, a0, a1, a2, sin2, tflt[t, 2])
         if bucket < 0:
             continue
-        r = tri[t, js]
         p_ = tri[t, (js + 1) % 3]
         q_ = tri[t, (js + 2) % 3]
         # only a skinny triangle that obeys its area bound may be left skinny

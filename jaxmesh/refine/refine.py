@@ -68,6 +68,8 @@ class RefineInfo:
         short to split in floating point); empty after a normal run.
     status: ``"done"`` or ``"steiner_cap"``.
     size_rounds: refinement rounds against the sizing function (0 without one).
+    cdt: the :class:`~jaxmesh.delaunay.cdt.CDTInfo` of the triangulation refined
+        (None when an existing mesh was refined).
     """
 
     n_steiner: int = 0
@@ -78,6 +80,7 @@ class RefineInfo:
     unresolved: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, np.int64))
     status: str = "done"
     size_rounds: int = 0
+    cdt: object = None
 
 
 def default_max_steiner(n_vertices: int, domain_area: float, smallest_area_bound: float) -> int:
@@ -151,34 +154,63 @@ def _edge_keys(u: np.ndarray, v: np.ndarray, n: int) -> np.ndarray:
     return np.minimum(u, v) * n + np.maximum(u, v)
 
 
-def _constraints(mesh: TriMesh, nbr: np.ndarray):
-    """``con (m, 3)`` (piece index or -1) and the pieces ``(pa, pb, source)``: the mesh's
-    segments (``source`` = their row) and its boundary edges that are not segments
-    (``source`` -1)."""
+def _segment_marks(mesh: TriMesh) -> tuple[np.ndarray, np.ndarray]:
+    """``con (m, 3)``: the row of ``mesh.segments`` on each triangle edge (-1 for none),
+    and the rows that are not edges of the mesh (to be inserted)."""
     tri = mesh.triangles
     n = len(mesh.points)
     seg = np.asarray(mesh.segments, np.int64).reshape(-1, 2)
+    con = np.full(3 * len(tri), -1, np.int64)
+    if len(seg) == 0:
+        return con.reshape(-1, 3), np.zeros(0, np.int64)
     u = tri[:, [1, 2, 0]].ravel()
     v = tri[:, [2, 0, 1]].ravel()
     ekey = _edge_keys(u, v, n)
     skey = _edge_keys(seg[:, 0], seg[:, 1], n)
     order = np.argsort(skey, kind="stable")
     sk = skey[order]
-    pos = np.minimum(np.searchsorted(sk, ekey), max(len(sk) - 1, 0))
-    hit = (sk[pos] == ekey) if len(sk) else np.zeros(len(ekey), bool)
-    con = np.where(hit, order[pos] if len(sk) else -1, -1).astype(np.int64)
+    pos = np.minimum(np.searchsorted(sk, ekey), len(sk) - 1)
+    hit = sk[pos] == ekey
+    con[hit] = order[pos[hit]]
     found = np.zeros(len(seg), bool)
     found[con[hit]] = True
-    if not found.all():
-        i = int(np.flatnonzero(~found)[0])
-        raise MeshError(f"segment {i} {seg[i].tolist()} is not an edge of the mesh")
-    boundary = (nbr.ravel() < 0) & (con < 0)
-    idx = np.flatnonzero(boundary)
-    con[idx] = len(seg) + np.arange(len(idx))
-    pa = np.concatenate([seg[:, 0], u[idx]])
-    pb = np.concatenate([seg[:, 1], v[idx]])
-    source = np.concatenate([np.arange(len(seg)), np.full(len(idx), -1)]).astype(np.int64)
-    return con.reshape(-1, 3), pa.astype(np.int64), pb.astype(np.int64), source
+    found[order[1:][sk[1:] == sk[:-1]]] = True  # repeats of a segment ride on its first copy
+    return con.reshape(-1, 3), np.flatnonzero(~found)
+
+
+def _insert_missing(x, y, tri, nbr, con, vt, seg, rows):
+    """Insert the segments ``seg[rows]`` that are not mesh edges (flips, as in the CDT)."""
+    status, err, _ = _ck.insert_segments(x, y, tri, nbr, con, vt, np.ascontiguousarray(seg[rows, 0]),
+                                         np.ascontiguousarray(seg[rows, 1]), rows.astype(np.int64),
+                                         64 * len(tri) * len(tri) + 1000)
+    if status == _ck.CROSSING:
+        raise MeshError(f"segment {int(err[0])} {seg[int(err[0])].tolist()} crosses segment {int(err[1])} "
+                        f"{seg[int(err[1])].tolist()} of the mesh")
+    if status != _ck.OK:
+        raise MeshError(f"segment {int(err[0])} {seg[int(err[0])].tolist()} could not be inserted "
+                        "(does it leave the mesh?)")
+
+
+def _pieces(tri, nbr, con):
+    """Renumber the constrained edges as pieces: ``con`` becomes the piece index on
+    both sides; boundary edges that are no segment become pieces too. Returns
+    ``(pa, pb, source)`` (source: the segment row, -1 for a plain boundary edge)."""
+    m = len(tri)
+    once = (con >= 0) | (nbr < 0)
+    once &= (nbr < 0) | (nbr > np.arange(m)[:, None])
+    t_idx, j_idx = np.nonzero(once)
+    pa = tri[t_idx, (j_idx + 1) % 3]
+    pb = tri[t_idx, (j_idx + 2) % 3]
+    source = con[t_idx, j_idx].copy()
+    piece = np.arange(len(t_idx), dtype=np.int64)
+    con[t_idx, j_idx] = piece
+    other = nbr[t_idx, j_idx]
+    inner = other >= 0
+    ot = other[inner]
+    # the local index of the same edge in the neighbour
+    k = np.argmax(nbr[ot] == t_idx[inner, None], axis=1)
+    con[ot, k] = piece[inner]
+    return pa.astype(np.int64), pb.astype(np.int64), source
 
 
 def _triangle_areas(x, y, tri):
@@ -282,7 +314,7 @@ def refine(
     if (nbr0 == -2).any():
         i, j = np.argwhere(nbr0 == -2)[0]
         raise MeshError(f"edge opposite vertex {j} of triangle {i} is shared by more than two triangles")
-    con0, pa, pb, piece_src = _constraints(mesh, nbr0)
+    con0, missing = _segment_marks(mesh)
 
     region = np.asarray(mesh.cell_data.get("region", np.zeros(m)), np.float64)
     fixed = np.full(m, np.inf)
@@ -315,8 +347,11 @@ def refine(
     st.tflt[:m, 1] = fixed
     st.tflt[:m, 2] = fixed
 
+    if len(missing):  # segments of an existing mesh (-r) that are not yet edges
+        _insert_missing(x0, y0, st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], np.asarray(mesh.segments, np.int64), missing)
     # constrained Delaunay first (a -r input may not be)
     _lk.make_delaunay_kernel(x0, y0, st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], 64 * m * m + 1000)
+    pa, pb, piece_src = _pieces(st.tri[:m], st.nbr[:m], st.con[:m])
 
     pang = _k.piece_angles(st.x[:n], st.y[:n], st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], pa, pb)
     lens = 45.0 if conforming else min(max(theta, 0.0), 45.0)
