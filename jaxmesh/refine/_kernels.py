@@ -557,7 +557,7 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
     done = 0
     status = DONE
     iterations = 0
-    max_iterations = 64 * chunk + 16 * ntri + 1024
+    max_iterations = 64 * min(chunk, state[S_MAX_STEINER]) + 16 * ntri + 1024
     while True:
         iterations += 1
         if iterations > max_iterations:
@@ -793,3 +793,20 @@ def piece_angles(x, y, tri, nbr, con, vt, pa, pb):
                 best = min(best, _sector(x, y, tri, nbr, con, side, w, ccw))
             out[s, e] = math.degrees(best)
     return out
+
+
+@njit(cache=True)
+def final_flags(x, y, tri, tflt, ntri, sin2):
+    """Per triangle of the result: ``(below, too_big)``, smallest angle below the bound
+    (same test as the refinement) and area above the bound in force."""
+    below = np.zeros(ntri, np.bool_)
+    big = np.zeros(ntri, np.bool_)
+    for t in range(ntri):
+        a = tri[t, 0]
+        b = tri[t, 1]
+        c = tri[t, 2]
+        bucket, _ = _badness(x, y, a, b, c, sin2, np.inf)
+        below[t] = bucket >= 0
+        area = 0.5 * ((x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a]))
+        big[t] = area > tflt[t, 2] * (1.0 + 1e-12)
+    return below, big

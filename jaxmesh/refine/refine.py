@@ -96,6 +96,8 @@ class _State:
     """The growable arrays of one refinement."""
 
     def __init__(self, mesh: TriMesh, vcap: int, cap: int):
+        # slots beyond the input are written by the kernel before they are read, so
+        # they are left uninitialised (np.empty) or lazily zeroed (np.zeros)
         p = mesh.points
         t = np.ascontiguousarray(mesh.triangles, np.int64)
         n, m = len(p), len(t)
@@ -103,43 +105,37 @@ class _State:
         self.y = np.empty(vcap)
         self.x[:n] = p[:, 0]
         self.y[:n] = p[:, 1]
-        self.tri = np.zeros((cap, 3), np.int64)
+        self.tri = np.empty((cap, 3), np.int64)
         self.tri[:m] = t
-        self.nbr = np.full((cap, 3), -1, np.int64)
-        self.con = np.full((cap, 3), -1, np.int64)
+        self.nbr = np.empty((cap, 3), np.int64)
+        self.con = np.empty((cap, 3), np.int64)
         self.tint = np.zeros((cap, 3), np.int64)
-        self.tint[:, 1] = _k.DROP_NONE
-        self.tflt = np.zeros((cap, 3))
+        self.tint[:m, 1] = _k.DROP_NONE
+        self.tflt = np.empty((cap, 3))
         self.mark = np.zeros(cap, np.int64)
-        self.vt = np.full(vcap, -1, np.int64)
-        self.vkind = np.full(vcap, _k.FREE, np.int64)
+        self.vt = np.empty(vcap, np.int64)
+        self.vkind = np.empty(vcap, np.int64)
         self.vkind[:n] = _k.INPUT
-        self.vpiece = np.full(vcap, -1, np.int64)
+        self.vpiece = np.empty(vcap, np.int64)
+        self.vpiece[:n] = -1
         self.vmap = np.zeros((vcap, 3), np.int64)
         self.state = np.zeros(8, np.int64)
         self.state[_k.S_NV] = n
         self.state[_k.S_NTRI] = m
 
     def grow(self, vcap: int, cap: int) -> None:
+        nv = int(self.state[_k.S_NV])
+        nt = int(self.state[_k.S_NTRI])
         for name in ("x", "y", "vt", "vkind", "vpiece", "vmap"):
             a = getattr(self, name)
-            b = np.empty((vcap,) + a.shape[1:], a.dtype)
-            b[: len(a)] = a
-            if name == "vt":
-                b[len(a):] = -1
-            elif name == "vkind":
-                b[len(a):] = _k.FREE
-            elif name == "vpiece":
-                b[len(a):] = -1
-            elif name == "vmap":
-                b[len(a):] = 0
+            b = (np.zeros if name == "vmap" else np.empty)((vcap,) + a.shape[1:], a.dtype)
+            b[:nv] = a[:nv]
             setattr(self, name, b)
-        for name, fill in (("tri", 0), ("nbr", -1), ("con", -1), ("tint", 0), ("tflt", 0.0), ("mark", 0)):
+        for name in ("tri", "nbr", "con", "tint", "tflt", "mark"):
             a = getattr(self, name)
-            b = np.full((cap,) + a.shape[1:], fill, a.dtype)
-            b[: len(a)] = a
+            b = (np.zeros if name in ("tint", "mark") else np.empty)((cap,) + a.shape[1:], a.dtype)
+            b[:nt] = a[:nt]
             setattr(self, name, b)
-        self.tint[self.state[_k.S_NTRI]:, 1] = _k.DROP_NONE
 
     @property
     def vcap(self) -> int:
@@ -216,17 +212,6 @@ def _pieces(tri, nbr, con):
 def _triangle_areas(x, y, tri):
     a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
     return 0.5 * ((x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a]))
-
-
-def _min_angles_deg(x, y, tri):
-    p = np.stack([x[tri], y[tri]], axis=-1)
-    e = [np.linalg.norm(p[:, (j + 2) % 3] - p[:, (j + 1) % 3], axis=1) for j in range(3)]
-    area2 = 2.0 * np.abs(_triangle_areas(x, y, tri))
-    lmin = np.minimum(np.minimum(e[0], e[1]), e[2])
-    lprod = e[0] * e[1] * e[2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.clip(area2 * lmin / lprod, 0.0, 1.0)  # sin of the angle opposite the shortest edge
-    return np.degrees(np.arcsin(s))
 
 
 def _size_bound(size, size_is_area: bool, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
@@ -334,9 +319,10 @@ def refine(
     max_steiner = int(max_steiner)
 
     finite = fixed[np.isfinite(fixed)]
-    estimate = 2 * n + 2 * m + 1024
-    if len(finite):
-        estimate += int(min(3.0 * domain_area / finite.min(), 4 * max_steiner + 16))
+    estimate = 2 * n + 2 * m + 1024  # vertices; the arrays double when full
+    if len(finite):  # an area bound a needs about A / a vertices (measured: 0.8 A / a on a disc)
+        estimate += int(min(1.1 * float((area0 / np.where(np.isfinite(fixed), fixed, np.inf)).sum()),
+                            max_steiner + 16))
     vcap = estimate
     cap = 2 * vcap + m
     st = _State(mesh, vcap, cap)
@@ -364,7 +350,7 @@ def refine(
     ])
     st.state[_k.S_STEINER] = 0
     st.state[_k.S_MAX_STEINER] = max_steiner
-    st.state[_k.S_CHUNK] = CHUNK
+    st.state[_k.S_CHUNK] = CHUNK if progress else 2**40  # each call rebuilds its queues: pause only for the bar
     st.state[_k.S_BOUNDARY_STEINER] = 1 if boundary_steiner else 0
 
     bar = None
@@ -469,12 +455,12 @@ def _output(mesh: TriMesh, st: _State, pa, pb, piece_src, pang, theta, status, r
     out = trusted(TriMesh, points=np.stack([x, y], axis=1), triangles=tri, segments=np.ascontiguousarray(edges),
                   point_data=point_data, cell_data=cell_data, segment_data=segment_data)
 
-    angles = _min_angles_deg(x, y, tri)
+    sin2 = math.sin(math.radians(theta)) ** 2
+    below, too_big = _k.final_flags(x, y, tri, st.tflt, k, sin2)
     drop = st.tint[:k, 1]
-    below = angles < theta if theta > 0 else np.zeros(k, bool)
-    too_big = _triangle_areas(x, y, tri) > st.tflt[:k, 2] * (1 + 1e-12)
-    exempt = np.flatnonzero(below & (drop >= 0) & ~too_big)
-    unresolved = np.flatnonzero((below | too_big) & ~np.isin(np.arange(k), exempt))
+    is_exempt = below & (drop >= 0) & ~too_big
+    exempt = np.flatnonzero(is_exempt)
+    unresolved = np.flatnonzero((below | too_big) & ~is_exempt)
     apex = drop[exempt]
     vertex_angle = np.full(nv, 360.0)
     np.minimum.at(vertex_angle, pa, pang[:, 0])
