@@ -90,6 +90,7 @@ P_COS2LENS = 1  # cos^2 (2 * lens angle): encroached when cos^2(apex) >= this an
 P_OFFDIST = 2  # off-center distance / shortest edge (0: circumcenters)
 P_SMALL = 3  # cos of the small-input-angle threshold (60 degrees)
 P_SHELL = 4  # concentric shells around input vertices with an input angle below this (degrees)
+P_LSCALE = 5  # log2 of the squared domain diameter (NaN: skinny triangles ordered by angle)
 
 # index layout of the ``state`` int array
 S_NV = 0
@@ -103,9 +104,12 @@ S_ITERATIONS = 7  # loop iterations so far (all calls)
 
 
 @njit(cache=True, inline="always")
-def _badness(x, y, a, b, c, sin2, amax):
+def _badness(x, y, a, b, c, sin2, amax, lscale):
     """``(bucket, shortest local edge)``: bucket -1 for a good triangle, ``N_BUCKETS``
-    for one only too large, else ``floor(sin(min angle) / sin(bound) * N_BUCKETS)``."""
+    for one only too large; a skinny triangle's bucket orders by its shortest edge
+    (shortest first, buckets a factor sqrt(2) in squared length apart, relative to
+    ``lscale = log2(domain diameter^2)``), or by its smallest angle when ``lscale``
+    is NaN (``floor(sin(min angle) / sin(bound) * N_BUCKETS)``)."""
     ux = x[c] - x[b]
     uy = y[c] - y[b]
     vx = x[a] - x[c]
@@ -127,7 +131,11 @@ def _badness(x, y, a, b, c, sin2, amax):
         p = l0 * l1
     s2 = area2 * area2 / p  # sin^2 of the smallest angle (opposite the shortest edge)
     if s2 < sin2:
-        k = int(math.sqrt(s2 / sin2) * N_BUCKETS)
+        if lscale == lscale:
+            lmin2 = l0 if j == 0 else (l1 if j == 1 else l2)
+            k = int(2.0 * (math.log2(lmin2) - lscale)) + 700
+        else:
+            k = int(math.sqrt(s2 / sin2) * N_BUCKETS)
         return min(max(k, 0), N_BUCKETS - 1), j
     if 0.5 * area2 > amax:
         return N_BUCKETS, j
@@ -467,11 +475,11 @@ def _terminator_apex(x, y, vkind, pang, pa, a, b, k, small_deg, lmin):
 
 
 @njit(cache=True, inline="always")
-def _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, t):
+def _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, lscale, t):
     """Queue t when it is skinny or too large (and not left); False when the queue is full."""
     if tint[t, 1] != DROP_NONE:
         return True
-    bucket, _ = _badness(x, y, tri[t, 0], tri[t, 1], tri[t, 2], sin2, tflt[t, 2])
+    bucket, _ = _badness(x, y, tri[t, 0], tri[t, 1], tri[t, 2], sin2, tflt[t, 2], lscale)
     if bucket < 0:
         return True
     return _queue_push(qhead, qtail, qnext, qt, qver, qmeta, t, tint[t, 0], bucket)
@@ -526,6 +534,7 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
     cos_small = par[P_SMALL]
     small_deg = math.degrees(math.acos(cos_small))
     shell_deg = par[P_SHELL]
+    lscale = par[P_LSCALE]
     boundary_steiner = state[S_BOUNDARY_STEINER] != 0
     chunk = state[S_CHUNK]
 
@@ -547,7 +556,7 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
 
     full = False
     for t in range(ntri):
-        if not _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, t):
+        if not _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, lscale, t):
             full = True
         for j in range(3):
             if con[t, j] >= 0 and (nbr[t, j] < 0 or nbr[t, j] > t or True):
@@ -610,7 +619,7 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
             done += 1
             for i in range(k_new):
                 s = newt[i]
-                if not _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, s):
+                if not _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, lscale, s):
                     full = True
                 # the new vertex against the subsegments around it; the two halves against their apexes
                 _check_encroached(x, y, tri, nbr, con, cos2lens, boundary_steiner, enc, emeta, s, 0)
@@ -627,7 +636,7 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
         a0 = tri[t, 0]
         a1 = tri[t, 1]
         a2 = tri[t, 2]
-        bucket, js = _badness(x, y, a0, a1, a2, sin2, tflt[t, 2])
+        bucket, js = _badness(x, y, a0, a1, a2, sin2, tflt[t, 2], lscale)
         if bucket < 0:
             continue
         p_ = tri[t, (js + 1) % 3]
@@ -720,7 +729,7 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
                 state[S_STEINER] += 1
                 done += 1
                 for i in range(k_new):
-                    if not _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, newt[i]):
+                    if not _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, lscale, newt[i]):
                         full = True
                 continue
             for i in range(nb):
@@ -805,7 +814,7 @@ def final_flags(x, y, tri, tflt, ntri, sin2):
         a = tri[t, 0]
         b = tri[t, 1]
         c = tri[t, 2]
-        bucket, _ = _badness(x, y, a, b, c, sin2, np.inf)
+        bucket, _ = _badness(x, y, a, b, c, sin2, np.inf, np.nan)
         below[t] = bucket >= 0
         area = 0.5 * ((x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a]))
         big[t] = area > tflt[t, 2] * (1.0 + 1e-12)

@@ -42,8 +42,9 @@ __all__ = ["refine", "RefineInfo", "INSERTION_RULES", "default_max_steiner"]
 INSERTION_RULES = ("offcenter", "circumcenter")
 
 #: Off-center distance from the shortest edge's midpoint, as a fraction of ``|pq| cot(min_angle / 2)``
-#: (0.5 would make the new triangle's angle exactly ``min_angle``).
-OFFCENTER_FACTOR = 0.475
+#: (0.5 would make the new triangle's angle exactly ``min_angle``). Chosen on 10 real PSLGs at
+#: 20-34 degrees: 0.49 gave the fewest triangles in total (0.45: +0.3 to +2%, 0.475: +0.2 to +5%).
+OFFCENTER_FACTOR = 0.49
 
 #: Small input angles (degrees): the apexes the Miller-Pav-Walkington rule and Shewchuk's rule look at.
 SMALL_INPUT_ANGLE = 60.0
@@ -239,6 +240,7 @@ def refine(
     offcenter_factor: float = OFFCENTER_FACTOR,
     progress: bool = False,
     shell_angle: float = 90.0,
+    order: str = "edge",
 ) -> tuple[TriMesh, RefineInfo]:
     """Delaunay refinement of a 2D constrained Delaunay triangulation.
 
@@ -264,7 +266,12 @@ def refine(
     conforming: encroachment by diametral circles instead of lenses, so that every
         constrained edge is locally Delaunay and the mesh is truly Delaunay
         (Triangle's ``-D``).
-    insertion: one of :data:`INSERTION_RULES`.
+    insertion: one of :data:`INSERTION_RULES`. Off-centers need about half the
+        triangles of circumcenters at 30 degrees and a third at 33 on real PSLGs.
+    order: ``"edge"`` (default) attacks skinny triangles with the shortest
+        shortest edge first, so refinement advances outward from small features
+        and grades quickly (2-4x fewer triangles than ``"angle"``, worst smallest
+        angle first, near small features at 33 degrees).
     offcenter_factor: see :data:`OFFCENTER_FACTOR`.
     progress: show a tqdm bar of inserted vertices.
 
@@ -274,6 +281,8 @@ def refine(
     """
     if not isinstance(mesh, TriMesh) or mesh.points.shape[1] != 2:
         raise MeshError("refine needs a 2D TriMesh (the output of jaxmesh.triangulate)")
+    if order not in ("edge", "angle"):
+        raise MeshError(f"unknown order {order!r}; choose 'edge' or 'angle'")
     if insertion not in INSERTION_RULES:
         raise MeshError(f"unknown insertion rule {insertion!r}; choose one of {INSERTION_RULES}")
     theta = 0.0 if min_angle is None else float(min_angle)
@@ -347,6 +356,8 @@ def refine(
         offcenter_factor / math.tan(math.radians(theta) / 2.0) if (insertion == "offcenter" and theta > 0) else 0.0,
         math.cos(math.radians(SMALL_INPUT_ANGLE)),
         shell_angle,
+        math.log2(max(float(np.ptp(mesh.points[:, 0]) ** 2 + np.ptp(mesh.points[:, 1]) ** 2), 1e-300))
+        if order == "edge" else math.nan,
     ])
     st.state[_k.S_STEINER] = 0
     st.state[_k.S_MAX_STEINER] = max_steiner
