@@ -32,19 +32,38 @@ The demo reads Spot the cow (CC0, shipped in the package), measures the quality 
 its 5,856 triangles, and writes the mesh with per-triangle quality (VTU), the
 quality report (JSON and text) and a picture (PNG). Then it triangulates the
 poly2tri 'dude' outline with its two holes (constrained Delaunay, shipped PSLG)
-and writes that mesh (VTU) and its picture (PNG)."""
+and writes that mesh (VTU) and its picture (PNG), and refines it to a minimum
+angle of 30 degrees (Delaunay refinement with off-centers), writing
+dude_refined.vtu and dude_refined.png."""
 
 
 EPILOG_TRIANGULATE = """examples:
   jaxmesh triangulate A.poly -o A.vtu             # constrained Delaunay triangulation, VTU out
-  jaxmesh triangulate water.json -o water.ele --split-intersections
+  jaxmesh triangulate A.poly -q 33 -a 0.01 -o A.vtu          # quality mesh: angles >= 33 deg, areas <= 0.01
+  jaxmesh triangulate A.poly --triangle-switches pq33a0.01 -o A.vtu   # the same, in Triangle's switches
+  jaxmesh triangulate A.poly -q -o A.vtu --report  # bare -q: 20 degrees; writes A.quality.json too
+  jaxmesh triangulate A.ele -q 30 -o A30.vtu       # refine an existing mesh as it is (Triangle's -r)
+  jaxmesh triangulate water.json -o water.ele --split-intersections -q 25 --max-steiner 5000
   jaxmesh triangulate outline.txt -o outline.msh  # CDT .txt in, Gmsh out
 
 Input: any PSLG jaxmesh.io.read_pslg reads (.poly, .node, earcut .json, poly2tri
-.dat, CDT .txt). Output by extension: .vtu, .vtk, .msh, .obj, .off, .ply, or
-.node / .ele (Triangle's pair, both written). Like Triangle's -p: the exterior
-(when the segments enclose an area) and the holes are removed; no refinement.
-Crossing segments are an error unless --split-intersections is given."""
+.dat, CDT .txt), or a 2D triangle mesh (.ele with its .node, .vtu, .msh, ...), which
+is refined as it is (Triangle's -r). Output by extension: .vtu, .vtk, .msh, .obj,
+.off, .ply, or .node / .ele (Triangle's pair, both written). Like Triangle's -p: the
+exterior (when the segments enclose an area) and the holes are removed. Crossing
+segments are an error unless --split-intersections is given.
+
+Refinement (Ruppert's algorithm with Ungor's off-centers, jaxmesh.refine): -q [DEG]
+bounds the smallest angle (20 when no number follows: then put the input file
+before -q; up to about 34 works on most inputs, as with Triangle), -a AREA the
+largest triangle; a .poly's regional area bounds always apply. Triangles left below
+the bound next to input angles too small to fix are "exempt" (reported; Triangle
+leaves them too). --triangle-switches takes Triangle's switch string (p q a D Y S O
+r, and letters that change nothing here); write --triangle-switches=-pq30 when it
+starts with '-'. A switch jaxmesh does not support, a malformed number, or a switch
+and a flag that disagree is an error (exit code 2) naming it. --report writes the
+quality report as JSON beside the mesh (OUT.quality.json, with the refinement's
+counts under "refinement") and prints its table."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -63,9 +82,21 @@ def _parser() -> argparse.ArgumentParser:
     q.add_argument("--bins", type=int, default=20, help="histogram bins (default 20)")
 
     t = sub.add_parser("triangulate", help="constrained Delaunay triangulation of a PSLG file", epilog=EPILOG_TRIANGULATE, formatter_class=argparse.RawDescriptionHelpFormatter)
-    t.add_argument("file", help="PSLG file (poly, node, json, dat, txt)")
+    t.add_argument("file", help="PSLG file (poly, node, json, dat, txt), or a 2D mesh file to refine as it is")
     t.add_argument("-o", "--output", required=True, help="mesh file to write (vtu, vtk, msh, obj, off, ply, node/ele)")
     t.add_argument("--split-intersections", action="store_true", help="insert a vertex where segments cross instead of failing")
+    r = t.add_argument_group("quality refinement")
+    r.add_argument("-q", "--min-angle", nargs="?", const=20.0, default=None, type=float, metavar="DEG",
+                   help="smallest angle in degrees (bare -q: 20, as Triangle)")
+    r.add_argument("-a", "--max-area", type=float, default=None, metavar="AREA", help="largest triangle area")
+    r.add_argument("--max-steiner", type=int, default=None, metavar="N", help="cap on inserted vertices (Triangle's -S)")
+    r.add_argument("--conforming", action="store_true", help="conforming Delaunay: every edge locally Delaunay (Triangle's -D)")
+    r.add_argument("--no-boundary-steiner", action="store_true", help="no new vertices on boundary segments (Triangle's -Y)")
+    r.add_argument("--insertion", choices=("offcenter", "circumcenter"), default="offcenter",
+                   help="where a skinny triangle's new vertex goes (default offcenter, Ungor; circumcenter: Ruppert)")
+    r.add_argument("--triangle-switches", default=None, metavar="SWITCHES", help="Triangle's switch string, e.g. pq33a0.01")
+    t.add_argument("--report", action="store_true", help="write OUT.quality.json beside the mesh and print the quality table")
+    t.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
     d = sub.add_parser("demo", help="run the main job on a mesh shipped in the package", epilog=EPILOG_DEMO, formatter_class=argparse.RawDescriptionHelpFormatter)
     d.add_argument("--out", default="jaxmesh-demo", help="output folder (default ./jaxmesh-demo)")
@@ -87,20 +118,92 @@ def _cmd_quality(args) -> int:
     return 0
 
 
-def _cmd_triangulate(args) -> int:
-    from . import io
-    from .delaunay import triangulate
+def _read_triangulate_input(path: str):
+    """A PSLG, or a 2D TriMesh to refine as it is (Triangle's -r) when the file holds a mesh."""
+    import os
 
-    pslg = io.read_pslg(args.file)
+    from . import io
+    from .io.dispatch import format_of
+
+    fmt = format_of(path)
+    base = os.path.splitext(path)[0]
+    if fmt in ("poly", "earcut", "poly2tri", "cdt") or (fmt == "triangle" and not os.path.exists(base + ".ele")):
+        return io.read_pslg(path)
+    mesh = io.read(path, dim=2, cell_type="triangle")
+    # refine carries a region attribute and area bound; other cell data (e.g. quality) would go stale
+    return mesh.replace(cell_data={k: v for k, v in mesh.cell_data.items() if k in ("region", "max_area")})
+
+
+def _refinement_summary(mesh, info, wanted: bool) -> tuple[str, dict]:
+    """The summary line's refinement part and the JSON block for --report."""
+    import numpy as np
+
+    from .quality import triangle_min_angle
+
+    angles = np.degrees(np.asarray(triangle_min_angle(mesh.points, mesh.triangles))) if len(mesh.triangles) else np.zeros(0)
+    reached = float(angles.min()) if len(angles) else float("nan")
+    block = {"min_angle_reached": reached}
+    if not wanted:
+        return f"min angle {reached:.2f} deg", block
+    block.update(
+        n_steiner=int(info.n_steiner),
+        n_segment_steiner=int(info.n_segment_steiner),
+        n_exempt=int(len(info.exempt)),
+        exempt_min_input_angle=float(info.exempt_angle.min()) if len(info.exempt) else None,
+        n_unresolved=int(len(info.unresolved)),
+        status=info.status,
+    )
+    text = f"{info.n_steiner:,d} Steiner points, {len(info.exempt):,d} exempt"
+    if len(info.exempt):
+        text += f" (input angles down to {info.exempt_angle.min():.2f} deg)"
+    if len(info.unresolved):
+        text += f", {len(info.unresolved):,d} unresolved ({info.status})"
+    return text + f", min angle {reached:.2f} deg", block
+
+
+def _report_path(output) -> Path:
+    """Where --report writes: ``OUT.vtu`` -> ``OUT.quality.json`` (``A.ele`` -> ``A.quality.json``)."""
+    out = Path(output)
+    return out.with_name(out.stem + ".quality.json") if out.suffix else out.with_name(out.name + ".quality.json")
+
+
+def _cmd_triangulate(args) -> int:
+    from . import io, quality
+    from .delaunay import triangulate
+    from .refine import RefineInfo
+
+    source = _read_triangulate_input(args.file)
+    options = dict(min_angle=args.min_angle, max_area=args.max_area, max_steiner=args.max_steiner,
+                   boundary_steiner=not args.no_boundary_steiner, conforming=args.conforming, insertion=args.insertion)
     t0 = time.perf_counter()
-    mesh = triangulate(pslg, split_intersections=args.split_intersections)
+    mesh, info = triangulate(source, split_intersections=args.split_intersections, triangle_switches=args.triangle_switches,
+                             progress=not args.no_progress, return_info=True, **options)
     elapsed = time.perf_counter() - t0
+    wanted = isinstance(info, RefineInfo)  # a plain CDT returns its CDTInfo instead
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     io.write(args.output, mesh)
+    refined, block = _refinement_summary(mesh, info, wanted)
     print(
         f"{args.file}: {len(mesh.points):,d} vertices, {len(mesh.triangles):,d} triangles, "
-        f"{len(mesh.segments):,d} segments in {elapsed:.3f} s -> {args.output}"
+        f"{len(mesh.segments):,d} segments, {refined} in {elapsed:.3f} s -> {args.output}"
     )
+    if args.report:
+        report = quality.quality_report(mesh)
+        report["file"] = str(args.output)
+        report["input"] = str(args.file)
+        report["refinement"] = block
+        path = _report_path(args.output)
+        path.write_text(json.dumps(report, indent=2))
+        print(quality.format_report(report))
+        if wanted:
+            print(f"Steiner points: {block['n_steiner']:,d}; exempt triangles: {block['n_exempt']:,d}; "
+                  f"unresolved: {block['n_unresolved']:,d}")
+        print(f"report: {path}")
     return 0
+
+
+#: The demo's angle bound: the 'dude' reaches it with no exempt and no unresolved triangle.
+DEMO_MIN_ANGLE = 30.0
 
 
 def _cmd_demo(args) -> int:
@@ -111,7 +214,7 @@ def _cmd_demo(args) -> int:
 
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    steps = tqdm(total=6, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
+    steps = tqdm(total=8, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
     t0 = time.perf_counter()
 
     steps.set_postfix_str("read")
@@ -162,6 +265,25 @@ def _cmd_demo(args) -> int:
     fig = viz.quality_figure(cdt, measure="min_angle", path=cdt_png, title="Constrained Delaunay triangulation of the poly2tri 'dude' (2 holes)")
     plt.close(fig)
     steps.update()
+
+    steps.set_postfix_str("refine")
+    t1 = time.perf_counter()
+    refined, info = triangulate(pslg, min_angle=DEMO_MIN_ANGLE, return_info=True)  # first call: numba compiles or loads
+    t_refine_first = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    refined, info = triangulate(pslg, min_angle=DEMO_MIN_ANGLE, return_info=True)
+    t_refine = time.perf_counter() - t1
+    refined_angle = float(np.degrees(np.asarray(quality.triangle_min_angle(refined.points, refined.triangles))).min())
+    refined_path = out / "dude_refined.vtu"
+    io.write(refined_path, refined)
+    steps.update()
+
+    steps.set_postfix_str("picture")
+    refined_png = out / "dude_refined.png"
+    fig = viz.quality_figure(refined, measure="min_angle", path=refined_png,
+                             title=f"Delaunay refinement of the 'dude' to {DEMO_MIN_ANGLE:g} degrees (off-centers)")
+    plt.close(fig)
+    steps.update()
     steps.close()
 
     print(text)
@@ -172,8 +294,13 @@ def _cmd_demo(args) -> int:
         f"{len(pslg.holes)} holes -> {len(cdt.triangles)} triangles in {t_cdt * 1e3:.1f} ms "
         f"(first call {t_first:.1f} s: numba compiles once, then loads from its cache)"
     )
+    print(
+        f"refine: min angle {DEMO_MIN_ANGLE:g} deg -> {len(refined.triangles)} triangles, min angle {refined_angle:.2f} deg, "
+        f"{info.n_steiner} Steiner points, {len(info.exempt)} exempt, {len(info.unresolved)} unresolved triangles "
+        f"in {t_refine * 1e3:.1f} ms (first call {t_refine_first:.1f} s)"
+    )
     print(f"output: {out}")
-    for p in (mesh_path, out / "quality.json", out / "quality.txt", png, cdt_path, cdt_png):
+    for p in (mesh_path, out / "quality.json", out / "quality.txt", png, cdt_path, cdt_png, refined_path, refined_png):
         print(f"  {p.name:20s} {p.stat().st_size:>9,d} bytes")
     print(f"done in {time.perf_counter() - t0:.1f} s")
     return 0
@@ -185,7 +312,7 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"quality": _cmd_quality, "demo": _cmd_demo, "triangulate": _cmd_triangulate}[args.command](args)
-    except MeshError as e:
+    except (MeshError, FileNotFoundError) as e:
         print(f"jaxmesh {args.command}: error: {e}", file=sys.stderr)
         return 2
 

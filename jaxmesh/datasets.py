@@ -16,6 +16,7 @@ DATASETS = {
     "joint": ("joint.off", "CGAL joint part (CC0): closed genus-2 surface, 221 vertices, 446 triangles"),
     "dude": ("poly2tri_dude.dat", "poly2tri 'dude' outline with 2 holes (BSD-3-Clause): a PSLG"),
     "water3": ("earcut_water3.json", "earcut water polygon with 5 holes (ISC): a PSLG"),
+    "tank": ("poly2tri_tank.dat", "poly2tri 'tank' outline (BSD-3-Clause): a PSLG, 55 vertices, one polygon"),
 }
 
 

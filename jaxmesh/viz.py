@@ -61,10 +61,16 @@ def _new_ax(ax, projection=None):
     return fig.add_subplot(111, projection=projection)
 
 
-def plot_mesh(mesh_or_points, cells=None, values=None, *, ax=None, cmap="viridis", edgecolor="k", linewidth=0.2, colorbar=True, title=None, vmin=None, vmax=None):
+def plot_mesh(mesh_or_points, cells=None, values=None, *, ax=None, cmap="viridis", edgecolor="k", linewidth=0.2, colorbar=True, title=None, vmin=None, vmax=None, highlight=None, highlight_color="red", highlight_label=None):
     """Draw a planar triangle mesh, coloured by ``values`` (per-triangle array or measure name).
 
     points: (n, 2) float; triangles: (m, 3) int. Returns the matplotlib Axes.
+
+    highlight: triangles drawn on top, filled with ``highlight_color``: indices
+    (k,) int or a boolean mask (m,); or a dict ``{colour: indices or mask}`` for
+    several sets (e.g. the ``exempt`` and ``unresolved`` triangles of
+    :class:`jaxmesh.refine.RefineInfo`). ``highlight_label`` (a str, or with a
+    dict ``{colour: label}``) adds a legend entry per set.
     """
     points, cells = points_cells(mesh_or_points, cells)
     if cells.shape[1] != 3 or points.shape[1] != 2:
@@ -80,10 +86,44 @@ def plot_mesh(mesh_or_points, cells=None, values=None, *, ax=None, cmap="viridis
         pc = ax.tripcolor(tri, facecolors=v, cmap=cmap, edgecolors=edgecolor, linewidth=linewidth, vmin=vmin, vmax=vmax)
         if colorbar:
             ax.figure.colorbar(pc, ax=ax, label=label)
+    if highlight is not None:
+        _draw_highlight(ax, points, cells, highlight, highlight_color, highlight_label, edgecolor, linewidth)
     ax.set_aspect("equal")
     if title:
         ax.set_title(title)
     return ax
+
+
+def _highlight_indices(sel, m: int) -> np.ndarray:
+    sel = np.asarray(sel)
+    if sel.dtype == bool:
+        if sel.shape != (m,):
+            raise MeshError(f"a highlight mask must have shape ({m},), one per triangle, got {sel.shape}")
+        return np.flatnonzero(sel)
+    sel = sel.reshape(-1)
+    if sel.size and not np.issubdtype(sel.dtype, np.integer):
+        raise MeshError(f"highlight must hold triangle indices (int) or a boolean mask, got dtype {sel.dtype}")
+    bad = (sel < 0) | (sel >= m)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise MeshError(f"highlight[{i}] = {int(sel[i])} is out of range for {m} triangles")
+    return sel.astype(np.int64)
+
+
+def _draw_highlight(ax, points, cells, highlight, color, label, edgecolor, linewidth):
+    from matplotlib.collections import PolyCollection
+    from matplotlib.patches import Patch
+
+    sets = highlight if isinstance(highlight, dict) else {color: highlight}
+    labels = label if isinstance(label, dict) else ({color: label} if label is not None else {})
+    handles = []
+    for c, sel in sets.items():
+        idx = _highlight_indices(sel, len(cells))
+        ax.add_collection(PolyCollection(points[cells[idx]], facecolors=c, edgecolors=edgecolor, linewidths=linewidth, zorder=3))
+        if labels.get(c) is not None:
+            handles.append(Patch(facecolor=c, edgecolor=edgecolor, label=f"{labels[c]} ({len(idx)})"))
+    if handles:
+        ax.legend(handles=handles, loc="best", fontsize="small")
 
 
 def plot_histogram(values, *, cells=None, points=None, bins=30, ax=None, label=None, color="C0", log=False, title=None):
