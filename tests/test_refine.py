@@ -401,3 +401,27 @@ def test_refine_existing_mesh_with_a_new_constraint():
     assert_quality(fine, info, 33.0)
     with pytest.raises(MeshError, match="crosses|inserted"):
         jaxmesh.triangulate(fine, [[0, 2], [1, 3]], min_angle=20.0)
+
+
+def test_domain_pinched_at_a_vertex():
+    # two squares sharing only the corner (1, 1): walks around that vertex see one fan
+    v = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [2, 1], [2, 2], [1, 2.0]])
+    s = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [2, 4], [4, 5], [5, 6], [6, 2]])
+    cdt = cdt_of(PSLG(v, s))
+    for theta in (20.0, 33.0):
+        out, info = refine(cdt, min_angle=theta, max_area=0.05)
+        assert_valid(out, cdt)
+        assert_quality(out, info, theta)
+        assert_segments_kept(out, cdt)
+
+
+@pytest.mark.parametrize("theta", [20.0, 30.0, 34.0])
+def test_shipped_coastline_resolves_everything(theta):
+    from jaxmesh.datasets import dataset_path
+
+    pslg = jaxmesh.read_pslg(dataset_path("water3"))
+    cdt = cdt_of(pslg)
+    out, info = refine(cdt, min_angle=theta)
+    assert_valid(out, cdt)
+    assert_quality(out, info, theta)  # no unresolved triangle; the skinny ones are exempt
+    assert (info.exempt_angle < 60.0).all()

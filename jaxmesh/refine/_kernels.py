@@ -101,6 +101,7 @@ S_CHUNK = 4  # insertions per call before PAUSED
 S_BOUNDARY_STEINER = 5
 S_STAMP = 6  # running cavity stamp
 S_ITERATIONS = 7  # loop iterations so far (all calls)
+S_DBG = 8  # 8..12: subsegment splits skipped (gone, too short, cavity too large, not visible, bad cavity)
 
 
 @njit(cache=True, inline="always")
@@ -486,14 +487,42 @@ def _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, 
 
 
 @njit(cache=True, inline="always")
-def _push_segment(enc, emeta, a, b):
+def _push_segment(enc, emeta, a, b, t):
+    """Queue subsegment ab, seen from triangle t (a hint: t may change before the pop)."""
     n = emeta[0]
     if n == enc.shape[0]:
         emeta[1] = 1  # overflow: the caller rescans every subsegment
         return
     enc[n, 0] = a
     enc[n, 1] = b
+    enc[n, 2] = t
     emeta[0] = n + 1
+
+
+@njit(cache=True)
+def _locate_edge(tri, nbr, vt, a, b, hint, ntri):
+    """``(t, j)`` with edge ab opposite local j of t, or ``(-1, -1)``: the hint triangle,
+    then walks around a and b (which see one fan only where the domain pinches at
+    a vertex), then a scan."""
+    if 0 <= hint < ntri:
+        for j in range(3):
+            u = tri[hint, (j + 1) % 3]
+            v = tri[hint, (j + 2) % 3]
+            if (u == a and v == b) or (u == b and v == a):
+                return hint, j
+    t, j = find_edge(tri, nbr, vt, a, b)
+    if t >= 0:
+        return t, j
+    t, j = find_edge(tri, nbr, vt, b, a)
+    if t >= 0:
+        return t, j
+    for t in range(ntri):
+        for j in range(3):
+            u = tri[t, (j + 1) % 3]
+            v = tri[t, (j + 2) % 3]
+            if (u == a and v == b) or (u == b and v == a):
+                return t, j
+    return -1, -1
 
 
 @njit(cache=True, inline="always")
@@ -505,7 +534,7 @@ def _check_encroached(x, y, tri, nbr, con, cos2lens, boundary_steiner, enc, emet
     b = tri[t, (j + 2) % 3]
     w = tri[t, j]
     if _encroaches(x, y, a, b, x[w], y[w], cos2lens):
-        _push_segment(enc, emeta, a, b)
+        _push_segment(enc, emeta, a, b, t)
 
 
 @njit(cache=True)
@@ -546,7 +575,7 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
     qver = np.empty(qsize, np.int64)
     qmeta = np.zeros(2, np.int64)
     _queue_reset(qhead, qtail, qnext, qmeta)
-    enc = np.empty((4 * cap // 3 + 1024, 2), np.int64)
+    enc = np.empty((4 * cap // 3 + 1024, 3), np.int64)
     emeta = np.zeros(2, np.int64)  # [size, overflowed]
     cav = np.empty(CAVITY_CAP, np.int64)
     stack = np.empty(CAVITY_CAP, np.int64)
@@ -586,30 +615,35 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
             emeta[0] -= 1
             a = enc[emeta[0], 0]
             b = enc[emeta[0], 1]
-            t, j = find_edge(tri, nbr, vt, a, b)
+            t, j = _locate_edge(tri, nbr, vt, a, b, enc[emeta[0], 2], ntri)
             if t < 0 or con[t, j] < 0:
+                state[S_DBG] += 1
                 continue  # split already
             if not boundary_steiner and nbr[t, j] < 0:
                 continue
             k = con[t, j]
             px, py, _, _ = _split_point(x, y, vkind, pa, pang, shell_deg, k, a, b)
             if not _strictly_between(x, y, a, b, px, py):
+                state[S_DBG + 1] += 1
                 continue  # too short to split in floating point; triangles that need it are left
             t1 = nbr[t, j]
             j1 = index_of_neighbor(nbr, t1, t) if t1 >= 0 else -1
             stamp += 1
             ncav, nb = _cavity(x, y, tri, nbr, con, mark, stamp, t, j, t1, j1, px, py, cav, bnd, stack)
             if ncav < 0:
+                state[S_DBG + 2] += 1
                 continue
             p = nv
             x[p] = px
             y[p] = py
             if _gather(x, y, tri, nbr, con, tflt, bnd, bflt, nb, px, py) != -1:
+                state[S_DBG + 3] += 1
                 continue
             stamp += 1
             k_new = _commit(tri, nbr, con, vt, tint, tflt, vmap, stamp, p, cav, ncav, bnd, bflt, nb, ntri,
                             a, b, k, t1 < 0, newt)
             if k_new < 0:
+                state[S_DBG + 4] += 1
                 continue
             ntri += nb - ncav
             nv += 1
@@ -688,7 +722,7 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
                 if w >= 0:
                     tint[t, 1] = w
                     continue
-            _push_segment(enc, emeta, ea, eb)
+            _push_segment(enc, emeta, ea, eb, bnd[beyond, 0])
         else:
             n_enc = 0
             hopeless = -1
@@ -736,7 +770,7 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
                 if bnd[i, 6] < 0 or (not boundary_steiner and bnd[i, 4] < 0):
                     continue
                 if _encroaches(x, y, bnd[i, 2], bnd[i, 3], cx, cy, cos2lens):
-                    _push_segment(enc, emeta, bnd[i, 2], bnd[i, 3])
+                    _push_segment(enc, emeta, bnd[i, 2], bnd[i, 3], bnd[i, 0])
         # retry the triangle after the splits
         tint[t, 2] += 1
         if tint[t, 2] > MAX_DEFERRALS:
@@ -783,7 +817,7 @@ def piece_angles(x, y, tri, nbr, con, vt, pa, pb):
     k = pa.shape[0]
     out = np.full((k, 2), 360.0)
     for s in range(k):
-        t, j = find_edge(tri, nbr, vt, pa[s], pb[s])
+        t, j = _locate_edge(tri, nbr, vt, pa[s], pb[s], -1, tri.shape[0])
         if t < 0:
             continue
         sides = (t, nbr[t, j])

@@ -120,7 +120,7 @@ class _State:
         self.vpiece = np.empty(vcap, np.int64)
         self.vpiece[:n] = -1
         self.vmap = np.zeros((vcap, 3), np.int64)
-        self.state = np.zeros(8, np.int64)
+        self.state = np.zeros(16, np.int64)
         self.state[_k.S_NV] = n
         self.state[_k.S_NTRI] = m
 
