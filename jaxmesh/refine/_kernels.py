@@ -787,9 +787,10 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
 
 
 @njit(cache=True)
-def _sector(x, y, tri, nbr, con, t, w, ccw):
+def _sector(x, y, tri, nbr, con, t, w, ccw, limit):
     """Angle (radians) swept around vertex w from triangle t, turning counter-clockwise
-    (``ccw``) or clockwise, until a constrained edge."""
+    (``ccw``) or clockwise, until a constrained edge; stops early (returning more
+    than ``limit``) once it exceeds ``limit``."""
     total = 0.0
     for _ in range(tri.shape[0] + 1):
         i = 0
@@ -802,6 +803,8 @@ def _sector(x, y, tri, nbr, con, t, w, ccw):
         vx = x[q] - x[w]
         vy = y[q] - y[w]
         total += math.atan2(ux * vy - uy * vx, ux * vx + uy * vy)
+        if total > limit:
+            return total
         j = (i + 1) % 3 if ccw else (i + 2) % 3
         if con[t, j] >= 0 or nbr[t, j] < 0:
             return total
@@ -810,14 +813,15 @@ def _sector(x, y, tri, nbr, con, t, w, ccw):
 
 
 @njit(cache=True)
-def piece_angles(x, y, tri, nbr, con, vt, pa, pb):
+def piece_angles(x, y, tri, nbr, con, vt, pa, pb, hint, limit_deg):
     """``(pieces, 2)`` smallest angle (degrees) between each piece and the next
-    constrained edge around ``pa`` / ``pb``, measured inside the domain (360 when
-    no triangle lies on either side there)."""
+    constrained edge around ``pa`` / ``pb``, measured inside the domain; angles
+    above ``limit_deg`` (the largest threshold that matters) read 360."""
     k = pa.shape[0]
     out = np.full((k, 2), 360.0)
+    limit = math.radians(limit_deg)
     for s in range(k):
-        t, j = _locate_edge(tri, nbr, vt, pa[s], pb[s], -1, tri.shape[0])
+        t, j = _locate_edge(tri, nbr, vt, pa[s], pb[s], hint[s], tri.shape[0])
         if t < 0:
             continue
         sides = (t, nbr[t, j])
@@ -833,8 +837,9 @@ def piece_angles(x, y, tri, nbr, con, vt, pa, pb):
                 z = pa[s] if w == pb[s] else pb[s]
                 # turn away from the piece: ccw when z follows w in the triangle
                 ccw = tri[side, (i + 1) % 3] == z
-                best = min(best, _sector(x, y, tri, nbr, con, side, w, ccw))
-            out[s, e] = math.degrees(best)
+                best = min(best, _sector(x, y, tri, nbr, con, side, w, ccw, limit))
+            if best <= limit:
+                out[s, e] = math.degrees(best)
     return out
 
 

@@ -191,7 +191,8 @@ def _insert_missing(x, y, tri, nbr, con, vt, seg, rows):
 def _pieces(tri, nbr, con):
     """Renumber the constrained edges as pieces: ``con`` becomes the piece index on
     both sides; boundary edges that are no segment become pieces too. Returns
-    ``(pa, pb, source)`` (source: the segment row, -1 for a plain boundary edge)."""
+    ``(pa, pb, source, triangle)`` (source: the segment row, -1 for a plain boundary
+    edge; triangle: one holding the piece)."""
     m = len(tri)
     once = (con >= 0) | (nbr < 0)
     once &= (nbr < 0) | (nbr > np.arange(m)[:, None])
@@ -207,7 +208,7 @@ def _pieces(tri, nbr, con):
     # the local index of the same edge in the neighbour
     k = np.argmax(nbr[ot] == t_idx[inner, None], axis=1)
     con[ot, k] = piece[inner]
-    return pa.astype(np.int64), pb.astype(np.int64), source
+    return pa.astype(np.int64), pb.astype(np.int64), source, t_idx.astype(np.int64)
 
 
 def _triangle_areas(x, y, tri):
@@ -346,9 +347,10 @@ def refine(
         _insert_missing(x0, y0, st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], np.asarray(mesh.segments, np.int64), missing)
     # constrained Delaunay first (a -r input may not be)
     _lk.make_delaunay_kernel(x0, y0, st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], 64 * m * m + 1000)
-    pa, pb, piece_src = _pieces(st.tri[:m], st.nbr[:m], st.con[:m])
+    pa, pb, piece_src, piece_tri = _pieces(st.tri[:m], st.nbr[:m], st.con[:m])
 
-    pang = _k.piece_angles(st.x[:n], st.y[:n], st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], pa, pb)
+    pang = _k.piece_angles(st.x[:n], st.y[:n], st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], pa, pb, piece_tri,
+                           max(shell_angle, SMALL_INPUT_ANGLE))
     lens = 45.0 if conforming else min(max(theta, 0.0), 45.0)
     par = np.array([
         math.sin(math.radians(theta)) ** 2,
