@@ -76,6 +76,8 @@ DROP_FAILED = -4  #: no valid cavity (never expected; reported)
 INPUT = 0
 SEGMENT = 1
 FREE = 2
+#: ``vpiece`` of an input vertex where the domain pinches (more than one fan of triangles).
+PINCH = -2
 
 #: Buckets of the triangle queue (by the sine of the smallest angle), plus one for size only.
 N_BUCKETS = 1024
@@ -171,40 +173,60 @@ def _circumcenter(x, y, a, b, c):
 # --------------------------------------------------------------------------- queues
 
 
+#: Words of the bitmap of non-empty buckets (32 buckets a word), stored after the heads.
+N_WORDS = (N_BUCKETS + 1 + 31) // 32
+
+
 @njit(cache=True, inline="always")
 def _queue_push(qhead, qtail, qnext, qt, qver, qmeta, t, ver, bucket):
     """Append ``(t, ver)`` to a bucket; False when the queue is full.
-    ``qmeta = [free-list head, lowest bucket that may be non-empty]``."""
+
+    ``qhead[:N_BUCKETS + 1]`` are the bucket heads and ``qhead[N_BUCKETS + 1:]`` a
+    bitmap of the non-empty buckets, so a pop finds the lowest one in a few word
+    tests. ``qmeta = [free-list head, lowest bitmap word that may be non-zero,
+    entries handed out]``: entries come from the free list, else fresh from the
+    end (no initialisation pass over the arrays).
+    """
     e = qmeta[0]
-    if e < 0:
-        return False
-    qmeta[0] = qnext[e]
+    if e >= 0:
+        qmeta[0] = qnext[e]
+    else:
+        e = qmeta[2]
+        if e == qnext.shape[0]:
+            return False
+        qmeta[2] = e + 1
     qt[e] = t
     qver[e] = ver
     qnext[e] = -1
     if qtail[bucket] < 0:
         qhead[bucket] = e
+        w = bucket >> 5
+        qhead[N_BUCKETS + 1 + w] |= np.int64(1) << (bucket & 31)
+        if w < qmeta[1]:
+            qmeta[1] = w
     else:
         qnext[qtail[bucket]] = e
     qtail[bucket] = e
-    if bucket < qmeta[1]:
-        qmeta[1] = bucket
     return True
 
 
 @njit(cache=True, inline="always")
 def _queue_pop(qhead, qtail, qnext, qt, qver, qmeta):
     """``(t, ver)`` from the lowest non-empty bucket (FIFO within it), or ``(-1, -1)``."""
-    b = qmeta[1]
-    while b <= N_BUCKETS and qhead[b] < 0:
-        b += 1
-    qmeta[1] = b
-    if b > N_BUCKETS:
+    w = qmeta[1]
+    while w < N_WORDS and qhead[N_BUCKETS + 1 + w] == 0:
+        w += 1
+    qmeta[1] = w
+    if w == N_WORDS:
         return -1, -1
+    bits = qhead[N_BUCKETS + 1 + w]
+    low = bits & -bits
+    b = 32 * w + int(math.log2(float(low)))  # exact: low is a power of two below 2^32
     e = qhead[b]
     qhead[b] = qnext[e]
     if qhead[b] < 0:
         qtail[b] = -1
+        qhead[N_BUCKETS + 1 + w] = bits ^ low
     t = qt[e]
     v = qver[e]
     qnext[e] = qmeta[0]
@@ -213,15 +235,13 @@ def _queue_pop(qhead, qtail, qnext, qt, qver, qmeta):
 
 
 @njit(cache=True)
-def _queue_reset(qhead, qtail, qnext, qmeta):
-    qhead[:] = -1
+def _queue_reset(qhead, qtail, qmeta):
+    qhead[: N_BUCKETS + 1] = -1
+    qhead[N_BUCKETS + 1:] = 0
     qtail[:] = -1
-    q = qnext.shape[0]
-    for e in range(q - 1):
-        qnext[e] = e + 1
-    qnext[q - 1] = -1
-    qmeta[0] = 0
-    qmeta[1] = N_BUCKETS + 1
+    qmeta[0] = -1
+    qmeta[1] = N_WORDS
+    qmeta[2] = 0
 
 
 # --------------------------------------------------------------------------- cavities
@@ -500,10 +520,10 @@ def _push_segment(enc, emeta, a, b, t):
 
 
 @njit(cache=True)
-def _locate_edge(tri, nbr, vt, a, b, hint, ntri):
+def _locate_edge(tri, nbr, vt, vpiece, a, b, hint, ntri):
     """``(t, j)`` with edge ab opposite local j of t, or ``(-1, -1)``: the hint triangle,
-    then walks around a and b (which see one fan only where the domain pinches at
-    a vertex), then a scan."""
+    then walks around a and b; a walk sees one fan only where the domain pinches
+    at a vertex (``vpiece == PINCH``, input vertices only), so then a scan."""
     if 0 <= hint < ntri:
         for j in range(3):
             u = tri[hint, (j + 1) % 3]
@@ -516,6 +536,8 @@ def _locate_edge(tri, nbr, vt, a, b, hint, ntri):
     t, j = find_edge(tri, nbr, vt, b, a)
     if t >= 0:
         return t, j
+    if vpiece[a] != PINCH and vpiece[b] != PINCH:
+        return -1, -1
     for t in range(ntri):
         for j in range(3):
             u = tri[t, (j + 1) % 3]
@@ -568,13 +590,13 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
     chunk = state[S_CHUNK]
 
     qsize = 2 * cap + 1024
-    qhead = np.empty(N_BUCKETS + 1, np.int64)
+    qhead = np.empty(N_BUCKETS + 1 + N_WORDS, np.int64)
     qtail = np.empty(N_BUCKETS + 1, np.int64)
     qnext = np.empty(qsize, np.int64)
     qt = np.empty(qsize, np.int64)
     qver = np.empty(qsize, np.int64)
-    qmeta = np.zeros(2, np.int64)
-    _queue_reset(qhead, qtail, qnext, qmeta)
+    qmeta = np.zeros(3, np.int64)
+    _queue_reset(qhead, qtail, qmeta)
     enc = np.empty((4 * cap // 3 + 1024, 3), np.int64)
     emeta = np.zeros(2, np.int64)  # [size, overflowed]
     cav = np.empty(CAVITY_CAP, np.int64)
@@ -615,7 +637,7 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
             emeta[0] -= 1
             a = enc[emeta[0], 0]
             b = enc[emeta[0], 1]
-            t, j = _locate_edge(tri, nbr, vt, a, b, enc[emeta[0], 2], ntri)
+            t, j = _locate_edge(tri, nbr, vt, vpiece, a, b, enc[emeta[0], 2], ntri)
             if t < 0 or con[t, j] < 0:
                 state[S_DBG] += 1
                 continue  # split already
@@ -813,7 +835,7 @@ def _sector(x, y, tri, nbr, con, t, w, ccw, limit):
 
 
 @njit(cache=True)
-def piece_angles(x, y, tri, nbr, con, vt, pa, pb, hint, limit_deg):
+def piece_angles(x, y, tri, nbr, con, vt, vpiece, pa, pb, hint, limit_deg):
     """``(pieces, 2)`` smallest angle (degrees) between each piece and the next
     constrained edge around ``pa`` / ``pb``, measured inside the domain; angles
     above ``limit_deg`` (the largest threshold that matters) read 360."""
@@ -821,7 +843,7 @@ def piece_angles(x, y, tri, nbr, con, vt, pa, pb, hint, limit_deg):
     out = np.full((k, 2), 360.0)
     limit = math.radians(limit_deg)
     for s in range(k):
-        t, j = _locate_edge(tri, nbr, vt, pa[s], pb[s], hint[s], tri.shape[0])
+        t, j = _locate_edge(tri, nbr, vt, vpiece, pa[s], pb[s], hint[s], tri.shape[0])
         if t < 0:
             continue
         sides = (t, nbr[t, j])

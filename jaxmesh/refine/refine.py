@@ -348,8 +348,13 @@ def refine(
     # constrained Delaunay first (a -r input may not be)
     _lk.make_delaunay_kernel(x0, y0, st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], 64 * m * m + 1000)
     pa, pb, piece_src, piece_tri = _pieces(st.tri[:m], st.nbr[:m], st.con[:m])
+    # a vertex on more than two boundary edges is where the domain pinches: walks around it see one fan
+    on_boundary = st.nbr[:m] < 0
+    bj = np.nonzero(on_boundary)
+    ends = np.concatenate([st.tri[:m][bj[0], (bj[1] + 1) % 3], st.tri[:m][bj[0], (bj[1] + 2) % 3]])
+    st.vpiece[:n][np.bincount(ends, minlength=n)[:n] > 2] = _k.PINCH
 
-    pang = _k.piece_angles(st.x[:n], st.y[:n], st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], pa, pb, piece_tri,
+    pang = _k.piece_angles(st.x[:n], st.y[:n], st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], st.vpiece[:n], pa, pb, piece_tri,
                            max(shell_angle, SMALL_INPUT_ANGLE))
     lens = 45.0 if conforming else min(max(theta, 0.0), 45.0)
     par = np.array([
