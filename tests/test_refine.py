@@ -305,6 +305,13 @@ def test_rotation_and_scale_invariant_counts_roughly():
     assert 0.7 < n1 / n0 < 1.4
 
 
+def test_subnormal_coordinates_are_refused_with_the_index():
+    v = np.array([[0.5, 0.0], [1.0, 2.2e-309], [0.6, 0.5]])
+    cdt = jaxmesh.triangulate(v, np.array([[0, 1], [1, 2], [2, 0]]))
+    with pytest.raises(MeshError, match=r"points\[1, 1\]"):
+        refine(cdt, min_angle=20)
+
+
 @pytest.mark.parametrize("bad, match", [
     (dict(min_angle=61), "min_angle"),
     (dict(min_angle=-1), "min_angle"),
@@ -344,7 +351,12 @@ def test_fuzz_star_polygons(v, theta, area):
             return  # e.g. collinear or crossing input
         if len(cdt.triangles) == 0:
             return
-        out, info = refine(cdt, min_angle=theta, max_area=area, max_steiner=20000)
+        try:
+            out, info = refine(cdt, min_angle=theta, max_area=area, max_steiner=20000)
+        except MeshError as e:  # only for coordinates that underflow the predicates' error bounds
+            assert "refinement needs every coordinate" in str(e)
+            assert ((v != 0) & (np.abs(v) < 2.0**-500)).any()
+            return
     assert_valid(out, cdt)
     if info.status == "done":
         assert_quality(out, info, theta)
@@ -425,3 +437,35 @@ def test_shipped_coastline_resolves_everything(theta):
     assert_valid(out, cdt)
     assert_quality(out, info, theta)  # no unresolved triangle; the skinny ones are exempt
     assert (info.exempt_angle < 60.0).all()
+
+
+def test_spike_of_nearly_collinear_vertices_is_exempt():
+    # vertices 12, 13, 14 lie (nearly) on one ray: a spike with an input angle of ~0 at 13;
+    # its subsegments cannot be split visibly, and the spike is reported exempt
+    v = np.array([
+        [0.7020660495122982, 0.3835404308833624],
+        [0.5265495371342236, 0.2876553231625218],
+        [0.3782116141076978, 0.5890296893655275],
+        [-0.017519713380773287, 0.5997441618249031],
+        [-0.20193844183994303, 0.34528374665954953],
+        [-0.40387688367988606, 0.6905674933190991],
+        [-0.1474787431082491, 0.1350926361102302],
+        [-0.16022872310938674, 0.11969442882079132],
+        [-0.7711998780320526, 0.46395123463931776],
+        [-0.789983815927092, -0.12619655531459859],
+        [-0.2765995829805774, -0.8564418665005644],
+        [-0.14755705960154578, -0.6842710823655679],
+        [-0.011215252693505488, -0.09936910036334645],
+        [-0.06729151616103292, -0.5962146021800786],
+        [-0.022430505387010975, -0.1987382007266929],
+        [0.1511910970851921, -0.370325872931093],
+        [0.07559554854259605, -0.1851629364655465],
+        [0.5842989493874118, -0.3854798798183463],
+        [0.7419827445952287, -0.2991013318641888],
+    ])
+    n = len(v)
+    cdt = cdt_of(PSLG(v, np.c_[np.arange(n), (np.arange(n) + 1) % n]))
+    out, info = refine(cdt, min_angle=30.0)
+    assert_valid(out, cdt)
+    assert_quality(out, info, 30.0)
+    assert 13 in info.exempt_apex.tolist()

@@ -37,18 +37,25 @@ cycle, ``#boundary = #cavity + 2`` (+1 for a boundary subsegment)), and only
 then replaced by the fan around the vertex. A check that fails leaves the mesh
 untouched, so every triangle stays strictly counter-clockwise.
 
-Layout as :mod:`jaxmesh.flips._lawson_kernels`: ``tri, nbr, con (cap, 3) int64``
-(``con`` = piece index of a constrained edge, -1 free; every edge with
-``nbr == -1`` is constrained), ``vt (vcap,)`` one triangle per vertex, and per
-triangle slot ``tver`` (version, bumped when the slot is rewritten), ``tdrop``
-(-1, or why the triangle is left: an apex vertex >= 0 or a ``DROP_*`` code),
-``treg``/``tfix``/``tmax`` (region attribute, region area bound, area bound in
-force), inherited by the triangles that replace a cavity. Per vertex ``vkind``
-(``INPUT``, ``SEGMENT``, ``FREE``) and ``vpiece`` (the piece a segment vertex
-lies on). Pieces (input segments between two input vertices) have endpoints
-``pa, pb`` (input vertices).
-"""
+Layout: few packed arrays, because every array handed to a helper costs two
+atomic reference-count operations in numba (measured: a quarter of the run time
+with fifteen separate arrays):
 
+- ``X (vcap, 2) float64``: vertex coordinates;
+- ``M (cap, 13) int64``, one row per triangle slot: vertices ``0:3``
+  (counter-clockwise), neighbours ``3:6`` (across the edge opposite each local
+  vertex, -1 on the boundary), constraints ``6:9`` (piece index, -1 free; every
+  boundary edge is constrained), then version (bumped when the slot is
+  rewritten), drop (-1, or why the triangle is left: an apex vertex >= 0 or a
+  ``DROP_*`` code), deferrals, cavity mark;
+- ``F (cap, 3) float64``: region attribute, region area bound, area bound in
+  force, inherited by the triangles that replace a cavity;
+- ``V (vcap, 6) int64``: one triangle per vertex, kind (``INPUT``, ``SEGMENT``,
+  ``FREE``), piece (of a segment vertex; ``PINCH`` marks an input vertex where
+  the domain pinches), and a stamped start / end map used to link a new fan;
+- ``P (pieces, 2) int64``: the endpoints (input vertices) of each piece (an input
+  segment between two input vertices, or a boundary edge).
+"""
 from __future__ import annotations
 
 import math
@@ -57,8 +64,6 @@ import numpy as np
 from numba import njit
 
 from .._predicates_kernels import incircle, orient2d
-from ..delaunay._cdt_kernels import find_edge
-from ..flips._lawson_kernels import index_of_neighbor
 
 #: Status codes of :func:`refine`.
 DONE = 0
@@ -67,7 +72,7 @@ PAUSED = 2
 STEINER_CAP = 3
 ITERATION_CAP = 4
 
-#: ``tdrop`` codes (values >= 0 are the apex vertex of a small input angle).
+#: Drop codes (values >= 0 are the apex vertex of a small input angle).
 DROP_NONE = -1
 DROP_PRECISION = -2  #: a subsegment too short to split in floating point
 DROP_BOUNDARY = -3  #: would need a vertex on the boundary (``boundary_steiner=False``)
@@ -76,15 +81,55 @@ DROP_FAILED = -4  #: no valid cavity (never expected; reported)
 INPUT = 0
 SEGMENT = 1
 FREE = 2
-#: ``vpiece`` of an input vertex where the domain pinches (more than one fan of triangles).
+#: ``V[:, VPIECE]`` of an input vertex where the domain pinches (more than one fan of triangles).
 PINCH = -2
 
-#: Buckets of the triangle queue (by the sine of the smallest angle), plus one for size only.
+# columns of M
+NB0 = 3  # neighbours
+CN0 = 6  # constraints
+TVER = 9
+TDROP = 10
+TDEF = 11
+TMARK = 12
+M_COLS = 13
+# columns of F
+FREG = 0
+FFIX = 1
+FMAX = 2
+# columns of V
+VT = 0
+VKIND = 1
+VPIECE = 2
+VSTAMP = 3
+VSTART = 4
+VEND = 5
+V_COLS = 6
+
+#: Buckets of the triangle queue, plus one for size only.
 N_BUCKETS = 1024
+#: Words of the bitmap of non-empty buckets (32 buckets a word).
+N_WORDS = (N_BUCKETS + 1 + 31) // 32
+# layout of the queue header QH: heads, bitmap, tails, meta
+QH_BITS = N_BUCKETS + 1
+QH_TAILS = QH_BITS + N_WORDS
+QH_META = QH_TAILS + N_BUCKETS + 1
+QH_SIZE = QH_META + 5  # meta: free head, lowest word, entries handed out, encroached stack size, overflow
 #: A triangle retried this many times (its vertex encroached each time) is left.
 MAX_DEFERRALS = 40
 #: Largest cavity (triangles) handled; larger ones are refused (DROP_FAILED).
 CAVITY_CAP = 1 << 15
+# columns of the scratch S: cavity, stack, then boundary edge records, new triangles
+SCAV = 0
+SSTACK = 1
+SBT = 2  # cavity triangle of the boundary edge
+SBJ = 3  # its local index
+SBA = 4  # edge start
+SBB = 5  # edge end
+SBO = 6  # triangle outside (-1)
+SBK = 7  # local index of the edge in that triangle
+SBC = 8  # constraint
+SNEW = 9
+S_COLS = 10
 
 # index layout of the ``par`` float parameter array
 P_SIN2 = 0  # sin^2 of the minimum angle (0: no angle bound)
@@ -106,19 +151,22 @@ S_ITERATIONS = 7  # loop iterations so far (all calls)
 S_DBG = 8  # 8..12: subsegment splits skipped (gone, too short, cavity too large, not visible, bad cavity)
 
 
+# --------------------------------------------------------------------------- geometry
+
+
 @njit(cache=True, inline="always")
-def _badness(x, y, a, b, c, sin2, amax, lscale):
+def _badness(X, a, b, c, sin2, amax, lscale):
     """``(bucket, shortest local edge)``: bucket -1 for a good triangle, ``N_BUCKETS``
     for one only too large; a skinny triangle's bucket orders by its shortest edge
     (shortest first, buckets a factor sqrt(2) in squared length apart, relative to
     ``lscale = log2(domain diameter^2)``), or by its smallest angle when ``lscale``
     is NaN (``floor(sin(min angle) / sin(bound) * N_BUCKETS)``)."""
-    ux = x[c] - x[b]
-    uy = y[c] - y[b]
-    vx = x[a] - x[c]
-    vy = y[a] - y[c]
-    wx = x[b] - x[a]
-    wy = y[b] - y[a]
+    ux = X[c, 0] - X[b, 0]
+    uy = X[c, 1] - X[b, 1]
+    vx = X[a, 0] - X[c, 0]
+    vy = X[a, 1] - X[c, 1]
+    wx = X[b, 0] - X[a, 0]
+    wy = X[b, 1] - X[a, 1]
     l0 = ux * ux + uy * uy
     l1 = vx * vx + vy * vy
     l2 = wx * wx + wy * wy
@@ -126,16 +174,18 @@ def _badness(x, y, a, b, c, sin2, amax, lscale):
     if l0 <= l1 and l0 <= l2:
         j = 0
         p = l1 * l2
+        lmin2 = l0
     elif l1 <= l2:
         j = 1
         p = l0 * l2
+        lmin2 = l1
     else:
         j = 2
         p = l0 * l1
+        lmin2 = l2
     s2 = area2 * area2 / p  # sin^2 of the smallest angle (opposite the shortest edge)
     if s2 < sin2:
         if lscale == lscale:
-            lmin2 = l0 if j == 0 else (l1 if j == 1 else l2)
             k = int(2.0 * (math.log2(lmin2) - lscale)) + 700
         else:
             k = int(math.sqrt(s2 / sin2) * N_BUCKETS)
@@ -146,12 +196,12 @@ def _badness(x, y, a, b, c, sin2, amax, lscale):
 
 
 @njit(cache=True, inline="always")
-def _encroaches(x, y, a, b, px, py, cos2lens):
+def _encroaches(X, a, b, px, py, cos2lens):
     """True when (px, py) sees subsegment ab at an angle above ``180 - 2 lens``."""
-    ax = x[a] - px
-    ay = y[a] - py
-    bx = x[b] - px
-    by = y[b] - py
+    ax = X[a, 0] - px
+    ay = X[a, 1] - py
+    bx = X[b, 0] - px
+    by = X[b, 1] - py
     dot = ax * bx + ay * by
     if dot >= 0.0:
         return False
@@ -159,334 +209,432 @@ def _encroaches(x, y, a, b, px, py, cos2lens):
 
 
 @njit(cache=True, inline="always")
-def _circumcenter(x, y, a, b, c):
-    bx = x[b] - x[a]
-    by = y[b] - y[a]
-    cx = x[c] - x[a]
-    cy = y[c] - y[a]
-    d = 2.0 * orient2d(x[a], y[a], x[b], y[b], x[c], y[c])  # exact sign, accurate value
+def _circumcenter(X, a, b, c):
+    bx = X[b, 0] - X[a, 0]
+    by = X[b, 1] - X[a, 1]
+    cx = X[c, 0] - X[a, 0]
+    cy = X[c, 1] - X[a, 1]
+    d = 2.0 * orient2d(X[a, 0], X[a, 1], X[b, 0], X[b, 1], X[c, 0], X[c, 1])  # exact sign, accurate value
     b2 = bx * bx + by * by
     c2 = cx * cx + cy * cy
-    return x[a] + (cy * b2 - by * c2) / d, y[a] + (bx * c2 - cx * b2) / d
+    return X[a, 0] + (cy * b2 - by * c2) / d, X[a, 1] + (bx * c2 - cx * b2) / d
+
+
+# --------------------------------------------------------------------------- topology
+
+
+@njit(cache=True, inline="always")
+def _nbr_index(M, u, t):
+    """Local index k with ``M[u, NB0 + k] == t`` (-1 when t is not a neighbour of u)."""
+    if M[u, NB0] == t:
+        return 0
+    if M[u, NB0 + 1] == t:
+        return 1
+    if M[u, NB0 + 2] == t:
+        return 2
+    return -1
+
+
+@njit(cache=True)
+def _find_edge(M, V, u, v):
+    """``(t, j)`` with edge uv opposite local j of t, walking around u from ``V[u, VT]``
+    in both directions; ``(-1, -1)`` when not found (one fan only is seen)."""
+    t0 = V[u, VT]
+    if t0 < 0:
+        return -1, -1
+    cap = M.shape[0] + 3
+    for direction in range(2):
+        t = t0
+        for _ in range(cap):
+            i = 0 if M[t, 0] == u else (1 if M[t, 1] == u else 2)
+            i1 = (i + 1) % 3
+            i2 = (i + 2) % 3
+            if M[t, i1] == v:
+                return t, i2
+            if M[t, i2] == v:
+                return t, i1
+            t = M[t, NB0 + i1] if direction == 0 else M[t, NB0 + i2]
+            if t < 0 or t == t0:
+                break
+        if t == t0:
+            break
+    return -1, -1
+
+
+@njit(cache=True)
+def _locate_edge(M, V, a, b, hint, ntri):
+    """``(t, j)`` with edge ab opposite local j of t, or ``(-1, -1)``: the hint triangle,
+    then walks around a and b; a walk sees one fan only where the domain pinches
+    at a vertex (``PINCH``, input vertices only), so then a scan."""
+    if 0 <= hint < ntri:
+        for j in range(3):
+            u = M[hint, (j + 1) % 3]
+            v = M[hint, (j + 2) % 3]
+            if (u == a and v == b) or (u == b and v == a):
+                return hint, j
+    t, j = _find_edge(M, V, a, b)
+    if t >= 0:
+        return t, j
+    t, j = _find_edge(M, V, b, a)
+    if t >= 0:
+        return t, j
+    if V[a, VPIECE] != PINCH and V[b, VPIECE] != PINCH:
+        return -1, -1
+    for t in range(ntri):
+        for j in range(3):
+            u = M[t, (j + 1) % 3]
+            v = M[t, (j + 2) % 3]
+            if (u == a and v == b) or (u == b and v == a):
+                return t, j
+    return -1, -1
 
 
 # --------------------------------------------------------------------------- queues
 
 
-#: Words of the bitmap of non-empty buckets (32 buckets a word), stored after the heads.
-N_WORDS = (N_BUCKETS + 1 + 31) // 32
-
-
 @njit(cache=True, inline="always")
-def _queue_push(qhead, qtail, qnext, qt, qver, qmeta, t, ver, bucket):
+def _queue_push(Q, QH, t, ver, bucket):
     """Append ``(t, ver)`` to a bucket; False when the queue is full.
 
-    ``qhead[:N_BUCKETS + 1]`` are the bucket heads and ``qhead[N_BUCKETS + 1:]`` a
-    bitmap of the non-empty buckets, so a pop finds the lowest one in a few word
-    tests. ``qmeta = [free-list head, lowest bitmap word that may be non-zero,
-    entries handed out]``: entries come from the free list, else fresh from the
-    end (no initialisation pass over the arrays).
+    ``Q (size, 3)``: entries ``[next, t, version]``; ``QH``: bucket heads, a bitmap
+    of the non-empty buckets (so a pop finds the lowest one in a few word tests),
+    tails, and meta ``[free-list head, lowest bitmap word that may be non-zero,
+    entries handed out, ...]``. Entries come from the free list, else fresh from
+    the end (no initialisation pass over Q).
     """
-    e = qmeta[0]
+    e = QH[QH_META]
     if e >= 0:
-        qmeta[0] = qnext[e]
+        QH[QH_META] = Q[e, 0]
     else:
-        e = qmeta[2]
-        if e == qnext.shape[0]:
+        e = QH[QH_META + 2]
+        if e == Q.shape[0]:
             return False
-        qmeta[2] = e + 1
-    qt[e] = t
-    qver[e] = ver
-    qnext[e] = -1
-    if qtail[bucket] < 0:
-        qhead[bucket] = e
+        QH[QH_META + 2] = e + 1
+    Q[e, 0] = -1
+    Q[e, 1] = t
+    Q[e, 2] = ver
+    tail = QH[QH_TAILS + bucket]
+    if tail < 0:
+        QH[bucket] = e
         w = bucket >> 5
-        qhead[N_BUCKETS + 1 + w] |= np.int64(1) << (bucket & 31)
-        if w < qmeta[1]:
-            qmeta[1] = w
+        QH[QH_BITS + w] |= np.int64(1) << (bucket & 31)
+        if w < QH[QH_META + 1]:
+            QH[QH_META + 1] = w
     else:
-        qnext[qtail[bucket]] = e
-    qtail[bucket] = e
+        Q[tail, 0] = e
+    QH[QH_TAILS + bucket] = e
     return True
 
 
 @njit(cache=True, inline="always")
-def _queue_pop(qhead, qtail, qnext, qt, qver, qmeta):
+def _queue_pop(Q, QH):
     """``(t, ver)`` from the lowest non-empty bucket (FIFO within it), or ``(-1, -1)``."""
-    w = qmeta[1]
-    while w < N_WORDS and qhead[N_BUCKETS + 1 + w] == 0:
+    w = QH[QH_META + 1]
+    while w < N_WORDS and QH[QH_BITS + w] == 0:
         w += 1
-    qmeta[1] = w
+    QH[QH_META + 1] = w
     if w == N_WORDS:
         return -1, -1
-    bits = qhead[N_BUCKETS + 1 + w]
+    bits = QH[QH_BITS + w]
     low = bits & -bits
     b = 32 * w + int(math.log2(float(low)))  # exact: low is a power of two below 2^32
-    e = qhead[b]
-    qhead[b] = qnext[e]
-    if qhead[b] < 0:
-        qtail[b] = -1
-        qhead[N_BUCKETS + 1 + w] = bits ^ low
-    t = qt[e]
-    v = qver[e]
-    qnext[e] = qmeta[0]
-    qmeta[0] = e
+    e = QH[b]
+    QH[b] = Q[e, 0]
+    if QH[b] < 0:
+        QH[QH_TAILS + b] = -1
+        QH[QH_BITS + w] = bits ^ low
+    t = Q[e, 1]
+    v = Q[e, 2]
+    Q[e, 0] = QH[QH_META]
+    QH[QH_META] = e
     return t, v
 
 
 @njit(cache=True)
-def _queue_reset(qhead, qtail, qmeta):
-    qhead[: N_BUCKETS + 1] = -1
-    qhead[N_BUCKETS + 1:] = 0
-    qtail[:] = -1
-    qmeta[0] = -1
-    qmeta[1] = N_WORDS
-    qmeta[2] = 0
+def _queue_reset(QH):
+    QH[:QH_BITS] = -1
+    QH[QH_BITS:QH_TAILS] = 0
+    QH[QH_TAILS:QH_META] = -1
+    QH[QH_META] = -1
+    QH[QH_META + 1] = N_WORDS
+    QH[QH_META + 2] = 0
+    QH[QH_META + 3] = 0
+    QH[QH_META + 4] = 0
+
+
+@njit(cache=True, inline="always")
+def _push_segment(E, QH, a, b, t):
+    """Queue subsegment ab, seen from triangle t (a hint: t may change before the pop)."""
+    n = QH[QH_META + 3]
+    if n == E.shape[0]:
+        QH[QH_META + 4] = 1  # overflow: the caller rescans every subsegment
+        return
+    E[n, 0] = a
+    E[n, 1] = b
+    E[n, 2] = t
+    QH[QH_META + 3] = n + 1
+
+
+@njit(cache=True, inline="always")
+def _push_triangle(X, M, F, Q, QH, sin2, lscale, t):
+    """Queue t when it is skinny or too large (and not left); False when the queue is full."""
+    if M[t, TDROP] != DROP_NONE:
+        return True
+    bucket, _ = _badness(X, M[t, 0], M[t, 1], M[t, 2], sin2, F[t, FMAX], lscale)
+    if bucket < 0:
+        return True
+    return _queue_push(Q, QH, t, M[t, TVER], bucket)
+
+
+@njit(cache=True, inline="always")
+def _check_encroached(X, M, E, QH, cos2lens, boundary_steiner, t, j):
+    """Queue the constrained edge opposite j of t when its apex there encroaches it."""
+    if M[t, CN0 + j] < 0 or (not boundary_steiner and M[t, NB0 + j] < 0):
+        return
+    a = M[t, (j + 1) % 3]
+    b = M[t, (j + 2) % 3]
+    w = M[t, j]
+    if _encroaches(X, a, b, X[w, 0], X[w, 1], cos2lens):
+        _push_segment(E, QH, a, b, t)
 
 
 # --------------------------------------------------------------------------- cavities
 
 
 @njit(cache=True, inline="always")
-def _cavity(x, y, tri, nbr, con, mark, stamp, t0, j0, t1, j1, px, py, cav, bnd, stack):
+def _cavity(X, M, S, stamp, t0, j0, t1, j1, px, py):
     """Bowyer-Watson cavity of the point ``(px, py)`` grown from triangle t0 (and t1).
 
     For a point splitting a subsegment, ``(t0, j0)`` and ``(t1, j1)`` are its two
     sides (``t1 = -1`` on the boundary) and the subsegment is inside the cavity;
     for a free point ``j0 = -1, t1 = -1``. Triangles whose circumcircle strictly
     contains the point (exact incircle) are added through unconstrained edges.
-    Returns ``(ncav, nb)``: ``cav[:ncav]`` and boundary edges ``bnd[i, 0:2] = (t, j)``;
-    ``(-1, -1)`` when the scratch arrays are too small.
+    Returns ``(ncav, nb)``: ``S[:ncav, SCAV]`` and boundary edges
+    ``S[i, SBT], S[i, SBJ]``; ``(-1, -1)`` when the scratch is too small.
     """
-    cap = cav.shape[0]
+    cap = S.shape[0]
     ncav = 1
     nb = 0
     sp = 1
-    mark[t0] = stamp
-    cav[0] = t0
-    stack[0] = t0
+    M[t0, TMARK] = stamp
+    S[0, SCAV] = t0
+    S[0, SSTACK] = t0
     if t1 >= 0:
-        mark[t1] = stamp
-        cav[1] = t1
+        M[t1, TMARK] = stamp
+        S[1, SCAV] = t1
         ncav = 2
-        stack[1] = t1
+        S[1, SSTACK] = t1
         sp = 2
     while sp > 0:
         sp -= 1
-        t = stack[sp]
+        t = S[sp, SSTACK]
         for j in range(3):
             if (t == t0 and j == j0) or (t == t1 and j == j1):
                 continue
-            u = nbr[t, j]
-            if u >= 0 and con[t, j] < 0:
-                if mark[u] == stamp:
+            u = M[t, NB0 + j]
+            if u >= 0 and M[t, CN0 + j] < 0:
+                if M[u, TMARK] == stamp:
                     continue
-                a = tri[u, 0]
-                b = tri[u, 1]
-                c = tri[u, 2]
-                if incircle(x[a], y[a], x[b], y[b], x[c], y[c], px, py) > 0.0:
+                a = M[u, 0]
+                b = M[u, 1]
+                c = M[u, 2]
+                if incircle(X[a, 0], X[a, 1], X[b, 0], X[b, 1], X[c, 0], X[c, 1], px, py) > 0.0:
                     if ncav == cap:
                         return -1, -1
-                    mark[u] = stamp
-                    cav[ncav] = u
+                    M[u, TMARK] = stamp
+                    S[ncav, SCAV] = u
                     ncav += 1
-                    stack[sp] = u
+                    S[sp, SSTACK] = u
                     sp += 1
                     continue
             if nb == cap:
                 return -1, -1
-            bnd[nb, 0] = t
-            bnd[nb, 1] = j
+            S[nb, SBT] = t
+            S[nb, SBJ] = j
             nb += 1
     return ncav, nb
 
 
 @njit(cache=True, inline="always")
-def _gather(x, y, tri, nbr, con, tflt, bnd, bflt, nb, px, py):
+def _gather(X, M, F, S, SF, nb, px, py):
     """Fill the boundary edge records and check that the point sees every edge.
 
-    ``bnd[i] = [t, j, a, b, outer, outer local index, con]``, ``bflt[i]`` the region
-    data of t. Returns -1 when the point lies strictly left of every boundary
-    edge, else the index of a constrained boundary edge it lies on or beyond
-    (``nb`` when only unconstrained edges fail, which exact arithmetic rules out).
+    Returns -1 when the point lies strictly left of every boundary edge, else the
+    index of a constrained boundary edge it lies on or beyond (``nb`` when only
+    unconstrained edges fail, which exact arithmetic rules out).
     """
     beyond = nb
     ok = True
     for i in range(nb):
-        t = bnd[i, 0]
-        j = bnd[i, 1]
-        a = tri[t, (j + 1) % 3]
-        b = tri[t, (j + 2) % 3]
-        u = nbr[t, j]
-        bnd[i, 2] = a
-        bnd[i, 3] = b
-        bnd[i, 4] = u
-        bnd[i, 5] = index_of_neighbor(nbr, u, t) if u >= 0 else -1
-        bnd[i, 6] = con[t, j]
-        bflt[i, 0] = tflt[t, 0]
-        bflt[i, 1] = tflt[t, 1]
-        bflt[i, 2] = tflt[t, 2]
-        if orient2d(x[a], y[a], x[b], y[b], px, py) <= 0.0:
-            if ok or (beyond == nb and con[t, j] >= 0):
-                beyond = i if con[t, j] >= 0 else nb
+        t = S[i, SBT]
+        j = S[i, SBJ]
+        a = M[t, (j + 1) % 3]
+        b = M[t, (j + 2) % 3]
+        u = M[t, NB0 + j]
+        S[i, SBA] = a
+        S[i, SBB] = b
+        S[i, SBO] = u
+        S[i, SBK] = _nbr_index(M, u, t) if u >= 0 else -1
+        S[i, SBC] = M[t, CN0 + j]
+        SF[i, 0] = F[t, 0]
+        SF[i, 1] = F[t, 1]
+        SF[i, 2] = F[t, 2]
+        if orient2d(X[a, 0], X[a, 1], X[b, 0], X[b, 1], px, py) <= 0.0:
+            if ok or (beyond == nb and M[t, CN0 + j] >= 0):
+                beyond = i if M[t, CN0 + j] >= 0 else nb
             ok = False
     return -1 if ok else beyond
 
 
 @njit(cache=True, inline="always")
-def _commit(tri, nbr, con, vt, tint, tflt, vmap, stamp, p, cav, ncav, bnd, bflt, nb, ntri,
-            seg_u, seg_v, owner, open_chain, newt):
+def _commit(M, F, V, S, SF, stamp, p, ncav, nb, ntri, seg_u, seg_v, owner, open_chain):
     """Replace the cavity by the fan of triangles ``(p, a_i, b_i)``; returns the number
-    of new triangles, or -1 (nothing changed) when the boundary is not one simple
-    cycle (or, with ``open_chain``, one simple chain) of the expected length.
+    of new triangles (in ``S[:k, SNEW]``: the cavity slots, then ``ntri, ntri + 1``),
+    or -1 (nothing changed) when the boundary is not one simple cycle (or, with
+    ``open_chain``, one simple chain) of the expected length.
 
-    ``vmap (vcap, 3)``: per vertex ``[stamp, fan triangle starting at it, fan
-    triangle ending at it]``, valid where the stamp matches. ``seg_u, seg_v``: the
-    subsegment p splits (-1 for a free point), ``owner`` its piece;
-    ``open_chain``: it is a boundary subsegment (one side). ``newt[:nb]`` receives
-    the new triangles: the cavity slots, then ``ntri, ntri + 1``.
+    ``V[:, VSTAMP:VEND + 1]``: per vertex the fan triangle starting / ending there,
+    valid where the stamp matches. ``seg_u, seg_v``: the subsegment p splits (-1
+    for a free point), ``owner`` its piece; ``open_chain``: it is a boundary
+    subsegment (one side).
     """
     if nb != ncav + (1 if open_chain else 2):
         return -1
     for i in range(nb):
-        s = cav[i] if i < ncav else ntri + (i - ncav)
-        newt[i] = s
-        a = bnd[i, 2]
-        b = bnd[i, 3]
-        if vmap[a, 0] != stamp:
-            vmap[a, 0] = stamp
-            vmap[a, 1] = -1
-            vmap[a, 2] = -1
-        if vmap[b, 0] != stamp:
-            vmap[b, 0] = stamp
-            vmap[b, 1] = -1
-            vmap[b, 2] = -1
-        if vmap[a, 1] >= 0 or vmap[b, 2] >= 0:
+        s = S[i, SCAV] if i < ncav else ntri + (i - ncav)
+        S[i, SNEW] = s
+        a = S[i, SBA]
+        b = S[i, SBB]
+        if V[a, VSTAMP] != stamp:
+            V[a, VSTAMP] = stamp
+            V[a, VSTART] = -1
+            V[a, VEND] = -1
+        if V[b, VSTAMP] != stamp:
+            V[b, VSTAMP] = stamp
+            V[b, VSTART] = -1
+            V[b, VEND] = -1
+        if V[a, VSTART] >= 0 or V[b, VEND] >= 0:
             return -1  # a vertex starts (or ends) two boundary edges: not a simple cycle
-        vmap[a, 1] = s
-        vmap[b, 2] = s
+        V[a, VSTART] = s
+        V[b, VEND] = s
     # the checks passed: rewrite (cavity slots first, then appended ones)
     for i in range(nb):
-        s = newt[i]
-        a = bnd[i, 2]
-        b = bnd[i, 3]
-        tri[s, 0] = p
-        tri[s, 1] = a
-        tri[s, 2] = b
-        o = bnd[i, 4]
-        nbr[s, 0] = o
-        con[s, 0] = bnd[i, 6]
+        s = S[i, SNEW]
+        a = S[i, SBA]
+        b = S[i, SBB]
+        M[s, 0] = p
+        M[s, 1] = a
+        M[s, 2] = b
+        o = S[i, SBO]
+        M[s, NB0] = o
+        M[s, CN0] = S[i, SBC]
         if o >= 0:
-            nbr[o, bnd[i, 5]] = s
-        # edge 1 = (b, p): shared with the triangle starting at b
-        nxt = vmap[b, 1]
-        nbr[s, 1] = nxt
-        con[s, 1] = owner if (b == seg_u or b == seg_v) else -1
-        # edge 2 = (p, a): shared with the triangle ending at a
-        prv = vmap[a, 2]
-        nbr[s, 2] = prv
-        con[s, 2] = owner if (a == seg_u or a == seg_v) else -1
-        tint[s, 0] += 1
-        tint[s, 1] = DROP_NONE
-        tint[s, 2] = 0
-        tflt[s, 0] = bflt[i, 0]
-        tflt[s, 1] = bflt[i, 1]
-        tflt[s, 2] = bflt[i, 2]
-        vt[a] = s
-        vt[b] = s
-    vt[p] = newt[0]
+            M[o, NB0 + S[i, SBK]] = s
+        M[s, NB0 + 1] = V[b, VSTART]  # edge (b, p): shared with the triangle starting at b
+        M[s, CN0 + 1] = owner if (b == seg_u or b == seg_v) else -1
+        M[s, NB0 + 2] = V[a, VEND]  # edge (p, a): shared with the triangle ending at a
+        M[s, CN0 + 2] = owner if (a == seg_u or a == seg_v) else -1
+        M[s, TVER] += 1
+        M[s, TDROP] = DROP_NONE
+        M[s, TDEF] = 0
+        F[s, 0] = SF[i, 0]
+        F[s, 1] = SF[i, 1]
+        F[s, 2] = SF[i, 2]
+        V[a, VT] = s
+        V[b, VT] = s
+    V[p, VT] = S[0, SNEW]
     return nb
 
 
-# --------------------------------------------------------------------------- helpers
+# --------------------------------------------------------------------------- small angles and splits
 
 
-@njit(cache=True, inline="always")
-def _shortest_edge_length(x, y, tri, t):
+@njit(cache=True)
+def _shortest_edge_length(X, M, t):
     m = np.inf
     for j in range(3):
-        a = tri[t, (j + 1) % 3]
-        b = tri[t, (j + 2) % 3]
-        m = min(m, math.hypot(x[b] - x[a], y[b] - y[a]))
+        a = M[t, (j + 1) % 3]
+        b = M[t, (j + 2) % 3]
+        m = min(m, math.hypot(X[b, 0] - X[a, 0], X[b, 1] - X[a, 1]))
     return m
 
 
-@njit(cache=True, inline="always")
-def _mpw_apex(x, y, vkind, vpiece, pa, pb, cos_small, p, q):
+@njit(cache=True)
+def _mpw_apex(X, V, P, cos_small, p, q):
     """The apex w when p and q are segment vertices on two pieces meeting at w at
     an angle below the small-angle threshold and at equal distance from w (one
     concentric shell): the Miller-Pav-Walkington rule leaves such a triangle. -1 otherwise."""
-    if vkind[p] != SEGMENT or vkind[q] != SEGMENT:
+    if V[p, VKIND] != SEGMENT or V[q, VKIND] != SEGMENT:
         return -1
-    kp = vpiece[p]
-    kq = vpiece[q]
+    kp = V[p, VPIECE]
+    kq = V[q, VPIECE]
     if kp == kq:
         return -1
-    for w in (pa[kp], pb[kp]):
-        if w != pa[kq] and w != pb[kq]:
+    for w in (P[kp, 0], P[kp, 1]):
+        if w != P[kq, 0] and w != P[kq, 1]:
             continue
-        op = pb[kp] if w == pa[kp] else pa[kp]
-        oq = pb[kq] if w == pa[kq] else pa[kq]
-        ux = x[op] - x[w]
-        uy = y[op] - y[w]
-        vx = x[oq] - x[w]
-        vy = y[oq] - y[w]
+        op = P[kp, 1] if w == P[kp, 0] else P[kp, 0]
+        oq = P[kq, 1] if w == P[kq, 0] else P[kq, 0]
+        ux = X[op, 0] - X[w, 0]
+        uy = X[op, 1] - X[w, 1]
+        vx = X[oq, 0] - X[w, 0]
+        vy = X[oq, 1] - X[w, 1]
         cosang = (ux * vx + uy * vy) / (math.hypot(ux, uy) * math.hypot(vx, vy))
         if cosang <= cos_small:
             continue
-        dp = math.hypot(x[p] - x[w], y[p] - y[w])
-        dq = math.hypot(x[q] - x[w], y[q] - y[w])
+        dp = math.hypot(X[p, 0] - X[w, 0], X[p, 1] - X[w, 1])
+        dq = math.hypot(X[q, 0] - X[w, 0], X[q, 1] - X[w, 1])
         if abs(dp - dq) <= 1e-3 * max(dp, dq):
             return w
     return -1
 
 
-@njit(cache=True, inline="always")
-def _split_point(x, y, vkind, pa, pang, shell_deg, k, a, b):
+@njit(cache=True)
+def _split_point(X, V, P, pang, shell_deg, k, a, b):
     """Where subsegment ab (of piece k) is split: on a concentric shell (power-of-two
     radius) around its input endpoint when exactly one endpoint is an input vertex
     and the input angle there is below ``shell_deg``, else at the midpoint.
     Returns ``(px, py, apex, new shorter length)``; ``apex`` -1 for a midpoint."""
-    ax = x[a]
-    ay = y[a]
-    bx = x[b]
-    by = y[b]
+    ax = X[a, 0]
+    ay = X[a, 1]
+    bx = X[b, 0]
+    by = X[b, 1]
     length = math.hypot(bx - ax, by - ay)
-    ia = vkind[a] == INPUT
-    ib = vkind[b] == INPUT
-    if ia != ib and pang[k, 0 if (a if ia else b) == pa[k] else 1] < shell_deg:
+    ia = V[a, VKIND] == INPUT
+    ib = V[b, VKIND] == INPUT
+    if ia != ib and pang[k, 0 if (a if ia else b) == P[k, 0] else 1] < shell_deg:
         w = a if ia else b
         o = b if ia else a
         r = 2.0 ** round(math.log2(0.5 * length))
         f = r / length
-        px = x[w] + f * (x[o] - x[w])
-        py = y[w] + f * (y[o] - y[w])
+        px = X[w, 0] + f * (X[o, 0] - X[w, 0])
+        py = X[w, 1] + f * (X[o, 1] - X[w, 1])
         return px, py, w, min(r, length - r)
     return 0.5 * (ax + bx), 0.5 * (ay + by), -1, 0.5 * length
 
 
 @njit(cache=True, inline="always")
-def _strictly_between(x, y, a, b, px, py):
+def _strictly_between(X, a, b, px, py):
     """True when p differs from a and b and lies in the closed box of ab (p is meant
     to split ab; rounding may put it a fraction of an ulp off the line)."""
-    if (px == x[a] and py == y[a]) or (px == x[b] and py == y[b]):
+    if (px == X[a, 0] and py == X[a, 1]) or (px == X[b, 0] and py == X[b, 1]):
         return False
-    return (min(x[a], x[b]) <= px <= max(x[a], x[b])) and (min(y[a], y[b]) <= py <= max(y[a], y[b]))
+    return (min(X[a, 0], X[b, 0]) <= px <= max(X[a, 0], X[b, 0])) and (min(X[a, 1], X[b, 1]) <= py <= max(X[a, 1], X[b, 1]))
 
 
-@njit(cache=True, inline="always")
-def _terminator_apex(x, y, vkind, pang, pa, a, b, k, small_deg, lmin):
+@njit(cache=True)
+def _terminator_apex(X, V, P, pang, a, b, k, small_deg, lmin):
     """For a subsegment ab (piece k) encroached by a skinny triangle's new vertex:
     the input apex w of a small input angle at an endpoint of ab when splitting ab
     would make a piece shorter than the triangle's shortest edge ``lmin`` (the
     split is then refused, Shewchuk 2002), else -1."""
-    _, _, w, new_len = _split_point(x, y, vkind, pa, pang, 360.0, k, a, b)
+    _, _, w, new_len = _split_point(X, V, P, pang, 360.0, k, a, b)
     if w < 0:
-        if vkind[a] == INPUT and vkind[b] == INPUT:
-            w = a if pang[k, 0 if a == pa[k] else 1] <= pang[k, 0 if b == pa[k] else 1] else b
+        if V[a, VKIND] == INPUT and V[b, VKIND] == INPUT:
+            w = a if pang[k, 0 if a == P[k, 0] else 1] <= pang[k, 0 if b == P[k, 0] else 1] else b
         else:
             return -1
-    angle = pang[k, 0] if w == pa[k] else pang[k, 1]
+    angle = pang[k, 0] if w == P[k, 0] else pang[k, 1]
     if angle < small_deg and new_len < lmin:
         return w
     return -1
@@ -495,88 +643,24 @@ def _terminator_apex(x, y, vkind, pang, pa, a, b, k, small_deg, lmin):
 # --------------------------------------------------------------------------- the loop
 
 
-@njit(cache=True, inline="always")
-def _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, lscale, t):
-    """Queue t when it is skinny or too large (and not left); False when the queue is full."""
-    if tint[t, 1] != DROP_NONE:
-        return True
-    bucket, _ = _badness(x, y, tri[t, 0], tri[t, 1], tri[t, 2], sin2, tflt[t, 2], lscale)
-    if bucket < 0:
-        return True
-    return _queue_push(qhead, qtail, qnext, qt, qver, qmeta, t, tint[t, 0], bucket)
-
-
-@njit(cache=True, inline="always")
-def _push_segment(enc, emeta, a, b, t):
-    """Queue subsegment ab, seen from triangle t (a hint: t may change before the pop)."""
-    n = emeta[0]
-    if n == enc.shape[0]:
-        emeta[1] = 1  # overflow: the caller rescans every subsegment
-        return
-    enc[n, 0] = a
-    enc[n, 1] = b
-    enc[n, 2] = t
-    emeta[0] = n + 1
-
-
 @njit(cache=True)
-def _locate_edge(tri, nbr, vt, vpiece, a, b, hint, ntri):
-    """``(t, j)`` with edge ab opposite local j of t, or ``(-1, -1)``: the hint triangle,
-    then walks around a and b; a walk sees one fan only where the domain pinches
-    at a vertex (``vpiece == PINCH``, input vertices only), so then a scan."""
-    if 0 <= hint < ntri:
-        for j in range(3):
-            u = tri[hint, (j + 1) % 3]
-            v = tri[hint, (j + 2) % 3]
-            if (u == a and v == b) or (u == b and v == a):
-                return hint, j
-    t, j = find_edge(tri, nbr, vt, a, b)
-    if t >= 0:
-        return t, j
-    t, j = find_edge(tri, nbr, vt, b, a)
-    if t >= 0:
-        return t, j
-    if vpiece[a] != PINCH and vpiece[b] != PINCH:
-        return -1, -1
-    for t in range(ntri):
-        for j in range(3):
-            u = tri[t, (j + 1) % 3]
-            v = tri[t, (j + 2) % 3]
-            if (u == a and v == b) or (u == b and v == a):
-                return t, j
-    return -1, -1
-
-
-@njit(cache=True, inline="always")
-def _check_encroached(x, y, tri, nbr, con, cos2lens, boundary_steiner, enc, emeta, t, j):
-    """Queue the constrained edge opposite j of t when its apex there encroaches it."""
-    if con[t, j] < 0 or (not boundary_steiner and nbr[t, j] < 0):
-        return
-    a = tri[t, (j + 1) % 3]
-    b = tri[t, (j + 2) % 3]
-    w = tri[t, j]
-    if _encroaches(x, y, a, b, x[w], y[w], cos2lens):
-        _push_segment(enc, emeta, a, b, t)
-
-
-@njit(cache=True)
-def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
-           pa, pb, pang, par, state):
+def refine(X, M, F, V, P, pang, vang, par, state):
     """Refine until no subsegment is encroached and no triangle is skinny or too large.
 
-    Arrays as in the module docstring, with room for ``cap = tri.shape[0]``
-    triangles and ``vcap = x.shape[0]`` vertices; ``pang (pieces, 2)``: the
-    smallest input angle (degrees) at ``pa`` / ``pb`` of each piece, inside the
-    domain; ``par``, ``state``: see the ``P_*`` and ``S_*`` indices. The queues
-    are rebuilt at each call (every triangle and subsegment is examined), so a
-    call may resume after any return.
+    Arrays as in the module docstring, with room for ``cap = M.shape[0]``
+    triangles and ``vcap = X.shape[0]`` vertices; ``pang (pieces, 2)``: the
+    smallest input angle (degrees) at each end of each piece, inside the domain;
+    ``vang (n,)``: the smallest input angle at each input vertex (360 for none);
+    ``par``, ``state``: see the ``P_*`` and ``S_*`` indices. The queues are
+    rebuilt at each call (every triangle and subsegment is examined), so a call
+    may resume after any return.
 
     Returns a status: ``DONE``; ``NEED_ROOM`` (grow the arrays and call again);
     ``PAUSED`` (``state[S_CHUNK]`` insertions done, or a queue overflowed);
     ``STEINER_CAP``; ``ITERATION_CAP`` (a bug guard, never expected).
     """
-    cap = tri.shape[0]
-    vcap = x.shape[0]
+    cap = M.shape[0]
+    vcap = X.shape[0]
     nv = state[S_NV]
     ntri = state[S_NTRI]
     sin2 = par[P_SIN2]
@@ -589,29 +673,19 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
     boundary_steiner = state[S_BOUNDARY_STEINER] != 0
     chunk = state[S_CHUNK]
 
-    qsize = 2 * cap + 1024
-    qhead = np.empty(N_BUCKETS + 1 + N_WORDS, np.int64)
-    qtail = np.empty(N_BUCKETS + 1, np.int64)
-    qnext = np.empty(qsize, np.int64)
-    qt = np.empty(qsize, np.int64)
-    qver = np.empty(qsize, np.int64)
-    qmeta = np.zeros(3, np.int64)
-    _queue_reset(qhead, qtail, qmeta)
-    enc = np.empty((4 * cap // 3 + 1024, 3), np.int64)
-    emeta = np.zeros(2, np.int64)  # [size, overflowed]
-    cav = np.empty(CAVITY_CAP, np.int64)
-    stack = np.empty(CAVITY_CAP, np.int64)
-    bnd = np.empty((CAVITY_CAP, 7), np.int64)
-    bflt = np.empty((CAVITY_CAP, 3), np.float64)
-    newt = np.empty(CAVITY_CAP, np.int64)
+    Q = np.empty((2 * cap + 1024, 3), np.int64)
+    QH = np.empty(QH_SIZE, np.int64)
+    _queue_reset(QH)
+    E = np.empty((4 * cap // 3 + 1024, 3), np.int64)
+    S = np.empty((CAVITY_CAP, S_COLS), np.int64)
+    SF = np.empty((CAVITY_CAP, 3), np.float64)
 
     full = False
     for t in range(ntri):
-        if not _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, lscale, t):
+        if not _push_triangle(X, M, F, Q, QH, sin2, lscale, t):
             full = True
         for j in range(3):
-            if con[t, j] >= 0 and (nbr[t, j] < 0 or nbr[t, j] > t or True):
-                _check_encroached(x, y, tri, nbr, con, cos2lens, boundary_steiner, enc, emeta, t, j)
+            _check_encroached(X, M, E, QH, cos2lens, boundary_steiner, t, j)
 
     stamp = state[S_STAMP]
     done = 0
@@ -626,179 +700,181 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
         if state[S_STEINER] >= state[S_MAX_STEINER]:
             status = STEINER_CAP
             break
-        if done >= chunk or full or emeta[1] != 0:
+        if done >= chunk or full or QH[QH_META + 4] != 0:
             status = PAUSED
             break
         if ntri + 4 > cap or nv + 2 > vcap:
             status = NEED_ROOM
             break
-        if emeta[0] > 0:
+        n_enc = QH[QH_META + 3]
+        if n_enc > 0:
             # ---------------------------------------------------- split a subsegment
-            emeta[0] -= 1
-            a = enc[emeta[0], 0]
-            b = enc[emeta[0], 1]
-            t, j = _locate_edge(tri, nbr, vt, vpiece, a, b, enc[emeta[0], 2], ntri)
-            if t < 0 or con[t, j] < 0:
+            QH[QH_META + 3] = n_enc - 1
+            a = E[n_enc - 1, 0]
+            b = E[n_enc - 1, 1]
+            t, j = _locate_edge(M, V, a, b, E[n_enc - 1, 2], ntri)
+            if t < 0 or M[t, CN0 + j] < 0:
                 state[S_DBG] += 1
                 continue  # split already
-            if not boundary_steiner and nbr[t, j] < 0:
+            if not boundary_steiner and M[t, NB0 + j] < 0:
                 continue
-            k = con[t, j]
-            px, py, _, _ = _split_point(x, y, vkind, pa, pang, shell_deg, k, a, b)
-            if not _strictly_between(x, y, a, b, px, py):
+            k = M[t, CN0 + j]
+            px, py, _, _ = _split_point(X, V, P, pang, shell_deg, k, a, b)
+            if not _strictly_between(X, a, b, px, py):
                 state[S_DBG + 1] += 1
                 continue  # too short to split in floating point; triangles that need it are left
-            t1 = nbr[t, j]
-            j1 = index_of_neighbor(nbr, t1, t) if t1 >= 0 else -1
+            t1 = M[t, NB0 + j]
+            j1 = _nbr_index(M, t1, t) if t1 >= 0 else -1
             stamp += 1
-            ncav, nb = _cavity(x, y, tri, nbr, con, mark, stamp, t, j, t1, j1, px, py, cav, bnd, stack)
+            ncav, nb = _cavity(X, M, S, stamp, t, j, t1, j1, px, py)
             if ncav < 0:
                 state[S_DBG + 2] += 1
                 continue
             p = nv
-            x[p] = px
-            y[p] = py
-            if _gather(x, y, tri, nbr, con, tflt, bnd, bflt, nb, px, py) != -1:
+            X[p, 0] = px
+            X[p, 1] = py
+            if _gather(X, M, F, S, SF, nb, px, py) != -1:
                 state[S_DBG + 3] += 1
                 continue
             stamp += 1
-            k_new = _commit(tri, nbr, con, vt, tint, tflt, vmap, stamp, p, cav, ncav, bnd, bflt, nb, ntri,
-                            a, b, k, t1 < 0, newt)
+            k_new = _commit(M, F, V, S, SF, stamp, p, ncav, nb, ntri, a, b, k, t1 < 0)
             if k_new < 0:
                 state[S_DBG + 4] += 1
                 continue
             ntri += nb - ncav
             nv += 1
-            vkind[p] = SEGMENT
-            vpiece[p] = k
+            V[p, VKIND] = SEGMENT
+            V[p, VPIECE] = k
             state[S_STEINER] += 1
             done += 1
             for i in range(k_new):
-                s = newt[i]
-                if not _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, lscale, s):
+                s = S[i, SNEW]
+                if not _push_triangle(X, M, F, Q, QH, sin2, lscale, s):
                     full = True
                 # the new vertex against the subsegments around it; the two halves against their apexes
-                _check_encroached(x, y, tri, nbr, con, cos2lens, boundary_steiner, enc, emeta, s, 0)
-                _check_encroached(x, y, tri, nbr, con, cos2lens, boundary_steiner, enc, emeta, s, 1)
-                _check_encroached(x, y, tri, nbr, con, cos2lens, boundary_steiner, enc, emeta, s, 2)
+                _check_encroached(X, M, E, QH, cos2lens, boundary_steiner, s, 0)
+                _check_encroached(X, M, E, QH, cos2lens, boundary_steiner, s, 1)
+                _check_encroached(X, M, E, QH, cos2lens, boundary_steiner, s, 2)
             continue
 
         # -------------------------------------------------------- attack a triangle
-        t, ver = _queue_pop(qhead, qtail, qnext, qt, qver, qmeta)
+        t, ver = _queue_pop(Q, QH)
         if t < 0:
             break
-        if tint[t, 0] != ver or tint[t, 1] != DROP_NONE:
+        if M[t, TVER] != ver or M[t, TDROP] != DROP_NONE:
             continue
-        a0 = tri[t, 0]
-        a1 = tri[t, 1]
-        a2 = tri[t, 2]
-        bucket, js = _badness(x, y, a0, a1, a2, sin2, tflt[t, 2], lscale)
+        a0 = M[t, 0]
+        a1 = M[t, 1]
+        a2 = M[t, 2]
+        bucket, js = _badness(X, a0, a1, a2, sin2, F[t, FMAX], lscale)
         if bucket < 0:
             continue
-        p_ = tri[t, (js + 1) % 3]
-        q_ = tri[t, (js + 2) % 3]
+        p_ = M[t, (js + 1) % 3]
+        q_ = M[t, (js + 2) % 3]
         # only a skinny triangle that obeys its area bound may be left skinny
         skinny_only = False
         if bucket < N_BUCKETS:
-            area = 0.5 * ((x[a1] - x[a0]) * (y[a2] - y[a0]) - (y[a1] - y[a0]) * (x[a2] - x[a0]))
-            skinny_only = area <= tflt[t, 2]
+            area = 0.5 * ((X[a1, 0] - X[a0, 0]) * (X[a2, 1] - X[a0, 1]) - (X[a1, 1] - X[a0, 1]) * (X[a2, 0] - X[a0, 0]))
+            skinny_only = area <= F[t, FMAX]
             if skinny_only:
-                w = _mpw_apex(x, y, vkind, vpiece, pa, pb, cos_small, p_, q_)
+                w = _mpw_apex(X, V, P, cos_small, p_, q_)
                 if w >= 0:
-                    tint[t, 1] = w
+                    M[t, TDROP] = w
                     continue
-        cx, cy = _circumcenter(x, y, a0, a1, a2)
+        cx, cy = _circumcenter(X, a0, a1, a2)
         if bucket < N_BUCKETS and offdist > 0.0:
-            # Üngör's off-center: on the bisector of the shortest edge pq, toward r
-            mx = 0.5 * (x[p_] + x[q_])
-            my = 0.5 * (y[p_] + y[q_])
-            lpq = math.hypot(x[q_] - x[p_], y[q_] - y[p_])
+            # Üngör's off-center: on the bisector of the shortest edge pq, toward the circumcenter
+            mx = 0.5 * (X[p_, 0] + X[q_, 0])
+            my = 0.5 * (X[p_, 1] + X[q_, 1])
+            lpq = math.hypot(X[q_, 0] - X[p_, 0], X[q_, 1] - X[p_, 1])
             dmc = math.hypot(cx - mx, cy - my)
             h = offdist * lpq
             if dmc > h:
                 cx = mx + (cx - mx) * (h / dmc)
                 cy = my + (cy - my) * (h / dmc)
         if not (math.isfinite(cx) and math.isfinite(cy)):
-            tint[t, 1] = DROP_PRECISION
+            M[t, TDROP] = DROP_PRECISION
             continue
         stamp += 1
-        ncav, nb = _cavity(x, y, tri, nbr, con, mark, stamp, t, -1, -1, -1, cx, cy, cav, bnd, stack)
+        ncav, nb = _cavity(X, M, S, stamp, t, -1, -1, -1, cx, cy)
         if ncav < 0:
-            tint[t, 1] = DROP_FAILED
+            M[t, TDROP] = DROP_FAILED
             continue
-        beyond = _gather(x, y, tri, nbr, con, tflt, bnd, bflt, nb, cx, cy)
+        beyond = _gather(X, M, F, S, SF, nb, cx, cy)
         lmin = -1.0
         if beyond >= 0:
             if beyond == nb:
-                tint[t, 1] = DROP_FAILED
+                M[t, TDROP] = DROP_FAILED
                 continue
             # the new vertex lies beyond (or on) a subsegment: split that instead
-            if not boundary_steiner and bnd[beyond, 4] < 0:
-                tint[t, 1] = DROP_BOUNDARY
+            if not boundary_steiner and S[beyond, SBO] < 0:
+                M[t, TDROP] = DROP_BOUNDARY
                 continue
-            ea = bnd[beyond, 2]
-            eb = bnd[beyond, 3]
+            ea = S[beyond, SBA]
+            eb = S[beyond, SBB]
             if skinny_only:
-                lmin = _shortest_edge_length(x, y, tri, t)
-                w = _terminator_apex(x, y, vkind, pang, pa, ea, eb, bnd[beyond, 6], small_deg, lmin)
+                lmin = _shortest_edge_length(X, M, t)
+                w = _terminator_apex(X, V, P, pang, ea, eb, S[beyond, SBC], small_deg, lmin)
                 if w >= 0:
-                    tint[t, 1] = w
+                    M[t, TDROP] = w
                     continue
-            _push_segment(enc, emeta, ea, eb, bnd[beyond, 0])
+            _push_segment(E, QH, ea, eb, S[beyond, SBT])
         else:
-            n_enc = 0
+            n_hit = 0
             hopeless = -1
             for i in range(nb):
-                if bnd[i, 6] < 0:
+                if S[i, SBC] < 0:
                     continue
-                if not boundary_steiner and bnd[i, 4] < 0:
+                if not boundary_steiner and S[i, SBO] < 0:
                     continue
-                ea = bnd[i, 2]
-                eb = bnd[i, 3]
-                if not _encroaches(x, y, ea, eb, cx, cy, cos2lens):
+                ea = S[i, SBA]
+                eb = S[i, SBB]
+                if not _encroaches(X, ea, eb, cx, cy, cos2lens):
                     continue
                 if skinny_only:
                     if lmin < 0.0:
-                        lmin = _shortest_edge_length(x, y, tri, t)
-                    w = _terminator_apex(x, y, vkind, pang, pa, ea, eb, bnd[i, 6], small_deg, lmin)
+                        lmin = _shortest_edge_length(X, M, t)
+                    w = _terminator_apex(X, V, P, pang, ea, eb, S[i, SBC], small_deg, lmin)
                     if w >= 0:
                         hopeless = w
                         break
-                n_enc += 1
+                n_hit += 1
             if hopeless >= 0:
-                tint[t, 1] = hopeless
+                M[t, TDROP] = hopeless
                 continue
-            if n_enc == 0:
+            if n_hit == 0:
                 p = nv
-                x[p] = cx
-                y[p] = cy
+                X[p, 0] = cx
+                X[p, 1] = cy
                 stamp += 1
-                k_new = _commit(tri, nbr, con, vt, tint, tflt, vmap, stamp, p, cav, ncav, bnd, bflt, nb, ntri,
-                                -1, -1, -1, False, newt)
+                k_new = _commit(M, F, V, S, SF, stamp, p, ncav, nb, ntri, -1, -1, -1, False)
                 if k_new < 0:
-                    tint[t, 1] = DROP_FAILED
+                    M[t, TDROP] = DROP_FAILED
                     continue
                 ntri += nb - ncav
                 nv += 1
-                vkind[p] = FREE
-                vpiece[p] = -1
+                V[p, VKIND] = FREE
+                V[p, VPIECE] = -1
                 state[S_STEINER] += 1
                 done += 1
                 for i in range(k_new):
-                    if not _push_triangle(x, y, tri, tint, tflt, qhead, qtail, qnext, qt, qver, qmeta, sin2, lscale, newt[i]):
+                    if not _push_triangle(X, M, F, Q, QH, sin2, lscale, S[i, SNEW]):
                         full = True
                 continue
             for i in range(nb):
-                if bnd[i, 6] < 0 or (not boundary_steiner and bnd[i, 4] < 0):
+                if S[i, SBC] < 0 or (not boundary_steiner and S[i, SBO] < 0):
                     continue
-                if _encroaches(x, y, bnd[i, 2], bnd[i, 3], cx, cy, cos2lens):
-                    _push_segment(enc, emeta, bnd[i, 2], bnd[i, 3], bnd[i, 0])
+                if _encroaches(X, S[i, SBA], S[i, SBB], cx, cy, cos2lens):
+                    _push_segment(E, QH, S[i, SBA], S[i, SBB], S[i, SBT])
         # retry the triangle after the splits
-        tint[t, 2] += 1
-        if tint[t, 2] > MAX_DEFERRALS:
-            tint[t, 1] = DROP_FAILED
+        M[t, TDEF] += 1
+        if M[t, TDEF] > MAX_DEFERRALS:
+            # the splits it asks for keep failing; at the apex of a small input angle
+            # (e.g. a spike of nearly collinear vertices) that is the angle's doing
+            r = M[t, js]
+            M[t, TDROP] = r if (r < vang.shape[0] and vang[r] < small_deg) else DROP_FAILED
             continue
-        if not _queue_push(qhead, qtail, qnext, qt, qver, qmeta, t, ver, bucket):
+        if not _queue_push(Q, QH, t, ver, bucket):
             full = True
 
     state[S_NV] = nv
@@ -808,75 +884,75 @@ def refine(x, y, tri, nbr, con, vt, tint, tflt, vkind, vpiece, vmap, mark,
     return status
 
 
+# --------------------------------------------------------------------------- before and after
+
+
 @njit(cache=True)
-def _sector(x, y, tri, nbr, con, t, w, ccw, limit):
+def _sector(X, M, t, w, ccw, limit):
     """Angle (radians) swept around vertex w from triangle t, turning counter-clockwise
     (``ccw``) or clockwise, until a constrained edge; stops early (returning more
     than ``limit``) once it exceeds ``limit``."""
     total = 0.0
-    for _ in range(tri.shape[0] + 1):
-        i = 0
-        while tri[t, i] != w:
-            i += 1
-        p = tri[t, (i + 1) % 3]
-        q = tri[t, (i + 2) % 3]
-        ux = x[p] - x[w]
-        uy = y[p] - y[w]
-        vx = x[q] - x[w]
-        vy = y[q] - y[w]
+    for _ in range(M.shape[0] + 1):
+        i = 0 if M[t, 0] == w else (1 if M[t, 1] == w else 2)
+        p = M[t, (i + 1) % 3]
+        q = M[t, (i + 2) % 3]
+        ux = X[p, 0] - X[w, 0]
+        uy = X[p, 1] - X[w, 1]
+        vx = X[q, 0] - X[w, 0]
+        vy = X[q, 1] - X[w, 1]
         total += math.atan2(ux * vy - uy * vx, ux * vx + uy * vy)
         if total > limit:
             return total
         j = (i + 1) % 3 if ccw else (i + 2) % 3
-        if con[t, j] >= 0 or nbr[t, j] < 0:
+        if M[t, CN0 + j] >= 0 or M[t, NB0 + j] < 0:
             return total
-        t = nbr[t, j]
+        t = M[t, NB0 + j]
     return total
 
 
 @njit(cache=True)
-def piece_angles(x, y, tri, nbr, con, vt, vpiece, pa, pb, hint, limit_deg):
+def piece_angles(X, M, V, P, hint, limit_deg):
     """``(pieces, 2)`` smallest angle (degrees) between each piece and the next
-    constrained edge around ``pa`` / ``pb``, measured inside the domain; angles
-    above ``limit_deg`` (the largest threshold that matters) read 360."""
-    k = pa.shape[0]
+    constrained edge around ``P[:, 0]`` / ``P[:, 1]``, measured inside the domain;
+    angles above ``limit_deg`` (the largest threshold that matters) read 360."""
+    k = P.shape[0]
     out = np.full((k, 2), 360.0)
     limit = math.radians(limit_deg)
+    ntri = M.shape[0]
     for s in range(k):
-        t, j = _locate_edge(tri, nbr, vt, vpiece, pa[s], pb[s], hint[s], tri.shape[0])
+        t, j = _locate_edge(M, V, P[s, 0], P[s, 1], hint[s], ntri)
         if t < 0:
             continue
-        sides = (t, nbr[t, j])
+        sides = (t, M[t, NB0 + j])
         for e in range(2):
-            w = pa[s] if e == 0 else pb[s]
+            w = P[s, e]
+            z = P[s, 1 - e]
             best = 2.0 * math.pi
             for side in sides:
                 if side < 0:
                     continue
-                i = 0
-                while tri[side, i] != w:
-                    i += 1
-                z = pa[s] if w == pb[s] else pb[s]
+                i = 0 if M[side, 0] == w else (1 if M[side, 1] == w else 2)
                 # turn away from the piece: ccw when z follows w in the triangle
-                ccw = tri[side, (i + 1) % 3] == z
-                best = min(best, _sector(x, y, tri, nbr, con, side, w, ccw, limit))
+                ccw = M[side, (i + 1) % 3] == z
+                best = min(best, _sector(X, M, side, w, ccw, limit))
             if best <= limit:
                 out[s, e] = math.degrees(best)
     return out
 
 
 @njit(cache=True)
-def final_flags(x, y, tri, tflt, ntri, sin2):
+def final_flags(X, M, F, ntri, sin2):
     """Per triangle of the result: ``(below, too_big)``, smallest angle below the bound
     (same test as the refinement) and area above the bound in force."""
     below = np.zeros(ntri, np.bool_)
     big = np.zeros(ntri, np.bool_)
     for t in range(ntri):
-        a = tri[t, 0]
-        b = tri[t, 1]
-        c = tri[t, 2]
-        bucket, _ = _badness(x, y, a, b, c, sin2, np.inf, np.nan)
+        a = M[t, 0]
+        b = M[t, 1]
+        c = M[t, 2]
+        bucket, _ = _badness(X, a, b, c, sin2, np.inf, np.nan)
         below[t] = bucket >= 0
-        area = 0.5 * ((x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a]))
-        big[t] = area > tflt[t, 2] * (1.0 + 1e-12)
+        area = 0.5 * ((X[b, 0] - X[a, 0]) * (X[c, 1] - X[a, 1]) - (X[b, 1] - X[a, 1]) * (X[c, 0] - X[a, 0]))
+        big[t] = area > F[t, FMAX] * (1.0 + 1e-12)
     return below, big

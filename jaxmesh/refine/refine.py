@@ -49,6 +49,9 @@ OFFCENTER_FACTOR = 0.49
 #: Small input angles (degrees): the apexes the Miller-Pav-Walkington rule and Shewchuk's rule look at.
 SMALL_INPUT_ANGLE = 60.0
 
+#: Smallest non-zero coordinate magnitude refinement accepts (2^-500: squares of differences stay normal).
+TINY = 2.0**-500
+
 #: Rounds of refinement against the sizing function before giving up.
 MAX_SIZE_ROUNDS = 32
 
@@ -94,32 +97,28 @@ def default_max_steiner(n_vertices: int, domain_area: float, smallest_area_bound
 
 
 class _State:
-    """The growable arrays of one refinement."""
+    """The growable packed arrays of one refinement (layout: :mod:`jaxmesh.refine._kernels`).
 
-    def __init__(self, mesh: TriMesh, vcap: int, cap: int):
-        # slots beyond the input are written by the kernel before they are read, so
-        # they are left uninitialised (np.empty) or lazily zeroed (np.zeros)
-        p = mesh.points
-        t = np.ascontiguousarray(mesh.triangles, np.int64)
-        n, m = len(p), len(t)
-        self.x = np.empty(vcap)
-        self.y = np.empty(vcap)
-        self.x[:n] = p[:, 0]
-        self.y[:n] = p[:, 1]
-        self.tri = np.empty((cap, 3), np.int64)
-        self.tri[:m] = t
-        self.nbr = np.empty((cap, 3), np.int64)
-        self.con = np.empty((cap, 3), np.int64)
-        self.tint = np.zeros((cap, 3), np.int64)
-        self.tint[:m, 1] = _k.DROP_NONE
-        self.tflt = np.empty((cap, 3))
-        self.mark = np.zeros(cap, np.int64)
-        self.vt = np.empty(vcap, np.int64)
-        self.vkind = np.empty(vcap, np.int64)
-        self.vkind[:n] = _k.INPUT
-        self.vpiece = np.empty(vcap, np.int64)
-        self.vpiece[:n] = -1
-        self.vmap = np.zeros((vcap, 3), np.int64)
+    Slots beyond the input are written by the kernel before they are read, so
+    they are left uninitialised (np.empty), except the per-triangle version,
+    drop, deferral and mark columns and the vertex stamps, which start at zero.
+    """
+
+    def __init__(self, X, tri, nbr, con, vt, F, vcap: int, cap: int):
+        n, m = len(X), len(tri)
+        self.X = np.empty((vcap, 2))
+        self.X[:n] = X
+        self.M = np.zeros((cap, _k.M_COLS), np.int64)
+        self.M[:m, 0:3] = tri
+        self.M[:m, _k.NB0:_k.NB0 + 3] = nbr
+        self.M[:m, _k.CN0:_k.CN0 + 3] = con
+        self.M[:m, _k.TDROP] = _k.DROP_NONE
+        self.F = np.empty((cap, 3))
+        self.F[:m] = F
+        self.V = np.zeros((vcap, _k.V_COLS), np.int64)
+        self.V[:n, _k.VT] = vt
+        self.V[:n, _k.VKIND] = _k.INPUT
+        self.V[:n, _k.VPIECE] = -1
         self.state = np.zeros(16, np.int64)
         self.state[_k.S_NV] = n
         self.state[_k.S_NTRI] = m
@@ -127,24 +126,23 @@ class _State:
     def grow(self, vcap: int, cap: int) -> None:
         nv = int(self.state[_k.S_NV])
         nt = int(self.state[_k.S_NTRI])
-        for name in ("x", "y", "vt", "vkind", "vpiece", "vmap"):
-            a = getattr(self, name)
-            b = (np.zeros if name == "vmap" else np.empty)((vcap,) + a.shape[1:], a.dtype)
-            b[:nv] = a[:nv]
-            setattr(self, name, b)
-        for name in ("tri", "nbr", "con", "tint", "tflt", "mark"):
-            a = getattr(self, name)
-            b = (np.zeros if name in ("tint", "mark") else np.empty)((cap,) + a.shape[1:], a.dtype)
-            b[:nt] = a[:nt]
-            setattr(self, name, b)
+        X = np.empty((vcap, 2))
+        X[:nv] = self.X[:nv]
+        V = np.zeros((vcap, _k.V_COLS), np.int64)
+        V[:nv] = self.V[:nv]
+        M = np.zeros((cap, _k.M_COLS), np.int64)
+        M[:nt] = self.M[:nt]
+        F = np.empty((cap, 3))
+        F[:nt] = self.F[:nt]
+        self.X, self.V, self.M, self.F = X, V, M, F
 
     @property
     def vcap(self) -> int:
-        return len(self.x)
+        return len(self.X)
 
     @property
     def cap(self) -> int:
-        return len(self.tri)
+        return len(self.M)
 
 
 def _edge_keys(u: np.ndarray, v: np.ndarray, n: int) -> np.ndarray:
@@ -302,6 +300,12 @@ def refine(
 
     x0 = np.ascontiguousarray(mesh.points[:, 0])
     y0 = np.ascontiguousarray(mesh.points[:, 1])
+    tiny = (mesh.points != 0) & (np.abs(mesh.points) < TINY)
+    if tiny.any():
+        i, j = np.argwhere(tiny)[0]
+        raise MeshError(f"points[{i}, {j}] = {mesh.points[i, j]!r}: refinement needs every coordinate to be 0 or at "
+                        f"least {TINY:.3g} in magnitude (smaller ones underflow in the exact predicates' error "
+                        "bounds); round it to 0 or rescale the input")
     if (_lk.orientations(x0, y0, tri0) <= 0).any():
         i = int(np.flatnonzero(_lk.orientations(x0, y0, tri0) <= 0)[0])
         raise MeshError(f"triangle {i} {tri0[i].tolist()} is not strictly counter-clockwise")
@@ -335,27 +339,26 @@ def refine(
                             max_steiner + 16))
     vcap = estimate
     cap = 2 * vcap + m
-    st = _State(mesh, vcap, cap)
-    st.nbr[:m] = nbr0
-    st.con[:m] = con0
-    st.vt[:n] = _ck.vertex_triangles(tri0, n)[:n]
-    st.tflt[:m, 0] = region
-    st.tflt[:m, 1] = fixed
-    st.tflt[:m, 2] = fixed
-
+    tri = tri0.copy()
+    nbr = np.ascontiguousarray(nbr0)
+    con = np.ascontiguousarray(con0)
+    vt = _ck.vertex_triangles(tri, n)
     if len(missing):  # segments of an existing mesh (-r) that are not yet edges
-        _insert_missing(x0, y0, st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], np.asarray(mesh.segments, np.int64), missing)
+        _insert_missing(x0, y0, tri, nbr, con, vt, np.asarray(mesh.segments, np.int64), missing)
     # constrained Delaunay first (a -r input may not be)
-    _lk.make_delaunay_kernel(x0, y0, st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], 64 * m * m + 1000)
-    pa, pb, piece_src, piece_tri = _pieces(st.tri[:m], st.nbr[:m], st.con[:m])
+    _lk.make_delaunay_kernel(x0, y0, tri, nbr, con, vt, 64 * m * m + 1000)
+    pa, pb, piece_src, piece_tri = _pieces(tri, nbr, con)
+    st = _State(np.ascontiguousarray(mesh.points, np.float64), tri, nbr, con, vt,
+                np.stack([region, fixed, fixed], axis=1), vcap, cap)
     # a vertex on more than two boundary edges is where the domain pinches: walks around it see one fan
-    on_boundary = st.nbr[:m] < 0
-    bj = np.nonzero(on_boundary)
-    ends = np.concatenate([st.tri[:m][bj[0], (bj[1] + 1) % 3], st.tri[:m][bj[0], (bj[1] + 2) % 3]])
-    st.vpiece[:n][np.bincount(ends, minlength=n)[:n] > 2] = _k.PINCH
-
-    pang = _k.piece_angles(st.x[:n], st.y[:n], st.tri[:m], st.nbr[:m], st.con[:m], st.vt[:n], st.vpiece[:n], pa, pb, piece_tri,
-                           max(shell_angle, SMALL_INPUT_ANGLE))
+    bt, bj = np.nonzero(nbr < 0)
+    ends = np.concatenate([tri[bt, (bj + 1) % 3], tri[bt, (bj + 2) % 3]])
+    st.V[:n, _k.VPIECE][np.bincount(ends, minlength=n)[:n] > 2] = _k.PINCH
+    P = np.ascontiguousarray(np.stack([pa, pb], axis=1))
+    pang = _k.piece_angles(st.X, st.M[:m], st.V, P, piece_tri, max(shell_angle, SMALL_INPUT_ANGLE))
+    vang = np.full(n, 360.0)
+    np.minimum.at(vang, pa, pang[:, 0])
+    np.minimum.at(vang, pb, pang[:, 1])
     lens = 45.0 if conforming else min(max(theta, 0.0), 45.0)
     par = np.array([
         math.sin(math.radians(theta)) ** 2,
@@ -380,7 +383,7 @@ def refine(
     rounds = 0
     try:
         while True:
-            status = _run(st, pa, pb, pang, par, bar)
+            status = _run(st, P, pang, vang, par, bar)
             if status != _k.DONE or size is None:
                 break
             rounds += 1
@@ -393,14 +396,13 @@ def refine(
     finally:
         if bar is not None:
             bar.close()
-    return _output(mesh, st, pa, pb, piece_src, pang, theta, status, rounds, max_steiner)
+    return _output(mesh, st, pa, pb, piece_src, vang, theta, status, rounds, max_steiner)
 
 
-def _run(st: _State, pa, pb, pang, par, bar) -> int:
+def _run(st: _State, P, pang, vang, par, bar) -> int:
     for _ in range(10_000):
         before = int(st.state[_k.S_STEINER])
-        status = _k.refine(st.x, st.y, st.tri, st.nbr, st.con, st.vt, st.tint, st.tflt, st.vkind, st.vpiece,
-                           st.vmap, st.mark, pa, pb, pang, par, st.state)
+        status = _k.refine(st.X, st.M, st.F, st.V, P, pang, vang, par, st.state)
         if bar is not None:
             bar.update(int(st.state[_k.S_STEINER]) - before)
         if status == _k.NEED_ROOM:
@@ -415,12 +417,13 @@ def _run(st: _State, pa, pb, pang, par, bar) -> int:
 def _apply_size(st: _State, size, size_is_area: bool) -> bool:
     """Set the area bounds from the sizing function; True when some triangle exceeds its bound."""
     k = int(st.state[_k.S_NTRI])
-    tri = st.tri[:k]
-    cx = (st.x[tri[:, 0]] + st.x[tri[:, 1]] + st.x[tri[:, 2]]) / 3.0
-    cy = (st.y[tri[:, 0]] + st.y[tri[:, 1]] + st.y[tri[:, 2]]) / 3.0
-    bound = np.minimum(st.tflt[:k, 1], _size_bound(size, size_is_area, cx, cy))
-    st.tflt[:k, 2] = bound
-    return bool((_triangle_areas(st.x, st.y, tri) > bound).any())
+    tri = st.M[:k, 0:3]
+    X = st.X
+    cx = (X[tri[:, 0], 0] + X[tri[:, 1], 0] + X[tri[:, 2], 0]) / 3.0
+    cy = (X[tri[:, 0], 1] + X[tri[:, 1], 1] + X[tri[:, 2], 1]) / 3.0
+    bound = np.minimum(st.F[:k, _k.FFIX], _size_bound(size, size_is_area, cx, cy))
+    st.F[:k, _k.FMAX] = bound
+    return bool((_triangle_areas(X[:, 0], X[:, 1], tri) > bound).any())
 
 
 def _segment_edges(x, y, tri, nbr, con, pa, pb):
@@ -440,15 +443,16 @@ def _segment_edges(x, y, tri, nbr, con, pa, pb):
     return np.stack([u[order], v[order]], axis=1).astype(np.int64), piece[order]
 
 
-def _output(mesh: TriMesh, st: _State, pa, pb, piece_src, pang, theta, status, rounds, max_steiner):
+def _output(mesh: TriMesh, st: _State, pa, pb, piece_src, vang, theta, status, rounds, max_steiner):
     nv = int(st.state[_k.S_NV])
     k = int(st.state[_k.S_NTRI])
     n = len(mesh.points)
-    x = np.ascontiguousarray(st.x[:nv])
-    y = np.ascontiguousarray(st.y[:nv])
-    tri = st.tri[:k].copy()
-    nbr = st.nbr[:k]
-    con = st.con[:k]
+    points = st.X[:nv].copy()
+    x = points[:, 0]
+    y = points[:, 1]
+    tri = st.M[:k, 0:3].copy()
+    nbr = st.M[:k, _k.NB0:_k.NB0 + 3]
+    con = st.M[:k, _k.CN0:_k.CN0 + 3]
     edges, owner = _segment_edges(x, y, tri, nbr, con, pa, pb)
     keep = piece_src[owner] >= 0
     edges = edges[keep]
@@ -466,26 +470,25 @@ def _output(mesh: TriMesh, st: _State, pa, pb, piece_src, pang, theta, status, r
         point_data[key] = out
     if "source" not in point_data:
         point_data["source"] = np.concatenate([np.arange(n), np.full(nv - n, -1)]).astype(np.int64)
-    cell_data = {"region": st.tflt[:k, 0].copy()}
+    cell_data = {"region": st.F[:k, _k.FREG].copy()}
     if "max_area" in mesh.cell_data:
-        fixed = st.tflt[:k, 1].copy()
+        fixed = st.F[:k, _k.FFIX].copy()
         cell_data["max_area"] = np.where(np.isfinite(fixed), fixed, np.nan)
-    out = trusted(TriMesh, points=np.stack([x, y], axis=1), triangles=tri, segments=np.ascontiguousarray(edges),
+    out = trusted(TriMesh, points=points, triangles=tri, segments=np.ascontiguousarray(edges),
                   point_data=point_data, cell_data=cell_data, segment_data=segment_data)
 
     sin2 = math.sin(math.radians(theta)) ** 2
-    below, too_big = _k.final_flags(x, y, tri, st.tflt, k, sin2)
-    drop = st.tint[:k, 1]
+    below, too_big = _k.final_flags(st.X, st.M, st.F, k, sin2)
+    drop = st.M[:k, _k.TDROP]
     is_exempt = below & (drop >= 0) & ~too_big
     exempt = np.flatnonzero(is_exempt)
     unresolved = np.flatnonzero((below | too_big) & ~is_exempt)
     apex = drop[exempt]
     vertex_angle = np.full(nv, 360.0)
-    np.minimum.at(vertex_angle, pa, pang[:, 0])
-    np.minimum.at(vertex_angle, pb, pang[:, 1])
+    vertex_angle[: len(vang)] = vang
     info = RefineInfo(
         n_steiner=nv - n,
-        n_segment_steiner=int((st.vkind[n:nv] == _k.SEGMENT).sum()),
+        n_segment_steiner=int((st.V[n:nv, _k.VKIND] == _k.SEGMENT).sum()),
         exempt=exempt,
         exempt_angle=vertex_angle[apex],
         exempt_apex=apex,
