@@ -42,7 +42,7 @@ atomic reference-count operations in numba (measured: a quarter of the run time
 with fifteen separate arrays):
 
 - ``X (vcap, 2) float64``: vertex coordinates;
-- ``M (cap, 13) int64``, one row per triangle slot: vertices ``0:3``
+- ``M (cap, 13) int32``, one row per triangle slot: vertices ``0:3``
   (counter-clockwise), neighbours ``3:6`` (across the edge opposite each local
   vertex, -1 on the boundary), constraints ``6:9`` (piece index, -1 free; every
   boundary edge is constrained), then version (bumped when the slot is
@@ -50,7 +50,7 @@ with fifteen separate arrays):
   ``DROP_*`` code), deferrals, cavity mark;
 - ``F (cap, 3) float64``: region attribute, region area bound, area bound in
   force, inherited by the triangles that replace a cavity;
-- ``V (vcap, 6) int64``: one triangle per vertex, kind (``INPUT``, ``SEGMENT``,
+- ``V (vcap, 6) int32``: one triangle per vertex, kind (``INPUT``, ``SEGMENT``,
   ``FREE``), piece (of a segment vertex; ``PINCH`` marks an input vertex where
   the domain pinches), and a stamped start / end map used to link a new fan;
 - ``P (pieces, 2) int64``: the endpoints (input vertices) of each piece (an input
@@ -114,6 +114,10 @@ QH_BITS = N_BUCKETS + 1
 QH_TAILS = QH_BITS + N_WORDS
 QH_META = QH_TAILS + N_BUCKETS + 1
 QH_SIZE = QH_META + 5  # meta: free head, lowest word, entries handed out, encroached stack size, overflow
+#: Stamps live in int32 columns: a call starts them again above STAMP_RESET, and inserts at most
+#: MAX_CHUNK vertices (at most 3 stamps each), so they never overflow.
+STAMP_RESET = 1 << 29
+MAX_CHUNK = 1 << 27
 #: A triangle retried this many times (its vertex encroached each time) is left.
 MAX_DEFERRALS = 40
 #: Largest cavity (triangles) handled; larger ones are refused (DROP_FAILED).
@@ -671,13 +675,13 @@ def refine(X, M, F, V, P, pang, vang, par, state):
     shell_deg = par[P_SHELL]
     lscale = par[P_LSCALE]
     boundary_steiner = state[S_BOUNDARY_STEINER] != 0
-    chunk = state[S_CHUNK]
+    chunk = min(state[S_CHUNK], MAX_CHUNK)
 
-    Q = np.empty((2 * cap + 1024, 3), np.int64)
+    Q = np.empty((2 * cap + 1024, 3), np.int32)
     QH = np.empty(QH_SIZE, np.int64)
     _queue_reset(QH)
-    E = np.empty((4 * cap // 3 + 1024, 3), np.int64)
-    S = np.empty((CAVITY_CAP, S_COLS), np.int64)
+    E = np.empty((4 * cap // 3 + 1024, 3), np.int32)
+    S = np.empty((CAVITY_CAP, S_COLS), np.int32)
     SF = np.empty((CAVITY_CAP, 3), np.float64)
 
     full = False
@@ -688,6 +692,10 @@ def refine(X, M, F, V, P, pang, vang, par, state):
             _check_encroached(X, M, E, QH, cos2lens, boundary_steiner, t, j)
 
     stamp = state[S_STAMP]
+    if stamp > STAMP_RESET:  # the int32 marks: start the stamps again
+        M[:, TMARK] = 0
+        V[:, VSTAMP] = 0
+        stamp = 0
     done = 0
     status = DONE
     iterations = 0
@@ -924,12 +932,13 @@ def piece_angles(X, M, V, P, hint, limit_deg):
         t, j = _locate_edge(M, V, P[s, 0], P[s, 1], hint[s], ntri)
         if t < 0:
             continue
-        sides = (t, M[t, NB0 + j])
+        other = M[t, NB0 + j]
         for e in range(2):
             w = P[s, e]
             z = P[s, 1 - e]
             best = 2.0 * math.pi
-            for side in sides:
+            for which in range(2):
+                side = t if which == 0 else other
                 if side < 0:
                     continue
                 i = 0 if M[side, 0] == w else (1 if M[side, 1] == w else 2)

@@ -108,14 +108,14 @@ class _State:
         n, m = len(X), len(tri)
         self.X = np.empty((vcap, 2))
         self.X[:n] = X
-        self.M = np.zeros((cap, _k.M_COLS), np.int64)
+        self.M = np.zeros((cap, _k.M_COLS), np.int32)
         self.M[:m, 0:3] = tri
         self.M[:m, _k.NB0:_k.NB0 + 3] = nbr
         self.M[:m, _k.CN0:_k.CN0 + 3] = con
         self.M[:m, _k.TDROP] = _k.DROP_NONE
         self.F = np.empty((cap, 3))
         self.F[:m] = F
-        self.V = np.zeros((vcap, _k.V_COLS), np.int64)
+        self.V = np.zeros((vcap, _k.V_COLS), np.int32)
         self.V[:n, _k.VT] = vt
         self.V[:n, _k.VKIND] = _k.INPUT
         self.V[:n, _k.VPIECE] = -1
@@ -124,13 +124,16 @@ class _State:
         self.state[_k.S_NTRI] = m
 
     def grow(self, vcap: int, cap: int) -> None:
+        if cap >= 2**31 - 1:
+            raise MeshError("refinement would need more than 2^31 triangles (int32 indices); raise max_area "
+                            "or lower max_steiner")
         nv = int(self.state[_k.S_NV])
         nt = int(self.state[_k.S_NTRI])
         X = np.empty((vcap, 2))
         X[:nv] = self.X[:nv]
-        V = np.zeros((vcap, _k.V_COLS), np.int64)
+        V = np.zeros((vcap, _k.V_COLS), np.int32)
         V[:nv] = self.V[:nv]
-        M = np.zeros((cap, _k.M_COLS), np.int64)
+        M = np.zeros((cap, _k.M_COLS), np.int32)
         M[:nt] = self.M[:nt]
         F = np.empty((cap, 3))
         F[:nt] = self.F[:nt]
@@ -450,9 +453,9 @@ def _output(mesh: TriMesh, st: _State, pa, pb, piece_src, vang, theta, status, r
     points = st.X[:nv].copy()
     x = points[:, 0]
     y = points[:, 1]
-    tri = st.M[:k, 0:3].copy()
-    nbr = st.M[:k, _k.NB0:_k.NB0 + 3]
-    con = st.M[:k, _k.CN0:_k.CN0 + 3]
+    tri = st.M[:k, 0:3].astype(np.int64)
+    nbr = st.M[:k, _k.NB0:_k.NB0 + 3].astype(np.int64)
+    con = st.M[:k, _k.CN0:_k.CN0 + 3].astype(np.int64)
     edges, owner = _segment_edges(x, y, tri, nbr, con, pa, pb)
     keep = piece_src[owner] >= 0
     edges = edges[keep]
@@ -479,7 +482,7 @@ def _output(mesh: TriMesh, st: _State, pa, pb, piece_src, vang, theta, status, r
 
     sin2 = math.sin(math.radians(theta)) ** 2
     below, too_big = _k.final_flags(st.X, st.M, st.F, k, sin2)
-    drop = st.M[:k, _k.TDROP]
+    drop = st.M[:k, _k.TDROP].astype(np.int64)
     is_exempt = below & (drop >= 0) & ~too_big
     exempt = np.flatnonzero(is_exempt)
     unresolved = np.flatnonzero((below | too_big) & ~is_exempt)
