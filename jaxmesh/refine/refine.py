@@ -429,34 +429,13 @@ def _apply_size(st: _State, size, size_is_area: bool) -> bool:
     return bool((_triangle_areas(X[:, 0], X[:, 1], tri) > bound).any())
 
 
-def _segment_edges(x, y, tri, nbr, con, pa, pb):
-    """The constrained edges, each once, ``(edges (k, 2), piece (k,))``: ordered by piece
-    and along it, each directed like its piece."""
-    t_idx, j_idx = np.nonzero((con >= 0) & ((nbr < 0) | (nbr > np.arange(len(tri))[:, None])))
-    u = tri[t_idx, (j_idx + 1) % 3]
-    v = tri[t_idx, (j_idx + 2) % 3]
-    piece = con[t_idx, j_idx]
-    dx = x[pb[piece]] - x[pa[piece]]
-    dy = y[pb[piece]] - y[pa[piece]]
-    tu = (x[u] - x[pa[piece]]) * dx + (y[u] - y[pa[piece]]) * dy
-    tv = (x[v] - x[pa[piece]]) * dx + (y[v] - y[pa[piece]]) * dy
-    swap = tv < tu
-    u, v = np.where(swap, v, u), np.where(swap, u, v)
-    order = np.lexsort((np.minimum(tu, tv), piece))
-    return np.stack([u[order], v[order]], axis=1).astype(np.int64), piece[order]
-
-
 def _output(mesh: TriMesh, st: _State, pa, pb, piece_src, vang, theta, status, rounds, max_steiner):
     nv = int(st.state[_k.S_NV])
     k = int(st.state[_k.S_NTRI])
     n = len(mesh.points)
     points = st.X[:nv].copy()
-    x = points[:, 0]
-    y = points[:, 1]
     tri = st.M[:k, 0:3].astype(np.int64)
-    nbr = st.M[:k, _k.NB0:_k.NB0 + 3].astype(np.int64)
-    con = st.M[:k, _k.CN0:_k.CN0 + 3].astype(np.int64)
-    edges, owner = _segment_edges(x, y, tri, nbr, con, pa, pb)
+    edges, owner = _k.segment_edges(st.X, st.M, np.ascontiguousarray(np.stack([pa, pb], axis=1)), k)
     keep = piece_src[owner] >= 0
     edges = edges[keep]
     seg_rows = piece_src[owner[keep]]
