@@ -1021,3 +1021,55 @@ def segment_edges(X, M, P, ntri):
     for s in range(npieces):
         piece[first[s]:first[s + 1]] = s
     return edges, piece
+
+
+@njit(cache=True)
+def mesh_links(tri, seg, n):
+    """Neighbours and segment marks of a triangle mesh, from sorted edge keys.
+
+    Returns ``(nbr (m, 3), con (m, 3), found (s,) bool, bad)``: ``nbr`` the triangle
+    across each edge (-1 boundary), ``con`` the row of ``seg`` on each edge (-1),
+    ``found[r]`` whether segment r is an edge (repeats of a segment count as
+    found), ``bad`` the first half-edge ``3 t + j`` shared by more than two
+    triangles (-1 when none).
+    """
+    m = tri.shape[0]
+    keys = np.empty(3 * m, np.int64)
+    for t in range(m):
+        for j in range(3):
+            u = tri[t, (j + 1) % 3]
+            v = tri[t, (j + 2) % 3]
+            keys[3 * t + j] = min(u, v) * n + max(u, v)
+    order = np.argsort(keys)
+    nbr = np.full((m, 3), -1, np.int64)
+    con = np.full((m, 3), -1, np.int64)
+    bad = -1
+    i = 0
+    while i < 3 * m:
+        e = order[i]
+        if i + 1 < 3 * m and keys[order[i + 1]] == keys[e]:
+            f = order[i + 1]
+            if i + 2 < 3 * m and keys[order[i + 2]] == keys[e]:
+                if bad < 0:
+                    bad = e
+                i += 3
+                continue
+            nbr[e // 3, e % 3] = f // 3
+            nbr[f // 3, f % 3] = e // 3
+            i += 2
+        else:
+            i += 1
+    found = np.zeros(seg.shape[0], np.bool_)
+    sorted_keys = keys[order]
+    for r in range(seg.shape[0]):
+        u = seg[r, 0]
+        v = seg[r, 1]
+        key = min(u, v) * n + max(u, v)
+        pos = np.searchsorted(sorted_keys, key)
+        while pos < 3 * m and sorted_keys[pos] == key:
+            e = order[pos]
+            if con[e // 3, e % 3] < 0:
+                con[e // 3, e % 3] = r
+            found[r] = True
+            pos += 1
+    return nbr, con, found, bad

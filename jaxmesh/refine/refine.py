@@ -33,7 +33,6 @@ from ..delaunay import _cdt_kernels as _ck
 from ..errors import MeshError
 from ..flips import _lawson_kernels as _lk
 from ..mesh import TriMesh, trusted
-from ..topology import neighbors
 from . import _kernels as _k
 
 __all__ = ["refine", "RefineInfo", "INSERTION_RULES", "default_max_steiner"]
@@ -146,34 +145,6 @@ class _State:
     @property
     def cap(self) -> int:
         return len(self.M)
-
-
-def _edge_keys(u: np.ndarray, v: np.ndarray, n: int) -> np.ndarray:
-    return np.minimum(u, v) * n + np.maximum(u, v)
-
-
-def _segment_marks(mesh: TriMesh) -> tuple[np.ndarray, np.ndarray]:
-    """``con (m, 3)``: the row of ``mesh.segments`` on each triangle edge (-1 for none),
-    and the rows that are not edges of the mesh (to be inserted)."""
-    tri = mesh.triangles
-    n = len(mesh.points)
-    seg = np.asarray(mesh.segments, np.int64).reshape(-1, 2)
-    con = np.full(3 * len(tri), -1, np.int64)
-    if len(seg) == 0:
-        return con.reshape(-1, 3), np.zeros(0, np.int64)
-    u = tri[:, [1, 2, 0]].ravel()
-    v = tri[:, [2, 0, 1]].ravel()
-    ekey = _edge_keys(u, v, n)
-    skey = _edge_keys(seg[:, 0], seg[:, 1], n)
-    order = np.argsort(skey, kind="stable")
-    sk = skey[order]
-    pos = np.minimum(np.searchsorted(sk, ekey), len(sk) - 1)
-    hit = sk[pos] == ekey
-    con[hit] = order[pos[hit]]
-    found = np.zeros(len(seg), bool)
-    found[con[hit]] = True
-    found[order[1:][sk[1:] == sk[:-1]]] = True  # repeats of a segment ride on its first copy
-    return con.reshape(-1, 3), np.flatnonzero(~found)
 
 
 def _insert_missing(x, y, tri, nbr, con, vt, seg, rows):
@@ -312,11 +283,11 @@ def refine(
     if (_lk.orientations(x0, y0, tri0) <= 0).any():
         i = int(np.flatnonzero(_lk.orientations(x0, y0, tri0) <= 0)[0])
         raise MeshError(f"triangle {i} {tri0[i].tolist()} is not strictly counter-clockwise")
-    nbr0 = neighbors(tri0, n)
-    if (nbr0 == -2).any():
-        i, j = np.argwhere(nbr0 == -2)[0]
-        raise MeshError(f"edge opposite vertex {j} of triangle {i} is shared by more than two triangles")
-    con0, missing = _segment_marks(mesh)
+    seg_rows = np.ascontiguousarray(np.asarray(mesh.segments, np.int64).reshape(-1, 2))
+    nbr0, con0, found, bad = _k.mesh_links(tri0, seg_rows, n)
+    if bad >= 0:
+        raise MeshError(f"edge opposite vertex {bad % 3} of triangle {bad // 3} is shared by more than two triangles")
+    missing = np.flatnonzero(~found)
 
     region = np.asarray(mesh.cell_data.get("region", np.zeros(m)), np.float64)
     fixed = np.full(m, np.inf)
