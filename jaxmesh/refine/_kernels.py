@@ -160,11 +160,12 @@ S_DBG = 8  # 8..12: subsegment splits skipped (gone, too short, cavity too large
 
 @njit(cache=True, inline="always")
 def _badness(X, a, b, c, sin2, amax, lscale):
-    """``(bucket, shortest local edge)``: bucket -1 for a good triangle, ``N_BUCKETS``
-    for one only too large; a skinny triangle's bucket orders by its shortest edge
-    (shortest first, buckets a factor sqrt(2) in squared length apart, relative to
-    ``lscale = log2(domain diameter^2)``), or by its smallest angle when ``lscale``
-    is NaN (``floor(sin(min angle) / sin(bound) * N_BUCKETS)``)."""
+    """``(bucket, shortest local edge, skinny)``: bucket -1 for a good triangle. With
+    ``lscale = log2(domain diameter^2)`` finite, skinny and too-large triangles
+    share one order, by shortest edge (shortest first, buckets a factor sqrt(2)
+    in squared length apart), as an advancing front from small features; with
+    ``lscale`` NaN, skinny ones go by smallest angle (``floor(sin(min angle) /
+    sin(bound) * N_BUCKETS)``) and too-large ones after them (``N_BUCKETS``)."""
     ux = X[c, 0] - X[b, 0]
     uy = X[c, 1] - X[b, 1]
     vx = X[a, 0] - X[c, 0]
@@ -193,10 +194,12 @@ def _badness(X, a, b, c, sin2, amax, lscale):
             k = int(2.0 * (math.log2(lmin2) - lscale)) + 700
         else:
             k = int(math.sqrt(s2 / sin2) * N_BUCKETS)
-        return min(max(k, 0), N_BUCKETS - 1), j
+        return min(max(k, 0), N_BUCKETS - 1), j, True
     if 0.5 * area2 > amax:
-        return N_BUCKETS, j
-    return -1, j
+        if lscale == lscale:  # one queue by shortest edge for skinny and large triangles alike
+            return min(max(int(2.0 * (math.log2(lmin2) - lscale)) + 700, 0), N_BUCKETS - 1), j, False
+        return N_BUCKETS, j, False
+    return -1, j, False
 
 
 @njit(cache=True, inline="always")
@@ -384,7 +387,7 @@ def _push_triangle(X, M, F, Q, QH, sin2, lscale, t):
     """Queue t when it is skinny or too large (and not left); False when the queue is full."""
     if M[t, TDROP] != DROP_NONE:
         return True
-    bucket, _ = _badness(X, M[t, 0], M[t, 1], M[t, 2], sin2, F[t, FMAX], lscale)
+    bucket, _, _ = _badness(X, M[t, 0], M[t, 1], M[t, 2], sin2, F[t, FMAX], lscale)
     if bucket < 0:
         return True
     return _queue_push(Q, QH, t, M[t, TVER], bucket)
@@ -774,14 +777,14 @@ def refine(X, M, F, V, P, pang, vang, par, state):
         a0 = M[t, 0]
         a1 = M[t, 1]
         a2 = M[t, 2]
-        bucket, js = _badness(X, a0, a1, a2, sin2, F[t, FMAX], lscale)
+        bucket, js, skinny = _badness(X, a0, a1, a2, sin2, F[t, FMAX], lscale)
         if bucket < 0:
             continue
         p_ = M[t, (js + 1) % 3]
         q_ = M[t, (js + 2) % 3]
         # only a skinny triangle that obeys its area bound may be left skinny
         skinny_only = False
-        if bucket < N_BUCKETS:
+        if skinny:
             area = 0.5 * ((X[a1, 0] - X[a0, 0]) * (X[a2, 1] - X[a0, 1]) - (X[a1, 1] - X[a0, 1]) * (X[a2, 0] - X[a0, 0]))
             skinny_only = area <= F[t, FMAX]
             if skinny_only:
@@ -790,7 +793,7 @@ def refine(X, M, F, V, P, pang, vang, par, state):
                     M[t, TDROP] = w
                     continue
         cx, cy = _circumcenter(X, a0, a1, a2)
-        if bucket < N_BUCKETS and offdist > 0.0:
+        if skinny and offdist > 0.0:
             # Üngör's off-center: on the bisector of the shortest edge pq, toward the circumcenter
             mx = 0.5 * (X[p_, 0] + X[q_, 0])
             my = 0.5 * (X[p_, 1] + X[q_, 1])
@@ -960,7 +963,7 @@ def final_flags(X, M, F, ntri, sin2):
         a = M[t, 0]
         b = M[t, 1]
         c = M[t, 2]
-        bucket, _ = _badness(X, a, b, c, sin2, np.inf, np.nan)
+        bucket, _, _ = _badness(X, a, b, c, sin2, np.inf, np.nan)
         below[t] = bucket >= 0
         area = 0.5 * ((X[b, 0] - X[a, 0]) * (X[c, 1] - X[a, 1]) - (X[b, 1] - X[a, 1]) * (X[c, 0] - X[a, 0]))
         big[t] = area > F[t, FMAX] * (1.0 + 1e-12)
