@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import MeshError
 from ..mesh import TriMesh
-from .refine import OFFCENTER_FACTOR, refine
+from .refine import refine
 from .switches import parse_triangle_switches
 
 #: Keyword arguments of :func:`jaxmesh.triangulate` that ask for refinement, with their defaults.
@@ -22,7 +22,7 @@ REFINE_DEFAULTS = {
     "boundary_steiner": True,
     "conforming": False,
     "insertion": "offcenter",
-    "offcenter_factor": OFFCENTER_FACTOR,
+    "offcenter_factor": None,
 }
 
 

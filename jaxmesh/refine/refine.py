@@ -41,9 +41,19 @@ __all__ = ["refine", "RefineInfo", "INSERTION_RULES", "default_max_steiner"]
 INSERTION_RULES = ("offcenter", "circumcenter")
 
 #: Off-center distance from the shortest edge's midpoint, as a fraction of ``|pq| cot(min_angle / 2)``
-#: (0.5 would make the new triangle's angle exactly ``min_angle``). Chosen on 10 real PSLGs at
-#: 20-34 degrees: 0.49 gave the fewest triangles in total (0.45: +0.3 to +2%, 0.475: +0.2 to +5%).
-OFFCENTER_FACTOR = 0.49
+#: (0.5 would make the new triangle's angle exactly ``min_angle``), by minimum angle: 0.49 up to 33
+#: degrees, 0.45 from 34 (linear between). Measured on 10 real PSLGs at 20-34 degrees: 0.49 gave the
+#: fewest triangles in total up to 33 degrees (0.45: +0.3 to +2%, 0.475: +0.2 to +5%), 0.45 at 34
+#: (0.475: +8%, 0.49: +3%); at 35 degrees 0.45 converges on coastlines where 0.49 runs to the cap.
+OFFCENTER_FACTOR = (0.49, 0.45)
+
+
+def offcenter_factor_for(min_angle: float) -> float:
+    """The default off-center factor at ``min_angle`` degrees (see :data:`OFFCENTER_FACTOR`)."""
+    lo, hi = OFFCENTER_FACTOR
+    w = min(max(min_angle - 33.0, 0.0), 1.0)
+    return lo + w * (hi - lo)
+
 
 #: Small input angles (degrees): the apexes the Miller-Pav-Walkington rule and Shewchuk's rule look at.
 SMALL_INPUT_ANGLE = 60.0
@@ -210,7 +220,7 @@ def refine(
     boundary_steiner: bool = True,
     conforming: bool = False,
     insertion: str = "offcenter",
-    offcenter_factor: float = OFFCENTER_FACTOR,
+    offcenter_factor: float | None = None,
     progress: bool = False,
     shell_angle: float = 90.0,
     order: str = "edge",
@@ -245,7 +255,7 @@ def refine(
         shortest edge first, so refinement advances outward from small features
         and grades quickly (2-4x fewer triangles than ``"angle"``, worst smallest
         angle first, near small features at 33 degrees).
-    offcenter_factor: see :data:`OFFCENTER_FACTOR`.
+    offcenter_factor: see :data:`OFFCENTER_FACTOR` (None: :func:`offcenter_factor_for` the angle).
     progress: show a tqdm bar of inserted vertices.
 
     Returns ``(mesh, info)``: the refined :class:`~jaxmesh.TriMesh` (input points
@@ -265,6 +275,8 @@ def refine(
         raise MeshError(f"max_area must be positive, got {max_area}")
     if size is not None and not callable(size):
         raise MeshError("size must be a callable f(points (k, 2)) -> (k,)")
+    if offcenter_factor is None:
+        offcenter_factor = offcenter_factor_for(theta)
     if not (0.0 < offcenter_factor <= 0.5):
         raise MeshError(f"offcenter_factor must be in (0, 0.5], got {offcenter_factor}")
     tri0 = np.ascontiguousarray(mesh.triangles, np.int64)
