@@ -1,6 +1,6 @@
 """Constrained Delaunay triangulation: jaxmesh.triangulate vs Triangle's ``-p``, side by side.
 
-Usage: python benchmarks/bench_cdt.py [--repeat 5] [--quick]
+Usage: python benchmarks/bench_cdt.py [--repeat 5] [--min-time 0.5] [--quick] [--no-append]
 
 Inputs (the largest PSLGs in ../shared/data/pslg, and synthetic ones):
 
@@ -16,7 +16,10 @@ Inputs (the largest PSLGs in ../shared/data/pslg, and synthetic ones):
 
 Triangle gets the duplicate-free vertices with remapped segments (it crashes on
 duplicate vertices, drufat/triangle issue #4); that preparation is not timed.
-Both run in this process on the same arrays; medians of ``--repeat`` warm runs;
+Both run in this process on the same arrays, alternately (so that load from
+other processes falls on both alike); medians of at least ``--repeat`` warm runs
+each, more for fast inputs (until ``--min-time`` seconds per program, at most
+500 runs): a median of 5 runs of a 2 ms call moved by 20% between reruns here.
 jaxmesh's first call (numba cache load or compile) is reported apart. The
 jaxmesh time is split into its point Delaunay (:func:`jaxmesh.delaunay`, timed
 alone on the same vertices) and the rest. Writes ``benchmarks/out/cdt.json``
@@ -103,16 +106,22 @@ def triangle_input(pslg: PSLG) -> dict:
     return d
 
 
-def median_time(fn, repeat: int) -> tuple[float, object]:
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times)), out
+def median_times(fns, repeat: int, min_time: float) -> list[tuple[float, object]]:
+    """``(median seconds, last result)`` of each function, called in turn (interleaved),
+    at least ``repeat`` times and until each has run ``min_time`` seconds (at most 500)."""
+    times = [[] for _ in fns]
+    outs = [None] * len(fns)
+    for i in range(500):
+        for k, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            outs[k] = fn()
+            times[k].append(time.perf_counter() - t0)
+        if i + 1 >= repeat and min(sum(t) for t in times) >= min_time:
+            break
+    return [(float(np.median(t)), out) for t, out in zip(times, outs)]
 
 
-def run_case(name: str, pslg: PSLG, split: bool, repeat: int) -> dict:
+def run_case(name: str, pslg: PSLG, split: bool, repeat: int, min_time: float) -> dict:
     import triangle
 
     def ours():
@@ -123,16 +132,15 @@ def run_case(name: str, pslg: PSLG, split: bool, repeat: int) -> dict:
     t0 = time.perf_counter()
     ours()
     first = time.perf_counter() - t0
-    t_ours, mesh = median_time(ours, repeat)
     tin = triangle_input(pslg)
-    t_tri, ref = median_time(lambda: triangle.triangulate(tin, "p"), repeat)
+    (t_ours, mesh), (t_tri, ref) = median_times([ours, lambda: triangle.triangulate(tin, "p")], repeat, min_time)
 
     def points_only():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             return jaxmesh.delaunay(pslg.vertices)
 
-    t_dt, _ = median_time(points_only, repeat)
+    ((t_dt, _),) = median_times([points_only], repeat, min_time)
     same = None
     if not split:
         same = set(map(tuple, np.sort(mesh.triangles, 1).tolist())) == set(map(tuple, np.sort(ref["triangles"], 1).tolist()))
@@ -147,14 +155,15 @@ def run_case(name: str, pslg: PSLG, split: bool, repeat: int) -> dict:
     )
 
 
-def markdown(results: list[dict], repeat: int) -> str:
+def markdown(results: list[dict], repeat: int, min_time: float) -> str:
     now = datetime.datetime.now().isoformat(timespec="seconds")
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     lines = [
         f"### constrained Delaunay triangulation vs Triangle -p ({now})",
         "",
         f"Machine: {platform.platform()}, {os.cpu_count()} CPUs (load {load}); Python {platform.python_version()}, "
-        f"NumPy {np.__version__}; numba threads {numba.get_num_threads()}; median of {repeat} warm runs; "
+        f"NumPy {np.__version__}; numba threads {numba.get_num_threads()}; median of at least {repeat} warm runs "
+        f"(and {min_time:g} s) each, jaxmesh and Triangle alternating; "
         "Triangle via the `triangle` package, same process.",
         "",
         "| input | vertices | segments | holes | triangles (jaxmesh / Triangle) | same | jaxmesh | of which point DT | Triangle -p | ratio | first call |",
@@ -183,7 +192,8 @@ def markdown(results: list[dict], repeat: int) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=5, help="least number of timed runs of each program")
+    ap.add_argument("--min-time", type=float, default=0.5, help="least seconds of timed runs of each program")
     ap.add_argument("--quick", action="store_true", help="small synthetic inputs (a smoke test)")
     ap.add_argument("--no-append", action="store_true", help="do not append to RESULTS.md")
     args = ap.parse_args(argv)
@@ -206,14 +216,14 @@ def main(argv=None) -> int:
         except (FileNotFoundError, jaxmesh.MeshError) as e:
             print(f"skip {name}: {e}", file=sys.stderr)
             continue
-        r = run_case(name, pslg, split, args.repeat)
+        r = run_case(name, pslg, split, args.repeat, args.min_time)
         results.append(r)
         print(f"{name:28s} jaxmesh {1e3 * r['jaxmesh_s']:8.1f} ms (point DT {1e3 * r['point_delaunay_s']:7.1f}) "
               f"Triangle {1e3 * r['triangle_s']:8.1f} ms  ratio {r['ratio']:.2f}  same={r['same_triangles']}")
     out = HERE / "out"
     out.mkdir(exist_ok=True)
-    (out / "cdt.json").write_text(json.dumps(dict(repeat=args.repeat, results=results), indent=2))
-    text = markdown(results, args.repeat)
+    (out / "cdt.json").write_text(json.dumps(dict(repeat=args.repeat, min_time=args.min_time, results=results), indent=2))
+    text = markdown(results, args.repeat, args.min_time)
     print(text)
     if not args.no_append and not args.quick:
         with open(HERE / "RESULTS.md", "a") as f:

@@ -416,6 +416,8 @@ def random_flips(P, T, n_flips, rng):
     T = T.copy()
     for _ in range(n_flips):
         nbr = topology.neighbors(T, len(P))
+        if not (nbr >= 0).any():  # a single triangle: nothing to flip
+            return T
         t, j = np.argwhere(nbr >= 0)[rng.integers(0, int((nbr >= 0).sum()))]
         a, b, c = T[t, j], T[t, (j + 1) % 3], T[t, (j + 2) % 3]
         u = nbr[t, j]
@@ -566,7 +568,8 @@ def test_crossing_detection_matches_brute_force(seed, k, grid):
     P = rng.integers(0, 8, (2 * k, 2)).astype(float) if grid else rng.random((2 * k, 2)) * rng.uniform(0.1, 1, (1, 2))
     S = np.arange(2 * k).reshape(k, 2)
     S = S[(P[S[:, 0]] != P[S[:, 1]]).any(axis=1)]
-    found = _cdt_kernels.segment_crossings(P[:, 0].copy(), P[:, 1].copy(), S[:, 0].copy(), S[:, 1].copy(), 10**6)
+    found = _cdt_kernels.segment_crossings(P[:, 0].copy(), P[:, 1].copy(), S[:, 0].copy(), S[:, 1].copy(),
+                                           np.ones(len(S), bool), 10**6, 0)[0]
 
     def side(a, b, c):
         return np.sign(orient2d(*P[a], *P[b], *P[c]))

@@ -51,6 +51,8 @@ def random_flips(P, T, n_flips, rng, keep=()):
     for _ in range(n_flips):
         nbr = topology.neighbors(T, len(P))
         cand = np.argwhere(nbr >= 0)
+        if len(cand) == 0:  # a single triangle: no interior edge to flip
+            return T
         t, j = cand[rng.integers(0, len(cand))]
         a, b, c = T[t, j], T[t, (j + 1) % 3], T[t, (j + 2) % 3]
         if tuple(sorted((b, c))) in keep:

@@ -26,12 +26,14 @@ Quality Mesh Generator and Delaunay Triangulator", 1996) without refinement:
    area bounds to the regions they lie in.
 
 Split crossings: each crossing of two segments is computed exactly and rounded
-to the nearest float; the rounded vertex is generally off both lines by up to
-half an ulp, so the two halves of each crossed segment are very slightly bent.
-The bent pieces can cross other segments, so detection repeats until none does
+to the nearest float (in numba with expansion arithmetic; Python's exact
+integers where the coordinates leave the range where that is exact); the
+rounded vertex is generally off both lines by up to half an ulp, so the two
+halves of each crossed segment are very slightly bent. The bent pieces can
+cross other segments, so detection repeats on the new pieces until none does
 (at most :data:`MAX_SPLIT_ROUNDS` rounds). The vertices are inserted before
 triangulating, so they are triangulated like input vertices: no triangle can
-be inverted (every output triangle is checked with exact orient2d anyway).
+be inverted (every triangle is checked with exact orient2d anyway).
 
 Every geometric decision asks the exact predicates of :mod:`jaxmesh.predicates`.
 Kernels: :mod:`jaxmesh.delaunay._cdt_kernels`.
@@ -41,13 +43,11 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
-from fractions import Fraction
 
 import numpy as np
 
 from .._predicates_kernels import orient2d_batch
 from ..errors import MeshError
-from ..flips import _lawson_kernels as _lk
 from ..mesh import PSLG, TriMesh, trusted
 from . import _cdt_kernels as _k
 from .points import delaunay
@@ -98,114 +98,80 @@ def _as_pslg(pslg_or_vertices, segments, holes, regions) -> PSLG:
 def _merge_vertices(v: np.ndarray) -> np.ndarray:
     """For each vertex the smallest index of the exact duplicates it belongs to
     (itself when unique): the ``mapping`` of :func:`jaxmesh.delaunay.delaunay`."""
-    if len(v) == 0:
-        return np.zeros(0, np.int64)
-    order = np.argsort(v[:, 0] + 1j * v[:, 1], kind="stable")  # lexicographic (x, y)
-    sv = v[order]
-    new_group = np.ones(len(v), bool)
-    new_group[1:] = (sv[1:] != sv[:-1]).any(axis=1)
-    group = np.cumsum(new_group) - 1
-    mapping = np.empty(len(v), np.int64)
-    mapping[order] = order[new_group][group]  # stable sort: the first of a group is its lowest index
-    return mapping
+    return _k.merge_vertices(np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1]))
 
 
-def _compaction(mapping: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(keep, remap)`` from a duplicate mapping: the representatives (increasing input
-    indices) and, for every input vertex, the output index of its representative."""
-    is_rep = mapping == np.arange(len(mapping))
-    keep = np.flatnonzero(is_rep)
-    remap = (np.cumsum(is_rep) - 1)[mapping]
-    return keep, remap
-
-
-def _unique_segments(seg: np.ndarray, src: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
-    """Drop repeated segments (either direction), keeping the first; returns the count dropped."""
-    if len(seg) == 0:
-        return seg, src, 0
-    n = int(seg.max()) + 1
-    key = np.minimum(seg[:, 0], seg[:, 1]) * n + np.maximum(seg[:, 0], seg[:, 1])
-    _, first = np.unique(key, return_index=True)
-    if len(first) == len(seg):
-        return seg, src, 0
-    first = np.sort(first)
-    return seg[first], src[first], len(seg) - len(first)
+def _clean_segments(mapping: np.ndarray, segments: np.ndarray):
+    """Compact the merged vertices, drop zero-length segments (with a warning) and repeated
+    ones. Returns ``(keep, remap, sa, sb, src, counts)`` (see :func:`_k.clean_segments`)."""
+    keep, remap, sa, sb, src, zero, n_dup = _k.clean_segments(mapping, segments)
+    if len(zero):
+        head = ", ".join(map(str, zero[:10].tolist())) + (", ..." if len(zero) > 10 else "")
+        warnings.warn(f"dropped {len(zero)} segment(s) whose endpoints are duplicate vertices (segment {head})",
+                      stacklevel=3)
+    return keep, remap, sa, sb, src, {"n_zero_length_segments": len(zero), "n_duplicate_segments": int(n_dup)}
 
 
 # --------------------------------------------------------------------------- intersections
 
 
-def _exact_crossing(p: np.ndarray, a: int, b: int, c: int, d: int):
-    """Intersection of lines ab and cd: ``(t along ab, s along cd)`` as exact Fractions
-    and the point ``(x, y)`` rounded to the nearest floats.
+def _exact_crossing(ax, ay, bx, by, cx, cy, dx, dy) -> tuple[float, float]:
+    """Intersection ``(x, y)`` of lines ab and cd, exact, rounded to the nearest floats.
 
     Floats are dyadic rationals: scaled by their largest denominator (a power of
-    two) they become integers, and Python's int / int is correctly rounded.
+    two) they become integers, and Python's int / int is correctly rounded. The
+    fallback of :func:`_k.crossing_point` outside the range where that is exact
+    (and the reference it is tested against).
     """
-    ratios = [float(u).as_integer_ratio() for u in (*p[a], *p[b], *p[c], *p[d])]
+    ratios = [float(u).as_integer_ratio() for u in (ax, ay, bx, by, cx, cy, dx, dy)]
     scale = max(q for _, q in ratios)
     ax, ay, bx, by, cx, cy, dx, dy = (num * (scale // q) for num, q in ratios)
     den = (bx - ax) * (dy - cy) - (by - ay) * (dx - cx)
     tn = (cx - ax) * (dy - cy) - (cy - ay) * (dx - cx)
-    sn = (cx - ax) * (by - ay) - (cy - ay) * (bx - ax)
     x = (ax * den + tn * (bx - ax)) / (scale * den)
     y = (ay * den + tn * (by - ay)) / (scale * den)
-    return Fraction(tn, den), Fraction(sn, den), x, y
+    return x + 0.0, y + 0.0
 
 
 def _crossing_point(p: np.ndarray, a: int, b: int, c: int, d: int) -> tuple[float, float]:
-    _, _, x, y = _exact_crossing(p, a, b, c, d)
+    """The crossing of segments ``p[a] p[b]`` and ``p[c] p[d]``, exact then rounded."""
+    x, y, ok = _k.crossing_point(*p[a], *p[b], *p[c], *p[d])
+    if not ok:
+        x, y = _exact_crossing(*p[a], *p[b], *p[c], *p[d])
     return x, y
 
 
-def _split_crossings(p, point_src, seg, seg_src):
+def _split_crossings(x, y, sa, sb, src):
     """Split crossing segments at their intersection points, rounded to the nearest float.
 
     Rounding moves the point off at least one of the two lines by up to half an
     ulp, so the two halves of each split segment are slightly bent; the bent
-    pieces may cross other segments, so detection repeats (at most
-    :data:`MAX_SPLIT_ROUNDS` rounds). Returns the new arrays and the number of
-    vertices inserted.
+    pieces may cross other segments, so detection repeats, on the new pieces
+    only (segments not cut in a round were already tested against each other),
+    at most :data:`MAX_SPLIT_ROUNDS` rounds. After the first round only pieces
+    of segments whose boxes overlap are tested (see :func:`_k.piece_crossings`).
+    Returns the new arrays and the number of vertices inserted.
     """
     n_inserted = 0
+    n_src = int(src.max()) + 1 if len(src) else 0
+    max_entries = 64 * len(sa) + 1_000_000
+    is_new = np.ones(len(sa), bool)
+    pairs, candidates, complete = _k.segment_crossings(x, y, sa, sb, is_new, max_entries, 64 * len(sa) + 100_000)
+    candidates = src[candidates]
     for _ in range(MAX_SPLIT_ROUNDS):
-        x = np.ascontiguousarray(p[:, 0])
-        y = np.ascontiguousarray(p[:, 1])
-        pairs = _k.segment_crossings(x, y, seg[:, 0], seg[:, 1], 64 * len(seg) + 1_000_000)
         if len(pairs) == 0:
-            return p, point_src, seg, seg_src, n_inserted
-        found = [_exact_crossing(p, seg[i, 0], seg[i, 1], seg[j, 0], seg[j, 1]) for i, j in pairs.tolist()]
-        q = np.array([(f[2], f[3]) for f in found], np.float64)
-        # a rounded crossing may land on an existing vertex or on another crossing: share it
-        key = p[:, 0] + 1j * p[:, 1]
-        order = np.argsort(key)
-        qkey = q[:, 0] + 1j * q[:, 1]
-        pos = np.minimum(np.searchsorted(key[order], qkey), len(p) - 1)
-        old = key[order][pos] == qkey
-        index = np.where(old, order[pos], -1)
-        new_keys, first, inverse = np.unique(qkey[~old], return_index=True, return_inverse=True)
-        index[~old] = len(p) + inverse.ravel()
-        n_inserted += len(new_keys)
-        if len(new_keys):
-            p = np.concatenate([p, q[~old][first]])
-            point_src = np.concatenate([point_src, np.full(len(new_keys), -1, np.int64)])
-        cuts: dict[int, list] = {}
-        for (i, j), (t, s, _, _), k in zip(pairs.tolist(), found, index.tolist()):
-            cuts.setdefault(i, []).append((t, k))
-            cuts.setdefault(j, []).append((s, k))
-        cut = np.zeros(len(seg), bool)
-        cut[list(cuts)] = True
-        pieces, piece_src = [], []
-        for i, found in cuts.items():
-            chain = [int(seg[i, 0])] + [k for _, k in sorted(found)] + [int(seg[i, 1])]
-            for u, v in zip(chain[:-1], chain[1:]):
-                if u != v:
-                    pieces.append((u, v))
-                    piece_src.append(int(seg_src[i]))
-        seg = np.concatenate([seg[~cut], np.array(pieces, np.int64).reshape(-1, 2)])
-        seg_src = np.concatenate([seg_src[~cut], np.array(piece_src, np.int64)])
-        order = np.argsort(seg_src, kind="stable")  # insertion in input order: overlaps go to the lowest index
-        seg, seg_src, _ = _unique_segments(seg[order], seg_src[order])
+            return x, y, sa, sb, src, n_inserted
+        qx, qy, ok = _k.crossing_points(x, y, sa, sb, pairs)
+        for i in np.flatnonzero(~ok).tolist():  # outside the range where the kernel is exact
+            s, r = pairs[i]
+            qx[i], qy[i] = _exact_crossing(x[sa[s]], y[sa[s]], x[sb[s]], y[sb[s]],
+                                           x[sa[r]], y[sa[r]], x[sb[r]], y[sb[r]])
+        x, y, sa, sb, src, is_new, n_new = _k.split_segments(x, y, sa, sb, src, pairs, qx, qy)
+        n_inserted += int(n_new)
+        if complete:
+            pairs = _k.piece_crossings(x, y, sa, sb, src, is_new, candidates, n_src)
+        else:
+            pairs = _k.segment_crossings(x, y, sa, sb, is_new, max_entries, 0)[0]
     raise MeshError(f"split_intersections: segments still cross after {MAX_SPLIT_ROUNDS} rounds of splitting")
 
 
@@ -222,7 +188,8 @@ def _point_delaunay(v: np.ndarray, with_mapping: bool):
         try:
             res = delaunay(v, return_neighbors=True, return_mapping=with_mapping)
         except MeshError:
-            if _is_degenerate(v[_compaction(_merge_vertices(v))[0]]):
+            mapping = _merge_vertices(v)
+            if _is_degenerate(v[mapping == np.arange(len(v))]):
                 return None
             raise
     tri = np.ascontiguousarray(res.triangles, np.int64)
@@ -260,19 +227,6 @@ def _insertion_error(status, info, pslg: PSLG, seg_src) -> MeshError:
 # --------------------------------------------------------------------------- holes and regions
 
 
-def _morton_order(pts: np.ndarray) -> np.ndarray:
-    """An order of seed points along a Z-curve, so that successive walks are short."""
-    if len(pts) < 2:
-        return np.arange(len(pts))
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    q = ((pts - lo) / np.where(hi > lo, hi - lo, 1.0) * 65535).astype(np.uint64)
-    code = np.zeros(len(pts), np.uint64)
-    for bit in range(16):
-        for d in range(2):
-            code |= ((q[:, d] >> np.uint64(bit)) & np.uint64(1)) << np.uint64(2 * bit + d)
-    return np.argsort(code, kind="stable")
-
-
 def _warn_ambiguous(name: str, ambiguous: np.ndarray) -> None:
     idx = np.flatnonzero(ambiguous)
     if len(idx):
@@ -281,59 +235,39 @@ def _warn_ambiguous(name: str, ambiguous: np.ndarray) -> None:
                       f"({name} {head})", stacklevel=4)
 
 
-def _seed_order(seeds: np.ndarray) -> np.ndarray:
-    return _morton_order(seeds) if len(seeds) > 32 else np.arange(len(seeds))
-
-
 def _carve(x, y, tri, nbr, con, pslg: PSLG, has_segments: bool):
     """Remove the exterior and the holes; give regions their attributes.
 
-    Returns ``(alive (m,) bool, region (m,) float64, max_area (m,) float64 or None,
-    exterior_removed, ignored_holes, ignored_regions)``.
+    Returns ``(alive (m,) bool, cell_data, exterior_removed, ignored_holes,
+    ignored_regions)``: ``cell_data`` holds ``"region"`` (and ``"max_area"`` when
+    some region has an area bound) per live triangle.
     """
     holes, regions = pslg.holes, pslg.regions
-    ho, ro = _seed_order(holes), _seed_order(regions[:, :2])
-    alive, label, hs, rs, exterior_removed = _k.carve(
-        x, y, tri, nbr, con, np.ascontiguousarray(holes[ho, 0]), np.ascontiguousarray(holes[ho, 1]),
-        np.ascontiguousarray(regions[ro, 0]), np.ascontiguousarray(regions[ro, 1]), ro.astype(np.int64), has_segments,
-    )
-    hole_status = np.empty_like(hs)
-    hole_status[ho] = hs
-    region_status = np.empty_like(rs)
-    region_status[ro] = rs
+    alive, label, hole_status, region_status, exterior_removed = _k.carve(x, y, tri, nbr, con, holes, regions, has_segments)
     _warn_ambiguous("hole", hole_status == _k.SEED_AMBIGUOUS)
     _warn_ambiguous("region", region_status == _k.SEED_AMBIGUOUS)
-    region = np.zeros(len(tri), np.float64)
-    max_area = None
     if len(regions):
-        hit = label >= 0
-        rows = label[hit]
-        region[hit] = regions[rows, 2]
+        cell_data = {"region": _k.live_values(label, alive, regions[:, 2].copy(), 0.0)}
         if np.isfinite(regions[:, 3]).any():
-            max_area = np.full(len(tri), np.nan)
-            max_area[hit] = regions[rows, 3]
+            cell_data["max_area"] = _k.live_values(label, alive, regions[:, 3].copy(), np.nan)
+    else:
+        cell_data = {"region": np.zeros(int(np.count_nonzero(alive)))}
     ignored_holes = tuple(np.flatnonzero(hole_status != _k.SEED_USED).tolist())
     ignored_regions = tuple(np.flatnonzero(region_status != _k.SEED_USED).tolist())
-    return alive, region, max_area, exterior_removed, ignored_holes, ignored_regions
+    return alive, cell_data, exterior_removed, ignored_holes, ignored_regions
 
 
 # --------------------------------------------------------------------------- output
 
 
-def _output_segments(p, tri, nbr, con, alive, pslg: PSLG):
+def _output_segments(x, y, tri, nbr, con, alive, pslg: PSLG):
     """Constrained edges of the live triangles, ``(s, 2)``, ordered by source segment and
     then along it, each directed like its source; plus their segment data."""
-    a = pslg.vertices[pslg.segments[:, 0]]
-    b = pslg.vertices[pslg.segments[:, 1]]
-    rows = _k.constrained_edges(
-        tri, nbr, con, alive, np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]),
-        np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1]), np.ascontiguousarray(b[:, 0]), np.ascontiguousarray(b[:, 1]),
-    )
-    src = rows[:, 2].copy()
+    seg, src = _k.constrained_edges(tri, nbr, con, alive, x, y, pslg.vertices, pslg.segments)
     data = {"source": src}
     for key, values in pslg.segment_data.items():
         data[key] = np.asarray(values)[src]
-    return rows[:, :2].copy(), data
+    return seg, data
 
 
 def _output_point_data(pslg: PSLG, point_src: np.ndarray) -> dict:
@@ -367,6 +301,7 @@ def triangulate(
     return_info: bool = False,
 ):
     """Constrained Delaunay triangulation of a PSLG (Triangle's ``-p``), refined to quality
+    on request (``-q``, ``-a``; see "Refinement" below).
 
     pslg_or_vertices: a :class:`~jaxmesh.PSLG`, or ``vertices (n, 2)`` float64 with
     segments: (s, 2) int vertex pairs (duplicates tolerated, equal endpoints not);
@@ -448,12 +383,18 @@ def triangulate(
     else:  # the Delaunay kernel merges duplicates anyway: reuse its mapping
         built = _point_delaunay(v, with_mapping=True)
         mapping = _merge_vertices(v) if built is None else built[2]
-    keep, remap = _compaction(mapping)
-    p = v[keep]
-    point_src = keep.astype(np.int64)
-    seg, seg_src, counts = _clean_segments(remap[pslg.segments])
+    keep, remap, sa, sb, seg_src, counts = _clean_segments(mapping, pslg.segments)
+    merged = len(keep) < len(v)
+    if merged:
+        p, x, y = _k.take_points(v, keep)
+    else:
+        p, x, y = v, np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1])
+    point_src = keep
     if split:
-        p, point_src, seg, seg_src, counts["n_intersections"] = _split_crossings(p, point_src, seg, seg_src)
+        x, y, sa, sb, seg_src, counts["n_intersections"] = _split_crossings(x, y, sa, sb, seg_src)
+        if len(x) > len(p):
+            p = np.column_stack((x, y))
+            point_src = np.concatenate([point_src, np.full(len(x) - len(keep), -1, np.int64)])
         built = _point_delaunay(p, with_mapping=False)
     counts["n_duplicate_vertices"] = len(v) - len(keep)
     point_data = _output_point_data(pslg, point_src)
@@ -462,47 +403,26 @@ def triangulate(
                              {"region": np.zeros(0)}, {"source": np.zeros(0, np.int64)})
         return (mesh, CDTInfo(**counts)) if return_info else mesh
     tri, nbr = built[0], built[1]
-    if len(keep) < len(v) and not split:
+    if merged and not split:
         tri = remap[tri]
 
-    x = np.ascontiguousarray(p[:, 0])
-    y = np.ascontiguousarray(p[:, 1])
-    con = np.full(tri.shape, -1, np.int64)
-    vt = _k.vertex_triangles(tri, len(p))
+    # bad: the first triangle of the point Delaunay that is not ccw (flips keep triangles
+    # positive, so this guards the input triangulation; reported after insertion errors)
+    con, vt, bad = _k.start_insertion(x, y, tri, len(p))
     cap = len(p) * len(p) + 1000
-    status, err, n_flips = _k.insert_segments(
-        x, y, tri, nbr, con, vt, np.ascontiguousarray(seg[:, 0]), np.ascontiguousarray(seg[:, 1]), seg_src, cap
-    )
+    status, err, n_flips = _k.insert_segments(x, y, tri, nbr, con, vt, sa, sb, seg_src, cap)
     if status != _k.OK:
         raise _insertion_error(status, err, pslg, seg_src)
-    bad = _lk.orientations(x, y, tri) <= 0  # flips keep triangles positive; this guards the input triangulation
-    if bad.any():
-        raise MeshError(f"internal error: triangle {int(np.flatnonzero(bad)[0])} is not counter-clockwise (please report this input)")
+    if bad >= 0:
+        raise MeshError(f"internal error: triangle {bad} is not counter-clockwise (please report this input)")
 
-    alive, region, max_area, exterior_removed, ignored_holes, ignored_regions = _carve(x, y, tri, nbr, con, pslg, len(seg) > 0)
-    out_seg, seg_data = _output_segments(p, tri, nbr, con, alive, pslg)
-    cell_data = {"region": region[alive]}
-    if max_area is not None:
-        cell_data["max_area"] = max_area[alive]
-    mesh = _trusted_mesh(p, tri[alive], out_seg, point_data, cell_data, seg_data)
+    alive, cell_data, exterior_removed, ignored_holes, ignored_regions = _carve(x, y, tri, nbr, con, pslg, len(sa) > 0)
+    out_seg, seg_data = _output_segments(x, y, tri, nbr, con, alive, pslg)
+    mesh = _trusted_mesh(p, _k.live_triangles(tri, alive), out_seg, point_data, cell_data, seg_data)
     if not return_info:
         return mesh
     return mesh, CDTInfo(**counts, n_flips=int(n_flips), exterior_removed=exterior_removed,
                          ignored_holes=ignored_holes, ignored_regions=ignored_regions)
-
-
-def _clean_segments(seg: np.ndarray):
-    """Drop zero-length segments (with a warning) and repeated ones; ``(seg, src, counts)``."""
-    src = np.arange(len(seg), dtype=np.int64)
-    zero = seg[:, 0] == seg[:, 1]
-    if zero.any():
-        idx = np.flatnonzero(zero)
-        head = ", ".join(map(str, idx[:10].tolist())) + (", ..." if len(idx) > 10 else "")
-        warnings.warn(f"dropped {len(idx)} segment(s) whose endpoints are duplicate vertices (segment {head})",
-                      stacklevel=3)
-        seg, src = seg[~zero], src[~zero]
-    seg, src, n_dup = _unique_segments(seg, src)
-    return seg, src, {"n_zero_length_segments": int(zero.sum()), "n_duplicate_segments": n_dup}
 
 
 def _trusted_mesh(points, triangles, segments, point_data, cell_data, segment_data) -> TriMesh:
