@@ -1028,7 +1028,8 @@ def segment_edges(X, M, P, ntri):
 
 @njit(cache=True)
 def mesh_links(tri, seg, n):
-    """Neighbours and segment marks of a triangle mesh, from sorted edge keys.
+    """Neighbours and segment marks of a triangle mesh, from edges bucketed by their
+    smaller vertex (buckets hold a vertex's few edges, so this is linear).
 
     Returns ``(nbr (m, 3), con (m, 3), found (s,) bool, bad)``: ``nbr`` the triangle
     across each edge (-1 boundary), ``con`` the row of ``seg`` on each edge (-1),
@@ -1037,42 +1038,56 @@ def mesh_links(tri, seg, n):
     triangles (-1 when none).
     """
     m = tri.shape[0]
-    keys = np.empty(3 * m, np.int64)
+    first = np.zeros(n + 1, np.int64)
     for t in range(m):
         for j in range(3):
             u = tri[t, (j + 1) % 3]
             v = tri[t, (j + 2) % 3]
-            keys[3 * t + j] = min(u, v) * n + max(u, v)
-    order = np.argsort(keys)
+            first[min(u, v) + 1] += 1
+    for i in range(n):
+        first[i + 1] += first[i]
+    fill = first[:-1].copy()
+    other = np.empty(3 * m, np.int64)
+    half = np.empty(3 * m, np.int64)
+    for t in range(m):
+        for j in range(3):
+            u = tri[t, (j + 1) % 3]
+            v = tri[t, (j + 2) % 3]
+            lo = min(u, v)
+            q = fill[lo]
+            fill[lo] += 1
+            other[q] = max(u, v)
+            half[q] = 3 * t + j
     nbr = np.full((m, 3), -1, np.int64)
     con = np.full((m, 3), -1, np.int64)
     bad = -1
-    i = 0
-    while i < 3 * m:
-        e = order[i]
-        if i + 1 < 3 * m and keys[order[i + 1]] == keys[e]:
-            f = order[i + 1]
-            if i + 2 < 3 * m and keys[order[i + 2]] == keys[e]:
-                if bad < 0:
-                    bad = e
-                i += 3
+    for w in range(n):
+        for p in range(first[w], first[w + 1]):
+            e = half[p]
+            if nbr[e // 3, e % 3] >= 0:
                 continue
-            nbr[e // 3, e % 3] = f // 3
-            nbr[f // 3, f % 3] = e // 3
-            i += 2
-        else:
-            i += 1
+            count = 1
+            for q in range(p + 1, first[w + 1]):
+                if other[q] == other[p]:
+                    f = half[q]
+                    count += 1
+                    if count == 2:
+                        nbr[e // 3, e % 3] = f // 3
+                        nbr[f // 3, f % 3] = e // 3
+            if count > 2 and bad < 0:
+                bad = e
     found = np.zeros(seg.shape[0], np.bool_)
-    sorted_keys = keys[order]
     for r in range(seg.shape[0]):
         u = seg[r, 0]
         v = seg[r, 1]
-        key = min(u, v) * n + max(u, v)
-        pos = np.searchsorted(sorted_keys, key)
-        while pos < 3 * m and sorted_keys[pos] == key:
-            e = order[pos]
-            if con[e // 3, e % 3] < 0:
-                con[e // 3, e % 3] = r
-            found[r] = True
-            pos += 1
+        if u < 0 or v < 0 or u >= n or v >= n:
+            continue
+        lo = min(u, v)
+        hi = max(u, v)
+        for p in range(first[lo], first[lo + 1]):
+            if other[p] == hi:
+                e = half[p]
+                if con[e // 3, e % 3] < 0:
+                    con[e // 3, e % 3] = r
+                found[r] = True
     return nbr, con, found, bad
