@@ -677,6 +677,23 @@ def _orient2d(ax, ay, bx, by, cx, cy):
     return _orient2d_adapt(ax, ay, bx, by, cx, cy, detsum)
 
 
+@njit(cache=True, inline="always")
+def orient2d_inline(ax, ay, bx, by, cx, cy):
+    """:func:`orient2d` with its floating-point filter inlined into the caller (float64 arguments).
+
+    The same first stage (determinant and bound ``CCW_ERRBOUND_A``, [S97]), so the
+    same value; when the bound does not certify the sign the full predicate runs.
+    numba does not inline calls between compiled functions, and in hot loops the
+    call costs more than the test (crossing tests ran 3x faster this way).
+    """
+    detleft = (ax - cx) * (by - cy)
+    detright = (ay - cy) * (bx - cx)
+    det = detleft - detright
+    if abs(det) >= CCW_ERRBOUND_A * (abs(detleft) + abs(detright)):
+        return det
+    return _orient2d(ax, ay, bx, by, cx, cy)
+
+
 @njit(cache=True)
 def orient2d(ax, ay, bx, by, cx, cy):
     """Twice the signed area of triangle abc, with exact sign.
@@ -915,6 +932,37 @@ def _incircle(ax, ay, bx, by, cx, cy, dx, dy):
     if permanent == 0.0:
         return 0.0
     return _incircle_adapt(ax, ay, bx, by, cx, cy, dx, dy, permanent)
+
+
+@njit(cache=True, inline="always")
+def incircle_inline(ax, ay, bx, by, cx, cy, dx, dy):
+    """:func:`incircle` with its floating-point filter inlined into the caller (float64
+    arguments): the same first stage (bound ``ICC_ERRBOUND_A``), so the same value;
+    the full predicate runs when the filter cannot decide."""
+    adx = ax - dx
+    bdx = bx - dx
+    cdx = cx - dx
+    ady = ay - dy
+    bdy = by - dy
+    cdy = cy - dy
+    bdxcdy = bdx * cdy
+    cdxbdy = cdx * bdy
+    cdxady = cdx * ady
+    adxcdy = adx * cdy
+    adxbdy = adx * bdy
+    bdxady = bdx * ady
+    alift = adx * adx + ady * ady
+    blift = bdx * bdx + bdy * bdy
+    clift = cdx * cdx + cdy * cdy
+    det = alift * (bdxcdy - cdxbdy) + blift * (cdxady - adxcdy) + clift * (adxbdy - bdxady)
+    permanent = (
+        (abs(bdxcdy) + abs(cdxbdy)) * alift
+        + (abs(cdxady) + abs(adxcdy)) * blift
+        + (abs(adxbdy) + abs(bdxady)) * clift
+    )
+    if abs(det) > ICC_ERRBOUND_A * permanent:
+        return det
+    return _incircle(ax, ay, bx, by, cx, cy, dx, dy)
 
 
 @njit(cache=True)

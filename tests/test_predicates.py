@@ -758,3 +758,37 @@ def test_3d_wrappers_reject_2d_points():
         predicates.insphere_array(*[np.zeros((2, 3))] * 4, np.zeros((5, 3)))
     with pytest.raises(MeshError, match=r"d\[1, 1\] is nan"):
         predicates.incircle_array(*[np.zeros((2, 2))] * 3, np.array([[0.0, 0.0], [0.0, np.nan]]))
+
+
+def test_inlined_filters_give_the_same_values_as_the_predicates():
+    """orient2d_inline / incircle_inline (filters inlined into hot loops) return exactly
+    what orient2d / incircle return, on random, near-degenerate and degenerate inputs."""
+    from numba import njit
+
+    from jaxmesh._predicates_kernels import incircle, incircle_inline, orient2d, orient2d_inline
+
+    @njit
+    def both(p):
+        out = np.empty((p.shape[0], 4))
+        for i in range(p.shape[0]):
+            a = p[i]
+            out[i, 0] = orient2d(a[0], a[1], a[2], a[3], a[4], a[5])
+            out[i, 1] = orient2d_inline(a[0], a[1], a[2], a[3], a[4], a[5])
+            out[i, 2] = incircle(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7])
+            out[i, 3] = incircle_inline(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7])
+        return out
+
+    rng = np.random.default_rng(7)
+    rand = rng.uniform(-1, 1, (2000, 8))
+    # c on line ab up to a few ulps; d on the circle through a, b, c up to a few ulps
+    t = rng.uniform(-2, 2, (2000, 1))
+    near = rand.copy()
+    near[:, 4:6] = near[:, 0:2] + t * (near[:, 2:4] - near[:, 0:2])
+    near[:, 4:6] += rng.integers(-3, 4, (2000, 2)) * np.spacing(np.abs(near[:, 4:6]) + 1e-300)
+    ang = rng.uniform(0, 2 * np.pi, (2000, 4))
+    circ = np.concatenate([np.cos(ang)[:, :, None], np.sin(ang)[:, :, None]], axis=2).reshape(2000, 8)
+    grid = rng.integers(-3, 4, (2000, 8)).astype(float)  # exact degeneracies
+    for p in (rand, near, circ, grid):
+        out = both(np.ascontiguousarray(p))
+        np.testing.assert_array_equal(out[:, 0], out[:, 1])
+        np.testing.assert_array_equal(out[:, 2], out[:, 3])

@@ -37,13 +37,12 @@ import numpy as np
 from numba import njit
 
 from .._predicates_kernels import (
-    CCW_ERRBOUND_A,
     _difference,
     expansion_diff,
     expansion_product,
     expansion_value,
     fast_expansion_sum_zeroelim,
-    orient2d,
+    orient2d_inline as _orient,  # the filter inlined into hot loops (crossing tests ran 3x faster)
     scale_expansion_zeroelim,
     two_diff,
     two_product,
@@ -57,24 +56,6 @@ CROSSING = 1
 WALK_FAILED = 2
 FLIPS_STUCK = 3
 FLIP_CAP = 4
-
-
-@njit(cache=True, inline="always")
-def _orient(ax, ay, bx, by, cx, cy):
-    """:func:`orient2d` with its floating-point filter inlined into the caller.
-
-    The same first stage as :func:`jaxmesh._predicates_kernels.orient2d` (its
-    determinant and its bound ``CCW_ERRBOUND_A``, [S97]), so the same value;
-    when the bound does not certify the sign the exact predicate is called.
-    numba does not inline calls between its compiled functions, and in these
-    loops the call cost more than the test (the crossing tests ran 3x faster).
-    """
-    detleft = (ax - cx) * (by - cy)
-    detright = (ay - cy) * (bx - cx)
-    det = detleft - detright
-    if abs(det) >= CCW_ERRBOUND_A * (abs(detleft) + abs(detright)):
-        return det
-    return orient2d(ax, ay, bx, by, cx, cy)
 
 
 @njit(cache=True)

@@ -63,7 +63,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .._predicates_kernels import incircle, orient2d
+from .._predicates_kernels import incircle_inline, orient2d, orient2d_inline
 
 #: Status codes of :func:`refine`.
 DONE = 0
@@ -445,7 +445,7 @@ def _cavity(X, M, S, stamp, t0, j0, t1, j1, px, py):
                 a = M[u, 0]
                 b = M[u, 1]
                 c = M[u, 2]
-                if incircle(X[a, 0], X[a, 1], X[b, 0], X[b, 1], X[c, 0], X[c, 1], px, py) > 0.0:
+                if incircle_inline(X[a, 0], X[a, 1], X[b, 0], X[b, 1], X[c, 0], X[c, 1], px, py) > 0.0:
                     if ncav == cap:
                         return -1, -1
                     M[u, TMARK] = stamp
@@ -486,7 +486,7 @@ def _gather(X, M, F, S, SF, nb, px, py):
         SF[i, 0] = F[t, 0]
         SF[i, 1] = F[t, 1]
         SF[i, 2] = F[t, 2]
-        if orient2d(X[a, 0], X[a, 1], X[b, 0], X[b, 1], px, py) <= 0.0:
+        if orient2d_inline(X[a, 0], X[a, 1], X[b, 0], X[b, 1], px, py) <= 0.0:
             if ok or (beyond == nb and M[t, CN0 + j] >= 0):
                 beyond = i if M[t, CN0 + j] >= 0 else nb
             ok = False
