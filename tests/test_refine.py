@@ -469,3 +469,16 @@ def test_spike_of_nearly_collinear_vertices_is_exempt():
     assert_valid(out, cdt)
     assert_quality(out, info, 30.0)
     assert 13 in info.exempt_apex.tolist()
+
+
+def test_progress_pauses_change_nothing(monkeypatch):
+    # the kernel pauses every CHUNK insertions for the progress bar; its queues persist
+    import sys
+
+    rmod = sys.modules["jaxmesh.refine.refine"]
+    cdt = cdt_of(annulus())
+    a, _ = refine(cdt, min_angle=30.0, max_area=0.002)
+    monkeypatch.setattr(rmod, "CHUNK", 37)
+    b, _ = refine(cdt, min_angle=30.0, max_area=0.002, progress=True)
+    np.testing.assert_array_equal(a.triangles, b.triangles)
+    np.testing.assert_array_equal(a.points, b.points)

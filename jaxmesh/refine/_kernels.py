@@ -71,6 +71,7 @@ NEED_ROOM = 1
 PAUSED = 2
 STEINER_CAP = 3
 ITERATION_CAP = 4
+QUEUE_FULL = 5
 
 #: Drop codes (values >= 0 are the apex vertex of a small input angle).
 DROP_NONE = -1
@@ -153,6 +154,7 @@ S_BOUNDARY_STEINER = 5
 S_STAMP = 6  # running cavity stamp
 S_ITERATIONS = 7  # loop iterations so far (all calls)
 S_DBG = 8  # 8..12: subsegment splits skipped (gone, too short, cavity too large, not visible, bad cavity)
+S_QUEUED = 14  # 1 while Q / QH / E hold the queues of the current state (kept across calls)
 
 
 # --------------------------------------------------------------------------- geometry
@@ -651,20 +653,24 @@ def _terminator_apex(X, V, P, pang, a, b, k, small_deg, lmin):
 
 
 @njit(cache=True)
-def refine(X, M, F, V, P, pang, vang, par, state):
+def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
     """Refine until no subsegment is encroached and no triangle is skinny or too large.
 
     Arrays as in the module docstring, with room for ``cap = M.shape[0]``
     triangles and ``vcap = X.shape[0]`` vertices; ``pang (pieces, 2)``: the
     smallest input angle (degrees) at each end of each piece, inside the domain;
     ``vang (n,)``: the smallest input angle at each input vertex (360 for none);
-    ``par``, ``state``: see the ``P_*`` and ``S_*`` indices. The queues are
-    rebuilt at each call (every triangle and subsegment is examined), so a call
-    may resume after any return.
+    ``par``, ``state``: see the ``P_*`` and ``S_*`` indices.
 
-    Returns a status: ``DONE``; ``NEED_ROOM`` (grow the arrays and call again);
-    ``PAUSED`` (``state[S_CHUNK]`` insertions done, or a queue overflowed);
-    ``STEINER_CAP``; ``ITERATION_CAP`` (a bug guard, never expected).
+    ``Q (size, 3) int32``, ``QH (QH_SIZE,) int64``, ``E (size, 3) int32``: the
+    triangle queue and the encroached-subsegment stack, kept across calls (built
+    from scratch when ``state[S_QUEUED]`` is 0), so pausing for a progress bar
+    changes nothing in the result.
+
+    Returns a status: ``DONE``; ``NEED_ROOM`` (grow the mesh arrays and call
+    again); ``QUEUE_FULL`` (grow Q and E and call again: the queues are rebuilt);
+    ``PAUSED`` (``state[S_CHUNK]`` insertions done); ``STEINER_CAP``;
+    ``ITERATION_CAP`` (a bug guard, never expected).
     """
     cap = M.shape[0]
     vcap = X.shape[0]
@@ -680,19 +686,18 @@ def refine(X, M, F, V, P, pang, vang, par, state):
     boundary_steiner = state[S_BOUNDARY_STEINER] != 0
     chunk = min(state[S_CHUNK], MAX_CHUNK)
 
-    Q = np.empty((2 * cap + 1024, 3), np.int32)
-    QH = np.empty(QH_SIZE, np.int64)
-    _queue_reset(QH)
-    E = np.empty((4 * cap // 3 + 1024, 3), np.int32)
     S = np.empty((CAVITY_CAP, S_COLS), np.int32)
     SF = np.empty((CAVITY_CAP, 3), np.float64)
 
     full = False
-    for t in range(ntri):
-        if not _push_triangle(X, M, F, Q, QH, sin2, lscale, t):
-            full = True
-        for j in range(3):
-            _check_encroached(X, M, E, QH, cos2lens, boundary_steiner, t, j)
+    if state[S_QUEUED] == 0:  # (re)build the queues from every triangle and subsegment
+        _queue_reset(QH)
+        for t in range(ntri):
+            if not _push_triangle(X, M, F, Q, QH, sin2, lscale, t):
+                full = True
+            for j in range(3):
+                _check_encroached(X, M, E, QH, cos2lens, boundary_steiner, t, j)
+        state[S_QUEUED] = 1
 
     stamp = state[S_STAMP]
     if stamp > STAMP_RESET:  # the int32 marks: start the stamps again
@@ -711,7 +716,11 @@ def refine(X, M, F, V, P, pang, vang, par, state):
         if state[S_STEINER] >= state[S_MAX_STEINER]:
             status = STEINER_CAP
             break
-        if done >= chunk or full or QH[QH_META + 4] != 0:
+        if full or QH[QH_META + 4] != 0:
+            status = QUEUE_FULL
+            state[S_QUEUED] = 0
+            break
+        if done >= chunk:
             status = PAUSED
             break
         if ntri + 4 > cap or nv + 2 > vcap:

@@ -131,6 +131,9 @@ class _State:
         self.state = np.zeros(16, np.int64)
         self.state[_k.S_NV] = n
         self.state[_k.S_NTRI] = m
+        self.Q = np.empty((2 * cap + 1024, 3), np.int32)  # untouched rows cost nothing (lazy pages)
+        self.QH = np.empty(_k.QH_SIZE, np.int64)
+        self.E = np.empty((cap + 1024, 3), np.int32)
 
     def grow(self, vcap: int, cap: int) -> None:
         if cap >= 2**31 - 1:
@@ -147,6 +150,20 @@ class _State:
         F = np.empty((cap, 3))
         F[:nt] = self.F[:nt]
         self.X, self.V, self.M, self.F = X, V, M, F
+        self.grow_queues(2 * cap + 1024, cap + 1024)
+
+    def grow_queues(self, q: int, e: int) -> None:
+        """Larger queues holding the same entries (their indices stay valid)."""
+        if q > len(self.Q):
+            Q = np.empty((q, 3), np.int32)
+            top = int(self.QH[_k.QH_META + 2]) if self.state[_k.S_QUEUED] else 0
+            Q[:top] = self.Q[:top]
+            self.Q = Q
+        if e > len(self.E):
+            E = np.empty((e, 3), np.int32)
+            size = int(self.QH[_k.QH_META + 3]) if self.state[_k.S_QUEUED] else 0
+            E[:size] = self.E[:size]
+            self.E = E
 
     @property
     def vcap(self) -> int:
@@ -388,11 +405,13 @@ def refine(
 def _run(st: _State, P, pang, vang, par, bar) -> int:
     for _ in range(10_000):
         before = int(st.state[_k.S_STEINER])
-        status = _k.refine(st.X, st.M, st.F, st.V, P, pang, vang, par, st.state)
+        status = _k.refine(st.X, st.M, st.F, st.V, P, pang, vang, par, st.state, st.Q, st.QH, st.E)
         if bar is not None:
             bar.update(int(st.state[_k.S_STEINER]) - before)
         if status == _k.NEED_ROOM:
             st.grow(2 * st.vcap, 2 * st.cap)
+        elif status == _k.QUEUE_FULL:
+            st.grow_queues(2 * len(st.Q), 2 * len(st.E))
         elif status != _k.PAUSED:
             break
     if status == _k.ITERATION_CAP:
@@ -409,6 +428,7 @@ def _apply_size(st: _State, size, size_is_area: bool) -> bool:
     cy = (X[tri[:, 0], 1] + X[tri[:, 1], 1] + X[tri[:, 2], 1]) / 3.0
     bound = np.minimum(st.F[:k, _k.FFIX], _size_bound(size, size_is_area, cx, cy))
     st.F[:k, _k.FMAX] = bound
+    st.state[_k.S_QUEUED] = 0  # new bounds: the next call queues the triangles again
     return bool((_triangle_areas(X[:, 0], X[:, 1], tri) > bound).any())
 
 
