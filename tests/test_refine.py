@@ -274,11 +274,16 @@ def test_refining_an_existing_mesh_keeps_it_and_its_segments():
     assert_quality(fine, info, 30.0)
 
 
-def test_circumcenter_rule_also_meets_the_guarantees():
-    cdt = cdt_of(read("face.poly"))
-    out, info = refine(cdt, min_angle=30.0, insertion="circumcenter")
-    assert_valid(out, cdt)
-    assert_quality(out, info, 30.0)
+@pytest.mark.parametrize("rule", ["circumcenter", "sink"])
+def test_other_insertion_rules_also_meet_the_guarantees(rule):
+    for name in ("face.poly", "cdt_kidney.txt"):
+        cdt = cdt_of(read(name))
+        out, info = refine(cdt, min_angle=30.0, insertion=rule)
+        assert_valid(out, cdt)
+        assert_quality(out, info, 30.0)
+    out, info = refine(cdt_of(annulus()), min_angle=25.0, max_area=0.005, insertion=rule)
+    assert_quality(out, info, 25.0)
+    assert areas(out).max() <= 0.005 * (1 + 1e-12)
 
 
 def test_inputs_not_mutated_and_deterministic():

@@ -116,9 +116,9 @@ QH_TAILS = QH_BITS + N_WORDS
 QH_META = QH_TAILS + N_BUCKETS + 1
 QH_SIZE = QH_META + 5  # meta: free head, lowest word, entries handed out, encroached stack size, overflow
 #: Stamps live in int32 columns: a call starts them again above STAMP_RESET, and inserts at most
-#: MAX_CHUNK vertices (at most 3 stamps each), so they never overflow.
+#: MAX_CHUNK vertices (at most SINK_STEPS + 3 stamps each), so they never overflow.
 STAMP_RESET = 1 << 29
-MAX_CHUNK = 1 << 27
+MAX_CHUNK = 1 << 22
 #: A triangle retried this many times (its vertex encroached each time) is left.
 MAX_DEFERRALS = 40
 #: Largest cavity (triangles) handled; larger ones are refused (DROP_FAILED).
@@ -143,6 +143,7 @@ P_OFFDIST = 2  # off-center distance / shortest edge (0: circumcenters)
 P_SMALL = 3  # cos of the small-input-angle threshold (60 degrees)
 P_SHELL = 4  # concentric shells around input vertices with an input angle below this (degrees)
 P_LSCALE = 5  # log2 of the squared domain diameter (NaN: skinny triangles ordered by angle)
+P_SINK = 6  # 1: sink insertion (Edelsbrunner-Guoy) for skinny triangles
 
 # index layout of the ``state`` int array
 S_NV = 0
@@ -649,6 +650,39 @@ def _terminator_apex(X, V, P, pang, a, b, k, small_deg, lmin):
     return -1
 
 
+#: Steps of a sink search (each grows one cavity); the last triangle reached is used.
+SINK_STEPS = 32
+
+
+@njit(cache=True)
+def _sink(X, M, S, stamp, t, cx, cy):
+    """``(sink, cx, cy)``: from triangle t with circumcenter c, move to the triangle
+    holding c while that is another one (H. Edelsbrunner and D. Guoy, "Sink-insertion
+    for mesh improvement", 2002); its circumcenter is the vertex to insert. The
+    triangle holding c is found among the triangles of c's cavity grown from the
+    current one (exact orient2d); when c lies in none of them (behind a
+    constraint) the current triangle is used."""
+    u = t
+    for step in range(SINK_STEPS):
+        ncav, _ = _cavity(X, M, S, stamp + 1 + step, u, -1, -1, -1, cx, cy)
+        w = -1
+        for i in range(max(ncav, 0)):
+            v = S[i, SCAV]
+            a = M[v, 0]
+            b = M[v, 1]
+            c = M[v, 2]
+            if (orient2d_inline(X[a, 0], X[a, 1], X[b, 0], X[b, 1], cx, cy) >= 0.0
+                    and orient2d_inline(X[b, 0], X[b, 1], X[c, 0], X[c, 1], cx, cy) >= 0.0
+                    and orient2d_inline(X[c, 0], X[c, 1], X[a, 0], X[a, 1], cx, cy) >= 0.0):
+                w = v
+                break
+        if w < 0 or w == u:
+            break
+        u = w
+        cx, cy = _circumcenter(X, M[u, 0], M[u, 1], M[u, 2])
+    return u, cx, cy
+
+
 # --------------------------------------------------------------------------- the loop
 
 
@@ -683,6 +717,7 @@ def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
     small_deg = math.degrees(math.acos(cos_small))
     shell_deg = par[P_SHELL]
     lscale = par[P_LSCALE]
+    sink = par[P_SINK] != 0.0
     boundary_steiner = state[S_BOUNDARY_STEINER] != 0
     chunk = min(state[S_CHUNK], MAX_CHUNK)
 
@@ -812,11 +847,17 @@ def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
             if dmc > h:
                 cx = mx + (cx - mx) * (h / dmc)
                 cy = my + (cy - my) * (h / dmc)
+        root = t
+        if skinny and sink:
+            # Edelsbrunner-Guoy sink insertion: follow triangles to the one holding
+            # its own circumcenter (circumradii grow along the way), insert that
+            root, cx, cy = _sink(X, M, S, stamp, t, cx, cy)
+            stamp += SINK_STEPS
         if not (math.isfinite(cx) and math.isfinite(cy)):
             M[t, TDROP] = DROP_PRECISION
             continue
         stamp += 1
-        ncav, nb = _cavity(X, M, S, stamp, t, -1, -1, -1, cx, cy)
+        ncav, nb = _cavity(X, M, S, stamp, root, -1, -1, -1, cx, cy)
         if ncav < 0:
             M[t, TDROP] = DROP_FAILED
             continue
@@ -877,6 +918,9 @@ def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
                 V[p, VPIECE] = -1
                 state[S_STEINER] += 1
                 done += 1
+                if root != t and M[t, TVER] == ver:  # a sink elsewhere was split: t is still to do
+                    if not _queue_push(Q, QH, t, ver, bucket):
+                        full = True
                 for i in range(k_new):
                     if not _push_triangle(X, M, F, Q, QH, sin2, lscale, S[i, SNEW]):
                         full = True

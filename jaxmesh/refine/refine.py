@@ -37,8 +37,9 @@ from . import _kernels as _k
 
 __all__ = ["refine", "RefineInfo", "INSERTION_RULES", "default_max_steiner"]
 
-#: Insertion rules: ``"offcenter"`` (Üngör, the default) and ``"circumcenter"`` (Ruppert).
-INSERTION_RULES = ("offcenter", "circumcenter")
+#: Insertion rules: ``"offcenter"`` (Üngör, the default), ``"circumcenter"`` (Ruppert), ``"sink"``
+#: (Edelsbrunner-Guoy: the circumcenter of the "sink" reached by following circumcenters).
+INSERTION_RULES = ("offcenter", "circumcenter", "sink")
 
 #: Off-center distance from the shortest edge's midpoint, as a fraction of ``|pq| cot(min_angle / 2)``
 #: (0.5 would make the new triangle's angle exactly ``min_angle``), by minimum angle: 0.49 up to 33
@@ -371,6 +372,7 @@ def refine(
         shell_angle,
         math.log2(max(float(np.ptp(mesh.points[:, 0]) ** 2 + np.ptp(mesh.points[:, 1]) ** 2), 1e-300))
         if order == "edge" else math.nan,
+        1.0 if insertion == "sink" else 0.0,
     ])
     st.state[_k.S_STEINER] = 0
     st.state[_k.S_MAX_STEINER] = max_steiner
