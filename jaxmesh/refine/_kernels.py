@@ -10,17 +10,23 @@ constrained Delaunay triangulation, as described in Shewchuk's seed slides
 - encroached subsegments are split first (a stack); a subsegment is encroached
   when a vertex sees it at an angle above ``180 - 2 lens`` degrees (a diametral
   lens; ``lens = 45`` is the diametral circle, used for conforming meshes);
-- skinny or oversized triangles are then attacked worst first (a bucket queue
-  keyed on the sine of the smallest angle);
+- skinny or oversized triangles are then attacked from a bucket queue (buckets a
+  factor sqrt(2) apart, a bitmap of the non-empty ones) ordered by shortest edge,
+  shortest first: refinement advances outward from the small features, which
+  grades the mesh quickly (Üngör's remark that off-centers make Delaunay
+  refinement an advancing-front method, in the seed slides); measured, this
+  needs 2-4x fewer triangles near small features than worst-angle-first at 33
+  degrees (the ``lscale = NaN`` variant keeps that order for comparison);
 - the new vertex is the circumcenter, or Üngör's off-center (A. Üngör,
   "Off-centers", LATIN 2004): on the bisector of the shortest edge pq, at a
   distance ``factor * |pq| * cot(min_angle / 2)`` from its midpoint when the
-  circumcenter lies farther;
+  circumcenter lies farther, or the circumcenter of a sink (H. Edelsbrunner and
+  D. Guoy, 2002: follow circumcenters to a triangle that holds its own);
 - a new vertex that would encroach a subsegment, or that lies beyond one, is not
   inserted: those subsegments are split instead and the triangle is retried;
-- subsegments with exactly one input vertex as an endpoint are split on
-  concentric shells (powers of two) around it (Ruppert, section 4), others at
-  the midpoint;
+- subsegments with exactly one input vertex as an endpoint, where the input
+  angle is acute, are split on concentric shells (powers of two) around it
+  (Ruppert, section 4), others at the midpoint;
 - small input angles: a skinny triangle whose shortest edge joins two segment
   vertices on one shell around an apex of a small input angle (< 60 degrees)
   between their segments is not attacked (G. L. Miller, S. E. Pav and N. J.

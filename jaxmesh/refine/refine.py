@@ -10,9 +10,9 @@ any valid triangulation, Triangle's ``-r``) and inserts Steiner points until
   bound in ``cell_data["max_area"]``, and the sizing function ``size``),
 - no subsegment is encroached.
 
-The algorithm (Ruppert's, with Üngör's off-centers, concentric shells and the
-Miller-Pav-Walkington rule for small angles) is described in
-:mod:`jaxmesh.refine._kernels`. Boundary edges of the mesh that are not
+The algorithm (Ruppert's, with Üngör's off-centers or Edelsbrunner-Guoy sinks,
+concentric shells and the Miller-Pav-Walkington rule for small angles, attacking
+triangles shortest edge first) is described in :mod:`jaxmesh.refine._kernels`. Boundary edges of the mesh that are not
 segments (the convex hull of a point set) are constrained too, as in Triangle.
 
 Termination: every loop in the kernel is capped; the number of Steiner points is
@@ -267,14 +267,18 @@ def refine(
     conforming: encroachment by diametral circles instead of lenses, so that every
         constrained edge is locally Delaunay and the mesh is truly Delaunay
         (Triangle's ``-D``).
-    insertion: one of :data:`INSERTION_RULES`. Off-centers need about half the
-        triangles of circumcenters at 30 degrees and a third at 33 on real PSLGs.
-    order: ``"edge"`` (default) attacks skinny triangles with the shortest
-        shortest edge first, so refinement advances outward from small features
-        and grades quickly (2-4x fewer triangles than ``"angle"``, worst smallest
-        angle first, near small features at 33 degrees).
+    insertion: one of :data:`INSERTION_RULES`. Measured on 10 real PSLGs at 30
+        degrees, relative to off-centers: circumcenters need 1.9x the triangles
+        (3.6x at 33), sink insertion 1.4x (1.7x at 33).
     offcenter_factor: see :data:`OFFCENTER_FACTOR` (None: :func:`offcenter_factor_for` the angle).
-    progress: show a tqdm bar of inserted vertices.
+    progress: show a tqdm bar of inserted vertices (the result does not depend on it).
+    shell_angle: concentric shells (power-of-two split radii) around input
+        vertices whose smallest input angle is below this (degrees).
+    order: ``"edge"`` (default) attacks skinny and too-large triangles in one
+        order, shortest shortest-edge first, so refinement advances outward from
+        small features and grades quickly; ``"angle"`` attacks the smallest angle
+        first and too-large triangles after (2-4x more triangles near small
+        features at 33 degrees).
 
     Returns ``(mesh, info)``: the refined :class:`~jaxmesh.TriMesh` (input points
     first, in order, then the Steiner points; ``point_data["source"]`` is the
