@@ -960,34 +960,43 @@ def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
 @njit(cache=True)
 def _sector(X, M, t, w, ccw, limit):
     """Angle (radians) swept around vertex w from triangle t, turning counter-clockwise
-    (``ccw``) or clockwise, until a constrained edge; stops early (returning more
-    than ``limit``) once it exceeds ``limit``."""
-    total = 0.0
+    (``ccw``) or clockwise, until a constrained edge; more than ``limit`` (at most
+    pi / 2) once it is known to exceed it. The sweep is followed by directions: the angle
+    from the first edge to the current one passes ``limit`` when their dot and cross
+    products say so, and ``atan2`` is evaluated once, at the end."""
+    i = 0 if M[t, 0] == w else (1 if M[t, 1] == w else 2)
+    first = M[t, (i + 1) % 3] if ccw else M[t, (i + 2) % 3]
+    ux = X[first, 0] - X[w, 0]
+    uy = X[first, 1] - X[w, 1]
+    lu = math.hypot(ux, uy)
+    cos_limit = math.cos(limit)
     for _ in range(M.shape[0] + 1):
         i = 0 if M[t, 0] == w else (1 if M[t, 1] == w else 2)
-        p = M[t, (i + 1) % 3]
-        q = M[t, (i + 2) % 3]
-        ux = X[p, 0] - X[w, 0]
-        uy = X[p, 1] - X[w, 1]
-        vx = X[q, 0] - X[w, 0]
-        vy = X[q, 1] - X[w, 1]
-        total += math.atan2(ux * vy - uy * vx, ux * vx + uy * vy)
-        if total > limit:
-            return total
+        far = M[t, (i + 2) % 3] if ccw else M[t, (i + 1) % 3]
+        vx = X[far, 0] - X[w, 0]
+        vy = X[far, 1] - X[w, 1]
+        cross = ux * vy - uy * vx if ccw else vx * uy - vy * ux
+        dot = ux * vx + uy * vy
+        if dot < cos_limit * lu * math.hypot(vx, vy):
+            # beyond the limit: the sweep is monotone and each step turns by less than
+            # pi, so with limit <= pi / 2 it cannot reach 2 pi - limit without passing here
+            return 2.0 * limit
         j = (i + 1) % 3 if ccw else (i + 2) % 3
         if M[t, CN0 + j] >= 0 or M[t, NB0 + j] < 0:
-            return total
+            return math.atan2(abs(cross), dot)
         t = M[t, NB0 + j]
-    return total
+    return 2.0 * limit
 
 
 @njit(cache=True)
-def piece_angles(X, M, V, P, hint, limit_deg):
-    """``(pieces, 2)`` smallest angle (degrees) between each piece and the next
-    constrained edge around ``P[:, 0]`` / ``P[:, 1]``, measured inside the domain;
-    angles above ``limit_deg`` (the largest threshold that matters) read 360."""
+def piece_angles(X, M, V, P, hint, limit_deg, n):
+    """``(pang (pieces, 2), vang (n,))``: the smallest angle (degrees) between each
+    piece and the next constrained edge around ``P[:, 0]`` / ``P[:, 1]``, measured
+    inside the domain, and the smallest of them at each vertex; angles above
+    ``limit_deg`` (at most 90, the largest threshold that matters) read 360."""
     k = P.shape[0]
     out = np.full((k, 2), 360.0)
+    vang = np.full(n, 360.0)
     limit = math.radians(limit_deg)
     ntri = M.shape[0]
     for s in range(k):
@@ -1009,7 +1018,8 @@ def piece_angles(X, M, V, P, hint, limit_deg):
                 best = min(best, _sector(X, M, side, w, ccw, limit))
             if best <= limit:
                 out[s, e] = math.degrees(best)
-    return out
+                vang[w] = min(vang[w], out[s, e])
+    return out, vang
 
 
 @njit(cache=True)

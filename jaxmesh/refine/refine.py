@@ -273,7 +273,7 @@ def refine(
     offcenter_factor: see :data:`OFFCENTER_FACTOR` (None: :func:`offcenter_factor_for` the angle).
     progress: show a tqdm bar of inserted vertices (the result does not depend on it).
     shell_angle: concentric shells (power-of-two split radii) around input
-        vertices whose smallest input angle is below this (degrees).
+        vertices whose smallest input angle is below this (degrees, at most 90).
     order: ``"edge"`` (default) attacks skinny and too-large triangles in one
         order, shortest shortest-edge first, so refinement advances outward from
         small features and grades quickly; ``"angle"`` attacks the smallest angle
@@ -297,6 +297,8 @@ def refine(
         raise MeshError(f"max_area must be positive, got {max_area}")
     if size is not None and not callable(size):
         raise MeshError("size must be a callable f(points (k, 2)) -> (k,)")
+    if not (0.0 < shell_angle <= 90.0):
+        raise MeshError(f"shell_angle must be in (0, 90] degrees, got {shell_angle}")
     if offcenter_factor is None:
         offcenter_factor = offcenter_factor_for(theta)
     if not (0.0 < offcenter_factor <= 0.5):
@@ -363,10 +365,7 @@ def refine(
     ends = np.concatenate([tri[bt, (bj + 1) % 3], tri[bt, (bj + 2) % 3]])
     st.V[:n, _k.VPIECE][np.bincount(ends, minlength=n)[:n] > 2] = _k.PINCH
     P = np.ascontiguousarray(np.stack([pa, pb], axis=1))
-    pang = _k.piece_angles(st.X, st.M[:m], st.V, P, piece_tri, max(shell_angle, SMALL_INPUT_ANGLE))
-    vang = np.full(n, 360.0)
-    np.minimum.at(vang, pa, pang[:, 0])
-    np.minimum.at(vang, pb, pang[:, 1])
+    pang, vang = _k.piece_angles(st.X, st.M[:m], st.V, P, piece_tri, max(shell_angle, SMALL_INPUT_ANGLE), n)
     lens = 45.0 if conforming else min(max(theta, 0.0), 45.0)
     par = np.array([
         math.sin(math.radians(theta)) ** 2,
