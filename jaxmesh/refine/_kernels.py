@@ -968,8 +968,8 @@ def _sector(X, M, t, w, ccw, limit):
     first = M[t, (i + 1) % 3] if ccw else M[t, (i + 2) % 3]
     ux = X[first, 0] - X[w, 0]
     uy = X[first, 1] - X[w, 1]
-    lu = math.hypot(ux, uy)
-    cos_limit = math.cos(limit)
+    lu2 = ux * ux + uy * uy
+    cos2 = math.cos(limit) ** 2  # limit <= pi / 2: cos >= 0, compare squares, no roots
     for _ in range(M.shape[0] + 1):
         i = 0 if M[t, 0] == w else (1 if M[t, 1] == w else 2)
         far = M[t, (i + 2) % 3] if ccw else M[t, (i + 1) % 3]
@@ -977,7 +977,7 @@ def _sector(X, M, t, w, ccw, limit):
         vy = X[far, 1] - X[w, 1]
         cross = ux * vy - uy * vx if ccw else vx * uy - vy * ux
         dot = ux * vx + uy * vy
-        if dot < cos_limit * lu * math.hypot(vx, vy):
+        if dot < 0.0 or dot * dot < cos2 * lu2 * (vx * vx + vy * vy):
             # beyond the limit: the sweep is monotone and each step turns by less than
             # pi, so with limit <= pi / 2 it cannot reach 2 pi - limit without passing here
             return 2.0 * limit
