@@ -1040,62 +1040,6 @@ def final_flags(X, M, F, ntri, sin2):
 
 
 @njit(cache=True)
-def segment_edges(X, M, P, ntri):
-    """The constrained edges, each once: ``(edges (k, 2) int64, piece (k,) int64)``,
-    ordered by piece and along it, each directed like its piece (``P[piece, 0]`` to
-    ``P[piece, 1]``). A counting sort by piece, then an insertion sort along each
-    piece (pieces hold few edges)."""
-    k = 0
-    for t in range(ntri):
-        for j in range(3):
-            u = M[t, NB0 + j]
-            if M[t, CN0 + j] >= 0 and (u < 0 or u > t):
-                k += 1
-    npieces = P.shape[0]
-    first = np.zeros(npieces + 1, np.int64)
-    for t in range(ntri):
-        for j in range(3):
-            u = M[t, NB0 + j]
-            if M[t, CN0 + j] >= 0 and (u < 0 or u > t):
-                first[M[t, CN0 + j] + 1] += 1
-    for s in range(npieces):
-        first[s + 1] += first[s]
-    fill = first[:-1].copy()
-    edges = np.empty((k, 2), np.int64)
-    piece = np.empty(k, np.int64)
-    pos = np.empty(k, np.float64)
-    for t in range(ntri):
-        for j in range(3):
-            w = M[t, NB0 + j]
-            s = M[t, CN0 + j]
-            if s < 0 or not (w < 0 or w > t):
-                continue
-            u = M[t, (j + 1) % 3]
-            v = M[t, (j + 2) % 3]
-            a = P[s, 0]
-            dx = X[P[s, 1], 0] - X[a, 0]
-            dy = X[P[s, 1], 1] - X[a, 1]
-            tu = (X[u, 0] - X[a, 0]) * dx + (X[u, 1] - X[a, 1]) * dy
-            tv = (X[v, 0] - X[a, 0]) * dx + (X[v, 1] - X[a, 1]) * dy
-            if tv < tu:
-                u, v = v, u
-                tu = tv
-            q = fill[s]
-            fill[s] += 1
-            while q > first[s] and pos[q - 1] > tu:
-                edges[q, 0] = edges[q - 1, 0]
-                edges[q, 1] = edges[q - 1, 1]
-                pos[q] = pos[q - 1]
-                q -= 1
-            edges[q, 0] = u
-            edges[q, 1] = v
-            pos[q] = tu
-    for s in range(npieces):
-        piece[first[s]:first[s + 1]] = s
-    return edges, piece
-
-
-@njit(cache=True)
 def mesh_links(tri, seg, n):
     """Neighbours and segment marks of a triangle mesh, from edges bucketed by their
     smaller vertex (buckets hold a vertex's few edges, so this is linear).

@@ -63,11 +63,6 @@ def wants_refinement(kwargs: dict) -> bool:
             or kwargs.get("max_steiner") is not None or kwargs.get("boundary_steiner", True) is False)
 
 
-def refine_info_with(info, cdt_info):
-    """The refinement info with the CDT's info attached (``info.cdt``)."""
-    return dataclasses.replace(info, cdt=cdt_info)
-
-
 def check_mesh_input(mesh: TriMesh, segments) -> TriMesh:
     """A TriMesh to refine (``-r``), with ``segments`` (indices into its points) added
     to its constrained edges (inserted by flips when not yet edges). An added
@@ -136,5 +131,5 @@ def quality_triangulate(pslg_or_vertices, segments, holes, regions, *, split_int
             info = RefineInfo(cdt=cdt_info)
         return (out, info) if return_info else out
     out, info = run_refine(mesh, kwargs, progress)
-    info = refine_info_with(info, cdt_info)
+    info = dataclasses.replace(info, cdt=cdt_info)
     return (out, info) if return_info else out

@@ -404,7 +404,7 @@ def refine(
     finally:
         if bar is not None:
             bar.close()
-    return _output(mesh, st, pa, pb, piece_src, vang, theta, status, rounds, max_steiner)
+    return _output(mesh, st, P, piece_src, vang, theta, status, rounds, max_steiner)
 
 
 def _run(st: _State, P, pang, vang, par, bar) -> int:
@@ -437,13 +437,15 @@ def _apply_size(st: _State, size, size_is_area: bool) -> bool:
     return bool((_triangle_areas(X[:, 0], X[:, 1], tri) > bound).any())
 
 
-def _output(mesh: TriMesh, st: _State, pa, pb, piece_src, vang, theta, status, rounds, max_steiner):
+def _output(mesh: TriMesh, st: _State, P, piece_src, vang, theta, status, rounds, max_steiner):
     nv = int(st.state[_k.S_NV])
     k = int(st.state[_k.S_NTRI])
     n = len(mesh.points)
     points = st.X[:nv].copy()
     tri = st.M[:k, 0:3].astype(np.int64)
-    edges, owner = _k.segment_edges(st.X, st.M, np.ascontiguousarray(np.stack([pa, pb], axis=1)), k)
+    M = st.M[:k]
+    edges, owner = _ck.constrained_edges(tri, M[:, _k.NB0:_k.NB0 + 3], M[:, _k.CN0:_k.CN0 + 3],
+                                         np.ones(k, np.bool_), points[:, 0], points[:, 1], points, P)
     keep = piece_src[owner] >= 0
     edges = edges[keep]
     seg_rows = piece_src[owner[keep]]
