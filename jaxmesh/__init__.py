@@ -21,6 +21,18 @@ from .flips import make_delaunay
 from . import refine
 from .refine import RefineInfo
 
+# smoothing -----------------------------------------------------------------
+# As for delaunay below: ``jaxmesh.smooth(...)`` is the function; the pure-JAX
+# pieces ride on it as attributes (``jaxmesh.smooth.sweep``, ``.odt_energy``) and
+# ``from jaxmesh.smooth import ...`` still reaches the subpackage.
+from .smooth import SmoothInfo
+from .smooth.api import odt_energy as _odt_energy, smooth, sweep as _sweep
+
+smooth.sweep = _sweep
+smooth.odt_energy = _odt_energy
+smooth.SmoothInfo = SmoothInfo
+del _odt_energy, _sweep
+
 # delaunay ------------------------------------------------------------------
 # The function shadows the subpackage's attribute on purpose: ``jaxmesh.delaunay(points)``
 # is the function; ``from jaxmesh.delaunay import ...`` still reaches the subpackage.
@@ -90,6 +102,8 @@ __all__ = [
     "euler_characteristic",
     "triangulate",
     "make_delaunay",
+    "smooth",
+    "SmoothInfo",
     "refine",
     "RefineInfo",
     "delaunay",

@@ -8,6 +8,8 @@ import sys
 import time
 from pathlib import Path
 
+_SMOOTH_METHODS = ("odt", "laplace", "smart-laplace", "cvt", "odt-energy")
+
 EPILOG_QUALITY = """examples:
   jaxmesh quality mesh.vtu                 # table of min/max/mean/percentiles per measure
   jaxmesh quality part.stl --json          # the same report as JSON on stdout
@@ -66,6 +68,23 @@ quality report as JSON beside the mesh (OUT.quality.json, with the refinement's
 counts under "refinement") and prints its table."""
 
 
+EPILOG_SMOOTH = """examples:
+  jaxmesh smooth mesh.vtu -o smooth.vtu                        # 20 ODT sweeps with Lawson flips
+  jaxmesh smooth mesh.vtu -o smooth.vtu --method cvt --iterations 50 --boundary slide
+  jaxmesh smooth tets.mesh -o tets_smooth.vtu --method smart-laplace
+  jaxmesh smooth mesh.vtu -o smooth.vtu --method odt-energy --energy mean-ratio
+  jaxmesh triangulate A.poly -q 30 -a 0.001 --smooth odt -o A.vtu   # refine, then smooth
+
+Input: a planar triangle mesh (points with z = 0 are taken as 2D) or a tet mesh in any
+format jaxmesh.read reads. Methods (jaxmesh.smooth): odt (area/volume-weighted
+circumcenters, Alliez et al. 2005), laplace, smart-laplace (a vertex moves only if its
+star's smallest angle grows), cvt (2D Lloyd), odt-energy (global minimisation with
+optimistix L-BFGS). Boundary and segment vertices stay fixed unless --boundary slide
+(2D: along straight boundary/segment runs). No element is ever inverted: the guard
+puts offending vertices back, and the summary says when it did. --report writes
+OUT.quality.json with the per-sweep history under "smoothing"."""
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="jaxmesh",
@@ -97,6 +116,22 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--triangle-switches", default=None, metavar="SWITCHES", help="Triangle's switch string, e.g. pq33a0.01")
     t.add_argument("--report", action="store_true", help="write OUT.quality.json beside the mesh and print the quality table")
     t.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    t.add_argument("--smooth", default=None, metavar="METHOD", choices=_SMOOTH_METHODS,
+                   help="smooth the result (odt, laplace, smart-laplace, cvt, odt-energy); see 'jaxmesh smooth --help'")
+    t.add_argument("--smooth-iterations", type=int, default=20, metavar="N", help="sweeps for --smooth (default 20)")
+
+    s = sub.add_parser("smooth", help="move mesh vertices to improve element quality", epilog=EPILOG_SMOOTH, formatter_class=argparse.RawDescriptionHelpFormatter)
+    s.add_argument("file", help="2D triangle or tet mesh file (vtu, vtk, msh, mesh, node/ele, off, ...)")
+    s.add_argument("-o", "--output", required=True, help="mesh file to write")
+    s.add_argument("--method", default="odt", choices=_SMOOTH_METHODS, help="smoothing method (default odt)")
+    s.add_argument("--iterations", type=int, default=20, help="most sweeps / solver steps (default 20)")
+    s.add_argument("--tol", type=float, default=1e-4, help="stop when the largest move < tol * mean edge length")
+    s.add_argument("--boundary", default="fixed", choices=("fixed", "slide"), help="boundary vertices fixed or sliding (2D)")
+    s.add_argument("--no-flips", action="store_true", help="keep the connectivity (2D; tets always keep it)")
+    s.add_argument("--energy", default="odt", choices=("odt", "mean-ratio"), help="energy for --method odt-energy")
+    s.add_argument("--solver", default="lbfgs", choices=("lbfgs", "bfgs", "jaxopt-lbfgs"), help="solver for --method odt-energy")
+    s.add_argument("--report", action="store_true", help="write OUT.quality.json beside the mesh and print the quality table")
+    s.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
     d = sub.add_parser("demo", help="run the main job on a mesh shipped in the package", epilog=EPILOG_DEMO, formatter_class=argparse.RawDescriptionHelpFormatter)
     d.add_argument("--out", default="jaxmesh-demo", help="output folder (default ./jaxmesh-demo)")
@@ -180,9 +215,16 @@ def _cmd_triangulate(args) -> int:
                              progress=not args.no_progress, return_info=True, **options)
     elapsed = time.perf_counter() - t0
     wanted = isinstance(info, RefineInfo)  # a plain CDT returns its CDTInfo instead
+    smooth_info = None
+    if args.smooth:
+        from .smooth import smooth
+
+        mesh, smooth_info = smooth(mesh, method=args.smooth, iterations=args.smooth_iterations, progress=not args.no_progress)
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     io.write(args.output, mesh)
     refined, block = _refinement_summary(mesh, info, wanted)
+    if smooth_info is not None:
+        refined += ", then " + _smoothing_summary(smooth_info)
     print(
         f"{args.file}: {len(mesh.points):,d} vertices, {len(mesh.triangles):,d} triangles, "
         f"{len(mesh.segments):,d} segments, {refined} in {elapsed:.3f} s -> {args.output}"
@@ -192,12 +234,80 @@ def _cmd_triangulate(args) -> int:
         report["file"] = str(args.output)
         report["input"] = str(args.file)
         report["refinement"] = block
+        if smooth_info is not None:
+            report["smoothing"] = _smoothing_block(smooth_info)
         path = _report_path(args.output)
         path.write_text(json.dumps(report, indent=2))
         print(quality.format_report(report))
         if wanted:
             print(f"Steiner points: {block['n_steiner']:,d}; exempt triangles: {block['n_exempt']:,d}; "
                   f"unresolved: {block['n_unresolved']:,d}")
+        print(f"report: {path}")
+    return 0
+
+
+def _smoothing_summary(info) -> str:
+    h = info.history
+    text = (f"{info.method} smoothing: {info.iterations} sweeps ({info.stop_reason}), min angle "
+            f"{h['min_angle'][0]:.2f} -> {h['min_angle'][-1]:.2f} deg, mean min angle {h['mean_min_angle'][0]:.2f} -> "
+            f"{h['mean_min_angle'][-1]:.2f} deg, {info.run_time:.3f} s + {info.compile_time:.2f} s compile")
+    if info.guard:
+        text += f"; guard: {info.guard}"
+    return text
+
+
+def _smoothing_block(info) -> dict:
+    return {
+        "method": info.method,
+        "iterations": info.iterations,
+        "converged": info.converged,
+        "stop_reason": info.stop_reason,
+        "guard": info.guard,
+        "run_time": info.run_time,
+        "compile_time": info.compile_time,
+        "history": {k: [float(x) for x in v] for k, v in info.history.items()},
+    }
+
+
+def _read_smooth_input(path: str):
+    """A 2D TriMesh (points with z = 0 count as planar) or a TetMesh."""
+    import numpy as np
+
+    from . import io
+    from .mesh import TriMesh
+
+    mesh = io.read(path)
+    if isinstance(mesh, TriMesh) and mesh.dim == 3:
+        if np.any(mesh.points[:, 2] != 0):
+            raise SystemExit(f"jaxmesh smooth: {path} is a surface mesh (z not 0); smoothing needs a planar or tet mesh")
+        mesh = io.read(path, dim=2, cell_type="triangle")
+    if not hasattr(mesh, "cells"):
+        raise SystemExit(f"jaxmesh smooth: {path} holds a PSLG, not a mesh")
+    return mesh.replace(cell_data={})
+
+
+def _cmd_smooth(args) -> int:
+    from . import io, quality
+    from .smooth import smooth
+
+    mesh = _read_smooth_input(args.file)
+    t0 = time.perf_counter()
+    out, info = smooth(mesh, method=args.method, iterations=args.iterations, tol=args.tol, boundary=args.boundary,
+                       flips=not args.no_flips, energy=args.energy, solver=args.solver, progress=not args.no_progress)
+    elapsed = time.perf_counter() - t0
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    io.write(args.output, out)
+    kind = "tets" if out.cells.shape[1] == 4 else "triangles"
+    print(f"{args.file}: {len(out.points):,d} vertices, {len(out.cells):,d} {kind}, {_smoothing_summary(info)} "
+          f"(total {elapsed:.3f} s) -> {args.output}")
+    if args.report:
+        report = quality.quality_report(out)
+        report["file"] = str(args.output)
+        report["input"] = str(args.file)
+        report["smoothing"] = _smoothing_block(info)
+        path = _report_path(args.output)
+        path.write_text(json.dumps(report, indent=2))
+        print(quality.format_report(report))
         print(f"report: {path}")
     return 0
 
@@ -311,7 +421,8 @@ def main(argv=None) -> int:
 
     args = _parser().parse_args(argv)
     try:
-        return {"quality": _cmd_quality, "demo": _cmd_demo, "triangulate": _cmd_triangulate}[args.command](args)
+        return {"quality": _cmd_quality, "demo": _cmd_demo, "triangulate": _cmd_triangulate,
+                "smooth": _cmd_smooth}[args.command](args)
     except (MeshError, FileNotFoundError) as e:
         print(f"jaxmesh {args.command}: error: {e}", file=sys.stderr)
         return 2

@@ -1,0 +1,297 @@
+"""One smoothing sweep as a jitted JAX program, and the guard that keeps it safe.
+
+Layout (shared/PERFORMANCE-NOTES.md): coordinates as one 1D array per axis,
+cells as one 1D index array per corner. Per-cell values are written to memory
+(``optimization_barrier``) before they are summed per vertex, and the sums are
+gathers through a padded vertex -> incidence table plus a short scatter for
+the overflow, because XLA's CPU scatter is several times slower than a gather
+and fusing arithmetic into a scatter or reduction loop un-vectorises it.
+
+The updates (x' for every movable vertex at once, Jacobi order):
+
+- ``odt``: x' = sum_T w_T |T| c_T / sum_T w_T |T|, c_T the circumcenter
+  (see :func:`_tame` for flat cells and boundary cells)
+  (Alliez, Cohen-Steiner, Yvinec & Desbrun, "Variational tetrahedral meshing",
+  SIGGRAPH 2005, as quoted in the Rotenberg seed; Chen & Xu 2004: the exact
+  minimiser of the ODT energy in x_i alone). ``|T| c_T`` is computed without a
+  division: |T| c = |T| a + (|u|^2 v^perp - |v|^2 u^perp) / 4 in 2D and
+  |T| a + (|u|^2 (v x w) + |v|^2 (w x u) + |w|^2 (u x v)) / 12 in 3D.
+- ``laplace``: the mean of the neighbours, through the cells (each interior
+  edge is seen by two triangles, so the weights are equal inside).
+- ``cvt`` (2D): the centroid of the vertex's Voronoi cell, assembled from the
+  signed quadrilaterals (x_i, mid(x_i x_j), c_T, mid(x_i x_k)) of its
+  triangles; a triangle whose circumcenter lies beyond one of its boundary or
+  constrained edges uses that edge's midpoint instead (the cell clipped at the
+  domain boundary).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import jax
+import jax.numpy as jnp
+
+from ..quality._ops import safe_div
+
+_barrier = jax.lax.optimization_barrier
+
+#: Elements below this shape quality (1 = equilateral / regular) count as degenerate.
+SHAPE_TAU = 1e-4
+#: Halvings of a vertex's step before the guard puts it back.
+HALVINGS = 4
+#: Rounds of "put back the vertices of bad elements" before everything is put back.
+GUARD_ROUNDS = 64
+
+
+# --------------------------------------------------------------------------- per cell
+
+
+def _corners(X, C):
+    """The cell corners: tuple over corners of tuples over axes of (m,) arrays."""
+    return tuple(tuple(x[c] for x in X) for c in C)
+
+
+def _sub(a, b):
+    return tuple(p - q for p, q in zip(a, b))
+
+
+def _dot(a, b):
+    return sum(p * q for p, q in zip(a, b))
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def measure_and_moment(P):
+    """``(|T| signed, |T| * circumcenter)`` per cell, no division."""
+    a = P[0]
+    if len(a) == 2:
+        u, v = _sub(P[1], a), _sub(P[2], a)
+        d2 = u[0] * v[1] - u[1] * v[0]
+        uu, vv = _dot(u, u), _dot(v, v)
+        area = 0.5 * d2
+        mom = (area * a[0] + 0.25 * (v[1] * uu - u[1] * vv), area * a[1] + 0.25 * (u[0] * vv - v[0] * uu))
+        return area, mom
+    u, v, w = _sub(P[1], a), _sub(P[2], a), _sub(P[3], a)
+    vw, wu, uv = _cross(v, w), _cross(w, u), _cross(u, v)
+    vol = _dot(u, vw) / 6.0
+    uu, vv, ww = _dot(u, u), _dot(v, v), _dot(w, w)
+    mom = tuple(vol * a[k] + (uu * vw[k] + vv * wu[k] + ww * uv[k]) / 12.0 for k in range(3))
+    return vol, mom
+
+
+def _sum_sq_edges(P):
+    k = len(P)
+    return sum(_dot(_sub(P[j], P[i]), _sub(P[j], P[i])) for i in range(k) for j in range(i + 1, k))
+
+
+def shape_quality(P):
+    """Signed shape quality, 1 for the equilateral triangle / regular tet, <= 0 inverted.
+
+    2D: 4 sqrt(3) A / sum l^2; 3D: 6 sqrt(2) V / (sum l^2 / 6)^(3/2).
+    """
+    measure, _ = measure_and_moment(P)
+    ss = _sum_sq_edges(P)
+    if len(P) == 3:
+        return safe_div(4.0 * math.sqrt(3.0) * measure, ss, 0.0)
+    rms3 = jnp.where(ss > 0, (jnp.where(ss > 0, ss, 1.0) / 6.0) ** 1.5, 0.0)
+    return safe_div(6.0 * math.sqrt(2.0) * measure, rms3, 0.0)
+
+
+def floor_quality(P):
+    """The quality the floor guard keeps from decreasing: sin(min angle) (2D), shape quality (3D).
+
+    sin of the smallest angle = 2A / (product of the two longest edges), <= 0 when inverted.
+    """
+    if len(P) == 4:
+        return shape_quality(P)
+    measure, _ = measure_and_moment(P)
+    sq = [_dot(_sub(P[(j + 2) % 3], P[(j + 1) % 3]), _sub(P[(j + 2) % 3], P[(j + 1) % 3])) for j in range(3)]
+    lo = jnp.minimum(jnp.minimum(sq[0], sq[1]), sq[2])
+    prod2 = (sq[0] * sq[1] * sq[2]) / jnp.where(lo > 0, lo, 1.0)
+    prod = jnp.sqrt(jnp.where(prod2 > 0, prod2, 1.0))
+    return jnp.where(prod2 > 0, 2.0 * measure / prod, 0.0)
+
+
+def odt_energy_cells(P):
+    """Per-cell ODT energy |T| sum_{i<j} |x_i - x_j|^2 / ((d+1)(d+2)) (Chen & Xu 2004)."""
+    measure, _ = measure_and_moment(P)
+    k = len(P)
+    return measure * _sum_sq_edges(P) / (k * (k + 1))
+
+
+def _tame(P, measure, mom, hard):
+    """|T| times the point ODT uses for each cell: the circumcenter, with two exceptions.
+
+    A cell whose circumcenter lies more than twice its longest edge from its
+    centroid (a flat or sliver element: |T| c_T stays finite while |T| -> 0 and
+    would drag its vertices far away) uses its centroid; a triangle whose
+    circumcenter lies beyond one of its boundary or constrained edges uses that
+    edge's midpoint, the clipped circumcenter (2D).
+    """
+    k = len(P)
+    dims = range(len(P[0]))
+    c = tuple(safe_div(m, measure, 0.0) for m in mom)
+    g = tuple(sum(p[a] for p in P) / k for a in dims)
+    l2 = [_dot(_sub(P[j], P[i]), _sub(P[j], P[i])) for i in range(k) for j in range(i + 1, k)]
+    l2max = functools.reduce(jnp.maximum, l2)
+    far = (measure <= 0) | (sum((ca - ga) ** 2 for ca, ga in zip(c, g)) > 4.0 * l2max)
+    c = tuple(jnp.where(far, ga, ca) for ga, ca in zip(g, c))
+    if hard is not None and k == 3:
+        for j in range(3):
+            q, r = P[(j + 1) % 3], P[(j + 2) % 3]
+            beyond = hard[j] & (((r[0] - q[0]) * (c[1] - q[1]) - (r[1] - q[1]) * (c[0] - q[0])) < 0)
+            c = tuple(jnp.where(beyond, 0.5 * (q[a] + r[a]), c[a]) for a in range(2))
+    return tuple(measure * ca for ca in c)
+
+
+def _cvt_corner(P, hard):
+    """Per corner: (mass, moment) of the signed Voronoi piece of that corner in this triangle."""
+    area, mom = measure_and_moment(P)
+    c = tuple(safe_div(mk, area, 0.0) for mk in mom)
+    for j in range(3):
+        q, r = P[(j + 1) % 3], P[(j + 2) % 3]
+        beyond = hard[j] & (((r[0] - q[0]) * (c[1] - q[1]) - (r[1] - q[1]) * (c[0] - q[0])) < 0)
+        c = tuple(jnp.where(beyond, 0.5 * (q[k] + r[k]), c[k]) for k in range(2))
+    out = []
+    for j in range(3):
+        p, q, r = P[j], P[(j + 1) % 3], P[(j + 2) % 3]
+        m1 = tuple(0.5 * (p[k] + q[k]) for k in range(2))
+        m2 = tuple(0.5 * (p[k] + r[k]) for k in range(2))
+        a1 = 0.5 * ((m1[0] - p[0]) * (c[1] - p[1]) - (m1[1] - p[1]) * (c[0] - p[0]))
+        a2 = 0.5 * ((c[0] - p[0]) * (m2[1] - p[1]) - (c[1] - p[1]) * (m2[0] - p[0]))
+        g = tuple((a1 * (p[k] + m1[k] + c[k]) + a2 * (p[k] + c[k] + m2[k])) / 3.0 for k in range(2))
+        out.append((a1 + a2, g))
+    return out
+
+
+# --------------------------------------------------------------------------- accumulation
+
+
+def accumulate_scatter(n, C, corner_values):
+    """Per-vertex sums by scatter: corner_values[k] is a tuple of (m,) arrays for corner k."""
+    out = []
+    for q in range(len(corner_values[0])):
+        s = jnp.zeros(n, corner_values[0][q].dtype)
+        for k, c in enumerate(C):
+            s = s.at[c].add(corner_values[k][q])
+        out.append(s)
+    return tuple(out)
+
+
+def accumulate_table(tables, corner_values):
+    """Per-vertex sums through the incidence tables (see :mod:`._prep`)."""
+    table, over_v, over_e = tables
+    out = []
+    for q in range(len(corner_values[0])):
+        flat = jnp.concatenate([cv[q] for cv in corner_values] + [jnp.zeros(1, corner_values[0][q].dtype)])
+        flat = _barrier(flat)
+        s = flat[table[0]]
+        for j in range(1, table.shape[0]):
+            s = s + flat[table[j]]
+        out.append(s.at[over_v].add(flat[over_e]))
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------- proposals
+
+
+def proposal(method, X, C, w, hard, acc):
+    """``(sums per axis, mass)`` of the update; x' = sums / mass where mass > 0.
+
+    w: (m,) per-cell weight (0 for padding cells); hard: tuple of 3 (m,) bools,
+    local edge j opposite corner j is a boundary or constrained edge (cvt only);
+    acc: a function (corner_values) -> per-vertex sums.
+    """
+    P = _corners(X, C)
+    k = len(C)
+    if method == "odt":
+        measure, mom = measure_and_moment(P)
+        mom = _tame(P, measure, mom, hard)
+        vals = _barrier(tuple(w * m for m in mom) + (w * measure,))
+        sums = acc([vals] * k)
+    elif method == "laplace":
+        total = tuple(sum(P[j][a] for j in range(k)) for a in range(len(X)))
+        per = []
+        for j in range(k):
+            per.append(tuple(w * (total[a] - P[j][a]) for a in range(len(X))) + (w * (k - 1.0),))
+        sums = acc([_barrier(v) for v in per])
+    elif method == "cvt":
+        pieces = _cvt_corner(P, hard)
+        sums = acc([_barrier(tuple(w * g for g in gk) + (w * mk,)) for mk, gk in pieces])
+    else:  # pragma: no cover - checked by the caller
+        raise ValueError(method)
+    return sums[:-1], sums[-1]
+
+
+def apply(X, sums, mass, movable, slide):
+    """New coordinates: the proposal for movable vertices, projected for sliding ones.
+
+    slide: None, or (origin X0, direction D, end_a, end_b) with D zero for
+    vertices that do not slide; a sliding vertex goes to X0 + s D, s clamped
+    strictly between its two neighbours on the line.
+    """
+    ok = movable & (mass > 0)
+    inv = 1.0 / jnp.where(ok, mass, 1.0)
+    new = tuple(jnp.where(ok, s * inv, x) for s, x in zip(sums, X))
+    if slide is None:
+        return new
+    X0, D, ea, eb = slide
+    sl = ok & (sum(d * d for d in D) > 0)
+    s = sum((xn - x0) * d for xn, x0, d in zip(new, X0, D))
+    sa = sum((x[ea] - x0) * d for x, x0, d in zip(X, X0, D))
+    sb = sum((x[eb] - x0) * d for x, x0, d in zip(X, X0, D))
+    lo, hi = jnp.minimum(sa, sb), jnp.maximum(sa, sb)
+    margin = 0.05 * (hi - lo)
+    s = jnp.clip(s, lo + margin, hi - margin)
+    return tuple(jnp.where(sl, x0 + s * d, xn) for xn, x0, d in zip(new, X0, D))
+
+
+def guard(X_old, X_new, C, real, q_old, acc_bool, floor=-jnp.inf):
+    """Shorten or undo the moves of the vertices of every element a sweep made bad.
+
+    An element is bad when its shape quality is <= 0 (inverted or flat), or below
+    SHAPE_TAU and below its quality before the move, or when its
+    :func:`floor_quality` falls below ``floor`` (the mesh's worst value before the
+    sweep, so that the worst angle never gets worse). Each vertex of a bad
+    element has its step halved, and after HALVINGS halvings set to zero; this
+    repeats (moving a vertex back can spoil a neighbour) for up to GUARD_ROUNDS
+    rounds, after which every vertex is put back. Only elements with a moved
+    vertex are examined, so an element the sweep did not touch is never blamed.
+
+    Returns (X, n_shortened, hit_cap): the vertices whose step was shortened or undone.
+    """
+
+    def bad_cells(X):
+        moved = functools.reduce(jnp.logical_or, [x != xo for x, xo in zip(X, X_old)])
+        touched = functools.reduce(jnp.logical_or, [moved[c] for c in C])
+        P = _corners(X, C)
+        q = shape_quality(P)
+        bad = (q <= 0) | ((q < SHAPE_TAU) & (q < q_old))
+        if floor is not None:
+            bad = bad | (floor_quality(P) < floor)
+        return _barrier(real & touched & bad)
+
+    def position(alpha):
+        step = tuple(xo + alpha * (xn - xo) for xo, xn in zip(X_old, X_new))
+        return tuple(jnp.where(alpha == 1.0, xn, jnp.where(alpha == 0.0, xo, xs)) for xo, xn, xs in zip(X_old, X_new, step))
+
+    def cond(state):
+        _, bad, r = state
+        return bad.any() & (r < GUARD_ROUNDS)
+
+    def body(state):
+        alpha, bad, r = state
+        flag = acc_bool(bad) > 0
+        alpha = jnp.where(flag, jnp.where(alpha > 0.5 ** (HALVINGS - 1), 0.5 * alpha, 0.0), alpha)
+        return alpha, bad_cells(position(alpha)), r + 1
+
+    one = jnp.ones_like(X_new[0])
+    alpha, bad, _ = jax.lax.while_loop(cond, body, (one, bad_cells(X_new), 0))
+    hit = bad.any()
+    X = tuple(jnp.where(hit, xo, x) for xo, x in zip(X_old, position(alpha)))
+    shortened = (alpha < 1.0) & functools.reduce(jnp.logical_or, [xn != xo for xn, xo in zip(X_new, X_old)])
+    return X, jnp.sum(shortened.astype(jnp.int32)), hit
