@@ -23,9 +23,13 @@ from . import _color_kernels as _ck
 TABLE_WIDTH = {2: 8, 3: 28}
 
 
+#: The smallest padded length: small meshes all share one compiled sweep.
+MIN_BUCKET = 1024
+
+
 def bucket(k: int) -> int:
-    """The padded length for ``k`` items: the next of 1, 1.25, 1.5, 1.75 x 2^j (>= 16)."""
-    k = max(int(k), 16)
+    """The padded length for ``k`` items: the next of 1, 1.25, 1.5, 1.75 x 2^j (>= MIN_BUCKET)."""
+    k = max(int(k), MIN_BUCKET)
     j = max(int(math.floor(math.log2(k))) - 2, 0)
     step = 1 << j
     return int(-(-k // step) * step)

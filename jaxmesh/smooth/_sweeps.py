@@ -10,7 +10,10 @@ and fusing arithmetic into a scatter or reduction loop un-vectorises it.
 The updates (x' for every movable vertex at once, Jacobi order):
 
 - ``odt``: x' = sum_T w_T |T| c_T / sum_T w_T |T|, c_T the circumcenter
-  (see :func:`_tame` for flat cells and boundary cells)
+  (Gauss-Seidel exact for an interior vertex and, projected on its line, for a
+  sliding one, so the Jacobi step is a descent direction of the ODT energy); a
+  vertex's step is capped at the equilateral edge of its mean incident cell, so a
+  flat cell's far circumcenter cannot throw its vertices across the mesh.
   (Alliez, Cohen-Steiner, Yvinec & Desbrun, "Variational tetrahedral meshing",
   SIGGRAPH 2005, as quoted in the Rotenberg seed; Chen & Xu 2004: the exact
   minimiser of the ODT energy in x_i alone). ``|T| c_T`` is computed without a
@@ -172,7 +175,10 @@ def _cvt_corner(P, hard):
 
 
 def accumulate_scatter(n, C, corner_values):
-    """Per-vertex sums by scatter: corner_values[k] is a tuple of (m,) arrays for corner k."""
+    """Per-vertex sums by scatter: corner_values[k] is a tuple of (m,) arrays for corner k
+    (or one tuple for values shared by every corner, as :func:`accumulate_table`)."""
+    if isinstance(corner_values, tuple):
+        corner_values = [corner_values] * len(C)
     out = []
     for q in range(len(corner_values[0])):
         s = jnp.zeros(n, corner_values[0][q].dtype)
@@ -182,17 +188,42 @@ def accumulate_scatter(n, C, corner_values):
     return tuple(out)
 
 
+def one_by_one(fns, *args):
+    """``[f(*args) for f in fns]``, each computed in its own XLA fusion.
+
+    XLA's CPU backend emits a fusion with several outputs (siblings reading the
+    same gathers) as a scalar loop several times slower than the single-output
+    fusions it would be otherwise; passing the inputs through an
+    ``optimization_barrier`` after each output keeps them apart.
+    """
+    outs = []
+    for f in fns:
+        o = f(*args)
+        o, args = _barrier((o, args))
+        outs.append(o)
+    return outs
+
+
 def accumulate_table(tables, corner_values):
-    """Per-vertex sums through the incidence tables (see :mod:`._prep`)."""
-    table, over_v, over_e = tables
+    """Per-vertex sums through the incidence tables (see :class:`jaxmesh.smooth.api._State`).
+
+    corner_values: a list over corners of tuples of (m,) arrays, or a tuple of
+    (m,) arrays when every corner of a cell carries the same value (then the
+    cell table is used and nothing is copied k times).
+    """
+    corner_table, cell_table, over_v, over_e, over_c = tables[:5]
+    per_cell = isinstance(corner_values, tuple)
+    values = corner_values if per_cell else tuple(zip(*corner_values))
+    table, over = (cell_table, over_c) if per_cell else (corner_table, over_e)
     out = []
-    for q in range(len(corner_values[0])):
-        flat = jnp.concatenate([cv[q] for cv in corner_values] + [jnp.zeros(1, corner_values[0][q].dtype)])
-        flat = _barrier(flat)
+    for v in values:
+        parts = [v] if per_cell else list(v)
+        flat = _barrier(jnp.concatenate(parts + [jnp.zeros(1, parts[0].dtype)]))
         s = flat[table[0]]
         for j in range(1, table.shape[0]):
             s = s + flat[table[j]]
-        out.append(s.at[over_v].add(flat[over_e]))
+        s = _barrier(s)
+        out.append(s.at[over_v].add(flat[over]))
     return tuple(out)
 
 
@@ -200,35 +231,70 @@ def accumulate_table(tables, corner_values):
 
 
 def proposal(method, X, C, w, hard, acc):
-    """``(sums per axis, mass)`` of the update; x' = sums / mass where mass > 0.
+    """``(sums per axis, mass, measure)`` of the update; x' = sums / mass where mass > 0.
+
+    measure: the unweighted area/volume around each vertex (odt, for the step
+    cap), else None.
 
     w: (m,) per-cell weight (0 for padding cells); hard: tuple of 3 (m,) bools,
-    local edge j opposite corner j is a boundary or constrained edge (cvt only);
-    acc: a function (corner_values) -> per-vertex sums.
+    local edge j opposite corner j is a boundary or constrained edge (odt, cvt),
+    or None; acc: a function (values) -> per-vertex sums, as accumulate_table.
+    Each per-cell value is computed in its own fusion (:func:`one_by_one`).
     """
-    P = _corners(X, C)
     k = len(C)
+    dims = range(len(X))
     if method == "odt":
-        measure, mom = measure_and_moment(P)
-        mom = _tame(P, measure, mom, hard)
-        vals = _barrier(tuple(w * m for m in mom) + (w * measure,))
-        sums = acc([vals] * k)
+
+        def value(q):
+            def f(X):
+                P = _corners(X, C)
+                measure, mom = measure_and_moment(P)
+                if q == len(X):
+                    return w * measure
+                if q == len(X) + 1:
+                    return measure
+                return w * mom[q]
+
+            return f
+
+        vals = one_by_one([value(q) for q in range(len(X) + 2)], X)
+        sums = acc(tuple(vals))
+        return sums[: len(X)], sums[len(X)], sums[len(X) + 1]
     elif method == "laplace":
-        total = tuple(sum(P[j][a] for j in range(k)) for a in range(len(X)))
-        per = []
-        for j in range(k):
-            per.append(tuple(w * (total[a] - P[j][a]) for a in range(len(X))) + (w * (k - 1.0),))
-        sums = acc([_barrier(v) for v in per])
+
+        def value(j, q):
+            def f(X):
+                if q == len(X):
+                    return w * (k - 1.0)
+                P = _corners(X, C)
+                return w * (sum(P[i][q] for i in range(k)) - P[j][q])
+
+            return f
+
+        vals = one_by_one([value(j, q) for j in range(k) for q in range(len(X) + 1)], X)
+        sums = acc([tuple(vals[j * (len(X) + 1) : (j + 1) * (len(X) + 1)]) for j in range(k)])
     elif method == "cvt":
-        pieces = _cvt_corner(P, hard)
-        sums = acc([_barrier(tuple(w * g for g in gk) + (w * mk,)) for mk, gk in pieces])
+
+        def value(j, q):
+            def f(X):
+                mk, gk = _cvt_corner(_corners(X, C), hard)[j]
+                return w * (mk if q == 2 else gk[q])
+
+            return f
+
+        vals = one_by_one([value(j, q) for j in range(3) for q in range(3)], X)
+        sums = acc([tuple(vals[3 * j : 3 * j + 3]) for j in range(3)])
     else:  # pragma: no cover - checked by the caller
         raise ValueError(method)
-    return sums[:-1], sums[-1]
+    del dims
+    return sums[:-1], sums[-1], None
 
 
-def apply(X, sums, mass, movable, slide):
+def apply(X, sums, mass, movable, slide, relax=1.0, cap=None):
     """New coordinates: the proposal for movable vertices, projected for sliding ones.
+
+    relax: over-relaxation factor, x + relax * (proposal - x) (1: the plain update).
+    cap: None or (n,) largest step length per vertex (the step is scaled down to it).
 
     slide: None, or (origin X0, direction D, end_a, end_b) with D zero for
     vertices that do not slide; a sliding vertex goes to X0 + s D, s clamped
@@ -236,7 +302,12 @@ def apply(X, sums, mass, movable, slide):
     """
     ok = movable & (mass > 0)
     inv = 1.0 / jnp.where(ok, mass, 1.0)
-    new = tuple(jnp.where(ok, s * inv, x) for s, x in zip(sums, X))
+    step = tuple(relax * (s * inv - x) for s, x in zip(sums, X))
+    if cap is not None:
+        length = jnp.sqrt(sum(d * d for d in step))
+        scale = jnp.where(length > cap, cap / jnp.where(length > cap, length, 1.0), 1.0)
+        step = tuple(scale * d for d in step)
+    new = tuple(jnp.where(ok, x + d, x) for d, x in zip(step, X))
     if slide is None:
         return new
     X0, D, ea, eb = slide
@@ -248,6 +319,13 @@ def apply(X, sums, mass, movable, slide):
     margin = 0.05 * (hi - lo)
     s = jnp.clip(s, lo + margin, hi - margin)
     return tuple(jnp.where(sl, x0 + s * d, xn) for xn, x0, d in zip(new, X0, D))
+
+
+def step_cap(measure, count, d):
+    """The equilateral edge (2D) / cube root of the volume (3D) of a vertex's mean incident cell."""
+    mean = jnp.where(count > 0, measure / jnp.where(count > 0, count, 1.0), 0.0)
+    mean = jnp.maximum(mean, 0.0)
+    return jnp.sqrt(mean * (4.0 / math.sqrt(3.0))) if d == 2 else jnp.cbrt(mean)
 
 
 def guard(X_old, X_new, C, real, q_old, acc_bool, floor=-jnp.inf):

@@ -69,8 +69,7 @@ def _acc_fn(tables, n):
 
 def _bool_acc(tables, k):
     def acc(bad):
-        v = bad.astype(jnp.float64)
-        return _sw.accumulate_table(tables, [(v,)] * k)[0]
+        return _sw.accumulate_table(tables, (bad.astype(jnp.float64),))[0]
 
     return acc
 
@@ -80,7 +79,7 @@ def _energy(X, C, real):
     return jnp.sum(_BARRIER(e))
 
 
-def _step(X, X0, C, w, real, hard, tables, movable, slide, color, keep, *, method, line_search, smart_colors):
+def _step(X, X0, C, w, real, hard, tables, movable, slide, color, keep, relax, *, method, line_search, smart_colors):
     """One sweep: proposal, slide projection, guard, optional energy backtracking."""
     k = len(C)
     acc = functools.partial(_sw.accumulate_table, tables)
@@ -93,29 +92,26 @@ def _step(X, X0, C, w, real, hard, tables, movable, slide, color, keep, *, metho
         Xs = _smart(X, C, w, real, tables, movable, slide, color, smart_colors, acc)
         Xg, n_back, hit = guard(X, Xs, C, real, q_old, acc_bool)
     else:
-        sums, mass = _sw.proposal(method, X, C, w, hard, acc)
-        Xn = _sw.apply(X, sums, mass, movable, slide)
+        sums, mass, measure = _sw.proposal(method, X, C, w, hard, acc)
+        cap = None if measure is None else _sw.step_cap(measure, tables[5], len(X))
+        Xn = _sw.apply(X, sums, mass, movable, slide, relax, cap)
         Xg, n_back, hit = guard(X, Xn, C, real, q_old, acc_bool)
-    halvings = jnp.int32(0)
-    if line_search:
-        e_old = _energy(X, C, real)
-
-        def cond(s):
-            Xc, e, h = s
-            return (e > e_old) & (h < 6)
-
-        def body(s):
-            _, _, h = s
-            a = 0.5 ** (h + 1).astype(jnp.float64)
-            Xa = tuple(xo + a * (xg - xo) for xo, xg in zip(X, Xg))
-            Xa = tuple(jnp.where(movable, xa, xo) for xa, xo in zip(Xa, X))
-            Xa, _, _ = guard(X, Xa, C, real, q_old, acc_bool)
-            return Xa, _energy(Xa, C, real), h + 1
-
-        Xg, e_new, halvings = jax.lax.while_loop(cond, body, (Xg, _energy(Xg, C, real), jnp.int32(0)))
-        Xg = tuple(jnp.where(e_new > e_old, xo, xg) for xo, xg in zip(X, Xg))
     move = _BARRIER(jnp.sqrt(sum((a - b) ** 2 for a, b in zip(Xg, X))))
-    return Xg, jnp.max(move), n_back, hit, halvings
+    e_old = _energy(X, C, real) if line_search else jnp.float64(0.0)
+    e_new = _energy(Xg, C, real) if line_search else jnp.float64(0.0)
+    return Xg, jnp.max(move), n_back, hit, e_old, e_new
+
+
+def _shorter(X, Xg, C, real, tables, floor_keep, alpha):
+    """The sweep's moves scaled by ``alpha``, guarded again, and the ODT energy there."""
+    k = len(C)
+    Xa = tuple(xo + alpha * (xg - xo) for xo, xg in zip(X, Xg))
+    Xa = tuple(jnp.where(xg == xo, xo, xa) for xa, xo, xg in zip(Xa, X, Xg))
+    q_old = _BARRIER(_sw.shape_quality(_sw._corners(X, C)))
+    fq = _BARRIER(jnp.where(real, _sw.floor_quality(_sw._corners(X, C)), jnp.inf))
+    floor = jnp.where(floor_keep, jnp.min(fq), -jnp.inf)
+    Xa, _, _ = _sw.guard(X, Xa, C, real, q_old, _bool_acc(tables, k), floor=floor)
+    return Xa, _energy(Xa, C, real)
 
 
 def _smart(X, C, w, real, tables, movable, slide, color, n_colors, acc):
@@ -130,7 +126,7 @@ def _smart(X, C, w, real, tables, movable, slide, color, n_colors, acc):
         return _min_per_vertex(qual, C, n)
 
     def body(c, Xc):
-        sums, mass = _sw.proposal("laplace", Xc, C, w, None, acc)
+        sums, mass, _ = _sw.proposal("laplace", Xc, C, w, None, acc)
         mine = movable & (color == c)
         Xn = _sw.apply(Xc, sums, mass, mine, slide)
         before = star_min(Xc)
@@ -181,6 +177,7 @@ def _stats(X, C, real):
 
 _STEP_STATIC = ("method", "line_search", "smart_colors")
 _jit_step = jax.jit(_step, static_argnames=_STEP_STATIC)
+_jit_shorter = jax.jit(_shorter)
 _jit_stats = jax.jit(_stats)
 _COMPILED: dict = {}
 
@@ -279,7 +276,11 @@ class _State:
         oe = np.full(r_pad, k * m_pad, np.int32)
         ov[: len(over_v)] = over_v
         oe[: len(over_v)] = over_e
-        self.tables = (jnp.asarray(table), jnp.asarray(ov), jnp.asarray(oe))
+        # the same incidences by cell (c, filler m_pad) for values shared by a cell's corners
+        cell_table = np.where(table == k * m_pad, m_pad, table % m_pad).astype(np.int32)
+        oc = np.where(oe == k * m_pad, m_pad, oe % m_pad).astype(np.int32)
+        count = np.bincount(self.tri.reshape(-1), minlength=self.n_pad).astype(np.float64)
+        self.tables = tuple(jnp.asarray(a) for a in (table, cell_table, ov, oe, oc, count))
 
     def ensure_colors(self):
         col = np.zeros(self.n_pad, np.int64)
@@ -345,6 +346,7 @@ def smooth(
     energy: str = "odt",
     solver: str = "lbfgs",
     keep_worst: bool = True,
+    relax: float = 1.0,
     progress: bool = False,
 ):
     """Move the vertices of a triangle or tet mesh to improve its elements.
@@ -399,8 +401,11 @@ def smooth(
     if size is not None and not callable(size):
         raise MeshError("size must be a callable h(points) -> desired edge lengths")
     t_start = time.perf_counter()
+    if not (isinstance(relax, (int, float)) and 0 < relax < 2):
+        raise MeshError(f"relax={relax!r}; expected a number in (0, 2)")
     st = _State(prob, size)
     st.keep = bool(keep_worst)
+    st.relax = float(relax)
     compile_time = 0.0
     hist = {key: [] for key in ("min_angle", "max_angle", "mean_min_angle", "mean_radius_ratio", "odt_energy")}
     per = {key: [] for key in ("max_move", "reverted", "flips")}
@@ -418,13 +423,24 @@ def smooth(
     solver_info = None
     done, converged, reason = 0, False, "iterations"
     if method == "odt-energy":
-        done, solver_info, ct = _run_energy(st, prob, energy, solver, iterations, guard_notes, per)
-        compile_time += ct
-        converged = bool(solver_info.get("converged", False))
-        reason = solver_info.get("message", "")
-        if flips and st.d == 2:
-            per["flips"][-1] = _flip(st)
-        record()
+        # rounds of at most ENERGY_ROUND solver steps with Lawson flips between them (2D)
+        rounds = []
+        while done < iterations:
+            steps = min(iterations - done, ENERGY_ROUND if (flips and st.d == 2) else iterations)
+            used, solver_info, ct = _energy_round(st, energy, solver, steps, tol, per, guard_notes)
+            compile_time += ct
+            done += max(used, 1)
+            nf = _flip(st) if (flips and st.d == 2) else 0
+            per["flips"].append(nf)
+            rounds.append({k: solver_info.get(k) for k in ("steps", "converged", "energy_before", "energy_after")})
+            record()
+            if solver_info.get("converged") and nf == 0:
+                converged, reason = True, f"solver converged ({solver_info.get('message', '')})".strip()
+                break
+            reason = str(solver_info.get("message", ""))
+        if solver_info is not None:
+            solver_info["rounds"] = rounds
+        done = len(rounds)
     else:
         bar = None
         if progress:
@@ -439,7 +455,10 @@ def smooth(
             key = ("step", method, static["line_search"], static["smart_colors"], st.slide is None, _shape_key(args))
             fn, ct = _compiled(_jit_step, key, *args, **static)
             compile_time += ct
-            X, max_move, n_back, hit, halvings = fn(*args)
+            X, max_move, n_back, hit, e_old, e_new = fn(*args)
+            if static["line_search"] and float(e_new) > float(e_old):
+                X, max_move, ct = _backtrack(st, X, float(e_old))
+                compile_time += ct
             st.X = X
             per["max_move"].append(float(max_move))
             per["reverted"].append(int(n_back))
@@ -481,6 +500,20 @@ def smooth(
     return _output(prob, st), info
 
 
+def _backtrack(st, Xg, e_old):
+    """Halve the sweep's moves until the ODT energy does not increase (at most 6 times, then no move)."""
+    ct_total = 0.0
+    for h in range(1, 7):
+        args = (st.X, Xg, st.C, st.real, st.tables, jnp.asarray(st.keep), jnp.float64(0.5**h))
+        fn, ct = _compiled(_jit_shorter, ("shorter", _shape_key(args)), *args)
+        ct_total += ct
+        Xa, e = fn(*args)
+        if float(e) <= e_old:
+            move = float(np.sqrt(sum((np.asarray(a) - np.asarray(b)) ** 2 for a, b in zip(Xa, st.X))).max())
+            return Xa, move, ct_total
+    return st.X, 0.0, ct_total
+
+
 def _mean_edge(st) -> float:
     if st.m == 0:
         return 0.0
@@ -491,7 +524,8 @@ def _mean_edge(st) -> float:
 
 def _step_args(st, method, size):
     color = st.colors if st.colors is not None else jnp.zeros(st.n_pad, jnp.int32)
-    args = (st.X, st.X0, st.C, st.w, st.real, st.hard, st.tables, st.movable, st.slide, color, jnp.asarray(st.keep))
+    args = (st.X, st.X0, st.C, st.w, st.real, st.hard, st.tables, st.movable, st.slide, color, jnp.asarray(st.keep),
+            jnp.asarray(st.relax, jnp.float64))
     static = dict(
         method=method,
         line_search=(method == "odt" and size is None),
@@ -516,7 +550,22 @@ def _flip(st) -> int:
     return int(n_flips)
 
 
-def _run_energy(st, prob, energy, solver, iterations, guard_notes, per):
+def _guarded(X_old, X_new, C, real, tables, keep):
+    """The guard of a sweep applied to an arbitrary new position (the energy solver's)."""
+    q_old = _BARRIER(_sw.shape_quality(_sw._corners(X_old, C)))
+    fq = _BARRIER(jnp.where(real, _sw.floor_quality(_sw._corners(X_old, C)), jnp.inf))
+    floor = jnp.where(keep, jnp.min(fq), -jnp.inf)
+    return _sw.guard(X_old, X_new, C, real, q_old, _bool_acc(tables, len(C)), floor=floor)
+
+
+_jit_guarded = jax.jit(_guarded)
+
+#: Solver steps between two rounds of Lawson flips for method="odt-energy" (2D).
+ENERGY_ROUND = 25
+
+
+def _energy_round(st, energy, solver, steps, tol, per, guard_notes):
+    """One solver run from the current positions, then the guard. Returns (steps, info, compile s)."""
     from . import energy as _energy_mod
 
     pts = np.stack([np.asarray(x)[: st.n] for x in st.X], axis=1)
@@ -524,29 +573,25 @@ def _run_energy(st, prob, energy, solver, iterations, guard_notes, per):
     slide_dir = None
     if st.slide is not None:
         slide_dir = np.stack([np.asarray(d)[: st.n] for d in st.slide[1]], axis=1)
-    t = time.perf_counter()
+    weights = None if st.size is None else np.asarray(st.w)[: st.m]
     new, sinfo = _energy_mod.minimize_energy(
-        pts, st.tri, movable, slide_dir, energy=energy, solver=solver, max_steps=max(int(iterations), 1)
+        pts, st.tri, movable, slide_dir, energy=energy, solver=solver, max_steps=steps,
+        rtol=max(tol, 1e-12), atol=max(tol, 1e-12) * 1e-2, weights=weights,
     )
     sinfo = dict(sinfo)
-    ct = float(sinfo.get("compile_time", 0.0))
-    del t
-    new = np.where(movable[:, None], new, pts)
     padded = [np.asarray(x).copy() for x in st.X]
     for a in range(st.d):
-        padded[a][: st.n] = new[:, a]
-    Xn = tuple(jnp.asarray(p) for p in padded)
-    k = st.k
-    q_old = _sw.shape_quality(_sw._corners(st.X, st.C))
-    Xg, n_back, hit = jax.jit(_sw.guard, static_argnums=(5,))(st.X, Xn, st.C, st.real, q_old, _bool_acc(st.tables, k))
-    st.X = Xg
+        padded[a][: st.n] = np.where(movable, new[:, a], pts[:, a])
+    args = (st.X, tuple(jnp.asarray(p) for p in padded), st.C, st.real, st.tables, jnp.asarray(st.keep))
+    fn, ct = _compiled(_jit_guarded, ("guarded", _shape_key(args)), *args)
+    Xg, n_back, hit = fn(*args)
     if bool(hit):
-        guard_notes.append("the guard's cap was hit: the solver's result was undone")
-    move = np.sqrt(sum((np.asarray(a) - np.asarray(b)) ** 2 for a, b in zip(Xg, st.X0)))
+        guard_notes.append("the guard's cap was hit: a solver result was undone")
+    move = np.sqrt(sum((np.asarray(a) - np.asarray(b)) ** 2 for a, b in zip(Xg, st.X)))
+    st.X = Xg
     per["max_move"].append(float(move.max()) if len(move) else 0.0)
     per["reverted"].append(int(n_back))
-    per["flips"].append(0)
-    return int(sinfo.get("steps", 0)), sinfo, ct
+    return int(sinfo.get("steps", 0)), sinfo, ct + float(sinfo.get("compile_time", 0.0))
 
 
 def _output(prob, st):
@@ -586,7 +631,7 @@ def sweep(points, cells, movable, method: str = "odt", weights=None):
     w = jnp.ones(cells.shape[0]) if weights is None else jnp.asarray(weights, jnp.float64)
     hard = tuple(jnp.zeros(cells.shape[0], bool) for _ in range(3))
     acc = functools.partial(_sw.accumulate_scatter, points.shape[0], C)
-    sums, mass = _sw.proposal(method, X, C, w, hard, acc)
+    sums, mass, _ = _sw.proposal(method, X, C, w, hard, acc)
     new = _sw.apply(X, sums, mass, jnp.asarray(movable, bool), None)
     return jnp.stack(new, axis=1)
 

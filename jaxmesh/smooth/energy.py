@@ -305,6 +305,8 @@ def _solve_impl(y0, data, *, energy: str, solver: str, max_steps: int):
         curvature = jnp.where(good, ghg / jnp.where(good, gg, 1.0), 1.0)
         data = dict(data, scale=data["scale"] / curvature, barrier_weight=data["barrier_weight"] / curvature)
     obj0 = data["scale"] * e0 + data["barrier_weight"] * b0
+    # solvers are imported on first use: optimistix adds ~0.7 s to `import jaxmesh`,
+    # and jaxopt warns on import that it is no longer maintained
     if solver in ("lbfgs", "bfgs"):
         import optimistix as optx
 
@@ -440,7 +442,10 @@ def minimize_energy(
     therefore mean the same for any mesh size and scale: optimistix stops when
     every unknown's last step is below ``atol + rtol * |displacement|`` (in units of
     h) and the objective changed by less than ``atol + rtol * |objective|``; jaxopt
-    stops when the RMS gradient is below ``atol + rtol``. Every solve is capped at
+    stops when the RMS gradient is below ``atol + rtol``. For "bfgs" the objective is
+    also divided by its curvature along the initial gradient (a Rayleigh quotient),
+    because dense BFGS starts from the unscaled identity (the L-BFGS solvers rescale
+    it themselves). Every solve is capped at
     max_steps (optimistix counts every step, line-search ones included) and never
     raises on non-convergence (``throw=False``). If the result is not finite or
     inverts an element that was positive, the input is returned and ``message``
