@@ -36,7 +36,9 @@ quality report (JSON and text) and a picture (PNG). Then it triangulates the
 poly2tri 'dude' outline with its two holes (constrained Delaunay, shipped PSLG)
 and writes that mesh (VTU) and its picture (PNG), and refines it to a minimum
 angle of 30 degrees (Delaunay refinement with off-centers), writing
-dude_refined.vtu and dude_refined.png."""
+dude_refined.vtu and dude_refined.png, and smooths a finer 30-degree mesh of it
+(ODT with Lawson flips; no angle gets worse than the refinement's), writing
+dude_smoothed.vtu and dude_smoothed.png."""
 
 
 EPILOG_TRIANGULATE = """examples:
@@ -314,6 +316,9 @@ def _cmd_smooth(args) -> int:
 
 #: The demo's angle bound: the 'dude' reaches it with no exempt and no unresolved triangle.
 DEMO_MIN_ANGLE = 30.0
+#: ODT sweeps the demo runs on the refined 'dude', refined to about DEMO_SMOOTH_CELLS triangles first.
+DEMO_SMOOTH_SWEEPS = 30
+DEMO_SMOOTH_CELLS = 1000
 
 
 def _cmd_demo(args) -> int:
@@ -324,7 +329,7 @@ def _cmd_demo(args) -> int:
 
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    steps = tqdm(total=8, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
+    steps = tqdm(total=10, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
     t0 = time.perf_counter()
 
     steps.set_postfix_str("read")
@@ -394,6 +399,24 @@ def _cmd_demo(args) -> int:
                              title=f"Delaunay refinement of the 'dude' to {DEMO_MIN_ANGLE:g} degrees (off-centers)")
     plt.close(fig)
     steps.update()
+
+    steps.set_postfix_str("smooth")
+    from .smooth import smooth
+
+    # a finer mesh, so that interior vertices outnumber the fixed boundary ones
+    area = float(np.asarray(quality.triangle_area(refined.points, refined.triangles)).sum())
+    fine = triangulate(pslg, min_angle=DEMO_MIN_ANGLE, max_area=area / DEMO_SMOOTH_CELLS)
+    smoothed, sinfo = smooth(fine, method="odt", iterations=DEMO_SMOOTH_SWEEPS)
+    smoothed_path = out / "dude_smoothed.vtu"
+    io.write(smoothed_path, smoothed)
+    steps.update()
+
+    steps.set_postfix_str("picture")
+    smoothed_png = out / "dude_smoothed.png"
+    fig = viz.quality_figure(smoothed, measure="min_angle", path=smoothed_png,
+                             title=f"ODT smoothing with Lawson flips: {sinfo.iterations} sweeps")
+    plt.close(fig)
+    steps.update()
     steps.close()
 
     print(text)
@@ -409,8 +432,17 @@ def _cmd_demo(args) -> int:
         f"{info.n_steiner} Steiner points, {len(info.exempt)} exempt, {len(info.unresolved)} unresolved triangles "
         f"in {t_refine * 1e3:.1f} ms (first call {t_refine_first:.1f} s)"
     )
+    h = sinfo.history
+    print(
+        f"smooth: the 'dude' at {DEMO_MIN_ANGLE:g} deg with max area {area / DEMO_SMOOTH_CELLS:.3g} ({len(fine.triangles)} triangles), "
+        f"ODT + Lawson flips, {sinfo.iterations} sweeps -> min angle {h['min_angle'][0]:.2f} -> {h['min_angle'][-1]:.2f} deg, "
+        f"mean min angle {h['mean_min_angle'][0]:.2f} -> {h['mean_min_angle'][-1]:.2f} deg, max angle "
+        f"{h['max_angle'][0]:.2f} -> {h['max_angle'][-1]:.2f} deg in {sinfo.run_time * 1e3:.0f} ms "
+        f"(+ {sinfo.compile_time:.1f} s JIT compile)"
+    )
     print(f"output: {out}")
-    for p in (mesh_path, out / "quality.json", out / "quality.txt", png, cdt_path, cdt_png, refined_path, refined_png):
+    for p in (mesh_path, out / "quality.json", out / "quality.txt", png, cdt_path, cdt_png, refined_path, refined_png,
+              smoothed_path, smoothed_png):
         print(f"  {p.name:20s} {p.stat().st_size:>9,d} bytes")
     print(f"done in {time.perf_counter() - t0:.1f} s")
     return 0
