@@ -25,6 +25,7 @@ from ..quality.tets import tet_measures_one
 from ..quality.triangles import triangle_measures_one
 from . import _color_kernels as _ck
 from . import _prep
+from . import _staged
 from . import _sweeps as _sw
 
 __all__ = ["smooth", "SmoothInfo", "METHODS"]
@@ -248,6 +249,7 @@ class _State:
             self.nbr = np.ascontiguousarray(np.where(nbr >= 0, rank[np.maximum(nbr, 0)], -1))
             self.con = np.ascontiguousarray(prob.con[self.row_order])
         self.colors = None
+        self.checked = None
         self.rebuild()
 
     def rebuild(self):
@@ -281,6 +283,7 @@ class _State:
         oc = np.where(oe == k * m_pad, m_pad, oe % m_pad).astype(np.int32)
         count = np.bincount(self.tri.reshape(-1), minlength=self.n_pad).astype(np.float64)
         self.tables = tuple(jnp.asarray(a) for a in (table, cell_table, ov, oe, oc, count))
+        self.checked = _staged.check_at(self.X, self.C, self.real)
 
     def ensure_colors(self):
         col = np.zeros(self.n_pad, np.int64)
@@ -380,11 +383,14 @@ def smooth(
         with edge length h), so graded meshes come out graded.
     constrained_edges: (k, 2) extra edges (2D) that are never flipped and whose
         vertices are treated like boundary vertices.
-    keep_worst: no sweep may make the mesh's worst element worse: a move that
-        takes an element below the smallest angle (2D) / shape quality (3D) the
-        mesh had before the sweep is put back like an inverting one. Plain ODT,
-        CVT and Laplacian updates otherwise may lower the minimum angle while they
-        raise the mean (Eppstein's seed: Laplacian "can make quality worse").
+    keep_worst: no sweep may make a poor element worse: an element may fall to,
+        not below, the floor (the larger of the mesh's worst value and 30 degrees
+        smallest angle in 2D / shape quality 0.3 in 3D), and one already below it
+        may not get worse; offending moves are shortened or put back like
+        inverting ones. So the mesh's worst angle never decreases. Plain ODT, CVT
+        and Laplacian updates otherwise may lower the minimum angle while they
+        raise the mean (Eppstein's seed: Laplacian "can make quality worse"), and
+        ODT with fixed connectivity makes slivers in tet meshes.
     progress: show a tqdm bar over the sweeps.
 
     Returns ``(mesh, info)``: a new TriMesh / TetMesh on the same vertices (same
@@ -400,9 +406,10 @@ def smooth(
     _check_options(method, iterations, tol, flips, prob.dim)
     if size is not None and not callable(size):
         raise MeshError("size must be a callable h(points) -> desired edge lengths")
-    t_start = time.perf_counter()
     if not (isinstance(relax, (int, float)) and 0 < relax < 2):
         raise MeshError(f"relax={relax!r}; expected a number in (0, 2)")
+    t_start = time.perf_counter()
+    _staged.reset_compile_time()
     st = _State(prob, size)
     st.keep = bool(keep_worst)
     st.relax = float(relax)
@@ -411,11 +418,8 @@ def smooth(
     per = {key: [] for key in ("max_move", "reverted", "flips")}
 
     def record():
-        nonlocal compile_time
-        fn, ct = _compiled(_jit_stats, ("stats", _shape_key((st.X, st.C, st.real))), st.X, st.C, st.real)
-        compile_time += ct
-        for key, v in zip(hist, fn(st.X, st.C, st.real)):
-            hist[key].append(float(v))
+        for key, v in zip(hist, _staged.stats(st.checked, st.real)):
+            hist[key].append(v)
 
     record()
     edge = _mean_edge(st)
@@ -449,20 +453,24 @@ def smooth(
             bar = tqdm(total=iterations, desc=f"smooth {method}", unit="sweep")
         if method == "smart-laplace":
             st.ensure_colors()
+        line_search = method == "odt" and size is None
         for it in range(iterations):
             st.update_weights()
-            args, static = _step_args(st, method, size)
-            key = ("step", method, static["line_search"], static["smart_colors"], st.slide is None, _shape_key(args))
-            fn, ct = _compiled(_jit_step, key, *args, **static)
-            compile_time += ct
-            X, max_move, n_back, hit, e_old, e_new = fn(*args)
-            if static["line_search"] and float(e_new) > float(e_old):
-                X, max_move, ct = _backtrack(st, X, float(e_old))
-                compile_time += ct
-            st.X = X
-            per["max_move"].append(float(max_move))
+            base = st.checked
+            if method == "smart-laplace":
+                X_new = _staged.call(_smart_stage, st.X, st.C, st.w, st.real, st.tables, st.movable, st.slide, st.colors,
+                                     n_colors=st.n_colors)
+            else:
+                X_new = _staged.propose(method, base, st.C, st.w, st.hard, st.tables, st.movable, st.slide,
+                                        jnp.float64(st.relax))
+            acc, n_back, hit = _staged.guard(base, X_new, st.C, st.real, st.tables, st.keep)
+            if line_search and not hit and acc.energy > base.energy:
+                acc = _staged_backtrack(st, base, acc)
+            max_move = _staged.max_move(acc.X, base.X)
+            st.X, st.checked = acc.X, acc
+            per["max_move"].append(max_move)
             per["reverted"].append(int(n_back))
-            if bool(hit):
+            if hit:
                 guard_notes.append(f"sweep {it + 1}: the guard's cap of {_sw.GUARD_ROUNDS} rounds was hit, the sweep undone")
             nf = _flip(st) if (flips and st.d == 2) else 0
             per["flips"].append(nf)
@@ -473,8 +481,8 @@ def smooth(
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix(min_angle=f"{hist['min_angle'][-1]:.2f}")
-            if edge > 0 and float(max_move) <= tol * edge:
-                converged, reason = True, f"largest move {float(max_move):.3g} <= tol * mean edge length"
+            if edge > 0 and max_move <= tol * edge:
+                converged, reason = True, f"largest move {max_move:.3g} <= tol * mean edge length"
                 break
         if bar is not None:
             bar.close()
@@ -485,6 +493,7 @@ def smooth(
         guard_notes.insert(0, (
             f"{int(back.sum()):,d} vertex moves shortened or put back in {int((back > 0).sum())} of {len(back)} sweeps "
             f"(they would have inverted or degenerated an element{' or lowered the worst angle' if keep_worst else ''})"))
+    compile_time += _staged.compile_time()
     run_time = time.perf_counter() - t_start - compile_time
     info = SmoothInfo(
         method=method,
@@ -498,6 +507,21 @@ def smooth(
         solver=solver_info,
     )
     return _output(prob, st), info
+
+
+def _smart_stage(X, C, w, real, tables, movable, slide, color, *, n_colors):
+    acc = functools.partial(_sw.accumulate_table, tables)
+    return _smart(X, C, w, real, tables, movable, slide, color, n_colors, acc)
+
+
+def _staged_backtrack(st, base, acc):
+    """Halve the sweep's moves until the ODT energy does not increase (6 halvings, then no move)."""
+    for h in range(1, 7):
+        Xa = _staged.scaled(base, acc.X, 0.5**h)
+        cand, _, hit = _staged.guard(base, Xa, st.C, st.real, st.tables, st.keep)
+        if not hit and cand.energy <= base.energy:
+            return cand
+    return base
 
 
 def _backtrack(st, Xg, e_old):
@@ -582,16 +606,13 @@ def _energy_round(st, energy, solver, steps, tol, per, guard_notes):
     padded = [np.asarray(x).copy() for x in st.X]
     for a in range(st.d):
         padded[a][: st.n] = np.where(movable, new[:, a], pts[:, a])
-    args = (st.X, tuple(jnp.asarray(p) for p in padded), st.C, st.real, st.tables, jnp.asarray(st.keep))
-    fn, ct = _compiled(_jit_guarded, ("guarded", _shape_key(args)), *args)
-    Xg, n_back, hit = fn(*args)
-    if bool(hit):
+    acc, n_back, hit = _staged.guard(st.checked, tuple(jnp.asarray(p) for p in padded), st.C, st.real, st.tables, st.keep)
+    if hit:
         guard_notes.append("the guard's cap was hit: a solver result was undone")
-    move = np.sqrt(sum((np.asarray(a) - np.asarray(b)) ** 2 for a, b in zip(Xg, st.X)))
-    st.X = Xg
-    per["max_move"].append(float(move.max()) if len(move) else 0.0)
+    per["max_move"].append(_staged.max_move(acc.X, st.X))
+    st.X, st.checked = acc.X, acc
     per["reverted"].append(int(n_back))
-    return int(sinfo.get("steps", 0)), sinfo, ct + float(sinfo.get("compile_time", 0.0))
+    return int(sinfo.get("steps", 0)), sinfo, float(sinfo.get("compile_time", 0.0))
 
 
 def _output(prob, st):

@@ -253,58 +253,147 @@ def _bucket(x: int, minimum: int) -> int:
     return size
 
 
-def _unpack(y, data):
-    """Per-cell edge vectors (normalised units) for unknowns y.
+def _slot_displacements(y, data):
+    """Displacement of every slot (normalised units) for unknowns y.
 
     y: (free_0, ..., free_{d-1}, slide): d arrays (KF,) of free displacements and one
-    (KS,) of displacements along ``data["dirs"]``. Each cell vertex reads its
-    displacement through ``data["slot"][j]`` from ``[free | slide * dir | 0]``, the
-    last slot being the zero displacement of fixed vertices (so they never move).
+    (KS,) of displacements along ``data["dirs"]``. Returns d arrays (KF + KS + 1,):
+    ``[free | slide * dir | 0]``, the last slot being the zero displacement of fixed
+    vertices (so they never move).
     """
     d = len(data["dirs"])
-    slide = y[d]
-    ext = tuple(
-        jnp.concatenate([y[k], slide * data["dirs"][k], jnp.zeros(1, dtype=jnp.float64)]) for k in range(d)
-    )
-    disp = [tuple(ext[k][slot] for k in range(d)) for slot in data["slot"]]
-    return tuple(
+    zero = jnp.zeros(1, dtype=jnp.float64)
+    return tuple(jnp.concatenate([y[k], y[d] * data["dirs"][k], zero]) for k in range(d))
+
+
+def _cell_displacements(ext, data):
+    """Per corner j and coordinate k, the (MM,) displacements that cell corners read through their slots."""
+    return tuple(tuple(e[slot] for e in ext) for slot in data["slot"])
+
+
+def _cell_parts(disp, data, energy: str):
+    """(energy of all cells, energy of the moving cells, barrier of the moving cells, q) for corner displacements."""
+    d = len(data["dirs"])
+    edges = tuple(
         tuple(data["base"][j][k] + (disp[j + 1][k] - disp[0][k]) for k in range(d)) for j in range(d)
     )
+    measure, sum_sq, q = simplex_terms(edges)
+    cell = odt_cell_energy(measure, sum_sq, d) if energy == "odt" else inverse_mean_ratio(q)
+    e = jnp.sum(data["weights"] * cell)
+    e_moving = jnp.sum(data["weights"] * data["moving"] * cell)
+    b = jnp.sum(data["moving"] * shape_barrier(q, data["tau"]))
+    return e, e_moving, b, q
+
+
+def _cell_objective(disp, data, energy: str):
+    # cells without a movable vertex are constants: left out, so that they neither
+    # set the units nor loosen the relative tolerance on the objective
+    _, e_moving, b, _ = _cell_parts(disp, data, energy)
+    return data["scale"] * e_moving + data["barrier_weight"] * b
 
 
 def _parts(y, data, energy: str):
-    measure, sum_sq, q = simplex_terms(_unpack(y, data))
-    if energy == "odt":
-        cell = odt_cell_energy(measure, sum_sq, len(data["dirs"]))
-    else:
-        cell = inverse_mean_ratio(q)
-    e = jnp.sum(data["weights"] * cell)
-    b = jnp.sum(data["active"] * shape_barrier(q, data["tau"]))
-    return e, b, q
+    return _cell_parts(_cell_displacements(_slot_displacements(y, data), data), data, energy)
 
 
-def _objective(y, data, energy: str):
-    e, b, _ = _parts(y, data, energy)
-    return data["scale"] * e + data["barrier_weight"] * b
+def _hessian_blocks(data, energy: str, n_slots: int):
+    """Diagonal d x d blocks of the objective's Hessian at the start, summed per slot.
+
+    Cells are independent functions of their own corners, so one Hessian-vector
+    product of the per-corner objective with the tangent "coordinate k of corner j
+    of every cell" gives every cell's column (j, k) at once: d (d + 1) products.
+    Returns {(k, l): (n_slots,) array} for k <= l.
+    """
+    d = len(data["dirs"])
+    mm = data["weights"].shape[0]
+    zeros = jnp.zeros(mm, dtype=jnp.float64)
+    start = tuple(tuple(zeros for _ in range(d)) for _ in range(d + 1))
+    _, hvp = jax.linearize(lambda z: jax.grad(_cell_objective)(z, data, energy), start)
+    blocks = {(k, l): jnp.zeros(n_slots, dtype=jnp.float64) for k in range(d) for l in range(k, d)}
+    ones = jnp.ones(mm, dtype=jnp.float64)
+    for j in range(d + 1):
+        for k in range(d):
+            tangent = tuple(tuple(ones if (jj, kk) == (j, k) else zeros for kk in range(d)) for jj in range(d + 1))
+            column = hvp(tangent)[j]
+            for l in range(k, d):
+                blocks[k, l] = blocks[k, l].at[data["slot"][j]].add(column[l])
+    return blocks
+
+
+#: Cholesky factors of the Hessian blocks are taken of ``B + SHIFT * trace(B)/d * I``:
+#: this caps the preconditioned condition number of a block near 1/SHIFT.
+PRECONDITIONER_SHIFT = 1e-2
+
+
+def _preconditioner(data, energy: str, kf: int, ks: int):
+    """Per-vertex change of variables ``x = sqrt(c) L^-T u`` that makes the Hessian's
+    diagonal blocks ``c I`` at the start (block Jacobi, as the ODT sweep is for the ODT
+    energy, whose block is exactly ``(2 / (d + 1)) |Omega_i| I``: Chen & Xu 2004).
+
+    For a free vertex L is the Cholesky factor of its d x d block B (shifted by
+    PRECONDITIONER_SHIFT * trace(B)/d); a block that is not positive semidefinite
+    (or zero) falls back to ``sqrt(t) I`` with t = trace(B)/d, or c when t <= 0. A
+    sliding vertex uses ``dir^T B dir``. c is the median of those diagonal scales, so
+    u keeps the units of the displacements (mean edge lengths) for a typical vertex.
+    Returns ``(L, slide_scale, c)``: L a dict {(i, j): (KF,)} for j <= i, slide_scale
+    (KS,) with ``s = slide_scale * u``.
+    """
+    d = len(data["dirs"])
+    blocks = _hessian_blocks(data, energy, kf + ks + 1)
+    A = {(i, j): blocks[min(i, j), max(i, j)][:kf] for i in range(d) for j in range(d)}
+    trace = sum(A[i, i] for i in range(d)) / d
+    slide = sum(data["dirs"][i] * data["dirs"][j] * blocks[min(i, j), max(i, j)][kf:kf + ks]
+                for i in range(d) for j in range(d))
+    scales = jnp.concatenate([trace, slide])
+    positive = (scales > 0) & jnp.isfinite(scales)
+    c = jnp.nanmedian(jnp.where(positive, scales, jnp.nan))
+    c = jnp.where(jnp.isfinite(c) & (c > 0), c, 1.0)
+    floor = 1e-12 * c
+    # Cholesky of the shifted block; every pivot of a PSD block's shifted copy is >= shift * t
+    shift = PRECONDITIONER_SHIFT * trace
+    L, ok = {}, (trace > floor) & jnp.isfinite(trace)
+    for i in range(d):
+        for j in range(i + 1):
+            s = A[i, j] + (shift if i == j else 0.0) - sum(L[i, k] * L[j, k] for k in range(j))
+            if i == j:
+                ok = ok & (s >= 0.5 * shift)
+                L[i, i] = jnp.sqrt(jnp.where(ok, s, 1.0))
+            else:
+                L[i, j] = jnp.where(ok, s / L[j, j], 0.0)
+    fallback = jnp.sqrt(jnp.where(trace > floor, trace, c))
+    L = {key: jnp.where(ok, v, fallback if key[0] == key[1] else 0.0) for key, v in L.items()}
+    slide_scale = 1.0 / jnp.sqrt(jnp.where(slide > floor, slide, c))
+    return L, slide_scale, c
+
+
+def _to_displacements(u, pre):
+    """Unknowns u of the preconditioned problem -> y (displacements, normalised units)."""
+    L, slide_scale, c = pre
+    d = len(u) - 1
+    root = jnp.sqrt(c)
+    x = [None] * d
+    for i in reversed(range(d)):  # back substitution with L^T
+        x[i] = (u[i] - sum(L[k, i] * x[k] for k in range(i + 1, d))) / L[i, i]
+    return tuple(root * xi for xi in x) + (root * slide_scale * u[d],)
+
+
+def _objective(u, args, energy: str):
+    data, pre = args
+    y = _to_displacements(u, pre)
+    disp = _cell_displacements(_slot_displacements(y, data), data)
+    return _cell_objective(disp, data, energy) / pre[2]
 
 
 def _solve_impl(y0, data, *, energy: str, solver: str, max_steps: int):
-    e0, b0, q0 = _parts(y0, data, energy)
-    ok = jnp.isfinite(e0) & (e0 > 0)
-    # objective in units of the mean initial cell energy: per-vertex gradients O(1)
-    data = dict(data, scale=jnp.where(ok, data["n_active"] / jnp.where(ok, e0, 1.0), 1.0))
-    if solver == "bfgs":
-        # Rayleigh quotient g.Hg / g.g of the initial gradient: divide by it so that the
-        # identity is a fair first inverse Hessian (dense BFGS starts from it unscaled;
-        # the L-BFGS solvers rescale it themselves)
-        g = jax.grad(_objective)(y0, data, energy)
-        hg = jax.jvp(lambda y: jax.grad(_objective)(y, data, energy), (y0,), (g,))[1]
-        gg = sum(jnp.vdot(a, a) for a in g)
-        ghg = sum(jnp.vdot(a, b) for a, b in zip(g, hg))
-        good = (gg > 0) & (ghg > 0) & jnp.isfinite(ghg)
-        curvature = jnp.where(good, ghg / jnp.where(good, gg, 1.0), 1.0)
-        data = dict(data, scale=data["scale"] / curvature, barrier_weight=data["barrier_weight"] / curvature)
-    obj0 = data["scale"] * e0 + data["barrier_weight"] * b0
+    e0, m0, b0, q0 = _parts(y0, data, energy)
+    ok = jnp.isfinite(m0) & (m0 > 0)
+    # objective in units of the mean initial energy of a moving cell
+    data = dict(data, scale=jnp.where(ok, data["n_moving"] / jnp.where(ok, m0, 1.0), 1.0))
+    kf, ks = y0[0].shape[0], y0[-1].shape[0]
+    pre = _preconditioner(data, energy, kf, ks)
+    args = (data, pre)
+    u0 = tuple(jnp.zeros_like(a) for a in y0)
+    obj0 = data["scale"] * m0 + data["barrier_weight"] * b0
     # solvers are imported on first use: optimistix adds ~0.7 s to `import jaxmesh`,
     # and jaxopt warns on import that it is no longer maintained
     if solver in ("lbfgs", "bfgs"):
@@ -312,31 +401,32 @@ def _solve_impl(y0, data, *, energy: str, solver: str, max_steps: int):
 
         cls = optx.LBFGS if solver == "lbfgs" else optx.BFGS
         sol = optx.minimise(
-            lambda y, args: _objective(y, args, energy),
+            lambda u, a: _objective(u, a, energy),
             cls(rtol=data["rtol"], atol=data["atol"]),
-            y0,
-            args=data,
+            u0,
+            args=args,
             max_steps=max_steps,
             throw=False,
         )
-        y, steps = sol.value, sol.stats["num_steps"]
+        u, steps = sol.value, sol.stats["num_steps"]
         converged, result = sol.result == optx.RESULTS.successful, sol.result
     else:
         import jaxopt
 
         opt = jaxopt.LBFGS(
-            fun=lambda y, args: _objective(y, args, energy),
+            fun=lambda u, a: _objective(u, a, energy),
             maxiter=max_steps,
             tol=data["gtol"],
             implicit_diff=False,
         )
-        y, state = opt.run(y0, data)
+        u, state = opt.run(u0, args)
         steps = state.iter_num
         converged, result = state.error <= data["gtol"], state.error
-    e1, b1, q1 = _parts(y, data, energy)
+    y = _to_displacements(u, pre)
+    e1, m1, b1, q1 = _parts(y, data, energy)
     return {
         "y": y, "steps": steps, "converged": converged, "result": result, "e0": e0, "e1": e1,
-        "obj0": obj0, "obj1": data["scale"] * e1 + data["barrier_weight"] * b1, "q0": q0, "q1": q1,
+        "obj0": obj0, "obj1": data["scale"] * m1 + data["barrier_weight"] * b1, "q0": q0, "q1": q1,
     }
 
 
@@ -506,14 +596,15 @@ def minimize_energy(
     )
     dir_p = np.zeros((ks, d))
     dir_p[: len(slide_idx)] = dirs[slide_idx]
-    n_active = float(np.count_nonzero(active))
+    # active cells with a vertex that can move: the others are constants of the objective
+    moving = active & mov[cells].any(axis=1)
     data = {
         "base": base,
         "slot": tuple(jnp.asarray(slot[:, j], dtype=jnp.int32) for j in range(d + 1)),
         "dirs": tuple(jnp.asarray(dir_p[:, k]) for k in range(d)),
         "weights": jnp.asarray(np.concatenate([w, np.zeros(pad)])),
-        "active": jnp.asarray(np.concatenate([active, np.zeros(pad, bool)]).astype(np.float64)),
-        "n_active": jnp.float64(max(n_active, 1.0)),
+        "moving": jnp.asarray(np.concatenate([moving, np.zeros(pad, bool)]).astype(np.float64)),
+        "n_moving": jnp.float64(max(float(np.count_nonzero(moving)), 1.0)),
         "tau": jnp.float64(tau),
         "barrier_weight": jnp.float64(barrier_weight),
         "rtol": jnp.float64(rtol),

@@ -1,0 +1,282 @@
+"""A smoothing sweep as a short pipeline of small jitted JAX programs.
+
+XLA's CPU backend runs a gather fused with arithmetic, a fusion with several
+outputs, or arithmetic fused into a reduction far slower than the same work
+split into stages (measured on the 1.5M-triangle annulus: one fused jitted
+sweep took about 6x the CPU time of the staged one). So a sweep here is a
+sequence of jitted stages called from Python, each one simple: gather the cell
+corners (one gather per call), per-cell values on contiguous arrays, per-vertex
+sums through the incidence tables, the update, and the guard's check. Every
+stage is compiled once per shape bucket; :func:`call` keeps the compile time
+apart.
+
+The guard's rounds run as a host loop (rarely more than one or two rounds), and
+what the last check computed at the accepted positions (shape quality, the
+worst-angle floor, the ODT energy, the corners) is carried into the next sweep.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..quality.tets import tet_measures_one
+from ..quality.triangles import triangle_measures_one
+from . import _sweeps as _sw
+
+#: The quality floor with keep_worst: an element above it may fall to it, one below it may not get worse.
+#: 2D: sin(30 degrees) of the smallest angle; 3D: shape quality 0.3 (:func:`._sweeps.shape_quality`).
+FLOOR = {2: 0.5, 3: 0.3}
+
+#: name -> compiled executable, keyed by the static arguments and the shapes.
+_CACHE: dict = {}
+#: Seconds spent compiling since the last :func:`reset_compile_time`.
+_COMPILE = [0.0]
+
+
+def reset_compile_time() -> None:
+    _COMPILE[0] = 0.0
+
+
+def compile_time() -> float:
+    return _COMPILE[0]
+
+
+def _key(args) -> tuple:
+    return tuple((tuple(a.shape), str(a.dtype)) for a in jax.tree_util.tree_leaves(args))
+
+
+def call(fn, *args, **static):
+    """``fn(*args, **static)`` through an ahead-of-time compiled executable (compile time recorded)."""
+    key = (fn.__name__, tuple(sorted(static.items())), _key(args), jax.tree_util.tree_structure(args))
+    exe = _CACHE.get(key)
+    if exe is None:
+        t = time.perf_counter()
+        exe = jax.jit(fn, static_argnames=tuple(static)).lower(*args, **static).compile()
+        _COMPILE[0] += time.perf_counter() - t
+        _CACHE[key] = exe
+    return exe(*args)
+
+
+# --------------------------------------------------------------------------- stages
+
+
+def _gather(x, idx):
+    return x[idx]
+
+
+def corners(X, C):
+    """The corners of every cell as contiguous arrays: P[j][a] = X[a][C[j]]."""
+    return tuple(tuple(call(_gather, x, c) for x in X) for c in C)
+
+
+def _cell_values(P, w, hard, *, method):
+    """Per-cell (odt) or per-corner (laplace, cvt) values whose per-vertex sums make the update."""
+    k, d = len(P), len(P[0])
+    if method == "odt":
+        measure, mom = _sw.measure_and_moment(P)
+        return tuple(w * m for m in mom) + (w * measure, measure)
+    if method == "laplace":
+        total = tuple(sum(P[j][a] for j in range(k)) for a in range(d))
+        return tuple(
+            tuple(w * (total[a] - P[j][a]) for a in range(d)) + (w * (k - 1.0) * jnp.ones_like(w),) for j in range(k)
+        )
+    pieces = _sw._cvt_corner(P, hard)
+    return tuple(tuple(w * g for g in gk) + (w * mk,) for mk, gk in pieces)
+
+
+def _sum_cells(v, table, over_v, over_c):
+    flat = jnp.concatenate([v, jnp.zeros(1, v.dtype)])
+    s = flat[table[0]]
+    for j in range(1, table.shape[0]):
+        s = s + flat[table[j]]
+    return s.at[over_v].add(flat[over_c])
+
+
+def _sum_corners(vs, table, over_v, over_e):
+    flat = jnp.concatenate(list(vs) + [jnp.zeros(1, vs[0].dtype)])
+    s = flat[table[0]]
+    for j in range(1, table.shape[0]):
+        s = s + flat[table[j]]
+    return s.at[over_v].add(flat[over_e])
+
+
+def per_vertex_cells(v, tables):
+    return call(_sum_cells, v, tables[1], tables[2], tables[4])
+
+
+def _apply(X, sums, mass, measure, count, movable, slide, relax):
+    cap = None if measure is None else _sw.step_cap(measure, count, len(X))
+    return _sw.apply(X, sums, mass, movable, slide, relax, cap)
+
+
+def _moved(X, X_old):
+    return functools.reduce(jnp.logical_or, [x != xo for x, xo in zip(X, X_old)])
+
+
+def _check(P, touched, q_old, fq_old, floor, real):
+    """(bad, q, fq, energy per cell) at corners P; only touched cells can be bad.
+
+    Bad: inverted or flat (q <= 0), degenerate and worse than before (q below
+    SHAPE_TAU and below q_old), or below the quality floor and worse than before
+    (fq below min(fq_old, floor)).
+    """
+    q = _sw.shape_quality(P)
+    fq = _sw.floor_quality(P)
+    bad = real & touched & ((q <= 0) | ((q < _sw.SHAPE_TAU) & (q < q_old)) | (fq < jnp.minimum(fq_old, floor)))
+    e = jnp.where(real, _sw.odt_energy_cells(P), 0.0)
+    return bad, q, jnp.where(real, fq, jnp.inf), e
+
+
+def _touched(moved_corners):
+    return functools.reduce(jnp.logical_or, moved_corners)
+
+
+def _any(b):
+    return jnp.any(b)
+
+
+def _min(v):
+    return jnp.min(v)
+
+
+def _sum(v):
+    return jnp.sum(v)
+
+
+def _halve(alpha, flag):
+    return jnp.where(flag > 0, jnp.where(alpha > 0.5 ** (_sw.HALVINGS - 1), 0.5 * alpha, 0.0), alpha)
+
+
+def _position(X_old, X_new, alpha):
+    step = tuple(xo + alpha * (xn - xo) for xo, xn in zip(X_old, X_new))
+    return tuple(jnp.where(alpha == 1.0, xn, jnp.where(alpha == 0.0, xo, xs)) for xo, xn, xs in zip(X_old, X_new, step))
+
+
+def _max_move(X, X_old):
+    return jnp.max(jnp.sqrt(sum((a - b) ** 2 for a, b in zip(X, X_old))))
+
+
+def _count_shortened(alpha, X_new, X_old):
+    moved = functools.reduce(jnp.logical_or, [a != b for a, b in zip(X_new, X_old)])
+    return jnp.sum(((alpha < 1.0) & moved).astype(jnp.int32))
+
+
+def _stats(P, real):
+    if len(P) == 3:
+        out = triangle_measures_one(*P)
+        lo, hi = out["min_angle"], out["max_angle"]
+    else:
+        out = tet_measures_one(*P)
+        lo, hi = out["min_dihedral_angle"], out["max_dihedral_angle"]
+    rr = out["radius_ratio"]
+    cnt = jnp.maximum(jnp.sum(real), 1)
+    deg = 180.0 / math.pi
+    return (
+        jnp.min(jnp.where(real, lo, jnp.inf)) * deg,
+        jnp.max(jnp.where(real, hi, -jnp.inf)) * deg,
+        jnp.sum(jnp.where(real, lo, 0.0)) / cnt * deg,
+        jnp.sum(jnp.where(real, rr, 0.0)) / cnt,
+    )
+
+
+# --------------------------------------------------------------------------- the sweep
+
+
+class Checked:
+    """What the guard's last check found at a position: per-cell q, fq, energy, and the corners."""
+
+    def __init__(self, X, P, q, fq, e):
+        self.X, self.P, self.q, self.fq, self.e = X, P, q, fq, e
+        self._energy = None
+        self._floor = None
+
+    @property
+    def energy(self) -> float:
+        if self._energy is None:
+            self._energy = float(call(_sum, self.e))
+        return self._energy
+
+    def floor(self, keep: bool):
+        """The quality floor of the next sweep: -inf, or the larger of the mesh's worst and FLOOR[d]."""
+        if not keep:
+            return jnp.float64(-jnp.inf)
+        if self._floor is None:
+            d = len(self.P[0])
+            self._floor = jnp.maximum(call(_min, self.fq), FLOOR[d])
+        return self._floor
+
+
+def check_at(X, C, real):
+    """A :class:`Checked` of X against itself (nothing moved, so nothing is bad)."""
+    P = corners(X, C)
+    touched = jnp.zeros_like(real)
+    zero = jnp.zeros_like(real, jnp.float64)
+    _, q, fq, e = call(_check, P, touched, zero, zero, jnp.float64(-jnp.inf), real)
+    return Checked(X, P, q, fq, e)
+
+
+def guard(base: Checked, X_new, C, real, tables, keep: bool, rounds: int = _sw.GUARD_ROUNDS):
+    """Halve, then undo, the moves of the vertices of bad cells until none is left.
+
+    Returns ``(Checked at the accepted position, n_shortened, hit_cap)``; see
+    :func:`jaxmesh.smooth._sweeps.guard` for the rules (the same, as a host loop).
+    """
+    X_old = base.X
+    floor = base.floor(keep)
+    alpha = jnp.ones_like(X_new[0])
+    X = X_new
+    for _ in range(rounds):
+        moved = call(_moved, X, X_old)
+        touched = call(_touched, tuple(call(_gather, moved, c) for c in C))
+        P = corners(X, C)
+        bad, q, fq, e = call(_check, P, touched, base.q, base.fq, floor, real)
+        if not bool(call(_any, bad)):
+            n = int(call(_count_shortened, alpha, X_new, X_old))
+            return Checked(X, P, q, fq, e), n, False
+        flag = per_vertex_cells(bad.astype(jnp.float64), tables)
+        alpha = call(_halve, alpha, flag)
+        X = call(_position, X_old, X_new, alpha)
+    moved = call(_moved, X_new, X_old)
+    return base, int(call(_sum, moved.astype(jnp.int32))), True
+
+
+def propose(method, base: Checked, C, w, hard, tables, movable, slide, relax):
+    """The new positions of one Jacobi sweep (before the guard)."""
+    vals = call(_cell_values, base.P, w, hard, method=method)
+    measure = None
+    if method == "odt":
+        sums = [per_vertex_cells(v, tables) for v in vals]
+        measure = sums.pop()
+    else:
+        k = len(C)
+        per_corner = list(zip(*vals))  # per quantity: the k corner arrays
+        sums = [call(_sum_corners, tuple(q[j] for j in range(k)), tables[0], tables[2], tables[3]) for q in per_corner]
+    mass = sums.pop()
+    return call(_apply, base.X, tuple(sums), mass, measure, tables[5], movable, slide, relax)
+
+
+def stats(checked: Checked, real) -> tuple:
+    vals = call(_stats, checked.P, real)
+    return tuple(float(v) for v in vals) + (checked.energy,)
+
+
+def max_move(X, X_old) -> float:
+    return float(call(_max_move, X, X_old))
+
+
+def scaled(base: Checked, X_new, alpha: float):
+    """base.X + alpha (X_new - base.X), exactly base.X where X_new did not move."""
+    a = jnp.full_like(X_new[0], alpha)
+    moved = call(_moved, X_new, base.X)
+    a = jnp.where(moved, a, 1.0)
+    return call(_position, base.X, X_new, a)
+
+
+__all__ = ["call", "corners", "check_at", "guard", "propose", "stats", "max_move", "scaled", "Checked"]
+del np
