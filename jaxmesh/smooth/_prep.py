@@ -15,7 +15,6 @@ import numpy as np
 
 from .. import predicates, topology
 from ..errors import MeshError
-from ..flips.lawson import _constraint_marks, _validated
 from ..mesh import TetMesh, TriMesh, as_index_array, as_points, check_distinct_vertices
 from . import _color_kernels as _ck
 
@@ -82,6 +81,57 @@ def _fixed_mask(fixed, n: int) -> np.ndarray:
     mask = np.zeros(n, bool)
     mask[f] = True
     return mask
+
+
+def _triangles_2d(p: np.ndarray, c, constrained_edges, trusted: bool):
+    """Validated counter-clockwise triangles with neighbours and constraint marks, in linear time.
+
+    Returns ``(t, nbr, con, constrained)``; raises like :func:`jaxmesh.make_delaunay`
+    for degenerate or mixed-orientation triangles, non-manifold or overlapping
+    edges, and constraints that are not edges.
+    """
+    from ..flips import _lawson_kernels as _lk
+    from ..refine import _kernels as _rk
+
+    n = len(p)
+    t = np.array(c if trusted else as_index_array(c, "triangles", 3, n), np.int64)
+    if not trusted:
+        check_distinct_vertices(t, "triangles")
+    ce = np.zeros((0, 2), np.int64)
+    if constrained_edges is not None:
+        ce = as_index_array(constrained_edges, "constrained_edges", 2, n)
+        check_distinct_vertices(ce, "constrained_edges")
+    if len(t) == 0:
+        return t, np.zeros((0, 3), np.int64), np.zeros((0, 3), np.int64), _unique_edges(ce)
+    x = np.ascontiguousarray(p[:, 0])
+    y = np.ascontiguousarray(p[:, 1])
+    sign = _lk.orientations(x, y, t)
+    if (sign == 0).any():
+        i = int(np.flatnonzero(sign == 0)[0])
+        raise MeshError(f"triangles[{i}] = {t[i].tolist()} is degenerate (zero area by exact orient2d)")
+    n_pos = int((sign > 0).sum())
+    majority = 1 if 2 * n_pos >= len(t) else -1
+    if (sign != majority).any():
+        i = int(np.flatnonzero(sign != majority)[0])
+        raise MeshError(
+            f"triangles[{i}] = {t[i].tolist()} is inverted: its orientation differs from "
+            f"{max(n_pos, len(t) - n_pos)} of the {len(t)} triangles"
+        )
+    if majority < 0:
+        t = np.ascontiguousarray(t[:, [0, 2, 1]])
+    nbr, con, found, bad = _rk.mesh_links(t, np.ascontiguousarray(ce, np.int64), n)
+    if bad >= 0:
+        i, j = divmod(int(bad), 3)
+        e = t[i, [(j + 1) % 3, (j + 2) % 3]].tolist()
+        raise MeshError(f"edge {e} of triangles[{i}] is shared by more than two triangles (non-manifold)")
+    if len(ce) and not found.all():
+        i = int(np.flatnonzero(~found)[0])
+        raise MeshError(f"constrained_edges[{i}] = {ce[i].tolist()} is not an edge of the triangulation")
+    i, j = _lk.first_unpaired_edge(t, nbr)
+    if i >= 0:
+        e = t[i, [(j + 1) % 3, (j + 2) % 3]].tolist()
+        raise MeshError(f"triangles[{i}] and triangles[{nbr[i, j]}] lie on the same side of their edge {e} (they overlap)")
+    return t, nbr, con, _unique_edges(ce)
 
 
 def _orient_tets(p: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -165,7 +215,7 @@ def problem(mesh_or_points, cells, *, fixed, boundary: str, constrained_edges) -
     if p.shape[1] == 2:
         if width != 3:
             raise MeshError(f"cells has shape {c.shape}; 2D points need triangles (m, 3)")
-        p, t, nbr = _validated(p, c)
+        t, nbr, con, constrained = _triangles_2d(p, c, constrained_edges, trusted=mesh is not None)
     else:
         if width != 4:
             raise MeshError(f"cells has shape {c.shape}; 3D points need tets (m, 4) (surface smoothing is not supported)")
@@ -178,20 +228,13 @@ def problem(mesh_or_points, cells, *, fixed, boundary: str, constrained_edges) -
     used = np.zeros(n, bool)
     used[t.reshape(-1)] = True
     movable = used & ~_fixed_mask(fixed, n)
-    constrained = np.zeros((0, 2), np.int64)
-    con = None
     if d == 2:
-        con = np.full(t.shape, -1, np.int64)
-        if constrained_edges is not None:
-            ce = as_index_array(constrained_edges, "constrained_edges", 2, n)
-            check_distinct_vertices(ce, "constrained_edges")
-            con = _constraint_marks(t, n, ce)  # raises for a constraint that is not an edge
-            constrained = _unique_edges(ce)
         ti, tj = np.nonzero(nbr < 0)
         outline = np.c_[t[ti, (tj + 1) % 3], t[ti, (tj + 2) % 3]]
         hard = _unique_edges(np.r_[outline, constrained])
     else:
-        nbr = None
+        nbr = con = None
+        constrained = np.zeros((0, 2), np.int64)
         faces = topology.boundary_faces(t, n)
         hard = np.zeros((0, 2), np.int64)
         movable[faces.reshape(-1)] = False

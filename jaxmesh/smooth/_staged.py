@@ -30,8 +30,8 @@ from ..quality.triangles import triangle_measures_one
 from . import _sweeps as _sw
 
 #: The quality floor with keep_worst: an element above it may fall to it, one below it may not get worse.
-#: 2D: sin(30 degrees) of the smallest angle; 3D: shape quality 0.3 (:func:`._sweeps.shape_quality`).
-FLOOR = {2: 0.5, 3: 0.3}
+#: sin(30 degrees) of the smallest angle (2D) / of the smallest dihedral angle (3D).
+FLOOR = {2: 0.5, 3: 0.5}
 
 #: name -> compiled executable, keyed by the static arguments and the shapes.
 _CACHE: dict = {}

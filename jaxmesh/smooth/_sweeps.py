@@ -43,7 +43,7 @@ _barrier = jax.lax.optimization_barrier
 #: Elements below this shape quality (1 = equilateral / regular) count as degenerate.
 SHAPE_TAU = 1e-4
 #: Halvings of a vertex's step before the guard puts it back.
-HALVINGS = 4
+HALVINGS = 2
 #: Rounds of "put back the vertices of bad elements" before everything is put back.
 GUARD_ROUNDS = 64
 
@@ -104,13 +104,30 @@ def shape_quality(P):
     return safe_div(6.0 * math.sqrt(2.0) * measure, rms3, 0.0)
 
 
-def floor_quality(P):
-    """The quality the floor guard keeps from decreasing: sin(min angle) (2D), shape quality (3D).
+def _min_dihedral_sine(P):
+    """Signed sine of the smallest dihedral angle of a tet: 3 V l_ij / (2 A_k A_l) at edge ij (<= 0 inverted)."""
+    vol, _ = measure_and_moment(P)
+    out = None
+    for i, j in ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)):
+        k, l = (v for v in range(4) if v not in (i, j))
+        e = _sub(P[j], P[i])
+        # the faces at edge ij are (i, j, k) and (i, j, l); sin = (3/2) V |e| / (A_ijk A_ijl)
+        nk = _cross(e, _sub(P[k], P[i]))
+        nl = _cross(e, _sub(P[l], P[i]))
+        den = jnp.sqrt(_dot(nk, nk) * _dot(nl, nl))
+        sine = safe_div(6.0 * vol * jnp.sqrt(_dot(e, e)), den, 0.0)
+        out = sine if out is None else jnp.minimum(out, sine)
+    return out
 
-    sin of the smallest angle = 2A / (product of the two longest edges), <= 0 when inverted.
+
+def floor_quality(P):
+    """The quality the floor guard keeps from decreasing: sin of the smallest angle (2D) or
+    of the smallest dihedral angle (3D), <= 0 when inverted.
+
+    2D: sin of the smallest angle = 2A / (product of the two longest edges).
     """
     if len(P) == 4:
-        return shape_quality(P)
+        return _min_dihedral_sine(P)
     measure, _ = measure_and_moment(P)
     sq = [_dot(_sub(P[(j + 2) % 3], P[(j + 1) % 3]), _sub(P[(j + 2) % 3], P[(j + 1) % 3])) for j in range(3)]
     lo = jnp.minimum(jnp.minimum(sq[0], sq[1]), sq[2])

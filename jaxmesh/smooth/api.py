@@ -385,7 +385,7 @@ def smooth(
         vertices are treated like boundary vertices.
     keep_worst: no sweep may make a poor element worse: an element may fall to,
         not below, the floor (the larger of the mesh's worst value and 30 degrees
-        smallest angle in 2D / shape quality 0.3 in 3D), and one already below it
+        smallest angle in 2D, smallest dihedral angle in 3D), and one already below it
         may not get worse; offending moves are shortened or put back like
         inverting ones. So the mesh's worst angle never decreases. Plain ODT, CVT
         and Laplacian updates otherwise may lower the minimum angle while they

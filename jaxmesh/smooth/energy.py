@@ -384,6 +384,9 @@ def _objective(u, args, energy: str):
     return _cell_objective(disp, data, energy) / pre[2]
 
 
+_KNOBS = {"decrease": 0.5, "precondition": True}
+
+
 def _solve_impl(y0, data, *, energy: str, solver: str, max_steps: int):
     e0, m0, b0, q0 = _parts(y0, data, energy)
     ok = jnp.isfinite(m0) & (m0 > 0)
@@ -391,6 +394,8 @@ def _solve_impl(y0, data, *, energy: str, solver: str, max_steps: int):
     data = dict(data, scale=jnp.where(ok, data["n_moving"] / jnp.where(ok, m0, 1.0), 1.0))
     kf, ks = y0[0].shape[0], y0[-1].shape[0]
     pre = _preconditioner(data, energy, kf, ks)
+    if not _KNOBS["precondition"]:
+        pre = ({k: jnp.where(k[0] == k[1], 1.0, 0.0) + 0 * v for k, v in pre[0].items()}, jnp.ones(ks), jnp.float64(1.0))
     args = (data, pre)
     u0 = tuple(jnp.zeros_like(a) for a in y0)
     obj0 = data["scale"] * m0 + data["barrier_weight"] * b0
@@ -399,10 +404,13 @@ def _solve_impl(y0, data, *, energy: str, solver: str, max_steps: int):
     if solver in ("lbfgs", "bfgs"):
         import optimistix as optx
 
+        import equinox as eqx
         cls = optx.LBFGS if solver == "lbfgs" else optx.BFGS
+        slv = cls(rtol=data["rtol"], atol=data["atol"])
+        slv = eqx.tree_at(lambda s: s.search, slv, optx.BacktrackingArmijo(decrease_factor=_KNOBS["decrease"]))
         sol = optx.minimise(
             lambda u, a: _objective(u, a, energy),
-            cls(rtol=data["rtol"], atol=data["atol"]),
+            slv,
             u0,
             args=args,
             max_steps=max_steps,
