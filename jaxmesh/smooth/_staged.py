@@ -30,8 +30,8 @@ from ..quality.triangles import triangle_measures_one
 from . import _sweeps as _sw
 
 #: The quality floor with keep_worst: an element above it may fall to it, one below it may not get worse.
-#: sin(30 degrees) of the smallest angle (2D) / of the smallest dihedral angle (3D).
-FLOOR = {2: 0.5, 3: 0.5}
+#: sin(30 degrees) of the smallest angle (2D), sin(15 degrees) of the smallest dihedral angle (3D).
+FLOOR = {2: 0.5, 3: 0.2588190451025208}
 
 #: name -> compiled executable, keyed by the static arguments and the shapes.
 _CACHE: dict = {}

@@ -286,8 +286,10 @@ class _State:
         self.checked = _staged.check_at(self.X, self.C, self.real)
 
     def ensure_colors(self):
+        # greedy in the caller's vertex order, so the colouring (the Gauss-Seidel order of
+        # smart-laplace) does not depend on the Morton renumbering, hence not on a rigid motion
         col = np.zeros(self.n_pad, np.int64)
-        col[: self.n] = _ck.greedy_colors(self.tri, self.n)
+        col[: self.n] = _ck.greedy_colors(np.ascontiguousarray(self.perm[self.tri]), self.n)[self.perm]
         col[self.dummy] = -1
         self.colors = jnp.asarray(col.astype(np.int32))
         self.n_colors = int(col.max()) + 1
@@ -385,7 +387,7 @@ def smooth(
         vertices are treated like boundary vertices.
     keep_worst: no sweep may make a poor element worse: an element may fall to,
         not below, the floor (the larger of the mesh's worst value and 30 degrees
-        smallest angle in 2D, smallest dihedral angle in 3D), and one already below it
+        smallest angle in 2D, 15 degrees smallest dihedral angle in 3D), and one already below it
         may not get worse; offending moves are shortened or put back like
         inverting ones. So the mesh's worst angle never decreases. Plain ODT, CVT
         and Laplacian updates otherwise may lower the minimum angle while they
