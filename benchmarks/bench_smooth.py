@@ -608,6 +608,10 @@ def jaxmesh_throughput(mesh, repeat: int) -> dict | None:
     except Exception as err:  # recorded in the table; the other cases still run
         out = errored(err)
     try:
+        out.update(staged_sweeps(mesh, repeat))
+    except Exception as err:
+        out["guarded"] = errored(err)
+    try:
         sweep = jax.jit(functools.partial(smooth_module().sweep, method="odt"))
         pts, cells = (mesh.points, mesh.triangles) if isinstance(mesh, TriMesh) else (mesh.points, mesh.tets)
         movable = interior_vertices(pts, cells)
@@ -618,6 +622,38 @@ def jaxmesh_throughput(mesh, repeat: int) -> dict | None:
     except Exception as err:
         out["sweep"] = errored(err)
     return out
+
+
+def staged_sweeps(mesh, repeat: int) -> dict:
+    """The sweep inside jaxmesh.smooth, without its set-up, history and output: the update alone
+    (staged proposal) and the whole guarded sweep (update, guard rounds, energy line search).
+
+    Uses jaxmesh.smooth's internals (api._State, _staged), because the public call also times the
+    input validation, the locality renumbering and the quality history.
+    """
+    api = importlib.import_module("jaxmesh.smooth.api")
+    staged = importlib.import_module("jaxmesh.smooth._staged")
+    prep = importlib.import_module("jaxmesh.smooth._prep")
+    prob = prep.problem(mesh, None, fixed=None, boundary="fixed", constrained_edges=None)
+    st = api._State(prob, None)
+    st.keep, st.relax = True, 1.0
+    relax = jax.numpy.float64(1.0)
+
+    def propose():
+        return staged.propose("odt", st.checked, st.C, st.w, st.hard, st.tables, st.movable, st.slide, relax)
+
+    def guarded():
+        base = st.checked
+        acc, _, hit = staged.guard(base, propose(), st.C, st.real, st.tables, True, st.host)
+        if not hit and acc.energy > base.energy:
+            acc = api._staged_backtrack(st, base, acc)
+        return acc.X
+
+    staged.reset_compile_time()
+    p_first, p_med, _, _ = timed(propose, repeat)
+    g_first, g_med, _, _ = timed(guarded, repeat)
+    return dict(proposal=dict(first_s=p_first, seconds=p_med), guarded=dict(first_s=g_first, seconds=g_med),
+                stage_compile_s=staged.compile_time())
 
 
 def jaxmesh_pipeline(pslg: PSLG, max_area: float, iterations: int | None, repeat: int) -> dict | None:
@@ -851,15 +887,18 @@ def _q(s: dict | None, keys=("min_angle", "max_angle", "mean_min_angle")) -> lis
 
 def markdown_a(rows, args) -> list[str]:
     lines = header("Smoothing throughput: one ODT sweep (jaxmesh.smooth, iterations=1, flips=False)", args)
-    lines += ["| mesh | cells | first call (compile) | smooth run_time | Mcells/s | whole call | Mcells/s | "
-              "jitted sweep() | Mcells/s | NumPy sweep | Mcells/s | sweep vs NumPy |",
-              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines += ["| mesh | cells | guarded sweep | Mcells/s | update alone | Mcells/s | first call (compile) | smooth run_time | "
+              "Mcells/s | whole call | Mcells/s | jitted sweep() | Mcells/s | NumPy sweep | Mcells/s | sweep vs NumPy |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         m, j = r["cells"], r["jaxmesh"]
         np_cells = [fmt_s(r["numpy"]["seconds"]), fmt_rate(m, r["numpy"]["seconds"])]
         if j is None:
-            lines.append(f"| {r['name']} | {m:,} | n/a | | | | | | | " + " | ".join(np_cells) + " | |")
+            lines.append(f"| {r['name']} | {m:,} | n/a | | | | | | | | | | | " + " | ".join(np_cells) + " | |")
             continue
+        g, p = j.get("guarded") or {}, j.get("proposal") or {}
+        staged_cells = ([f"error: {g['error'][:40]}", "", "", ""] if "error" in g else
+                        [fmt_s(g.get("seconds")), fmt_rate(m, g.get("seconds")), fmt_s(p.get("seconds")), fmt_rate(m, p.get("seconds"))])
         if "error" in j:
             first = [f"error: {j['error'][:60]}", "", "", "", ""]
         else:
@@ -870,8 +909,11 @@ def markdown_a(rows, args) -> list[str]:
             sweep = [f"error: {sw['error'][:60]}", "", ""]
         else:
             sweep = [fmt_s(sw.get("seconds")), fmt_rate(m, sw.get("seconds")), f"{sw.get('max_abs_diff_vs_numpy', float('nan')):.1e}"]
-        lines.append(f"| {r['name']} | {m:,} | " + " | ".join(first + sweep[:2] + np_cells + sweep[2:]) + " |")
-    lines += ["", "Mcells/s: million triangles / tets per second. 'first call' is the first jaxmesh.smooth call "
+        lines.append(f"| {r['name']} | {m:,} | " + " | ".join(staged_cells + first + sweep[:2] + np_cells + sweep[2:]) + " |")
+    lines += ["", "Mcells/s: million triangles / tets per second. 'guarded sweep': one sweep as jaxmesh.smooth runs it "
+              "(staged jitted update, guard rounds, ODT energy line search), without the call's set-up, history and "
+              "output; 'update alone': its proposal stage (gathers, per-cell values, per-vertex sums, step). "
+              "'first call' is the first jaxmesh.smooth call "
               "(its compile time, info.compile_time, in brackets); 'run_time' is the warm info.run_time; "
               "'whole call' the warm wall time of jaxmesh.smooth; 'jitted sweep()' the bare "
               "jaxmesh.smooth.sweep under jax.jit (points as given, boundary vertices fixed); 'sweep vs NumPy' the "

@@ -556,6 +556,61 @@ def test_sweep_laplace_is_the_mean_of_the_neighbours(seed):
     assert np.array_equal(got[~movable], p[~movable])
 
 
+def _cell_corner_mean(p, t, movable):
+    """The documented Laplacian, by a slow loop: the mean of the other corners of the cells around a vertex
+    (a neighbour counts once per cell it shares with the vertex)."""
+    acc = np.zeros_like(p)
+    cnt = np.zeros(len(p))
+    for cell in t:
+        for v in cell:
+            for u in cell:
+                if u != v:
+                    acc[v] += p[u]
+                    cnt[v] += 1
+    out = p.copy()
+    ok = movable & (cnt > 0)
+    out[ok] = acc[ok] / cnt[ok][:, None]
+    return out
+
+
+def test_sweep_laplace_of_a_boundary_vertex_is_the_mean_over_its_triangles():
+    """A movable boundary vertex has a half star: its two boundary neighbours lie in one triangle each, the
+    others in two, so they weigh half as much (for interior vertices in 2D this is the plain neighbour mean,
+    tested above)."""
+    p, t = _random_delaunay(99)
+    movable = np.ones(len(p), bool)
+    got = np.asarray(jaxmesh.smooth.sweep(jnp.asarray(p), jnp.asarray(t), jnp.asarray(movable), method="laplace"))
+    np.testing.assert_allclose(got, _cell_corner_mean(p, t, movable), rtol=0, atol=1e-14)
+
+
+def test_sweep_odt_on_tets_is_the_volume_weighted_circumcenter():
+    p, t = jittered_tets(5, n=4)
+    movable = ~boundary_mask(t, len(p))
+    assert movable.sum() >= 5
+    q = p[t]
+    A = 2 * (q[:, 1:] - q[:, :1])  # circumcenter c: 2 (x_k - x_0) . c = |x_k|^2 - |x_0|^2
+    rhs = (q[:, 1:] ** 2).sum(2) - (q[:, :1] ** 2).sum(2)
+    cc = np.linalg.solve(A, rhs[..., None])[..., 0]
+    vol = np.abs(np.linalg.det(q[:, 1:] - q[:, :1])) / 6
+    got = np.asarray(jaxmesh.smooth.sweep(jnp.asarray(p), jnp.asarray(t), jnp.asarray(movable), method="odt"))
+    for v, star in enumerate(star_lists(t, len(p))):
+        if not movable[v]:
+            assert np.array_equal(got[v], p[v])
+            continue
+        want = (vol[star, None] * cc[star]).sum(0) / vol[star].sum()
+        assert np.abs(got[v] - want).max() <= 1e-10, (v, got[v], want)
+
+
+def test_sweep_laplace_on_tets_is_the_mean_over_its_tets():
+    """In 3D the number of tets around an edge varies: the sweep averages the tets' other corners (a neighbour
+    counts once per tet it shares), as the docstring says."""
+    p, t = jittered_tets(5, n=4)
+    movable = ~boundary_mask(t, len(p))
+    got = np.asarray(jaxmesh.smooth.sweep(jnp.asarray(p), jnp.asarray(t), jnp.asarray(movable), method="laplace"))
+    np.testing.assert_allclose(got, _cell_corner_mean(p, t, movable), rtol=0, atol=1e-14)
+    assert np.array_equal(got[~movable], p[~movable])
+
+
 @SETTINGS
 @given(seed=st.integers(0, 2**31 - 1))
 def test_sweep_cvt_is_the_centroid_of_the_voronoi_cell(seed):

@@ -16,7 +16,6 @@ import numpy as np
 from .. import predicates, topology
 from ..errors import MeshError
 from ..mesh import TetMesh, TriMesh, as_index_array, as_points, check_distinct_vertices
-from . import _color_kernels as _ck
 
 #: Incidence-table width: triangles (mean degree 6) and tets (mean degree ~ 24).
 TABLE_WIDTH = {2: 8, 3: 28}

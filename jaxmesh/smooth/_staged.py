@@ -191,10 +191,17 @@ def _stats(P, real):
 class Checked:
     """What the guard's last check found at a position: per-cell q, fq, energy, and the corners."""
 
-    def __init__(self, X, P, q, fq, e):
-        self.X, self.P, self.q, self.fq, self.e = X, P, q, fq, e
+    def __init__(self, X, P, q, fq, e, C=None):
+        self.X, self._P, self.q, self.fq, self.e, self._C = X, P, q, fq, e, C
         self._energy = None
         self._floor = None
+
+    @property
+    def P(self):
+        """The corners at X (gathered again when the guard changed some vertices)."""
+        if self._P is None:
+            self._P = corners(self.X, self._C)
+        return self._P
 
     @property
     def energy(self) -> float:
@@ -221,29 +228,86 @@ def check_at(X, C, real):
     return Checked(X, P, q, fq, e)
 
 
-def guard(base: Checked, X_new, C, real, tables, keep: bool, rounds: int = _sw.GUARD_ROUNDS):
+def _take(v, idx):
+    return v[idx]
+
+
+def _put(v, idx, new):
+    return v.at[idx].set(new)
+
+
+def _set_alpha(alpha, idx, value):
+    return alpha.at[idx].set(value)
+
+
+def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: int = _sw.GUARD_ROUNDS):
     """Halve, then undo, the moves of the vertices of bad cells until none is left.
 
-    Returns ``(Checked at the accepted position, n_shortened, hit_cap)``; see
-    :func:`jaxmesh.smooth._sweeps.guard` for the rules (the same, as a host loop).
+    Bad cells (see :func:`_check`): inverted or flat, degenerate and worse than
+    before, or below the quality floor and worse than before. Each movable vertex
+    of a bad cell has its step halved, after HALVINGS halvings undone; this repeats,
+    because undoing a vertex can spoil a neighbouring cell, for up to ``rounds``
+    rounds, after which the whole sweep is undone. The first round checks every
+    cell; later ones only the cells around the vertices the previous round changed
+    (``host``: the numpy cell table of :class:`jaxmesh.smooth.api._State`), padded
+    to size buckets.
+
+    Returns ``(Checked at the accepted position, n_shortened, hit_cap)``.
     """
     X_old = base.X
     floor = base.floor(keep)
+    moved = call(_moved, X_new, X_old)
+    touched = call(_touched, tuple(call(_gather, moved, c) for c in C))
+    P = corners(X_new, C)
+    bad, q, fq, e = call(_check, P, touched, base.q, base.fq, floor, real)
+    if not bool(call(_any, bad)):
+        return Checked(X_new, P, q, fq, e), 0, False
     alpha = jnp.ones_like(X_new[0])
     X = X_new
+    cells_np, cell_table, over_v, over_c, n_real, dummy_cell = host
+    shortened = set()
+    rechecked = []
     for _ in range(rounds):
-        moved = call(_moved, X, X_old)
-        touched = call(_touched, tuple(call(_gather, moved, c) for c in C))
-        P = corners(X, C)
-        bad, q, fq, e = call(_check, P, touched, base.q, base.fq, floor, real)
-        if not bool(call(_any, bad)):
-            n = int(call(_count_shortened, alpha, X_new, X_old))
-            return Checked(X, P, q, fq, e), n, False
+        # the movable vertices of bad cells (fixed ones never moved, so alpha does not matter there)
         flag = per_vertex_cells(bad.astype(jnp.float64), tables)
         alpha = call(_halve, alpha, flag)
         X = call(_position, X_old, X_new, alpha)
-    moved = call(_moved, X_new, X_old)
+        changed = np.flatnonzero(np.asarray(flag) > 0)
+        shortened.update(changed.tolist())
+        # cells to check again: those around a changed vertex (no other cell changed)
+        around = cell_table[:, changed].reshape(-1)
+        if len(over_v):
+            around = np.r_[around, over_c[np.isin(over_v, changed)]]
+        R = np.unique(around)
+        R = R[R < n_real]
+        pad = np.full(_bucket(len(R)), dummy_cell, np.int32)
+        pad[: len(R)] = R
+        Rj = jnp.asarray(pad)
+        CR = tuple(call(_take, c, Rj) for c in C)
+        moved_R = call(_moved, X, X_old)
+        touched_R = call(_touched, tuple(call(_gather, moved_R, c) for c in CR))
+        bad_R, _, _, _ = call(_check, corners(X, CR), touched_R, call(_take, base.q, Rj), call(_take, base.fq, Rj), floor,
+                                     call(_take, real, Rj))
+        rechecked.append(R)
+        if not bool(call(_any, bad_R)):
+            # the cells checked after the first round, at the accepted position
+            U = np.unique(np.concatenate(rechecked))
+            pad = np.full(_bucket(len(U)), dummy_cell, np.int32)
+            pad[: len(U)] = U
+            Uj = jnp.asarray(pad)
+            CU = tuple(call(_take, c, Uj) for c in C)
+            _, q_U, fq_U, e_U = call(_check, corners(X, CU), jnp.zeros_like(Uj, bool), call(_take, base.q, Uj),
+                                     call(_take, base.fq, Uj), floor, call(_take, real, Uj))
+            q, fq, e = (call(_put, v, Uj, vu) for v, vu in ((q, q_U), (fq, fq_U), (e, e_U)))
+            return Checked(X, None, q, fq, e, C=C), len(shortened), False
+        bad = call(_put, jnp.zeros_like(real), Rj, bad_R)
     return base, int(call(_sum, moved.astype(jnp.int32))), True
+
+
+def _bucket(k: int) -> int:
+    from ._prep import bucket
+
+    return bucket(k)
 
 
 def propose(method, base: Checked, C, w, hard, tables, movable, slide, relax):
@@ -279,4 +343,4 @@ def scaled(base: Checked, X_new, alpha: float):
 
 
 __all__ = ["call", "corners", "check_at", "guard", "propose", "stats", "max_move", "scaled", "Checked"]
-del np
+

@@ -1,4 +1,8 @@
-"""One smoothing sweep as a jitted JAX program, and the guard that keeps it safe.
+"""The per-cell arithmetic of a smoothing sweep (JAX, on tuples of coordinate arrays).
+
+:mod:`._staged` runs these as a pipeline of small jitted stages with the guard;
+:func:`proposal` / :func:`apply` with :func:`accumulate_scatter` are also one
+pure, vmappable sweep (:func:`jaxmesh.smooth.sweep`).
 
 Layout (shared/PERFORMANCE-NOTES.md): coordinates as one 1D array per axis,
 cells as one 1D index array per corner. Per-cell values are written to memory
@@ -19,8 +23,11 @@ The updates (x' for every movable vertex at once, Jacobi order):
   minimiser of the ODT energy in x_i alone). ``|T| c_T`` is computed without a
   division: |T| c = |T| a + (|u|^2 v^perp - |v|^2 u^perp) / 4 in 2D and
   |T| a + (|u|^2 (v x w) + |v|^2 (w x u) + |w|^2 (u x v)) / 12 in 3D.
-- ``laplace``: the mean of the neighbours, through the cells (each interior
-  edge is seen by two triangles, so the weights are equal inside).
+- ``laplace``: the mean of the other corners of the vertex's cells: a neighbour
+  counts once per cell it shares with the vertex, so for an interior vertex in
+  2D (every edge in two triangles) it is the plain mean of the neighbours, while
+  boundary neighbours of a sliding vertex and, in 3D, neighbours across edges
+  with more tets weigh more.
 - ``cvt`` (2D): the centroid of the vertex's Voronoi cell, assembled from the
   signed quadrilaterals (x_i, mid(x_i x_j), c_T, mid(x_i x_k)) of its
   triangles; a triangle whose circumcenter lies beyond one of its boundary or
@@ -30,7 +37,6 @@ The updates (x' for every movable vertex at once, Jacobi order):
 
 from __future__ import annotations
 
-import functools
 import math
 
 import jax
@@ -141,31 +147,6 @@ def odt_energy_cells(P):
     measure, _ = measure_and_moment(P)
     k = len(P)
     return measure * _sum_sq_edges(P) / (k * (k + 1))
-
-
-def _tame(P, measure, mom, hard):
-    """|T| times the point ODT uses for each cell: the circumcenter, with two exceptions.
-
-    A cell whose circumcenter lies more than twice its longest edge from its
-    centroid (a flat or sliver element: |T| c_T stays finite while |T| -> 0 and
-    would drag its vertices far away) uses its centroid; a triangle whose
-    circumcenter lies beyond one of its boundary or constrained edges uses that
-    edge's midpoint, the clipped circumcenter (2D).
-    """
-    k = len(P)
-    dims = range(len(P[0]))
-    c = tuple(safe_div(m, measure, 0.0) for m in mom)
-    g = tuple(sum(p[a] for p in P) / k for a in dims)
-    l2 = [_dot(_sub(P[j], P[i]), _sub(P[j], P[i])) for i in range(k) for j in range(i + 1, k)]
-    l2max = functools.reduce(jnp.maximum, l2)
-    far = (measure <= 0) | (sum((ca - ga) ** 2 for ca, ga in zip(c, g)) > 4.0 * l2max)
-    c = tuple(jnp.where(far, ga, ca) for ga, ca in zip(g, c))
-    if hard is not None and k == 3:
-        for j in range(3):
-            q, r = P[(j + 1) % 3], P[(j + 2) % 3]
-            beyond = hard[j] & (((r[0] - q[0]) * (c[1] - q[1]) - (r[1] - q[1]) * (c[0] - q[0])) < 0)
-            c = tuple(jnp.where(beyond, 0.5 * (q[a] + r[a]), c[a]) for a in range(2))
-    return tuple(measure * ca for ca in c)
 
 
 def _cvt_corner(P, hard):
@@ -343,50 +324,3 @@ def step_cap(measure, count, d):
     mean = jnp.where(count > 0, measure / jnp.where(count > 0, count, 1.0), 0.0)
     mean = jnp.maximum(mean, 0.0)
     return jnp.sqrt(mean * (4.0 / math.sqrt(3.0))) if d == 2 else jnp.cbrt(mean)
-
-
-def guard(X_old, X_new, C, real, q_old, acc_bool, floor=-jnp.inf):
-    """Shorten or undo the moves of the vertices of every element a sweep made bad.
-
-    An element is bad when its shape quality is <= 0 (inverted or flat), or below
-    SHAPE_TAU and below its quality before the move, or when its
-    :func:`floor_quality` falls below ``floor`` (the mesh's worst value before the
-    sweep, so that the worst angle never gets worse). Each vertex of a bad
-    element has its step halved, and after HALVINGS halvings set to zero; this
-    repeats (moving a vertex back can spoil a neighbour) for up to GUARD_ROUNDS
-    rounds, after which every vertex is put back. Only elements with a moved
-    vertex are examined, so an element the sweep did not touch is never blamed.
-
-    Returns (X, n_shortened, hit_cap): the vertices whose step was shortened or undone.
-    """
-
-    def bad_cells(X):
-        moved = functools.reduce(jnp.logical_or, [x != xo for x, xo in zip(X, X_old)])
-        touched = functools.reduce(jnp.logical_or, [moved[c] for c in C])
-        P = _corners(X, C)
-        q = shape_quality(P)
-        bad = (q <= 0) | ((q < SHAPE_TAU) & (q < q_old))
-        if floor is not None:
-            bad = bad | (floor_quality(P) < floor)
-        return _barrier(real & touched & bad)
-
-    def position(alpha):
-        step = tuple(xo + alpha * (xn - xo) for xo, xn in zip(X_old, X_new))
-        return tuple(jnp.where(alpha == 1.0, xn, jnp.where(alpha == 0.0, xo, xs)) for xo, xn, xs in zip(X_old, X_new, step))
-
-    def cond(state):
-        _, bad, r = state
-        return bad.any() & (r < GUARD_ROUNDS)
-
-    def body(state):
-        alpha, bad, r = state
-        flag = acc_bool(bad) > 0
-        alpha = jnp.where(flag, jnp.where(alpha > 0.5 ** (HALVINGS - 1), 0.5 * alpha, 0.0), alpha)
-        return alpha, bad_cells(position(alpha)), r + 1
-
-    one = jnp.ones_like(X_new[0])
-    alpha, bad, _ = jax.lax.while_loop(cond, body, (one, bad_cells(X_new), 0))
-    hit = bad.any()
-    X = tuple(jnp.where(hit, xo, x) for xo, x in zip(X_old, position(alpha)))
-    shortened = (alpha < 1.0) & functools.reduce(jnp.logical_or, [xn != xo for xn, xo in zip(X_new, X_old)])
-    return X, jnp.sum(shortened.astype(jnp.int32)), hit

@@ -62,12 +62,6 @@ class SmoothInfo:
 # --------------------------------------------------------------------------- jitted pieces
 
 
-def _acc_fn(tables, n):
-    if tables is None:
-        return None
-    return functools.partial(_sw.accumulate_table, tables)
-
-
 def _bool_acc(tables, k):
     def acc(bad):
         return _sw.accumulate_table(tables, (bad.astype(jnp.float64),))[0]
@@ -75,49 +69,8 @@ def _bool_acc(tables, k):
     return acc
 
 
-def _energy(X, C, real):
-    e = jnp.where(real, _sw.odt_energy_cells(_sw._corners(X, C)), 0.0)
-    return jnp.sum(_BARRIER(e))
-
-
-def _step(X, X0, C, w, real, hard, tables, movable, slide, color, keep, relax, *, method, line_search, smart_colors):
-    """One sweep: proposal, slide projection, guard, optional energy backtracking."""
-    k = len(C)
-    acc = functools.partial(_sw.accumulate_table, tables)
-    acc_bool = functools.partial(_bool_acc(tables, k))
-    q_old = _BARRIER(_sw.shape_quality(_sw._corners(X, C)))
-    fq = _BARRIER(jnp.where(real, _sw.floor_quality(_sw._corners(X, C)), jnp.inf))
-    floor = jnp.where(keep, jnp.min(fq), -jnp.inf)
-    guard = functools.partial(_sw.guard, floor=floor)
-    if method == "smart-laplace":
-        Xs = _smart(X, C, w, real, tables, movable, slide, color, smart_colors, acc)
-        Xg, n_back, hit = guard(X, Xs, C, real, q_old, acc_bool)
-    else:
-        sums, mass, measure = _sw.proposal(method, X, C, w, hard, acc)
-        cap = None if measure is None else _sw.step_cap(measure, tables[5], len(X))
-        Xn = _sw.apply(X, sums, mass, movable, slide, relax, cap)
-        Xg, n_back, hit = guard(X, Xn, C, real, q_old, acc_bool)
-    move = _BARRIER(jnp.sqrt(sum((a - b) ** 2 for a, b in zip(Xg, X))))
-    e_old = _energy(X, C, real) if line_search else jnp.float64(0.0)
-    e_new = _energy(Xg, C, real) if line_search else jnp.float64(0.0)
-    return Xg, jnp.max(move), n_back, hit, e_old, e_new
-
-
-def _shorter(X, Xg, C, real, tables, floor_keep, alpha):
-    """The sweep's moves scaled by ``alpha``, guarded again, and the ODT energy there."""
-    k = len(C)
-    Xa = tuple(xo + alpha * (xg - xo) for xo, xg in zip(X, Xg))
-    Xa = tuple(jnp.where(xg == xo, xo, xa) for xa, xo, xg in zip(Xa, X, Xg))
-    q_old = _BARRIER(_sw.shape_quality(_sw._corners(X, C)))
-    fq = _BARRIER(jnp.where(real, _sw.floor_quality(_sw._corners(X, C)), jnp.inf))
-    floor = jnp.where(floor_keep, jnp.min(fq), -jnp.inf)
-    Xa, _, _ = _sw.guard(X, Xa, C, real, q_old, _bool_acc(tables, k), floor=floor)
-    return Xa, _energy(Xa, C, real)
-
-
 def _smart(X, C, w, real, tables, movable, slide, color, n_colors, acc):
     """Smart Laplacian: colour by colour, a vertex moves only if its star's worst quality improves."""
-    k = len(C)
     n = X[0].shape[0]
 
     def star_min(Xc):
@@ -155,49 +108,6 @@ def _min_per_vertex(vals, C, n):
     return s
 
 
-def _stats(X, C, real):
-    P = _sw._corners(X, C)
-    if len(C) == 3:
-        out = triangle_measures_one(*P)
-        lo, hi = out["min_angle"], out["max_angle"]
-    else:
-        out = tet_measures_one(*P)
-        lo, hi = out["min_dihedral_angle"], out["max_dihedral_angle"]
-    rr = out["radius_ratio"]
-    cnt = jnp.maximum(jnp.sum(real), 1)
-    deg = 180.0 / math.pi
-    lo, hi, rr = _BARRIER((lo, hi, rr))
-    return (
-        jnp.min(jnp.where(real, lo, jnp.inf)) * deg,
-        jnp.max(jnp.where(real, hi, -jnp.inf)) * deg,
-        jnp.sum(jnp.where(real, lo, 0.0)) / cnt * deg,
-        jnp.sum(jnp.where(real, rr, 0.0)) / cnt,
-        _energy(X, C, real),
-    )
-
-
-_STEP_STATIC = ("method", "line_search", "smart_colors")
-_jit_step = jax.jit(_step, static_argnames=_STEP_STATIC)
-_jit_shorter = jax.jit(_shorter)
-_jit_stats = jax.jit(_stats)
-_COMPILED: dict = {}
-
-
-def _compiled(fn, key, *args, **static):
-    """AOT-compiled ``fn`` for these shapes, and the seconds spent compiling it now."""
-    hit = _COMPILED.get(key)
-    if hit is not None:
-        return hit, 0.0
-    t = time.perf_counter()
-    c = fn.lower(*args, **static).compile()
-    _COMPILED[key] = c
-    return c, time.perf_counter() - t
-
-
-def _shape_key(tree) -> tuple:
-    return tuple((tuple(a.shape), str(a.dtype)) for a in jax.tree_util.tree_leaves(tree))
-
-
 # --------------------------------------------------------------------------- padded state
 
 
@@ -217,7 +127,7 @@ class _State:
         self.tri = np.ascontiguousarray(cells[self.row_order])
         self.m = len(self.tri)
         self.n_pad = _prep.bucket(self.n + 1)
-        self.m_pad = _prep.bucket(self.m)
+        self.m_pad = _prep.bucket(self.m + 1)  # at least one padding cell (the guard pads with it)
         self.dummy = self.n_pad - 1
         pts = np.zeros((self.n_pad, self.d))
         pts[: self.n] = p[self.perm]
@@ -283,6 +193,8 @@ class _State:
         oc = np.where(oe == k * m_pad, m_pad, oe % m_pad).astype(np.int32)
         count = np.bincount(self.tri.reshape(-1), minlength=self.n_pad).astype(np.float64)
         self.tables = tuple(jnp.asarray(a) for a in (table, cell_table, ov, oe, oc, count))
+        self.host = (cells, cell_table, over_v, np.where(oe[: len(over_v)] == k * m_pad, m_pad, oe[: len(over_v)] % m_pad),
+                     m, m_pad - 1)
         self.checked = _staged.check_at(self.X, self.C, self.real)
 
     def ensure_colors(self):
@@ -362,7 +274,9 @@ def smooth(
         Neither is mutated. Cells of either orientation; mixed orientations raise.
     method: ``"odt"`` (area/volume-weighted circumcenters: the VTM/ODT update of
         Alliez et al. 2005 and Chen & Xu 2004, with a backtracking line search
-        that makes the ODT energy decrease every sweep), ``"laplace"``,
+        that makes the ODT energy decrease every sweep), ``"laplace"`` (the mean of
+        the other corners of the vertex's cells: the neighbours' mean for interior
+        2D vertices),
         ``"smart-laplace"`` (colour by colour, a vertex moves to its neighbours'
         mean only if the smallest angle (2D) / dihedral angle (3D) of its star
         increases), ``"cvt"`` (2D: Lloyd's centroid of the Voronoi cell, clipped at
@@ -465,7 +379,7 @@ def smooth(
             else:
                 X_new = _staged.propose(method, base, st.C, st.w, st.hard, st.tables, st.movable, st.slide,
                                         jnp.float64(st.relax))
-            acc, n_back, hit = _staged.guard(base, X_new, st.C, st.real, st.tables, st.keep)
+            acc, n_back, hit = _staged.guard(base, X_new, st.C, st.real, st.tables, st.keep, st.host)
             if line_search and not hit and acc.energy > base.energy:
                 acc = _staged_backtrack(st, base, acc)
             max_move = _staged.max_move(acc.X, base.X)
@@ -520,24 +434,10 @@ def _staged_backtrack(st, base, acc):
     """Halve the sweep's moves until the ODT energy does not increase (6 halvings, then no move)."""
     for h in range(1, 7):
         Xa = _staged.scaled(base, acc.X, 0.5**h)
-        cand, _, hit = _staged.guard(base, Xa, st.C, st.real, st.tables, st.keep)
+        cand, _, hit = _staged.guard(base, Xa, st.C, st.real, st.tables, st.keep, st.host)
         if not hit and cand.energy <= base.energy:
             return cand
     return base
-
-
-def _backtrack(st, Xg, e_old):
-    """Halve the sweep's moves until the ODT energy does not increase (at most 6 times, then no move)."""
-    ct_total = 0.0
-    for h in range(1, 7):
-        args = (st.X, Xg, st.C, st.real, st.tables, jnp.asarray(st.keep), jnp.float64(0.5**h))
-        fn, ct = _compiled(_jit_shorter, ("shorter", _shape_key(args)), *args)
-        ct_total += ct
-        Xa, e = fn(*args)
-        if float(e) <= e_old:
-            move = float(np.sqrt(sum((np.asarray(a) - np.asarray(b)) ** 2 for a, b in zip(Xa, st.X))).max())
-            return Xa, move, ct_total
-    return st.X, 0.0, ct_total
 
 
 def _mean_edge(st) -> float:
@@ -546,18 +446,6 @@ def _mean_edge(st) -> float:
     pts = np.stack([np.asarray(x)[: st.n] for x in st.X0], axis=1)
     e = pts[st.tri[:, 1]] - pts[st.tri[:, 0]]
     return float(np.sqrt((e * e).sum(axis=1)).mean())
-
-
-def _step_args(st, method, size):
-    color = st.colors if st.colors is not None else jnp.zeros(st.n_pad, jnp.int32)
-    args = (st.X, st.X0, st.C, st.w, st.real, st.hard, st.tables, st.movable, st.slide, color, jnp.asarray(st.keep),
-            jnp.asarray(st.relax, jnp.float64))
-    static = dict(
-        method=method,
-        line_search=(method == "odt" and size is None),
-        smart_colors=(st.n_colors if method == "smart-laplace" else 0),
-    )
-    return args, static
 
 
 def _flip(st) -> int:
@@ -575,16 +463,6 @@ def _flip(st) -> int:
         st.rebuild()
     return int(n_flips)
 
-
-def _guarded(X_old, X_new, C, real, tables, keep):
-    """The guard of a sweep applied to an arbitrary new position (the energy solver's)."""
-    q_old = _BARRIER(_sw.shape_quality(_sw._corners(X_old, C)))
-    fq = _BARRIER(jnp.where(real, _sw.floor_quality(_sw._corners(X_old, C)), jnp.inf))
-    floor = jnp.where(keep, jnp.min(fq), -jnp.inf)
-    return _sw.guard(X_old, X_new, C, real, q_old, _bool_acc(tables, len(C)), floor=floor)
-
-
-_jit_guarded = jax.jit(_guarded)
 
 #: Solver steps between two rounds of Lawson flips for method="odt-energy" (2D).
 ENERGY_ROUND = 25
@@ -608,7 +486,7 @@ def _energy_round(st, energy, solver, steps, tol, per, guard_notes):
     padded = [np.asarray(x).copy() for x in st.X]
     for a in range(st.d):
         padded[a][: st.n] = np.where(movable, new[:, a], pts[:, a])
-    acc, n_back, hit = _staged.guard(st.checked, tuple(jnp.asarray(p) for p in padded), st.C, st.real, st.tables, st.keep)
+    acc, n_back, hit = _staged.guard(st.checked, tuple(jnp.asarray(p) for p in padded), st.C, st.real, st.tables, st.keep, st.host)
     if hit:
         guard_notes.append("the guard's cap was hit: a solver result was undone")
     per["max_move"].append(_staged.max_move(acc.X, st.X))

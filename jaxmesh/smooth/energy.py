@@ -36,6 +36,7 @@ Layout: cells are gathered as one 1D array per coordinate and per vertex
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 
@@ -384,7 +385,99 @@ def _objective(u, args, energy: str):
     return _cell_objective(disp, data, energy) / pre[2]
 
 
-_KNOBS = {"decrease": 0.5, "precondition": True}
+#: A trial step of the optimistix solvers shrinks no moving cell below this fraction
+#: of its signed measure (area / volume) at the last accepted point.
+MEASURE_KEEP = 0.5
+#: ... and is never scaled below this fraction of the solver's own step.
+MIN_STEP_SCALE = 1e-6
+_BISECTIONS = 30
+
+
+def _measure_coefficients(edges, d_edges):
+    """Coefficients of ``m(a) = c_0 + c_1 a + ... + c_d a^d``, d! times the signed measure
+    of the cell with edge vectors ``edges + a * d_edges`` (the determinant is multilinear)."""
+    if len(edges) == 2:
+        (e0, e1), (f0, f1) = edges, d_edges
+        return cross2(e0, e1), cross2(e0, f1) + cross2(f0, e1), cross2(f0, f1)
+
+    def det(a, b, c):
+        return dot(a, cross(b, c))
+
+    (e0, e1, e2), (f0, f1, f2) = edges, d_edges
+    return (
+        det(e0, e1, e2),
+        det(f0, e1, e2) + det(e0, f1, e2) + det(e0, e1, f2),
+        det(e0, f1, f2) + det(f0, e1, f2) + det(f0, f1, e2),
+        det(f0, f1, f2),
+    )
+
+
+def _step_limit(u, direction, data, pre):
+    """Largest ``a <= 1`` (at least MIN_STEP_SCALE) such that ``u + a * direction``
+    keeps every positive moving cell above MEASURE_KEEP times its measure at u.
+
+    Uses the lower bound ``(1 - keep) c_0 + c_1 a - |c_2| a^2 - |c_3| a^3`` of
+    ``m(a) - keep * c_0``: concave and positive at 0, so the admissible set is an
+    interval [0, r) and bisection finds r from below. Inverted and flat cells (the
+    barrier's business) set no limit.
+    """
+    d = len(data["dirs"])
+    y, dy = _to_displacements(u, pre), _to_displacements(direction, pre)
+    disp = _cell_displacements(_slot_displacements(y, data), data)
+    ddisp = _cell_displacements(_slot_displacements(dy, data), data)
+    edges = tuple(tuple(data["base"][j][k] + (disp[j + 1][k] - disp[0][k]) for k in range(d)) for j in range(d))
+    d_edges = tuple(tuple(ddisp[j + 1][k] - ddisp[0][k] for k in range(d)) for j in range(d))
+    c = _measure_coefficients(edges, d_edges)
+    considered = (data["moving"] > 0) & (c[0] > 0)
+
+    def admissible(a):
+        bound = (1.0 - MEASURE_KEEP) * c[0] + c[1] * a - sum(jnp.abs(ck) * a ** k for k, ck in enumerate(c[2:], 2))
+        return jnp.all(jnp.where(considered, bound > 0, True))
+
+    def bisect(_, lo_hi):
+        lo, hi = lo_hi
+        mid = 0.5 * (lo + hi)
+        ok = admissible(mid)
+        return jnp.where(ok, mid, lo), jnp.where(ok, hi, mid)
+
+    one = jnp.float64(1.0)
+    lo, _ = jax.lax.fori_loop(0, _BISECTIONS, bisect, (jnp.float64(0.0), one))
+    return jnp.maximum(jnp.where(admissible(one), one, lo), MIN_STEP_SCALE)
+
+
+@functools.cache
+def _feasible_descent():
+    """An optimistix descent: the wrapped Newton / quasi-Newton direction, shortened by
+    :func:`_step_limit` whenever a new direction is chosen. The solver's line search then
+    backtracks from a trial point that inverts nothing, instead of spending its
+    evaluations on halvings from beyond the barrier's cliff."""
+    import equinox as eqx
+    import optimistix as optx
+
+    class _State(eqx.Module):
+        inner: object
+        scale: jax.Array
+
+    class FeasibleDescent(optx.AbstractDescent):
+        inner: optx.AbstractDescent
+        data: dict
+        pre: tuple
+
+        def init(self, y, f_info_struct):
+            return _State(self.inner.init(y, f_info_struct), jnp.float64(1.0))
+
+        def query(self, y, f_info, state):
+            inner = self.inner.query(y, f_info, state.inner)
+            direction, _ = self.inner.step(jnp.float64(1.0), inner)
+            return _State(inner, _step_limit(y, direction, self.data, self.pre))
+
+        def step(self, step_size, state):
+            return self.inner.step(step_size * state.scale, state.inner)
+
+    return FeasibleDescent
+
+
+_KNOBS = {"decrease": 0.5, "precondition": True, "feasible": True}
 
 
 def _solve_impl(y0, data, *, energy: str, solver: str, max_steps: int):
@@ -407,7 +500,8 @@ def _solve_impl(y0, data, *, energy: str, solver: str, max_steps: int):
         import equinox as eqx
         cls = optx.LBFGS if solver == "lbfgs" else optx.BFGS
         slv = cls(rtol=data["rtol"], atol=data["atol"])
-        slv = eqx.tree_at(lambda s: s.search, slv, optx.BacktrackingArmijo(decrease_factor=_KNOBS["decrease"]))
+        if _KNOBS["feasible"]:
+            slv = eqx.tree_at(lambda s: s.descent, slv, _feasible_descent()(slv.descent, data, pre))
         sol = optx.minimise(
             lambda u, a: _objective(u, a, energy),
             slv,
