@@ -262,34 +262,51 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
     bad, q, fq, e = call(_check, P, touched, base.q, base.fq, floor, real)
     if not bool(call(_any, bad)):
         return Checked(X_new, P, q, fq, e), 0, False
-    alpha = jnp.ones_like(X_new[0])
-    X = X_new
     cells_np, cell_table, over_v, over_c, n_real, dummy_cell = host
-    shortened = set()
+    d = len(X_new)
+    # host copies: the rounds after the first touch few vertices, so they run on small arrays
+    Xo = np.stack([np.asarray(x) for x in X_old])
+    Xn = np.stack([np.asarray(x) for x in X_new])
+    X_np = Xn.copy()
+    alpha = np.ones(Xo.shape[1])
+    still = np.asarray(moved).copy()  # vertices whose current position differs from X_old
+    B = np.flatnonzero(np.asarray(bad))
+    X = X_new
     rechecked = []
     for _ in range(rounds):
-        # the movable vertices of bad cells (fixed ones never moved, so alpha does not matter there)
-        flag = per_vertex_cells(bad.astype(jnp.float64), tables)
-        alpha = call(_halve, alpha, flag)
-        X = call(_position, X_old, X_new, alpha)
-        changed = np.flatnonzero(np.asarray(flag) > 0)
-        shortened.update(changed.tolist())
+        V = np.unique(cells_np[B].reshape(-1))
+        V = V[still[V]]
+        a = alpha[V]
+        a = np.where(a > 0.5 ** (_sw.HALVINGS - 1), 0.5 * a, 0.0)
+        alpha[V] = a
+        xo, xn = Xo[:, V], Xn[:, V]
+        pos = np.where(a == 0.0, xo, xo + a * (xn - xo))
+        X_np[:, V] = pos
+        still[V[a == 0.0]] = False
+        Vpad = np.full(_bucket(len(V)), dummy_vertex(host, Xo.shape[1]), np.int32)
+        Vpad[: len(V)] = V
+        P_pad = np.zeros((d, len(Vpad)))
+        P_pad[:, : len(V)] = pos
+        P_pad[:, len(V):] = X_np[:, Vpad[len(V):]]
+        Vj = jnp.asarray(Vpad)
+        X = tuple(call(_put, X[i], Vj, jnp.asarray(P_pad[i])) for i in range(d))
         # cells to check again: those around a changed vertex (no other cell changed)
-        around = cell_table[:, changed].reshape(-1)
+        around = cell_table[:, V].reshape(-1)
         if len(over_v):
-            around = np.r_[around, over_c[np.isin(over_v, changed)]]
+            around = np.r_[around, over_c[np.isin(over_v, V)]]
         R = np.unique(around)
         R = R[R < n_real]
+        rechecked.append(R)
         pad = np.full(_bucket(len(R)), dummy_cell, np.int32)
         pad[: len(R)] = R
         Rj = jnp.asarray(pad)
+        touched_np = np.zeros(len(pad), bool)
+        touched_np[: len(R)] = still[cells_np[R]].any(axis=1)
         CR = tuple(call(_take, c, Rj) for c in C)
-        moved_R = call(_moved, X, X_old)
-        touched_R = call(_touched, tuple(call(_gather, moved_R, c) for c in CR))
-        bad_R, _, _, _ = call(_check, corners(X, CR), touched_R, call(_take, base.q, Rj), call(_take, base.fq, Rj), floor,
-                                     call(_take, real, Rj))
-        rechecked.append(R)
-        if not bool(call(_any, bad_R)):
+        bad_R, _, _, _ = call(_check, corners(X, CR), jnp.asarray(touched_np), call(_take, base.q, Rj),
+                              call(_take, base.fq, Rj), floor, call(_take, real, Rj))
+        B = pad[np.flatnonzero(np.asarray(bad_R))]
+        if len(B) == 0:
             # the cells checked after the first round, at the accepted position
             U = np.unique(np.concatenate(rechecked))
             pad = np.full(_bucket(len(U)), dummy_cell, np.int32)
@@ -299,9 +316,13 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
             _, q_U, fq_U, e_U = call(_check, corners(X, CU), jnp.zeros_like(Uj, bool), call(_take, base.q, Uj),
                                      call(_take, base.fq, Uj), floor, call(_take, real, Uj))
             q, fq, e = (call(_put, v, Uj, vu) for v, vu in ((q, q_U), (fq, fq_U), (e, e_U)))
-            return Checked(X, None, q, fq, e, C=C), len(shortened), False
-        bad = call(_put, jnp.zeros_like(real), Rj, bad_R)
-    return base, int(call(_sum, moved.astype(jnp.int32))), True
+            return Checked(X, None, q, fq, e, C=C), int((alpha < 1.0).sum()), False
+    return base, int(np.asarray(moved).sum()), True
+
+
+def dummy_vertex(host, n_pad: int) -> int:
+    """The padding vertex (last slot): never movable, so writing its own position back is harmless."""
+    return n_pad - 1
 
 
 def _bucket(k: int) -> int:

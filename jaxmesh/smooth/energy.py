@@ -22,6 +22,16 @@ Energies (pure JAX, float64, jit-, vmap- and grad-able with respect to ``points`
 :func:`minimize_energy` minimises one of the energies plus the barrier over the
 movable vertices with L-BFGS / BFGS from optimistix (Byrd, Nocedal & Schnabel 1994)
 or jaxopt's L-BFGS, in units that make its tolerances independent of mesh size.
+Two things make it converge like (or faster than) the Jacobi ODT sweep:
+
+- diagonal preconditioning: each vertex's unknowns are scaled by the square root of
+  the objective's curvature along its moves at the start (for the ODT energy the
+  diagonal Hessian block is exactly ``(2 / (d + 1)) |Omega_i| I``), so the solvers'
+  first step ``-grad`` is the ODT update itself instead of a step of the wrong
+  length by orders of magnitude;
+- a step limit (optimistix solvers): a trial step never shrinks a cell below half its
+  area / volume, so the line search does not spend its evaluations halving back from
+  beyond the barrier's cliff (one element inverted sends the objective to ~1e13).
 
 Orientation: a triangle is positive when counter-clockwise and a tet when
 ``dot(b - a, cross(c - a, d - a)) > 0``, as :func:`jaxmesh.triangle_signed_area` and
@@ -321,61 +331,41 @@ def _hessian_blocks(data, energy: str, n_slots: int):
     return blocks
 
 
-#: Cholesky factors of the Hessian blocks are taken of ``B + SHIFT * trace(B)/d * I``:
-#: this caps the preconditioned condition number of a block near 1/SHIFT.
-PRECONDITIONER_SHIFT = 1e-2
-
-
 def _preconditioner(data, energy: str, kf: int, ks: int):
-    """Per-vertex change of variables ``x = sqrt(c) L^-T u`` that makes the Hessian's
-    diagonal blocks ``c I`` at the start (block Jacobi, as the ODT sweep is for the ODT
-    energy, whose block is exactly ``(2 / (d + 1)) |Omega_i| I``: Chen & Xu 2004).
+    """Diagonal scaling of the unknowns from the objective's Hessian at the start.
 
-    For a free vertex L is the Cholesky factor of its d x d block B (shifted by
-    PRECONDITIONER_SHIFT * trace(B)/d); a block that is not positive semidefinite
-    (or zero) falls back to ``sqrt(t) I`` with t = trace(B)/d, or c when t <= 0. A
-    sliding vertex uses ``dir^T B dir``. c is the median of those diagonal scales, so
-    u keeps the units of the displacements (mean edge lengths) for a typical vertex.
-    Returns ``(L, slide_scale, c)``: L a dict {(i, j): (KF,)} for j <= i, slide_scale
-    (KS,) with ``s = slide_scale * u``.
+    Vertex i moves by ``sqrt(c / c_i) u_i``, with c_i the curvature of the objective
+    along its own moves: ``trace(B_i) / d`` for a free vertex (B_i its d x d diagonal
+    Hessian block, :func:`_hessian_blocks`) and ``dir^T B_i dir`` for a sliding one.
+    In u every such block has curvature c, so the solver's first step ``-grad`` is a
+    Jacobi step. For the ODT energy ``B_i = (2 / (d + 1)) |Omega_i| I`` exactly (its
+    value is ``(1 / (d + 1)) sum_i |Omega_i| |x_i|^2`` minus a constant, and
+    ``sum_{T in Omega_i} grad_i |T| = 0``), so that step is the ODT / VTM update of
+    Chen & Xu 2004 and Alliez et al. 2005. c is the median of the c_i, which keeps u
+    in the units of the displacements (mean edge lengths) for a typical vertex;
+    a c_i <= 1e-12 c (a vertex in no moving cell, or a concave direction) uses c.
+
+    Returns ``(free_scale (KF,), slide_scale (KS,), c)``.
     """
     d = len(data["dirs"])
     blocks = _hessian_blocks(data, energy, kf + ks + 1)
-    A = {(i, j): blocks[min(i, j), max(i, j)][:kf] for i in range(d) for j in range(d)}
-    trace = sum(A[i, i] for i in range(d)) / d
-    slide = sum(data["dirs"][i] * data["dirs"][j] * blocks[min(i, j), max(i, j)][kf:kf + ks]
-                for i in range(d) for j in range(d))
-    scales = jnp.concatenate([trace, slide])
-    positive = (scales > 0) & jnp.isfinite(scales)
-    c = jnp.nanmedian(jnp.where(positive, scales, jnp.nan))
+    trace = sum(blocks[k, k][:kf] for k in range(d)) / d
+    slide = sum(
+        data["dirs"][k] * data["dirs"][l] * blocks[min(k, l), max(k, l)][kf:kf + ks] for k in range(d) for l in range(d)
+    )
+    curvature = jnp.concatenate([trace, slide])
+    good = jnp.isfinite(curvature) & (curvature > 0)
+    c = jnp.nanmedian(jnp.where(good, curvature, jnp.nan))
     c = jnp.where(jnp.isfinite(c) & (c > 0), c, 1.0)
-    floor = 1e-12 * c
-    # Cholesky of the shifted block; every pivot of a PSD block's shifted copy is >= shift * t
-    shift = PRECONDITIONER_SHIFT * trace
-    L, ok = {}, (trace > floor) & jnp.isfinite(trace)
-    for i in range(d):
-        for j in range(i + 1):
-            s = A[i, j] + (shift if i == j else 0.0) - sum(L[i, k] * L[j, k] for k in range(j))
-            if i == j:
-                ok = ok & (s >= 0.5 * shift)
-                L[i, i] = jnp.sqrt(jnp.where(ok, s, 1.0))
-            else:
-                L[i, j] = jnp.where(ok, s / L[j, j], 0.0)
-    fallback = jnp.sqrt(jnp.where(trace > floor, trace, c))
-    L = {key: jnp.where(ok, v, fallback if key[0] == key[1] else 0.0) for key, v in L.items()}
-    slide_scale = 1.0 / jnp.sqrt(jnp.where(slide > floor, slide, c))
-    return L, slide_scale, c
+    good = good & (curvature > 1e-12 * c)
+    scale = jnp.sqrt(c / jnp.where(good, curvature, c))
+    return scale[:kf], scale[kf:], c
 
 
 def _to_displacements(u, pre):
-    """Unknowns u of the preconditioned problem -> y (displacements, normalised units)."""
-    L, slide_scale, c = pre
-    d = len(u) - 1
-    root = jnp.sqrt(c)
-    x = [None] * d
-    for i in reversed(range(d)):  # back substitution with L^T
-        x[i] = (u[i] - sum(L[k, i] * x[k] for k in range(i + 1, d))) / L[i, i]
-    return tuple(root * xi for xi in x) + (root * slide_scale * u[d],)
+    """Unknowns u of the preconditioned problem -> y (displacements in units of h)."""
+    free_scale, slide_scale, _ = pre
+    return tuple(free_scale * a for a in u[:-1]) + (slide_scale * u[-1],)
 
 
 def _objective(u, args, energy: str):
@@ -477,9 +467,6 @@ def _feasible_descent():
     return FeasibleDescent
 
 
-_KNOBS = {"decrease": 0.5, "precondition": True, "feasible": True}
-
-
 def _solve_impl(y0, data, *, energy: str, solver: str, max_steps: int):
     e0, m0, b0, q0 = _parts(y0, data, energy)
     ok = jnp.isfinite(m0) & (m0 > 0)
@@ -487,24 +474,21 @@ def _solve_impl(y0, data, *, energy: str, solver: str, max_steps: int):
     data = dict(data, scale=jnp.where(ok, data["n_moving"] / jnp.where(ok, m0, 1.0), 1.0))
     kf, ks = y0[0].shape[0], y0[-1].shape[0]
     pre = _preconditioner(data, energy, kf, ks)
-    if not _KNOBS["precondition"]:
-        pre = ({k: jnp.where(k[0] == k[1], 1.0, 0.0) + 0 * v for k, v in pre[0].items()}, jnp.ones(ks), jnp.float64(1.0))
     args = (data, pre)
     u0 = tuple(jnp.zeros_like(a) for a in y0)
     obj0 = data["scale"] * m0 + data["barrier_weight"] * b0
     # solvers are imported on first use: optimistix adds ~0.7 s to `import jaxmesh`,
     # and jaxopt warns on import that it is no longer maintained
     if solver in ("lbfgs", "bfgs"):
+        import equinox as eqx
         import optimistix as optx
 
-        import equinox as eqx
         cls = optx.LBFGS if solver == "lbfgs" else optx.BFGS
-        slv = cls(rtol=data["rtol"], atol=data["atol"])
-        if _KNOBS["feasible"]:
-            slv = eqx.tree_at(lambda s: s.descent, slv, _feasible_descent()(slv.descent, data, pre))
+        method = cls(rtol=data["rtol"], atol=data["atol"])
+        method = eqx.tree_at(lambda m: m.descent, method, _feasible_descent()(method.descent, data, pre))
         sol = optx.minimise(
             lambda u, a: _objective(u, a, energy),
-            slv,
+            method,
             u0,
             args=args,
             max_steps=max_steps,
@@ -612,7 +596,7 @@ def minimize_energy(
     rtol: float = 1e-8,
     atol: float = 1e-10,
     barrier_weight: float = 1.0,
-    tau: float = 1e-2,
+    tau: float = 0.1,
     weights=None,
 ):
     """Move the movable vertices to minimise a global energy plus the inversion barrier.
@@ -627,22 +611,32 @@ def minimize_energy(
     weights: optional (m,) per-cell density (>= 0; 0 marks padding cells, which are
     ignored by the barrier too).
 
-    The minimised objective is ``m_a E(x) / E(x0) + barrier_weight * B(x)`` with
-    ``B = inversion_barrier(x, cells, active, tau=tau)`` over the m_a active
-    (weight > 0) cells, i.e. both in units of the mean initial cell energy, and the
-    unknowns are displacements in units of the mean edge length h. Tolerances
-    therefore mean the same for any mesh size and scale: optimistix stops when
-    every unknown's last step is below ``atol + rtol * |displacement|`` (in units of
-    h) and the objective changed by less than ``atol + rtol * |objective|``; jaxopt
-    stops when the RMS gradient is below ``atol + rtol``. For "bfgs" the objective is
-    also divided by its curvature along the initial gradient (a Rayleigh quotient),
-    because dense BFGS starts from the unscaled identity (the L-BFGS solvers rescale
-    it themselves). Every solve is capped at
-    max_steps (optimistix counts every step, line-search ones included) and never
-    raises on non-convergence (``throw=False``). If the result is not finite or
-    inverts an element that was positive, the input is returned and ``message``
-    says why. Compiles once per (shape bucket, energy, solver, max_steps): cells and
-    unknowns are padded to quarter-octave sizes.
+    The minimised objective is ``m_a E_a(x) / E_a(x0) + barrier_weight * B(x)`` with
+    E_a the energy of the m_a moving cells (weight > 0 and a movable vertex; the
+    others are constants) and ``B = inversion_barrier(x, moving cells, tau=tau)``,
+    i.e. both in units of the mean initial energy of a moving cell. tau defaults to
+    0.1, above :func:`inversion_barrier`'s 1e-2: between two rounds of flips
+    (``jaxmesh.smooth``) the connectivity is fixed, and the ODT energy is lowered by
+    squeezing elements that the next flips would remove; the barrier keeps the
+    mean ratios above ~0.1 instead (on 500 random points, 4 rounds of 25 steps reach
+    a mean smallest angle of ~45.8 degrees with tau = 0.1 against ~39 with 1e-2).
+
+    Unknowns: vertex i moves by ``h * sqrt(c / c_i) * u_i`` (h the mean edge length
+    of the active cells, c_i the objective's curvature along vertex i's moves at
+    the start, c their median; see :func:`_preconditioner`), so that ``u`` is a
+    displacement in units of h for a typical vertex and the solvers' first step is
+    a Jacobi (for "odt": ODT) step. Tolerances therefore mean the same for any
+    mesh size and scale: optimistix stops when every unknown's last step is below
+    ``atol + rtol * |u|`` and the objective (divided by c) changed by less than
+    ``atol + rtol * |objective|``; jaxopt stops when the RMS gradient is below
+    ``atol + rtol``. The optimistix solvers' trial steps are shortened so that no
+    moving cell loses more than MEASURE_KEEP = half of its measure in one step
+    (:func:`_step_limit`). Every solve is capped at max_steps (optimistix counts
+    every step, line-search ones included) and never raises on non-convergence
+    (``throw=False``). If the result is not finite or inverts an element that was
+    positive, the input is returned and ``message`` says why. Compiles once per
+    (shape bucket, energy, solver, max_steps): cells and unknowns are padded to
+    quarter-octave sizes.
 
     Returns ``(new_points (n, d) ndarray, info)``, info a dict with ``solver``,
     ``energy``, ``steps``, ``converged`` (bool), ``message``, ``energy_before`` /
