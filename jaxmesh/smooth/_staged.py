@@ -326,9 +326,9 @@ def dummy_vertex(host, n_pad: int) -> int:
 
 
 def _bucket(k: int) -> int:
-    from ._prep import bucket
-
-    return bucket(k)
+    """Padded length of the guard's cell / vertex lists: powers of two from 1024, so that the
+    rounds of a run (whose list lengths vary widely) share few compiled shapes."""
+    return max(1024, 1 << max(int(k) - 1, 0).bit_length())
 
 
 def propose(method, base: Checked, C, w, hard, tables, movable, slide, relax):

@@ -282,78 +282,94 @@ def _cell_displacements(ext, data):
     return tuple(tuple(e[slot] for e in ext) for slot in data["slot"])
 
 
-def _cell_parts(disp, data, energy: str):
-    """(energy of all cells, energy of the moving cells, barrier of the moving cells, q) for corner displacements."""
+def _cell_terms(disp, data, energy: str):
+    """(energy, q) of every cell, (MM,) each, for the corner displacements disp."""
     d = len(data["dirs"])
     edges = tuple(
         tuple(data["base"][j][k] + (disp[j + 1][k] - disp[0][k]) for k in range(d)) for j in range(d)
     )
     measure, sum_sq, q = simplex_terms(edges)
     cell = odt_cell_energy(measure, sum_sq, d) if energy == "odt" else inverse_mean_ratio(q)
+    return cell, q
+
+
+def _cell_parts(disp, data, energy: str):
+    """(energy of all cells, energy of the moving cells, barrier of the moving cells, q)."""
+    cell, q = _cell_terms(disp, data, energy)
     e = jnp.sum(data["weights"] * cell)
     e_moving = jnp.sum(data["weights"] * data["moving"] * cell)
     b = jnp.sum(data["moving"] * shape_barrier(q, data["tau"]))
     return e, e_moving, b, q
 
 
-def _cell_objective(disp, data, energy: str):
-    # cells without a movable vertex are constants: left out, so that they neither
-    # set the units nor loosen the relative tolerance on the objective
-    _, e_moving, b, _ = _cell_parts(disp, data, energy)
-    return data["scale"] * e_moving + data["barrier_weight"] * b
+def _cell_objectives(disp, data, energy: str):
+    """Each cell's term of the objective, (MM,). Cells without a movable vertex are
+    constants: left out, so that they neither set the units nor loosen the relative
+    tolerance on the objective."""
+    cell, q = _cell_terms(disp, data, energy)
+    barrier = data["barrier_weight"] * shape_barrier(q, data["tau"])
+    return data["moving"] * (data["scale"] * data["weights"] * cell + barrier)
 
 
 def _parts(y, data, energy: str):
     return _cell_parts(_cell_displacements(_slot_displacements(y, data), data), data, energy)
 
 
-def _hessian_blocks(data, energy: str, n_slots: int):
-    """Diagonal d x d blocks of the objective's Hessian at the start, summed per slot.
+def _curvatures(data, energy: str, kf: int, ks: int):
+    """The objective's curvature at the start along each vertex's own moves: (KF + KS,).
 
-    Cells are independent functions of their own corners, so one Hessian-vector
-    product of the per-corner objective with the tangent "coordinate k of corner j
-    of every cell" gives every cell's column (j, k) at once: d (d + 1) products.
-    Returns {(k, l): (n_slots,) array} for k <= l.
+    For a free vertex ``trace(B_i) / d``, for a sliding one ``dir^T B_i dir``, B_i the
+    d x d diagonal block of the Hessian. Cells are independent functions of their
+    corners, so the second derivative of each cell's term along a tangent that moves
+    only corner j is that cell's share of ``t^T B t`` for corner j's vertex:
+    d (d + 1) forward-over-forward passes (batched), summed into the slots.
     """
     d = len(data["dirs"])
     mm = data["weights"].shape[0]
     zeros = jnp.zeros(mm, dtype=jnp.float64)
     start = tuple(tuple(zeros for _ in range(d)) for _ in range(d + 1))
-    _, hvp = jax.linearize(lambda z: jax.grad(_cell_objective)(z, data, energy), start)
-    blocks = {(k, l): jnp.zeros(n_slots, dtype=jnp.float64) for k in range(d) for l in range(k, d)}
-    ones = jnp.ones(mm, dtype=jnp.float64)
+
+    def second(tangent):
+        def first(z):
+            return jax.jvp(lambda w: _cell_objectives(w, data, energy), (z,), (tangent,))[1]
+
+        return jax.jvp(first, (start,), (tangent,))[1]
+
+    # pass (j, k) moves corner j along e_k when its vertex is free; a sliding one moves
+    # along its direction in pass k = 0 only (and the fixed zero slot collects junk)
+    still = (zeros,) * d
+    tangents = []
     for j in range(d + 1):
+        slot = data["slot"][j]
+        sliding = (slot >= kf) & (slot < kf + ks)
+        along = [jnp.where(sliding, data["dirs"][l][jnp.clip(slot - kf, 0, ks - 1)], 0.0) for l in range(d)]
         for k in range(d):
-            tangent = tuple(tuple(ones if (jj, kk) == (j, k) else zeros for kk in range(d)) for jj in range(d + 1))
-            column = hvp(tangent)[j]
-            for l in range(k, d):
-                blocks[k, l] = blocks[k, l].at[data["slot"][j]].add(column[l])
-    return blocks
+            unit = tuple(jnp.where(sliding, along[l] if k == 0 else 0.0, float(l == k)) for l in range(d))
+            tangents.append(tuple(unit if jj == j else still for jj in range(d + 1)))
+    tangents = jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *tangents)
+    values = jax.vmap(second)(tangents)  # (d (d + 1), MM), pass j * d + k
+    out = jnp.zeros(kf + ks + 1, dtype=jnp.float64)
+    for j in range(d + 1):
+        out = out.at[data["slot"][j]].add(jnp.sum(values[j * d:(j + 1) * d], axis=0))
+    return jnp.concatenate([out[:kf] / d, out[kf:kf + ks]])
 
 
 def _preconditioner(data, energy: str, kf: int, ks: int):
     """Diagonal scaling of the unknowns from the objective's Hessian at the start.
 
-    Vertex i moves by ``sqrt(c / c_i) u_i``, with c_i the curvature of the objective
-    along its own moves: ``trace(B_i) / d`` for a free vertex (B_i its d x d diagonal
-    Hessian block, :func:`_hessian_blocks`) and ``dir^T B_i dir`` for a sliding one.
-    In u every such block has curvature c, so the solver's first step ``-grad`` is a
-    Jacobi step. For the ODT energy ``B_i = (2 / (d + 1)) |Omega_i| I`` exactly (its
-    value is ``(1 / (d + 1)) sum_i |Omega_i| |x_i|^2`` minus a constant, and
-    ``sum_{T in Omega_i} grad_i |T| = 0``), so that step is the ODT / VTM update of
-    Chen & Xu 2004 and Alliez et al. 2005. c is the median of the c_i, which keeps u
-    in the units of the displacements (mean edge lengths) for a typical vertex;
-    a c_i <= 1e-12 c (a vertex in no moving cell, or a concave direction) uses c.
+    Vertex i moves by ``sqrt(c / c_i) u_i``, c_i its :func:`_curvatures` entry. In u
+    every vertex's diagonal Hessian block then has curvature c along its moves, so
+    the solvers' first step ``-grad`` is a Jacobi step. For the ODT energy
+    ``B_i = (2 / (d + 1)) |Omega_i| I`` exactly (the energy is
+    ``(1 / (d + 1)) sum_i |Omega_i| |x_i|^2`` minus a constant, |T| is linear in each
+    of its vertices and ``sum_{T in Omega_i} grad_i |T| = 0``), so that step is the
+    ODT / VTM update of Chen & Xu 2004 and Alliez et al. 2005. c is the median of the
+    c_i, which keeps u in the units of the displacements (mean edge lengths) for a
+    typical vertex; a c_i <= 1e-12 c (a vertex in no moving cell) uses c.
 
     Returns ``(free_scale (KF,), slide_scale (KS,), c)``.
     """
-    d = len(data["dirs"])
-    blocks = _hessian_blocks(data, energy, kf + ks + 1)
-    trace = sum(blocks[k, k][:kf] for k in range(d)) / d
-    slide = sum(
-        data["dirs"][k] * data["dirs"][l] * blocks[min(k, l), max(k, l)][kf:kf + ks] for k in range(d) for l in range(d)
-    )
-    curvature = jnp.concatenate([trace, slide])
+    curvature = _curvatures(data, energy, kf, ks)
     good = jnp.isfinite(curvature) & (curvature > 0)
     c = jnp.nanmedian(jnp.where(good, curvature, jnp.nan))
     c = jnp.where(jnp.isfinite(c) & (c > 0), c, 1.0)
@@ -372,7 +388,7 @@ def _objective(u, args, energy: str):
     data, pre = args
     y = _to_displacements(u, pre)
     disp = _cell_displacements(_slot_displacements(y, data), data)
-    return _cell_objective(disp, data, energy) / pre[2]
+    return jnp.sum(_cell_objectives(disp, data, energy)) / pre[2]
 
 
 #: A trial step of the optimistix solvers shrinks no moving cell below this fraction
