@@ -283,13 +283,6 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
         pos = np.where(a == 0.0, xo, xo + a * (xn - xo))
         X_np[:, V] = pos
         still[V[a == 0.0]] = False
-        Vpad = np.full(_bucket(len(V)), dummy_vertex(host, Xo.shape[1]), np.int32)
-        Vpad[: len(V)] = V
-        P_pad = np.zeros((d, len(Vpad)))
-        P_pad[:, : len(V)] = pos
-        P_pad[:, len(V):] = X_np[:, Vpad[len(V):]]
-        Vj = jnp.asarray(Vpad)
-        X = tuple(call(_put, X[i], Vj, jnp.asarray(P_pad[i])) for i in range(d))
         # cells to check again: those around a changed vertex (no other cell changed)
         around = cell_table[:, V].reshape(-1)
         if len(over_v):
@@ -300,13 +293,14 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
         pad = np.full(_bucket(len(R)), dummy_cell, np.int32)
         pad[: len(R)] = R
         Rj = jnp.asarray(pad)
-        touched_np = np.zeros(len(pad), bool)
-        touched_np[: len(R)] = still[cells_np[R]].any(axis=1)
-        CR = tuple(call(_take, c, Rj) for c in C)
-        bad_R, _, _, _ = call(_check, corners(X, CR), jnp.asarray(touched_np), call(_take, base.q, Rj),
+        corner_ids = cells_np[pad]  # (len(pad), k); padding rows are the padding cell (real False)
+        touched_np = still[corner_ids].any(axis=1)
+        PR = tuple(tuple(jnp.asarray(X_np[a][corner_ids[:, j]]) for a in range(d)) for j in range(corner_ids.shape[1]))
+        bad_R, _, _, _ = call(_check, PR, jnp.asarray(touched_np), call(_take, base.q, Rj),
                               call(_take, base.fq, Rj), floor, call(_take, real, Rj))
         B = pad[np.flatnonzero(np.asarray(bad_R))]
         if len(B) == 0:
+            X = tuple(jnp.asarray(X_np[a]) for a in range(d))
             # the cells checked after the first round, at the accepted position
             U = np.unique(np.concatenate(rechecked))
             pad = np.full(_bucket(len(U)), dummy_cell, np.int32)
@@ -318,11 +312,6 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
             q, fq, e = (call(_put, v, Uj, vu) for v, vu in ((q, q_U), (fq, fq_U), (e, e_U)))
             return Checked(X, None, q, fq, e, C=C), int((alpha < 1.0).sum()), False
     return base, int(np.asarray(moved).sum()), True
-
-
-def dummy_vertex(host, n_pad: int) -> int:
-    """The padding vertex (last slot): never movable, so writing its own position back is harmless."""
-    return n_pad - 1
 
 
 def _bucket(k: int) -> int:
