@@ -1,9 +1,10 @@
 """``jaxmesh.smooth``: batched, guarded vertex smoothing of triangle and tet meshes.
 
-A run alternates jitted Jacobi sweeps (:mod:`._sweeps`: every movable vertex
-moves at once) with exact Lawson flips in 2D (:mod:`jaxmesh.flips`), and
+A run alternates Jacobi sweeps (every movable vertex moves at once; run as a
+pipeline of small jitted stages, :mod:`._staged`, on the per-cell arithmetic of
+:mod:`._sweeps`) with exact Lawson flips in 2D (:mod:`jaxmesh.flips`), and
 records the quality after every sweep. Shapes are padded to size buckets
-(:func:`._prep.bucket`), so the sweep compiles once per bucket and method.
+(:func:`._prep.bucket`), so each stage compiles once per bucket and method.
 """
 
 from __future__ import annotations
@@ -41,8 +42,9 @@ class SmoothInfo:
     history: name -> 1D array. Entry 0 of "min_angle", "max_angle" (triangle
     angles in 2D, dihedral angles in 3D, degrees), "mean_min_angle",
     "mean_radius_ratio" and "odt_energy" describes the input, entry k the mesh
-    after sweep k; "max_move" (largest displacement), "reverted" (vertices the
-    guard put back) and "flips" have one entry per sweep.
+    after sweep k; "max_move" (largest displacement), "reverted" (vertices whose
+    move the guard shortened or undid) and "flips" have one entry per sweep.
+    iterations: sweeps done (for odt-energy: solver rounds, each followed by flips).
     guard: which safety rules fired, in words ("" when none).
     compile_time / run_time: seconds spent compiling the jitted sweeps in this
     call / everything else.
@@ -60,13 +62,6 @@ class SmoothInfo:
 
 
 # --------------------------------------------------------------------------- jitted pieces
-
-
-def _bool_acc(tables, k):
-    def acc(bad):
-        return _sw.accumulate_table(tables, (bad.astype(jnp.float64),))[0]
-
-    return acc
 
 
 def _smart(X, C, w, real, tables, movable, slide, color, n_colors, acc):
