@@ -10,9 +10,11 @@ sums through the incidence tables, the update, and the guard's check. Every
 stage is compiled once per shape bucket; :func:`call` keeps the compile time
 apart.
 
-The guard's rounds run as a host loop (rarely more than one or two rounds), and
-what the last check computed at the accepted positions (shape quality, the
-worst-angle floor, the ODT energy, the corners) is carried into the next sweep.
+The guard's first round checks every cell on the device; later rounds (often
+five to eight on a large mesh, each touching few vertices) run on host-side
+lists of the cells around the vertices the previous round changed. What the
+last check found at the accepted positions (shape quality, the quality floor,
+the ODT energy) is carried into the next sweep.
 """
 
 from __future__ import annotations
@@ -149,10 +151,6 @@ def _sum(v):
     return jnp.sum(v)
 
 
-def _halve(alpha, flag):
-    return jnp.where(flag > 0, jnp.where(alpha > 0.5 ** (_sw.HALVINGS - 1), 0.5 * alpha, 0.0), alpha)
-
-
 def _position(X_old, X_new, alpha):
     step = tuple(xo + alpha * (xn - xo) for xo, xn in zip(X_old, X_new))
     return tuple(jnp.where(alpha == 1.0, xn, jnp.where(alpha == 0.0, xo, xs)) for xo, xn, xs in zip(X_old, X_new, step))
@@ -160,11 +158,6 @@ def _position(X_old, X_new, alpha):
 
 def _max_move(X, X_old):
     return jnp.max(jnp.sqrt(sum((a - b) ** 2 for a, b in zip(X, X_old))))
-
-
-def _count_shortened(alpha, X_new, X_old):
-    moved = functools.reduce(jnp.logical_or, [a != b for a, b in zip(X_new, X_old)])
-    return jnp.sum(((alpha < 1.0) & moved).astype(jnp.int32))
 
 
 def _stats(P, real):
@@ -234,10 +227,6 @@ def _take(v, idx):
 
 def _put(v, idx, new):
     return v.at[idx].set(new)
-
-
-def _set_alpha(alpha, idx, value):
-    return alpha.at[idx].set(value)
 
 
 def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: int = _sw.GUARD_ROUNDS):
