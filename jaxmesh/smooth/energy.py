@@ -273,8 +273,8 @@ def _slot_displacements(y, data):
     vertices (so they never move).
     """
     d = len(data["dirs"])
-    zero = jnp.zeros(1, dtype=jnp.float64)
-    return tuple(jnp.concatenate([y[k], y[d] * data["dirs"][k], zero]) for k in range(d))
+    zero = jnp.zeros(y[0].shape[:-1] + (1,), dtype=jnp.float64)
+    return tuple(jnp.concatenate([y[k], y[d] * data["dirs"][k], zero], axis=-1) for k in range(d))
 
 
 def _cell_displacements(ext, data):
@@ -282,76 +282,118 @@ def _cell_displacements(ext, data):
     return tuple(tuple(e[slot] for e in ext) for slot in data["slot"])
 
 
-def _cell_terms(disp, data, energy: str):
-    """(energy, q) of every cell, (MM,) each, for the corner displacements disp."""
+def _cell_edges(disp, data):
+    """The d edge vectors ``x_j - x_0`` of every cell, displaced by disp (per corner)."""
     d = len(data["dirs"])
-    edges = tuple(
-        tuple(data["base"][j][k] + (disp[j + 1][k] - disp[0][k]) for k in range(d)) for j in range(d)
-    )
-    measure, sum_sq, q = simplex_terms(edges)
-    cell = odt_cell_energy(measure, sum_sq, d) if energy == "odt" else inverse_mean_ratio(q)
-    return cell, q
+    return tuple(tuple(data["base"][j][k] + (disp[j + 1][k] - disp[0][k]) for k in range(d)) for j in range(d))
 
 
-def _cell_parts(disp, data, energy: str):
-    """(energy of all cells, energy of the moving cells, barrier of the moving cells, q)."""
-    cell, q = _cell_terms(disp, data, energy)
+def _cell_energy(measure, sum_sq, q, energy: str, d: int):
+    return odt_cell_energy(measure, sum_sq, d) if energy == "odt" else inverse_mean_ratio(q)
+
+
+def _parts(y, data, energy: str):
+    """(energy of all cells, energy of the moving cells, barrier of the moving cells, q) at y."""
+    disp = _cell_displacements(_slot_displacements(y, data), data)
+    measure, sum_sq, q = simplex_terms(_cell_edges(disp, data))
+    cell = _cell_energy(measure, sum_sq, q, energy, len(data["dirs"]))
     e = jnp.sum(data["weights"] * cell)
     e_moving = jnp.sum(data["weights"] * data["moving"] * cell)
     b = jnp.sum(data["moving"] * shape_barrier(q, data["tau"]))
     return e, e_moving, b, q
 
 
-def _cell_objectives(disp, data, energy: str):
+def _objective_terms(measure, sum_sq, q, data, energy: str):
     """Each cell's term of the objective, (MM,). Cells without a movable vertex are
     constants: left out, so that they neither set the units nor loosen the relative
     tolerance on the objective."""
-    cell, q = _cell_terms(disp, data, energy)
+    cell = _cell_energy(measure, sum_sq, q, energy, len(data["dirs"]))
     barrier = data["barrier_weight"] * shape_barrier(q, data["tau"])
     return data["moving"] * (data["scale"] * data["weights"] * cell + barrier)
 
 
-def _parts(y, data, energy: str):
-    return _cell_parts(_cell_displacements(_slot_displacements(y, data), data), data, energy)
+def _invariant_derivatives(measure, sum_sq, q, data, energy: str):
+    """``(G_mm, G_mS, G_SS, G_S)``, the derivatives of each cell's term ``G(mu, S)`` of
+    the objective in its signed measure mu and its sum of squared edges S.
+
+    Energy: ODT ``a mu S``; mean ratio ``1/q`` with ``q = c mu^p / S`` (p = 1 in 2D,
+    2/3 in 3D). Barrier: ``phi(q) = log(q / tau)^2`` through the chain rule in q.
+    Cells at or below :data:`QUALITY_FLOOR` (flat, inverted) contribute only the ODT
+    part: the barrier's tangent continuation there has no curvature worth using.
+    """
+    d = len(data["dirs"])
+    w = data["moving"] * data["scale"] * data["weights"]
+    zero = jnp.zeros_like(measure)
+    p = 1.0 if d == 2 else 2.0 / 3.0
+    ok = (measure > 0) & (q > QUALITY_FLOOR)
+    mu, ss, qq = (jnp.where(ok, x, 1.0) for x in (measure, sum_sq, q))
+    # derivatives of q in (mu, S)
+    q_m, q_s = p * qq / mu, -qq / ss
+    q_mm, q_ms, q_ss = p * (p - 1.0) * qq / (mu * mu), -p * qq / (mu * ss), 2.0 * qq / (ss * ss)
+    if energy == "odt":
+        a = w / ((d + 1) * (d + 2))
+        g = [zero, a, zero, a * measure]
+    else:
+        # 1/q: first derivative -1/q^2, second 2/q^3
+        f1, f2 = -1.0 / (qq * qq), 2.0 / (qq * qq * qq)
+        g = [f2 * q_m * q_m + f1 * q_mm, f2 * q_m * q_s + f1 * q_ms, f2 * q_s * q_s + f1 * q_ss, f1 * q_s]
+        g = [jnp.where(ok, w * x, 0.0) for x in g]
+    inside = ok & (qq < data["tau"])
+    log_q = jnp.log(jnp.where(inside, qq / data["tau"], 1.0))
+    b1 = jnp.where(inside, data["barrier_weight"] * data["moving"] * 2.0 * log_q / qq, 0.0)
+    b2 = jnp.where(inside, data["barrier_weight"] * data["moving"] * (2.0 - 2.0 * log_q) / (qq * qq), 0.0)
+    barrier = [b2 * q_m * q_m + b1 * q_mm, b2 * q_m * q_s + b1 * q_ms, b2 * q_s * q_s + b1 * q_ss, b1 * q_s]
+    return tuple(x + y for x, y in zip(g, barrier))
+
+
+def _corner_gradients(edges):
+    """Per corner j, the gradients of the cell's signed measure and of its sum of
+    squared edges with respect to x_j: two lists of d + 1 d-tuples of (MM,) arrays."""
+    d = len(edges)
+    if d == 2:
+        (ax, ay), (bx, by) = edges
+        g_mu = [None, (0.5 * by, -0.5 * bx), (-0.5 * ay, 0.5 * ax)]
+    else:
+        e1, e2, e3 = edges
+        g_mu = [None] + [tuple(c / 6.0 for c in cross(u, v)) for u, v in ((e2, e3), (e3, e1), (e1, e2))]
+    g_mu[0] = tuple(-sum(g[k] for g in g_mu[1:]) for k in range(d))
+    corners = [tuple(jnp.zeros_like(edges[0][0]) for _ in range(d))] + list(edges)
+    total = tuple(sum(c[k] for c in corners) for k in range(d))
+    g_s = [tuple(2.0 * ((d + 1) * c[k] - total[k]) for k in range(d)) for c in corners]
+    return g_mu, g_s
 
 
 def _curvatures(data, energy: str, kf: int, ks: int):
-    """The objective's curvature at the start along each vertex's own moves: (KF + KS,).
+    """The energy's curvature at the start along each vertex's own moves: (KF + KS,).
 
     For a free vertex ``trace(B_i) / d``, for a sliding one ``dir^T B_i dir``, B_i the
-    d x d diagonal block of the Hessian. Cells are independent functions of their
-    corners, so the second derivative of each cell's term along a tangent that moves
-    only corner j is that cell's share of ``t^T B t`` for corner j's vertex:
-    d (d + 1) forward-over-forward passes (batched), summed into the slots.
+    d x d diagonal block of the objective's Hessian (energy and barrier). Each
+    cell's term is a function ``G(mu, S)`` of its signed measure mu (linear in each
+    vertex, gradient g) and its sum of squared edges S (gradient s, Hessian ``2 d I``
+    in each vertex), so its block for corner j is
+    ``G_mm g g^T + G_mS (g s^T + s g^T) + G_SS s s^T + 2 d G_S I``
+    (:func:`_invariant_derivatives`): closed forms, where automatic differentiation
+    in the d (d + 1) corner coordinates cost about a second of compile time. The
+    barrier's share matters: it makes the vertices of cells below tau stiff (10^3 to
+    10^5 times), so that they do not dictate the step limit of everyone else.
     """
     d = len(data["dirs"])
-    mm = data["weights"].shape[0]
-    zeros = jnp.zeros(mm, dtype=jnp.float64)
-    start = tuple(tuple(zeros for _ in range(d)) for _ in range(d + 1))
-
-    def second(tangent):
-        def first(z):
-            return jax.jvp(lambda w: _cell_objectives(w, data, energy), (z,), (tangent,))[1]
-
-        return jax.jvp(first, (start,), (tangent,))[1]
-
-    # pass (j, k) moves corner j along e_k when its vertex is free; a sliding one moves
-    # along its direction in pass k = 0 only (and the fixed zero slot collects junk)
-    still = (zeros,) * d
-    tangents = []
-    for j in range(d + 1):
-        slot = data["slot"][j]
-        sliding = (slot >= kf) & (slot < kf + ks)
-        along = [jnp.where(sliding, data["dirs"][l][jnp.clip(slot - kf, 0, ks - 1)], 0.0) for l in range(d)]
-        for k in range(d):
-            unit = tuple(jnp.where(sliding, along[l] if k == 0 else 0.0, float(l == k)) for l in range(d))
-            tangents.append(tuple(unit if jj == j else still for jj in range(d + 1)))
-    tangents = jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *tangents)
-    values = jax.vmap(second)(tangents)  # (d (d + 1), MM), pass j * d + k
-    out = jnp.zeros(kf + ks + 1, dtype=jnp.float64)
-    for j in range(d + 1):
-        out = out.at[data["slot"][j]].add(jnp.sum(values[j * d:(j + 1) * d], axis=0))
-    return jnp.concatenate([out[:kf] / d, out[kf:kf + ks]])
+    measure, sum_sq, q = simplex_terms(data["base"])
+    g_mm, g_ms, g_ss, g_s1 = _invariant_derivatives(measure, sum_sq, q, data, energy)
+    grad_mu, grad_s = _corner_gradients(data["base"])
+    # all corners at once: one gather per coordinate, one scatter
+    slot = jnp.concatenate(data["slot"])
+    g = tuple(jnp.concatenate([gm[k] for gm in grad_mu]) for k in range(d))
+    s = tuple(jnp.concatenate([gs[k] for gs in grad_s]) for k in range(d))
+    g_mm, g_ms, g_ss, g_s1 = (jnp.tile(x, d + 1) for x in (g_mm, g_ms, g_ss, g_s1))
+    free = (g_mm * dot(g, g) + 2.0 * g_ms * dot(g, s) + g_ss * dot(s, s)) / d + 2.0 * d * g_s1
+    zeros_kf, zero = jnp.zeros(kf, dtype=jnp.float64), jnp.zeros(1, dtype=jnp.float64)
+    t = tuple(jnp.concatenate([zeros_kf, data["dirs"][k], zero])[slot] for k in range(d))
+    gt, st = dot(g, t), dot(s, t)
+    along = g_mm * gt * gt + 2.0 * g_ms * gt * st + g_ss * st * st + 2.0 * d * g_s1
+    sliding = (slot >= kf) & (slot < kf + ks)
+    out = jnp.zeros(kf + ks + 1, dtype=jnp.float64).at[slot].add(jnp.where(sliding, along, free))
+    return out[: kf + ks]
 
 
 def _preconditioner(data, energy: str, kf: int, ks: int):
@@ -363,16 +405,17 @@ def _preconditioner(data, energy: str, kf: int, ks: int):
     ``B_i = (2 / (d + 1)) |Omega_i| I`` exactly (the energy is
     ``(1 / (d + 1)) sum_i |Omega_i| |x_i|^2`` minus a constant, |T| is linear in each
     of its vertices and ``sum_{T in Omega_i} grad_i |T| = 0``), so that step is the
-    ODT / VTM update of Chen & Xu 2004 and Alliez et al. 2005. c is the median of the
-    c_i, which keeps u in the units of the displacements (mean edge lengths) for a
-    typical vertex; a c_i <= 1e-12 c (a vertex in no moving cell) uses c.
+    ODT / VTM update of Chen & Xu 2004 and Alliez et al. 2005. c is the geometric mean
+    of the positive c_i, which keeps u in the units of the displacements (mean edge
+    lengths) for a typical vertex; a c_i <= 1e-12 c (a vertex in no moving cell) uses c.
 
     Returns ``(free_scale (KF,), slide_scale (KS,), c)``.
     """
     curvature = _curvatures(data, energy, kf, ks)
     good = jnp.isfinite(curvature) & (curvature > 0)
-    c = jnp.nanmedian(jnp.where(good, curvature, jnp.nan))
-    c = jnp.where(jnp.isfinite(c) & (c > 0), c, 1.0)
+    count = jnp.sum(good)
+    log_mean = jnp.sum(jnp.where(good, jnp.log(jnp.where(good, curvature, 1.0)), 0.0)) / jnp.maximum(count, 1)
+    c = jnp.where(count > 0, jnp.exp(log_mean), 1.0)
     good = good & (curvature > 1e-12 * c)
     scale = jnp.sqrt(c / jnp.where(good, curvature, c))
     return scale[:kf], scale[kf:], c
@@ -388,7 +431,7 @@ def _objective(u, args, energy: str):
     data, pre = args
     y = _to_displacements(u, pre)
     disp = _cell_displacements(_slot_displacements(y, data), data)
-    return jnp.sum(_cell_objectives(disp, data, energy)) / pre[2]
+    return jnp.sum(_objective_terms(*simplex_terms(_cell_edges(disp, data)), data, energy)) / pre[2]
 
 
 #: A trial step of the optimistix solvers shrinks no moving cell below this fraction
@@ -428,11 +471,12 @@ def _step_limit(u, direction, data, pre):
     barrier's business) set no limit.
     """
     d = len(data["dirs"])
-    y, dy = _to_displacements(u, pre), _to_displacements(direction, pre)
-    disp = _cell_displacements(_slot_displacements(y, data), data)
-    ddisp = _cell_displacements(_slot_displacements(dy, data), data)
-    edges = tuple(tuple(data["base"][j][k] + (disp[j + 1][k] - disp[0][k]) for k in range(d)) for j in range(d))
-    d_edges = tuple(tuple(ddisp[j + 1][k] - ddisp[0][k] for k in range(d)) for j in range(d))
+    # the point and the direction gathered together: one gather per corner and coordinate
+    both = tuple(jnp.stack([a, b]) for a, b in zip(_to_displacements(u, pre), _to_displacements(direction, pre)))
+    ext = _slot_displacements(both, data)
+    disp = tuple(tuple(e[:, slot] for e in ext) for slot in data["slot"])
+    edges = _cell_edges(tuple(tuple(x[0] for x in corner) for corner in disp), data)
+    d_edges = tuple(tuple(disp[j + 1][k][1] - disp[0][k][1] for k in range(d)) for j in range(d))
     c = _measure_coefficients(edges, d_edges)
     considered = (data["moving"] > 0) & (c[0] > 0)
 
@@ -639,7 +683,7 @@ def minimize_energy(
 
     Unknowns: vertex i moves by ``h * sqrt(c / c_i) * u_i`` (h the mean edge length
     of the active cells, c_i the objective's curvature along vertex i's moves at
-    the start, c their median; see :func:`_preconditioner`), so that ``u`` is a
+    the start, c their geometric mean; see :func:`_preconditioner`), so that ``u`` is a
     displacement in units of h for a typical vertex and the solvers' first step is
     a Jacobi (for "odt": ODT) step. Tolerances therefore mean the same for any
     mesh size and scale: optimistix stops when every unknown's last step is below
