@@ -409,6 +409,9 @@ def test_odt_minimiser_of_a_single_star_is_the_circumcentre(regular):
     new, info = E.minimize_energy(pts, tri, mov, max_steps=STEPS)
     _assert_valid_result(pts, new, tri, mov, info)
     assert np.linalg.norm(new[k] - centre) < 1e-7
+    # the energy is quadratic in x with Hessian (2/3)|Omega| I: the preconditioned first
+    # step lands on the minimiser (unpreconditioned L-BFGS took 11-12 steps here)
+    assert info["steps"] <= 6, info["steps"]
 
 
 def test_odt_minimiser_of_a_tet_star_is_the_circumcentre_and_tets_stay_valid():
@@ -425,12 +428,134 @@ def test_odt_minimiser_of_a_tet_star_is_the_circumcentre_and_tets_stay_valid():
     new, info = E.minimize_energy(pts, tets, mov, max_steps=STEPS)
     _assert_valid_result(pts, new, tets, mov, info)
     assert np.linalg.norm(new[6] - centre) < 1e-7
+    assert info["steps"] <= 6, info["steps"]  # Hessian (2/4)|Omega| I: one preconditioned step
     # a jittered grid (same compiled solver): the energy decreases, nothing inverts
     gpts, gtets = jittered_tets(17)
     gmov = np.zeros(len(gpts), bool)
     gmov[13] = True  # the centre of the 3x3x3 grid
     gnew, ginfo = E.minimize_energy(gpts, gtets, gmov, max_steps=STEPS)
     _assert_valid_result(gpts, gnew, gtets, gmov, ginfo)
+
+
+# --------------------------------------------------------------------------- preconditioning
+
+JACOBI_SWEEPS = 5  # also the solver's max_steps below: one more compiled solver
+
+
+def odt_energy_np(points, tri):
+    """ODT energy of a triangle mesh in NumPy: sum_T |T| sum_{i<j} |x_i - x_j|^2 / 12."""
+    a, b, c = (points[tri[:, k]] for k in range(3))
+    area = 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    sum_sq = ((a - b) ** 2).sum(1) + ((b - c) ** 2).sum(1) + ((c - a) ** 2).sum(1)
+    return float((area * sum_sq).sum() / 12)
+
+
+def jacobi_odt_np(points, tri, movable, sweeps):
+    """Plain Jacobi ODT sweeps in NumPy (Chen & Xu 2004; Alliez et al. 2005): every movable
+    vertex moves at once to the area-weighted mean of its triangles' circumcentres.
+    Fixed connectivity, no guard, no line search."""
+    p = np.array(points, dtype=np.float64)
+    for _ in range(sweeps):
+        a, b, c = (p[tri[:, k]] for k in range(3))
+        ab, ac = b - a, c - a
+        twice = ab[:, 0] * ac[:, 1] - ab[:, 1] * ac[:, 0]
+        ab2, ac2 = (ab * ab).sum(1), (ac * ac).sum(1)
+        centre = a + np.c_[ac[:, 1] * ab2 - ab[:, 1] * ac2, ab[:, 0] * ac2 - ac[:, 0] * ab2] / (2 * twice[:, None])
+        acc, mass = np.zeros_like(p), np.zeros(len(p))
+        for k in range(3):
+            np.add.at(acc, tri[:, k], 0.5 * twice[:, None] * centre)
+            np.add.at(mass, tri[:, k], 0.5 * twice)
+        p[movable] = acc[movable] / mass[movable, None]
+    return p
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_odt_hessian_blocks_are_the_star_measures(dim):
+    # the preconditioner's premise (dense jax.hessian): d2E/dx_i2 = (2 / (d + 1)) |Omega_i| I for
+    # an interior vertex, so the Newton step of that block alone is the ODT sweep
+    pts, cells = jittered_grid_mesh(41, k=4) if dim == 2 else jittered_tets(42)
+    n = len(pts)
+    interior = interior_mask(cells, n) if dim == 2 else np.arange(n) == 13
+    measure = np.asarray((jaxmesh.triangle_signed_area if dim == 2 else jaxmesh.tet_signed_volume)(pts, cells))
+    star = np.zeros(n)
+    for j in range(dim + 1):
+        np.add.at(star, cells[:, j], measure)
+    H = np.asarray(jax.jit(jax.hessian(lambda x: E.odt_energy(x, cells)))(jnp.asarray(pts)))
+    for i in np.flatnonzero(interior):
+        np.testing.assert_allclose(H[i, :, i, :], 2.0 / (dim + 1) * star[i] * np.eye(dim), rtol=1e-12, atol=1e-12 * star[i])
+    if dim == 2:
+        g = np.asarray(jax.grad(lambda x: E.odt_energy(x, cells))(jnp.asarray(pts)))
+        newton = pts - 1.5 * g / star[:, None]
+        sweep = jacobi_odt_np(pts, cells, interior, 1)
+        np.testing.assert_allclose(sweep[interior], newton[interior], rtol=0, atol=1e-12)
+
+
+def test_solver_steps_lower_the_odt_energy_at_least_as_much_as_jacobi_sweeps():
+    # from a jittered equilateral lattice: N solver steps (the first one a sweep, thanks to the
+    # preconditioning) against N plain Jacobi ODT sweeps. Without the preconditioning the
+    # solver spent its 5 steps halving its first one and returned its input.
+    pts, tri = lattice()
+    mov = interior_mask(tri, len(pts))
+    for seed in range(3):
+        rng = np.random.default_rng(50 + seed)
+        start = pts.copy()
+        start[mov] += rng.uniform(-0.25, 0.25, (mov.sum(), 2))
+        reference = jacobi_odt_np(start, tri, mov, JACOBI_SWEEPS)
+        assert (np.asarray(jaxmesh.triangle_signed_area(reference, tri)) > 0).all()  # a fair reference
+        e_start, e_sweeps = odt_energy_np(start, tri), odt_energy_np(reference, tri)
+        assert e_sweeps < e_start
+        new, info = E.minimize_energy(start, tri, mov, max_steps=JACOBI_SWEEPS)
+        _assert_valid_result(start, new, tri, mov, info)
+        np.testing.assert_allclose(info["energy_before"], e_start, rtol=1e-12)
+        assert info["energy_after"] <= e_sweeps, (seed, info["energy_after"], e_sweeps)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("energy", E.ENERGIES)
+def test_preconditioner_second_derivatives_match_autodiff(dim, energy):
+    # every cell's objective term is G(mu, S) of its signed measure and sum of squared edges; the
+    # preconditioner's closed-form derivatives (energy and barrier) against nested jax.jvp
+    rng = np.random.default_rng(60 + dim)
+    m = 64
+    mu = rng.uniform(0.05, 2.0, m)
+    q = np.exp(rng.uniform(np.log(1e-3), 0.0, m))  # both sides of tau = 0.3
+    if dim == 2:
+        def q_of(a, s):
+            return 4 * math.sqrt(3) * a / s
+        S = 4 * math.sqrt(3) * mu / q
+    else:
+        def q_of(a, s):
+            return 12 * (3 * a) ** (2 / 3) / s
+        S = 12 * (3 * mu) ** (2 / 3) / q
+    data = {"dirs": (jnp.zeros(8),) * dim, "moving": jnp.asarray(rng.uniform(size=m) < 0.9, dtype=jnp.float64),
+            "scale": jnp.float64(1.7), "weights": jnp.asarray(rng.uniform(0.5, 2.0, m)),
+            "barrier_weight": jnp.float64(0.8), "tau": jnp.float64(0.3)}
+    mu, S = jnp.asarray(mu), jnp.asarray(S)
+    ones = jnp.ones(m)
+
+    def G(a, s):
+        return E._objective_terms(a, s, q_of(a, s), data, energy)
+
+    def d_mu(a, s):
+        return jax.jvp(lambda x: G(x, s), (a,), (ones,))[1]
+
+    def d_s(a, s):
+        return jax.jvp(lambda x: G(a, x), (s,), (ones,))[1]
+
+    @jax.jit
+    def both(mu, S):
+        want = (
+            jax.jvp(lambda x: d_mu(x, S), (mu,), (ones,))[1],
+            jax.jvp(lambda x: d_mu(mu, x), (S,), (ones,))[1],
+            jax.jvp(lambda x: d_s(mu, x), (S,), (ones,))[1],
+            d_s(mu, S),
+        )
+        return E._invariant_derivatives(mu, S, q_of(mu, S), data, energy), want
+
+    got, want = both(mu, S)
+    for name, g, w in zip(("G_mm", "G_mS", "G_SS", "G_S"), got, want):
+        np.testing.assert_allclose(np.asarray(g), np.asarray(w), rtol=1e-9, atol=1e-12 * float(jnp.abs(w).max()),
+                                   err_msg=name)
 
 
 def test_minimize_nothing_movable_returns_a_copy():

@@ -364,7 +364,7 @@ def _corner_gradients(edges):
 
 
 def _curvatures(data, energy: str, kf: int, ks: int):
-    """The energy's curvature at the start along each vertex's own moves: (KF + KS,).
+    """The objective's curvature at the start along each vertex's own moves: (KF + KS,).
 
     For a free vertex ``trace(B_i) / d``, for a sliding one ``dir^T B_i dir``, B_i the
     d x d diagonal block of the objective's Hessian (energy and barrier). Each
@@ -678,8 +678,9 @@ def minimize_energy(
     0.1, above :func:`inversion_barrier`'s 1e-2: between two rounds of flips
     (``jaxmesh.smooth``) the connectivity is fixed, and the ODT energy is lowered by
     squeezing elements that the next flips would remove; the barrier keeps the
-    mean ratios above ~0.1 instead (on 500 random points, 4 rounds of 25 steps reach
-    a mean smallest angle of ~45.8 degrees with tau = 0.1 against ~39 with 1e-2).
+    mean ratios above ~0.1 instead (500 random points in the unit square, 4 rounds of
+    25 steps with Lawson flips between them: a mean smallest angle of ~45.5 degrees
+    with tau = 0.1, ~39 with 1e-2).
 
     Unknowns: vertex i moves by ``h * sqrt(c / c_i) * u_i`` (h the mean edge length
     of the active cells, c_i the objective's curvature along vertex i's moves at
