@@ -403,7 +403,7 @@ def smooth(
     if back.sum():
         guard_notes.insert(0, (
             f"{int(back.sum()):,d} vertex moves shortened or put back in {int((back > 0).sum())} of {len(back)} sweeps "
-            f"(they would have inverted or degenerated an element{' or lowered the worst angle' if keep_worst else ''})"))
+            f"(they would have inverted or degenerated an element{', or taken one below the quality floor' if keep_worst else ''})"))
     compile_time += _staged.compile_time()
     run_time = time.perf_counter() - t_start - compile_time
     info = SmoothInfo(
