@@ -1,9 +1,13 @@
-"""What every benchmark records about the machine it ran on."""
+"""What every benchmark records about the machine it ran on, and where it writes."""
 
 from __future__ import annotations
 
+import json
 import os
 import platform
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
 
 
 def machine_info(**extra) -> dict:
@@ -16,3 +20,15 @@ def machine_info(**extra) -> dict:
     }
     info.update(extra)
     return info
+
+
+def save(name: str, record: dict, text: str, append: bool) -> None:
+    """Write ``record`` to ``benchmarks/out/{name}.json``, print ``text`` and, when ``append``,
+    add it to ``benchmarks/RESULTS.md``."""
+    out = HERE / "out"
+    out.mkdir(exist_ok=True)
+    (out / f"{name}.json").write_text(json.dumps(record, indent=2, default=str))
+    print(text)
+    if append:
+        with open(HERE / "RESULTS.md", "a") as f:
+            f.write("\n" + text)

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import os
 import platform
 import sys
@@ -43,9 +42,11 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE))
 
 import jaxmesh  # noqa: E402
 from jaxmesh import PSLG  # noqa: E402
+from _common import save  # noqa: E402
 
 DATA = Path(os.environ.get("JAXMESH_DATA", HERE.parent.parent / "shared" / "data")) / "pslg"
 
@@ -220,14 +221,8 @@ def main(argv=None) -> int:
         results.append(r)
         print(f"{name:28s} jaxmesh {1e3 * r['jaxmesh_s']:8.1f} ms (point DT {1e3 * r['point_delaunay_s']:7.1f}) "
               f"Triangle {1e3 * r['triangle_s']:8.1f} ms  ratio {r['ratio']:.2f}  same={r['same_triangles']}")
-    out = HERE / "out"
-    out.mkdir(exist_ok=True)
-    (out / "cdt.json").write_text(json.dumps(dict(repeat=args.repeat, min_time=args.min_time, results=results), indent=2))
-    text = markdown(results, args.repeat, args.min_time)
-    print(text)
-    if not args.no_append and not args.quick:
-        with open(HERE / "RESULTS.md", "a") as f:
-            f.write("\n" + text)
+    save("cdt", dict(repeat=args.repeat, min_time=args.min_time, results=results),
+         markdown(results, args.repeat, args.min_time), append=not args.no_append and not args.quick)
     return 0
 
 

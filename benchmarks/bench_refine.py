@@ -48,7 +48,6 @@ import argparse
 import dataclasses
 import datetime
 import inspect
-import json
 import multiprocessing as mp
 import os
 import platform
@@ -67,7 +66,7 @@ sys.path.insert(0, str(HERE))
 import jaxmesh  # noqa: E402
 from jaxmesh import PSLG  # noqa: E402
 from jaxmesh.refine.switches import parse_triangle_switches  # noqa: E402
-from _common import machine_info  # noqa: E402
+from _common import machine_info, save  # noqa: E402
 
 DATA = Path(os.environ.get("JAXMESH_DATA", HERE.parent.parent / "shared" / "data"))
 PSLG_DIR = DATA / "pslg"
@@ -657,16 +656,9 @@ def main(argv=None) -> int:
             results[c] = run[c](args, sandbox)
     finally:
         sandbox.close()
-    out = HERE / "out"
-    out.mkdir(exist_ok=True)
     record = dict(machine=machine_info(numba_threads=numba.get_num_threads()), jaxmesh_refines=REFINE,
                   budget_s=args.budget, min_n=args.min_n, max_n=args.max_n, timeout_s=args.timeout, quick=args.quick, results=results)
-    (out / "refine.json").write_text(json.dumps(record, indent=2, default=str))
-    text = markdown(results, args)
-    print(text)
-    if not args.no_append and not args.quick:
-        with open(HERE / "RESULTS.md", "a") as f:
-            f.write("\n" + text)
+    save("refine", record, markdown(results, args), append=not args.no_append and not args.quick)
     return 0
 
 

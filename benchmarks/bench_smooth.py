@@ -63,7 +63,6 @@ import argparse
 import datetime
 import functools
 import importlib
-import json
 import math
 import os
 import platform
@@ -82,7 +81,7 @@ import jax  # noqa: E402
 
 import jaxmesh  # noqa: E402
 from jaxmesh import PSLG, TetMesh, TriMesh  # noqa: E402
-from _common import machine_info  # noqa: E402
+from _common import machine_info, save  # noqa: E402
 from bench_refine import PSLG_DIR, annulus, clean, inputs_a, read, triangle_input  # noqa: E402
 
 DATA = Path(os.environ.get("JAXMESH_DATA", HERE.parent.parent / "shared" / "data"))
@@ -1060,16 +1059,10 @@ def main(argv=None) -> int:
     for c in cases:
         print(f"--- case {c}")
         results[c] = CASES[c](args)
-    out = HERE / "out"
-    out.mkdir(exist_ok=True)
     record = dict(machine=machine_info(jax_backend=jax.default_backend()), jaxmesh_smooths=has_smooth(),
                   args=vars(args), date=datetime.datetime.now().isoformat(timespec="seconds"), results=results)
-    (out / "smooth.json").write_text(json.dumps(record, indent=2, default=str))
     text = "\n".join(line for c in cases for line in MARKDOWN[c](results[c], args))
-    print(text)
-    if not args.no_append and not args.quick:
-        with open(HERE / "RESULTS.md", "a") as f:
-            f.write("\n" + text)
+    save("smooth", record, text, append=not args.no_append and not args.quick)
     return 0
 
 

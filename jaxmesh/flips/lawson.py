@@ -23,18 +23,12 @@ from . import _lawson_kernels as _k
 __all__ = ["make_delaunay"]
 
 
-def _validated(points, triangles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(points (n, 2), triangles (m, 3), neighbors (m, 3))``, triangles made counter-clockwise.
+def counter_clockwise(p: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``t`` with every row counter-clockwise (flipped when most rows are clockwise), by exact orient2d.
 
-    Raises when a triangle is degenerate (a repeated vertex included), when
-    orientations are mixed (the minority is named as inverted), or when an edge
-    is non-manifold or shared by two triangles on the same side of it (which
-    also catches duplicate triangles).
+    Raises :class:`~jaxmesh.MeshError` naming the first degenerate triangle, or the
+    first one whose orientation differs from the majority's (as inverted).
     """
-    p = as_points(points, dims=(2,))
-    t = np.array(as_index_array(triangles, "triangles", 3, len(p)))
-    if len(t) == 0:
-        return p, t, np.zeros((0, 3), np.int64)
     x = np.ascontiguousarray(p[:, 0])
     y = np.ascontiguousarray(p[:, 1])
     sign = _k.orientations(x, y, t)
@@ -49,8 +43,22 @@ def _validated(points, triangles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             f"triangles[{i}] = {t[i].tolist()} is inverted: its orientation differs from "
             f"{max(n_pos, len(t) - n_pos)} of the {len(t)} triangles"
         )
-    if majority < 0:
-        t = t[:, [0, 2, 1]]
+    return t if majority > 0 else np.ascontiguousarray(t[:, [0, 2, 1]])
+
+
+def _validated(points, triangles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(points (n, 2), triangles (m, 3), neighbors (m, 3))``, triangles made counter-clockwise.
+
+    Raises when a triangle is degenerate (a repeated vertex included), when
+    orientations are mixed (the minority is named as inverted), or when an edge
+    is non-manifold or shared by two triangles on the same side of it (which
+    also catches duplicate triangles).
+    """
+    p = as_points(points, dims=(2,))
+    t = np.array(as_index_array(triangles, "triangles", 3, len(p)))
+    if len(t) == 0:
+        return p, t, np.zeros((0, 3), np.int64)
+    t = counter_clockwise(p, t)
     nbr = topology.neighbors(t, len(p))
     if (nbr == -2).any():
         i, j = np.argwhere(nbr == -2)[0]

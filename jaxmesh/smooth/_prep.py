@@ -90,6 +90,7 @@ def _triangles_2d(p: np.ndarray, c, constrained_edges, trusted: bool):
     edges, and constraints that are not edges.
     """
     from ..flips import _lawson_kernels as _lk
+    from ..flips.lawson import counter_clockwise
     from ..refine import _kernels as _rk
 
     n = len(p)
@@ -102,22 +103,7 @@ def _triangles_2d(p: np.ndarray, c, constrained_edges, trusted: bool):
         check_distinct_vertices(ce, "constrained_edges")
     if len(t) == 0:
         return t, np.zeros((0, 3), np.int64), np.zeros((0, 3), np.int64), _unique_edges(ce)
-    x = np.ascontiguousarray(p[:, 0])
-    y = np.ascontiguousarray(p[:, 1])
-    sign = _lk.orientations(x, y, t)
-    if (sign == 0).any():
-        i = int(np.flatnonzero(sign == 0)[0])
-        raise MeshError(f"triangles[{i}] = {t[i].tolist()} is degenerate (zero area by exact orient2d)")
-    n_pos = int((sign > 0).sum())
-    majority = 1 if 2 * n_pos >= len(t) else -1
-    if (sign != majority).any():
-        i = int(np.flatnonzero(sign != majority)[0])
-        raise MeshError(
-            f"triangles[{i}] = {t[i].tolist()} is inverted: its orientation differs from "
-            f"{max(n_pos, len(t) - n_pos)} of the {len(t)} triangles"
-        )
-    if majority < 0:
-        t = np.ascontiguousarray(t[:, [0, 2, 1]])
+    t = counter_clockwise(p, t)
     nbr, con, found, bad = _rk.mesh_links(t, np.ascontiguousarray(ce, np.int64), n)
     if bad >= 0:
         i, j = divmod(int(bad), 3)

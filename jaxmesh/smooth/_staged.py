@@ -77,21 +77,6 @@ def corners(X, C):
     return tuple(tuple(call(_gather, x, c) for x in X) for c in C)
 
 
-def _cell_values(P, w, hard, *, method):
-    """Per-cell (odt) or per-corner (laplace, cvt) values whose per-vertex sums make the update."""
-    k, d = len(P), len(P[0])
-    if method == "odt":
-        measure, mom = _sw.measure_and_moment(P)
-        return tuple(w * m for m in mom) + (w * measure, measure)
-    if method == "laplace":
-        total = tuple(sum(P[j][a] for j in range(k)) for a in range(d))
-        return tuple(
-            tuple(w * (total[a] - P[j][a]) for a in range(d)) + (w * (k - 1.0) * jnp.ones_like(w),) for j in range(k)
-        )
-    pieces = _sw._cvt_corner(P, hard)
-    return tuple(tuple(w * g for g in gk) + (w * mk,) for mk, gk in pieces)
-
-
 def _sum_cells(v, table, over_v, over_c):
     flat = jnp.concatenate([v, jnp.zeros(1, v.dtype)])
     s = flat[table[0]]
@@ -311,7 +296,7 @@ def _bucket(k: int) -> int:
 
 def propose(method, base: Checked, C, w, hard, tables, movable, slide, relax):
     """The new positions of one Jacobi sweep (before the guard)."""
-    vals = call(_cell_values, base.P, w, hard, method=method)
+    vals = call(_sw.cell_values, base.P, w, hard, method=method)
     measure = None
     if method == "odt":
         sums = [per_vertex_cells(v, tables) for v in vals]

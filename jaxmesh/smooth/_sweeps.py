@@ -186,22 +186,6 @@ def accumulate_scatter(n, C, corner_values):
     return tuple(out)
 
 
-def one_by_one(fns, *args):
-    """``[f(*args) for f in fns]``, each computed in its own XLA fusion.
-
-    XLA's CPU backend emits a fusion with several outputs (siblings reading the
-    same gathers) as a scalar loop several times slower than the single-output
-    fusions it would be otherwise; passing the inputs through an
-    ``optimization_barrier`` after each output keeps them apart.
-    """
-    outs = []
-    for f in fns:
-        o = f(*args)
-        o, args = _barrier((o, args))
-        outs.append(o)
-    return outs
-
-
 def accumulate_table(tables, corner_values):
     """Per-vertex sums through the incidence tables (see :class:`jaxmesh.smooth.api._State`).
 
@@ -228,63 +212,43 @@ def accumulate_table(tables, corner_values):
 # --------------------------------------------------------------------------- proposals
 
 
+def cell_values(P, w, hard, method):
+    """Per-cell (odt) or per-corner (laplace, cvt) values whose per-vertex sums make the update.
+
+    odt: (w |T| c_x, w |T| c_y[, ...], w |T|, |T|); laplace and cvt: a tuple over
+    corners of (w * moment per axis..., w * mass).
+    """
+    k, d = len(P), len(P[0])
+    if method == "odt":
+        measure, mom = measure_and_moment(P)
+        return tuple(w * m for m in mom) + (w * measure, measure)
+    if method == "laplace":
+        total = tuple(sum(P[j][a] for j in range(k)) for a in range(d))
+        return tuple(
+            tuple(w * (total[a] - P[j][a]) for a in range(d)) + (w * (k - 1.0) * jnp.ones_like(w),) for j in range(k)
+        )
+    if method == "cvt":
+        pieces = _cvt_corner(P, hard)
+        return tuple(tuple(w * g for g in gk) + (w * mk,) for mk, gk in pieces)
+    raise ValueError(method)  # pragma: no cover - checked by the callers
+
+
 def proposal(method, X, C, w, hard, acc):
     """``(sums per axis, mass, measure)`` of the update; x' = sums / mass where mass > 0.
 
-    measure: the unweighted area/volume around each vertex (odt, for the step
-    cap), else None.
-
     w: (m,) per-cell weight (0 for padding cells); hard: tuple of 3 (m,) bools,
-    local edge j opposite corner j is a boundary or constrained edge (odt, cvt),
-    or None; acc: a function (values) -> per-vertex sums, as accumulate_table.
-    Each per-cell value is computed in its own fusion (:func:`one_by_one`).
+    local edge j opposite corner j is a boundary or constrained edge (cvt), or
+    None; acc: a function (values) -> per-vertex sums, as accumulate_table.
+    measure: the unweighted area/volume around each vertex (odt, for the step
+    cap), else None. The per-cell values are written to memory before they are
+    summed.
     """
-    k = len(C)
-    dims = range(len(X))
+    vals = _barrier(cell_values(_corners(X, C), w, hard, method))
     if method == "odt":
-
-        def value(q):
-            def f(X):
-                P = _corners(X, C)
-                measure, mom = measure_and_moment(P)
-                if q == len(X):
-                    return w * measure
-                if q == len(X) + 1:
-                    return measure
-                return w * mom[q]
-
-            return f
-
-        vals = one_by_one([value(q) for q in range(len(X) + 2)], X)
-        sums = acc(tuple(vals))
-        return sums[: len(X)], sums[len(X)], sums[len(X) + 1]
-    elif method == "laplace":
-
-        def value(j, q):
-            def f(X):
-                if q == len(X):
-                    return w * (k - 1.0)
-                P = _corners(X, C)
-                return w * (sum(P[i][q] for i in range(k)) - P[j][q])
-
-            return f
-
-        vals = one_by_one([value(j, q) for j in range(k) for q in range(len(X) + 1)], X)
-        sums = acc([tuple(vals[j * (len(X) + 1) : (j + 1) * (len(X) + 1)]) for j in range(k)])
-    elif method == "cvt":
-
-        def value(j, q):
-            def f(X):
-                mk, gk = _cvt_corner(_corners(X, C), hard)[j]
-                return w * (mk if q == 2 else gk[q])
-
-            return f
-
-        vals = one_by_one([value(j, q) for j in range(3) for q in range(3)], X)
-        sums = acc([tuple(vals[3 * j : 3 * j + 3]) for j in range(3)])
-    else:  # pragma: no cover - checked by the caller
-        raise ValueError(method)
-    del dims
+        d = len(X)
+        sums = acc(vals)
+        return sums[:d], sums[d], sums[d + 1]
+    sums = acc(list(vals))
     return sums[:-1], sums[-1], None
 
 
