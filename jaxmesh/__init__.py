@@ -32,6 +32,8 @@ smooth.sweep = _sweep
 smooth.odt_energy = _odt_energy
 smooth.SmoothInfo = SmoothInfo
 del _odt_energy, _sweep
+# quasiconvex (max-min) optimal point placement: one star or a batch
+from .smooth.quasiconvex import OptimalPosition, optimal_position
 
 # delaunay ------------------------------------------------------------------
 # The function shadows the subpackage's attribute on purpose: ``jaxmesh.delaunay(points)``
@@ -104,6 +106,8 @@ __all__ = [
     "make_delaunay",
     "smooth",
     "SmoothInfo",
+    "optimal_position",
+    "OptimalPosition",
     "refine",
     "RefineInfo",
     "delaunay",

@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-_SMOOTH_METHODS = ("odt", "laplace", "smart-laplace", "cvt", "odt-energy")
+_SMOOTH_METHODS = ("odt", "laplace", "smart-laplace", "cvt", "odt-energy", "quasiconvex")
 
 EPILOG_QUALITY = """examples:
   jaxmesh quality mesh.vtu                 # table of min/max/mean/percentiles per measure
@@ -38,7 +38,9 @@ and writes that mesh (VTU) and its picture (PNG), and refines it to a minimum
 angle of 30 degrees (Delaunay refinement with off-centers), writing
 dude_refined.vtu and dude_refined.png, and smooths a finer 30-degree mesh of it
 (ODT with Lawson flips; no angle gets worse than the refinement's), writing
-dude_smoothed.vtu and dude_smoothed.png."""
+dude_smoothed.vtu and dude_smoothed.png, and finally moves every vertex of that mesh to
+its star's max-min-angle point (quasiconvex smoothing), writing dude_maxmin.vtu and
+dude_maxmin.png."""
 
 
 EPILOG_TRIANGULATE = """examples:
@@ -75,13 +77,18 @@ EPILOG_SMOOTH = """examples:
   jaxmesh smooth mesh.vtu -o smooth.vtu --method cvt --iterations 50 --boundary slide
   jaxmesh smooth tets.mesh -o tets_smooth.vtu --method smart-laplace
   jaxmesh smooth mesh.vtu -o smooth.vtu --method odt-energy --energy mean-ratio
+  jaxmesh smooth mesh.vtu -o smooth.vtu --method quasiconvex --criterion min-angle
+  jaxmesh smooth mesh.vtu -o smooth.vtu --method quasiconvex --criterion min-angle:1,min-area:0.5
   jaxmesh triangulate A.poly -q 30 -a 0.001 --smooth odt -o A.vtu   # refine, then smooth
 
 Input: a planar triangle mesh (points with z = 0 are taken as 2D) or a tet mesh in any
 format jaxmesh.read reads. Methods (jaxmesh.smooth): odt (area/volume-weighted
 circumcenters, Alliez et al. 2005), laplace, smart-laplace (a vertex moves only if its
 star's smallest angle grows), cvt (2D Lloyd), odt-energy (global minimisation with
-optimistix L-BFGS). Boundary and segment vertices stay fixed unless --boundary slide
+optimistix L-BFGS), quasiconvex (each vertex, colour by colour, to the point of its
+star that maximises the worst --criterion: min-angle, max-angle, min-area, max-edge,
+bank-smith, ... for triangles; min-solid-angle, min-dihedral-sine, ... for tets; or a
+mixture name:weight,...). Boundary and segment vertices stay fixed unless --boundary slide
 (2D: along straight boundary/segment runs). No element is ever inverted: the guard
 puts offending vertices back, and the summary says when it did. --report writes
 OUT.quality.json with the per-sweep history under "smoothing"."""
@@ -132,6 +139,11 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--no-flips", action="store_true", help="keep the connectivity (2D; tets always keep it)")
     s.add_argument("--energy", default="odt", choices=("odt", "mean-ratio"), help="energy for --method odt-energy")
     s.add_argument("--solver", default="lbfgs", choices=("lbfgs", "bfgs", "jaxopt-lbfgs"), help="solver for --method odt-energy")
+    s.add_argument("--criterion", default=None, metavar="NAME[:W,...]",
+                   help="for --method quasiconvex: the quality to maximise (default min-angle / min-solid-angle for tets), "
+                        "or a weighted mixture like min-angle:1,min-area:0.5")
+    s.add_argument("--placement-tol", type=float, default=1e-3, metavar="TOL",
+                   help="for --method quasiconvex: each star's optimum to TOL times its radius (default 1e-3)")
     s.add_argument("--report", action="store_true", help="write OUT.quality.json beside the mesh and print the quality table")
     s.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
@@ -253,9 +265,30 @@ def _smoothing_summary(info) -> str:
     text = (f"{info.method} smoothing: {info.iterations} sweeps ({info.stop_reason}), min angle "
             f"{h['min_angle'][0]:.2f} -> {h['min_angle'][-1]:.2f} deg, mean min angle {h['mean_min_angle'][0]:.2f} -> "
             f"{h['mean_min_angle'][-1]:.2f} deg, {info.run_time:.3f} s + {info.compile_time:.2f} s compile")
+    if info.method == "quasiconvex" and info.solver:
+        sv = info.solver
+        crit = ", ".join(f"{n}:{w:g}" for n, w in sv["criterion"]) if len(sv["criterion"]) > 1 else sv["criterion"][0][0]
+        text += (f"; {crit}: worst {h['criterion'][0]:.4g} -> {h['criterion'][-1]:.4g}, {sv['placements']:,d} optimal "
+                 f"placements at {sv['placements_per_second']:,.0f}/s")
     if info.guard:
         text += f"; guard: {info.guard}"
     return text
+
+
+def _jsonable(x):
+    import numpy as np
+
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.generic,)):
+        return x.item()
+    if isinstance(x, np.ndarray) or hasattr(x, "tolist"):
+        return np.asarray(x).tolist()
+    if x is None or isinstance(x, (bool, int, float, str)):
+        return x
+    return str(x)
 
 
 def _smoothing_block(info) -> dict:
@@ -267,8 +300,25 @@ def _smoothing_block(info) -> dict:
         "guard": info.guard,
         "run_time": info.run_time,
         "compile_time": info.compile_time,
+        "solver": _jsonable(info.solver),
         "history": {k: [float(x) for x in v] for k, v in info.history.items()},
     }
+
+
+def _parse_criterion(text):
+    """'min-angle' -> 'min-angle'; 'min-angle:1,min-area:0.5' -> {'min-angle': 1.0, 'min-area': 0.5}."""
+    from .errors import MeshError
+
+    if text is None or ":" not in text and "," not in text:
+        return text
+    out = {}
+    for part in text.split(","):
+        name, _, w = part.partition(":")
+        try:
+            out[name.strip()] = float(w) if w else 1.0
+        except ValueError:
+            raise MeshError(f"--criterion {text!r}: weight {w!r} of {name!r} is not a number") from None
+    return out
 
 
 def _read_smooth_input(path: str):
@@ -294,8 +344,14 @@ def _cmd_smooth(args) -> int:
 
     mesh = _read_smooth_input(args.file)
     t0 = time.perf_counter()
+    extra = {}
+    if args.method == "quasiconvex":
+        extra = {"criterion": _parse_criterion(args.criterion), "placement_tol": args.placement_tol}
+    elif args.criterion is not None:
+        raise SystemExit("jaxmesh smooth: --criterion is for --method quasiconvex")
     out, info = smooth(mesh, method=args.method, iterations=args.iterations, tol=args.tol, boundary=args.boundary,
-                       flips=not args.no_flips, energy=args.energy, solver=args.solver, progress=not args.no_progress)
+                       flips=not args.no_flips, energy=args.energy, solver=args.solver, progress=not args.no_progress,
+                       **extra)
     elapsed = time.perf_counter() - t0
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     io.write(args.output, out)
@@ -319,6 +375,8 @@ DEMO_MIN_ANGLE = 30.0
 #: ODT sweeps the demo runs on the refined 'dude', refined to about DEMO_SMOOTH_CELLS triangles first.
 DEMO_SMOOTH_SWEEPS = 30
 DEMO_SMOOTH_CELLS = 1000
+#: Quasiconvex max-min-angle sweeps the demo runs on the ODT-smoothed 'dude'.
+DEMO_QC_SWEEPS = 10
 
 
 def _cmd_demo(args) -> int:
@@ -329,7 +387,7 @@ def _cmd_demo(args) -> int:
 
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    steps = tqdm(total=10, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
+    steps = tqdm(total=12, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
     t0 = time.perf_counter()
 
     steps.set_postfix_str("read")
@@ -417,6 +475,19 @@ def _cmd_demo(args) -> int:
                              title=f"ODT smoothing with Lawson flips: {sinfo.iterations} sweeps")
     plt.close(fig)
     steps.update()
+
+    steps.set_postfix_str("quasiconvex")
+    optimal, qinfo = smooth(smoothed, method="quasiconvex", criterion="min-angle", iterations=DEMO_QC_SWEEPS)
+    optimal_path = out / "dude_maxmin.vtu"
+    io.write(optimal_path, optimal)
+    steps.update()
+
+    steps.set_postfix_str("picture")
+    optimal_png = out / "dude_maxmin.png"
+    fig = viz.quality_figure(optimal, measure="min_angle", path=optimal_png,
+                             title=f"Max-min-angle (quasiconvex) smoothing after ODT: {qinfo.iterations} sweeps")
+    plt.close(fig)
+    steps.update()
     steps.close()
 
     print(text)
@@ -440,9 +511,16 @@ def _cmd_demo(args) -> int:
         f"{h['max_angle'][0]:.2f} -> {h['max_angle'][-1]:.2f} deg in {sinfo.run_time * 1e3:.0f} ms "
         f"(+ {sinfo.compile_time:.1f} s JIT compile)"
     )
+    qh = qinfo.history
+    print(
+        f"maxmin: quasiconvex max-min-angle smoothing of that mesh (each vertex to its star's optimal point, colour by "
+        f"colour, + Lawson flips), {qinfo.iterations} sweeps -> min angle {qh['min_angle'][0]:.2f} -> "
+        f"{qh['min_angle'][-1]:.2f} deg, max angle {qh['max_angle'][0]:.2f} -> {qh['max_angle'][-1]:.2f} deg; "
+        f"{qinfo.solver['placements']:,d} optimal placements in {qinfo.run_time:.2f} s (+ {qinfo.compile_time:.1f} s JIT compile)"
+    )
     print(f"output: {out}")
     for p in (mesh_path, out / "quality.json", out / "quality.txt", png, cdt_path, cdt_png, refined_path, refined_png,
-              smoothed_path, smoothed_png):
+              smoothed_path, smoothed_png, optimal_path, optimal_png):
         print(f"  {p.name:20s} {p.stat().st_size:>9,d} bytes")
     print(f"done in {time.perf_counter() - t0:.1f} s")
     return 0

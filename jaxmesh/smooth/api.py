@@ -31,7 +31,7 @@ from . import _sweeps as _sw
 
 __all__ = ["smooth", "SmoothInfo", "METHODS"]
 
-METHODS = ("odt", "laplace", "smart-laplace", "cvt", "odt-energy")
+METHODS = ("odt", "laplace", "smart-laplace", "cvt", "odt-energy", "quasiconvex")
 _BARRIER = jax.lax.optimization_barrier
 
 
@@ -44,6 +44,10 @@ class SmoothInfo:
     "mean_radius_ratio" and "odt_energy" describes the input, entry k the mesh
     after sweep k; "max_move" (largest displacement), "reverted" (vertices whose
     move the guard shortened or undid) and "flips" have one entry per sweep.
+    method="quasiconvex" adds "criterion" (the mesh's worst value of the
+    criterion, in its units, per entry; NaN for mixtures), "moved" and
+    "placements" per sweep; "reverted" counts answers the exact orientation
+    test rejected, and ``solver`` holds the placement count and rate.
     iterations: sweeps done (for odt-energy: solver rounds, each followed by flips).
     guard: which safety rules fired, in words ("" when none).
     compile_time / run_time: seconds spent compiling the jitted sweeps in this
@@ -259,6 +263,8 @@ def smooth(
     solver: str = "lbfgs",
     keep_worst: bool = True,
     relax: float = 1.0,
+    criterion=None,
+    placement_tol: float = 1e-3,
     progress: bool = False,
 ):
     """Move the vertices of a triangle or tet mesh to improve its elements.
@@ -319,6 +325,10 @@ def smooth(
         raise MeshError("size must be a callable h(points) -> desired edge lengths")
     if not (isinstance(relax, (int, float)) and 0 < relax < 2):
         raise MeshError(f"relax={relax!r}; expected a number in (0, 2)")
+    if method == "quasiconvex":
+        return _quasiconvex(prob, criterion, iterations, tol, flips, placement_tol, progress)
+    if criterion is not None:
+        raise MeshError(f"criterion is for method='quasiconvex', not method={method!r}")
     t_start = time.perf_counter()
     _staged.reset_compile_time()
     st = _State(prob, size)
@@ -418,6 +428,33 @@ def smooth(
         solver=solver_info,
     )
     return _output(prob, st), info
+
+
+def _quasiconvex(prob, criterion, iterations, tol, flips, placement_tol, progress):
+    from . import _qc_run
+
+    if not (isinstance(placement_tol, (int, float)) and 0 < placement_tol < 1):
+        raise MeshError(f"placement_tol={placement_tol!r}; expected a number in (0, 1)")
+    t_start = time.perf_counter()
+    pts, tri, history, sinfo, done, converged, reason, guard, ct = _qc_run.run(
+        prob, criterion=criterion, iterations=iterations, tol=tol, flips=flips,
+        placement_tol=float(placement_tol), progress=progress)
+
+    class _Out:
+        d = prob.dim
+
+        @staticmethod
+        def points():
+            return pts
+
+        @staticmethod
+        def cells():
+            return tri
+
+    info = SmoothInfo(method="quasiconvex", iterations=done, converged=converged, stop_reason=reason,
+                      history=history, guard=guard, compile_time=ct,
+                      run_time=time.perf_counter() - t_start - ct, solver=sinfo)
+    return _output(prob, _Out), info
 
 
 def _smart_stage(X, C, w, real, tables, movable, slide, color, *, n_colors):
