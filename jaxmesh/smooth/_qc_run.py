@@ -166,12 +166,12 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
                     def padded(a):
                         return jnp.asarray(np.concatenate([a, np.repeat(a[:1], pad, axis=0)]) if pad else a)
 
-                    t0 = time.perf_counter()
+                    t0, ct0 = time.perf_counter(), solver.compile_time  # compiling is counted apart
                     out = solver(bool(is_slide), *(padded(a) for a in (fixed, mask, x0, center, radius, direction)))
                     x = np.asarray(out["x"])[:b]
                     take = np.asarray(out["quality"])[:b] > np.asarray(out["start"])[:b]
                     n_unconverged += int((~np.asarray(out["converged"])[:b]).sum())
-                    solve_time += time.perf_counter() - t0
+                    solve_time += time.perf_counter() - t0 - (solver.compile_time - ct0)
                     placed += b
                     if take.any():
                         ok = _qk.exactly_positive(fixed[take], mask[take], np.ascontiguousarray(x[take]))

@@ -101,6 +101,10 @@ def _orient(x, f, L):
     return o / L**d
 
 
+#: Cutting-plane steps per trip of the solver's while loop.
+UNROLL = 2
+
+
 def default_max_iter(n: int, tol: float) -> int:
     """Iterations for the ellipsoid's size to fall by ``tol``, with a margin.
 
@@ -153,66 +157,88 @@ def solve(fixed, mask, x0, center, radius, direction=None, *, criterion="min-ang
     L = jnp.sum(jnp.where(mask, e, 0.0)) / jnp.maximum(jnp.sum(mask), 1)
     L = jnp.where(L > 0, L, 1.0)
 
-    def star_min(x):
-        X = tuple(x[a] for a in range(d))
-        q = jnp.where(mask, qfn(X, f, L), jnp.inf)
-        return jnp.min(q)
+    def one(x, i):
+        """Quality and orientation of element i alone (for the gradient of the active one)."""
+        fi = tuple(tuple(fixed[i, j, a] for a in range(d)) for j in range(d))
+        return qfn(x, fi, L), _orient(x, fi, L)
 
-    def orient_min(x):
-        X = tuple(x[a] for a in range(d))
-        return jnp.min(jnp.where(mask, _orient(X, f, L), jnp.inf))
-    vg_q = jax.value_and_grad(star_min)
-    vg_o = jax.value_and_grad(orient_min)
+    def q_of(x, i):
+        return one(x, i)[0]
+
+    def o_of(x, i):
+        return one(x, i)[1]
+
+    grad_q = jax.grad(lambda x, i: q_of(tuple(x[a] for a in range(d)), i))
+    grad_o = jax.grad(lambda x, i: o_of(tuple(x[a] for a in range(d)), i))
 
     def evaluate(x):
-        o, go = vg_o(x)
-        q, gq = vg_q(x)
+        # every element forward; only the active element (the argmin) is differentiated
+        X = tuple(x[a] for a in range(d))
+        qs = jnp.where(mask, qfn(X, f, L), jnp.inf)
+        os_ = jnp.where(mask, _orient(X, f, L), jnp.inf)
+        iq, io = jnp.argmin(qs), jnp.argmin(os_)
+        q, o = qs[iq], os_[io]
+        gq, go = grad_q(x, iq), grad_o(x, io)
         feasible = o > 0
         q = jnp.where(feasible & ~jnp.isnan(q), q, -jnp.inf)
         return q, gq, feasible, o, go
-    q0, _, _, _, _ = evaluate(x0)
+
+    q0 = evaluate(x0)[0]
     P0 = (radius * radius * (1 + 1e-9) + 1e-300) * jnp.eye(n)
     thresh = tol * radius
 
-    def cond(s):
-        return s["active"] & (s["it"] < max_iter)
-
-    def body(s):
-        c_x = center + basis @ s["c"]
-        xq = jnp.where(s["it"] == 0, x0, c_x)
-        q, gq, feasible, o, go = evaluate(xq)
-        better = q > s["q"]
-        bx = jnp.where(better, xq, s["x"])
-        bq = jnp.where(better, q, s["q"])
-        g = jnp.where(feasible, -gq, -go)
-        h_local = jnp.where(feasible, 0.0, -o)
+    def update(c, P, g, h, use):
+        """One cut {y : g . (y - c_x) <= -h} of the ellipsoid (c, P); skipped where not ``use``."""
         g_u = basis.T @ g
-        g_u = jnp.where(jnp.all(jnp.isfinite(g_u)), g_u, 0.0)
-        h = h_local - g @ (xq - c_x)
-        P = s["P"]
+        g_u = jnp.where(jnp.all(jnp.isfinite(g_u)) & jnp.isfinite(h), g_u, 0.0)
         Pg = P @ g_u
         s2 = g_u @ Pg
         flat = ~(s2 > 0)
         sn = jnp.sqrt(jnp.where(flat, 1.0, s2))
         alpha = h / sn
         b = Pg / sn
-        empty = ~flat & (alpha >= 1)
-        skip = flat | empty | (alpha < -1.0 / n)
+        empty = use & ~flat & (alpha >= 1)
+        skip = ~use | flat | empty | (alpha < -1.0 / n)
         alpha = jnp.clip(alpha, -1.0 / n, 0.999999)
         if n == 1:
-            c_new = s["c"] - (1 + alpha) / 2 * b
+            c_new = c - (1 + alpha) / 2 * b
             P_new = P * (1 - alpha) ** 2 / 4
         else:
-            c_new = s["c"] - (1 + n * alpha) / (n + 1) * b
+            c_new = c - (1 + n * alpha) / (n + 1) * b
             P_new = (n * n / (n * n - 1.0)) * (1 - alpha * alpha) * (
                 P - (2 * (1 + n * alpha) / ((n + 1) * (1 + alpha))) * jnp.outer(b, b))
             P_new = (P_new + P_new.T) / 2
-        c_new = jnp.where(skip, s["c"], c_new)
-        P_new = jnp.where(skip, P, P_new)
-        bound = jnp.sqrt(jnp.maximum(jnp.trace(P_new), 0.0))
-        optimal = feasible & flat & (s["it"] > 0)
+        return jnp.where(skip, c, c_new), jnp.where(skip, P, P_new), use & flat, empty
+
+    def cond(s):
+        return s["active"] & (s["it"] < max_iter)
+
+    def body(s):
+        # UNROLL steps per loop trip (fewer, larger fused kernels on XLA's CPU backend); a star that
+        # stops inside a trip keeps its state from then on, so the answer does not depend on UNROLL
+        for _ in range(UNROLL):
+            new = step(s)
+            keep = ~cond(s)
+            s = jax.tree_util.tree_map(lambda a, b: jnp.where(keep, a, b), s, new)
+        return s
+
+    def step(s):
+        c_x = center + basis @ s["c"]
+        first = s["it"] == 0
+        xq = jnp.where(first, x0, c_x)
+        q, gq, feasible, o, go = evaluate(xq)
+        better = q > s["q"]
+        bx = jnp.where(better, xq, s["x"])
+        bq = jnp.where(better, q, s["q"])
+        # the active element's cut: a quality cut through xq, or the deepest orientation cut
+        g = jnp.where(feasible, -gq, -go)
+        h = jnp.where(feasible, 0.0, -o) - g @ (xq - c_x)
+        c, P, flat, empty = update(s["c"], s["P"], g, h, jnp.bool_(True))
+        bound = jnp.sqrt(jnp.maximum(jnp.trace(P), 0.0))
+        # a feasible query whose active quality has a zero gradient maximises that quality, hence F
+        optimal = feasible & flat & ~first
         done = (bound <= thresh) | optimal | empty
-        return {"c": c_new, "P": P_new, "x": bx, "q": bq, "it": s["it"] + 1, "active": ~done,
+        return {"c": c, "P": P, "x": bx, "q": bq, "it": s["it"] + 1, "active": ~done,
                 "bound": bound, "exact": optimal | empty}
 
     init = {"c": jnp.zeros(n), "P": P0, "x": x0, "q": q0, "it": jnp.int32(0), "active": jnp.bool_(True),
@@ -370,7 +396,7 @@ def optimal_position(star_points, criterion="min-angle", *, faces=None, x0=None,
     cnt = cmask.sum(axis=1, keepdims=True)
     center = (corners * cmask[..., None]).sum(axis=1) / cnt
     radius = np.sqrt(np.max(np.where(cmask, ((corners - center[:, None]) ** 2).sum(-1), 0.0), axis=1))
-    radius = np.where(radius > 0, radius, 1.0)
+    radius = np.where(radius > 0, radius * (1 + 1e-9) + 1e-300, 1.0)  # as the smoothing loop's stars
     if x0 is None:
         start = center.copy()
     else:
