@@ -28,7 +28,7 @@ from . import _staged
 from . import quasiconvex as _qc
 
 #: Star sizes the batches are padded to (elements per star).
-_K_BUCKETS = (8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512, 768, 1024)
+_K_BUCKETS = (8, 16, 32, 64, 128, 256, 512, 1024)
 
 
 def _k_bucket(v: int) -> int:
@@ -38,9 +38,21 @@ def _k_bucket(v: int) -> int:
     return int(2 ** np.ceil(np.log2(v)))
 
 
-def _batch_bucket(b: int) -> int:
-    """Batches are padded to powers of two (at least 256): few shapes, few compiles."""
-    return max(256, 1 << int(b - 1).bit_length())
+#: Batch sizes the solver is compiled for: small groups pad to the first, big ones go in chunks of the second.
+_BATCHES = (256, 4096)
+
+
+def _chunks(b: int):
+    """(lo, hi, padded size) chunks of b stars: two batch shapes per star size, so few compiles."""
+    small, big = _BATCHES
+    out, lo = [], 0
+    while b - lo > big:
+        out.append((lo, lo + big, big))
+        lo += big
+    rest = b - lo
+    if rest:
+        out.append((lo, b, small if rest <= small else big))
+    return out
 
 
 class _Compiled:
@@ -160,18 +172,22 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
                     fixed, mask, x0, center, radius, direction = _qk.gather_stars(
                         pts, tri, off, ids, group.astype(np.int64), int(K), slide_dir, slide_ends, front)
                     b = len(group)
-                    B = _batch_bucket(b)
-                    pad = B - b
+                    xs, qs, starts = [], [], []
+                    for lo, hi, B in _chunks(b):
+                        def padded(a, lo=lo, hi=hi, B=B):
+                            part = a[lo:hi]
+                            pad = B - len(part)
+                            return jnp.asarray(np.concatenate([part, np.repeat(part[:1], pad, axis=0)]) if pad else part)
 
-                    def padded(a):
-                        return jnp.asarray(np.concatenate([a, np.repeat(a[:1], pad, axis=0)]) if pad else a)
-
-                    t0, ct0 = time.perf_counter(), solver.compile_time  # compiling is counted apart
-                    out = solver(bool(is_slide), *(padded(a) for a in (fixed, mask, x0, center, radius, direction)))
-                    x = np.asarray(out["x"])[:b]
-                    take = np.asarray(out["quality"])[:b] > np.asarray(out["start"])[:b]
-                    n_unconverged += int((~np.asarray(out["converged"])[:b]).sum())
-                    solve_time += time.perf_counter() - t0 - (solver.compile_time - ct0)
+                        t0, ct0 = time.perf_counter(), solver.compile_time  # compiling is counted apart
+                        out = solver(bool(is_slide), *(padded(a) for a in (fixed, mask, x0, center, radius, direction)))
+                        xs.append(np.asarray(out["x"])[: hi - lo])
+                        qs.append(np.asarray(out["quality"])[: hi - lo])
+                        starts.append(np.asarray(out["start"])[: hi - lo])
+                        n_unconverged += int((~np.asarray(out["converged"])[: hi - lo]).sum())
+                        solve_time += time.perf_counter() - t0 - (solver.compile_time - ct0)
+                    x = np.concatenate(xs)
+                    take = np.concatenate(qs) > np.concatenate(starts)
                     placed += b
                     if take.any():
                         ok = _qk.exactly_positive(fixed[take], mask[take], np.ascontiguousarray(x[take]))
