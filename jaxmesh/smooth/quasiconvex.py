@@ -13,10 +13,16 @@ Solver: a cutting-plane (ellipsoid) method. Every better point than a query
 ``j`` (its superlevel set is convex and ``x`` is on its boundary); outside the
 kernel, the most violated orientation ``o_i(y) > 0`` (affine in ``y``) cuts
 deeper. The ellipsoid starts as a ball around the star and always contains
-every point of the kernel better than the best query so far, so when its size
-``sqrt(trace P)`` drops below ``tol`` times the star radius the best point is
-within that distance of the optimum. A zero gradient of the active quality means
-the query maximises it, hence ``F``. Each star runs a fixed budget of
+every point of the kernel better than the best query so far, so once its size
+``sqrt(trace P)`` is below ``tol`` times the star radius, every better point
+(the optimum, unless the answer is already optimal) lies within that distance of
+the final centre, and the answer is the better of the best query and that
+centre. A zero gradient of the active quality means the query maximises it,
+hence ``F``. Where the optimum is a segment (max-min angle: two angles at one
+fixed vertex with a constant sum are equal along its bisector) the ellipsoid
+cannot shrink along it and the star stops at its budget with an optimal value
+but ``converged`` False. Orientation here is floating point; :func:`jaxmesh.smooth`
+accepts a move only after the exact predicates agree. Each star runs a fixed budget of
 iterations (``max_iter``) and freezes when it converges, so under ``vmap`` a
 batch runs at most ``max_iter`` steps (JAX's batched ``while_loop`` keeps the
 frozen stars' state unchanged).
@@ -188,9 +194,15 @@ def solve(fixed, mask, x0, center, radius, direction=None, *, criterion="min-ang
     thresh = tol * radius
 
     def update(c, P, g, h, use):
-        """One cut {y : g . (y - c_x) <= -h} of the ellipsoid (c, P); skipped where not ``use``."""
+        """One cut {y : g . (y - c_x) <= -h} of the ellipsoid (c, P); skipped where not ``use``.
+
+        Returns (c, P, zero gradient, empty, collapsed): "empty" means the cut misses
+        the ellipsoid (no better point is left), "collapsed" that rounding made P
+        flat along g (the search stops there, not converged unless the bound says so).
+        """
         g_u = basis.T @ g
         g_u = jnp.where(jnp.all(jnp.isfinite(g_u)) & jnp.isfinite(h), g_u, 0.0)
+        zero = jnp.all(g_u == 0)
         Pg = P @ g_u
         s2 = g_u @ Pg
         flat = ~(s2 > 0)
@@ -208,7 +220,8 @@ def solve(fixed, mask, x0, center, radius, direction=None, *, criterion="min-ang
             P_new = (n * n / (n * n - 1.0)) * (1 - alpha * alpha) * (
                 P - (2 * (1 + n * alpha) / ((n + 1) * (1 + alpha))) * jnp.outer(b, b))
             P_new = (P_new + P_new.T) / 2
-        return jnp.where(skip, c, c_new), jnp.where(skip, P, P_new), use & flat, empty
+        return (jnp.where(skip, c, c_new), jnp.where(skip, P, P_new), use & zero, empty,
+                use & flat & ~zero)
 
     def cond(s):
         return s["active"] & (s["it"] < max_iter)
@@ -233,11 +246,11 @@ def solve(fixed, mask, x0, center, radius, direction=None, *, criterion="min-ang
         # the active element's cut: a quality cut through xq, or the deepest orientation cut
         g = jnp.where(feasible, -gq, -go)
         h = jnp.where(feasible, 0.0, -o) - g @ (xq - c_x)
-        c, P, flat, empty = update(s["c"], s["P"], g, h, jnp.bool_(True))
+        c, P, flat, empty, collapsed = update(s["c"], s["P"], g, h, jnp.bool_(True))
         bound = jnp.sqrt(jnp.maximum(jnp.trace(P), 0.0))
         # a feasible query whose active quality has a zero gradient maximises that quality, hence F
         optimal = feasible & flat & ~first
-        done = (bound <= thresh) | optimal | empty
+        done = (bound <= thresh) | optimal | empty | collapsed
         return {"c": c, "P": P, "x": bx, "q": bq, "it": s["it"] + 1, "active": ~done,
                 "bound": bound, "exact": optimal | empty}
 
@@ -340,10 +353,12 @@ def _star_elements(star_points, faces, d, batch_index=None):
     if fc.ndim != 2 or fc.shape[1] != d or not np.issubdtype(fc.dtype, np.integer):
         raise MeshError(f"faces{where} has shape {fc.shape} / dtype {fc.dtype}; expected integer (k, {d})")
     valid = (fc >= 0).all(axis=1)
-    bad = np.flatnonzero(((fc < 0) & valid[:, None]) | (fc >= len(pts)))
+    padding = (fc == -1).all(axis=1)
+    bad = np.flatnonzero(~(valid | padding) | (fc >= len(pts)).any(axis=1))
     if len(bad):
-        i = int(bad[0]) // d if bad.ndim == 1 else int(bad[0])
-        raise MeshError(f"faces{where}[{i}] = {fc[i].tolist()} is not a list of star_points indices")
+        i = int(bad[0])
+        raise MeshError(f"faces{where}[{i}] = {fc[i].tolist()} is not a list of star_points indices "
+                        f"(0 <= index < {len(pts)}), nor a padding row of -1")
     if not valid.any():
         raise MeshError(f"faces{where} has no element")
     fp = pts[np.maximum(fc, 0)]
