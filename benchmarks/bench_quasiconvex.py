@@ -20,7 +20,8 @@ a. quality: on Triangle's q30 and q33 outputs (``pq30a<A>`` / ``pq33a<A>``) and
    area / N``, N = ``--pslg-triangles``, as in bench_smooth case b): global
    min / max angle and mean min angle of the input, after quasiconvex smoothing
    (criterion "min-angle", ``--iterations`` sweeps, flips), after jaxmesh's ODT
-   and smart Laplacian (their defaults) on the same mesh, and of gmsh's
+   and smart Laplacian (their defaults) on the same mesh, all three with
+   ``--boundary`` (default "slide": vertices on straight boundary runs slide), and of gmsh's
    Frontal-Delaunay + ``optimize("Relocate2D")`` meshing the same domain
    (``bench_smooth.gmsh_case``: its length rescaled, untimed, until its count is
    within 3% of Triangle q30's; gmsh leaves imported meshes untouched, so it
@@ -214,7 +215,7 @@ def fmt_rate(rate) -> str:
 
 def qc_2d(args) -> dict:
     return dict(method="quasiconvex", criterion="min-angle", iterations=args.iterations, flips=True,
-                placement_tol=args.placement_tol)
+                placement_tol=args.placement_tol, boundary=args.boundary)
 
 
 # --- case a: quality on 2D meshes -----------------------------------------------------------------
@@ -275,8 +276,8 @@ def case_a(args) -> list[dict]:
         domains.append((name, pslg, angle, note, AREA_FACTOR * domain_area(pslg) / n_target))
     if args.quick:
         domains = domains[:2]
-    methods = [("quasiconvex", qc_2d(args), args.repeat_qc), ("odt", dict(method="odt"), args.repeat),
-               ("smart-laplace", dict(method="smart-laplace"), args.repeat)]
+    methods = [("quasiconvex", qc_2d(args), args.repeat_qc), ("odt", dict(method="odt", boundary=args.boundary), args.repeat),
+               ("smart-laplace", dict(method="smart-laplace", boundary=args.boundary), args.repeat)]
     for name, pslg, angle, note, max_area in domains:
         print(f"  {name} (max_area {max_area:.4g})")
         r = dict(name=name, min_input_angle=angle, note=note, max_area=max_area, inputs=[])
@@ -582,8 +583,9 @@ def markdown_a(rows, args) -> list[str]:
         f"- quasiconvex has the highest minimum angle on {tally[0]} of {tally[1]} inputs.", "",
         "Angles in degrees; 'mean min angle' is the mean over triangles of each triangle's smallest angle. "
         f"quasiconvex: jaxmesh.smooth(method='quasiconvex', criterion='min-angle', iterations={args.iterations}, "
-        f"flips=True, placement_tol={args.placement_tol:g}); odt and smart-laplace: jaxmesh.smooth defaults "
-        "(with flips). 'time' is the warm wall time of the call (for the inputs: the mesher's one call); 'first "
+        f"flips=True, placement_tol={args.placement_tol:g}, boundary='{args.boundary}'); odt and smart-laplace: "
+        f"jaxmesh.smooth defaults (with flips) and boundary='{args.boundary}' (vertices on straight boundary and "
+        "segment runs slide along them; corners and curved runs stay). 'time' is the warm wall time of the call (for the inputs: the mesher's one call); 'first "
         "call (compile)' the first call's wall time with its info.compile_time ('= warm run': it compiled nothing "
         "and is one of the warm samples); 'placements/s' the solver's rate, info.solver placements / solve_time. "
         "'highest min angle?': the quasiconvex result's minimum angle minus the largest other one of its input "
@@ -691,6 +693,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat-qc", type=int, default=1, help="warm runs per quasiconvex timing (median)")
     ap.add_argument("--repeat-tets", type=int, default=1, help="warm runs per ODT / smart Laplacian timing in case c")
     ap.add_argument("--iterations", type=int, default=10, help="quasiconvex sweeps in case a")
+    ap.add_argument("--boundary", default="slide", choices=("fixed", "slide"),
+                    help="boundary option of every jaxmesh smoother in case a (default slide)")
     ap.add_argument("--tet-iterations", type=int, default=5, help="quasiconvex sweeps in case c")
     ap.add_argument("--repeat-qc-tets", type=int, default=0,
                     help="warm runs per quasiconvex timing in case c (0: the first call less its compile time)")

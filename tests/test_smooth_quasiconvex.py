@@ -123,12 +123,16 @@ def test_batched_sweep_matches_one_star_at_a_time(grid):
     out, info = jaxmesh.smooth(grid, method="quasiconvex", iterations=1, flips=False, placement_tol=tol, fixed=fixed)
     assert info.history["placements"][0] == len(movers) > 5
     p = grid.points
-    for v in movers:
-        loop = _star_polygon(tris, v)
-        r = jaxmesh.optimal_position(p[loop], "min-angle", x0=p[v], tol=tol)
-        want = max(r.quality, r.start)
+    loops = [_star_polygon(tris, v) for v in movers]
+    width = max(len(lp) for lp in loops)
+    stars = np.full((len(movers), width, 2), np.nan)  # NaN rows pad a polygon: one batch, one compile
+    for i, lp in enumerate(loops):
+        stars[i, : len(lp)] = p[lp]
+    r = jaxmesh.optimal_position(stars, "min-angle", x0=p[movers], tol=tol)
+    for i, v in enumerate(movers):
+        want = max(r.quality[i], r.start[i])
         assert _star_worst(out.points, tris, v) == pytest.approx(want, abs=1e-6)
-        assert r.quality >= r.start - 1e-12
+        assert r.quality[i] >= r.start[i] - 1e-12
 
 
 def test_single_star_reaches_brute_force():
@@ -148,10 +152,11 @@ def test_single_star_reaches_brute_force():
         for i in range(7):
             a, b = ring[i], ring[(i + 1) % 7]
             P = np.stack([Q, np.broadcast_to(a, Q.shape), np.broadcast_to(b, Q.shape)], 1)
-            cr = np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])
+            e1, e2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+            cr = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
             for k in range(3):
                 u, w = P[:, (k + 1) % 3] - P[:, k], P[:, (k + 2) % 3] - P[:, k]
-                ang = np.degrees(np.arctan2(np.abs(np.cross(u, w)), (u * w).sum(1)))
+                ang = np.degrees(np.arctan2(np.abs(u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]), (u * w).sum(1)))
                 worst = np.minimum(worst, np.where(cr > 0, ang, -1.0))
         k = int(np.argmax(worst))
         if worst[k] > best:

@@ -231,17 +231,23 @@ def _containing_sphere(x, a, b, c):
     return safe_sqrt(best)
 
 
-def _solid_angles(x, a, b, c):
-    """The four solid angles (van Oosterom & Strackee 1983)."""
+def _solid_parts(x, a, b, c):
+    """(|6V|, the largest of the four denominators) of van Oosterom & Strackee's
+    tan(omega_i / 2) = |6V| / den_i (1983): the smallest solid angle has the largest den_i."""
     pts = (x, a, b, c)
     six_v = _tet_parts(x, a, b, c)[3]
-    out = []
+    worst = None
     for i in range(4):
         r = [sub(pts[j], pts[i]) for j in range(4) if j != i]
         ln = [_len(v) for v in r]
         den = ln[0] * ln[1] * ln[2] + dot(r[0], r[1]) * ln[2] + dot(r[0], r[2]) * ln[1] + dot(r[1], r[2]) * ln[0]
-        out.append(2 * safe_atan2(jnp.abs(six_v), den, 0.0))
-    return tuple(out)
+        worst = den if worst is None else jnp.maximum(worst, den)
+    return jnp.abs(six_v), worst
+
+
+def _min_solid_angle(x, a, b, c):
+    num, den = _solid_parts(x, a, b, c)
+    return 2 * safe_atan2(num, den, 0.0)
 
 
 def _dihedral_sines(x, a, b, c):
@@ -304,9 +310,15 @@ def _tet(name):
         v = lambda x, f, L: safe_div(L * math.sqrt(3 / 8), raw(x, f, L), 0.0)  # noqa: E731
         return v, v, raw
     if name == "min-solid-angle":
-        raw = lambda x, f, L: _minn(_solid_angles(x, *unpack(f)))  # noqa: E731
+        raw = lambda x, f, L: _min_solid_angle(x, *unpack(f))  # noqa: E731
         v = lambda x, f, L: raw(x, f, L) / SOLID_EQ  # noqa: E731
-        return v, v, raw
+
+        def fast(x, f, L):
+            # -cot(omega_min / 2), increasing in omega_min on (0, 2 pi): no arctangent
+            num, den = _solid_parts(x, *unpack(f))
+            return -safe_div(den, num, jnp.inf)
+
+        return fast, v, raw
     if name == "min-dihedral-sine":
         raw = lambda x, f, L: _minn(_dihedral_sines(x, *unpack(f)))  # noqa: E731
         v = lambda x, f, L: raw(x, f, L) / DIHEDRAL_SINE_EQ  # noqa: E731

@@ -38,20 +38,21 @@ def _k_bucket(v: int) -> int:
     return int(2 ** np.ceil(np.log2(v)))
 
 
-#: Batch sizes the solver is compiled for: small groups pad to the first, big ones go in chunks of the second.
-_BATCHES = (256, 4096)
+#: Batch sizes the solver is compiled for: a group pads to the smallest that holds it, big groups go in
+#: chunks of the largest (at most three shapes per star size: few compiles, at most 8x padding).
+_BATCHES = (64, 512, 4096)
 
 
 def _chunks(b: int):
-    """(lo, hi, padded size) chunks of b stars: two batch shapes per star size, so few compiles."""
-    small, big = _BATCHES
+    """(lo, hi, padded size) chunks of b stars."""
+    big = _BATCHES[-1]
     out, lo = [], 0
     while b - lo > big:
         out.append((lo, lo + big, big))
         lo += big
     rest = b - lo
     if rest:
-        out.append((lo, b, small if rest <= small else big))
+        out.append((lo, b, next(B for B in _BATCHES if rest <= B)))
     return out
 
 
