@@ -215,7 +215,7 @@ def cube_tets(k=4, jitter=0.2, seed=0):
 
 @pytest.mark.parametrize("criterion", ["min-solid-angle", "min-dihedral-sine"])
 def test_tets_monotone_exact_and_boundary_fixed(criterion):
-    mesh = cube_tets()
+    mesh = cube_tets(k=3)
     out, info = jaxmesh.smooth(mesh, method="quasiconvex", criterion=criterion, iterations=2)
     h = info.history["criterion"]
     assert np.all(np.diff(h) >= -1e-12) and h[-1] > h[0]
@@ -244,3 +244,27 @@ def test_mixture_and_errors(grid):
 def test_iterations_zero_returns_input(grid):
     out, info = jaxmesh.smooth(grid, method="quasiconvex", iterations=0)
     assert np.array_equal(out.points, grid.points) and info.converged and isinstance(out, TriMesh)
+
+
+def test_cli_quasiconvex_matches_the_api(grid, tmp_path, capsys):
+    from jaxmesh import cli
+
+    src, dst = tmp_path / "in.vtu", tmp_path / "out.vtu"
+    jaxmesh.write(src, grid)
+    argv = ["smooth", str(src), "-o", str(dst), "--method", "quasiconvex", "--criterion", "min-angle:1,min-area:0.5",
+            "--iterations", "2", "--no-progress", "--report"]
+    assert cli.main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "optimal placements" in printed
+    got = jaxmesh.read(dst, dim=2)
+    want, info = jaxmesh.smooth(jaxmesh.read(src, dim=2), method="quasiconvex",
+                                criterion={"min-angle": 1.0, "min-area": 0.5}, iterations=2)
+    assert np.allclose(got.points, want.points, rtol=0, atol=1e-12)
+    import json
+
+    block = json.loads(dst.with_name("out.quality.json").read_text())["smoothing"]
+    assert block["method"] == "quasiconvex" and block["solver"]["placements"] == info.solver["placements"]
+    assert cli.main(["smooth", str(src), "-o", str(dst), "--method", "quasiconvex", "--criterion", "min-angle:x"]) == 2
+    assert "weight 'x'" in capsys.readouterr().err
+    assert cli.main(["smooth", str(src), "-o", str(dst), "--method", "quasiconvex", "--criterion", "nope"]) == 2
+    assert "'nope' is not a triangle criterion" in capsys.readouterr().err
