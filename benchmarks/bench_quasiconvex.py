@@ -102,9 +102,9 @@ from jaxmesh import PSLG, TetMesh, TriMesh  # noqa: E402
 from _common import machine_info, save  # noqa: E402
 from bench_refine import annulus  # noqa: E402
 from bench_smooth import (  # noqa: E402
-    ANNULUS_AREA, AREA_FACTOR, BIG_ANNULUS_AREA, QUICK_ANNULUS_AREA, QUICK_ANNULUS_AREA_B, QUICK_VOLUME,
-    SURFACE_EXT, VOLUME_DIR, domain_area, errored, fmt_s, gmsh_case, interior_vertices, peer, quality_pslgs,
-    read_surface, smallest_input_angle, switches, tet_stats, tetgen_case, tri_stats, triangle_mesh, why,
+    ANNULUS_AREA, AREA_FACTOR, BIG_ANNULUS_AREA, QUICK_ANNULUS_AREA, QUICK_ANNULUS_AREA_B, VOLUME_DIR,
+    domain_area, errored, fmt_s, gmsh_case, interior_vertices, peer, quality_pslgs, smallest_input_angle, switches,
+    tet_stats, tri_stats, triangle_mesh, volume_inputs, why,
 )
 
 #: the issue's throughput target (optimal vertex placements per second)
@@ -448,37 +448,17 @@ def case_c(args) -> list[dict]:
     rows = []
     if not VOLUME_DIR.is_dir():
         return [dict(name=str(VOLUME_DIR), note="shared data not available")]
-    have_tetgen = peer("tetgen") is not None
-    for path in sorted(VOLUME_DIR.iterdir()):
-        if args.quick and path.name not in QUICK_VOLUME:
+    for r, mesh, surface in volume_inputs(args.quick, TETGEN_KW):
+        if mesh is None:
+            rows.append(r)
             continue
-        ext = path.suffix.lower()
-        r = dict(name=path.name)
-        try:
-            if ext == ".mesh":
-                m = jaxmesh.read(path)
-                pts, tets = np.asarray(m.points, np.float64), np.asarray(m.tets, np.int64)
-                v, f = pts, np.asarray(jaxmesh.topology.boundary_faces(tets, len(pts)), np.int64)
-                r["source"] = "file"
-            elif ext in SURFACE_EXT:
-                if not have_tetgen:
-                    rows.append(dict(r, note="tetgen not installed"))
-                    continue
-                v, f = read_surface(path)
-                pts, tets, dt = tetgen_case(v, f, TETGEN_KW)
-                r.update(source="TetGen", tetgen_s=dt, tetgen_kwargs=TETGEN_KW)
-            else:
-                continue
-            r.update(surface_vertices=int(len(np.unique(f))), surface_triangles=int(len(f)))
-            mesh = TetMesh(pts, tets)
-        except Exception as err:  # a file or TetGen failure is recorded, the others go on
-            rows.append(dict(r, **errored(err)))
-            print(f"  {path.name}: {rows[-1]['error']}")
-            continue
+        v, f = surface
+        r.update(surface_vertices=int(len(np.unique(f))), surface_triangles=int(len(f)))
+        pts, tets = np.asarray(mesh.points), np.asarray(mesh.tets)
         r["movable"] = int(interior_vertices(pts, tets).sum())
         r["input"] = tet_stats(pts, tets)
         i = r["input"]
-        print(f"  {path.name} ({r['source']}): {i['tets']:,} tets, {r['movable']:,} movable, "
+        print(f"  {r['name']} ({r['source']}): {i['tets']:,} tets, {r['movable']:,} movable, "
               f"dihedral {i['min_dihedral']:.2f}..{i['max_dihedral']:.2f}")
         methods, r["methods_note"] = tet_methods(args, r["movable"])
         r["methods"] = method_rows(mesh, methods, args) if r["movable"] else {}

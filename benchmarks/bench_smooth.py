@@ -758,37 +758,55 @@ def case_c(args) -> list[dict]:
     return rows
 
 
-def case_d(args) -> list[dict]:
-    rows = []
-    if not VOLUME_DIR.is_dir():
-        return [dict(name=str(VOLUME_DIR), note="shared data not available")]
-    kw = dict(minratio=args.tetgen_minratio, mindihedral=args.tetgen_mindihedral)
+def volume_inputs(quick: bool, tetgen_kw: dict):
+    """The tet inputs of ../shared/data/volume: the .mesh files as they are, TetGen for the closed surfaces.
+
+    Yields ``(row, mesh, (v, f))`` per file: row holds "name", "source" ("file" /
+    "TetGen", with "tetgen_s" and "tetgen_kwargs"), (v, f) the surface (a .mesh
+    file's boundary faces); mesh is None where the row says why ("error" / "note").
+    """
     have_tetgen = peer("tetgen") is not None
     for path in sorted(VOLUME_DIR.iterdir()):
-        if args.quick and path.name not in QUICK_VOLUME:
+        if quick and path.name not in QUICK_VOLUME:
             continue
         ext = path.suffix.lower()
         r = dict(name=path.name)
         try:
             if ext == ".mesh":
                 m = jaxmesh.read(path)
-                pts, tets = np.asarray(m.points), np.asarray(m.tets)
+                pts, tets = np.asarray(m.points, np.float64), np.asarray(m.tets, np.int64)
+                v, f = pts, np.asarray(jaxmesh.topology.boundary_faces(tets, len(pts)), np.int64)
                 r["source"] = "file"
             elif ext in SURFACE_EXT:
                 if not have_tetgen:
-                    rows.append(dict(r, note="tetgen not installed"))
+                    yield dict(r, note="tetgen not installed"), None, None
                     continue
                 v, f = read_surface(path)
-                pts, tets, dt = tetgen_case(v, f, kw)
-                r.update(source="TetGen", surface_vertices=int(len(v)), surface_triangles=int(len(f)),
-                         tetgen_s=dt, tetgen_kwargs=kw)
+                pts, tets, dt = tetgen_case(v, f, tetgen_kw)
+                r.update(source="TetGen", tetgen_s=dt, tetgen_kwargs=tetgen_kw)
             else:
                 continue
             mesh = TetMesh(pts, tets)
         except Exception as err:  # a file or TetGen failure is recorded, the others go on
-            rows.append(dict(r, **errored(err)))
-            print(f"  {path.name}: {rows[-1]['error']}")
+            r = dict(r, **errored(err))
+            print(f"  {path.name}: {r['error']}")
+            yield r, None, None
             continue
+        yield r, mesh, (v, f)
+
+
+def case_d(args) -> list[dict]:
+    rows = []
+    if not VOLUME_DIR.is_dir():
+        return [dict(name=str(VOLUME_DIR), note="shared data not available")]
+    kw = dict(minratio=args.tetgen_minratio, mindihedral=args.tetgen_mindihedral)
+    for r, mesh, surface in volume_inputs(args.quick, kw):
+        if mesh is None:
+            rows.append(r)
+            continue
+        if r["source"] == "TetGen":
+            r.update(surface_vertices=int(len(surface[0])), surface_triangles=int(len(surface[1])))
+        pts, tets = np.asarray(mesh.points), np.asarray(mesh.tets)
         r["movable"] = int(interior_vertices(pts, tets).sum())
         r["input"] = tet_stats(pts, tets)
         r["methods"] = jaxmesh_methods(mesh, METHODS_D, args.repeat_tets)
