@@ -1,0 +1,1024 @@
+"""numba kernels of QEM edge collapse: incidence, topology flags, the priority queue and
+the collapses themselves.
+
+State lives in flat arrays owned by :mod:`.api` and passed to every call:
+
+- ``V (n, 3) float64`` positions (normalised), ``F (m, 3) int64`` faces (vertex ids
+  are rewritten in place as vertices merge), ``falive (m,) uint8``,
+  ``fbits (m,) uint8``: bit k marks face edge (F[f, k], F[f, (k + 1) % 3]) as a
+  constraint (boundary or feature) edge;
+- ``Q (n, 11)`` vertex quadrics (see :mod:`.quadrics`), ``alive``, ``ver`` (a
+  version, bumped whenever a vertex's edges must be re-costed), ``vclass`` (0 free,
+  1 on a boundary / feature line, 2 held), ``vbound`` (on the mesh boundary),
+  ``parent`` (the vertex it collapsed into; itself while alive);
+- vertex -> face incidence as lists ``vf_data[vf_start[v] : vf_start[v] + vf_count[v]]``
+  (a merged list is appended at ``cnt[C_VFEND]``; dead faces are skipped on read and
+  the buffer is compacted when full);
+- a two-level priority queue (see below) over a pool of candidate collapses:
+  ``pool_i`` (u, v, the versions of u and v when it was costed) and ``pool_f``
+  (cost, placement). Deletion is lazy: an entry whose versions
+  no longer match is dropped when popped.
+
+Every collapse is checked (seed: CMU lecture, "Simplification via Edge Collapse" and
+"Quadric Simplification - Flipped Triangles"): the link condition of Dey et al.
+(common neighbours of u and v are exactly the vertices opposite the edge, with the
+boundary treated as one extra vertex, and the two opposite vertices not spanning a
+face with both u and v), no surviving face whose normal turns by more than
+``acos(min_cos)`` (a flip), and no surviving face whose shape quality
+``4 sqrt(3) area / sum(l^2)`` falls below ``min_quality`` unless it was worse before.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# counters (cnt, int64)
+C_HEAP = 0
+C_POOL = 1
+C_FACES = 2
+C_ROUND = 3
+C_STAMP = 4
+C_VFEND = 5
+C_COLLAPSES = 6
+C_REJ_LINK = 7
+C_REJ_GEOM = 8
+C_STALE = 9
+C_NDIRTY = 10
+C_VFCOMPACT = 11
+C_REST = 12
+N_COUNTERS = 13
+# float state (fst, float64)
+F_MAXERR2 = 0  # largest cost / W of a performed collapse (normalised units squared)
+F_MAXCOST = 1
+F_T = 2  # the queue's threshold between heap and rest
+N_FSTATE = 3
+
+# round status
+S_TARGET = 0
+S_BUDGET = 1
+S_EMPTY = 2
+
+# placement modes (same values as quadrics.PLACE_*)
+_OPT = 0
+_AT_U = 1
+_AT_V = 2
+_FORBID = 3
+
+
+# --------------------------------------------------------------------------- incidence and flags
+
+
+@njit(cache=True)
+def build_incidence(F, n, slack):
+    """Vertex -> face lists of F (m, 3) over n vertices; vf_data has room for ``slack`` x 3m refs."""
+    m = F.shape[0]
+    count = np.zeros(n, np.int64)
+    for f in range(m):
+        for k in range(3):
+            count[F[f, k]] += 1
+    start = np.zeros(n, np.int64)
+    s = 0
+    for v in range(n):
+        start[v] = s
+        s += count[v]
+    cap = max(int(slack * 3 * m), 3 * m + 16)
+    data = np.empty(cap, np.int64)
+    fill = np.zeros(n, np.int64)
+    for f in range(m):
+        for k in range(3):
+            v = F[f, k]
+            data[start[v] + fill[v]] = f
+            fill[v] += 1
+    return start, count, data, s
+
+
+@njit(cache=True)
+def _has(F, f, a):
+    return F[f, 0] == a or F[f, 1] == a or F[f, 2] == a
+
+
+@njit(cache=True)
+def _edge_slot(F, f, a, b):
+    """k with {F[f,k], F[f,k+1]} == {a, b}, or -1."""
+    for k in range(3):
+        p = F[f, k]
+        q = F[f, (k + 1) % 3]
+        if (p == a and q == b) or (p == b and q == a):
+            return k
+    return -1
+
+
+@njit(cache=True)
+def edge_faces(F, vf_start, vf_count, vf_data):
+    """For every face edge k of face f: the number of faces holding that edge and one other face.
+
+    Returns (count (m, 3), other (m, 3)); other is -1 on boundary edges and the first
+    other face on non-manifold ones.
+    """
+    m = F.shape[0]
+    count = np.zeros((m, 3), np.int64)
+    other = np.full((m, 3), -1, np.int64)
+    for f in range(m):
+        for k in range(3):
+            a = F[f, k]
+            b = F[f, (k + 1) % 3]
+            c = 0
+            for i in range(vf_start[a], vf_start[a] + vf_count[a]):
+                g = vf_data[i]
+                if F[g, 0] == b or F[g, 1] == b or F[g, 2] == b:
+                    c += 1
+                    if g != f and other[f, k] < 0:
+                        other[f, k] = g
+            count[f, k] = c
+    return count, other
+
+
+@njit(cache=True)
+def _find(parent, i):
+    r = i
+    while parent[r] != r:
+        r = parent[r]
+    while parent[i] != r:
+        nxt = parent[i]
+        parent[i] = r
+        i = nxt
+    return r
+
+
+@njit(cache=True)
+def non_manifold_vertices(F, n, vf_start, vf_count, vf_data):
+    """1 for vertices whose faces form more than one fan (components joined through edges at v)."""
+    out = np.zeros(n, np.uint8)
+    comp = np.empty(256, np.int64)
+    for v in range(n):
+        lo = vf_start[v]
+        c = vf_count[v]
+        if c <= 1:
+            continue
+        if c > comp.shape[0]:
+            comp = np.empty(2 * c, np.int64)
+        for i in range(c):
+            comp[i] = i
+        for i in range(c):
+            fi = vf_data[lo + i]
+            for j in range(i + 1, c):
+                fj = vf_data[lo + j]
+                for a in range(3):
+                    x = F[fi, a]
+                    if x != v and (x == F[fj, 0] or x == F[fj, 1] or x == F[fj, 2]):
+                        ri = _find(comp, i)
+                        rj = _find(comp, j)
+                        if ri != rj:
+                            comp[max(ri, rj)] = min(ri, rj)
+                        break
+        r0 = _find(comp, 0)
+        for i in range(1, c):
+            if _find(comp, i) != r0:
+                out[v] = 1
+                break
+    return out
+
+
+@njit(cache=True)
+def unique_edges(F, vf_start, vf_count, vf_data, alive):
+    """Edges (u < v) of the faces, each once, among vertices with alive[v] != 0."""
+    m = F.shape[0]
+    eu = np.empty(3 * m, np.int64)
+    ev = np.empty(3 * m, np.int64)
+    k = 0
+    for f in range(m):
+        for j in range(3):
+            a = F[f, j]
+            b = F[f, (j + 1) % 3]
+            if alive[a] == 0 or alive[b] == 0:
+                continue
+            # keep the edge at the lowest-numbered face that holds it
+            first = True
+            for i in range(vf_start[a], vf_start[a] + vf_count[a]):
+                g = vf_data[i]
+                if g < f and (F[g, 0] == b or F[g, 1] == b or F[g, 2] == b):
+                    first = False
+                    break
+            if first:
+                eu[k] = min(a, b)
+                ev[k] = max(a, b)
+                k += 1
+    return eu[:k], ev[:k]
+
+
+@njit(cache=True)
+def face_rows(V, F, faces):
+    """(9, k) rows x0 y0 z0 x1 y1 z1 x2 y2 z2 of the listed faces."""
+    k = faces.shape[0]
+    out = np.empty((9, k))
+    for i in range(k):
+        f = faces[i]
+        for c in range(3):
+            v = F[f, c]
+            for d in range(3):
+                out[3 * c + d, i] = V[v, d]
+    return out
+
+
+@njit(cache=True)
+def constraint_rows(V, F, falive, fbits, faces, bweight, fweight, vf_start, vf_count, vf_data):
+    """Rows (9, k) a, b, face normal, and weights (k,), of the flagged edges of the listed faces.
+
+    A flagged edge held by one live face is a boundary edge (weight ``bweight``), else
+    a feature edge (``fweight``). Also returns the (face, slot) of each row.
+    """
+    total = 0
+    for i in range(faces.shape[0]):
+        b = fbits[faces[i]]
+        total += (b & 1) + ((b >> 1) & 1) + ((b >> 2) & 1)
+    rows = np.empty((9, total))
+    w = np.empty(total)
+    fo = np.empty(total, np.int64)
+    ko = np.empty(total, np.int64)
+    t = 0
+    for i in range(faces.shape[0]):
+        f = faces[i]
+        b = fbits[f]
+        if b == 0:
+            continue
+        p0 = V[F[f, 0]]
+        p1 = V[F[f, 1]]
+        p2 = V[F[f, 2]]
+        e1 = p1 - p0
+        e2 = p2 - p0
+        nx = e1[1] * e2[2] - e1[2] * e2[1]
+        ny = e1[2] * e2[0] - e1[0] * e2[2]
+        nz = e1[0] * e2[1] - e1[1] * e2[0]
+        for k in range(3):
+            if (b >> k) & 1:
+                a = F[f, k]
+                c = F[f, (k + 1) % 3]
+                held = 0
+                for j in range(vf_start[a], vf_start[a] + vf_count[a]):
+                    g = vf_data[j]
+                    if falive[g] and _has(F, g, c):
+                        held += 1
+                for d in range(3):
+                    rows[d, t] = V[a, d]
+                    rows[3 + d, t] = V[c, d]
+                rows[6, t] = nx
+                rows[7, t] = ny
+                rows[8, t] = nz
+                w[t] = bweight if held == 1 else fweight
+                fo[t] = f
+                ko[t] = k
+                t += 1
+    return rows, w, fo, ko
+
+
+@njit(cache=True)
+def accumulate_face_quadrics(Q, F, faces, fq, only_round, dirty, rnd):
+    """Q[v] += fq[:, i] for each corner v of face faces[i] (only dirty corners if only_round)."""
+    for i in range(faces.shape[0]):
+        f = faces[i]
+        for c in range(3):
+            v = F[f, c]
+            if only_round and dirty[v] != rnd:
+                continue
+            for j in range(11):
+                Q[v, j] += fq[j, i]
+
+
+@njit(cache=True)
+def accumulate_edge_quadrics(Q, F, fo, ko, eq, only_round, dirty, rnd):
+    """Q[a] += eq, Q[b] += eq for each flagged face edge (fo[i], ko[i]) = (a, b)."""
+    for i in range(fo.shape[0]):
+        f = fo[i]
+        k = ko[i]
+        for v in (F[f, k], F[f, (k + 1) % 3]):
+            if only_round and dirty[v] != rnd:
+                continue
+            for j in range(11):
+                Q[v, j] += eq[j, i]
+
+
+# --------------------------------------------------------------------------- priority queue
+#
+# A two-level exact priority queue with lazy deletion: a 4-ary min-heap ``heap_*``
+# holding every queued entry with cost <= T, and an unsorted array ``rest_*`` holding
+# those with cost > T. Pushes go to one or the other; when the heap runs empty it is
+# refilled with the k smallest entries of ``rest`` (a selection, then a bottom-up
+# heapify) and T moves up. So pops come out in exact cost order, while the heap
+# stays small enough to live in cache (a 2M-entry binary heap costs ~0.6 us a pop
+# here, mostly cache misses). Stale entries (an end vertex's version moved on; a dead
+# vertex has version -1) are dropped when popped or when the queue is compacted.
+#
+# Pool records: pool_i[e] = (u, v, version of u, version of v), pool_f[e] = (cost, x, y, z).
+
+P_U = 0
+P_V = 1
+P_VU = 2
+P_VV = 3
+P_INTS = 4
+_D = 4  # heap arity
+#: a refill moves max(REFILL_MIN, rest // REFILL_DIV) entries into the heap
+REFILL_MIN = 65536
+REFILL_DIV = 8
+
+
+@njit(cache=True)
+def _sift_up(keys, ids, i, key, idv):
+    while i > 0:
+        p = (i - 1) // _D
+        if keys[p] <= key:
+            break
+        keys[i] = keys[p]
+        ids[i] = ids[p]
+        i = p
+    keys[i] = key
+    ids[i] = idv
+
+
+@njit(cache=True)
+def _sift_down(keys, ids, i, size, key, idv):
+    while True:
+        c = _D * i + 1
+        if c >= size:
+            break
+        best = c
+        bk = keys[c]
+        end = min(c + _D, size)
+        for j in range(c + 1, end):
+            if keys[j] < bk:
+                bk = keys[j]
+                best = j
+        if bk >= key:
+            break
+        keys[i] = bk
+        ids[i] = ids[best]
+        i = best
+    keys[i] = key
+    ids[i] = idv
+
+
+@njit(cache=True)
+def _heapify(keys, ids, size):
+    for i in range((size - 2) // _D, -1, -1):
+        _sift_down(keys, ids, i, size, keys[i], ids[i])
+
+
+@njit(cache=True)
+def _rest_valid(rest_uv, rest_tag, j, ver):
+    uv = rest_uv[j]
+    tag = rest_tag[j]
+    return ver[uv >> 32] == (tag >> 32) and ver[uv & 0xFFFFFFFF] == (tag & 0xFFFFFFFF)
+
+
+@njit(cache=True)
+def _refill(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, ver, cnt, fst):
+    """Move the smallest entries of rest into the heap; drop stale ones from both sides."""
+    while cnt[C_HEAP] == 0 and cnt[C_REST] > 0:
+        nr = cnt[C_REST]
+        k = max(REFILL_MIN, nr // REFILL_DIV)
+        if k >= nr:
+            T = np.inf
+        else:
+            T = np.partition(rest_key[:nr].copy(), k)[k]
+        c = 0
+        r = 0
+        for j in range(nr):
+            if not _rest_valid(rest_uv, rest_tag, j, ver):
+                continue
+            if rest_key[j] <= T:
+                heap_key[c] = rest_key[j]
+                heap_id[c] = rest_id[j]
+                c += 1
+            else:
+                rest_key[r] = rest_key[j]
+                rest_id[r] = rest_id[j]
+                rest_uv[r] = rest_uv[j]
+                rest_tag[r] = rest_tag[j]
+                r += 1
+        cnt[C_STALE] += nr - c - r
+        _heapify(heap_key, heap_id, c)
+        cnt[C_HEAP] = c
+        cnt[C_REST] = r
+        fst[F_T] = T
+
+
+@njit(cache=True)
+def _queue_pop(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, ver, cnt, fst):
+    """Pool id of a minimum entry (removed), or -1 if the queue is empty."""
+    if cnt[C_HEAP] == 0:
+        _refill(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, ver, cnt, fst)
+        if cnt[C_HEAP] == 0:
+            return -1
+    size = cnt[C_HEAP] - 1
+    top = heap_id[0]
+    if size > 0:
+        _sift_down(heap_key, heap_id, 0, size, heap_key[size], heap_id[size])
+    cnt[C_HEAP] = size
+    return top
+
+
+@njit(cache=True)
+def _valid(pool_i, e, ver):
+    return ver[pool_i[e, P_U]] == pool_i[e, P_VU] and ver[pool_i[e, P_V]] == pool_i[e, P_VV]
+
+
+@njit(cache=True)
+def push_candidates(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt, fst,
+                    eu, ev, x, cost):
+    """Queue the costed candidates (eu[i], ev[i]) at x[:, i] with cost[i] (finite ones only)."""
+    ps = cnt[C_POOL]
+    hs = cnt[C_HEAP]
+    rs = cnt[C_REST]
+    T = fst[F_T]
+    for i in range(eu.shape[0]):
+        c = cost[i]
+        if not np.isfinite(c):
+            continue
+        u = eu[i]
+        v = ev[i]
+        pool_i[ps, P_U] = u
+        pool_i[ps, P_V] = v
+        pool_i[ps, P_VU] = ver[u]
+        pool_i[ps, P_VV] = ver[v]
+        pool_f[ps, 0] = c
+        pool_f[ps, 1] = x[0, i]
+        pool_f[ps, 2] = x[1, i]
+        pool_f[ps, 3] = x[2, i]
+        if c <= T:
+            _sift_up(heap_key, heap_id, hs, c, ps)
+            hs += 1
+        else:
+            rest_key[rs] = c
+            rest_id[rs] = ps
+            rest_uv[rs] = (u << 32) | v
+            rest_tag[rs] = (ver[u] << 32) | ver[v]
+            rs += 1
+        ps += 1
+    cnt[C_HEAP] = hs
+    cnt[C_REST] = rs
+    cnt[C_POOL] = ps
+
+
+@njit(cache=True)
+def compact_queue(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt, fst):
+    """Drop stale queued entries, renumber the pool densely, rebuild heap and rest."""
+    keep = np.zeros(cnt[C_POOL], np.uint8)
+    for j in range(cnt[C_HEAP]):
+        e = heap_id[j]
+        if _valid(pool_i, e, ver):
+            keep[e] = 1
+    for j in range(cnt[C_REST]):
+        e = rest_id[j]
+        if _valid(pool_i, e, ver):
+            keep[e] = 1
+    T = fst[F_T]
+    k = 0
+    h = 0
+    r = 0
+    for e in range(cnt[C_POOL]):
+        if keep[e]:
+            for j in range(P_INTS):
+                pool_i[k, j] = pool_i[e, j]
+            for j in range(4):
+                pool_f[k, j] = pool_f[e, j]
+            c = pool_f[k, 0]
+            if c <= T:
+                heap_key[h] = c
+                heap_id[h] = k
+                h += 1
+            else:
+                rest_key[r] = c
+                rest_id[r] = k
+                rest_uv[r] = (pool_i[k, P_U] << 32) | pool_i[k, P_V]
+                rest_tag[r] = (pool_i[k, P_VU] << 32) | pool_i[k, P_VV]
+                r += 1
+            k += 1
+    _heapify(heap_key, heap_id, h)
+    cnt[C_HEAP] = h
+    cnt[C_REST] = r
+    cnt[C_POOL] = k
+
+
+# --------------------------------------------------------------------------- candidates
+
+
+@njit(cache=True)
+def _mode(cw, cx, special):
+    """Placement mode of edge (w, x) from the vertex classes and whether it is a constraint edge."""
+    if cw == 2 and cx == 2:
+        return _FORBID
+    if cw == 2:
+        return _AT_U
+    if cx == 2:
+        return _AT_V
+    if cw == 1 and cx == 1:
+        return _OPT if special else _FORBID
+    if cw == 1:
+        return _AT_U
+    if cx == 1:
+        return _AT_V
+    return _OPT
+
+
+@njit(cache=True)
+def initial_candidates(V, F, count, other, fbits, Q, vclass):
+    """Like :func:`gather_candidates` for every edge of the input, from the face-edge table."""
+    m = F.shape[0]
+    eu = np.empty(3 * m, np.int64)
+    ev = np.empty(3 * m, np.int64)
+    mode = np.empty(3 * m, np.int32)
+    k = 0
+    for f in range(m):
+        for j in range(3):
+            c = count[f, j]
+            if c > 2 or (c == 2 and other[f, j] < f):
+                continue
+            a = F[f, j]
+            b = F[f, (j + 1) % 3]
+            md = _mode(vclass[a], vclass[b], c == 1 or ((fbits[f] >> j) & 1) == 1)
+            if md == _FORBID:
+                continue
+            eu[k] = a
+            ev[k] = b
+            mode[k] = md
+            k += 1
+    rows = np.empty((17, k))
+    for i in range(k):
+        a = eu[i]
+        b = ev[i]
+        for j in range(11):
+            rows[j, i] = Q[a, j] + Q[b, j]
+        for d in range(3):
+            rows[11 + d, i] = V[a, d]
+            rows[14 + d, i] = V[b, d]
+    return eu[:k], ev[:k], mode[:k], rows
+
+
+@njit(cache=True)
+def gather_candidates(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data,
+                      marks, dirty, dirty_list, cnt, all_vertices):
+    """Candidate collapses for every edge at a dirty vertex (each edge once).
+
+    Returns (eu, ev, mode, q (11, k) = Q[eu] + Q[ev], pos (6, k)): the placement mode
+    follows the vertex classes (two held ends: not emitted; a held or line end against
+    a freer one: at that end; two line ends: only along a constraint edge).
+    """
+    rnd = cnt[C_ROUND]
+    if all_vertices:
+        nd = V.shape[0]
+    else:
+        nd = cnt[C_NDIRTY]
+    cap = 0
+    for t in range(nd):
+        w = t if all_vertices else dirty_list[t]
+        if alive[w]:
+            cap += 2 * vf_count[w]
+    eu = np.empty(cap, np.int64)
+    ev = np.empty(cap, np.int64)
+    mode = np.empty(cap, np.int32)
+    k = 0
+    stamp = cnt[C_STAMP]
+    for t in range(nd):
+        w = t if all_vertices else dirty_list[t]
+        if not alive[w]:
+            continue
+        stamp += 1
+        for i in range(vf_start[w], vf_start[w] + vf_count[w]):
+            f = vf_data[i]
+            if not falive[f]:
+                continue
+            for c in range(3):
+                x = F[f, c]
+                if x == w or marks[x] == stamp:
+                    continue
+                marks[x] = stamp
+                if (all_vertices or dirty[x] == rnd) and x < w:
+                    continue  # emitted from x
+                # constraint status of edge (w, x): a boundary edge or a flagged edge
+                shared = 0
+                flagged = False
+                for i2 in range(vf_start[w], vf_start[w] + vf_count[w]):
+                    g = vf_data[i2]
+                    if not falive[g]:
+                        continue
+                    s = _edge_slot(F, g, w, x)
+                    if s >= 0:
+                        shared += 1
+                        if (fbits[g] >> s) & 1:
+                            flagged = True
+                md = _mode(vclass[w], vclass[x], flagged or shared == 1)
+                if md == _FORBID:
+                    continue
+                eu[k] = w
+                ev[k] = x
+                mode[k] = md
+                k += 1
+    cnt[C_STAMP] = stamp
+    q = np.empty((11, k))
+    pos = np.empty((6, k))
+    for i in range(k):
+        a = eu[i]
+        b = ev[i]
+        for j in range(11):
+            q[j, i] = Q[a, j] + Q[b, j]
+        for d in range(3):
+            pos[d, i] = V[a, d]
+            pos[3 + d, i] = V[b, d]
+    return eu[:k], ev[:k], mode[:k], q, pos
+
+
+# --------------------------------------------------------------------------- one collapse
+
+
+@njit(cache=True)
+def _live_faces(falive, vf_start, vf_count, vf_data, w, buf):
+    """Copy w's live faces into buf; returns their number (buf must hold vf_count[w])."""
+    k = 0
+    for i in range(vf_start[w], vf_start[w] + vf_count[w]):
+        f = vf_data[i]
+        if falive[f]:
+            buf[k] = f
+            k += 1
+    return k
+
+
+@njit(cache=True)
+def _link_ok(F, vbound, marks, cnt, u, v, bu, nu, bv, nv):
+    """Link condition for collapsing edge (u, v) with live faces bu[:nu], bv[:nv]."""
+    stamp = cnt[C_STAMP] + 2
+    cnt[C_STAMP] = stamp
+    nshared = 0
+    opp0 = -1
+    opp1 = -1
+    for i in range(nu):
+        f = bu[i]
+        a = F[f, 0]
+        b = F[f, 1]
+        c = F[f, 2]
+        if a == v or b == v or c == v:
+            nshared += 1
+            third = a + b + c - u - v
+            if nshared == 1:
+                opp0 = third
+            elif nshared == 2:
+                opp1 = third
+            else:
+                return False
+        marks[a] = stamp
+        marks[b] = stamp
+        marks[c] = stamp
+    if nshared == 0:
+        return False
+    if nshared == 2 and vbound[u] and vbound[v]:
+        return False  # an interior edge between two boundary vertices: would pinch
+    common = 0
+    for i in range(nv):
+        f = bv[i]
+        for c in range(3):
+            w = F[f, c]
+            if w != v and w != u and marks[w] == stamp:
+                marks[w] = stamp - 1
+                common += 1
+    if common != nshared:
+        return False
+    if nshared == 2:
+        has_u = False
+        for i in range(nu):
+            f = bu[i]
+            if _has(F, f, opp0) and _has(F, f, opp1):
+                has_u = True
+                break
+        if has_u:
+            for i in range(nv):
+                f = bv[i]
+                if _has(F, f, opp0) and _has(F, f, opp1):
+                    return False
+    return True
+
+
+@njit(cache=True)
+def _face_ok(V, F, f, moving, x0, x1, x2, min_cos, min_quality):
+    """Does face f stay unflipped and not degenerate when vertex ``moving`` goes to x?"""
+    i0 = F[f, 0]
+    i1 = F[f, 1]
+    i2 = F[f, 2]
+    p00, p01, p02 = V[i0, 0], V[i0, 1], V[i0, 2]
+    p10, p11, p12 = V[i1, 0], V[i1, 1], V[i1, 2]
+    p20, p21, p22 = V[i2, 0], V[i2, 1], V[i2, 2]
+    q00, q01, q02 = p00, p01, p02
+    q10, q11, q12 = p10, p11, p12
+    q20, q21, q22 = p20, p21, p22
+    if i0 == moving:
+        q00, q01, q02 = x0, x1, x2
+    elif i1 == moving:
+        q10, q11, q12 = x0, x1, x2
+    else:
+        q20, q21, q22 = x0, x1, x2
+    a0 = p10 - p00
+    a1 = p11 - p01
+    a2 = p12 - p02
+    b0 = p20 - p00
+    b1 = p21 - p01
+    b2 = p22 - p02
+    n0 = a1 * b2 - a2 * b1
+    n1 = a2 * b0 - a0 * b2
+    n2 = a0 * b1 - a1 * b0
+    c0 = q10 - q00
+    c1 = q11 - q01
+    c2 = q12 - q02
+    d0 = q20 - q00
+    d1 = q21 - q01
+    d2 = q22 - q02
+    m0 = c1 * d2 - c2 * d1
+    m1 = c2 * d0 - c0 * d2
+    m2 = c0 * d1 - c1 * d0
+    old2 = n0 * n0 + n1 * n1 + n2 * n2
+    new2 = m0 * m0 + m1 * m1 + m2 * m2
+    if new2 == 0.0:
+        return False
+    if old2 > 0.0:
+        dotp = n0 * m0 + n1 * m1 + n2 * m2
+        if dotp <= min_cos * np.sqrt(old2 * new2):
+            return False
+    # shape quality 4 sqrt(3) A / sum l^2 = 2 sqrt(3) |n| / sum l^2
+    lnew = c0 * c0 + c1 * c1 + c2 * c2 + d0 * d0 + d1 * d1 + d2 * d2
+    lnew += (d0 - c0) ** 2 + (d1 - c1) ** 2 + (d2 - c2) ** 2
+    qnew = 2.0 * np.sqrt(3.0) * np.sqrt(new2) / lnew
+    if qnew < min_quality:
+        lold = a0 * a0 + a1 * a1 + a2 * a2 + b0 * b0 + b1 * b1 + b2 * b2
+        lold += (b0 - a0) ** 2 + (b1 - a1) ** 2 + (b2 - a2) ** 2
+        qold = 2.0 * np.sqrt(3.0) * np.sqrt(old2) / lold if lold > 0.0 else 0.0
+        if qnew < qold:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _geometry_ok(V, F, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
+    for i in range(nu):
+        f = bu[i]
+        if not _has(F, f, v) and not _face_ok(V, F, f, u, x0, x1, x2, min_cos, min_quality):
+            return False
+    for i in range(nv):
+        f = bv[i]
+        if not _has(F, f, u) and not _face_ok(V, F, f, v, x0, x1, x2, min_cos, min_quality):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _compact_incidence(falive, alive, vf_start, vf_count, vf_data, cnt):
+    """Rewrite every live vertex's list without dead faces, densely from 0."""
+    n = alive.shape[0]
+    tmp = np.empty(cnt[C_VFEND], np.int64)
+    s = 0
+    for v in range(n):
+        if not alive[v]:
+            vf_count[v] = 0
+            continue
+        lo = vf_start[v]
+        st = s
+        for i in range(lo, lo + vf_count[v]):
+            f = vf_data[i]
+            if falive[f]:
+                tmp[s] = f
+                s += 1
+        vf_start[v] = st
+        vf_count[v] = s - st
+    vf_data[:s] = tmp[:s]
+    cnt[C_VFEND] = s
+    cnt[C_VFCOMPACT] += 1
+
+
+@njit(cache=True)
+def _merge_bits(F, fbits, u, v, bu, nu, bv, nv):
+    """Before removing the faces (u, v, a): carry constraint flags of edges (v, a) and (u, a).
+
+    After the collapse the faces across (v, a) and (u, a) share the edge (u, a); it is
+    a constraint edge if either was.
+    """
+    for i in range(nu):
+        f = bu[i]
+        if not _has(F, f, v):
+            continue
+        a = F[f, 0] + F[f, 1] + F[f, 2] - u - v
+        flag = ((fbits[f] >> _edge_slot(F, f, u, a)) & 1) | ((fbits[f] >> _edge_slot(F, f, v, a)) & 1)
+        g = -1
+        h = -1
+        for j in range(nv):
+            e = bv[j]
+            if not _has(F, e, u) and _has(F, e, a):
+                g = e
+                flag |= (fbits[e] >> _edge_slot(F, e, v, a)) & 1
+                break
+        for j in range(nu):
+            e = bu[j]
+            if e != f and not _has(F, e, v) and _has(F, e, a):
+                h = e
+                flag |= (fbits[e] >> _edge_slot(F, e, u, a)) & 1
+                break
+        if flag:
+            if g >= 0:
+                fbits[g] |= np.uint8(1 << _edge_slot(F, g, v, a))
+            if h >= 0:
+                fbits[h] |= np.uint8(1 << _edge_slot(F, h, u, a))
+
+
+@njit(cache=True)
+def _mark_dirty(w, dirty, dirty_list, rnd, nd):
+    if dirty[w] != rnd:
+        dirty[w] = rnd
+        dirty_list[nd] = w
+        nd += 1
+    return nd
+
+
+@njit(cache=True)
+def collapse_round(V, F, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
+                   vf_start, vf_count, vf_data,
+                   heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f,
+                   marks, dirty, blocked, dirty_list, cnt, fst,
+                   budget, target_faces, max_err2, min_cos, min_quality, memoryless):
+    """Pop and apply checked collapses until the face target, the round budget or an empty heap.
+
+    A vertex changed in this round is *dirty*: its version is bumped (so its queued
+    candidates go stale) and it is listed in ``dirty_list[:cnt[C_NDIRTY]]`` for the
+    caller to re-cost. Candidates whose error ``cost / W`` exceeds ``max_err2`` are
+    dropped, never applied. Returns (status, collapses this round).
+    """
+    rnd = cnt[C_ROUND] + 1
+    cnt[C_ROUND] = rnd
+    nd = 0
+    done = 0
+    status = S_EMPTY
+    bu = np.empty(64, np.int64)
+    bv = np.empty(64, np.int64)
+    while True:
+        if cnt[C_FACES] <= target_faces:
+            status = S_TARGET
+            break
+        if done >= budget:
+            status = S_BUDGET
+            break
+        e = _queue_pop(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, ver, cnt, fst)
+        if e < 0:
+            status = S_EMPTY
+            break
+        u = pool_i[e, P_U]
+        v = pool_i[e, P_V]
+        if ver[u] != pool_i[e, P_VU] or ver[v] != pool_i[e, P_VV]:
+            cnt[C_STALE] += 1
+            continue
+        if dirty[u] == rnd or dirty[v] == rnd:
+            continue  # re-costed at the end of this round
+        key = pool_f[e, 0]
+        wsum = Q[u, 10] + Q[v, 10]
+        err2 = key / wsum if wsum > 0.0 else key
+        if err2 > max_err2:
+            continue
+        x0 = pool_f[e, 1]
+        x1 = pool_f[e, 2]
+        x2 = pool_f[e, 3]
+        # the survivor keeps the higher class (held / line vertices stay)
+        if vclass[v] > vclass[u] or (x0 == V[v, 0] and x1 == V[v, 1] and x2 == V[v, 2]):
+            u, v = v, u
+        if vf_count[u] > bu.shape[0]:
+            bu = np.empty(2 * vf_count[u], np.int64)
+        if vf_count[v] > bv.shape[0]:
+            bv = np.empty(2 * vf_count[v], np.int64)
+        nu = _live_faces(falive, vf_start, vf_count, vf_data, u, bu)
+        nv = _live_faces(falive, vf_start, vf_count, vf_data, v, bv)
+        if not _link_ok(F, vbound, marks, cnt, u, v, bu, nu, bv, nv):
+            cnt[C_REJ_LINK] += 1
+            blocked[u] = 1
+            blocked[v] = 1
+            continue
+        if not _geometry_ok(V, F, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
+            cnt[C_REJ_GEOM] += 1
+            blocked[u] = 1
+            blocked[v] = 1
+            continue
+        # ---- apply: v goes into u at x
+        if cnt[C_VFEND] + nu + nv > vf_data.shape[0]:
+            _compact_incidence(falive, alive, vf_start, vf_count, vf_data, cnt)
+            if cnt[C_VFEND] + nu + nv > vf_data.shape[0]:
+                status = S_EMPTY  # cannot happen: the buffer holds 3m refs at least
+                break
+        bits = np.uint8(0)
+        for i in range(nu):
+            bits |= fbits[bu[i]]
+        for i in range(nv):
+            bits |= fbits[bv[i]]
+        if bits:
+            _merge_bits(F, fbits, u, v, bu, nu, bv, nv)
+        s = cnt[C_VFEND]
+        t = s
+        for i in range(nu):
+            f = bu[i]
+            if _has(F, f, v):
+                falive[f] = 0
+                cnt[C_FACES] -= 1
+            else:
+                vf_data[t] = f
+                t += 1
+        for i in range(nv):
+            f = bv[i]
+            if not falive[f]:
+                continue
+            for c in range(3):
+                if F[f, c] == v:
+                    F[f, c] = u
+            vf_data[t] = f
+            t += 1
+        vf_start[u] = s
+        vf_count[u] = t - s
+        vf_count[v] = 0
+        cnt[C_VFEND] = t
+        if x0 != V[u, 0] or x1 != V[u, 1] or x2 != V[u, 2]:
+            moved[u] = 1
+        V[u, 0] = x0
+        V[u, 1] = x1
+        V[u, 2] = x2
+        if not memoryless:
+            for j in range(11):
+                Q[u, j] += Q[v, j]
+        alive[v] = 0
+        ver[v] = -1
+        parent[v] = u
+        if vclass[v] > vclass[u]:
+            vclass[u] = vclass[v]
+        vbound[u] = vbound[u] | vbound[v]
+        ver[u] += 1
+        blocked[u] = 0
+        nd = _mark_dirty(u, dirty, dirty_list, rnd, nd)
+        # neighbours: re-cost the blocked ones (their checks may pass now), all if memoryless
+        for i in range(vf_start[u], vf_start[u] + vf_count[u]):
+            f = vf_data[i]
+            for c in range(3):
+                w = F[f, c]
+                if w != u and dirty[w] != rnd and (memoryless or blocked[w]):
+                    ver[w] += 1
+                    blocked[w] = 0
+                    nd = _mark_dirty(w, dirty, dirty_list, rnd, nd)
+        if err2 > fst[F_MAXERR2]:
+            fst[F_MAXERR2] = err2
+        if key > fst[F_MAXCOST]:
+            fst[F_MAXCOST] = key
+        cnt[C_COLLAPSES] += 1
+        done += 1
+    cnt[C_NDIRTY] = nd
+    return status, done
+
+
+@njit(cache=True)
+def round_faces(F, falive, vf_start, vf_count, vf_data, fmark, dirty_list, nd, rnd):
+    """Live faces around the dirty vertices, each once (for memoryless re-quadrics)."""
+    total = 0
+    for t in range(nd):
+        total += vf_count[dirty_list[t]]
+    out = np.empty(total, np.int64)
+    k = 0
+    for t in range(nd):
+        w = dirty_list[t]
+        for i in range(vf_start[w], vf_start[w] + vf_count[w]):
+            f = vf_data[i]
+            if falive[f] and fmark[f] != rnd:
+                fmark[f] = rnd
+                out[k] = f
+                k += 1
+    return out[:k]
+
+
+@njit(cache=True)
+def reset_quadrics(Q, dirty_list, nd):
+    for t in range(nd):
+        w = dirty_list[t]
+        for j in range(11):
+            Q[w, j] = 0.0
+
+
+@njit(cache=True)
+def resolve_parents(parent, alive):
+    """Follow collapse chains: root[i] = the live vertex input vertex i ended in (-1: none)."""
+    n = parent.shape[0]
+    root = np.empty(n, np.int64)
+    for i in range(n):
+        r = i
+        steps = 0
+        while r >= 0 and parent[r] != r and steps <= n:
+            r = parent[r]
+            steps += 1
+        root[i] = r if (r >= 0 and alive[r]) else -1
+    return root
+
+
+@njit(cache=True)
+def first_duplicate_face(F, vf_start, vf_count, vf_data):
+    """(i, j), i < j, of the first two faces with the same vertex set, or (-1, -1)."""
+    for f in range(F.shape[0]):
+        a = F[f, 0]
+        for i in range(vf_start[a], vf_start[a] + vf_count[a]):
+            g = vf_data[i]
+            if g < f and _has(F, g, F[f, 1]) and _has(F, g, F[f, 2]):
+                return g, f
+    return -1, -1
