@@ -564,10 +564,8 @@ def gather_candidates(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count,
     a freer one: at that end; two line ends: only along a constraint edge).
     """
     rnd = cnt[C_ROUND]
-    if all_vertices:
-        nd = V.shape[0]
-    else:
-        nd = cnt[C_NDIRTY]
+    n = V.shape[0]
+    nd = n if all_vertices else cnt[C_NDIRTY]
     cap = 0
     for t in range(nd):
         w = t if all_vertices else dirty_list[t]
@@ -576,6 +574,8 @@ def gather_candidates(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count,
     eu = np.empty(cap, np.int64)
     ev = np.empty(cap, np.int64)
     mode = np.empty(cap, np.int32)
+    held = np.zeros(n, np.int32)  # faces holding edge (w, x), for the current w
+    flag = np.zeros(n, np.uint8)  # edge (w, x) flagged as a constraint
     k = 0
     stamp = cnt[C_STAMP]
     for t in range(nd):
@@ -583,7 +583,28 @@ def gather_candidates(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count,
         if not alive[w]:
             continue
         stamp += 1
-        for i in range(vf_start[w], vf_start[w] + vf_count[w]):
+        lo = vf_start[w]
+        hi = lo + vf_count[w]
+        # pass 1: count the faces at each edge (w, x) and collect flags
+        for i in range(lo, hi):
+            f = vf_data[i]
+            if not falive[f]:
+                continue
+            j = 0
+            while F[f, j] != w:
+                j += 1
+            xn = F[f, (j + 1) % 3]  # edge slot j: (w, xn)
+            xp = F[f, (j + 2) % 3]  # edge slot j + 2: (xp, w)
+            for x, slot in ((xn, j), (xp, (j + 2) % 3)):
+                if marks[x] != stamp:
+                    marks[x] = stamp
+                    held[x] = 0
+                    flag[x] = 0
+                held[x] += 1
+                flag[x] |= (fbits[f] >> slot) & 1
+        # pass 2: emit each edge once
+        stamp += 1
+        for i in range(lo, hi):
             f = vf_data[i]
             if not falive[f]:
                 continue
@@ -594,19 +615,7 @@ def gather_candidates(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count,
                 marks[x] = stamp
                 if (all_vertices or dirty[x] == rnd) and x < w:
                     continue  # emitted from x
-                # constraint status of edge (w, x): a boundary edge or a flagged edge
-                shared = 0
-                flagged = False
-                for i2 in range(vf_start[w], vf_start[w] + vf_count[w]):
-                    g = vf_data[i2]
-                    if not falive[g]:
-                        continue
-                    s = _edge_slot(F, g, w, x)
-                    if s >= 0:
-                        shared += 1
-                        if (fbits[g] >> s) & 1:
-                            flagged = True
-                md = _mode(vclass[w], vclass[x], flagged or shared == 1)
+                md = _mode(vclass[w], vclass[x], flag[x] != 0 or held[x] == 1)
                 if md == _FORBID:
                     continue
                 eu[k] = w
@@ -625,6 +634,98 @@ def gather_candidates(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count,
             pos[d, i] = V[a, d]
             pos[3 + d, i] = V[b, d]
     return eu[:k], ev[:k], mode[:k], q, pos
+
+
+# --------------------------------------------------------------------------- placement (numba twin)
+
+SINGULAR_RTOL = 1e-7  # same as quadrics.SINGULAR_RTOL
+MAX_REACH = 2.0  # same as quadrics.MAX_REACH
+
+
+@njit(cache=True)
+def _qform(q, x, y, z):
+    return (q[0] * x * x + 2.0 * q[1] * x * y + 2.0 * q[2] * x * z + 2.0 * q[3] * x
+            + q[4] * y * y + 2.0 * q[5] * y * z + 2.0 * q[6] * y
+            + q[7] * z * z + 2.0 * q[8] * z + q[9])
+
+
+@njit(cache=True)
+def place(q, ux, uy, uz, vx, vy, vz, mode):
+    """The numba twin of :func:`jaxmesh.simplify.quadrics._placement` (same formulas,
+    same fallbacks; the tests hold them equal). Returns (x, y, z, cost)."""
+    if mode == _FORBID:
+        return ux, uy, uz, np.inf
+    if mode == _AT_U or mode == _AT_V or mode == 4:
+        if mode == 4:
+            at_u = _qform(q, ux, uy, uz) <= _qform(q, vx, vy, vz)
+        else:
+            at_u = mode == _AT_U
+        if at_u:
+            return ux, uy, uz, max(_qform(q, ux, uy, uz), 0.0)
+        return vx, vy, vz, max(_qform(q, vx, vy, vz), 0.0)
+    b00 = q[0]
+    b01 = q[1]
+    b02 = q[2]
+    w0 = q[3]
+    b11 = q[4]
+    b12 = q[5]
+    w1 = q[6]
+    b22 = q[7]
+    w2 = q[8]
+    c00 = b11 * b22 - b12 * b12
+    c01 = b02 * b12 - b01 * b22
+    c02 = b01 * b12 - b02 * b11
+    c11 = b00 * b22 - b02 * b02
+    c12 = b01 * b02 - b00 * b12
+    c22 = b00 * b11 - b01 * b01
+    det = b00 * c00 + b01 * c01 + b02 * c02
+    tr = (b00 + b11 + b22) / 3.0
+    dx = vx - ux
+    dy = vy - uy
+    dz = vz - uz
+    if det > SINGULAR_RTOL * tr * tr * tr:
+        inv = 1.0 / det
+        ox = -(c00 * w0 + c01 * w1 + c02 * w2) * inv
+        oy = -(c01 * w0 + c11 * w1 + c12 * w2) * inv
+        oz = -(c02 * w0 + c12 * w1 + c22 * w2) * inv
+        mx = 0.5 * (ux + vx)
+        my = 0.5 * (uy + vy)
+        mz = 0.5 * (uz + vz)
+        l2 = dx * dx + dy * dy + dz * dz
+        reach2 = (ox - mx) ** 2 + (oy - my) ** 2 + (oz - mz) ** 2
+        if reach2 <= MAX_REACH * MAX_REACH * l2:
+            return ox, oy, oz, max(_qform(q, ox, oy, oz), 0.0)
+    bdx = b00 * dx + b01 * dy + b02 * dz
+    bdy = b01 * dx + b11 * dy + b12 * dz
+    bdz = b02 * dx + b12 * dy + b22 * dz
+    dbd = dx * bdx + dy * bdy + dz * bdz
+    slope = ux * bdx + uy * bdy + uz * bdz + w0 * dx + w1 * dy + w2 * dz
+    if dbd > 0.0:
+        t = min(max(-slope / dbd, 0.0), 1.0)
+    else:
+        t = 1.0 if _qform(q, vx, vy, vz) < _qform(q, ux, uy, uz) else 0.0
+    x = ux + t * dx
+    y = uy + t * dy
+    z = uz + t * dz
+    return x, y, z, max(_qform(q, x, y, z), 0.0)
+
+
+@njit(cache=True)
+def place_batch(q, pos, mode):
+    """place() over columns: q (11, k), pos (6, k), mode (k,) -> (x (3, k), cost (k,))."""
+    k = q.shape[1]
+    x = np.empty((3, k))
+    cost = np.empty(k)
+    qq = np.empty(11)
+    for i in range(k):
+        for j in range(11):
+            qq[j] = q[j, i]
+        a, b, c, d = place(qq, pos[0, i], pos[1, i], pos[2, i], pos[3, i], pos[4, i], pos[5, i], mode[i])
+        x[0, i] = a
+        x[1, i] = b
+        x[2, i] = c
+        cost[i] = d
+    return x, cost
 
 
 # --------------------------------------------------------------------------- one collapse
@@ -1022,3 +1123,44 @@ def first_duplicate_face(F, vf_start, vf_count, vf_data):
             if g < f and _has(F, g, F[f, 1]) and _has(F, g, F[f, 2]):
                 return g, f
     return -1, -1
+
+
+@njit(cache=True)
+def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, dirty, dirty_list,
+           heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt, fst,
+           endpoints_only):
+    """Re-cost every edge at the dirty vertices (:func:`place`) and queue it.
+
+    The pool must have room for ``2 * sum(vf_count[dirty])`` more entries.
+    """
+    eu, ev, mode, q, pos = gather_candidates(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count,
+                                             vf_data, marks, dirty, dirty_list, cnt, False)
+    k = eu.shape[0]
+    x = np.empty((3, k))
+    cost = np.empty(k)
+    qq = np.empty(11)
+    for i in range(k):
+        for j in range(11):
+            qq[j] = q[j, i]
+        md = mode[i]
+        if endpoints_only and md == _OPT:
+            md = 4
+        a, b, c, d = place(qq, pos[0, i], pos[1, i], pos[2, i], pos[3, i], pos[4, i], pos[5, i], md)
+        x[0, i] = a
+        x[1, i] = b
+        x[2, i] = c
+        cost[i] = d
+    push_candidates(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt, fst,
+                    eu, ev, x, cost)
+    return k
+
+
+@njit(cache=True)
+def dirty_room(vf_count, alive, dirty_list, nd):
+    """An upper bound on the candidates :func:`recost` emits for the dirty list."""
+    r = 0
+    for t in range(nd):
+        w = dirty_list[t]
+        if alive[w]:
+            r += 2 * vf_count[w]
+    return r

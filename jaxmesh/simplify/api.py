@@ -7,9 +7,15 @@ checks on every collapse. A run alternates rounds:
 
 1. numba pops candidates cheapest first and applies every one that passes the checks,
    until the face target or the round's budget (1/64 of the live faces, at least
-   1024 collapses); a vertex changed in the round is *dirty* and is not collapsed
+   16 collapses); a vertex changed in the round is *dirty* and is not collapsed
    again in that round;
-2. the edges at the dirty vertices are re-costed in one padded JAX batch and pushed.
+2. the edges at the dirty vertices are re-costed and queued.
+
+The quadrics of the input faces and the costs of all input edges are one batched
+JAX program each (:mod:`.quadrics`). The per-round re-costing runs in numba
+(:func:`._kernels.place`, the twin of the JAX placement, held equal by the tests):
+measured on the 1.3M-face sphere, a JAX call per round spent more time moving each
+candidate's 17 numbers in and out of XLA than computing.
 
 So the order is greedy up to the candidates a round's own collapses made stale.
 """
@@ -24,6 +30,7 @@ import numpy as np
 
 from ..errors import MeshError
 from ..mesh import TriMesh, as_index_array, as_points, check_distinct_vertices, trusted
+from ..smooth._prep import locality_order
 from . import _kernels as K
 from . import quadrics as _q
 
@@ -31,7 +38,7 @@ __all__ = ["simplify", "SimplifyInfo"]
 
 #: A round collapses at most max(ROUND_MIN, live faces // ROUND_DIV) edges.
 ROUND_DIV = 64
-ROUND_MIN = 1024
+ROUND_MIN = 16
 #: Cap on rounds (each collapses at least one edge or ends the run).
 MAX_ROUNDS = 1_000_000
 
@@ -210,20 +217,30 @@ def simplify(
             raise MeshError(f"target_error={target_error!r}; expected a finite number >= 0")
     if target_faces is None:
         target_faces = 0 if target_error is not None else m // 2
-    lock = _mask(locked, n)
+    # Work on a renumbered copy: vertices along a Morton curve and faces by their lowest
+    # vertex, so that neighbours sit near each other in memory (the collapse loop and
+    # the gathers are bound by memory latency). perm[new] = old.
+    perm = locality_order(V0)
+    inv = np.empty(n, np.int64)
+    inv[perm] = np.arange(n)
+    F = inv[F0]
+    forder = np.argsort(F.min(axis=1), kind="stable")
+    F = np.ascontiguousarray(F[forder])
+    lock = _mask(locked, n)[perm]
+    V0w = V0[perm]
 
-    F = np.ascontiguousarray(F0, dtype=np.int64).copy()
     vf_start, vf_count, vf_data, vf_end = K.build_incidence(F, n, 2.0)
     if not as_mesh:
         i, j = K.first_duplicate_face(F, vf_start, vf_count, vf_data)
         if i >= 0:
+            i, j = sorted((int(forder[i]), int(forder[j])))
             raise MeshError(f"faces[{i}] and faces[{j}] are the same face {F0[i].tolist()}")
 
     # normalise to a unit box for well-scaled quadrics
     lo, hi = V0.min(axis=0), V0.max(axis=0)
     centre = 0.5 * (lo + hi)
     scale = float((hi - lo).max()) or 1.0
-    V = (V0 - centre) / scale
+    V = (V0w - centre) / scale
 
     progs = _q.BatchedPrograms(area_weighted, True)
     t_jax0 = 0.0
@@ -305,6 +322,7 @@ def simplify(
     fst[K.F_T] = -np.inf
 
     st = {}  # the queue: heap and pool arrays, grown on demand
+    tm = {"recost": 0.0}
 
     def grow(extra):
         need = int(cnt[K.C_POOL]) + int(extra)
@@ -343,9 +361,15 @@ def simplify(
         grow(eu.shape[0])
         K.push_candidates(*queue_args(), ver, cnt, fst, eu, ev, x, np.ascontiguousarray(cost))
 
-    def recost_dirty():
-        cost_and_push(*K.gather_candidates(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count,
-                                           vf_data, marks, dirty, dirty_list, cnt, False))
+    def recost_dirty(nd):
+        # The re-costing of each round runs in numba (K.place, the twin of the JAX
+        # program): a batched JAX call per round spent more time moving the 17 rows
+        # of each candidate in and out than computing (measured, see the module doc).
+        t = time.perf_counter()
+        grow(K.dirty_room(vf_count, alive, dirty_list, nd))
+        K.recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, dirty, dirty_list,
+                 *queue_args(), ver, cnt, fst, placement == "endpoints")
+        tm["recost"] += time.perf_counter() - t
 
     eu, ev, mode, rows = K.initial_candidates(V, F, count, other, fbits, Q, vclass)
     grow(2 * eu.shape[0])  # room for the pushes of the first rounds too
@@ -394,7 +418,7 @@ def simplify(
         if bar is not None:
             bar.update(faces_before - int(cnt[K.C_FACES]))
         if nd:
-            recost_dirty()
+            recost_dirty(nd)
         if status == K.S_TARGET:
             break
         if status == K.S_EMPTY and nd == 0:
@@ -402,16 +426,23 @@ def simplify(
     if bar is not None:
         bar.close()
 
-    # compact
-    keep = falive.astype(bool)
+    # compact, back in input order: survivors by input index, faces by input index
+    keep = np.flatnonzero(falive)
+    keep = keep[np.argsort(forder[keep], kind="stable")]
     Fk = F[keep]
     used = np.zeros(n, bool)
     used[Fk.ravel()] = True
-    new_index = np.full(n, -1, np.int64)
-    new_index[used] = np.arange(int(used.sum()))
+    used_orig = np.zeros(n, bool)
+    used_orig[perm[used]] = True
+    index_orig = np.full(n, -1, np.int64)
+    index_orig[used_orig] = np.arange(int(used_orig.sum()))
+    new_index = index_orig[perm]  # work vertex -> output vertex
     root = K.resolve_parents(parent, alive)
-    vmap = np.where(root >= 0, new_index[np.maximum(root, 0)], -1)
-    Vout = np.where(moved[:, None].astype(bool), V * scale + centre, V0)[used]
+    vmap = np.full(n, -1, np.int64)
+    vmap[perm] = np.where(root >= 0, new_index[np.maximum(root, 0)], -1)
+    out_work = np.flatnonzero(used)
+    out_work = out_work[np.argsort(perm[out_work], kind="stable")]
+    Vout = np.where(moved[out_work, None].astype(bool), V[out_work] * scale + centre, V0w[out_work])
     Fout = new_index[Fk]
     if status == K.S_TARGET:
         reason = "target faces"
@@ -435,7 +466,7 @@ def simplify(
                   "stale": int(cnt[K.C_STALE])},
         locked_vertices=int((vclass == 2).sum()),
         times={"setup": t_setup, "collapse": t_col, "jax": progs.run_time, "compile": progs.compile_time,
-               "total": total},
+               **tm, "total": total},
         notes="; ".join(notes),
     )
     if as_mesh:

@@ -234,7 +234,7 @@ def evaluate(quadrics, points):
 
 #: Padded batch sizes: a batch pads to the smallest that holds it; bigger batches run
 #: in chunks of the largest. Few shapes (few compiles), at most 8x padding.
-SIZES = (2048, 16384, 131072)
+SIZES = (2048, 16384, 65536)
 
 
 def _chunks(k: int):
