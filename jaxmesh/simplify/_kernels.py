@@ -1125,34 +1125,100 @@ def first_duplicate_face(F, vf_start, vf_count, vf_data):
     return -1, -1
 
 
-@njit(cache=True)
-def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, dirty, dirty_list,
-           heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt, fst,
-           endpoints_only):
-    """Re-cost every edge at the dirty vertices (:func:`place`) and queue it.
+@njit(cache=True, inline="always")
+def _push_one(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt, fst,
+              Q, V, qq, u, v, md):
+    """Cost the collapse (u, v) under Q[u] + Q[v] with :func:`place` and queue it."""
+    for j in range(11):
+        qq[j] = Q[u, j] + Q[v, j]
+    x, y, z, c = place(qq, V[u, 0], V[u, 1], V[u, 2], V[v, 0], V[v, 1], V[v, 2], md)
+    if not np.isfinite(c):
+        return
+    ps = cnt[C_POOL]
+    pool_i[ps, P_U] = u
+    pool_i[ps, P_V] = v
+    pool_i[ps, P_VU] = ver[u]
+    pool_i[ps, P_VV] = ver[v]
+    pool_f[ps, 0] = c
+    pool_f[ps, 1] = x
+    pool_f[ps, 2] = y
+    pool_f[ps, 3] = z
+    if c <= fst[F_T]:
+        hs = cnt[C_HEAP]
+        _sift_up(heap_key, heap_id, hs, c, ps)
+        cnt[C_HEAP] = hs + 1
+    else:
+        rs = cnt[C_REST]
+        rest_key[rs] = c
+        rest_id[rs] = ps
+        rest_uv[rs] = (u << 32) | v
+        rest_tag[rs] = (ver[u] << 32) | ver[v]
+        cnt[C_REST] = rs + 1
+    cnt[C_POOL] = ps + 1
 
-    The pool must have room for ``2 * sum(vf_count[dirty])`` more entries.
+
+@njit(cache=True)
+def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
+           dirty, dirty_list, heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f,
+           ver, cnt, fst, endpoints_only):
+    """Re-cost every edge at the dirty vertices (:func:`place`) and queue it (each edge once).
+
+    The placement mode follows the vertex classes (two held ends: not queued; a held
+    or line end against a freer one: at that end; two line ends: only along a
+    constraint edge). ``held``/``flag`` are (n,) scratch arrays. The pool must have
+    room for :func:`dirty_room` more entries. Returns the number queued.
     """
-    eu, ev, mode, q, pos = gather_candidates(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count,
-                                             vf_data, marks, dirty, dirty_list, cnt, False)
-    k = eu.shape[0]
-    x = np.empty((3, k))
-    cost = np.empty(k)
+    rnd = cnt[C_ROUND]
+    nd = cnt[C_NDIRTY]
     qq = np.empty(11)
-    for i in range(k):
-        for j in range(11):
-            qq[j] = q[j, i]
-        md = mode[i]
-        if endpoints_only and md == _OPT:
-            md = 4
-        a, b, c, d = place(qq, pos[0, i], pos[1, i], pos[2, i], pos[3, i], pos[4, i], pos[5, i], md)
-        x[0, i] = a
-        x[1, i] = b
-        x[2, i] = c
-        cost[i] = d
-    push_candidates(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt, fst,
-                    eu, ev, x, cost)
-    return k
+    stamp = cnt[C_STAMP]
+    p0 = cnt[C_POOL]
+    for t in range(nd):
+        w = dirty_list[t]
+        if not alive[w]:
+            continue
+        stamp += 1
+        lo = vf_start[w]
+        hi = lo + vf_count[w]
+        # pass 1: count the faces at each edge (w, x) and collect flags
+        for i in range(lo, hi):
+            f = vf_data[i]
+            if not falive[f]:
+                continue
+            j = 0
+            while F[f, j] != w:
+                j += 1
+            xn = F[f, (j + 1) % 3]  # edge slot j: (w, xn)
+            xp = F[f, (j + 2) % 3]  # edge slot j + 2: (xp, w)
+            for x, slot in ((xn, j), (xp, (j + 2) % 3)):
+                if marks[x] != stamp:
+                    marks[x] = stamp
+                    held[x] = 0
+                    flag[x] = 0
+                held[x] += 1
+                flag[x] |= (fbits[f] >> slot) & 1
+        # pass 2: queue each edge once
+        stamp += 1
+        for i in range(lo, hi):
+            f = vf_data[i]
+            if not falive[f]:
+                continue
+            for c in range(3):
+                x = F[f, c]
+                if x == w or marks[x] == stamp:
+                    continue
+                marks[x] = stamp
+                if dirty[x] == rnd and x < w:
+                    continue  # queued from x
+                md = _mode(vclass[w], vclass[x], flag[x] != 0 or held[x] == 1)
+                if md == _FORBID:
+                    continue
+                if endpoints_only and md == _OPT:
+                    md = 4
+                _push_one(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt,
+                          fst, Q, V, qq, w, x, md)
+    cnt[C_STAMP] = stamp
+    return cnt[C_POOL] - p0
 
 
 @njit(cache=True)

@@ -311,6 +311,8 @@ def simplify(
     moved = np.zeros(n, np.uint8)
     falive = np.ones(m, np.uint8)
     marks = np.zeros(n, np.int64)
+    held = np.zeros(n, np.int32)
+    flag = np.zeros(n, np.uint8)
     dirty = np.zeros(n, np.int64)
     blocked = np.zeros(n, np.uint8)
     dirty_list = np.zeros(n, np.int64)
@@ -367,8 +369,8 @@ def simplify(
         # of each candidate in and out than computing (measured, see the module doc).
         t = time.perf_counter()
         grow(K.dirty_room(vf_count, alive, dirty_list, nd))
-        K.recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, dirty, dirty_list,
-                 *queue_args(), ver, cnt, fst, placement == "endpoints")
+        K.recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
+                 dirty, dirty_list, *queue_args(), ver, cnt, fst, placement == "endpoints")
         tm["recost"] += time.perf_counter() - t
 
     eu, ev, mode, rows = K.initial_candidates(V, F, count, other, fbits, Q, vclass)
