@@ -35,6 +35,13 @@ del _odt_energy, _sweep
 # quasiconvex (max-min) optimal point placement: one star or a batch
 from .smooth.quasiconvex import OptimalPosition, optimal_position
 
+# simplification and surface distance ----------------------------------------
+# As for smooth: ``jaxmesh.simplify(...)`` is the function; ``from jaxmesh.simplify
+# import quadrics`` still reaches the subpackage's batched JAX quadric programs.
+from .simplify import SimplifyInfo
+from .simplify.api import simplify
+from .distance import SurfaceDistance, closest_points, surface_distance
+
 # delaunay ------------------------------------------------------------------
 # The function shadows the subpackage's attribute on purpose: ``jaxmesh.delaunay(points)``
 # is the function; ``from jaxmesh.delaunay import ...`` still reaches the subpackage.
@@ -107,6 +114,11 @@ __all__ = [
     "smooth",
     "SmoothInfo",
     "optimal_position",
+    "simplify",
+    "SimplifyInfo",
+    "surface_distance",
+    "SurfaceDistance",
+    "closest_points",
     "OptimalPosition",
     "refine",
     "RefineInfo",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -94,6 +95,25 @@ puts offending vertices back, and the summary says when it did. --report writes
 OUT.quality.json with the per-sweep history under "smoothing"."""
 
 
+EPILOG_SIMPLIFY = """examples:
+  jaxmesh simplify scan.ply -o scan_10k.ply --faces 10000      # to 10,000 faces
+  jaxmesh simplify scan.ply -o scan_10.obj --ratio 0.1          # to 10% of the faces
+  jaxmesh simplify part.stl -o part.stl --error 1e-4 --feature-angle 40
+  jaxmesh simplify open.off -o open_small.off --ratio 0.05 --boundary locked --report
+
+Quadric-error edge collapse (Garland & Heckbert 1997; jaxmesh.simplify) of a triangle
+surface in any format jaxmesh.read reads. Stop at --faces N, at --ratio R of the
+input faces, or with --error E: no collapse whose error (the RMS distance of the new
+point to the planes of the input faces it merges, in the mesh's length units)
+exceeds E. Every collapse keeps a manifold manifold (link condition), turns no face
+normal by more than --max-normal-angle (so nothing flips) and makes no needle;
+non-manifold edges and vertices are left in place. --boundary quadric (default)
+lets boundary vertices slide along the boundary under constraint planes; locked
+keeps them. --feature-angle DEG keeps edges sharper than DEG like boundaries.
+--report writes OUT.simplify.json: the info (times, counts, error) and the sampled
+two-sided Hausdorff / mean distance to the input (jaxmesh.surface_distance)."""
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="jaxmesh",
@@ -146,6 +166,22 @@ def _parser() -> argparse.ArgumentParser:
                    help="for --method quasiconvex: each star's optimum to TOL times its radius (default 1e-3)")
     s.add_argument("--report", action="store_true", help="write OUT.quality.json beside the mesh and print the quality table")
     s.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+    m = sub.add_parser("simplify", help="reduce a surface mesh by quadric-error edge collapse", epilog=EPILOG_SIMPLIFY, formatter_class=argparse.RawDescriptionHelpFormatter)
+    m.add_argument("file", help="triangle surface mesh file (obj, off, ply, stl, vtu, ...)")
+    m.add_argument("-o", "--output", required=True, help="mesh file to write")
+    goal = m.add_mutually_exclusive_group(required=True)
+    goal.add_argument("--faces", type=int, metavar="N", help="target face count")
+    goal.add_argument("--ratio", type=float, metavar="R", help="target face count as a fraction of the input's (0 < R <= 1)")
+    goal.add_argument("--error", type=float, metavar="E", help="largest collapse error, in length units")
+    m.add_argument("--boundary", default="quadric", choices=("quadric", "locked"), help="boundary handling (default quadric)")
+    m.add_argument("--boundary-weight", type=float, default=10.0, metavar="W", help="weight of boundary planes (default 10)")
+    m.add_argument("--feature-angle", type=float, default=None, metavar="DEG", help="keep edges with dihedral angle >= DEG")
+    m.add_argument("--memoryless", action="store_true", help="re-derive quadrics from the current faces (Lindstrom-Turk style)")
+    m.add_argument("--placement", default="optimal", choices=("optimal", "endpoints"), help="where merged vertices go")
+    m.add_argument("--max-normal-angle", type=float, default=75.0, metavar="DEG", help="refuse collapses turning a face more (default 75)")
+    m.add_argument("--report", action="store_true", help="write OUT.simplify.json with the info and the distance to the input")
+    m.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
     d = sub.add_parser("demo", help="run the main job on a mesh shipped in the package", epilog=EPILOG_DEMO, formatter_class=argparse.RawDescriptionHelpFormatter)
     d.add_argument("--out", default="jaxmesh-demo", help="output folder (default ./jaxmesh-demo)")
@@ -370,6 +406,57 @@ def _cmd_smooth(args) -> int:
     return 0
 
 
+def _cmd_simplify(args) -> int:
+    import numpy as np
+
+    from . import io
+    from .errors import MeshError
+    from .mesh import TriMesh
+    from .simplify import simplify
+
+    mesh = io.read(args.file)
+    if not isinstance(mesh, TriMesh):
+        raise MeshError(f"{args.file} holds no triangle surface mesh")
+    if mesh.dim != 3:
+        mesh = TriMesh(np.column_stack([mesh.points, np.zeros(len(mesh.points))]), mesh.triangles)
+    m = len(mesh.triangles)
+    target_faces = target_error = None
+    if args.faces is not None:
+        if args.faces < 0:
+            raise MeshError(f"--faces {args.faces}: expected a count >= 0")
+        target_faces = args.faces
+    elif args.ratio is not None:
+        if not 0 < args.ratio <= 1:
+            raise MeshError(f"--ratio {args.ratio}: expected a fraction in (0, 1]")
+        target_faces = int(round(args.ratio * m))
+    else:
+        target_error = args.error
+    t0 = time.perf_counter()
+    out, info = simplify(mesh, target_faces=target_faces, target_error=target_error, boundary=args.boundary,
+                         boundary_weight=args.boundary_weight, feature_angle=args.feature_angle,
+                         memoryless=args.memoryless, placement=args.placement,
+                         max_normal_angle=args.max_normal_angle, progress=not args.no_progress)
+    elapsed = time.perf_counter() - t0
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    io.write(args.output, out)
+    print(f"{args.file}: {info.summary()} in {elapsed:.3f} s (JAX compile {info.times['compile']:.2f} s) -> {args.output}")
+    if args.report:
+        from .distance import surface_distance
+
+        d = surface_distance(mesh, out)
+        diag = float(np.linalg.norm(mesh.points.max(axis=0) - mesh.points.min(axis=0)))
+        block = {k: _jsonable(v) for k, v in dataclasses.asdict(info).items() if k != "vertex_map"}
+        block["distance"] = {k: _jsonable(v) for k, v in dataclasses.asdict(d).items()}
+        block["bbox_diagonal"] = diag
+        block["input"] = str(args.file)
+        block["file"] = str(args.output)
+        path = Path(str(args.output)).with_suffix(".simplify.json")
+        path.write_text(json.dumps(block, indent=2))
+        print(f"distance to the input: Hausdorff {d.hausdorff:.4g} ({d.hausdorff / diag:.3g} of the bbox diagonal), "
+              f"mean {d.mean:.4g} ({d.mean / diag:.3g}); report: {path}")
+    return 0
+
+
 #: The demo's angle bound: the 'dude' reaches it with no exempt and no unresolved triangle.
 DEMO_MIN_ANGLE = 30.0
 #: ODT sweeps the demo runs on the refined 'dude', refined to about DEMO_SMOOTH_CELLS triangles first.
@@ -532,7 +619,7 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"quality": _cmd_quality, "demo": _cmd_demo, "triangulate": _cmd_triangulate,
-                "smooth": _cmd_smooth}[args.command](args)
+                "smooth": _cmd_smooth, "simplify": _cmd_simplify}[args.command](args)
     except (MeshError, FileNotFoundError) as e:
         print(f"jaxmesh {args.command}: error: {e}", file=sys.stderr)
         return 2
