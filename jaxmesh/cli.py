@@ -41,7 +41,9 @@ dude_refined.vtu and dude_refined.png, and smooths a finer 30-degree mesh of it
 (ODT with Lawson flips; no angle gets worse than the refinement's), writing
 dude_smoothed.vtu and dude_smoothed.png, and finally moves every vertex of that mesh to
 its star's max-min-angle point (quasiconvex smoothing), writing dude_maxmin.vtu and
-dude_maxmin.png."""
+dude_maxmin.png. Last, it simplifies Spot to 10% of its faces by quadric-error edge
+collapse and measures the sampled Hausdorff and mean distance to the original,
+writing spot_simplified.vtu and spot_simplified.png."""
 
 
 EPILOG_TRIANGULATE = """examples:
@@ -464,6 +466,8 @@ DEMO_SMOOTH_SWEEPS = 30
 DEMO_SMOOTH_CELLS = 1000
 #: Quasiconvex max-min-angle sweeps the demo runs on the ODT-smoothed 'dude'.
 DEMO_QC_SWEEPS = 10
+#: The demo simplifies Spot to this fraction of its faces.
+DEMO_SIMPLIFY_RATIO = 0.1
 
 
 def _cmd_demo(args) -> int:
@@ -474,7 +478,7 @@ def _cmd_demo(args) -> int:
 
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    steps = tqdm(total=12, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
+    steps = tqdm(total=14, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
     t0 = time.perf_counter()
 
     steps.set_postfix_str("read")
@@ -575,6 +579,24 @@ def _cmd_demo(args) -> int:
                              title=f"Max-min-angle (quasiconvex) smoothing after ODT: {qinfo.iterations} sweeps")
     plt.close(fig)
     steps.update()
+
+    steps.set_postfix_str("simplify")
+    from .distance import surface_distance
+    from .simplify import simplify
+
+    simple, sminfo = simplify(mesh, target_faces=int(DEMO_SIMPLIFY_RATIO * len(mesh.triangles)))
+    sdist = surface_distance(mesh, simple)
+    diag = float(np.linalg.norm(mesh.points.max(axis=0) - mesh.points.min(axis=0)))
+    simple_path = out / "spot_simplified.vtu"
+    io.write(simple_path, simple)
+    steps.update()
+
+    steps.set_postfix_str("picture")
+    simple_png = out / "spot_simplified.png"
+    fig = viz.quality_figure(simple, measure="min_angle", path=simple_png, up="y", elev=15.0, azim=-50.0,
+                             title=f"Spot simplified to {len(simple.triangles)} faces (QEM edge collapse)")
+    plt.close(fig)
+    steps.update()
     steps.close()
 
     print(text)
@@ -605,9 +627,15 @@ def _cmd_demo(args) -> int:
         f"{qh['min_angle'][-1]:.2f} deg, max angle {qh['max_angle'][0]:.2f} -> {qh['max_angle'][-1]:.2f} deg; "
         f"{qinfo.solver['placements']:,d} optimal placements in {qinfo.run_time:.2f} s (+ {qinfo.compile_time:.1f} s JIT compile)"
     )
+    print(
+        f"simplify: Spot {sminfo.faces_in:,d} -> {sminfo.faces_out:,d} faces by quadric-error edge collapse "
+        f"(link condition, no flips) in {sminfo.times['total'] * 1e3:.0f} ms (+ {sminfo.times['compile']:.1f} s JIT "
+        f"compile); distance to the input: Hausdorff {sdist.hausdorff / diag:.2e}, mean {sdist.mean / diag:.2e} "
+        f"of the bounding-box diagonal"
+    )
     print(f"output: {out}")
     for p in (mesh_path, out / "quality.json", out / "quality.txt", png, cdt_path, cdt_png, refined_path, refined_png,
-              smoothed_path, smoothed_png, optimal_path, optimal_png):
+              smoothed_path, smoothed_png, optimal_path, optimal_png, simple_path, simple_png):
         print(f"  {p.name:20s} {p.stat().st_size:>9,d} bytes")
     print(f"done in {time.perf_counter() - t0:.1f} s")
     return 0
