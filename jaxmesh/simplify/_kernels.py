@@ -798,8 +798,9 @@ def _link_ok(F, vbound, marks, cnt, u, v, bu, nu, bv, nv):
 
 
 @njit(cache=True)
-def _face_ok(V, F, f, moving, x0, x1, x2, min_cos, min_quality):
-    """Does face f stay unflipped and not degenerate when vertex ``moving`` goes to x?"""
+def _face_ok(V, F, f, moving, x0, x1, x2, min_cos):
+    """Face f's shape quality when vertex ``moving`` goes to x, or -1 if it flips (its
+    normal turns by more than acos(min_cos)) or degenerates to zero area."""
     i0 = F[f, 0]
     i1 = F[f, 1]
     i2 = F[f, 2]
@@ -836,35 +837,67 @@ def _face_ok(V, F, f, moving, x0, x1, x2, min_cos, min_quality):
     old2 = n0 * n0 + n1 * n1 + n2 * n2
     new2 = m0 * m0 + m1 * m1 + m2 * m2
     if new2 == 0.0:
-        return False
+        return -1.0
     if old2 > 0.0:
         dotp = n0 * m0 + n1 * m1 + n2 * m2
         if dotp <= min_cos * np.sqrt(old2 * new2):
-            return False
-    # shape quality 4 sqrt(3) A / sum l^2 = 2 sqrt(3) |n| / sum l^2
+            return -1.0
+    # shape quality 4 sqrt(3) A / sum l^2 = 2 sqrt(3) |n| / sum l^2; the caller judges it
     lnew = c0 * c0 + c1 * c1 + c2 * c2 + d0 * d0 + d1 * d1 + d2 * d2
     lnew += (d0 - c0) ** 2 + (d1 - c1) ** 2 + (d2 - c2) ** 2
-    qnew = 2.0 * np.sqrt(3.0) * np.sqrt(new2) / lnew
-    if qnew < min_quality:
-        lold = a0 * a0 + a1 * a1 + a2 * a2 + b0 * b0 + b1 * b1 + b2 * b2
-        lold += (b0 - a0) ** 2 + (b1 - a1) ** 2 + (b2 - a2) ** 2
-        qold = 2.0 * np.sqrt(3.0) * np.sqrt(old2) / lold if lold > 0.0 else 0.0
-        if qnew < qold:
-            return False
-    return True
+    return 2.0 * np.sqrt(3.0) * np.sqrt(new2) / lnew
+
+
+@njit(cache=True)
+def _quality(V, F, f):
+    """Shape quality 4 sqrt(3) area / sum(l^2) of face f (0 when degenerate)."""
+    i0 = F[f, 0]
+    i1 = F[f, 1]
+    i2 = F[f, 2]
+    a0 = V[i1, 0] - V[i0, 0]
+    a1 = V[i1, 1] - V[i0, 1]
+    a2 = V[i1, 2] - V[i0, 2]
+    b0 = V[i2, 0] - V[i0, 0]
+    b1 = V[i2, 1] - V[i0, 1]
+    b2 = V[i2, 2] - V[i0, 2]
+    n0 = a1 * b2 - a2 * b1
+    n1 = a2 * b0 - a0 * b2
+    n2 = a0 * b1 - a1 * b0
+    l2 = a0 * a0 + a1 * a1 + a2 * a2 + b0 * b0 + b1 * b1 + b2 * b2
+    l2 += (b0 - a0) ** 2 + (b1 - a1) ** 2 + (b2 - a2) ** 2
+    if l2 == 0.0:
+        return 0.0
+    return 2.0 * np.sqrt(3.0) * np.sqrt(n0 * n0 + n1 * n1 + n2 * n2) / l2
 
 
 @njit(cache=True)
 def _geometry_ok(V, F, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
+    """No surviving face flips, and none falls below min(min_quality, the worst shape
+    quality of the faces around u and v now): a collapse may not create a needle, but
+    on meshes that are all needles (CAD tessellations) it may keep them."""
+    worst = 1.0
     for i in range(nu):
         f = bu[i]
-        if not _has(F, f, v) and not _face_ok(V, F, f, u, x0, x1, x2, min_cos, min_quality):
-            return False
+        if not _has(F, f, v):
+            q = _face_ok(V, F, f, u, x0, x1, x2, min_cos)
+            if q < 0.0:
+                return False
+            worst = min(worst, q)
     for i in range(nv):
         f = bv[i]
-        if not _has(F, f, u) and not _face_ok(V, F, f, v, x0, x1, x2, min_cos, min_quality):
-            return False
-    return True
+        if not _has(F, f, u):
+            q = _face_ok(V, F, f, v, x0, x1, x2, min_cos)
+            if q < 0.0:
+                return False
+            worst = min(worst, q)
+    if worst >= min_quality:
+        return True
+    before = 1.0
+    for i in range(nu):
+        before = min(before, _quality(V, F, bu[i]))
+    for i in range(nv):
+        before = min(before, _quality(V, F, bv[i]))
+    return worst >= before
 
 
 @njit(cache=True)

@@ -168,7 +168,9 @@ def simplify(
         more than this (degrees; under 90, so no face ever flips).
     min_quality: a collapse is refused if a surviving face's shape quality
         ``4 sqrt(3) area / sum(edge^2)`` (1 equilateral, 0 degenerate) falls below
-        this and below its value before.
+        this and below the worst quality of the faces around the edge before (so a
+        needle is never made, and meshes of needles, like CAD tessellations, can
+        still be simplified without making worse ones).
     progress: a tqdm bar over the faces removed.
 
     Every collapse keeps a manifold manifold (the link condition), so a closed
