@@ -39,7 +39,12 @@ from .smooth.quasiconvex import OptimalPosition, optimal_position
 # As for smooth: ``jaxmesh.simplify(...)`` is the function; ``from jaxmesh.simplify
 # import quadrics`` still reaches the subpackage's batched JAX quadric programs.
 from .simplify import SimplifyInfo
+from .simplify import quadrics as _quadrics
 from .simplify.api import simplify
+
+simplify.quadrics = _quadrics  # so that ``import jaxmesh.simplify.quadrics as q`` resolves too
+simplify.SimplifyInfo = SimplifyInfo
+del _quadrics
 from .distance import SurfaceDistance, closest_points, surface_distance
 
 # delaunay ------------------------------------------------------------------

@@ -14,9 +14,8 @@ State lives in flat arrays owned by :mod:`.api` and passed to every call:
 - vertex -> face incidence as lists ``vf_data[vf_start[v] : vf_start[v] + vf_count[v]]``
   (a merged list is appended at ``cnt[C_VFEND]``; dead faces are skipped on read and
   the buffer is compacted when full);
-- a two-level priority queue (see below) over a pool of candidate collapses:
-  ``pool_i`` (u, v, the versions of u and v when it was costed) and ``pool_f``
-  (cost, placement). Deletion is lazy: an entry whose versions
+- a two-level priority queue (see below) of candidate collapses: (cost, u and v,
+  the versions of u and v when it was costed). Deletion is lazy: an entry whose versions
   no longer match is dropped when popped.
 
 Every collapse is checked (seed: CMU lecture, "Simplification via Edge Collapse" and
@@ -35,7 +34,7 @@ from numba import njit
 
 # counters (cnt, int64)
 C_HEAP = 0
-C_POOL = 1
+C_UNUSED = 1
 C_FACES = 2
 C_ROUND = 3
 C_STAMP = 4
@@ -300,203 +299,149 @@ def accumulate_edge_quadrics(Q, F, fo, ko, eq, only_round, dirty, rnd):
 
 # --------------------------------------------------------------------------- priority queue
 #
-# A two-level exact priority queue with lazy deletion: a 4-ary min-heap ``heap_*``
-# holding every queued entry with cost <= T, and an unsorted array ``rest_*`` holding
+# A two-level exact priority queue with lazy deletion: a 4-ary min-heap ``h*``
+# holding every queued entry with cost <= T, and an unsorted array ``r*`` holding
 # those with cost > T. Pushes go to one or the other; when the heap runs empty it is
-# refilled with the k smallest entries of ``rest`` (a selection, then a bottom-up
+# refilled with the k smallest entries of the rest (a selection, then a bottom-up
 # heapify) and T moves up. So pops come out in exact cost order, while the heap
-# stays small enough to live in cache (a 2M-entry binary heap costs ~0.6 us a pop
-# here, mostly cache misses). Stale entries (an end vertex's version moved on; a dead
-# vertex has version -1) are dropped when popped or when the queue is compacted.
+# stays small enough to live in cache (a 2M-entry binary heap cost ~0.6 us a pop
+# here, mostly cache misses).
 #
-# Pool records: pool_i[e] = (u, v, version of u, version of v), pool_f[e] = (cost, x, y, z).
+# An entry is (cost, uv = u << 32 | v, tag = ver[u] << 32 | ver[v]): it is stale once
+# either version moved on (a dead vertex has version -1). Stale entries are dropped
+# when popped, and from the rest at every refill. Nothing else is stored: the
+# placement is recomputed when an entry is popped valid (same quadrics and
+# positions, so the same point and cost), which keeps an entry at 24 bytes.
 
-P_U = 0
-P_V = 1
-P_VU = 2
-P_VV = 3
-P_INTS = 4
-_D = 4  # heap arity
 #: a refill moves max(REFILL_MIN, rest // REFILL_DIV) entries into the heap
 REFILL_MIN = 65536
 REFILL_DIV = 8
+_D = 4  # heap arity
+_LOW = 0xFFFFFFFF
 
 
 @njit(cache=True)
-def _sift_up(keys, ids, i, key, idv):
+def _sift_up(hk, huv, htag, i, key, uv, tag):
     while i > 0:
         p = (i - 1) // _D
-        if keys[p] <= key:
+        if hk[p] <= key:
             break
-        keys[i] = keys[p]
-        ids[i] = ids[p]
+        hk[i] = hk[p]
+        huv[i] = huv[p]
+        htag[i] = htag[p]
         i = p
-    keys[i] = key
-    ids[i] = idv
+    hk[i] = key
+    huv[i] = uv
+    htag[i] = tag
 
 
 @njit(cache=True)
-def _sift_down(keys, ids, i, size, key, idv):
+def _sift_down(hk, huv, htag, i, size, key, uv, tag):
     while True:
         c = _D * i + 1
         if c >= size:
             break
         best = c
-        bk = keys[c]
+        bk = hk[c]
         end = min(c + _D, size)
         for j in range(c + 1, end):
-            if keys[j] < bk:
-                bk = keys[j]
+            if hk[j] < bk:
+                bk = hk[j]
                 best = j
         if bk >= key:
             break
-        keys[i] = bk
-        ids[i] = ids[best]
+        hk[i] = bk
+        huv[i] = huv[best]
+        htag[i] = htag[best]
         i = best
-    keys[i] = key
-    ids[i] = idv
+    hk[i] = key
+    huv[i] = uv
+    htag[i] = tag
 
 
 @njit(cache=True)
-def _heapify(keys, ids, size):
+def _heapify(hk, huv, htag, size):
     for i in range((size - 2) // _D, -1, -1):
-        _sift_down(keys, ids, i, size, keys[i], ids[i])
+        _sift_down(hk, huv, htag, i, size, hk[i], huv[i], htag[i])
 
 
 @njit(cache=True)
-def _rest_valid(rest_uv, rest_tag, j, ver):
-    uv = rest_uv[j]
-    tag = rest_tag[j]
-    return ver[uv >> 32] == (tag >> 32) and ver[uv & 0xFFFFFFFF] == (tag & 0xFFFFFFFF)
+def _fresh(uv, tag, ver):
+    return ver[uv >> 32] == (tag >> 32) and ver[uv & _LOW] == (tag & _LOW)
 
 
 @njit(cache=True)
-def _refill(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, ver, cnt, fst):
-    """Move the smallest entries of rest into the heap; drop stale ones from both sides."""
+def _refill(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst):
+    """Move the smallest entries of the rest into the (empty) heap, dropping stale ones."""
     while cnt[C_HEAP] == 0 and cnt[C_REST] > 0:
         nr = cnt[C_REST]
         k = max(REFILL_MIN, nr // REFILL_DIV)
         if k >= nr:
             T = np.inf
         else:
-            T = np.partition(rest_key[:nr].copy(), k)[k]
+            T = np.partition(rk[:nr].copy(), k)[k]
         c = 0
         r = 0
         for j in range(nr):
-            if not _rest_valid(rest_uv, rest_tag, j, ver):
+            if not _fresh(ruv[j], rtag[j], ver):
                 continue
-            if rest_key[j] <= T:
-                heap_key[c] = rest_key[j]
-                heap_id[c] = rest_id[j]
+            if rk[j] <= T:
+                hk[c] = rk[j]
+                huv[c] = ruv[j]
+                htag[c] = rtag[j]
                 c += 1
             else:
-                rest_key[r] = rest_key[j]
-                rest_id[r] = rest_id[j]
-                rest_uv[r] = rest_uv[j]
-                rest_tag[r] = rest_tag[j]
+                rk[r] = rk[j]
+                ruv[r] = ruv[j]
+                rtag[r] = rtag[j]
                 r += 1
         cnt[C_STALE] += nr - c - r
-        _heapify(heap_key, heap_id, c)
+        _heapify(hk, huv, htag, c)
         cnt[C_HEAP] = c
         cnt[C_REST] = r
         fst[F_T] = T
 
 
 @njit(cache=True)
-def _queue_pop(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, ver, cnt, fst):
-    """Pool id of a minimum entry (removed), or -1 if the queue is empty."""
+def _queue_pop(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst):
+    """Remove a minimum entry; returns (cost, uv, tag), uv = -1 if the queue is empty."""
     if cnt[C_HEAP] == 0:
-        _refill(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, ver, cnt, fst)
+        _refill(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst)
         if cnt[C_HEAP] == 0:
-            return -1
+            return 0.0, -1, -1
     size = cnt[C_HEAP] - 1
-    top = heap_id[0]
+    key = hk[0]
+    uv = huv[0]
+    tag = htag[0]
     if size > 0:
-        _sift_down(heap_key, heap_id, 0, size, heap_key[size], heap_id[size])
+        _sift_down(hk, huv, htag, 0, size, hk[size], huv[size], htag[size])
     cnt[C_HEAP] = size
-    return top
+    return key, uv, tag
 
 
 @njit(cache=True)
-def _valid(pool_i, e, ver):
-    return ver[pool_i[e, P_U]] == pool_i[e, P_VU] and ver[pool_i[e, P_V]] == pool_i[e, P_VV]
+def _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, c, u, v):
+    uv = (u << 32) | v
+    tag = (ver[u] << 32) | ver[v]
+    if c <= fst[F_T]:
+        hs = cnt[C_HEAP]
+        _sift_up(hk, huv, htag, hs, c, uv, tag)
+        cnt[C_HEAP] = hs + 1
+    else:
+        rs = cnt[C_REST]
+        rk[rs] = c
+        ruv[rs] = uv
+        rtag[rs] = tag
+        cnt[C_REST] = rs + 1
 
 
 @njit(cache=True)
-def push_candidates(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt, fst,
-                    eu, ev, x, cost):
-    """Queue the costed candidates (eu[i], ev[i]) at x[:, i] with cost[i] (finite ones only)."""
-    ps = cnt[C_POOL]
-    hs = cnt[C_HEAP]
-    rs = cnt[C_REST]
-    T = fst[F_T]
+def push_candidates(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, eu, ev, cost):
+    """Queue the costed candidates (eu[i], ev[i]) with cost[i] (finite ones only)."""
     for i in range(eu.shape[0]):
         c = cost[i]
-        if not np.isfinite(c):
-            continue
-        u = eu[i]
-        v = ev[i]
-        pool_i[ps, P_U] = u
-        pool_i[ps, P_V] = v
-        pool_i[ps, P_VU] = ver[u]
-        pool_i[ps, P_VV] = ver[v]
-        pool_f[ps, 0] = c
-        pool_f[ps, 1] = x[0, i]
-        pool_f[ps, 2] = x[1, i]
-        pool_f[ps, 3] = x[2, i]
-        if c <= T:
-            _sift_up(heap_key, heap_id, hs, c, ps)
-            hs += 1
-        else:
-            rest_key[rs] = c
-            rest_id[rs] = ps
-            rest_uv[rs] = (u << 32) | v
-            rest_tag[rs] = (ver[u] << 32) | ver[v]
-            rs += 1
-        ps += 1
-    cnt[C_HEAP] = hs
-    cnt[C_REST] = rs
-    cnt[C_POOL] = ps
-
-
-@njit(cache=True)
-def compact_queue(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt, fst):
-    """Drop stale queued entries, renumber the pool densely, rebuild heap and rest."""
-    keep = np.zeros(cnt[C_POOL], np.uint8)
-    for j in range(cnt[C_HEAP]):
-        e = heap_id[j]
-        if _valid(pool_i, e, ver):
-            keep[e] = 1
-    for j in range(cnt[C_REST]):
-        e = rest_id[j]
-        if _valid(pool_i, e, ver):
-            keep[e] = 1
-    T = fst[F_T]
-    k = 0
-    h = 0
-    r = 0
-    for e in range(cnt[C_POOL]):
-        if keep[e]:
-            for j in range(P_INTS):
-                pool_i[k, j] = pool_i[e, j]
-            for j in range(4):
-                pool_f[k, j] = pool_f[e, j]
-            c = pool_f[k, 0]
-            if c <= T:
-                heap_key[h] = c
-                heap_id[h] = k
-                h += 1
-            else:
-                rest_key[r] = c
-                rest_id[r] = k
-                rest_uv[r] = (pool_i[k, P_U] << 32) | pool_i[k, P_V]
-                rest_tag[r] = (pool_i[k, P_VU] << 32) | pool_i[k, P_VV]
-                r += 1
-            k += 1
-    _heapify(heap_key, heap_id, h)
-    cnt[C_HEAP] = h
-    cnt[C_REST] = r
-    cnt[C_POOL] = k
+        if np.isfinite(c):
+            _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, c, eu[i], ev[i])
 
 
 # --------------------------------------------------------------------------- candidates
@@ -970,9 +915,9 @@ def _mark_dirty(w, dirty, dirty_list, rnd, nd):
 @njit(cache=True)
 def collapse_round(V, F, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
                    vf_start, vf_count, vf_data,
-                   heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f,
+                   hk, huv, htag, rk, ruv, rtag,
                    marks, dirty, blocked, dirty_list, cnt, fst,
-                   budget, target_faces, max_err2, min_cos, min_quality, memoryless):
+                   budget, target_faces, max_err2, min_cos, min_quality, memoryless, endpoints_only):
     """Pop and apply checked collapses until the face target, the round budget or an empty heap.
 
     A vertex changed in this round is *dirty*: its version is bumped (so its queued
@@ -987,6 +932,7 @@ def collapse_round(V, F, falive, fbits, Q, alive, ver, vclass, vbound, parent, m
     status = S_EMPTY
     bu = np.empty(64, np.int64)
     bv = np.empty(64, np.int64)
+    qq = np.empty(11)
     while True:
         if cnt[C_FACES] <= target_faces:
             status = S_TARGET
@@ -994,34 +940,50 @@ def collapse_round(V, F, falive, fbits, Q, alive, ver, vclass, vbound, parent, m
         if done >= budget:
             status = S_BUDGET
             break
-        e = _queue_pop(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, ver, cnt, fst)
-        if e < 0:
+        key, uv, tag = _queue_pop(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst)
+        if uv < 0:
             status = S_EMPTY
             break
-        u = pool_i[e, P_U]
-        v = pool_i[e, P_V]
-        if ver[u] != pool_i[e, P_VU] or ver[v] != pool_i[e, P_VV]:
+        if not _fresh(uv, tag, ver):
             cnt[C_STALE] += 1
             continue
+        u = uv >> 32
+        v = uv & _LOW
         if dirty[u] == rnd or dirty[v] == rnd:
             continue  # re-costed at the end of this round
-        key = pool_f[e, 0]
         wsum = Q[u, 10] + Q[v, 10]
         err2 = key / wsum if wsum > 0.0 else key
         if err2 > max_err2:
             continue
-        x0 = pool_f[e, 1]
-        x1 = pool_f[e, 2]
-        x2 = pool_f[e, 3]
-        # the survivor keeps the higher class (held / line vertices stay)
-        if vclass[v] > vclass[u] or (x0 == V[v, 0] and x1 == V[v, 1] and x2 == V[v, 2]):
-            u, v = v, u
         if vf_count[u] > bu.shape[0]:
             bu = np.empty(2 * vf_count[u], np.int64)
         if vf_count[v] > bv.shape[0]:
             bv = np.empty(2 * vf_count[v], np.int64)
         nu = _live_faces(falive, vf_start, vf_count, vf_data, u, bu)
         nv = _live_faces(falive, vf_start, vf_count, vf_data, v, bv)
+        # the placement, as when the entry was costed (same quadrics, same positions)
+        shared = 0
+        flagged = False
+        for i in range(nu):
+            f = bu[i]
+            sl = _edge_slot(F, f, u, v)
+            if sl >= 0:
+                shared += 1
+                if (fbits[f] >> sl) & 1:
+                    flagged = True
+        md = _mode(vclass[u], vclass[v], flagged or shared == 1)
+        if md == _FORBID:
+            continue
+        if endpoints_only and md == _OPT:
+            md = 4
+        for j in range(11):
+            qq[j] = Q[u, j] + Q[v, j]
+        x0, x1, x2, _c = place(qq, V[u, 0], V[u, 1], V[u, 2], V[v, 0], V[v, 1], V[v, 2], md)
+        # the survivor keeps the higher class (held / line vertices stay)
+        if vclass[v] > vclass[u] or (x0 == V[v, 0] and x1 == V[v, 1] and x2 == V[v, 2]):
+            u, v = v, u
+            bu, bv = bv, bu
+            nu, nv = nv, nu
         if not _link_ok(F, vbound, marks, cnt, u, v, bu, nu, bv, nv):
             cnt[C_REJ_LINK] += 1
             blocked[u] = 1
@@ -1158,54 +1120,23 @@ def first_duplicate_face(F, vf_start, vf_count, vf_data):
     return -1, -1
 
 
-@njit(cache=True, inline="always")
-def _push_one(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt, fst,
-              Q, V, qq, u, v, md):
-    """Cost the collapse (u, v) under Q[u] + Q[v] with :func:`place` and queue it."""
-    for j in range(11):
-        qq[j] = Q[u, j] + Q[v, j]
-    x, y, z, c = place(qq, V[u, 0], V[u, 1], V[u, 2], V[v, 0], V[v, 1], V[v, 2], md)
-    if not np.isfinite(c):
-        return
-    ps = cnt[C_POOL]
-    pool_i[ps, P_U] = u
-    pool_i[ps, P_V] = v
-    pool_i[ps, P_VU] = ver[u]
-    pool_i[ps, P_VV] = ver[v]
-    pool_f[ps, 0] = c
-    pool_f[ps, 1] = x
-    pool_f[ps, 2] = y
-    pool_f[ps, 3] = z
-    if c <= fst[F_T]:
-        hs = cnt[C_HEAP]
-        _sift_up(heap_key, heap_id, hs, c, ps)
-        cnt[C_HEAP] = hs + 1
-    else:
-        rs = cnt[C_REST]
-        rest_key[rs] = c
-        rest_id[rs] = ps
-        rest_uv[rs] = (u << 32) | v
-        rest_tag[rs] = (ver[u] << 32) | ver[v]
-        cnt[C_REST] = rs + 1
-    cnt[C_POOL] = ps + 1
-
-
 @njit(cache=True)
 def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
-           dirty, dirty_list, heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f,
-           ver, cnt, fst, endpoints_only):
+           dirty, dirty_list, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, endpoints_only):
     """Re-cost every edge at the dirty vertices (:func:`place`) and queue it (each edge once).
 
     The placement mode follows the vertex classes (two held ends: not queued; a held
     or line end against a freer one: at that end; two line ends: only along a
-    constraint edge). ``held``/``flag`` are (n,) scratch arrays. The pool must have
-    room for :func:`dirty_room` more entries. Returns the number queued.
+    constraint edge). ``held``/``flag`` are (n,) scratch arrays. The queue arrays
+    must have room for :func:`dirty_room` more entries. Returns the number queued.
     """
     rnd = cnt[C_ROUND]
     nd = cnt[C_NDIRTY]
+    # in vertex order (a Morton curve): neighbouring dirty vertices share cache lines
+    dirty_list[:nd] = np.sort(dirty_list[:nd])
     qq = np.empty(11)
     stamp = cnt[C_STAMP]
-    p0 = cnt[C_POOL]
+    pushed = 0
     for t in range(nd):
         w = dirty_list[t]
         if not alive[w]:
@@ -1248,10 +1179,14 @@ def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, m
                     continue
                 if endpoints_only and md == _OPT:
                     md = 4
-                _push_one(heap_key, heap_id, rest_key, rest_id, rest_uv, rest_tag, pool_i, pool_f, ver, cnt,
-                          fst, Q, V, qq, w, x, md)
+                for j in range(11):
+                    qq[j] = Q[w, j] + Q[x, j]
+                c = place(qq, V[w, 0], V[w, 1], V[w, 2], V[x, 0], V[x, 1], V[x, 2], md)[3]
+                if np.isfinite(c):
+                    _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, c, w, x)
+                    pushed += 1
     cnt[C_STAMP] = stamp
-    return cnt[C_POOL] - p0
+    return pushed
 
 
 @njit(cache=True)
@@ -1263,3 +1198,32 @@ def dirty_room(vf_count, alive, dirty_list, nd):
         if alive[w]:
             r += 2 * vf_count[w]
     return r
+
+
+@njit(cache=True)
+def initial_push(V, F, count, other, fbits, Q, vclass, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst,
+                 endpoints_only):
+    """Cost every input edge (:func:`place`) and queue it; the fused form of
+    :func:`initial_candidates` + the batched placement. Returns the number queued."""
+    m = F.shape[0]
+    qq = np.empty(11)
+    pushed = 0
+    for f in range(m):
+        for j in range(3):
+            c = count[f, j]
+            if c > 2 or (c == 2 and other[f, j] < f):
+                continue
+            a = F[f, j]
+            b = F[f, (j + 1) % 3]
+            md = _mode(vclass[a], vclass[b], c == 1 or ((fbits[f] >> j) & 1) == 1)
+            if md == _FORBID:
+                continue
+            if endpoints_only and md == _OPT:
+                md = 4
+            for k in range(11):
+                qq[k] = Q[a, k] + Q[b, k]
+            cost = place(qq, V[a, 0], V[a, 1], V[a, 2], V[b, 0], V[b, 1], V[b, 2], md)[3]
+            if np.isfinite(cost):
+                _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, cost, a, b)
+                pushed += 1
+    return pushed

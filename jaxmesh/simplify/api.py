@@ -11,11 +11,13 @@ checks on every collapse. A run alternates rounds:
    again in that round;
 2. the edges at the dirty vertices are re-costed and queued.
 
-The quadrics of the input faces and the costs of all input edges are one batched
-JAX program each (:mod:`.quadrics`). The per-round re-costing runs in numba
-(:func:`._kernels.place`, the twin of the JAX placement, held equal by the tests):
-measured on the 1.3M-face sphere, a JAX call per round spent more time moving each
-candidate's 17 numbers in and out of XLA than computing.
+The quadrics of the faces are one batched JAX program (:func:`.quadrics.face_quadrics`,
+also the memoryless re-derivation each round). The placements and costs run in numba
+(:func:`._kernels.place`), the twin of the batched, differentiable JAX program
+:func:`.quadrics.placements` (held equal by the tests): measured on the 1.3M-face
+sphere, handing each candidate's 17 numbers to XLA and back cost more than the
+solve itself (~0.6 s for the 2M initial edges; ~0.5 us per candidate in the rounds,
+against ~0.05 us in numba), and the collapses need each cost when they pop.
 
 So the order is greedy up to the candidates a round's own collapses made stale.
 """
@@ -325,60 +327,34 @@ def simplify(
     fst = np.zeros(K.N_FSTATE)
     fst[K.F_T] = -np.inf
 
-    st = {}  # the queue: heap and pool arrays, grown on demand
+    st = {}  # the queue's arrays (heap and rest), grown on demand
     tm = {"recost": 0.0}
+    names = ("hk", "huv", "htag", "rk", "ruv", "rtag")
 
     def grow(extra):
-        need = int(cnt[K.C_POOL]) + int(extra)
-        if "pool_i" in st and need <= st["pool_i"].shape[0]:
+        need = int(cnt[K.C_HEAP] + cnt[K.C_REST]) + int(extra)
+        old = st["hk"].shape[0] if st else 0
+        if need <= old:
             return
-        queued = int(cnt[K.C_HEAP] + cnt[K.C_REST])
-        if "pool_i" in st and queued > 3 * int(cnt[K.C_FACES]) + 4 * ROUND_MIN:
-            # more than twice the live edges (~1.5 per face) queued: mostly stale entries
-            K.compact_queue(*queue_args(), ver, cnt, fst)
-            need = int(cnt[K.C_POOL]) + int(extra)
-            if need <= st["pool_i"].shape[0]:
-                return
-        old = st["pool_i"].shape[0] if "pool_i" in st else 0
         cap = max(need, int(1.5 * old), 1024)
-        for key, shape, dt in (("pool_i", (cap, K.P_INTS), np.int64), ("pool_f", (cap, 4), np.float64),
-                               ("heap_key", (cap,), np.float64), ("heap_id", (cap,), np.int64),
-                               ("rest_key", (cap,), np.float64), ("rest_id", (cap,), np.int64),
-                               ("rest_uv", (cap,), np.int64), ("rest_tag", (cap,), np.int64)):
-            new = np.empty(shape, dt)
+        for key in names:
+            new = np.empty(cap, np.float64 if key.endswith("k") else np.int64)
             if key in st:
-                new[: old] = st[key]
+                new[:old] = st[key]
             st[key] = new
 
     def queue_args():
-        return (st["heap_key"], st["heap_id"], st["rest_key"], st["rest_id"], st["rest_uv"], st["rest_tag"],
-                st["pool_i"], st["pool_f"])
-
-    mode_opt = _q.PLACE_OPTIMAL if placement == "optimal" else _q.PLACE_BEST_END
-
-    def cost_and_push(eu, ev, mode, q, pos):
-        if eu.shape[0] == 0:
-            return
-        if mode_opt != _q.PLACE_OPTIMAL:
-            mode = np.where(mode == _q.PLACE_OPTIMAL, mode_opt, mode).astype(np.int32)
-        x, cost = progs.placements(q, pos, mode)
-        grow(eu.shape[0])
-        K.push_candidates(*queue_args(), ver, cnt, fst, eu, ev, x, np.ascontiguousarray(cost))
+        return tuple(st[k] for k in names)
 
     def recost_dirty(nd):
-        # The re-costing of each round runs in numba (K.place, the twin of the JAX
-        # program): a batched JAX call per round spent more time moving the 17 rows
-        # of each candidate in and out than computing (measured, see the module doc).
         t = time.perf_counter()
         grow(K.dirty_room(vf_count, alive, dirty_list, nd))
         K.recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
                  dirty, dirty_list, *queue_args(), ver, cnt, fst, placement == "endpoints")
         tm["recost"] += time.perf_counter() - t
 
-    eu, ev, mode, rows = K.initial_candidates(V, F, count, other, fbits, Q, vclass)
-    grow(2 * eu.shape[0])  # room for the pushes of the first rounds too
-    cost_and_push(eu, ev, mode, rows[:11], rows[11:])
-    del rows
+    grow(4 * m)  # the ~1.5 m edges, and room for the pushes of the first rounds
+    K.initial_push(V, F, count, other, fbits, Q, vclass, *queue_args(), ver, cnt, fst, placement == "endpoints")
     t_setup = time.perf_counter() - t_start - progs.compile_time
 
     max_err2 = np.inf if target_error is None else (float(target_error) / scale) ** 2
@@ -404,7 +380,8 @@ def simplify(
             vf_start, vf_count, vf_data,
             *queue_args(),
             marks, dirty, blocked, dirty_list, cnt, fst,
-            budget, target_faces, max_err2, min_cos, float(min_quality), bool(memoryless))
+            budget, target_faces, max_err2, min_cos, float(min_quality), bool(memoryless),
+            placement == "endpoints")
         rounds += 1
         nd = int(cnt[K.C_NDIRTY])
         if memoryless and nd:
