@@ -17,6 +17,8 @@ DATASETS = {
     "dude": ("poly2tri_dude.dat", "poly2tri 'dude' outline with 2 holes (BSD-3-Clause): a PSLG"),
     "water3": ("earcut_water3.json", "earcut water polygon with 5 holes (ISC): a PSLG"),
     "tank": ("poly2tri_tank.dat", "poly2tri 'tank' outline (BSD-3-Clause): a PSLG, 55 vertices, one polygon"),
+    "featuretype": ("featuretype.STL", "trimesh's machined CAD part (MIT): pockets, holes, fillets; 2,010 vertices, "
+                                       "3,476 triangles, cracked (576 boundary edges)"),
 }
 
 

@@ -1031,6 +1031,189 @@ QUASICONVEX = [
 ]
 
 
+SIMPLIFY = [
+    new_markdown_cell(
+        "# Surface simplification by quadric-error edge collapse\n\n"
+        "`jaxmesh.simplify(vertices, faces, target_faces=...)` collapses edges cheapest first under Garland & "
+        "Heckbert's quadric error metric (the CMU geometry-processing seed: *Simplification via Edge Collapse*, "
+        "*Quadric Error Metric*). The face quadrics are a batched JAX program (`jaxmesh.simplify.quadrics`, "
+        "differentiable); the collapses run in numba with an exact priority queue, and every collapse is checked: "
+        "the link condition (a manifold stays a manifold), no face normal turns by more than 75 degrees (no flips), "
+        "no new needles. `jaxmesh.surface_distance(a, b)` measures the result Metro-style: sampled two-sided "
+        "Hausdorff and mean distance, with exact closest points through a BVH.\n\n"
+        "The meshes here ship with the package: Spot (CC0) and trimesh's machined part `featuretype.STL` (MIT)."
+    ),
+    new_code_cell(
+        "import importlib.util\n"
+        "import json\n"
+        "import os\n"
+        "from pathlib import Path\n\n"
+        "import matplotlib.pyplot as plt\n"
+        "import numpy as np\n"
+        "import jaxmesh\n"
+        "from jaxmesh import viz\n"
+        "from jaxmesh.datasets import load_dataset\n\n"
+        "SMALL = os.environ.get('JAXMESH_NOTEBOOK_SMALL') == '1'   # the test suite runs this notebook small\n"
+        "spot = load_dataset('spot')\n"
+        "diag = float(np.linalg.norm(np.ptp(spot.points, axis=0)))\n"
+        "print(spot, 'bounding-box diagonal', round(diag, 3))"
+    ),
+    new_markdown_cell("## Spot to 10% of its faces\n\nThe info says what happened: collapses, rounds, refusals by the link condition and by the flip / shape checks, the largest collapse error (RMS distance to the merged planes, in length units), and the times, with JAX's compile time apart."),
+    new_code_cell(
+        "small, info = jaxmesh.simplify(spot, target_faces=len(spot.triangles) // 10)\n"
+        "print(info.summary())\n"
+        "print('refused:', info.rejected, '| times (s):', {k: round(v, 4) for k, v in info.times.items()})\n"
+        "d = jaxmesh.surface_distance(spot, small)\n"
+        "print(f'Hausdorff {d.hausdorff / diag:.2e}, mean {d.mean / diag:.2e} of the diagonal '\n"
+        "      f'({d.n_samples_a:,d} + {d.n_samples_b:,d} samples)')\n"
+        "print('Euler characteristic', jaxmesh.euler_characteristic(spot.triangles), '->', jaxmesh.euler_characteristic(small.triangles),\n"
+        "      '| manifold:', jaxmesh.topology.is_manifold(small.triangles), '| consistently oriented:', jaxmesh.topology.is_consistently_oriented(small.triangles))\n"
+        "fig = plt.figure(figsize=(11, 4.5))\n"
+        "viz.plot_surface(spot, values='min_angle', ax=fig.add_subplot(1, 2, 1, projection='3d'), up='y', azim=-50, title=f'{len(spot.triangles):,d} faces')\n"
+        "viz.plot_surface(small, values='min_angle', ax=fig.add_subplot(1, 2, 2, projection='3d'), up='y', azim=-50, title=f'{len(small.triangles):,d} faces')\n"
+        "fig.tight_layout()"
+    ),
+    new_markdown_cell(
+        "## Provenance\n\n"
+        "`info.vertex_map[i]` is the output vertex that input vertex `i` collapsed into, so fields can follow the "
+        "simplification. Here each input vertex is coloured by its output vertex: the patches are the regions "
+        "each output vertex stands for."
+    ),
+    new_code_cell(
+        "rng = np.random.default_rng(0)\n"
+        "colour = rng.permutation(len(small.points))[info.vertex_map]\n"
+        "fig = plt.figure(figsize=(5.5, 4.5))\n"
+        "viz.plot_surface(spot, values=colour[spot.triangles].min(axis=1).astype(float), ax=fig.add_subplot(projection='3d'),\n"
+        "                 up='y', azim=-50, cmap='tab20', colorbar=False, title='input faces by the output vertex they merged into')\n"
+        "fig.tight_layout()"
+    ),
+    new_markdown_cell(
+        "## Error against face count\n\n"
+        "jaxmesh and, when they are installed (the `bench` extra), fast-simplification (FQMS) and pymeshlab's "
+        "quadric edge collapse, on the same input at the same face counts. Without them this cell shows jaxmesh "
+        "alone and says so."
+    ),
+    new_code_cell(
+        "fractions = [0.2, 0.05] if SMALL else [0.5, 0.25, 0.1, 0.05, 0.02, 0.01]\n"
+        "V, F = spot.points, spot.triangles\n\n"
+        "def run_jaxmesh(n):\n"
+        "    v, f, _ = jaxmesh.simplify(V, F, target_faces=n)\n"
+        "    return v, f\n\n"
+        "tools = {'jaxmesh': run_jaxmesh}\n"
+        "if importlib.util.find_spec('fast_simplification'):\n"
+        "    import fast_simplification\n"
+        "    tools['fast-simplification'] = lambda n: fast_simplification.simplify(V.astype(np.float32), F.astype(np.int32), target_count=n)\n"
+        "if importlib.util.find_spec('pymeshlab') and not SMALL:\n"
+        "    import pymeshlab\n"
+        "    def run_meshlab(n):\n"
+        "        ms = pymeshlab.MeshSet()\n"
+        "        ms.add_mesh(pymeshlab.Mesh(V, F))\n"
+        "        ms.meshing_decimation_quadric_edge_collapse(targetfacenum=n, optimalplacement=True, preservetopology=True)\n"
+        "        return ms.current_mesh().vertex_matrix(), ms.current_mesh().face_matrix()\n"
+        "    tools['pymeshlab'] = run_meshlab\n"
+        "missing = [t for t in ('fast-simplification', 'pymeshlab') if t not in tools]\n"
+        "if missing:\n"
+        "    print('not compared here:', ', '.join(missing), '(not installed, or skipped in the small run)')\n\n"
+        "curves = {}\n"
+        "for name, run in tools.items():\n"
+        "    for frac in fractions:\n"
+        "        v, f = run(int(frac * len(F)))\n"
+        "        dd = jaxmesh.surface_distance((V, F), (np.asarray(v, float), np.asarray(f)), n_samples=20_000 if SMALL else None)\n"
+        "        curves.setdefault(name, []).append((len(f), dd.hausdorff / diag, dd.mean / diag))\n"
+        "fig, axes = plt.subplots(1, 2, figsize=(11, 4))\n"
+        "for name, rows in curves.items():\n"
+        "    n, h, m = np.array(rows).T\n"
+        "    axes[0].loglog(n, h, 'o-', label=name)\n"
+        "    axes[1].loglog(n, m, 'o-', label=name)\n"
+        "for ax, what in zip(axes, ('two-sided Hausdorff', 'mean distance')):\n"
+        "    ax.set_xlabel('faces'); ax.set_ylabel(what + ' / bbox diagonal'); ax.grid(True, which='both', alpha=0.3); ax.legend()\n"
+        "fig.suptitle('Spot: error against face count')\n"
+        "fig.tight_layout()"
+    ),
+    new_markdown_cell(
+        "## The real scans, side by side (from the benchmark)\n\n"
+        "`python benchmarks/bench_simplify.py` runs jaxmesh, fast-simplification, pyfqmr and pymeshlab on every "
+        "surface of `../shared/data/surface` (scans: the Stanford bunny, Armadillo, Igea, Fertility, the camel "
+        "head, ...) and on a 1.3M-face bumpy sphere, at 10% and 1%, in one process, and writes "
+        "`benchmarks/out/simplify.json`. This cell prints that file's error and time per input when it is there."
+    ),
+    new_code_cell(
+        "repo = Path(jaxmesh.__file__).resolve().parents[1]\n"
+        "found = [p for p in (repo / 'benchmarks/out/simplify.json', Path('benchmarks/out/simplify.json'), Path('../benchmarks/out/simplify.json')) if p.exists()]\n"
+        "if found:\n"
+        "    record = json.loads(found[0].read_text())\n"
+        "    print(found[0].resolve(), record.get('date'), 'quick' if record.get('args', {}).get('quick') else '')\n"
+        "    print(f\"{'input':22s} {'target':>7s} {'tool':20s} {'faces':>7s} {'seconds':>8s} {'Hausdorff':>10s} {'mean':>9s}\")\n"
+        "    for r in record.get('results', []):\n"
+        "        for t in r.get('targets', []):\n"
+        "            for tool, x in t.get('tools', {}).items():\n"
+        "                dist = x.get('distance') or {}\n"
+        "                h, m, sec = dist.get('hausdorff_rel'), dist.get('mean_rel'), x.get('seconds')\n"
+        "                print(f\"{r['name'][:22]:22s} {t['fraction']:7.2f} {tool:20s} {x.get('faces_out', 0):7d} \"\n"
+        "                      f\"{sec if sec is None else round(sec, 3)!s:>8s} {h if h is None else f'{h:.2e}'!s:>10s} {m if m is None else f'{m:.2e}'!s:>9s}\")\n"
+        "else:\n"
+        "    print('The peer benchmark has not been run (no benchmarks/out/simplify.json): python benchmarks/bench_simplify.py')"
+    ),
+    new_markdown_cell(
+        "## A CAD part: features kept\n\n"
+        "trimesh's machined part has pockets, holes and fillets, and cracks between its CAD faces (576 boundary "
+        "edges). With `feature_angle=40`, edges whose faces meet at 40 degrees or more are kept like boundaries: "
+        "constraint planes in the quadrics, feature vertices move only along their feature line, and the ends and "
+        "junctions of feature lines stay. Red: the feature edges of each result."
+    ),
+    new_code_cell(
+        "part = load_dataset('featuretype')\n"
+        "pdiag = float(np.linalg.norm(np.ptp(part.points, axis=0)))\n"
+        "target = 400 if SMALL else 600\n\n"
+        "def feature_edges(mesh, angle=40.0):\n"
+        "    t, p = mesh.triangles, mesh.points\n"
+        "    e, cell_edges = jaxmesh.topology.unique_edges(t)\n"
+        "    flat, face = cell_edges.ravel(), np.repeat(np.arange(len(t)), 3)\n"
+        "    order = np.argsort(flat, kind='stable')\n"
+        "    count = np.bincount(flat, minlength=len(e))\n"
+        "    start = np.concatenate([[0], np.cumsum(count)[:-1]])\n"
+        "    two = np.flatnonzero(count == 2)\n"
+        "    f0, f1 = face[order][start[two]], face[order][start[two] + 1]\n"
+        "    n = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])\n"
+        "    n /= np.linalg.norm(n, axis=1, keepdims=True)\n"
+        "    cos = np.einsum('ij,ij->i', n[f0], n[f1])\n"
+        "    return e[two][cos <= np.cos(np.radians(angle))]\n\n"
+        "fig = plt.figure(figsize=(15, 4.5))\n"
+        "for k, (title, mesh) in enumerate([('input', part)] + [\n"
+        "        (f'feature_angle={fa}', jaxmesh.simplify(part, target_faces=target, feature_angle=fa)[0]) for fa in (None, 40)]):\n"
+        "    ax = fig.add_subplot(1, 3, k + 1, projection='3d')\n"
+        "    viz.plot_surface(mesh, ax=ax, colorbar=False, elev=35, azim=-60, title=f'{title}: {len(mesh.triangles):,d} faces')\n"
+        "    for a, b in feature_edges(mesh):\n"
+        "        ax.plot(*mesh.points[[a, b]].T, color='red', linewidth=0.8)\n"
+        "    if k:\n"
+        "        dd = jaxmesh.surface_distance(part, mesh, n_samples=20_000 if SMALL else None)\n"
+        "        print(f'{title:18s} Hausdorff {dd.hausdorff / pdiag:.2e}, mean {dd.mean / pdiag:.2e} of the diagonal, '\n"
+        "              f'{len(feature_edges(mesh))} feature edges')\n"
+        "fig.tight_layout()"
+    ),
+    new_markdown_cell(
+        "## The quadric programs are differentiable\n\n"
+        "`jaxmesh.simplify.quadrics` holds the batched, jitted JAX programs: face quadrics, boundary/feature "
+        "constraint quadrics, and the closed-form placement and cost of a collapse. Here: the gradient of the total "
+        "quadric error of Spot's edges at their optimal points with respect to the vertex positions."
+    ),
+    new_code_cell(
+        "import jax\n"
+        "import jax.numpy as jnp\n"
+        "from jaxmesh.simplify import quadrics\n\n"
+        "edges, _ = jaxmesh.topology.unique_edges(spot.triangles)\n\n"
+        "def total_cost(points):\n"
+        "    fq = quadrics.face_quadrics(points, spot.triangles)\n"
+        "    vq = jax.ops.segment_sum(jnp.repeat(fq.T, 3, axis=0), spot.triangles.reshape(-1), num_segments=len(points))\n"
+        "    q = (vq[edges[:, 0]] + vq[edges[:, 1]]).T\n"
+        "    _, cost = quadrics.placements(q, points[edges[:, 0]], points[edges[:, 1]])\n"
+        "    return cost.sum()\n\n"
+        "g = jax.grad(total_cost)(jnp.asarray(spot.points))\n"
+        "print('total cost', float(total_cost(jnp.asarray(spot.points))), '| gradient norm', float(jnp.linalg.norm(g)), '| finite:', bool(jnp.isfinite(g).all()))"
+    ),
+]
+
+
 def _with_ids(name, cells):
     # stable cell ids, so that regenerating a notebook writes the same file
     for i, cell in enumerate(cells):
@@ -1044,6 +1227,7 @@ NOTEBOOKS = {
     "03_refinement": _with_ids("03_refinement", REFINEMENT),
     "04_smoothing": _with_ids("04_smoothing", SMOOTHING),
     "05_quasiconvex": _with_ids("05_quasiconvex", QUASICONVEX),
+    "06_simplify": _with_ids("06_simplify", SIMPLIFY),
 }
 
 

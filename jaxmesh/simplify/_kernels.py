@@ -34,7 +34,7 @@ from numba import njit
 
 # counters (cnt, int64)
 C_HEAP = 0
-C_UNUSED = 1
+C_SCANNED = 1  # rest entries scanned by refills
 C_FACES = 2
 C_ROUND = 3
 C_STAMP = 4
@@ -396,6 +396,7 @@ def _refill(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst):
                 rtag[r] = rtag[j]
                 r += 1
         cnt[C_STALE] += nr - c - r
+        cnt[C_SCANNED] += nr
         _heapify(hk, huv, htag, c)
         cnt[C_HEAP] = c
         cnt[C_REST] = r
@@ -628,18 +629,24 @@ def place(q, ux, uy, uz, vx, vy, vz, mode):
     dx = vx - ux
     dy = vy - uy
     dz = vz - uz
+    fu = _qform(q, ux, uy, uz)
+    fv = _qform(q, vx, vy, vz)
     if det > SINGULAR_RTOL * tr * tr * tr:
-        inv = 1.0 / det
-        ox = -(c00 * w0 + c01 * w1 + c02 * w2) * inv
-        oy = -(c01 * w0 + c11 * w1 + c12 * w2) * inv
-        oz = -(c02 * w0 + c12 * w1 + c22 * w2) * inv
+        ox = -(c00 * w0 + c01 * w1 + c02 * w2) / det
+        oy = -(c01 * w0 + c11 * w1 + c12 * w2) / det
+        oz = -(c02 * w0 + c12 * w1 + c22 * w2) / det
         mx = 0.5 * (ux + vx)
         my = 0.5 * (uy + vy)
         mz = 0.5 * (uz + vz)
         l2 = dx * dx + dy * dy + dz * dz
         reach2 = (ox - mx) ** 2 + (oy - my) ** 2 + (oz - mz) ** 2
         if reach2 <= MAX_REACH * MAX_REACH * l2:
-            return ox, oy, oz, max(_qform(q, ox, oy, oz), 0.0)
+            fo = _qform(q, ox, oy, oz)
+            if fu <= fo:
+                return ux, uy, uz, max(fu, 0.0)
+            if fv <= fo:
+                return vx, vy, vz, max(fv, 0.0)
+            return ox, oy, oz, max(fo, 0.0)
     bdx = b00 * dx + b01 * dy + b02 * dz
     bdy = b01 * dx + b11 * dy + b12 * dz
     bdz = b02 * dx + b12 * dy + b22 * dz
@@ -648,11 +655,16 @@ def place(q, ux, uy, uz, vx, vy, vz, mode):
     if dbd > 0.0:
         t = min(max(-slope / dbd, 0.0), 1.0)
     else:
-        t = 1.0 if _qform(q, vx, vy, vz) < _qform(q, ux, uy, uz) else 0.0
+        t = 1.0 if fv < fu else 0.0
     x = ux + t * dx
     y = uy + t * dy
     z = uz + t * dz
-    return x, y, z, max(_qform(q, x, y, z), 0.0)
+    fx = _qform(q, x, y, z)
+    if fu <= fx:
+        return ux, uy, uz, max(fu, 0.0)
+    if fv <= fx:
+        return vx, vy, vz, max(fv, 0.0)
+    return x, y, z, max(fx, 0.0)
 
 
 @njit(cache=True)
@@ -727,6 +739,20 @@ def _link_ok(F, vbound, marks, cnt, u, v, bu, nu, bv, nv):
                 common += 1
     if common != nshared:
         return False
+    if nshared == 1:
+        # with the boundary as one extra vertex w: the edges (u, opp) and (v, opp) must
+        # not both be boundary edges (the collapse would remove the component's last
+        # face, or pinch a boundary loop of three edges)
+        cu = 0
+        for i in range(nu):
+            if _has(F, bu[i], opp0):
+                cu += 1
+        cv = 0
+        for i in range(nv):
+            if _has(F, bv[i], opp0):
+                cv += 1
+        if cu == 1 and cv == 1:
+            return False
     if nshared == 2:
         has_u = False
         for i in range(nu):
@@ -743,9 +769,10 @@ def _link_ok(F, vbound, marks, cnt, u, v, bu, nu, bv, nv):
 
 
 @njit(cache=True)
-def _face_ok(V, F, f, moving, x0, x1, x2, min_cos):
+def _face_ok(V, F, N0, f, moving, x0, x1, x2, min_cos):
     """Face f's shape quality when vertex ``moving`` goes to x, or -1 if it flips (its
-    normal turns by more than acos(min_cos)) or degenerates to zero area."""
+    normal turns by more than acos(min_cos) in this collapse, or against the face's
+    input normal N0[f]) or degenerates to zero area."""
     i0 = F[f, 0]
     i1 = F[f, 1]
     i2 = F[f, 2]
@@ -787,6 +814,11 @@ def _face_ok(V, F, f, moving, x0, x1, x2, min_cos):
         dotp = n0 * m0 + n1 * m1 + n2 * m2
         if dotp <= min_cos * np.sqrt(old2 * new2):
             return -1.0
+    a0n = N0[f, 0]
+    a1n = N0[f, 1]
+    a2n = N0[f, 2]
+    if a0n * m0 + a1n * m1 + a2n * m2 <= 0.0 and (a0n != 0.0 or a1n != 0.0 or a2n != 0.0):
+        return -1.0
     # shape quality 4 sqrt(3) A / sum l^2 = 2 sqrt(3) |n| / sum l^2; the caller judges it
     lnew = c0 * c0 + c1 * c1 + c2 * c2 + d0 * d0 + d1 * d1 + d2 * d2
     lnew += (d0 - c0) ** 2 + (d1 - c1) ** 2 + (d2 - c2) ** 2
@@ -816,7 +848,7 @@ def _quality(V, F, f):
 
 
 @njit(cache=True)
-def _geometry_ok(V, F, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
+def _geometry_ok(V, F, N0, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
     """No surviving face flips, and none falls below min(min_quality, the worst shape
     quality of the faces around u and v now): a collapse may not create a needle, but
     on meshes that are all needles (CAD tessellations) it may keep them."""
@@ -824,14 +856,14 @@ def _geometry_ok(V, F, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
     for i in range(nu):
         f = bu[i]
         if not _has(F, f, v):
-            q = _face_ok(V, F, f, u, x0, x1, x2, min_cos)
+            q = _face_ok(V, F, N0, f, u, x0, x1, x2, min_cos)
             if q < 0.0:
                 return False
             worst = min(worst, q)
     for i in range(nv):
         f = bv[i]
         if not _has(F, f, u):
-            q = _face_ok(V, F, f, v, x0, x1, x2, min_cos)
+            q = _face_ok(V, F, N0, f, v, x0, x1, x2, min_cos)
             if q < 0.0:
                 return False
             worst = min(worst, q)
@@ -913,7 +945,7 @@ def _mark_dirty(w, dirty, dirty_list, rnd, nd):
 
 
 @njit(cache=True)
-def collapse_round(V, F, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
+def collapse_round(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
                    vf_start, vf_count, vf_data,
                    hk, huv, htag, rk, ruv, rtag,
                    marks, dirty, blocked, dirty_list, cnt, fst,
@@ -933,6 +965,7 @@ def collapse_round(V, F, falive, fbits, Q, alive, ver, vclass, vbound, parent, m
     bu = np.empty(64, np.int64)
     bv = np.empty(64, np.int64)
     qq = np.empty(11)
+    first_key = 0.0
     while True:
         if cnt[C_FACES] <= target_faces:
             status = S_TARGET
@@ -951,6 +984,13 @@ def collapse_round(V, F, falive, fbits, Q, alive, ver, vclass, vbound, parent, m
         v = uv & _LOW
         if dirty[u] == rnd or dirty[v] == rnd:
             continue  # re-costed at the end of this round
+        if done > 0 and key > 2.0 * first_key + 1e-18 and nd > 0:
+            # candidates at this round's dirty vertices wait to be re-costed, and may
+            # be cheaper than this one (they cost at least what made them dirty):
+            # end the round, and put this one back
+            _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, key, u, v)
+            status = S_BUDGET
+            break
         wsum = Q[u, 10] + Q[v, 10]
         err2 = key / wsum if wsum > 0.0 else key
         if err2 > max_err2:
@@ -989,7 +1029,7 @@ def collapse_round(V, F, falive, fbits, Q, alive, ver, vclass, vbound, parent, m
             blocked[u] = 1
             blocked[v] = 1
             continue
-        if not _geometry_ok(V, F, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
+        if not _geometry_ok(V, F, N0, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
             cnt[C_REJ_GEOM] += 1
             blocked[u] = 1
             blocked[v] = 1
@@ -1056,6 +1096,8 @@ def collapse_round(V, F, falive, fbits, Q, alive, ver, vclass, vbound, parent, m
                     ver[w] += 1
                     blocked[w] = 0
                     nd = _mark_dirty(w, dirty, dirty_list, rnd, nd)
+        if done == 0:
+            first_key = key
         if err2 > fst[F_MAXERR2]:
             fst[F_MAXERR2] = err2
         if key > fst[F_MAXCOST]:

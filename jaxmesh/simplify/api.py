@@ -167,7 +167,8 @@ def simplify(
         two edge lengths away; ``"endpoints"``: the better end (output vertices are
         input vertices).
     max_normal_angle: a collapse is refused if a surviving face's normal turns by
-        more than this (degrees; under 90, so no face ever flips).
+        more than this in the collapse (degrees, under 90), or makes a negative
+        dot product with that face's normal in the input: no face ever flips.
     min_quality: a collapse is refused if a surviving face's shape quality
         ``4 sqrt(3) area / sum(edge^2)`` (1 equilateral, 0 degenerate) falls below
         this and below the worst quality of the faces around the edge before (so a
@@ -294,6 +295,12 @@ def simplify(
     vclass[(line_count > 0) & (line_count != 2)] = 2  # line ends and junctions
     vclass[held] = 2
 
+    # input face normals: no face may ever turn against its own
+    e1 = V[F[:, 1]] - V[F[:, 0]]
+    e2 = V[F[:, 2]] - V[F[:, 0]]
+    N0 = np.cross(e1, e2)
+    del e1, e2
+
     # quadrics
     Q = np.zeros((n, 11))
     allf = np.arange(m, dtype=np.int64)
@@ -376,7 +383,7 @@ def simplify(
         t0 = time.perf_counter()
         faces_before = int(cnt[K.C_FACES])
         status, done = K.collapse_round(
-            V, F, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
+            V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
             vf_start, vf_count, vf_data,
             *queue_args(),
             marks, dirty, blocked, dirty_list, cnt, fst,
@@ -444,7 +451,7 @@ def simplify(
         rounds=rounds,
         reason=reason,
         rejected={"link": int(cnt[K.C_REJ_LINK]), "geometry": int(cnt[K.C_REJ_GEOM]),
-                  "stale": int(cnt[K.C_STALE])},
+                  "stale": int(cnt[K.C_STALE]), "scanned": int(cnt[K.C_SCANNED])},
         locked_vertices=int((vclass == 2).sum()),
         times={"setup": t_setup, "collapse": t_col, "jax": progs.run_time, "compile": progs.compile_time,
                **tm, "total": total},

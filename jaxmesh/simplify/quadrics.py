@@ -114,6 +114,8 @@ def _placement(q, ux, uy, uz, vx, vy, vz, mode):
     the closed-form solve of B x = -w when B is well conditioned and the point lies
     within MAX_REACH edge lengths of the midpoint; otherwise the minimiser of the
     quadric on the segment uv (the clamped stationary point, or the better end).
+    An end whose cost is no higher than the point found is returned instead (u
+    first), so an optimum at an end vertex is that vertex exactly.
     Returns (x, y, z, cost >= 0).
     """
     b00, b01, b02, w0, b11, b12, w1, b22, w2 = q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8]
@@ -127,10 +129,10 @@ def _placement(q, ux, uy, uz, vx, vy, vz, mode):
     det = b00 * c00 + b01 * c01 + b02 * c02
     tr = (b00 + b11 + b22) / 3.0
     ok = det > SINGULAR_RTOL * tr * tr * tr
-    inv = jnp.where(ok, 1.0 / jnp.where(ok, det, 1.0), 0.0)
-    ox = -(c00 * w0 + c01 * w1 + c02 * w2) * inv
-    oy = -(c01 * w0 + c11 * w1 + c12 * w2) * inv
-    oz = -(c02 * w0 + c12 * w1 + c22 * w2) * inv
+    sdet = jnp.where(ok, det, 1.0)
+    ox = -(c00 * w0 + c01 * w1 + c02 * w2) / sdet
+    oy = -(c01 * w0 + c11 * w1 + c12 * w2) / sdet
+    oz = -(c02 * w0 + c12 * w1 + c22 * w2) / sdet
     mx, my, mz = 0.5 * (ux + vx), 0.5 * (uy + vy), 0.5 * (uz + vz)
     dx, dy, dz = vx - ux, vy - uy, vz - uz
     l2 = dx * dx + dy * dy + dz * dz
@@ -149,6 +151,14 @@ def _placement(q, ux, uy, uz, vx, vy, vz, mode):
     t = jnp.where(has_t, t, jnp.where(_quad_form(q, vx, vy, vz) < _quad_form(q, ux, uy, uz), 1.0, 0.0))
     best = (ux + t * dx, uy + t * dy, uz + t * dz)
     x = tuple(jnp.where(ok, o, s) for o, s in zip((ox, oy, oz), best))
+    # an end that is as good as the point found is taken instead (exactly: a vertex
+    # whose optimum is its own position stays bit-identical)
+    fx = _quad_form(q, *x)
+    fu = _quad_form(q, ux, uy, uz)
+    fv = _quad_form(q, vx, vy, vz)
+    take_u = fu <= fx
+    take_v = ~take_u & (fv <= fx)
+    x = tuple(jnp.where(take_u, a, jnp.where(take_v, b, c)) for a, b, c in zip((ux, uy, uz), (vx, vy, vz), x))
     # held ends and forbidden collapses
     best_end_u = _quad_form(q, ux, uy, uz) <= _quad_form(q, vx, vy, vz)
     at_u = (mode == PLACE_AT_U) | ((mode == PLACE_BEST_END) & best_end_u)
