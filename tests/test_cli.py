@@ -66,6 +66,12 @@ def test_demo_writes_mesh_report_and_picture(tmp_path, capsys):
     assert f"{len(refined.triangles)} triangles" in line and f"{len(refined.points) - len(cdt.points)} Steiner points" in line
     assert "0 exempt" in line and "0 unresolved" in line
     assert mpimg.imread(tmp_path / "dude_refined.png").std() > 0.01
+    # the simplified Spot: 10% of the faces, closed and of genus 0 like the input, its distance printed
+    simple = jaxmesh.read(tmp_path / "spot_simplified.vtu")
+    target = int(cli.DEMO_SIMPLIFY_RATIO * 5856)
+    assert len(simple.triangles) in (target - 1, target)  # a collapse removes two faces of a closed surface
+    assert jaxmesh.euler_characteristic(simple.triangles) == 2 and len(jaxmesh.boundary_edges(simple.triangles)) == 0
+    assert "simplify: Spot 5,856 -> " in printed and mpimg.imread(tmp_path / "spot_simplified.png").std() > 0.01
 
 
 def test_quality_command_json_and_text(tmp_path, capsys):
@@ -287,3 +293,38 @@ def test_plot_mesh_highlight_draws_the_chosen_triangles():
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+# --------------------------------------------------------------------------- jaxmesh simplify
+
+
+def test_simplify_command_matches_the_api(tmp_path, capsys):
+    src = dataset_path("spot")
+    out = tmp_path / "s.obj"
+    assert cli.main(["simplify", str(src), "-o", str(out), "--ratio", "0.2", "--no-progress", "--report"]) == 0
+    back = jaxmesh.read(out)
+    _, ref_info = jaxmesh.simplify(load_dataset("spot"), target_faces=int(round(0.2 * 5856)))
+    assert len(back.triangles) == ref_info.faces_out
+    report = json.loads(out.with_suffix(".simplify.json").read_text())
+    assert report["faces_out"] == ref_info.faces_out and report["distance"]["hausdorff"] > 0
+    assert report["distance"]["hausdorff"] >= report["distance"]["mean"] > 0
+    assert cli.main(["simplify", str(src), "-o", str(out), "--faces", "500", "--no-progress"]) == 0
+    assert len(jaxmesh.read(out).triangles) in (499, 500)
+    # --error: no applied collapse over the bound; a larger bound leaves fewer faces
+    counts = []
+    for e in ("1e-3", "1e-2"):
+        assert cli.main(["simplify", str(src), "-o", str(out), "--error", e, "--no-progress"]) == 0
+        counts.append(len(jaxmesh.read(out).triangles))
+    assert counts[0] > counts[1]
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--ratio", "1.5"], "--ratio 1.5"),
+    (["--faces", "-2"], "--faces -2"),
+    (["--faces", "10", "--max-normal-angle", "120"], "max_normal_angle"),
+])
+def test_simplify_bad_options_exit_2_naming_them(tmp_path, capsys, argv, needle):
+    out = tmp_path / "x.obj"
+    assert cli.main(["simplify", str(dataset_path("blob")), "-o", str(out), "--no-progress", *argv]) == 2
+    assert needle in capsys.readouterr().err
+    assert not out.exists()
