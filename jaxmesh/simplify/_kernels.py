@@ -46,7 +46,8 @@ C_STALE = 9
 C_NDIRTY = 10
 C_VFCOMPACT = 11
 C_REST = 12
-N_COUNTERS = 13
+C_PENALISED = 13
+N_COUNTERS = 14
 # float state (fst, float64)
 F_MAXERR2 = 0  # largest cost / W of a performed collapse (normalised units squared)
 F_MAXCOST = 1
@@ -318,6 +319,8 @@ REFILL_MIN = 65536
 REFILL_DIV = 8
 _D = 4  # heap arity
 _LOW = 0xFFFFFFFF
+_VER = 0x7FFFFFFF  # versions fit in 31 bits; bit 31 of a tag marks a shape-penalised entry
+_PEN = 0x80000000
 
 
 @njit(cache=True)
@@ -367,7 +370,7 @@ def _heapify(hk, huv, htag, size):
 
 @njit(cache=True)
 def _fresh(uv, tag, ver):
-    return ver[uv >> 32] == (tag >> 32) and ver[uv & _LOW] == (tag & _LOW)
+    return ver[uv >> 32] == (tag >> 32) and ver[uv & _LOW] == (tag & _VER)
 
 
 @njit(cache=True)
@@ -422,8 +425,11 @@ def _queue_pop(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst):
 
 @njit(cache=True)
 def _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, c, u, v):
-    uv = (u << 32) | v
-    tag = (ver[u] << 32) | ver[v]
+    _queue_push_raw(hk, huv, htag, rk, ruv, rtag, cnt, fst, c, (u << 32) | v, (ver[u] << 32) | ver[v])
+
+
+@njit(cache=True)
+def _queue_push_raw(hk, huv, htag, rk, ruv, rtag, cnt, fst, c, uv, tag):
     if c <= fst[F_T]:
         hs = cnt[C_HEAP]
         _sift_up(hk, huv, htag, hs, c, uv, tag)
@@ -434,15 +440,6 @@ def _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, c, u, v):
         ruv[rs] = uv
         rtag[rs] = tag
         cnt[C_REST] = rs + 1
-
-
-@njit(cache=True)
-def push_candidates(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, eu, ev, cost):
-    """Queue the costed candidates (eu[i], ev[i]) with cost[i] (finite ones only)."""
-    for i in range(eu.shape[0]):
-        c = cost[i]
-        if np.isfinite(c):
-            _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, c, eu[i], ev[i])
 
 
 # --------------------------------------------------------------------------- candidates
@@ -466,125 +463,9 @@ def _mode(cw, cx, special):
     return _OPT
 
 
-@njit(cache=True)
-def initial_candidates(V, F, count, other, fbits, Q, vclass):
-    """Like :func:`gather_candidates` for every edge of the input, from the face-edge table."""
-    m = F.shape[0]
-    eu = np.empty(3 * m, np.int64)
-    ev = np.empty(3 * m, np.int64)
-    mode = np.empty(3 * m, np.int32)
-    k = 0
-    for f in range(m):
-        for j in range(3):
-            c = count[f, j]
-            if c > 2 or (c == 2 and other[f, j] < f):
-                continue
-            a = F[f, j]
-            b = F[f, (j + 1) % 3]
-            md = _mode(vclass[a], vclass[b], c == 1 or ((fbits[f] >> j) & 1) == 1)
-            if md == _FORBID:
-                continue
-            eu[k] = a
-            ev[k] = b
-            mode[k] = md
-            k += 1
-    rows = np.empty((17, k))
-    for i in range(k):
-        a = eu[i]
-        b = ev[i]
-        for j in range(11):
-            rows[j, i] = Q[a, j] + Q[b, j]
-        for d in range(3):
-            rows[11 + d, i] = V[a, d]
-            rows[14 + d, i] = V[b, d]
-    return eu[:k], ev[:k], mode[:k], rows
-
-
-@njit(cache=True)
-def gather_candidates(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data,
-                      marks, dirty, dirty_list, cnt, all_vertices):
-    """Candidate collapses for every edge at a dirty vertex (each edge once).
-
-    Returns (eu, ev, mode, q (11, k) = Q[eu] + Q[ev], pos (6, k)): the placement mode
-    follows the vertex classes (two held ends: not emitted; a held or line end against
-    a freer one: at that end; two line ends: only along a constraint edge).
-    """
-    rnd = cnt[C_ROUND]
-    n = V.shape[0]
-    nd = n if all_vertices else cnt[C_NDIRTY]
-    cap = 0
-    for t in range(nd):
-        w = t if all_vertices else dirty_list[t]
-        if alive[w]:
-            cap += 2 * vf_count[w]
-    eu = np.empty(cap, np.int64)
-    ev = np.empty(cap, np.int64)
-    mode = np.empty(cap, np.int32)
-    held = np.zeros(n, np.int32)  # faces holding edge (w, x), for the current w
-    flag = np.zeros(n, np.uint8)  # edge (w, x) flagged as a constraint
-    k = 0
-    stamp = cnt[C_STAMP]
-    for t in range(nd):
-        w = t if all_vertices else dirty_list[t]
-        if not alive[w]:
-            continue
-        stamp += 1
-        lo = vf_start[w]
-        hi = lo + vf_count[w]
-        # pass 1: count the faces at each edge (w, x) and collect flags
-        for i in range(lo, hi):
-            f = vf_data[i]
-            if not falive[f]:
-                continue
-            j = 0
-            while F[f, j] != w:
-                j += 1
-            xn = F[f, (j + 1) % 3]  # edge slot j: (w, xn)
-            xp = F[f, (j + 2) % 3]  # edge slot j + 2: (xp, w)
-            for x, slot in ((xn, j), (xp, (j + 2) % 3)):
-                if marks[x] != stamp:
-                    marks[x] = stamp
-                    held[x] = 0
-                    flag[x] = 0
-                held[x] += 1
-                flag[x] |= (fbits[f] >> slot) & 1
-        # pass 2: emit each edge once
-        stamp += 1
-        for i in range(lo, hi):
-            f = vf_data[i]
-            if not falive[f]:
-                continue
-            for c in range(3):
-                x = F[f, c]
-                if x == w or marks[x] == stamp:
-                    continue
-                marks[x] = stamp
-                if (all_vertices or dirty[x] == rnd) and x < w:
-                    continue  # emitted from x
-                md = _mode(vclass[w], vclass[x], flag[x] != 0 or held[x] == 1)
-                if md == _FORBID:
-                    continue
-                eu[k] = w
-                ev[k] = x
-                mode[k] = md
-                k += 1
-    cnt[C_STAMP] = stamp
-    q = np.empty((11, k))
-    pos = np.empty((6, k))
-    for i in range(k):
-        a = eu[i]
-        b = ev[i]
-        for j in range(11):
-            q[j, i] = Q[a, j] + Q[b, j]
-        for d in range(3):
-            pos[d, i] = V[a, d]
-            pos[3 + d, i] = V[b, d]
-    return eu[:k], ev[:k], mode[:k], q, pos
-
-
 # --------------------------------------------------------------------------- placement (numba twin)
 
-SINGULAR_RTOL = 1e-7  # same as quadrics.SINGULAR_RTOL
+SINGULAR_RTOL = 1e-10  # same as quadrics.SINGULAR_RTOL
 MAX_REACH = 2.0  # same as quadrics.MAX_REACH
 
 
@@ -849,32 +730,33 @@ def _quality(V, F, f):
 
 @njit(cache=True)
 def _geometry_ok(V, F, N0, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
-    """No surviving face flips, and none falls below min(min_quality, the worst shape
-    quality of the faces around u and v now): a collapse may not create a needle, but
-    on meshes that are all needles (CAD tessellations) it may keep them."""
+    """The worst shape quality of the surviving faces after the collapse, or -1 if it is
+    refused: a face flips, or one falls below min(min_quality, the worst shape quality
+    of the faces around u and v now): a collapse may not create a needle, but on
+    meshes that are all needles (CAD tessellations) it may keep them."""
     worst = 1.0
     for i in range(nu):
         f = bu[i]
         if not _has(F, f, v):
             q = _face_ok(V, F, N0, f, u, x0, x1, x2, min_cos)
             if q < 0.0:
-                return False
+                return -1.0
             worst = min(worst, q)
     for i in range(nv):
         f = bv[i]
         if not _has(F, f, u):
             q = _face_ok(V, F, N0, f, v, x0, x1, x2, min_cos)
             if q < 0.0:
-                return False
+                return -1.0
             worst = min(worst, q)
     if worst >= min_quality:
-        return True
+        return worst
     before = 1.0
     for i in range(nu):
         before = min(before, _quality(V, F, bu[i]))
     for i in range(nv):
         before = min(before, _quality(V, F, bv[i]))
-    return worst >= before
+    return worst if worst >= before else -1.0
 
 
 @njit(cache=True)
@@ -949,7 +831,8 @@ def collapse_round(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, paren
                    vf_start, vf_count, vf_data,
                    hk, huv, htag, rk, ruv, rtag,
                    marks, dirty, blocked, dirty_list, cnt, fst,
-                   budget, target_faces, max_err2, min_cos, min_quality, memoryless, endpoints_only):
+                   budget, target_faces, max_err2, min_cos, min_quality, shape_threshold, memoryless,
+                   endpoints_only):
     """Pop and apply checked collapses until the face target, the round budget or an empty heap.
 
     A vertex changed in this round is *dirty*: its version is bumped (so its queued
@@ -991,10 +874,6 @@ def collapse_round(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, paren
             _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, key, u, v)
             status = S_BUDGET
             break
-        wsum = Q[u, 10] + Q[v, 10]
-        err2 = key / wsum if wsum > 0.0 else key
-        if err2 > max_err2:
-            continue
         if vf_count[u] > bu.shape[0]:
             bu = np.empty(2 * vf_count[u], np.int64)
         if vf_count[v] > bv.shape[0]:
@@ -1018,7 +897,11 @@ def collapse_round(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, paren
             md = 4
         for j in range(11):
             qq[j] = Q[u, j] + Q[v, j]
-        x0, x1, x2, _c = place(qq, V[u, 0], V[u, 1], V[u, 2], V[v, 0], V[v, 1], V[v, 2], md)
+        x0, x1, x2, cost = place(qq, V[u, 0], V[u, 1], V[u, 2], V[v, 0], V[v, 1], V[v, 2], md)
+        wsum = Q[u, 10] + Q[v, 10]
+        err2 = cost / wsum if wsum > 0.0 else cost
+        if err2 > max_err2:
+            continue
         # the survivor keeps the higher class (held / line vertices stay)
         if vclass[v] > vclass[u] or (x0 == V[v, 0] and x1 == V[v, 1] and x2 == V[v, 2]):
             u, v = v, u
@@ -1029,10 +912,18 @@ def collapse_round(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, paren
             blocked[u] = 1
             blocked[v] = 1
             continue
-        if not _geometry_ok(V, F, N0, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
+        worst = _geometry_ok(V, F, N0, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv)
+        if worst < 0.0:
             cnt[C_REJ_GEOM] += 1
             blocked[u] = 1
             blocked[v] = 1
+            continue
+        if worst < shape_threshold and (tag & _PEN) == 0 and key > 0.0:
+            # poorly shaped result: queue again at cost * threshold / quality (vcglib's
+            # quality threshold), once
+            _queue_push_raw(hk, huv, htag, rk, ruv, rtag, cnt, fst, key * shape_threshold / max(worst, 1e-3),
+                            uv, tag | _PEN)
+            cnt[C_PENALISED] += 1
             continue
         # ---- apply: v goes into u at x
         if cnt[C_VFEND] + nu + nv > vf_data.shape[0]:
@@ -1100,8 +991,8 @@ def collapse_round(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, paren
             first_key = key
         if err2 > fst[F_MAXERR2]:
             fst[F_MAXERR2] = err2
-        if key > fst[F_MAXCOST]:
-            fst[F_MAXCOST] = key
+        if cost > fst[F_MAXCOST]:
+            fst[F_MAXCOST] = cost
         cnt[C_COLLAPSES] += 1
         done += 1
     cnt[C_NDIRTY] = nd
@@ -1245,8 +1136,8 @@ def dirty_room(vf_count, alive, dirty_list, nd):
 @njit(cache=True)
 def initial_push(V, F, count, other, fbits, Q, vclass, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst,
                  endpoints_only):
-    """Cost every input edge (:func:`place`) and queue it; the fused form of
-    :func:`initial_candidates` + the batched placement. Returns the number queued."""
+    """Cost every input edge (:func:`place`) and queue it, each once (from the
+    lowest-numbered face holding it). Returns the number queued."""
     m = F.shape[0]
     qq = np.empty(11)
     pushed = 0

@@ -62,7 +62,9 @@ class SimplifyInfo:
     reason: why it stopped: "target faces", "target error" or "no valid collapse
         left" (every remaining edge fails a check or is held).
     rejected: candidates refused by the link condition ("link") and by the flip /
-        shape checks ("geometry"), and queue entries dropped as out of date ("stale").
+        shape checks ("geometry"), queue entries dropped as out of date ("stale"; and
+        "scanned": entries the queue's refills looked at), and candidates queued again
+        for their shape ("delayed", see ``shape_threshold``).
     times: seconds for "setup", "collapse" (numba), "jax" (run) and "compile" (JAX
         compile, apart from the rest), and "total" (without compile).
     """
@@ -132,6 +134,7 @@ def simplify(
     placement: str = "optimal",
     max_normal_angle: float = 75.0,
     min_quality: float = 0.02,
+    shape_threshold: float = 0.3,
     progress: bool = False,
 ):
     """Simplify a triangle surface by quadric-error edge collapse.
@@ -174,6 +177,10 @@ def simplify(
         this and below the worst quality of the faces around the edge before (so a
         needle is never made, and meshes of needles, like CAD tessellations, can
         still be simplified without making worse ones).
+    shape_threshold: a collapse whose surviving faces' worst shape quality q is
+        below this is queued again, once, at cost * shape_threshold / q, so better
+        shaped collapses of similar cost go first (vcglib's quality threshold, as
+        in MeshLab's quadric edge collapse); 0 turns it off.
     progress: a tqdm bar over the faces removed.
 
     Every collapse keeps a manifold manifold (the link condition), so a closed
@@ -211,6 +218,8 @@ def simplify(
         raise MeshError(f"max_normal_angle={max_normal_angle!r}; expected degrees in (0, 90)")
     if not (isinstance(min_quality, (int, float)) and 0 <= min_quality < 1):
         raise MeshError(f"min_quality={min_quality!r}; expected a number in [0, 1)")
+    if not (isinstance(shape_threshold, (int, float)) and 0 <= shape_threshold <= 1):
+        raise MeshError(f"shape_threshold={shape_threshold!r}; expected a number in [0, 1]")
     if feature_angle is not None and not (isinstance(feature_angle, (int, float)) and 0 < feature_angle < 180):
         raise MeshError(f"feature_angle={feature_angle!r}; expected degrees in (0, 180) or None")
     if target_faces is not None:
@@ -387,7 +396,7 @@ def simplify(
             vf_start, vf_count, vf_data,
             *queue_args(),
             marks, dirty, blocked, dirty_list, cnt, fst,
-            budget, target_faces, max_err2, min_cos, float(min_quality), bool(memoryless),
+            budget, target_faces, max_err2, min_cos, float(min_quality), float(shape_threshold), bool(memoryless),
             placement == "endpoints")
         rounds += 1
         nd = int(cnt[K.C_NDIRTY])
@@ -451,7 +460,8 @@ def simplify(
         rounds=rounds,
         reason=reason,
         rejected={"link": int(cnt[K.C_REJ_LINK]), "geometry": int(cnt[K.C_REJ_GEOM]),
-                  "stale": int(cnt[K.C_STALE]), "scanned": int(cnt[K.C_SCANNED])},
+                  "stale": int(cnt[K.C_STALE]), "scanned": int(cnt[K.C_SCANNED]),
+                  "delayed": int(cnt[K.C_PENALISED])},
         locked_vertices=int((vclass == 2).sum()),
         times={"setup": t_setup, "collapse": t_col, "jax": progs.run_time, "compile": progs.compile_time,
                **tm, "total": total},

@@ -57,7 +57,11 @@ PLACE_BEST_END = 4  # the cheaper of u and v
 
 #: det(B) below this fraction of (trace(B)/3)^3 counts as singular: the optimal point
 #: is then unstable along B's near-null directions, and the segment fallback is used.
-SINGULAR_RTOL = 1e-7
+#: (1e-7 sent most collapses of a finely tessellated smooth surface to the fallback:
+#: their patches are nearly flat, det/tr^3 ~ angle^4; measured on the 327k-face bumpy
+#: sphere at 10%: mean distance 1.59e-5 of the diagonal at 1e-7, 1.16e-5 at 1e-10,
+#: pymeshlab 1.18e-5. MAX_REACH catches the wild solves.)
+SINGULAR_RTOL = 1e-10
 #: An optimal point farther than this many edge lengths from the edge's midpoint is
 #: rejected in favour of the segment fallback (ill-conditioned but not singular B).
 MAX_REACH = 2.0
