@@ -553,11 +553,8 @@ def test_numba_placement_twin_matches_jax():
     """The collapse loop re-costs in numba (``_kernels.place``); it must agree with the JAX program."""
     from jaxmesh.simplify import _kernels
 
-    place_batch = getattr(_kernels, "place_batch", None)
-    if place_batch is None:
-        pytest.skip("this version of the kernels has no numba placement twin")
     q, u, v, mode, x_ref, c_ref = _reference_cases(2049)
-    x, c = place_batch(np.ascontiguousarray(q), np.ascontiguousarray(np.vstack([u.T, v.T])), mode)
+    x, c = _kernels.place_batch(np.ascontiguousarray(q), np.ascontiguousarray(np.vstack([u.T, v.T])), mode)
     np.testing.assert_allclose(c, c_ref, rtol=1e-12, atol=1e-15)
     ok = mode != quadrics.PLACE_FORBIDDEN  # a forbidden collapse has no position
     np.testing.assert_allclose(x[:, ok], x_ref[ok].T, rtol=1e-12, atol=1e-15)

@@ -47,7 +47,8 @@ C_NDIRTY = 10
 C_VFCOMPACT = 11
 C_REST = 12
 C_PENALISED = 13
-N_COUNTERS = 14
+C_PENDING = 14  # run_rounds stopped with a re-cost pending
+N_COUNTERS = 15
 # float state (fst, float64)
 F_MAXERR2 = 0  # largest cost / W of a performed collapse (normalised units squared)
 F_MAXCOST = 1
@@ -1160,3 +1161,116 @@ def initial_push(V, F, count, other, fbits, Q, vclass, hk, huv, htag, rk, ruv, r
                 _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, cost, a, b)
                 pushed += 1
     return pushed
+
+
+S_ROOM = 3  # the queue arrays need room (the caller grows them and calls again)
+S_CHECK = 4  # a progress checkpoint was passed
+S_CAP = 5  # the round cap was reached
+
+
+@njit(cache=True)
+def run_rounds(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
+               vf_start, vf_count, vf_data, hk, huv, htag, rk, ruv, rtag,
+               marks, held, flag, dirty, blocked, dirty_list, cnt, fst,
+               round_min, round_div, max_rounds, stop_faces, target_faces, max_err2, min_cos, min_quality,
+               shape_threshold, endpoints_only):
+    """Rounds of :func:`collapse_round` + :func:`recost` (accumulated quadrics) in one call.
+
+    Returns (status, rounds run): S_TARGET or S_EMPTY when done, S_ROOM when the queue
+    arrays need to grow first (``cnt[C_PENDING]`` is 1 when the last round's dirty
+    vertices still wait for :func:`recost`), S_CHECK once the face count is at most
+    ``stop_faces`` (progress), S_CAP after ``max_rounds``.
+    """
+    cap = hk.shape[0]
+    r = 0
+    while True:
+        if r >= max_rounds:
+            return S_CAP, r
+        if r > 0 and cnt[C_FACES] <= stop_faces:
+            return S_CHECK, r
+        budget = max(round_min, cnt[C_FACES] // round_div)
+        if cap - cnt[C_HEAP] - cnt[C_REST] < 8 * budget + 1024:
+            return S_ROOM, r
+        status, done = collapse_round(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
+                                      vf_start, vf_count, vf_data, hk, huv, htag, rk, ruv, rtag,
+                                      marks, dirty, blocked, dirty_list, cnt, fst,
+                                      budget, target_faces, max_err2, min_cos, min_quality, shape_threshold,
+                                      False, endpoints_only)
+        r += 1
+        nd = cnt[C_NDIRTY]
+        if nd > 0:
+            if cap - cnt[C_HEAP] - cnt[C_REST] < dirty_room(vf_count, alive, dirty_list, nd):
+                cnt[C_PENDING] = 1
+                return S_ROOM, r
+            recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
+                   dirty, dirty_list, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, endpoints_only)
+        if status == S_TARGET:
+            return S_TARGET, r
+        if status == S_EMPTY and nd == 0:
+            return S_EMPTY, r
+
+
+# --------------------------------------------------------------------------- setup helpers
+
+
+@njit(cache=True)
+def first_repeated_vertex_face(F):
+    """Index of the first face naming a vertex twice, or -1."""
+    for f in range(F.shape[0]):
+        if F[f, 0] == F[f, 1] or F[f, 1] == F[f, 2] or F[f, 0] == F[f, 2]:
+            return f
+    return -1
+
+
+@njit(cache=True)
+def _spread3(x):
+    """The low 21 bits of x spread to every third bit (for 63-bit Morton codes)."""
+    x &= 0x1FFFFF
+    x = (x | (x << 32)) & 0x1F00000000FFFF
+    x = (x | (x << 16)) & 0x1F0000FF0000FF
+    x = (x | (x << 8)) & 0x100F00F00F00F00F
+    x = (x | (x << 4)) & 0x10C30C30C30C30C3
+    x = (x | (x << 2)) & 0x1249249249249249
+    return x
+
+
+@njit(cache=True)
+def morton_order(V):
+    """A permutation of the vertices along a Morton (Z-order) curve on a 2^21 grid."""
+    n = V.shape[0]
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for d in range(3):
+        lo[d] = V[:, d].min() if n else 0.0
+        hi[d] = V[:, d].max() if n else 0.0
+    span = max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2])
+    if span <= 0.0:
+        span = 1.0
+    s = ((1 << 21) - 1) / span
+    key = np.empty(n, np.int64)
+    for i in range(n):
+        code = 0
+        for d in range(3):
+            q = int((V[i, d] - lo[d]) * s)
+            code |= _spread3(min(max(q, 0), (1 << 21) - 1)) << d
+        key[i] = code
+    return np.argsort(key, kind="mergesort")
+
+
+@njit(cache=True)
+def faces_by_lowest_vertex(F, n):
+    """A stable order of the faces by their lowest vertex (counting sort)."""
+    m = F.shape[0]
+    count = np.zeros(n + 1, np.int64)
+    low = np.empty(m, np.int64)
+    for f in range(m):
+        a = min(F[f, 0], min(F[f, 1], F[f, 2]))
+        low[f] = a
+        count[a + 1] += 1
+    for v in range(n):
+        count[v + 1] += count[v]
+    order = np.empty(m, np.int64)
+    for f in range(m):
+        order[count[low[f]]] = f
+        count[low[f]] += 1
+    return order

@@ -31,8 +31,7 @@ import time
 import numpy as np
 
 from ..errors import MeshError
-from ..mesh import TriMesh, as_index_array, as_points, check_distinct_vertices, trusted
-from ..smooth._prep import locality_order
+from ..mesh import TriMesh, as_index_array, as_points, trusted
 from . import _kernels as K
 from . import quadrics as _q
 
@@ -65,8 +64,9 @@ class SimplifyInfo:
         shape checks ("geometry"), queue entries dropped as out of date ("stale"; and
         "scanned": entries the queue's refills looked at), and candidates queued again
         for their shape ("delayed", see ``shape_threshold``).
-    times: seconds for "setup", "collapse" (numba), "jax" (run) and "compile" (JAX
-        compile, apart from the rest), and "total" (without compile).
+    times: seconds for "setup", "collapse" (the numba rounds with their
+        re-costing), "jax" (run) and "compile" (JAX compile, apart from the rest),
+        and "total" (without compile).
     """
 
     vertex_map: np.ndarray
@@ -94,7 +94,9 @@ def _validate(vertices, faces):
     F = as_index_array(faces, "faces", 3, V.shape[0])
     if F.shape[0] == 0:
         raise MeshError("faces is empty: nothing to simplify")
-    check_distinct_vertices(F, "faces")
+    i = K.first_repeated_vertex_face(F)
+    if i >= 0:
+        raise MeshError(f"faces[{i}] = {F[i].tolist()} repeats a vertex")
     return V, F
 
 
@@ -234,11 +236,11 @@ def simplify(
     # Work on a renumbered copy: vertices along a Morton curve and faces by their lowest
     # vertex, so that neighbours sit near each other in memory (the collapse loop and
     # the gathers are bound by memory latency). perm[new] = old.
-    perm = locality_order(V0)
+    perm = K.morton_order(V0)
     inv = np.empty(n, np.int64)
     inv[perm] = np.arange(n)
     F = inv[F0]
-    forder = np.argsort(F.min(axis=1), kind="stable")
+    forder = K.faces_by_lowest_vertex(F, n)
     F = np.ascontiguousarray(F[forder])
     lock = _mask(locked, n)[perm]
     V0w = V0[perm]
@@ -344,7 +346,6 @@ def simplify(
     fst[K.F_T] = -np.inf
 
     st = {}  # the queue's arrays (heap and rest), grown on demand
-    tm = {"recost": 0.0}
     names = ("hk", "huv", "htag", "rk", "ruv", "rtag")
 
     def grow(extra):
@@ -363,11 +364,9 @@ def simplify(
         return tuple(st[k] for k in names)
 
     def recost_dirty(nd):
-        t = time.perf_counter()
         grow(K.dirty_room(vf_count, alive, dirty_list, nd))
         K.recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
                  dirty, dirty_list, *queue_args(), ver, cnt, fst, placement == "endpoints")
-        tm["recost"] += time.perf_counter() - t
 
     grow(4 * m)  # the ~1.5 m edges, and room for the pushes of the first rounds
     K.initial_push(V, F, count, other, fbits, Q, vclass, *queue_args(), ver, cnt, fst, placement == "endpoints")
@@ -384,11 +383,43 @@ def simplify(
     rounds = 0
     status = K.S_EMPTY
     notes = []
-    while True:
+    endpoints = placement == "endpoints"
+    total_remove = max(m - target_faces, 1)
+    status = K.S_EMPTY
+    while not memoryless:
+        # accumulated quadrics: every round and its re-costing inside one numba call,
+        # back here only to grow the queue or to move the progress bar
+        stop = int(cnt[K.C_FACES]) - total_remove // 50 if bar is not None else -1
+        faces_before = int(cnt[K.C_FACES])
+        t0 = time.perf_counter()
+        status, r = K.run_rounds(
+            V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
+            vf_start, vf_count, vf_data, *queue_args(),
+            marks, held, flag, dirty, blocked, dirty_list, cnt, fst,
+            ROUND_MIN, ROUND_DIV, MAX_ROUNDS - rounds, stop, target_faces, max_err2, min_cos, float(min_quality),
+            float(shape_threshold), endpoints)
+        t_col += time.perf_counter() - t0
+        rounds += int(r)
+        if bar is not None:
+            bar.update(faces_before - int(cnt[K.C_FACES]))
+        if status == K.S_ROOM:
+            budget = max(ROUND_MIN, int(cnt[K.C_FACES]) // ROUND_DIV)
+            grow(8 * budget + 1024)
+            if cnt[K.C_PENDING]:
+                cnt[K.C_PENDING] = 0
+                recost_dirty(int(cnt[K.C_NDIRTY]))
+            continue
+        if status == K.S_CHECK:
+            continue
+        if status == K.S_CAP:
+            notes.append(f"stopped at the cap of {MAX_ROUNDS} rounds")
+        break
+    while memoryless:
         if rounds >= MAX_ROUNDS:
             notes.append(f"stopped at the cap of {MAX_ROUNDS} rounds")
             break
         budget = max(ROUND_MIN, int(cnt[K.C_FACES]) // ROUND_DIV)
+        grow(8 * budget + 1024)
         t0 = time.perf_counter()
         faces_before = int(cnt[K.C_FACES])
         status, done = K.collapse_round(
@@ -396,11 +427,11 @@ def simplify(
             vf_start, vf_count, vf_data,
             *queue_args(),
             marks, dirty, blocked, dirty_list, cnt, fst,
-            budget, target_faces, max_err2, min_cos, float(min_quality), float(shape_threshold), bool(memoryless),
-            placement == "endpoints")
+            budget, target_faces, max_err2, min_cos, float(min_quality), float(shape_threshold), True, endpoints)
         rounds += 1
         nd = int(cnt[K.C_NDIRTY])
-        if memoryless and nd:
+        if nd:
+            # the quadrics of the changed vertices, afresh from their current faces
             rnd = int(cnt[K.C_ROUND])
             K.reset_quadrics(Q, dirty_list, nd)
             faces_r = K.round_faces(F, falive, vf_start, vf_count, vf_data, fmark, dirty_list, nd, rnd)
@@ -411,14 +442,11 @@ def simplify(
                 rows, w, fo, ko = K.constraint_rows(V, F, falive, fbits, fl, bw, fw, vf_start, vf_count, vf_data)
                 eq = progs.edge_quadrics(rows, w)
                 K.accumulate_edge_quadrics(Q, F, fo, ko, eq, True, dirty, rnd)
+            recost_dirty(nd)
         t_col += time.perf_counter() - t0
         if bar is not None:
             bar.update(faces_before - int(cnt[K.C_FACES]))
-        if nd:
-            recost_dirty(nd)
-        if status == K.S_TARGET:
-            break
-        if status == K.S_EMPTY and nd == 0:
+        if status == K.S_TARGET or (status == K.S_EMPTY and nd == 0):
             break
     if bar is not None:
         bar.close()
@@ -464,7 +492,7 @@ def simplify(
                   "delayed": int(cnt[K.C_PENALISED])},
         locked_vertices=int((vclass == 2).sum()),
         times={"setup": t_setup, "collapse": t_col, "jax": progs.run_time, "compile": progs.compile_time,
-               **tm, "total": total},
+               "total": total},
         notes="; ".join(notes),
     )
     if as_mesh:
