@@ -22,9 +22,11 @@ Every collapse is checked (seed: CMU lecture, "Simplification via Edge Collapse"
 "Quadric Simplification - Flipped Triangles"): the link condition of Dey et al.
 (common neighbours of u and v are exactly the vertices opposite the edge, with the
 boundary treated as one extra vertex, and the two opposite vertices not spanning a
-face with both u and v), no surviving face whose normal turns by more than
-``acos(min_cos)`` (a flip), and no surviving face whose shape quality
-``4 sqrt(3) area / sum(l^2)`` falls below ``min_quality`` unless it was worse before.
+face with both u and v; for a boundary edge, the two other edges of its face not
+both on the boundary), no surviving face whose normal turns by more than
+``acos(min_cos)`` or against its input normal ``N0`` (a flip), and no surviving face
+whose shape quality ``4 sqrt(3) area / sum(l^2)`` falls below ``min_quality`` unless
+the faces around the edge were worse before.
 """
 
 from __future__ import annotations

@@ -1,25 +1,24 @@
 """``jaxmesh.simplify``: quadric-error edge collapse (Garland & Heckbert 1997).
 
-The work is split by kind (STYLE.md): quadrics, placements and costs are batched JAX
-programs (:mod:`.quadrics`), the collapses run in numba (:mod:`._kernels`) with a
-binary-heap priority queue, lazy deletion, and the link-condition / flip / shape
-checks on every collapse. A run alternates rounds:
+The work is split by kind (STYLE.md): the face quadrics are a batched JAX program
+(:mod:`.quadrics`); the collapses run in numba (:mod:`._kernels`) with an exact
+priority queue (a small 4-ary heap over an unsorted rest, lazy deletion) and the
+link-condition / flip / shape checks on every collapse. A run alternates rounds:
 
 1. numba pops candidates cheapest first and applies every one that passes the checks,
-   until the face target or the round's budget (1/64 of the live faces, at least
-   16 collapses); a vertex changed in the round is *dirty* and is not collapsed
-   again in that round;
+   until the face target, the round's budget (1/64 of the live faces, at least 16
+   collapses), or a popped cost over twice the round's first (cheaper re-costs may be
+   waiting); a vertex changed in the round is *dirty* and is not collapsed again in it;
 2. the edges at the dirty vertices are re-costed and queued.
 
-The quadrics of the faces are one batched JAX program (:func:`.quadrics.face_quadrics`,
-also the memoryless re-derivation each round). The placements and costs run in numba
-(:func:`._kernels.place`), the twin of the batched, differentiable JAX program
-:func:`.quadrics.placements` (held equal by the tests): measured on the 1.3M-face
-sphere, handing each candidate's 17 numbers to XLA and back cost more than the
-solve itself (~0.6 s for the 2M initial edges; ~0.5 us per candidate in the rounds,
-against ~0.05 us in numba), and the collapses need each cost when they pop.
-
-So the order is greedy up to the candidates a round's own collapses made stale.
+With accumulated quadrics every round runs inside one numba call; with memoryless
+ones, the dirty vertices' quadrics are re-derived by the JAX program between rounds.
+The placements and costs run in numba (:func:`._kernels.place`), the twin of the
+batched, differentiable JAX program :func:`.quadrics.placements` (held equal by the
+tests): measured on the 1.3M-face sphere, handing each candidate's 17 numbers to XLA
+and back cost more than the solve itself (~0.6 s for the 2M initial edges; ~0.5 us
+per candidate in the rounds, against ~0.05 us in numba), and a popped entry needs
+its placement at once.
 """
 
 from __future__ import annotations
