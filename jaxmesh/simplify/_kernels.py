@@ -654,9 +654,9 @@ def _link_ok(F, vbound, marks, cnt, u, v, bu, nu, bv, nv):
 
 @njit(cache=True)
 def _face_ok(V, F, N0, f, moving, x0, x1, x2, min_cos):
-    """Face f's shape quality when vertex ``moving`` goes to x, or -1 if it flips (its
-    normal turns by more than acos(min_cos) in this collapse, or against the face's
-    input normal N0[f]) or degenerates to zero area."""
+    """The square of face f's shape quality when vertex ``moving`` goes to x, or -1 if
+    it flips (its normal turns by more than acos(min_cos) in this collapse, or against
+    the face's input normal N0[f]) or degenerates to zero area."""
     i0 = F[f, 0]
     i1 = F[f, 1]
     i2 = F[f, 2]
@@ -695,18 +695,18 @@ def _face_ok(V, F, N0, f, moving, x0, x1, x2, min_cos):
     if new2 == 0.0:
         return -1.0
     if old2 > 0.0:
-        dotp = n0 * m0 + n1 * m1 + n2 * m2
-        if dotp <= min_cos * np.sqrt(old2 * new2):
+        dotp = n0 * m0 + n1 * m1 + n2 * m2  # min_cos > 0: compare squares, no sqrt
+        if dotp <= 0.0 or dotp * dotp <= min_cos * min_cos * old2 * new2:
             return -1.0
     a0n = N0[f, 0]
     a1n = N0[f, 1]
     a2n = N0[f, 2]
     if a0n * m0 + a1n * m1 + a2n * m2 <= 0.0 and (a0n != 0.0 or a1n != 0.0 or a2n != 0.0):
         return -1.0
-    # shape quality 4 sqrt(3) A / sum l^2 = 2 sqrt(3) |n| / sum l^2; the caller judges it
+    # the square of the shape quality 4 sqrt(3) A / sum l^2 = 2 sqrt(3) |n| / sum l^2
     lnew = c0 * c0 + c1 * c1 + c2 * c2 + d0 * d0 + d1 * d1 + d2 * d2
     lnew += (d0 - c0) ** 2 + (d1 - c1) ** 2 + (d2 - c2) ** 2
-    return 2.0 * np.sqrt(3.0) * np.sqrt(new2) / lnew
+    return 12.0 * new2 / (lnew * lnew)
 
 
 @njit(cache=True)
@@ -737,21 +737,22 @@ def _geometry_ok(V, F, N0, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, n
     refused: a face flips, or one falls below min(min_quality, the worst shape quality
     of the faces around u and v now): a collapse may not create a needle, but on
     meshes that are all needles (CAD tessellations) it may keep them."""
-    worst = 1.0
+    worst2 = 1.0
     for i in range(nu):
         f = bu[i]
         if not _has(F, f, v):
-            q = _face_ok(V, F, N0, f, u, x0, x1, x2, min_cos)
-            if q < 0.0:
+            q2 = _face_ok(V, F, N0, f, u, x0, x1, x2, min_cos)
+            if q2 < 0.0:
                 return -1.0
-            worst = min(worst, q)
+            worst2 = min(worst2, q2)
     for i in range(nv):
         f = bv[i]
         if not _has(F, f, u):
-            q = _face_ok(V, F, N0, f, v, x0, x1, x2, min_cos)
-            if q < 0.0:
+            q2 = _face_ok(V, F, N0, f, v, x0, x1, x2, min_cos)
+            if q2 < 0.0:
                 return -1.0
-            worst = min(worst, q)
+            worst2 = min(worst2, q2)
+    worst = np.sqrt(worst2)
     if worst >= min_quality:
         return worst
     before = 1.0
