@@ -1059,13 +1059,15 @@ def first_duplicate_face(F, vf_start, vf_count, vf_data):
 
 @njit(cache=True)
 def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
-           dirty, dirty_list, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, endpoints_only):
+           dirty, dirty_list, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, endpoints_only, plain):
     """Re-cost every edge at the dirty vertices (:func:`place`) and queue it (each edge once).
 
     The placement mode follows the vertex classes (two held ends: not queued; a held
     or line end against a freer one: at that end; two line ends: only along a
-    constraint edge). ``held``/``flag`` are (n,) scratch arrays. The queue arrays
-    must have room for :func:`dirty_room` more entries. Returns the number queued.
+    constraint edge). ``held``/``flag`` are (n,) scratch arrays. ``plain``: the mesh
+    has no boundary and no flagged edge (then no edge is a constraint edge, ever: a
+    collapse makes no boundary), so the per-edge face count is skipped. The queue
+    arrays must have room for :func:`dirty_room` more entries. Returns the number queued.
     """
     rnd = cnt[C_ROUND]
     nd = cnt[C_NDIRTY]
@@ -1083,6 +1085,8 @@ def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, m
         hi = lo + vf_count[w]
         # pass 1: count the faces at each edge (w, x) and collect flags
         for i in range(lo, hi):
+            if plain:
+                break
             f = vf_data[i]
             if not falive[f]:
                 continue
@@ -1111,7 +1115,7 @@ def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, m
                 marks[x] = stamp
                 if dirty[x] == rnd and x < w:
                     continue  # queued from x
-                md = _mode(vclass[w], vclass[x], flag[x] != 0 or held[x] == 1)
+                md = _mode(vclass[w], vclass[x], (not plain) and (flag[x] != 0 or held[x] == 1))
                 if md == _FORBID:
                     continue
                 if endpoints_only and md == _OPT:
@@ -1176,7 +1180,7 @@ def run_rounds(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, m
                vf_start, vf_count, vf_data, hk, huv, htag, rk, ruv, rtag,
                marks, held, flag, dirty, blocked, dirty_list, cnt, fst,
                round_min, round_div, max_rounds, stop_faces, target_faces, max_err2, min_cos, min_quality,
-               shape_threshold, endpoints_only):
+               shape_threshold, endpoints_only, plain):
     """Rounds of :func:`collapse_round` + :func:`recost` (accumulated quadrics) in one call.
 
     Returns (status, rounds run): S_TARGET or S_EMPTY when done, S_ROOM when the queue
@@ -1206,7 +1210,7 @@ def run_rounds(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, m
                 cnt[C_PENDING] = 1
                 return S_ROOM, r
             recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
-                   dirty, dirty_list, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, endpoints_only)
+                   dirty, dirty_list, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, endpoints_only, plain)
         if status == S_TARGET:
             return S_TARGET, r
         if status == S_EMPTY and nd == 0:

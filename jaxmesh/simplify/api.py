@@ -365,7 +365,7 @@ def simplify(
     def recost_dirty(nd):
         grow(K.dirty_room(vf_count, alive, dirty_list, nd))
         K.recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
-                 dirty, dirty_list, *queue_args(), ver, cnt, fst, placement == "endpoints")
+                 dirty, dirty_list, *queue_args(), ver, cnt, fst, placement == "endpoints", plain)
 
     grow(4 * m)  # the ~1.5 m edges, and room for the pushes of the first rounds
     K.initial_push(V, F, count, other, fbits, Q, vclass, *queue_args(), ver, cnt, fst, placement == "endpoints")
@@ -383,6 +383,7 @@ def simplify(
     status = K.S_EMPTY
     notes = []
     endpoints = placement == "endpoints"
+    plain = not bool(is_bnd.any()) and not bool(fbits.any())  # no constraint edge now or later
     total_remove = max(m - target_faces, 1)
     status = K.S_EMPTY
     while not memoryless:
@@ -396,7 +397,7 @@ def simplify(
             vf_start, vf_count, vf_data, *queue_args(),
             marks, held, flag, dirty, blocked, dirty_list, cnt, fst,
             ROUND_MIN, ROUND_DIV, MAX_ROUNDS - rounds, stop, target_faces, max_err2, min_cos, float(min_quality),
-            float(shape_threshold), endpoints)
+            float(shape_threshold), endpoints, plain)
         t_col += time.perf_counter() - t0
         rounds += int(r)
         if bar is not None:
