@@ -184,33 +184,6 @@ def non_manifold_vertices(F, n, vf_start, vf_count, vf_data):
 
 
 @njit(cache=True)
-def unique_edges(F, vf_start, vf_count, vf_data, alive):
-    """Edges (u < v) of the faces, each once, among vertices with alive[v] != 0."""
-    m = F.shape[0]
-    eu = np.empty(3 * m, np.int64)
-    ev = np.empty(3 * m, np.int64)
-    k = 0
-    for f in range(m):
-        for j in range(3):
-            a = F[f, j]
-            b = F[f, (j + 1) % 3]
-            if alive[a] == 0 or alive[b] == 0:
-                continue
-            # keep the edge at the lowest-numbered face that holds it
-            first = True
-            for i in range(vf_start[a], vf_start[a] + vf_count[a]):
-                g = vf_data[i]
-                if g < f and (F[g, 0] == b or F[g, 1] == b or F[g, 2] == b):
-                    first = False
-                    break
-            if first:
-                eu[k] = min(a, b)
-                ev[k] = max(a, b)
-                k += 1
-    return eu[:k], ev[:k]
-
-
-@njit(cache=True)
 def face_rows(V, F, faces):
     """(9, k) rows x0 y0 z0 x1 y1 z1 x2 y2 z2 of the listed faces."""
     k = faces.shape[0]

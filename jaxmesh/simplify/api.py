@@ -258,7 +258,6 @@ def simplify(
     V = (V0w - centre) / scale
 
     progs = _q.BatchedPrograms(area_weighted, True)
-    t_jax0 = 0.0
 
     # topology flags
     count, other = K.edge_faces(F, vf_start, vf_count, vf_data)
