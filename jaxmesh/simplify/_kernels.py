@@ -151,7 +151,11 @@ def _find(parent, i):
 
 @njit(cache=True)
 def non_manifold_vertices(F, n, vf_start, vf_count, vf_data):
-    """1 for vertices whose faces form more than one fan (components joined through edges at v)."""
+    """1 for vertices whose faces form more than one fan (components joined through edges at v).
+
+    The same answer as :func:`jaxmesh.topology.non_manifold_vertices`, from the
+    incidence lists the simplifier builds anyway (~0.07 s against ~0.5 s on 1.3M faces).
+    """
     out = np.zeros(n, np.uint8)
     comp = np.empty(256, np.int64)
     for v in range(n):
@@ -1030,6 +1034,21 @@ def first_duplicate_face(F, vf_start, vf_count, vf_data):
     return -1, -1
 
 
+@njit(cache=True, inline="always")
+def _cost_and_queue(Q, V, qq, a, b, md, endpoints_only, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst):
+    """Cost the collapse (a, b) under Q[a] + Q[b] with :func:`place` (mode md) and queue
+    it; returns 1 if queued (a forbidden collapse has an infinite cost and is not)."""
+    if endpoints_only and md == _OPT:
+        md = 4
+    for j in range(11):
+        qq[j] = Q[a, j] + Q[b, j]
+    cost = place(qq, V[a, 0], V[a, 1], V[a, 2], V[b, 0], V[b, 1], V[b, 2], md)[3]
+    if not np.isfinite(cost):
+        return 0
+    _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, cost, a, b)
+    return 1
+
+
 @njit(cache=True)
 def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
            dirty, dirty_list, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, endpoints_only, plain):
@@ -1089,16 +1108,9 @@ def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, m
                 if dirty[x] == rnd and x < w:
                     continue  # queued from x
                 md = _mode(vclass[w], vclass[x], (not plain) and (flag[x] != 0 or held[x] == 1))
-                if md == _FORBID:
-                    continue
-                if endpoints_only and md == _OPT:
-                    md = 4
-                for j in range(11):
-                    qq[j] = Q[w, j] + Q[x, j]
-                c = place(qq, V[w, 0], V[w, 1], V[w, 2], V[x, 0], V[x, 1], V[x, 2], md)[3]
-                if np.isfinite(c):
-                    _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, c, w, x)
-                    pushed += 1
+                if md != _FORBID:
+                    pushed += _cost_and_queue(Q, V, qq, w, x, md, endpoints_only, hk, huv, htag, rk, ruv, rtag,
+                                              ver, cnt, fst)
     cnt[C_STAMP] = stamp
     return pushed
 
@@ -1130,16 +1142,9 @@ def initial_push(V, F, count, other, fbits, Q, vclass, hk, huv, htag, rk, ruv, r
             a = F[f, j]
             b = F[f, (j + 1) % 3]
             md = _mode(vclass[a], vclass[b], c == 1 or ((fbits[f] >> j) & 1) == 1)
-            if md == _FORBID:
-                continue
-            if endpoints_only and md == _OPT:
-                md = 4
-            for k in range(11):
-                qq[k] = Q[a, k] + Q[b, k]
-            cost = place(qq, V[a, 0], V[a, 1], V[a, 2], V[b, 0], V[b, 1], V[b, 2], md)[3]
-            if np.isfinite(cost):
-                _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, cost, a, b)
-                pushed += 1
+            if md != _FORBID:
+                pushed += _cost_and_queue(Q, V, qq, a, b, md, endpoints_only, hk, huv, htag, rk, ruv, rtag,
+                                          ver, cnt, fst)
     return pushed
 
 
@@ -1200,41 +1205,6 @@ def first_repeated_vertex_face(F):
         if F[f, 0] == F[f, 1] or F[f, 1] == F[f, 2] or F[f, 0] == F[f, 2]:
             return f
     return -1
-
-
-@njit(cache=True)
-def _spread3(x):
-    """The low 21 bits of x spread to every third bit (for 63-bit Morton codes)."""
-    x &= 0x1FFFFF
-    x = (x | (x << 32)) & 0x1F00000000FFFF
-    x = (x | (x << 16)) & 0x1F0000FF0000FF
-    x = (x | (x << 8)) & 0x100F00F00F00F00F
-    x = (x | (x << 4)) & 0x10C30C30C30C30C3
-    x = (x | (x << 2)) & 0x1249249249249249
-    return x
-
-
-@njit(cache=True)
-def morton_order(V):
-    """A permutation of the vertices along a Morton (Z-order) curve on a 2^21 grid."""
-    n = V.shape[0]
-    lo = np.empty(3)
-    hi = np.empty(3)
-    for d in range(3):
-        lo[d] = V[:, d].min() if n else 0.0
-        hi[d] = V[:, d].max() if n else 0.0
-    span = max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2])
-    if span <= 0.0:
-        span = 1.0
-    s = ((1 << 21) - 1) / span
-    key = np.empty(n, np.int64)
-    for i in range(n):
-        code = 0
-        for d in range(3):
-            q = int((V[i, d] - lo[d]) * s)
-            code |= _spread3(min(max(q, 0), (1 << 21) - 1)) << d
-        key[i] = code
-    return np.argsort(key, kind="mergesort")
 
 
 @njit(cache=True)

@@ -31,6 +31,7 @@ import numpy as np
 
 from ..errors import MeshError
 from ..mesh import TriMesh, as_index_array, as_points, trusted
+from .._distance_kernels import morton_codes
 from . import _kernels as K
 from . import quadrics as _q
 
@@ -235,7 +236,7 @@ def simplify(
     # Work on a renumbered copy: vertices along a Morton curve and faces by their lowest
     # vertex, so that neighbours sit near each other in memory (the collapse loop and
     # the gathers are bound by memory latency). perm[new] = old.
-    perm = K.morton_order(V0)
+    perm = np.argsort(morton_codes(V0), kind="stable")
     inv = np.empty(n, np.int64)
     inv[perm] = np.arange(n)
     F = inv[F0]
