@@ -1,0 +1,1 @@
+"""Genetic retriangulation and Deb's scan-to-mesh pipeline."""

@@ -1,0 +1,337 @@
+"""numba kernels of the scan-to-mesh pipeline: sample buckets, point-in-triangle assignment,
+per-triangle vertical errors, Deb's children.
+
+Everything here works on *sample ids*: the scan points ``(sx[i], sy[i], sz[i])`` are
+numbered once, a candidate mesh's vertices are a subset of them and its triangles
+``tri (m, 3)`` hold sample ids, counter-clockwise in (x, y). Every inside test is the
+exact :func:`jaxmesh.predicates` orient2d, so a sample is inside, on the boundary of,
+or outside a triangle exactly.
+
+Buckets: the samples sorted by the square cell of side ``h`` they fall in, cell
+``(i, j) = (floor((x - x0) / h), floor((y - y0) / h))`` numbered ``j * gx + i``;
+``order[start[c]:start[c + 1]]`` are the samples of cell ``c``. A height field uses
+``h = spacing`` with the origin half a cell below its first sample, so that every cell
+holds at most one sample.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .._predicates_kernels import orient2d
+
+__all__ = ["build_buckets", "assign", "assign_grid", "triangle_stats", "vertex_errors", "deb_children"]
+
+
+@njit(cache=True)
+def _cell(v, v0, h, g):
+    c = int(math.floor((v - v0) / h))
+    if c < 0:
+        return 0
+    if c >= g:
+        return g - 1
+    return c
+
+
+@njit(cache=True)
+def build_buckets(sx, sy, x0, y0, h, gx, gy):
+    """Counting sort of the samples into ``gx * gy`` cells: ``(start (gx*gy + 1,), order (S,))``."""
+    n = sx.shape[0]
+    cells = np.empty(n, np.int64)
+    start = np.zeros(gx * gy + 1, np.int64)
+    for i in range(n):
+        c = _cell(sy[i], y0, h, gy) * gx + _cell(sx[i], x0, h, gx)
+        cells[i] = c
+        start[c + 1] += 1
+    for c in range(gx * gy):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        c = cells[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return start, order
+
+
+@njit(cache=True)
+def assign(tri, sx, sy, x0, y0, h, gx, gy, start, order, tid):
+    """For every sample the first triangle of ``tri`` that contains it (boundary included).
+
+    tri: (m, 3) int64 sample ids, counter-clockwise; tid: (S,) int32, filled with the
+    triangle index or -1 (outside every triangle). Returns the number of samples left
+    at -1. Each triangle visits the cells of its bounding box, so the work is about
+    the sum of the triangles' box areas, i.e. about twice the number of samples for a
+    triangulation of well-shaped triangles.
+    """
+    tid[:] = -1
+    for t in range(tri.shape[0]):
+        a = tri[t, 0]
+        b = tri[t, 1]
+        c = tri[t, 2]
+        ax = sx[a]
+        ay = sy[a]
+        bx = sx[b]
+        by = sy[b]
+        cx = sx[c]
+        cy = sy[c]
+        i0 = _cell(min(ax, bx, cx), x0, h, gx)
+        i1 = _cell(max(ax, bx, cx), x0, h, gx)
+        j0 = _cell(min(ay, by, cy), y0, h, gy)
+        j1 = _cell(max(ay, by, cy), y0, h, gy)
+        for j in range(j0, j1 + 1):
+            for i in range(i0, i1 + 1):
+                cell = j * gx + i
+                for k in range(start[cell], start[cell + 1]):
+                    s = order[k]
+                    if tid[s] >= 0:
+                        continue
+                    px = sx[s]
+                    py = sy[s]
+                    if orient2d(ax, ay, bx, by, px, py) < 0.0:
+                        continue
+                    if orient2d(bx, by, cx, cy, px, py) < 0.0:
+                        continue
+                    if orient2d(cx, cy, ax, ay, px, py) < 0.0:
+                        continue
+                    tid[s] = t
+    left = 0
+    for s in range(tid.shape[0]):
+        if tid[s] < 0:
+            left += 1
+    return left
+
+
+@njit(cache=True)
+def assign_grid(tri, sc, sr, sample_of_cell, cols, tid):
+    """:func:`assign` for height-field samples, by exact integer rasterisation.
+
+    sc, sr: (S,) int64 column and row of each sample; sample_of_cell: (rows * cols,)
+    int64, the sample id of each cell or -1 (NODATA). Each row of a triangle's
+    lattice points is the integer interval where its three edge functions
+    ``(b_c - a_c)(r - a_r) - (b_r - a_r)(c - a_c)`` are >= 0, found by exact integer
+    floor division: no per-sample test, no rounding. Returns the number of samples
+    left at -1.
+    """
+    tid[:] = -1
+    for t in range(tri.shape[0]):
+        vc = (sc[tri[t, 0]], sc[tri[t, 1]], sc[tri[t, 2]])
+        vr = (sr[tri[t, 0]], sr[tri[t, 1]], sr[tri[t, 2]])
+        r0 = min(vr[0], vr[1], vr[2])
+        r1 = max(vr[0], vr[1], vr[2])
+        c0 = min(vc[0], vc[1], vc[2])
+        c1 = max(vc[0], vc[1], vc[2])
+        for r in range(r0, r1 + 1):
+            lo = c0
+            hi = c1
+            for e in range(3):
+                ac = vc[e]
+                ar = vr[e]
+                da = vc[(e + 1) % 3] - ac
+                db = vr[(e + 1) % 3] - ar
+                rhs = da * (r - ar)  # E >= 0  <=>  db * (c - ac) <= rhs
+                if db > 0:
+                    hi = min(hi, ac + rhs // db)
+                elif db < 0:
+                    lo = max(lo, ac - (rhs // (-db)))  # c - ac >= rhs / db = -(rhs / -db): ceil
+                elif rhs < 0:
+                    hi = lo - 1
+            base = r * cols
+            for c in range(lo, hi + 1):
+                s = sample_of_cell[base + c]
+                if s >= 0 and tid[s] < 0:
+                    tid[s] = t
+    left = 0
+    for s in range(tid.shape[0]):
+        if tid[s] < 0:
+            left += 1
+    return left
+
+
+@njit(cache=True)
+def _planes(tri, sx, sy, sz):
+    """Per triangle the plane ``z = c + a x + b y`` through its three vertices."""
+    m = tri.shape[0]
+    pa = np.empty(m)
+    pb = np.empty(m)
+    pc = np.empty(m)
+    for t in range(m):
+        i = tri[t, 0]
+        j = tri[t, 1]
+        k = tri[t, 2]
+        x1 = sx[j] - sx[i]
+        y1 = sy[j] - sy[i]
+        z1 = sz[j] - sz[i]
+        x2 = sx[k] - sx[i]
+        y2 = sy[k] - sy[i]
+        z2 = sz[k] - sz[i]
+        d = x1 * y2 - x2 * y1
+        a = (z1 * y2 - z2 * y1) / d
+        b = (x1 * z2 - x2 * z1) / d
+        pa[t] = a
+        pb[t] = b
+        pc[t] = sz[i] - a * sx[i] - b * sy[i]
+    return pa, pb, pc
+
+
+@njit(cache=True)
+def triangle_stats(tri, tid, sx, sy, sz):
+    """Vertical errors of the samples against the triangulation, gathered per triangle.
+
+    Returns ``(sse, emax, arg, count, zsum)``, each (m,): the sum of squared vertical
+    errors ``(z_s - plane_t(x_s, y_s))^2`` of the samples assigned to triangle t, the
+    largest absolute one and the sample that has it (-1 when the triangle holds no
+    sample), how many samples it holds and the sum of their heights (for Deb's
+    equation 3.1). Samples with ``tid < 0`` are skipped.
+    """
+    m = tri.shape[0]
+    pa, pb, pc = _planes(tri, sx, sy, sz)
+    sse = np.zeros(m)
+    emax = np.zeros(m)
+    arg = np.full(m, -1, np.int64)
+    count = np.zeros(m, np.int64)
+    zsum = np.zeros(m)
+    for s in range(tid.shape[0]):
+        t = tid[s]
+        if t < 0:
+            continue
+        e = abs(sz[s] - (pc[t] + pa[t] * sx[s] + pb[t] * sy[s]))
+        sse[t] += e * e
+        count[t] += 1
+        zsum[t] += sz[s]
+        if arg[t] < 0 or e > emax[t]:
+            emax[t] = e
+            arg[t] = s
+    return sse, emax, arg, count, zsum
+
+
+@njit(cache=True)
+def vertex_errors(tri, sse, n_samples):
+    """Per sample id the summed error of the triangles around it (0 off the mesh): a vertex's local cost."""
+    out = np.zeros(n_samples)
+    for t in range(tri.shape[0]):
+        for k in range(3):
+            out[tri[t, k]] += sse[t]
+    return out
+
+
+@njit(cache=True)
+def _fan_cost(px, py, pz, ax, ay, az, bx, by, bz, x, y, z):
+    """Squared vertical error of (x, y, z) against the plane through p, a, b (inf when degenerate)."""
+    x1 = ax - px
+    y1 = ay - py
+    z1 = az - pz
+    x2 = bx - px
+    y2 = by - py
+    z2 = bz - pz
+    d = x1 * y2 - x2 * y1
+    if d == 0.0:
+        return np.inf
+    a = (z1 * y2 - z2 * y1) / d
+    b = (x1 * z2 - x2 * z1) / d
+    e = z - (pz + a * (x - px) + b * (y - py))
+    return e * e
+
+
+@njit(cache=True)
+def _angle_term(ax, ay, bx, by, cx, cy):
+    """Deb's equiangularity of one triangle in (x, y): sum over its angles of (alpha - pi/3)^2."""
+    out = 0.0
+    for k in range(3):
+        if k == 0:
+            px, py, qx, qy, rx, ry = ax, ay, bx, by, cx, cy
+        elif k == 1:
+            px, py, qx, qy, rx, ry = bx, by, cx, cy, ax, ay
+        else:
+            px, py, qx, qy, rx, ry = cx, cy, ax, ay, bx, by
+        ux = qx - px
+        uy = qy - py
+        vx = rx - px
+        vy = ry - py
+        ang = math.atan2(abs(ux * vy - uy * vx), ux * vx + uy * vy)
+        out += (ang - math.pi / 3.0) ** 2
+    return out
+
+
+@njit(cache=True)
+def deb_children(tri, parents, tid, sx, sy, sz, snapped, error_weight, shape_weight):
+    """Deb's crossover (report 3.3.3-3.3.5): the four children of each parent triangle.
+
+    parents: (p,) triangle indices; snapped: (p, 4) sample ids, the scan points nearest
+    the midpoints of edges (v0 v1), (v1 v2), (v2 v0) and the centroid (equations
+    3.4-3.9, "real midpoint and centroid"), -1 for none. A child splits its parent at
+    its point q: into two triangles through the opposite vertex when q is on the
+    edge, into three when the snapped q lies inside (one of them thin when q is near
+    an edge). A child whose q is a vertex of the parent or outside it is invalid.
+    Fitness of a child (lower is better): ``error_weight * the mean squared vertical
+    error of the parent's samples against the child's triangles + shape_weight * F``,
+    F of equation 3.10 summed over the child's triangles. Returns ``(best (p,) int64
+    in 0..3 or -1 when no child is valid, fitness (p, 4) with inf for invalid)``.
+    """
+    p = parents.shape[0]
+    fit = np.full((p, 4), np.inf)
+    best = np.full(p, -1, np.int64)
+    # the samples of each parent, grouped by one counting pass over tid
+    slot = np.full(tri.shape[0], -1, np.int64)
+    for k in range(p):
+        slot[parents[k]] = k
+    cnt = np.zeros(p + 1, np.int64)
+    for s in range(tid.shape[0]):
+        if tid[s] >= 0 and slot[tid[s]] >= 0:
+            cnt[slot[tid[s]] + 1] += 1
+    for k in range(p):
+        cnt[k + 1] += cnt[k]
+    fill = cnt[:-1].copy()
+    members = np.empty(cnt[p], np.int64)
+    for s in range(tid.shape[0]):
+        if tid[s] >= 0 and slot[tid[s]] >= 0:
+            members[fill[slot[tid[s]]]] = s
+            fill[slot[tid[s]]] += 1
+    kids = np.empty((3, 3), np.int64)
+    for k in range(p):
+        t = parents[k]
+        for c in range(4):
+            q = snapped[k, c]
+            if q < 0:
+                continue
+            n_t = 0
+            inside = True
+            for e in range(3):
+                a = tri[t, e]
+                b = tri[t, (e + 1) % 3]
+                o = orient2d(sx[a], sy[a], sx[b], sy[b], sx[q], sy[q])
+                if o < 0.0:
+                    inside = False
+                elif o > 0.0:
+                    kids[n_t, 0] = a
+                    kids[n_t, 1] = b
+                    kids[n_t, 2] = q
+                    n_t += 1
+            if not inside or n_t < 2:
+                continue
+            shape = 0.0
+            for r in range(n_t):
+                i0, i1, i2 = kids[r, 0], kids[r, 1], kids[r, 2]
+                shape += _angle_term(sx[i0], sy[i0], sx[i1], sy[i1], sx[i2], sy[i2])
+            err = 0.0
+            for idx in range(cnt[k], cnt[k + 1]):
+                s = members[idx]
+                for r in range(n_t):
+                    i0, i1, i2 = kids[r, 0], kids[r, 1], kids[r, 2]
+                    if orient2d(sx[i0], sy[i0], sx[i1], sy[i1], sx[s], sy[s]) < 0.0:
+                        continue
+                    if orient2d(sx[i1], sy[i1], sx[i2], sy[i2], sx[s], sy[s]) < 0.0:
+                        continue
+                    if orient2d(sx[i2], sy[i2], sx[i0], sy[i0], sx[s], sy[s]) < 0.0:
+                        continue
+                    err += _fan_cost(sx[i2], sy[i2], sz[i2], sx[i0], sy[i0], sz[i0], sx[i1], sy[i1], sz[i1],
+                                     sx[s], sy[s], sz[s])
+                    break
+            n_s = cnt[k + 1] - cnt[k]
+            fit[k, c] = error_weight * (err / n_s if n_s > 0 else 0.0) + shape_weight * shape
+            if best[k] < 0 or fit[k, c] < fit[k, best[k]]:
+                best[k] = c
+    return best, fit

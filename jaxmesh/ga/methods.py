@@ -1,0 +1,283 @@
+"""The vertex-selection methods that are not the population GA.
+
+Each takes a :class:`~jaxmesh.ga.samples.Samples` and returns sample ids (the mesh's
+vertices; the triangulation is their Delaunay triangulation in (x, y)):
+
+- :func:`uniform`: a uniform subsample (a regular lattice on a height field, a
+  seeded random choice on a point cloud), the baseline of Deb's figure 4.9;
+- :func:`greedy`: greedy insertion of the worst sample (Garland and Heckbert 1995's
+  "greedy insertion", the algorithm of today's terrain TIN builders such as
+  pydelatin), in batches: each round inserts, into the triangles with the largest
+  vertical error, the sample that has it;
+- :func:`error_driven`: Deb's phase 2 (report 3.2): at a fixed vertex count, move
+  vertices from low-error to high-error triangles until the total error is stable;
+- :func:`deb`: Deb's phase 2 with his own error (equation 3.1) and centroid
+  snapping, then his phase 3 (report 3.3): each generation ranks the triangles, and
+  the best of each chosen parent's four children (three edge-midpoint splits and a
+  centroid split, new points snapped to the nearest scan point, equations 3.4-3.9)
+  by the fitness of :func:`jaxmesh.ga._kernels.deb_children` is kept.
+
+Every loop has a cap and reports when it hit it (``info["reason"]``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import MeshError
+from . import _kernels as _k
+from .samples import Samples
+
+__all__ = ["uniform", "greedy", "error_driven", "deb", "deb_terms"]
+
+
+def _check_count(samples: Samples, n) -> int:
+    n = int(n)
+    k = len(samples.hull)
+    if n < k:
+        raise MeshError(f"n_vertices={n} is below the {k} convex-hull corners every mesh of these samples needs")
+    if n > samples.n:
+        raise MeshError(f"n_vertices={n} exceeds the {samples.n} valid samples")
+    return n
+
+
+def uniform(samples: Samples, n: int, seed: int = 0) -> np.ndarray:
+    """n sample ids spread uniformly: hull corners plus a lattice (height field) or a random choice."""
+    n = _check_count(samples, n)
+    rng = np.random.default_rng(seed)
+    chosen = np.zeros(samples.n, bool)
+    chosen[samples.hull] = True
+    want = n - len(samples.hull)
+    if samples.grid is not None and want > 0:
+        sc, sr, _ = samples._lattice()
+        # the lattice of stride d whose valid points number about `want`
+        d = math.sqrt(samples.n / want)
+        for _ in range(60):
+            on = (np.abs(sr / d - np.round(sr / d)) * d < 0.5) & (np.abs(sc / d - np.round(sc / d)) * d < 0.5)
+            on &= ~chosen
+            if on.sum() >= want or d <= 1.0:
+                break
+            d *= 0.97
+        ids = np.flatnonzero(on)
+        if len(ids) > want:
+            ids = rng.choice(ids, want, replace=False)
+        chosen[ids] = True
+    rest = n - int(chosen.sum())
+    if rest > 0:
+        chosen[rng.choice(np.flatnonzero(~chosen), rest, replace=False)] = True
+    return np.flatnonzero(chosen)
+
+
+def greedy(samples: Samples, n: int | None = None, max_error: float | None = None, *, batch: float = 0.1,
+           max_rounds: int = 10_000, progress=None):
+    """Greedy insertion of the worst samples. Returns ``(ids, info)``.
+
+    Stops at ``n`` vertices, or when no vertical error exceeds ``max_error`` (at least
+    one of the two). Each round inserts into the ``ceil(batch * current count)``
+    triangles with the largest error (at least one) the sample with that error, so
+    about ``log(n) / log(1 + batch)`` rounds run. ``batch -> 0`` is the sequential
+    greedy insertion of pydelatin.
+    """
+    if n is None and max_error is None:
+        raise MeshError("greedy needs n or max_error")
+    if n is not None:
+        n = _check_count(samples, n)
+    if max_error is not None and not (max_error >= 0 and math.isfinite(max_error)):
+        raise MeshError(f"max_error must be finite and >= 0, got {max_error!r}")
+    v = samples.hull.copy()
+    reason = "round cap"
+    rounds = 0
+    for rounds in range(1, max_rounds + 1):
+        ev = samples.evaluate(v)
+        if progress is not None:
+            progress(len(v), ev)
+        order = np.argsort(-ev.emax, kind="stable")
+        worst = ev.emax[order]
+        if max_error is not None:
+            k_err = int(np.count_nonzero(worst > max_error))
+            if k_err == 0:
+                reason = "max_error reached"
+                break
+        else:
+            k_err = int(np.count_nonzero(worst > 0))
+            if k_err == 0:
+                reason = "exact"
+                break
+        if n is not None and len(v) >= n:
+            reason = "n_vertices reached"
+            break
+        k = max(1, int(math.ceil(batch * len(v))))
+        k = min(k, k_err)
+        if n is not None:
+            k = min(k, n - len(v))
+        new = np.unique(ev.arg[order[:k]])
+        v = np.union1d(v, new[new >= 0])
+    return v, {"rounds": rounds, "reason": reason, "evaluation": ev}
+
+
+def _donor_vertices(ev, fixed_mask, k, rule, rng, terms):
+    """k distinct vertices to delete: lowest local error (``"vertex"``) or a random vertex of each lowest-error triangle (``"deb"``)."""
+    if rule == "vertex":
+        cost = _k.vertex_errors(ev.triangles, terms, len(fixed_mask))
+        cand = ev.vertices[~fixed_mask[ev.vertices]]
+        cand = cand[np.argsort(cost[cand], kind="stable")]
+        return cand[:k]
+    out = []
+    seen = set()
+    for t in np.argsort(terms, kind="stable"):
+        v = [x for x in ev.triangles[t] if not fixed_mask[x] and x not in seen]
+        if v:
+            x = v[rng.integers(len(v))]
+            out.append(x)
+            seen.add(x)
+            if len(out) == k:
+                break
+    return np.asarray(out, np.int64)
+
+
+def _receiver_points(samples, ev, k, insert, terms, chosen):
+    """Up to k new sample ids in the highest-error triangles: their worst sample, or the scan point nearest the centroid."""
+    out = []
+    for t in np.argsort(-terms, kind="stable"):
+        if insert == "max":
+            s = ev.arg[t]
+        else:
+            c = ev.triangles[t]
+            s = int(samples.nearest([[samples.x[c].mean(), samples.y[c].mean()]])[0])
+        if s >= 0 and not chosen[s]:
+            chosen[s] = True
+            out.append(s)
+            if len(out) == k:
+                break
+    return np.asarray(out, np.int64)
+
+
+def error_driven(samples: Samples, vertices, *, error: str = "vertical", insert: str = "max", delete: str = "vertex",
+                 moves: float = 0.02, max_iterations: int = 200, tol: float = 1e-4, patience: int = 3, seed: int = 0,
+                 progress=None):
+    """Deb's phase 2 at a fixed vertex count: ``(ids, info)``.
+
+    Each iteration deletes ``k = moves * n`` vertices (``delete="vertex"``: those whose
+    surrounding triangles have the smallest error; ``"deb"``: a random vertex of each
+    lowest-error triangle, Deb's step 4) and inserts as many points in the
+    highest-error triangles (``insert="max"``: the sample with the largest vertical
+    error; ``"centroid"``: the scan point nearest the centroid, Deb's step 5). The move
+    is kept when the total error (``error="vertical"``: sum of squared vertical errors
+    over all samples; ``"deb"``: equations 3.1-3.3) drops, otherwise k halves. Stops
+    when the error changed by less than ``tol`` (relative) ``patience`` times in a
+    row, when k reaches 0, or at ``max_iterations``.
+    """
+    rng = np.random.default_rng(seed)
+    fixed = np.zeros(samples.n, bool)
+    fixed[samples.hull] = True
+    v = np.unique(np.asarray(vertices, np.int64))
+    ev = samples.evaluate(v)
+    terms = _terms(ev, error)
+    total = float(terms.sum())
+    k = max(1, int(round(moves * len(v))))
+    history = [total]
+    quiet = 0
+    reason = "iteration cap"
+    it = 0
+    for it in range(1, max_iterations + 1):
+        donors = _donor_vertices(ev, fixed, k, delete, rng, terms)
+        chosen = np.zeros(samples.n, bool)
+        chosen[v] = True
+        new = _receiver_points(samples, ev, len(donors), insert, terms, chosen)
+        if len(new) == 0 or len(donors) == 0:
+            reason = "no move left"
+            break
+        trial = np.union1d(np.setdiff1d(v, donors[: len(new)]), new)
+        ev2 = samples.evaluate(trial)
+        terms2 = _terms(ev2, error)
+        total2 = float(terms2.sum())
+        if total2 < total:
+            change = (total - total2) / max(total, 1e-300)
+            v, ev, terms, total = trial, ev2, terms2, total2
+            quiet = quiet + 1 if change < tol else 0
+        else:
+            k //= 2
+            quiet += 1
+        history.append(total)
+        if progress is not None:
+            progress(it, ev)
+        if k == 0:
+            reason = "no improving move"
+            break
+        if quiet >= patience:
+            reason = "stable"
+            break
+    return v, {"iterations": it, "reason": reason, "history": history, "evaluation": ev}
+
+
+def _terms(ev, error):
+    """Per-triangle error terms: squared vertical errors summed, or Deb's D_i^2 (equation 3.1)."""
+    if error == "vertical":
+        return ev.sse
+    if error == "deb":
+        return deb_terms(ev)
+    raise MeshError(f"error must be 'vertical' or 'deb', not {error!r}")
+
+
+def deb_terms(ev) -> np.ndarray:
+    """D_i^2 per triangle, Deb's equation 3.1 (0 for a triangle holding no sample)."""
+    return ev.deb_terms
+
+
+def deb(samples: Samples, n: int, *, start: float = 0.5, phase2_iterations: int = 50, parents: float = 0.1,
+        shape_weight: float = 0.05, max_generations: int = 1000, seed: int = 0, progress=None):
+    """Deb's three phases at ``n`` vertices: ``(ids, info)``.
+
+    Phase 2 (``error="deb"``, centroid snapping, Deb's deletion rule) organises
+    ``start * n`` uniform points; phase 3 then runs generations until n vertices:
+    the ``parents`` fraction of triangles with the largest Deb error each produce
+    four children (:func:`jaxmesh.ga._kernels.deb_children`: fitness = mean squared
+    vertical error / RMS^2 + ``shape_weight`` * F of equation 3.10) and the best child's
+    point joins the mesh (Deb 3.3.2: the population grows each generation).
+    """
+    n = _check_count(samples, n)
+    n0 = max(len(samples.hull), min(n, int(round(start * n))))
+    v = uniform(samples, n0, seed)
+    v, info2 = error_driven(samples, v, error="deb", insert="centroid", delete="deb",
+                            max_iterations=phase2_iterations, seed=seed)
+    reason = "generation cap"
+    gen = 0
+    for gen in range(1, max_generations + 1):
+        if len(v) >= n:
+            reason = "n_vertices reached"
+            break
+        ev = samples.evaluate(v)
+        if progress is not None:
+            progress(gen, ev)
+        terms = deb_terms(ev)
+        m = len(ev.triangles)
+        p = min(n - len(v), max(1, int(math.ceil(parents * m))))
+        par = np.argsort(-terms, kind="stable")[:p]
+        tri = ev.triangles[par]
+        x = samples.x[tri]
+        y = samples.y[tri]
+        pts = np.stack([
+            np.column_stack([(x[:, 0] + x[:, 1]) / 2, (y[:, 0] + y[:, 1]) / 2]),
+            np.column_stack([(x[:, 1] + x[:, 2]) / 2, (y[:, 1] + y[:, 2]) / 2]),
+            np.column_stack([(x[:, 2] + x[:, 0]) / 2, (y[:, 2] + y[:, 0]) / 2]),
+            np.column_stack([x.mean(axis=1), y.mean(axis=1)]),
+        ], axis=1)  # (p, 4, 2): equations 3.4-3.9 in the plane
+        snapped = samples.nearest(pts.reshape(-1, 2)).reshape(p, 4)
+        is_vertex = np.zeros(samples.n, bool)
+        is_vertex[v] = True
+        snapped = np.where(is_vertex[snapped], -1, snapped)
+        rms2 = max(float(ev.sse.sum()) / samples.n, 1e-300)
+        best, _ = _k.deb_children(ev.triangles, par.astype(np.int64), ev.tid, samples.x, samples.y, samples.z,
+                                  snapped, 1.0 / rms2, shape_weight)
+        new = np.unique(snapped[np.arange(p)[best >= 0], best[best >= 0]])
+        if len(new) == 0:
+            # no valid child (every snapped point is a vertex or outside): take the worst samples instead
+            new = np.unique(ev.arg[par])
+            new = new[(new >= 0) & ~is_vertex[np.maximum(new, 0)]]
+            if len(new) == 0:
+                reason = "no child left"
+                break
+        v = np.union1d(v, new[: n - len(v)])
+    return v, {"generations": gen, "reason": reason, "phase2": info2}

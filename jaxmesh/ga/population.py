@@ -1,0 +1,260 @@
+"""A population GA over whole candidate retriangulations of the scan samples.
+
+Genome: the set of sample ids that are vertices (a sorted int64 array), always holding
+the convex hull's corners. The phenotype is the exact Delaunay triangulation of those
+points in (x, y) (:meth:`~jaxmesh.ga.samples.Samples.triangulate`), so every candidate
+is a valid triangulation covering the domain, and the triangulation that maximises
+the smallest angle for its vertex set (the equiangularity part of the fitness comes
+for free; the GA searches where the vertices are).
+
+Operators (all seeded from one ``numpy.random.Generator``):
+
+- :func:`crossover`: a random line through the domain cuts both parents; the child
+  takes the first parent's vertices on one side and the second's on the other, then
+  is repaired to the vertex count from the parents' union (regions, not single genes,
+  are exchanged, so improvements the parents made in different places combine);
+- :func:`mutate`: ``swap`` (delete a vertex whose surrounding triangles fit best,
+  insert the worst-fitted sample of a badly fitted triangle: Deb's phase-2 move as a
+  mutation) and ``move`` (a vertex of a badly fitted triangle moves to one of its
+  nearest scan points), guided by the parent's evaluation;
+- tournament selection, elitism, termination on a generation cap, on stagnation of
+  the best fitness, or on a time limit.
+
+Fitness: :mod:`jaxmesh.ga.fitness`, one jitted, vmapped JAX call per generation over
+the padded population.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import MeshError
+from . import _kernels as _k
+from .fitness import FitnessWeights, evaluate_population
+from .samples import Evaluation, Samples
+
+__all__ = ["GAOptions", "GAResult", "crossover", "mutate", "tournament", "run_ga"]
+
+
+@dataclass(frozen=True)
+class GAOptions:
+    """Options of :func:`run_ga`.
+
+    population: candidates per generation; elite: best ones copied unchanged;
+    generations: cap; patience: stop when the best fitness improved by less than
+    ``tol`` (relative) for this many generations; time_limit: seconds (None: none);
+    crossover_rate: probability that a child comes from two parents; mutations:
+    the largest number of mutations per child as a fraction of the vertex count
+    (each child draws 1..that many); move_rate: share of ``move`` among mutations
+    (the rest are ``swap``); tournament: tournament size; neighbours: how many
+    nearest scan points a ``move`` chooses from; seed.
+    """
+
+    population: int = 24
+    elite: int = 2
+    generations: int = 200
+    patience: int = 25
+    tol: float = 1e-5
+    time_limit: float | None = None
+    crossover_rate: float = 0.5
+    mutations: float = 0.01
+    move_rate: float = 0.3
+    tournament: int = 3
+    neighbours: int = 8
+    seed: int = 0
+
+
+@dataclass
+class GAResult:
+    """What :func:`run_ga` found: the best genome, its evaluation and measures, and the history per generation."""
+
+    vertices: np.ndarray
+    evaluation: Evaluation
+    fitness: float
+    measures: dict
+    history: list = field(default_factory=list)
+    generations: int = 0
+    reason: str = ""
+    times: dict = field(default_factory=dict)
+
+
+def tournament(fitness: np.ndarray, size: int, rng) -> int:
+    """Index of the fittest (lowest) of ``size`` candidates drawn at random."""
+    pick = rng.integers(len(fitness), size=size)
+    return int(pick[np.argmin(fitness[pick])])
+
+
+def _repair(samples: Samples, child: np.ndarray, pool: np.ndarray, n: int, fixed: np.ndarray, rng) -> np.ndarray:
+    """Bring ``child`` to exactly n vertices: drop random non-fixed ones, or add random ones from ``pool``."""
+    if len(child) > n:
+        free = child[~fixed[child]]
+        drop = rng.choice(free, len(child) - n, replace=False)
+        child = np.setdiff1d(child, drop, assume_unique=True)
+    elif len(child) < n:
+        extra = np.setdiff1d(pool, child, assume_unique=True)
+        if len(extra) < n - len(child):
+            is_v = np.zeros(samples.n, bool)
+            is_v[child] = True
+            extra = np.flatnonzero(~is_v)
+        child = np.union1d(child, rng.choice(extra, n - len(child), replace=False))
+    return child
+
+
+def crossover(samples: Samples, a: np.ndarray, b: np.ndarray, rng, fixed: np.ndarray | None = None) -> np.ndarray:
+    """Region exchange: ``a``'s vertices on one side of a random line, ``b``'s on the other (then repaired to len(a))."""
+    if fixed is None:
+        fixed = np.zeros(samples.n, bool)
+        fixed[samples.hull] = True
+    theta = rng.uniform(0.0, math.pi)
+    c = (rng.uniform(samples.x.min(), samples.x.max()), rng.uniform(samples.y.min(), samples.y.max()))
+    nx, ny = math.cos(theta), math.sin(theta)
+
+    def side(v):
+        return (samples.x[v] - c[0]) * nx + (samples.y[v] - c[1]) * ny >= 0.0
+
+    child = np.union1d(np.union1d(a[side(a)], b[~side(b)]), samples.hull)
+    return _repair(samples, child, np.union1d(a, b), len(a), fixed, rng)
+
+
+def mutate(samples: Samples, genome: np.ndarray, ev: Evaluation, count: int, rng, move_rate: float = 0.3,
+           neighbours: int = 8, fixed: np.ndarray | None = None) -> np.ndarray:
+    """``count`` guided mutations of ``genome`` (vertex count kept), using ``ev``, an evaluation of a close relative.
+
+    swap: delete one of the quarter of vertices with the smallest local error (the
+    summed squared errors of their triangles), insert the worst-fitted sample of one
+    of the quarter of triangles with the largest error. move: a vertex of one of those
+    triangles jumps to one of its ``neighbours`` nearest scan points.
+    """
+    if fixed is None:
+        fixed = np.zeros(samples.n, bool)
+        fixed[samples.hull] = True
+    is_v = np.zeros(samples.n, bool)
+    is_v[genome] = True
+    m = len(ev.triangles)
+    bad = np.argsort(-ev.sse, kind="stable")[: max(1, m // 4)]
+    local = _k.vertex_errors(ev.triangles, ev.sse, samples.n)
+    free = genome[~fixed[genome]]
+    if len(free) == 0:
+        return genome
+    calm = free[np.argsort(local[free], kind="stable")[: max(1, len(free) // 4)]]
+    nbr = samples.neighbours(neighbours)
+    for _ in range(count):
+        if rng.random() < move_rate:
+            t = bad[rng.integers(len(bad))]
+            v = ev.triangles[t, rng.integers(3)]
+            if fixed[v] or not is_v[v]:
+                continue
+            w = nbr[v, rng.integers(nbr.shape[1])]
+            if is_v[w]:
+                continue
+            is_v[v] = False
+            is_v[w] = True
+        else:
+            v = calm[rng.integers(len(calm))]
+            w = ev.arg[bad[rng.integers(len(bad))]]
+            if w < 0 or is_v[w] or not is_v[v]:
+                continue
+            is_v[v] = False
+            is_v[w] = True
+    return np.flatnonzero(is_v)
+
+
+def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weights: FitnessWeights | None = None,
+           progress=None) -> GAResult:
+    """Evolve a population from ``seeds`` (genomes of equal vertex count). Returns a :class:`GAResult`.
+
+    The first population is the seeds plus mutated copies of them. Each generation
+    keeps the ``elite`` best, fills the rest with children (tournament parents,
+    :func:`crossover` with probability ``crossover_rate``, then :func:`mutate`), and
+    evaluates all the new ones in one JAX call. ``weights.error_scale`` defaults to
+    the first seed's RMS. ``progress(generation, best_fitness, best_measures)`` is
+    called after each generation.
+    """
+    if not seeds:
+        raise MeshError("run_ga needs at least one seed genome")
+    n = len(seeds[0])
+    if any(len(s) != n for s in seeds):
+        raise MeshError(f"seed genomes must all have {n} vertices; got {[len(s) for s in seeds]}")
+    o = options
+    if o.population < 2 or not 0 <= o.elite < o.population:
+        raise MeshError(f"need population >= 2 and 0 <= elite < population; got {o.population}, {o.elite}")
+    rng = np.random.default_rng(o.seed)
+    fixed = np.zeros(samples.n, bool)
+    fixed[samples.hull] = True
+    t_start = time.perf_counter()
+    times = {"numba": 0.0, "fitness": 0.0, "compile": 0.0, "operators": 0.0}
+
+    def evaluate(genomes):
+        t = time.perf_counter()
+        evs = [samples.evaluate(g) for g in genomes]
+        times["numba"] += time.perf_counter() - t
+        return evs
+
+    genomes = [np.asarray(s, np.int64) for s in seeds]
+    evs = evaluate(genomes)
+    if weights is None:
+        weights = FitnessWeights()
+    if weights.error_scale == 1.0:
+        weights = weights._replace(error_scale=max(evs[0].rms, 1e-12))
+    max_mut = max(1, int(round(o.mutations * n)))
+    while len(genomes) < o.population:
+        i = len(genomes) % len(seeds)
+        genomes.append(mutate(samples, genomes[i], evs[i], int(rng.integers(1, max_mut + 1)), rng, o.move_rate,
+                              o.neighbours, fixed))
+    evs += evaluate(genomes[len(evs):])
+    fit, meas, dt = evaluate_population(samples, evs, weights)
+    times["compile"] += dt  # the first call compiles
+    history = []
+    best = float(fit.min())
+    best_at = 0
+    reason = "generation cap"
+    gen = 0
+    for gen in range(1, o.generations + 1):
+        t = time.perf_counter()
+        order = np.argsort(fit, kind="stable")
+        new_g = [genomes[i] for i in order[: o.elite]]
+        new_e = [evs[i] for i in order[: o.elite]]
+        children = []
+        parents = []
+        while len(new_g) + len(children) < o.population:
+            a = tournament(fit, o.tournament, rng)
+            if rng.random() < o.crossover_rate:
+                b = tournament(fit, o.tournament, rng)
+                child = crossover(samples, genomes[a], genomes[b], rng, fixed) if b != a else genomes[a]
+            else:
+                child = genomes[a]
+            child = mutate(samples, child, evs[a], int(rng.integers(1, max_mut + 1)), rng, o.move_rate,
+                           o.neighbours, fixed)
+            children.append(child)
+            parents.append(a)
+        times["operators"] += time.perf_counter() - t
+        child_evs = evaluate(children)
+        f_c, m_c, dt = evaluate_population(samples, child_evs, weights)
+        times["fitness"] += dt
+        keep = order[: o.elite]
+        genomes = new_g + children
+        evs = new_e + child_evs
+        fit = np.concatenate([fit[keep], f_c])
+        meas = type(meas)(*(np.concatenate([getattr(meas, k)[keep], getattr(m_c, k)]) for k in meas._fields))
+        i_best = int(np.argmin(fit))
+        history.append({"generation": gen, "best": float(fit[i_best]), "mean": float(fit.mean()),
+                        **{k: float(getattr(meas, k)[i_best]) for k in meas._fields}})
+        if progress is not None:
+            progress(gen, history[-1])
+        if fit[i_best] < best * (1.0 - o.tol) if best > 0 else fit[i_best] < best - o.tol:
+            best = float(fit[i_best])
+            best_at = gen
+        elif gen - best_at >= o.patience:
+            reason = "stagnation"
+            break
+        if o.time_limit is not None and time.perf_counter() - t_start > o.time_limit:
+            reason = "time limit"
+            break
+    i_best = int(np.argmin(fit))
+    times["total"] = time.perf_counter() - t_start
+    return GAResult(genomes[i_best], evs[i_best], float(fit[i_best]),
+                    {k: float(getattr(meas, k)[i_best]) for k in meas._fields}, history, gen, reason, times)
