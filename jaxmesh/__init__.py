@@ -47,6 +47,12 @@ simplify.SimplifyInfo = SimplifyInfo
 del _quadrics
 from .distance import SurfaceDistance, closest_points, surface_distance
 
+# scan-to-mesh and the GA ------------------------------------------------------
+# ``jaxmesh.ga`` holds the building blocks (samples, population, operators, fitness).
+from . import ga
+from .ga.api import ScanInfo, scan_to_mesh
+from .io.terrain import HeightField, read_heightfield, read_points
+
 # delaunay ------------------------------------------------------------------
 # The function shadows the subpackage's attribute on purpose: ``jaxmesh.delaunay(points)``
 # is the function; ``from jaxmesh.delaunay import ...`` still reaches the subpackage.
@@ -122,6 +128,12 @@ __all__ = [
     "simplify",
     "SimplifyInfo",
     "surface_distance",
+    "scan_to_mesh",
+    "ScanInfo",
+    "HeightField",
+    "read_heightfield",
+    "read_points",
+    "ga",
     "SurfaceDistance",
     "closest_points",
     "OptimalPosition",

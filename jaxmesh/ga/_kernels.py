@@ -21,9 +21,9 @@ import math
 import numpy as np
 from numba import njit
 
-from .._predicates_kernels import orient2d
+from .._predicates_kernels import incircle, orient2d
 
-__all__ = ["build_buckets", "assign", "assign_grid", "triangle_stats", "vertex_errors", "deb_children"]
+__all__ = ["build_buckets", "assign", "assign_grid", "flip_pass", "triangle_stats", "vertex_errors", "deb_children"]
 
 
 @njit(cache=True)
@@ -335,3 +335,135 @@ def deb_children(tri, parents, tid, sx, sy, sz, snapped, error_weight, shape_wei
             if best[k] < 0 or fit[k, c] < fit[k, best[k]]:
                 best[k] = c
     return best, fit
+
+
+@njit(cache=True)
+def _min_angle(ax, ay, bx, by, cx, cy):
+    out = np.pi
+    for k in range(3):
+        if k == 0:
+            px, py, qx, qy, rx, ry = ax, ay, bx, by, cx, cy
+        elif k == 1:
+            px, py, qx, qy, rx, ry = bx, by, cx, cy, ax, ay
+        else:
+            px, py, qx, qy, rx, ry = cx, cy, ax, ay, bx, by
+        ux = qx - px
+        uy = qy - py
+        vx = rx - px
+        vy = ry - py
+        out = min(out, math.atan2(abs(ux * vy - uy * vx), ux * vx + uy * vy))
+    return out
+
+
+@njit(cache=True)
+def _plane_err(i, j, k, sx, sy, sz, s):
+    """Squared vertical error of sample s against the plane through samples i, j, k."""
+    return _fan_cost(sx[i], sy[i], sz[i], sx[j], sy[j], sz[j], sx[k], sy[k], sz[k], sx[s], sy[s], sz[s])
+
+
+@njit(cache=True)
+def flip_pass(tri, nbr, tid, sx, sy, sz, angle_ratio):
+    """One pass of error-reducing edge flips; ``tri``, ``nbr`` and ``tid`` are updated in place.
+
+    An interior edge is flipped when the flip lowers the summed squared vertical error
+    of the two triangles' samples and either the four points are exactly cocircular
+    (both diagonals are Delaunay: this breaks Delaunay's ties by the data, which on a
+    grid, full of cocircular points, decides much of the error) or the smallest of
+    the six angles after the flip is at least ``angle_ratio`` times the one before
+    (``angle_ratio >= 1`` keeps a Delaunay triangulation Delaunay; below 1 the
+    triangulation becomes data-dependent, Dyn, Levin and Rippa 1990). Each triangle
+    takes part in at most one flip per pass. tri, nbr: (m, 3) with ``nbr[t, j]`` the
+    triangle across the edge opposite local vertex j (-1 on the hull), as
+    :func:`jaxmesh.delaunay` returns them. Returns the number of flips.
+    """
+    m = tri.shape[0]
+    cnt = np.zeros(m + 1, np.int64)
+    for s in range(tid.shape[0]):
+        if tid[s] >= 0:
+            cnt[tid[s] + 1] += 1
+    for t in range(m):
+        cnt[t + 1] += cnt[t]
+    fill = cnt[:-1].copy()
+    members = np.empty(cnt[m], np.int64)
+    for s in range(tid.shape[0]):
+        if tid[s] >= 0:
+            members[fill[tid[s]]] = s
+            fill[tid[s]] += 1
+    touched = np.zeros(m, np.bool_)
+    flips = 0
+    for t in range(m):
+        if touched[t]:
+            continue
+        for j in range(3):
+            u = nbr[t, j]
+            if u < 0 or touched[u] or touched[t]:
+                continue
+            c = tri[t, j]
+            a = tri[t, (j + 1) % 3]
+            b = tri[t, (j + 2) % 3]
+            k = 0
+            while k < 3 and (tri[u, k] == a or tri[u, k] == b):
+                k += 1
+            d = tri[u, k]
+            # the new diagonal c-d must leave both new triangles positive
+            if orient2d(sx[c], sy[c], sx[a], sy[a], sx[d], sy[d]) <= 0.0:
+                continue
+            if orient2d(sx[c], sy[c], sx[d], sy[d], sx[b], sy[b]) <= 0.0:
+                continue
+            tie = incircle(sx[c], sy[c], sx[a], sy[a], sx[b], sy[b], sx[d], sy[d]) == 0.0
+            if not tie:
+                if angle_ratio >= 1.0:
+                    continue
+                old = min(_min_angle(sx[c], sy[c], sx[a], sy[a], sx[b], sy[b]),
+                          _min_angle(sx[b], sy[b], sx[a], sy[a], sx[d], sy[d]))
+                new = min(_min_angle(sx[c], sy[c], sx[a], sy[a], sx[d], sy[d]),
+                          _min_angle(sx[c], sy[c], sx[d], sy[d], sx[b], sy[b]))
+                if new < angle_ratio * old:
+                    continue
+            e_old = 0.0
+            e_new = 0.0
+            for w in (t, u):
+                for idx in range(cnt[w], cnt[w + 1]):
+                    s = members[idx]
+                    if w == t:
+                        e_old += _plane_err(c, a, b, sx, sy, sz, s)
+                    else:
+                        e_old += _plane_err(b, a, d, sx, sy, sz, s)
+                    if orient2d(sx[c], sy[c], sx[d], sy[d], sx[s], sy[s]) > 0.0:
+                        e_new += _plane_err(c, d, b, sx, sy, sz, s)
+                    else:
+                        e_new += _plane_err(c, a, d, sx, sy, sz, s)
+            if not e_new < e_old * (1.0 - 1e-12):
+                continue
+            n_bc = nbr[t, (j + 1) % 3]
+            n_ca = nbr[t, (j + 2) % 3]
+            n_ad = nbr[u, (k + 1) % 3]
+            n_db = nbr[u, (k + 2) % 3]
+            tri[t, 0] = c
+            tri[t, 1] = a
+            tri[t, 2] = d
+            nbr[t, 0] = n_ad
+            nbr[t, 1] = u
+            nbr[t, 2] = n_ca
+            tri[u, 0] = c
+            tri[u, 1] = d
+            tri[u, 2] = b
+            nbr[u, 0] = n_db
+            nbr[u, 1] = n_bc
+            nbr[u, 2] = t
+            if n_ad >= 0:
+                for l in range(3):
+                    if nbr[n_ad, l] == u:
+                        nbr[n_ad, l] = t
+            if n_bc >= 0:
+                for l in range(3):
+                    if nbr[n_bc, l] == t:
+                        nbr[n_bc, l] = u
+            for w in (t, u):
+                for idx in range(cnt[w], cnt[w + 1]):
+                    s = members[idx]
+                    tid[s] = u if orient2d(sx[c], sy[c], sx[d], sy[d], sx[s], sy[s]) > 0.0 else t
+            touched[t] = True
+            touched[u] = True
+            flips += 1
+    return flips

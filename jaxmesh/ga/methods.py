@@ -27,6 +27,8 @@ import math
 import numpy as np
 
 from ..errors import MeshError
+from ..delaunay.points import delaunay
+from . import _greedy_kernels as _gk
 from . import _kernels as _k
 from .samples import Samples
 
@@ -70,15 +72,17 @@ def uniform(samples: Samples, n: int, seed: int = 0) -> np.ndarray:
     return np.flatnonzero(chosen)
 
 
-def greedy(samples: Samples, n: int | None = None, max_error: float | None = None, *, batch: float = 0.1,
-           max_rounds: int = 10_000, progress=None):
-    """Greedy insertion of the worst samples. Returns ``(ids, info)``.
+def greedy(samples: Samples, n: int | None = None, max_error: float | None = None, progress=None):
+    """Greedy insertion of the worst sample (Garland and Heckbert 1995). Returns ``(ids, info)``.
 
-    Stops at ``n`` vertices, or when no vertical error exceeds ``max_error`` (at least
-    one of the two). Each round inserts into the ``ceil(batch * current count)``
-    triangles with the largest error (at least one) the sample with that error, so
-    about ``log(n) / log(1 + batch)`` rounds run. ``batch -> 0`` is the sequential
-    greedy insertion of pydelatin.
+    Starting from the Delaunay triangulation of the hull corners, repeatedly inserts
+    the sample with the largest vertical error anywhere, until ``n`` vertices or no
+    error above ``max_error`` (at least one of the two); incremental, with exact
+    Delaunay flips and a heap of per-triangle candidates
+    (:mod:`jaxmesh.ga._greedy_kernels`), which is also the algorithm of pydelatin:
+    from the same start the two choose the same vertices. ``info["triangles"]`` is the
+    greedy's own triangulation (sample ids), on which every vertical error is at most
+    ``max_error``; ``info["reason"]`` says which stop was hit.
     """
     if n is None and max_error is None:
         raise MeshError("greedy needs n or max_error")
@@ -86,35 +90,27 @@ def greedy(samples: Samples, n: int | None = None, max_error: float | None = Non
         n = _check_count(samples, n)
     if max_error is not None and not (max_error >= 0 and math.isfinite(max_error)):
         raise MeshError(f"max_error must be finite and >= 0, got {max_error!r}")
-    v = samples.hull.copy()
-    reason = "round cap"
-    rounds = 0
-    for rounds in range(1, max_rounds + 1):
-        ev = samples.evaluate(v)
-        if progress is not None:
-            progress(len(v), ev)
-        order = np.argsort(-ev.emax, kind="stable")
-        worst = ev.emax[order]
-        if max_error is not None:
-            k_err = int(np.count_nonzero(worst > max_error))
-            if k_err == 0:
-                reason = "max_error reached"
-                break
-        else:
-            k_err = int(np.count_nonzero(worst > 0))
-            if k_err == 0:
-                reason = "exact"
-                break
-        if n is not None and len(v) >= n:
-            reason = "n_vertices reached"
-            break
-        k = max(1, int(math.ceil(batch * len(v))))
-        k = min(k, k_err)
-        if n is not None:
-            k = min(k, n - len(v))
-        new = np.unique(ev.arg[order[:k]])
-        v = np.union1d(v, new[new >= 0])
-    return v, {"rounds": rounds, "reason": reason, "evaluation": ev}
+    hull = samples.hull
+    res = delaunay(np.column_stack([samples.x[hull], samples.y[hull]]), return_neighbors=True)
+    tri0 = np.ascontiguousarray(hull[res.triangles])
+    nbr0 = np.ascontiguousarray(res.neighbors)
+    target = samples.n if n is None else n
+    bound = -1.0 if max_error is None else float(max_error)
+    if samples.grid is not None:
+        sc, sr, of_cell = samples._lattice()
+        grid_args = (True, sc, sr, of_cell, samples.grid[1])
+    else:
+        e = np.zeros(1, np.int64)
+        grid_args = (False, e, e, e, 1)
+    x0, y0, h, gx, gy, start, order = samples._buckets
+    inserted, tri, nbr, ntri, status = _gk.greedy_insert(samples.x, samples.y, samples.z, tri0, nbr0, target, bound,
+                                                         *grid_args, x0, y0, h, gx, gy, start, order)
+    reason = {_gk.HIT_N: "n_vertices reached", _gk.HIT_ERROR: "max_error reached", _gk.EXACT: "exact",
+              _gk.HIT_CAP: "triangle capacity"}[int(status)]
+    v = np.union1d(hull, inserted)
+    if progress is not None:
+        progress(len(v), None)
+    return v, {"reason": reason, "triangles": tri.copy()}
 
 
 def _donor_vertices(ev, fixed_mask, k, rule, rng, terms):
@@ -156,7 +152,7 @@ def _receiver_points(samples, ev, k, insert, terms, chosen):
 
 def error_driven(samples: Samples, vertices, *, error: str = "vertical", insert: str = "max", delete: str = "vertex",
                  moves: float = 0.02, max_iterations: int = 200, tol: float = 1e-4, patience: int = 3, seed: int = 0,
-                 progress=None):
+                 max_error: float | None = None, progress=None):
     """Deb's phase 2 at a fixed vertex count: ``(ids, info)``.
 
     Each iteration deletes ``k = moves * n`` vertices (``delete="vertex"``: those whose
@@ -167,7 +163,8 @@ def error_driven(samples: Samples, vertices, *, error: str = "vertical", insert:
     is kept when the total error (``error="vertical"``: sum of squared vertical errors
     over all samples; ``"deb"``: equations 3.1-3.3) drops, otherwise k halves. Stops
     when the error changed by less than ``tol`` (relative) ``patience`` times in a
-    row, when k reaches 0, or at ``max_iterations``.
+    row, when k reaches 0, or at ``max_iterations``. With ``max_error``, a move must
+    also keep the largest vertical error within ``max(max_error, current one)``.
     """
     rng = np.random.default_rng(seed)
     fixed = np.zeros(samples.n, bool)
@@ -193,7 +190,8 @@ def error_driven(samples: Samples, vertices, *, error: str = "vertical", insert:
         ev2 = samples.evaluate(trial)
         terms2 = _terms(ev2, error)
         total2 = float(terms2.sum())
-        if total2 < total:
+        bound_ok = max_error is None or ev2.max_error <= max(max_error, ev.max_error)
+        if total2 < total and bound_ok:
             change = (total - total2) / max(total, 1e-300)
             v, ev, terms, total = trial, ev2, terms2, total2
             quiet = quiet + 1 if change < tol else 0

@@ -180,11 +180,31 @@ class Samples:
             self._cache["lattice"] = (sc, sr, of_cell)
         return self._cache["lattice"]
 
-    def evaluate(self, vertices, triangles=None) -> Evaluation:
-        """Triangulate the vertex set (or take ``triangles``, sample ids), assign every sample, measure the errors."""
+    def evaluate(self, vertices, triangles=None, *, flips: bool = True, angle_ratio: float = 1.0,
+                 max_passes: int = 6) -> Evaluation:
+        """Triangulate the vertex set, assign every sample, measure the errors.
+
+        The triangulation is the Delaunay triangulation of ``vertices`` in (x, y) with
+        its ties broken by the data: ``flips`` runs :func:`jaxmesh.ga._kernels.flip_pass`
+        (at most ``max_passes`` times) so that of two diagonals of a cocircular quad the
+        one with the smaller vertical error is kept; ``angle_ratio < 1`` allows
+        error-reducing flips that keep that share of the smallest angle (a
+        data-dependent triangulation). ``triangles`` (sample ids) skips all of that
+        and measures the given triangulation.
+        """
         v = np.unique(np.asarray(vertices, np.int64))
-        tri = self.triangulate(v) if triangles is None else np.ascontiguousarray(triangles, np.int64)
-        tid = self.assign(tri)
+        if triangles is not None:
+            tri = np.ascontiguousarray(triangles, np.int64)
+            tid = self.assign(tri)
+        else:
+            res = delaunay(np.column_stack([self.x[v], self.y[v]]), return_neighbors=True)
+            tri = np.ascontiguousarray(v[res.triangles])
+            nbr = np.ascontiguousarray(res.neighbors)
+            tid = self.assign(tri)
+            if flips:
+                for _ in range(max_passes):
+                    if _k.flip_pass(tri, nbr, tid, self.x, self.y, self.z, float(angle_ratio)) == 0:
+                        break
         sse, emax, arg, count, zsum = _k.triangle_stats(tri, tid, self.x, self.y, self.z)
         return Evaluation(v, tri, tid, sse, emax, arg, count, zsum, self.z[tri])
 

@@ -7,6 +7,8 @@
 - :mod:`jaxmesh.io.pslg_formats`: earcut JSON, poly2tri ``.dat``, CDT ``.txt``;
 - :mod:`jaxmesh.io.obj`, :mod:`jaxmesh.io.off`, :mod:`jaxmesh.io.ply`: readers
   for what meshio cannot read (separately indexed UVs, polygons, triangle strips);
+- :mod:`jaxmesh.io.terrain`: height fields (ESRI ``.asc``, Terrain-RGB ``.png``, GeoTIFF,
+  organised ``.pcd``, ``.npy``) and scan point clouds (``.xyz``, ``.pcd``, ``.ply``);
 - :mod:`jaxmesh.io.triangle_formats`: Shewchuk's ``.node`` / ``.ele`` / ``.poly`` ...
 """
 
@@ -24,6 +26,7 @@ from .pslg_formats import (
     write_poly2tri_dat,
 )
 from .stl import facet_matrices, facet_normals, read_stl, write_stl
+from .terrain import HeightField, as_heightfield, lzf_decompress, read_heightfield, read_points
 
 __all__ = [
     "FORMATS",
@@ -45,4 +48,9 @@ __all__ = [
     "write_poly2tri_dat",
     "read_cdt_txt",
     "write_cdt_txt",
+    "HeightField",
+    "as_heightfield",
+    "read_heightfield",
+    "read_points",
+    "lzf_decompress",
 ]
