@@ -27,6 +27,17 @@ Tet measures: volume, min/max_dihedral_angle, min/max_solid_angle, min/max_edge_
 circumradius, inradius, radius_edge_ratio, radius_ratio, mean_ratio, min_dihedral_sine.
 Angles are in degrees, solid angles in steradians."""
 
+EPILOG_SCAN2MESH = """examples:
+  jaxmesh scan2mesh fuji.png -o fuji.stl --vertices 5000 --method ga
+  jaxmesh scan2mesh dem.asc -o dem.vtu --max-error 5 --method greedy --report
+  jaxmesh scan2mesh scan.xyz -o scan.stl --vertices 60 --max-perimeter 20
+
+Samples: a height field's valid cells, sample H[r, c] at (c s, r s, H[r, c]); NODATA
+cells are never vertices and never measured. A point cloud is meshed in (x, y).
+Errors are vertical, over every sample. --report writes OUT.scan2mesh.json: method,
+n_vertices, n_triangles, rms, max_error, mean_f (Deb's equiangularity per triangle),
+min_angle (degrees), deb_error (Deb's eq. 3.1-3.3), reason, times, history."""
+
 EPILOG_DEMO = """examples:
   jaxmesh demo                      # writes ./jaxmesh-demo/
   jaxmesh demo --out /tmp/demo --no-progress
@@ -184,6 +195,27 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--max-normal-angle", type=float, default=75.0, metavar="DEG", help="refuse collapses turning a face more (default 75)")
     m.add_argument("--report", action="store_true", help="write OUT.simplify.json with the info and the distance to the input")
     m.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+    g = sub.add_parser("scan2mesh", help="mesh a height field or scan point cloud (greedy, Deb's pipeline, GA)",
+                       epilog=EPILOG_SCAN2MESH, formatter_class=argparse.RawDescriptionHelpFormatter)
+    g.add_argument("file", help="height field (.asc, .png Terrain-RGB, .tif, organised .pcd, 2D .npy) or point cloud "
+                                "(.xyz, .pcd, .ply, (n, 3) .npy)")
+    g.add_argument("-o", "--output", required=True, help="mesh file to write (.stl: binary STL with facet normals)")
+    goal = g.add_mutually_exclusive_group(required=True)
+    goal.add_argument("--vertices", type=int, metavar="N", help="vertex count")
+    goal.add_argument("--max-error", type=float, metavar="E", help="largest vertical error (the count greedy insertion needs)")
+    g.add_argument("--method", default="ga", choices=("ga", "error-driven", "deb", "greedy", "uniform"),
+                   help="vertex selection (default ga)")
+    g.add_argument("--seed", type=int, default=0, help="random seed (default 0): the same seed gives the same mesh")
+    g.add_argument("--spacing", type=float, default=None, help="grid spacing of a height field (default: the file's, or 1)")
+    g.add_argument("--generations", type=int, default=None, metavar="G", help="GA generation cap (default 200)")
+    g.add_argument("--population", type=int, default=None, metavar="P", help="GA population (default 24)")
+    g.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop the GA after S seconds")
+    g.add_argument("--max-perimeter", type=float, default=None, metavar="L",
+                   help="Deb's filter: drop triangles with an (x, y) perimeter above L")
+    g.add_argument("--ascii", action="store_true", help="write ASCII STL")
+    g.add_argument("--report", action="store_true", help="write OUT.scan2mesh.json with the errors, quality and GA history")
+    g.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
     d = sub.add_parser("demo", help="run the main job on a mesh shipped in the package", epilog=EPILOG_DEMO, formatter_class=argparse.RawDescriptionHelpFormatter)
     d.add_argument("--out", default="jaxmesh-demo", help="output folder (default ./jaxmesh-demo)")
@@ -459,6 +491,59 @@ def _cmd_simplify(args) -> int:
     return 0
 
 
+def _cmd_scan2mesh(args) -> int:
+    import numpy as np
+
+    from . import io
+    from .errors import MeshError
+    from .ga import GAOptions
+    from .ga.api import scan_to_mesh
+
+    path = Path(args.file)
+    ext = path.suffix.lower()
+    if ext in (".asc", ".png", ".tif", ".tiff"):
+        data = io.read_heightfield(path, spacing=args.spacing)
+    elif ext in (".xyz", ".ply"):
+        data = io.read_points(path)
+    elif ext == ".pcd":
+        try:
+            data = io.read_heightfield(path, spacing=args.spacing)  # an organised cloud is a depth image
+        except MeshError:
+            data = io.read_points(path)
+    elif ext == ".npy":
+        a = np.load(path)
+        data = io.read_points(path) if a.ndim == 2 and a.shape[1] == 3 else io.read_heightfield(path, spacing=args.spacing)
+    else:
+        raise MeshError(f"{path}: unknown extension {ext!r} (height fields: .asc .png .tif .pcd .npy; "
+                        "point clouds: .xyz .pcd .ply .npy)")
+    options = GAOptions(seed=args.seed)
+    changes = {k: v for k, v in (("generations", args.generations), ("population", args.population),
+                                 ("time_limit", args.time_limit)) if v is not None}
+    if changes:
+        options = dataclasses.replace(options, **changes)
+    t0 = time.perf_counter()
+    mesh, info = scan_to_mesh(data, n_vertices=args.vertices, max_error=args.max_error, method=args.method,
+                              seed=args.seed, options=options, max_perimeter=args.max_perimeter,
+                              progress=not args.no_progress, return_info=True)
+    elapsed = time.perf_counter() - t0
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    if Path(args.output).suffix.lower() == ".stl":
+        io.write_stl(args.output, mesh, binary=not args.ascii)
+    else:
+        io.write(args.output, mesh)
+    print(f"{args.file}: {info.method}, {info.n_vertices:,d} vertices, {len(mesh.triangles):,d} triangles; vertical "
+          f"error RMS {info.rms:.4g}, max {info.max_error:.4g}; mean F {info.mean_f:.4f}, min angle "
+          f"{info.min_angle:.2f} deg ({info.reason}) in {elapsed:.2f} s -> {args.output}")
+    if args.report:
+        block = {k: _jsonable(v) for k, v in dataclasses.asdict(info).items()}
+        block["input"] = str(args.file)
+        block["file"] = str(args.output)
+        rpath = Path(str(args.output)).with_suffix(".scan2mesh.json")
+        rpath.write_text(json.dumps(block, indent=2))
+        print(f"report: {rpath}")
+    return 0
+
+
 #: The demo's angle bound: the 'dude' reaches it with no exempt and no unresolved triangle.
 DEMO_MIN_ANGLE = 30.0
 #: ODT sweeps the demo runs on the refined 'dude', refined to about DEMO_SMOOTH_CELLS triangles first.
@@ -647,7 +732,7 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"quality": _cmd_quality, "demo": _cmd_demo, "triangulate": _cmd_triangulate,
-                "smooth": _cmd_smooth, "simplify": _cmd_simplify}[args.command](args)
+                "smooth": _cmd_smooth, "simplify": _cmd_simplify, "scan2mesh": _cmd_scan2mesh}[args.command](args)
     except (MeshError, FileNotFoundError) as e:
         print(f"jaxmesh {args.command}: error: {e}", file=sys.stderr)
         return 2

@@ -19,7 +19,18 @@ DATASETS = {
     "tank": ("poly2tri_tank.dat", "poly2tri 'tank' outline (BSD-3-Clause): a PSLG, 55 vertices, one polygon"),
     "featuretype": ("featuretype.STL", "trimesh's machined CAD part (MIT): pockets, holes, fillets; 2,010 vertices, "
                                        "3,476 triangles, cracked (576 boundary edges)"),
+    "fuji": ("fuji.png", "Mt Fuji DEM tile (martini, ISC; Mapbox Terrain-RGB): height field 512x512, 13.7-3751 m"),
+    "srtm_boulder": ("srtm_boulder.asc", "NASA SRTM 3'' DEM west of Boulder (landlab, MIT; data public domain): "
+                                         "height field 240x144, 90 m cells"),
+    "hugo_site": ("hugo_site.asc", "landlab's Hugo site watershed (MIT): height field 76x55, 10 m cells, NODATA "
+                                   "outside the basin"),
+    "agisoft_points": ("trimesh_points_agisoft.xyz", "trimesh's Agisoft photogrammetry points (MIT): 100 scan "
+                                                     "points, UTM metres"),
 }
+
+#: datasets that are height fields (read with read_heightfield) and point clouds (read_points)
+HEIGHT_FIELDS = ("fuji", "srtm_boulder", "hugo_site")
+POINT_CLOUDS = ("agisoft_points",)
 
 
 def dataset_path(name: str) -> Path:
@@ -33,7 +44,13 @@ def dataset_path(name: str) -> Path:
 
 
 def load_dataset(name: str):
-    """Read a shipped dataset with :func:`jaxmesh.read` (a TriMesh or PSLG)."""
-    from .io import read
+    """Read a shipped dataset: a TriMesh or PSLG (:func:`jaxmesh.read`), a
+    :class:`~jaxmesh.io.HeightField` (:data:`HEIGHT_FIELDS`) or an (n, 3) point cloud
+    (:data:`POINT_CLOUDS`)."""
+    from .io import read, read_heightfield, read_points
 
+    if name in HEIGHT_FIELDS:
+        return read_heightfield(dataset_path(name))
+    if name in POINT_CLOUDS:
+        return read_points(dataset_path(name))
     return read(dataset_path(name))

@@ -362,8 +362,8 @@ def _plane_err(i, j, k, sx, sy, sz, s):
 
 
 @njit(cache=True)
-def flip_pass(tri, nbr, tid, sx, sy, sz, angle_ratio):
-    """One pass of error-reducing edge flips; ``tri``, ``nbr`` and ``tid`` are updated in place.
+def flip_pass(tri, nbr, tid, sx, sy, sz, angle_ratio, max_passes):
+    """Error-reducing edge flips; ``tri``, ``nbr`` and ``tid`` are updated in place.
 
     An interior edge is flipped when the flip lowers the summed squared vertical error
     of the two triangles' samples and either the four points are exactly cocircular
@@ -371,99 +371,120 @@ def flip_pass(tri, nbr, tid, sx, sy, sz, angle_ratio):
     grid, full of cocircular points, decides much of the error) or the smallest of
     the six angles after the flip is at least ``angle_ratio`` times the one before
     (``angle_ratio >= 1`` keeps a Delaunay triangulation Delaunay; below 1 the
-    triangulation becomes data-dependent, Dyn, Levin and Rippa 1990). Each triangle
-    takes part in at most one flip per pass. tri, nbr: (m, 3) with ``nbr[t, j]`` the
+    triangulation becomes data-dependent, Dyn, Levin and Rippa 1990). The first pass
+    visits every edge, later ones (at most ``max_passes`` in all) only the edges of
+    triangles the previous pass changed. tri, nbr: (m, 3) with ``nbr[t, j]`` the
     triangle across the edge opposite local vertex j (-1 on the hull), as
     :func:`jaxmesh.delaunay` returns them. Returns the number of flips.
     """
     m = tri.shape[0]
-    cnt = np.zeros(m + 1, np.int64)
-    for s in range(tid.shape[0]):
-        if tid[s] >= 0:
-            cnt[tid[s] + 1] += 1
-    for t in range(m):
-        cnt[t + 1] += cnt[t]
-    fill = cnt[:-1].copy()
-    members = np.empty(cnt[m], np.int64)
-    for s in range(tid.shape[0]):
-        if tid[s] >= 0:
-            members[fill[tid[s]]] = s
-            fill[tid[s]] += 1
+    # each triangle's samples as a linked list
+    head = np.full(m, -1, np.int64)
+    nxt = np.full(tid.shape[0], -1, np.int64)
+    for s in range(tid.shape[0] - 1, -1, -1):
+        t = tid[s]
+        if t >= 0:
+            nxt[s] = head[t]
+            head[t] = s
+    dirty = np.ones(m, np.bool_)
     touched = np.zeros(m, np.bool_)
     flips = 0
-    for t in range(m):
-        if touched[t]:
-            continue
-        for j in range(3):
-            u = nbr[t, j]
-            if u < 0 or touched[u] or touched[t]:
+    for _ in range(max_passes):
+        n_pass = 0
+        touched[:] = False
+        for t in range(m):
+            if touched[t]:
                 continue
-            c = tri[t, j]
-            a = tri[t, (j + 1) % 3]
-            b = tri[t, (j + 2) % 3]
-            k = 0
-            while k < 3 and (tri[u, k] == a or tri[u, k] == b):
-                k += 1
-            d = tri[u, k]
-            # the new diagonal c-d must leave both new triangles positive
-            if orient2d(sx[c], sy[c], sx[a], sy[a], sx[d], sy[d]) <= 0.0:
-                continue
-            if orient2d(sx[c], sy[c], sx[d], sy[d], sx[b], sy[b]) <= 0.0:
-                continue
-            tie = incircle(sx[c], sy[c], sx[a], sy[a], sx[b], sy[b], sx[d], sy[d]) == 0.0
-            if not tie:
-                if angle_ratio >= 1.0:
+            for j in range(3):
+                u = nbr[t, j]
+                if u < 0 or touched[u] or touched[t] or not (dirty[t] or dirty[u]):
                     continue
-                old = min(_min_angle(sx[c], sy[c], sx[a], sy[a], sx[b], sy[b]),
-                          _min_angle(sx[b], sy[b], sx[a], sy[a], sx[d], sy[d]))
-                new = min(_min_angle(sx[c], sy[c], sx[a], sy[a], sx[d], sy[d]),
-                          _min_angle(sx[c], sy[c], sx[d], sy[d], sx[b], sy[b]))
-                if new < angle_ratio * old:
+                c = tri[t, j]
+                a = tri[t, (j + 1) % 3]
+                b = tri[t, (j + 2) % 3]
+                k = 0
+                while k < 3 and (tri[u, k] == a or tri[u, k] == b):
+                    k += 1
+                d = tri[u, k]
+                # the new diagonal c-d must leave both new triangles positive
+                if orient2d(sx[c], sy[c], sx[a], sy[a], sx[d], sy[d]) <= 0.0:
                     continue
-            e_old = 0.0
-            e_new = 0.0
-            for w in (t, u):
-                for idx in range(cnt[w], cnt[w + 1]):
-                    s = members[idx]
-                    if w == t:
-                        e_old += _plane_err(c, a, b, sx, sy, sz, s)
-                    else:
-                        e_old += _plane_err(b, a, d, sx, sy, sz, s)
-                    if orient2d(sx[c], sy[c], sx[d], sy[d], sx[s], sy[s]) > 0.0:
-                        e_new += _plane_err(c, d, b, sx, sy, sz, s)
-                    else:
-                        e_new += _plane_err(c, a, d, sx, sy, sz, s)
-            if not e_new < e_old * (1.0 - 1e-12):
-                continue
-            n_bc = nbr[t, (j + 1) % 3]
-            n_ca = nbr[t, (j + 2) % 3]
-            n_ad = nbr[u, (k + 1) % 3]
-            n_db = nbr[u, (k + 2) % 3]
-            tri[t, 0] = c
-            tri[t, 1] = a
-            tri[t, 2] = d
-            nbr[t, 0] = n_ad
-            nbr[t, 1] = u
-            nbr[t, 2] = n_ca
-            tri[u, 0] = c
-            tri[u, 1] = d
-            tri[u, 2] = b
-            nbr[u, 0] = n_db
-            nbr[u, 1] = n_bc
-            nbr[u, 2] = t
-            if n_ad >= 0:
-                for l in range(3):
-                    if nbr[n_ad, l] == u:
-                        nbr[n_ad, l] = t
-            if n_bc >= 0:
-                for l in range(3):
-                    if nbr[n_bc, l] == t:
-                        nbr[n_bc, l] = u
-            for w in (t, u):
-                for idx in range(cnt[w], cnt[w + 1]):
-                    s = members[idx]
-                    tid[s] = u if orient2d(sx[c], sy[c], sx[d], sy[d], sx[s], sy[s]) > 0.0 else t
-            touched[t] = True
-            touched[u] = True
-            flips += 1
+                if orient2d(sx[c], sy[c], sx[d], sy[d], sx[b], sy[b]) <= 0.0:
+                    continue
+                tie = incircle(sx[c], sy[c], sx[a], sy[a], sx[b], sy[b], sx[d], sy[d]) == 0.0
+                if not tie:
+                    if angle_ratio >= 1.0:
+                        continue
+                    old = min(_min_angle(sx[c], sy[c], sx[a], sy[a], sx[b], sy[b]),
+                              _min_angle(sx[b], sy[b], sx[a], sy[a], sx[d], sy[d]))
+                    new = min(_min_angle(sx[c], sy[c], sx[a], sy[a], sx[d], sy[d]),
+                              _min_angle(sx[c], sy[c], sx[d], sy[d], sx[b], sy[b]))
+                    if new < angle_ratio * old:
+                        continue
+                e_old = 0.0
+                e_new = 0.0
+                for w in (t, u):
+                    s = head[w]
+                    while s >= 0:
+                        if w == t:
+                            e_old += _plane_err(c, a, b, sx, sy, sz, s)
+                        else:
+                            e_old += _plane_err(b, a, d, sx, sy, sz, s)
+                        if orient2d(sx[c], sy[c], sx[d], sy[d], sx[s], sy[s]) > 0.0:
+                            e_new += _plane_err(c, d, b, sx, sy, sz, s)
+                        else:
+                            e_new += _plane_err(c, a, d, sx, sy, sz, s)
+                        s = nxt[s]
+                if not e_new < e_old * (1.0 - 1e-12):
+                    continue
+                n_bc = nbr[t, (j + 1) % 3]
+                n_ca = nbr[t, (j + 2) % 3]
+                n_ad = nbr[u, (k + 1) % 3]
+                n_db = nbr[u, (k + 2) % 3]
+                tri[t, 0] = c
+                tri[t, 1] = a
+                tri[t, 2] = d
+                nbr[t, 0] = n_ad
+                nbr[t, 1] = u
+                nbr[t, 2] = n_ca
+                tri[u, 0] = c
+                tri[u, 1] = d
+                tri[u, 2] = b
+                nbr[u, 0] = n_db
+                nbr[u, 1] = n_bc
+                nbr[u, 2] = t
+                if n_ad >= 0:
+                    for l in range(3):
+                        if nbr[n_ad, l] == u:
+                            nbr[n_ad, l] = t
+                if n_bc >= 0:
+                    for l in range(3):
+                        if nbr[n_bc, l] == t:
+                            nbr[n_bc, l] = u
+                # re-split the quad's samples between the new t and u
+                pool = head[t]
+                if pool < 0:
+                    pool = head[u]
+                else:
+                    s = pool
+                    while nxt[s] >= 0:
+                        s = nxt[s]
+                    nxt[s] = head[u]
+                head[t] = -1
+                head[u] = -1
+                s = pool
+                while s >= 0:
+                    after = nxt[s]
+                    w = u if orient2d(sx[c], sy[c], sx[d], sy[d], sx[s], sy[s]) > 0.0 else t
+                    tid[s] = w
+                    nxt[s] = head[w]
+                    head[w] = s
+                    s = after
+                touched[t] = True
+                touched[u] = True
+                n_pass += 1
+        flips += n_pass
+        if n_pass == 0:
+            break
+        dirty[:] = touched
     return flips

@@ -116,34 +116,30 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
     bar = _bar(progress, method)
     history = []
     reason = ""
+    own = None  # the greedy's own triangulation, kept for method="greedy"
     try:
         t = time.perf_counter()
         if n_vertices is not None:
             n = _m._check_count(samples, n_vertices)
-        if method == "uniform":
+        if method in ("uniform", "deb"):
             if n_vertices is None:
                 n = len(_m.greedy(samples, max_error=max_error)[0])
-            v = _m.uniform(samples, n, seed)
-            reason = "uniform"
-        elif method == "greedy" or n_vertices is None and method in ("ga", "error-driven"):
-            v, gi = _m.greedy(samples, n_vertices, None if n_vertices is not None else max_error,
-                              progress=_tick(bar))
-            n = len(v)
-            reason = gi["reason"]
-        if method == "deb":
-            if n_vertices is None:
-                n = len(_m.greedy(samples, max_error=max_error)[0])
-            v, di = _m.deb(samples, n, seed=seed, progress=_tick(bar))
-            reason = di["reason"]
-        elif method in ("ga", "error-driven"):
-            if n_vertices is not None:
-                v, _ = _m.greedy(samples, n, progress=_tick(bar))
+            if method == "uniform":
+                v, reason = _m.uniform(samples, n, seed), "uniform"
+            else:
+                v, di = _m.deb(samples, n, seed=seed, progress=_tick(bar))
+                reason, history = di["reason"], di.get("history", [])
+            times[method] = time.perf_counter() - t
+        else:
+            v, gi = _m.greedy(samples, n_vertices, None if n_vertices is not None else max_error)
+            own, reason = gi["triangles"], gi["reason"]
             times["greedy"] = time.perf_counter() - t
-            t = time.perf_counter()
-            greedy_v = v
-            v, ei = _m.error_driven(samples, greedy_v, seed=seed, max_error=max_error, progress=_tick(bar))
-            reason = ei["reason"]
-            times["error-driven"] = time.perf_counter() - t
+            if method in ("ga", "error-driven"):
+                t = time.perf_counter()
+                greedy_v = v
+                v, ei = _m.error_driven(samples, greedy_v, seed=seed, max_error=max_error, progress=_tick(bar))
+                own, reason = None, ei["reason"]
+                times["error-driven"] = time.perf_counter() - t
             if method == "ga":
                 t = time.perf_counter()
                 w = weights or FitnessWeights()
@@ -151,17 +147,14 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
                     w = w._replace(max_limit=float(max_error) if max_error > 0 else 1e-12)
                 o = options or GAOptions(seed=seed)
                 res = run_ga(samples, [v, greedy_v], o, w, progress=_ga_tick(bar))
-                v = res.vertices
-                history = res.history
-                reason = res.reason
+                v, history, reason = res.vertices, res.history, res.reason
                 times["ga"] = time.perf_counter() - t
                 times.update({f"ga_{k}": val for k, val in res.times.items()})
-        times.setdefault(method, time.perf_counter() - t)
     finally:
         if bar is not None:
             bar.close()
 
-    ev = samples.evaluate(v)
+    ev = samples.evaluate(v, own)
     _, meas, _ = evaluate_population(samples, [ev], FitnessWeights())
     tri = ev.triangles
     keep = np.ones(len(tri), bool)
@@ -214,7 +207,8 @@ def _tick(bar):
 
     def f(step, ev):
         bar.update(1)
-        bar.set_postfix(n=len(ev.vertices), rms=f"{ev.rms:.4g}")
+        if ev is not None:
+            bar.set_postfix(n=len(ev.vertices), rms=f"{ev.rms:.4g}")
 
     return f
 

@@ -63,9 +63,9 @@ class FitnessWeights(NamedTuple):
     """
 
     rms: float = 1.0
-    max_error: float = 0.05
+    max_error: float = 0.01
     deb_error: float = 0.0
-    mean_f: float = 0.05
+    mean_f: float = 0.25
     min_angle: float = 0.0
     vertices: float = 0.0
     error_scale: float = 1.0

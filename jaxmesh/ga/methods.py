@@ -72,7 +72,7 @@ def uniform(samples: Samples, n: int, seed: int = 0) -> np.ndarray:
     return np.flatnonzero(chosen)
 
 
-def greedy(samples: Samples, n: int | None = None, max_error: float | None = None, progress=None):
+def greedy(samples: Samples, n: int | None = None, max_error: float | None = None):
     """Greedy insertion of the worst sample (Garland and Heckbert 1995). Returns ``(ids, info)``.
 
     Starting from the Delaunay triangulation of the hull corners, repeatedly inserts
@@ -108,8 +108,6 @@ def greedy(samples: Samples, n: int | None = None, max_error: float | None = Non
     reason = {_gk.HIT_N: "n_vertices reached", _gk.HIT_ERROR: "max_error reached", _gk.EXACT: "exact",
               _gk.HIT_CAP: "triangle capacity"}[int(status)]
     v = np.union1d(hull, inserted)
-    if progress is not None:
-        progress(len(v), None)
     return v, {"reason": reason, "triangles": tri.copy()}
 
 
@@ -252,7 +250,9 @@ def deb(samples: Samples, n: int, *, start: float = 0.5, phase2_iterations: int 
         terms = deb_terms(ev)
         m = len(ev.triangles)
         p = min(n - len(v), max(1, int(math.ceil(parents * m))))
-        par = np.argsort(-terms, kind="stable")[:p]
+        # rank the triangles; evaluate the children of three times as many as needed
+        # (a child is invalid when its snapped point is a vertex or outside the parent)
+        par = np.argsort(-terms, kind="stable")[: min(m, 3 * p)]
         tri = ev.triangles[par]
         x = samples.x[tri]
         y = samples.y[tri]
@@ -261,21 +261,20 @@ def deb(samples: Samples, n: int, *, start: float = 0.5, phase2_iterations: int 
             np.column_stack([(x[:, 1] + x[:, 2]) / 2, (y[:, 1] + y[:, 2]) / 2]),
             np.column_stack([(x[:, 2] + x[:, 0]) / 2, (y[:, 2] + y[:, 0]) / 2]),
             np.column_stack([x.mean(axis=1), y.mean(axis=1)]),
-        ], axis=1)  # (p, 4, 2): equations 3.4-3.9 in the plane
-        snapped = samples.nearest(pts.reshape(-1, 2)).reshape(p, 4)
+        ], axis=1)  # (q, 4, 2): equations 3.4-3.9 in the plane
+        snapped = samples.nearest(pts.reshape(-1, 2)).reshape(len(par), 4)
         is_vertex = np.zeros(samples.n, bool)
         is_vertex[v] = True
         snapped = np.where(is_vertex[snapped], -1, snapped)
         rms2 = max(float(ev.sse.sum()) / samples.n, 1e-300)
         best, _ = _k.deb_children(ev.triangles, par.astype(np.int64), ev.tid, samples.x, samples.y, samples.z,
                                   snapped, 1.0 / rms2, shape_weight)
-        new = np.unique(snapped[np.arange(p)[best >= 0], best[best >= 0]])
+        ok = np.flatnonzero(best >= 0)
+        new = snapped[ok, best[ok]]
+        _, first = np.unique(new, return_index=True)
+        new = new[np.sort(first)][:p]  # in parent rank order
         if len(new) == 0:
-            # no valid child (every snapped point is a vertex or outside): take the worst samples instead
-            new = np.unique(ev.arg[par])
-            new = new[(new >= 0) & ~is_vertex[np.maximum(new, 0)]]
-            if len(new) == 0:
-                reason = "no child left"
-                break
-        v = np.union1d(v, new[: n - len(v)])
+            reason = "no child left"
+            break
+        v = np.union1d(v, new)
     return v, {"generations": gen, "reason": reason, "phase2": info2}

@@ -48,8 +48,8 @@ class GAOptions:
     generations: cap; patience: stop when the best fitness improved by less than
     ``tol`` (relative) for this many generations; time_limit: seconds (None: none);
     crossover_rate: probability that a child comes from two parents; mutations:
-    the largest number of mutations per child as a fraction of the vertex count
-    (each child draws 1..that many); move_rate: share of ``move`` among mutations
+    the largest number of mutations per child (each child draws 1..that many:
+    few, so that a good change is not drowned by bad ones); move_rate: share of ``move`` among mutations
     (the rest are ``swap``); tournament: tournament size; neighbours: how many
     nearest scan points a ``move`` chooses from; seed.
     """
@@ -57,12 +57,12 @@ class GAOptions:
     population: int = 24
     elite: int = 2
     generations: int = 200
-    patience: int = 25
-    tol: float = 1e-5
+    patience: int = 40
+    tol: float = 1e-6
     time_limit: float | None = None
-    crossover_rate: float = 0.5
-    mutations: float = 0.01
-    move_rate: float = 0.3
+    crossover_rate: float = 0.7
+    mutations: int = 4
+    move_rate: float = 0.5
     tournament: int = 3
     neighbours: int = 8
     seed: int = 0
@@ -200,7 +200,7 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
         weights = FitnessWeights()
     if weights.error_scale == 1.0:
         weights = weights._replace(error_scale=max(evs[0].rms, 1e-12))
-    max_mut = max(1, int(round(o.mutations * n)))
+    max_mut = max(1, int(o.mutations))
     while len(genomes) < o.population:
         i = len(genomes) % len(seeds)
         genomes.append(mutate(samples, genomes[i], evs[i], int(rng.integers(1, max_mut + 1)), rng, o.move_rate,

@@ -202,9 +202,7 @@ class Samples:
             nbr = np.ascontiguousarray(res.neighbors)
             tid = self.assign(tri)
             if flips:
-                for _ in range(max_passes):
-                    if _k.flip_pass(tri, nbr, tid, self.x, self.y, self.z, float(angle_ratio)) == 0:
-                        break
+                _k.flip_pass(tri, nbr, tid, self.x, self.y, self.z, float(angle_ratio), int(max_passes))
         sse, emax, arg, count, zsum = _k.triangle_stats(tri, tid, self.x, self.y, self.z)
         return Evaluation(v, tri, tid, sse, emax, arg, count, zsum, self.z[tri])
 

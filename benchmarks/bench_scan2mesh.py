@@ -1,0 +1,338 @@
+"""Scan to mesh: jaxmesh.scan_to_mesh's methods vs pydelatin on every height field, side by side.
+
+Usage: python benchmarks/bench_scan2mesh.py [--inputs fuji,hugo] [--ga-time 45] [--quick] [--no-append]
+
+Inputs: every height field in ../shared/data/terrain (read with
+:func:`jaxmesh.io.read_heightfield`; the organised PCD is a depth image). For each
+input and each max error (fuji: 30 m and 10 m, the issue's figures, where
+pydelatin keeps 2.2% and 10.3% of the samples; the others: the max errors, two
+significant digits, at which pydelatin keeps about 2% and 10% of the valid samples),
+pydelatin (greedy insertion, ``pydelatin.Delatin(H, max_error=e)``) sets the vertex
+count ``n``, and at that count the table gives, measured the same way for every
+program (vertical error ``|z - t(x, y)|`` over every valid grid sample, ``t`` the
+mesh's piecewise-linear surface; Deb's mean F per triangle, equation 3.10, and the
+smallest angle, in the (x, y) plane):
+
+- (a) ``uniform``: Delaunay of a uniform subsample;
+- (b) pydelatin's own mesh;
+- (c) jaxmesh ``error-driven`` (greedy insertion, then Deb's phase 2 with the true
+  vertical error);
+- (d) ``deb``: Deb's phases 2 and 3 as the report gives them;
+- (e) ``ga``: the population GA (defaults, ``time_limit=--ga-time`` seconds);
+- and jaxmesh ``greedy`` (its own greedy insertion: the same algorithm as pydelatin).
+
+"Uniform needs": the vertex count at which uniform subsampling reaches the method's
+RMS (uniform meshed at n x 1, 1.5, 2, 3, 4, 6, 8 and interpolated in log-log; ">8x"
+when even 8 n is not enough), Deb's figure 4.9 claim.
+
+NODATA (hugo_site, SRTM, office1): pydelatin cannot skip cells, so it meshes the grid
+with NODATA cells filled by the nearest valid height (scipy's distance transform);
+its errors are measured over the valid samples only, like jaxmesh's, whose meshes
+cover the convex hull of the valid samples. pydelatin's vertex count then includes
+vertices in filled cells.
+
+Fitness throughput: fuji, 64 candidates of about 50,000 triangles (greedy insertion
+to 25,000 vertices, each copy then mutated), ``jaxmesh.ga.population_measures`` (one
+jitted, vmapped call; compile apart, best of 5) against a loop of
+``jaxmesh.ga.fitness_numpy`` over the candidates on the same arrays (best of 3).
+
+Writes ``benchmarks/out/scan2mesh.json`` and appends the table to
+``benchmarks/RESULTS.md`` (not with ``--quick`` or ``--no-append``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from _common import machine_info, save  # noqa: E402
+
+import jaxmesh  # noqa: E402
+from jaxmesh.ga import GAOptions, fitness as FZ  # noqa: E402
+from jaxmesh.ga import methods as M  # noqa: E402
+from jaxmesh.ga import population as G  # noqa: E402
+from jaxmesh.ga.samples import Samples  # noqa: E402
+from jaxmesh.io import read_heightfield  # noqa: E402
+
+DATA = HERE.parent.parent / "shared" / "data" / "terrain"
+INPUTS = {
+    "fuji": "fuji.png",
+    "srtm": "SRTMGL3_40.09_-105.55_40.21_-105.35.asc",
+    "hugo": "hugo_site.asc",
+    "bijou": "west_bijou_escarpment_snippet.asc",
+    "egm84": "tin-terrain_egm84-epsg3857.tif",
+    "office1": "pcl_office1.pcd",
+}
+KEEP = (0.02, 0.10)
+UNIFORM_FACTORS = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
+METHODS = ("uniform", "pydelatin", "error-driven", "deb", "ga", "greedy")
+
+
+def max_errors(name: str, hf) -> list[float]:
+    if name == "fuji":
+        return [30.0, 10.0]
+    import pydelatin
+
+    h = filled(hf.heights).astype(np.float32)
+    valid = int(np.isfinite(hf.heights).sum())
+    out = []
+    for keep in KEEP:
+        lo, hi = 0.0, float(np.nanmax(hf.heights) - np.nanmin(hf.heights))
+        for _ in range(40):  # bisection on the max error for the vertex count
+            mid = 0.5 * (lo + hi)
+            if len(pydelatin.Delatin(h, max_error=mid).vertices) > keep * valid:
+                lo = mid
+            else:
+                hi = mid
+        out.append(float(f"{hi:.2g}"))
+    return out
+
+
+def filled(h: np.ndarray) -> np.ndarray:
+    """NODATA cells take the nearest valid cell's height (for pydelatin, which meshes every cell)."""
+    bad = ~np.isfinite(h)
+    if not bad.any():
+        return h
+    from scipy.ndimage import distance_transform_edt
+
+    idx = distance_transform_edt(bad, return_distances=False, return_indices=True)
+    return h[tuple(idx)]
+
+
+def measure_mesh(samples: Samples, full: Samples, valid_cell: np.ndarray, vid, tri) -> dict:
+    """Errors over the valid samples of a mesh given on the filled grid ``full`` (sample ids of ``full``)."""
+    ev = full.evaluate(vid, tri)
+    t = ev.tid
+    x, y, z = full.x, full.y, full.z
+    p = [(x[tri[:, k]], y[tri[:, k]], z[tri[:, k]]) for k in range(3)]
+    (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = p
+    det = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+    a = ((z1 - z0) * (y2 - y0) - (z2 - z0) * (y1 - y0)) / det
+    b = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / det
+    c = z0 - a * x0 - b * y0
+    err = z - (c[t] + a[t] * x + b[t] * y)
+    keep = valid_cell[full.cell]
+    err = err[keep]
+    m = FZ.fitness_numpy(x, y, z, tri, t, len(vid))
+    return {"rms": float(np.sqrt(np.mean(err**2))), "max_error": float(np.abs(err).max()),
+            "mean_f": m["mean_f"], "min_angle": m["min_angle"], "n_vertices": int(len(np.unique(tri))),
+            "n_triangles": int(len(tri))}
+
+
+def run_pydelatin(hf, full: Samples, e: float):
+    import pydelatin
+
+    h = filled(hf.heights).astype(np.float32)
+    t = time.perf_counter()
+    d = pydelatin.Delatin(h, max_error=e)
+    wall = time.perf_counter() - t
+    rows, cols = h.shape
+    v = d.vertices
+    cell = (rows - 1 - v[:, 1].astype(np.int64)) * cols + v[:, 0].astype(np.int64)  # pydelatin's y points up
+    vid = full._lattice()[2][cell]
+    tri = vid[d.triangles][:, [0, 2, 1]]  # the flip of y turns them clockwise: restore counter-clockwise
+    return vid, tri, wall
+
+
+def uniform_curve(samples: Samples, n: int) -> list[tuple[int, float]]:
+    out = []
+    for f in UNIFORM_FACTORS:
+        k = int(round(f * n))
+        if k > samples.n:
+            break
+        out.append((k, samples.evaluate(M.uniform(samples, k)).rms))
+    return out
+
+
+def uniform_needs(curve, rms: float, n: int) -> str:
+    """The vertex count (as a multiple of n) at which uniform subsampling reaches ``rms``."""
+    ks = np.log([k for k, _ in curve])
+    rs = np.log([max(r, 1e-300) for _, r in curve])
+    if rms >= math.exp(rs[0]):
+        return "<=1x"
+    for i in range(1, len(curve)):
+        if math.exp(rs[i]) <= rms:
+            w = (math.log(rms) - rs[i - 1]) / (rs[i] - rs[i - 1])
+            return f"{math.exp(ks[i - 1] + w * (ks[i] - ks[i - 1])) / n:.2f}x"
+    return f">{curve[-1][0] / n:.3g}x"
+
+
+def run_input(name: str, args) -> dict:
+    path = DATA / INPUTS[name]
+    hf = read_heightfield(path)
+    valid = np.isfinite(hf.heights).ravel()
+    t = time.perf_counter()
+    samples = Samples.from_heightfield(hf.heights, hf.spacing)
+    setup = time.perf_counter() - t
+    full = Samples.from_heightfield(filled(hf.heights), hf.spacing)
+    print(f"--- {name}: {hf.heights.shape[0]}x{hf.heights.shape[1]}, {samples.n:,d} valid samples "
+          f"(setup {setup:.2f} s)")
+    rows = []
+    for e in max_errors(name, hf):
+        vid, tri, wall = run_pydelatin(hf, full, e)
+        n = len(vid)
+        res = {"pydelatin": {**measure_mesh(samples, full, valid, vid, tri), "seconds": wall}}
+        n_jm = min(n, samples.n)
+        for method in ("uniform", "greedy", "error-driven", "deb", "ga"):
+            t = time.perf_counter()
+            opts = GAOptions(time_limit=args.ga_time, generations=args.generations)
+            _, info = jaxmesh.scan_to_mesh(hf, n_jm, method=method, options=opts, return_info=True)
+            wall = time.perf_counter() - t
+            res[method] = {"rms": info.rms, "max_error": info.max_error, "mean_f": info.mean_f,
+                           "min_angle": info.min_angle, "n_vertices": info.n_vertices,
+                           "n_triangles": info.n_triangles, "seconds": wall, "reason": info.reason,
+                           "generations": len(info.history) if method == "ga" else None,
+                           "times": info.times}
+            if method == "ga":
+                res[method]["history"] = [{k: h[k] for k in ("generation", "best", "rms", "mean_f", "max_error")}
+                                          for h in info.history]
+        curve = uniform_curve(samples, n_jm)
+        for method in METHODS:
+            res[method]["uniform_needs"] = uniform_needs(curve, res[method]["rms"], n_jm)
+        row = {"max_error": e, "n": n, "results": res, "uniform_curve": curve}
+        rows.append(row)
+        for method in METHODS:
+            r = res[method]
+            print(f"    e={e:g} n={n:,d} {method:13s} rms {r['rms']:.4g} max {r['max_error']:.4g} F {r['mean_f']:.4f} "
+                  f"min {r['min_angle']:.2f} {r['seconds']:.2f}s uniform needs {r['uniform_needs']}")
+    return {"name": name, "file": INPUTS[name], "shape": list(hf.heights.shape), "valid": int(samples.n),
+            "spacing": hf.spacing, "rows": rows}
+
+
+def throughput(args) -> dict:
+    hf = read_heightfield(DATA / INPUTS["fuji"])
+    samples = Samples.from_heightfield(hf.heights, hf.spacing)
+    n = 25_000 if not args.quick else 5_000
+    base, _ = M.greedy(samples, n)
+    ev0 = samples.evaluate(base)
+    rng = np.random.default_rng(0)
+    genomes = [G.mutate(samples, base, ev0, 20, rng) for _ in range(args.population)]
+    t = time.perf_counter()
+    evs = [samples.evaluate(g) for g in genomes]
+    numba_s = (time.perf_counter() - t) / len(evs)
+    sx, sy, sz, sm = FZ.pad_samples(samples.x, samples.y, samples.z)
+    arrays = FZ.pad_population(evs, samples.n)
+    import jax
+    import jax.numpy as jnp
+
+    dev = [jnp.asarray(a) for a in (sx, sy, sz, sm, *arrays)]
+    t = time.perf_counter()
+    jax.block_until_ready(FZ.population_measures(*dev))
+    compile_s = time.perf_counter() - t
+    best_jax = math.inf
+    for _ in range(5):
+        t = time.perf_counter()
+        jax.block_until_ready(FZ.population_measures(*dev))
+        best_jax = min(best_jax, time.perf_counter() - t)
+    # the same, including the host-side padding and the copy to the device
+    best_jax_host = math.inf
+    for _ in range(3):
+        t = time.perf_counter()
+        FZ.evaluate_population(samples, evs, FZ.FitnessWeights())
+        best_jax_host = min(best_jax_host, time.perf_counter() - t)
+    best_np = math.inf
+    for _ in range(3):
+        t = time.perf_counter()
+        for e in evs:
+            FZ.fitness_numpy(samples.x, samples.y, samples.z, e.triangles, e.tid, len(e.vertices))
+        best_np = min(best_np, time.perf_counter() - t)
+    p = len(evs)
+    out = {"population": p, "triangles_mean": float(np.mean([len(e.triangles) for e in evs])),
+           "samples": samples.n, "jax_s": best_jax, "jax_with_padding_s": best_jax_host, "numpy_s": best_np,
+           "compile_s": compile_s, "jax_evals_per_s": p / best_jax, "numpy_evals_per_s": p / best_np,
+           "ratio": best_np / best_jax, "ratio_with_padding": best_np / best_jax_host,
+           "numba_evaluate_s_per_candidate": numba_s, "device": str(jax.devices()[0])}
+    print(f"--- fitness throughput: {p} x {out['triangles_mean']:,.0f} triangles, {samples.n:,d} samples: JAX "
+          f"{out['jax_evals_per_s']:.1f} evals/s ({out['jax_s'] * 1e3:.1f} ms, compile {compile_s:.2f} s; "
+          f"{p / best_jax_host:.1f}/s with padding and copy), NumPy loop {out['numpy_evals_per_s']:.1f} evals/s: "
+          f"{out['ratio']:.2f}x ({out['ratio_with_padding']:.2f}x); numba triangulate+assign {numba_s * 1e3:.1f} ms "
+          "per candidate")
+    return out
+
+
+def markdown(results, thr, args, seconds) -> str:
+    import pydelatin  # noqa: F401
+
+    lines = [f"## Scan to mesh (issue 8): jaxmesh.scan_to_mesh vs pydelatin, {time.strftime('%Y-%m-%dT%H:%M')}", ""]
+    lines.append(f"`python benchmarks/bench_scan2mesh.py{' --quick' if args.quick else ''} --ga-time {args.ga_time:g}`"
+                 f", {seconds / 60:.1f} min. Vertical errors over every valid grid sample; F = Deb's equiangularity "
+                 "(eq. 3.10) per triangle and the min angle in the (x, y) plane; *uniform needs* = vertex count at "
+                 "which a uniform subsample reaches the same RMS (Deb's figure 4.9 claim). Rows at pydelatin's "
+                 "vertex count n for each max error.")
+    lines.append("")
+    lines.append("| input | max err | n | method | RMS | max | mean F | min angle | time (s) | uniform needs |")
+    lines.append("|---|---:|---:|---|---:|---:|---:|---:|---:|---:|")
+    for inp in results:
+        for row in inp["rows"]:
+            for method in METHODS:
+                r = row["results"][method]
+                extra = ""
+                if method == "ga":
+                    extra = f" ({r['generations']} gen, {r['reason']})"
+                lines.append(f"| {inp['name']} | {row['max_error']:g} | {row['n']:,d} | {method}{extra} | "
+                             f"{r['rms']:.4g} | {r['max_error']:.4g} | {r['mean_f']:.4f} | {r['min_angle']:.2f} | "
+                             f"{r['seconds']:.2f} | {r['uniform_needs']} |")
+    lines.append("")
+    ok_rms = ok_f = total = 0
+    for inp in results:
+        for row in inp["rows"]:
+            g, d = row["results"]["ga"], row["results"]["pydelatin"]
+            total += 1
+            ok_rms += g["rms"] <= d["rms"]
+            ok_f += g["mean_f"] < d["mean_f"]
+    lines.append(f"GA vs pydelatin at pydelatin's vertex count: RMS <= pydelatin's on {ok_rms} of {total} rows, "
+                 f"mean F better on {ok_f} of {total}.")
+    if thr:
+        lines.append("")
+        lines.append(f"Fitness throughput (fuji, {thr['population']} candidates x {thr['triangles_mean']:,.0f} "
+                     f"triangles, {thr['samples']:,d} samples, {thr['device']}): jitted JAX "
+                     f"{thr['jax_evals_per_s']:.1f} evaluations/s ({thr['jax_with_padding_s'] and thr['population'] / thr['jax_with_padding_s']:.1f}/s "
+                     f"with padding and copy; compile {thr['compile_s']:.2f} s apart), NumPy loop "
+                     f"{thr['numpy_evals_per_s']:.1f}/s: **{thr['ratio']:.2f}x** (target >= 50x). The numba side "
+                     f"(Delaunay, tie flips, assignment) takes {thr['numba_evaluate_s_per_candidate'] * 1e3:.1f} ms per "
+                     "candidate.")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--inputs", default="", help=f"comma-separated subset of {', '.join(INPUTS)}")
+    ap.add_argument("--ga-time", type=float, default=45.0, help="GA time limit per run, seconds (default 45)")
+    ap.add_argument("--generations", type=int, default=200, help="GA generation cap (default 200)")
+    ap.add_argument("--population", type=int, default=64, help="candidates in the throughput test (default 64)")
+    ap.add_argument("--quick", action="store_true", help="fuji and hugo only, GA 10 s, smaller throughput test")
+    ap.add_argument("--no-throughput", action="store_true")
+    ap.add_argument("--no-append", action="store_true", help="do not append to RESULTS.md")
+    args = ap.parse_args(argv)
+    names = [n for n in args.inputs.split(",") if n] or list(INPUTS)
+    if args.quick:
+        names = [n for n in names if n in ("fuji", "hugo")] or names[:1]
+        args.ga_time = min(args.ga_time, 10.0)
+    bad = [n for n in names if n not in INPUTS]
+    if bad:
+        ap.error(f"unknown inputs {bad}; choose from {list(INPUTS)}")
+    if not DATA.exists():
+        ap.error(f"{DATA} is missing")
+    t0 = time.perf_counter()
+    # warm up: numba caches load, the JAX fitness compiles (reported in each run's times)
+    jaxmesh.scan_to_mesh(np.add.outer(np.arange(20.0), np.arange(20.0) ** 1.5), 30, method="ga",
+                         options=GAOptions(generations=2))
+    thr = None if args.no_throughput else throughput(args)
+    results = [run_input(n, args) for n in names]
+    seconds = time.perf_counter() - t0
+    text = markdown(results, thr, args, seconds)
+    record = {"machine": machine_info(), "args": vars(args), "inputs": results, "throughput": thr,
+              "seconds": seconds}
+    save("scan2mesh", record, text, append=not (args.quick or args.no_append))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
