@@ -42,6 +42,8 @@ def _plane(tri, t, sx, sy, sz):
     y2 = sy[k] - sy[i]
     z2 = sz[k] - sz[i]
     d = x1 * y2 - x2 * y1
+    if d == 0.0:  # flat in floating point (an exact sliver): its samples lie on its edges
+        return 0.0, 0.0, sz[i]
     a = (z1 * y2 - z2 * y1) / d
     b = (x1 * z2 - x2 * z1) / d
     return a, b, sz[i] - a * sx[i] - b * sy[i]

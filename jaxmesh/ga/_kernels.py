@@ -169,8 +169,12 @@ def _planes(tri, sx, sy, sz):
         y2 = sy[k] - sy[i]
         z2 = sz[k] - sz[i]
         d = x1 * y2 - x2 * y1
-        a = (z1 * y2 - z2 * y1) / d
-        b = (x1 * z2 - x2 * z1) / d
+        if d == 0.0:  # flat in floating point (an exact sliver): its samples lie on its edges
+            a = 0.0
+            b = 0.0
+        else:
+            a = (z1 * y2 - z2 * y1) / d
+            b = (x1 * z2 - x2 * z1) / d
         pa[t] = a
         pb[t] = b
         pc[t] = sz[i] - a * sx[i] - b * sy[i]
