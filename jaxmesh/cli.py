@@ -498,6 +498,7 @@ def _cmd_scan2mesh(args) -> int:
     from .errors import MeshError
     from .ga import GAOptions
     from .ga.api import scan_to_mesh
+    from .mesh import TriMesh
 
     path = Path(args.file)
     ext = path.suffix.lower()
@@ -551,6 +552,9 @@ DEMO_SMOOTH_SWEEPS = 30
 DEMO_SMOOTH_CELLS = 1000
 #: Quasiconvex max-min-angle sweeps the demo runs on the ODT-smoothed 'dude'.
 DEMO_QC_SWEEPS = 10
+#: The demo meshes the SRTM tile within this vertical error (metres), then runs this many GA generations.
+DEMO_SCAN_MAX_ERROR = 20.0
+DEMO_SCAN_GENERATIONS = 20
 #: The demo simplifies Spot to this fraction of its faces.
 DEMO_SIMPLIFY_RATIO = 0.1
 
@@ -563,7 +567,7 @@ def _cmd_demo(args) -> int:
 
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    steps = tqdm(total=14, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
+    steps = tqdm(total=16, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
     t0 = time.perf_counter()
 
     steps.set_postfix_str("read")
@@ -682,6 +686,30 @@ def _cmd_demo(args) -> int:
                              title=f"Spot simplified to {len(simple.triangles)} faces (QEM edge collapse)")
     plt.close(fig)
     steps.update()
+
+    steps.set_postfix_str("scan2mesh")
+    from .ga import GAOptions
+    from .ga.api import scan_to_mesh
+    from .mesh import TriMesh
+
+    dem = io.read_heightfield(dataset_path("srtm_boulder"))
+    terrain, tinfo = scan_to_mesh(dem, max_error=DEMO_SCAN_MAX_ERROR, method="ga", return_info=True,
+                                  options=GAOptions(generations=DEMO_SCAN_GENERATIONS))
+    terrain_path = out / "srtm_boulder.stl"
+    io.write_stl(terrain_path, terrain)
+    steps.update()
+    terrain_png = out / "srtm_boulder.png"
+    # in cells, heights in cells of 90 m (3 arc-seconds) exaggerated 3x, coloured by height
+    shown = TriMesh(terrain.points / np.array([dem.spacing, dem.spacing, 30.0]), terrain.triangles)
+    fig = plt.figure(figsize=(9, 6))
+    ax = fig.add_subplot(projection="3d")
+    viz.plot_surface(shown, values=terrain.points[terrain.triangles, 2].mean(axis=1), ax=ax, cmap="terrain",
+                     elev=45.0, azim=-70.0, edgecolor="k", linewidth=0.05,
+                     title=f"SRTM west of Boulder: {tinfo.n_vertices:,d} vertices, vertical RMS {tinfo.rms:.1f} m "
+                           f"(height, m; 3x)")
+    fig.savefig(terrain_png, dpi=120)
+    plt.close(fig)
+    steps.update()
     steps.close()
 
     print(text)
@@ -718,9 +746,16 @@ def _cmd_demo(args) -> int:
         f"compile); distance to the input: Hausdorff {sdist.hausdorff / diag:.2e}, mean {sdist.mean / diag:.2e} "
         f"of the bounding-box diagonal"
     )
+    print(
+        f"scan2mesh: {DATASETS['srtm_boulder'][1].split(' (')[0]}, {dem.heights.size:,d} cells -> "
+        f"{tinfo.n_vertices:,d} vertices (greedy insertion to max error {DEMO_SCAN_MAX_ERROR:g} m, Deb's phase 2, "
+        f"{len(tinfo.history)} GA generations): vertical RMS {tinfo.rms:.2f} m, max {tinfo.max_error:.2f} m, "
+        f"mean F {tinfo.mean_f:.3f} in {tinfo.times['total']:.1f} s"
+    )
     print(f"output: {out}")
     for p in (mesh_path, out / "quality.json", out / "quality.txt", png, cdt_path, cdt_png, refined_path, refined_png,
-              smoothed_path, smoothed_png, optimal_path, optimal_png, simple_path, simple_png):
+              smoothed_path, smoothed_png, optimal_path, optimal_png, simple_path, simple_png, terrain_path,
+              terrain_png):
         print(f"  {p.name:20s} {p.stat().st_size:>9,d} bytes")
     print(f"done in {time.perf_counter() - t0:.1f} s")
     return 0

@@ -72,6 +72,13 @@ def test_demo_writes_mesh_report_and_picture(tmp_path, capsys):
     assert len(simple.triangles) in (target - 1, target)  # a collapse removes two faces of a closed surface
     assert jaxmesh.euler_characteristic(simple.triangles) == 2 and len(jaxmesh.boundary_edges(simple.triangles)) == 0
     assert "simplify: Spot 5,856 -> " in printed and mpimg.imread(tmp_path / "spot_simplified.png").std() > 0.01
+    # the SRTM tile meshed within the demo's max error: vertices are grid samples, every facet normal points up
+    terrain = jaxmesh.io.read_stl(tmp_path / "srtm_boulder.stl")
+    dem = load_dataset("srtm_boulder")
+    r = np.rint(terrain.points[:, 1] / dem.spacing).astype(int)
+    c = np.rint(terrain.points[:, 0] / dem.spacing).astype(int)
+    np.testing.assert_allclose(terrain.points[:, 2], dem.heights[r, c], rtol=1e-6)  # STL stores float32
+    assert (jaxmesh.io.facet_normals(terrain)[:, 2] > 0).all() and "scan2mesh: " in printed
 
 
 def test_quality_command_json_and_text(tmp_path, capsys):
