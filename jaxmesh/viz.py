@@ -20,7 +20,7 @@ import numpy as np
 from .errors import MeshError
 from .mesh import points_cells
 
-__all__ = ["element_values", "plot_mesh", "plot_histogram", "plot_surface", "quality_figure"]
+__all__ = ["element_values", "plot_mesh", "plot_histogram", "plot_surface", "quality_figure", "plot_error_curve"]
 
 
 def _pyplot():
@@ -227,3 +227,23 @@ def quality_figure(mesh_or_points, cells=None, measure="min_angle", *, path=None
     if path is not None:
         fig.savefig(Path(path), dpi=dpi)
     return fig
+
+
+def plot_error_curve(curve: dict, *, measure: str = "rms", ax=None, logy: bool = True, title=None):
+    """Plot ``measure`` against the vertex count for each method of a
+    :func:`jaxmesh.ga.api.error_curve` table (Deb's figure 4.9). Returns the Axes."""
+    ax = _new_ax(ax)
+    for i, (method, rows) in enumerate(curve.items()):
+        n = [r["n_vertices"] for r in rows]
+        v = [r[measure] for r in rows]
+        ax.plot(n, v, "o-", color=f"C{i}", label=method, markersize=3)
+    ax.set_xscale("log")
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel("vertices")
+    ax.set_ylabel({"rms": "RMS vertical error", "max_error": "max vertical error", "mean_f": "mean F (eq. 3.10)",
+                   "min_angle": "min angle (deg)"}.get(measure, measure))
+    ax.legend()
+    if title:
+        ax.set_title(title)
+    return ax

@@ -366,3 +366,20 @@ def test_cli_scan2mesh(tmp_path, capsys):
     assert len(back.points) == 30 and back.points[:, 0].max() == pytest.approx(28.0)  # 14 cells of 2
     assert main(["scan2mesh", str(src), "-o", str(out), "--vertices", "1", "--no-progress"]) == 2
     assert "hull corners" in capsys.readouterr().err
+
+
+def test_error_curve_matches_single_runs_and_plots():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from jaxmesh.ga import error_curve
+    from jaxmesh.viz import plot_error_curve
+
+    h = bumpy(seed=2, nodata=False)
+    curve = error_curve(h, [20, 40], methods=("uniform", "greedy"))
+    for method in ("uniform", "greedy"):
+        for row, n in zip(curve[method], (20, 40)):
+            _, info = jaxmesh.scan_to_mesh(h, n, method=method, return_info=True)
+            assert row["n_vertices"] == n and row["rms"] == info.rms
+    ax = plot_error_curve(curve)
+    assert len(ax.lines) == 2

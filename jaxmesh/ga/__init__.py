@@ -11,7 +11,9 @@ Building blocks, for users who want their own objective:
   and its operators (:func:`crossover`, :func:`mutate`, :func:`tournament`);
 - :mod:`jaxmesh.ga.methods`: uniform, greedy insertion, Deb's phase 2
   (:func:`error_driven`) and phase 3 (:func:`deb`);
-- :mod:`jaxmesh.ga.prepare`: Deb's phase 1 (merge scans, ICP, crop, duplicates, outliers).
+- :mod:`jaxmesh.ga.prepare`: Deb's phase 1 (merge scans, ICP, crop, duplicates, outliers);
+- :func:`error_curve`: errors against vertex count for several methods (Deb's figure 4.9),
+  drawn by :func:`jaxmesh.viz.plot_error_curve`.
 """
 
 from .fitness import FitnessWeights, Measures, evaluate_population, fitness_numpy, population_measures
@@ -19,6 +21,7 @@ from .methods import deb, error_driven, greedy, uniform
 from .population import GAOptions, GAResult, crossover, mutate, run_ga, tournament
 from .prepare import crop, merge_scans, remove_duplicates, remove_outliers, transform_points
 from .samples import Evaluation, Samples
+from .api import error_curve, samples_of
 
 __all__ = [
     "Samples",
@@ -43,4 +46,6 @@ __all__ = [
     "crop",
     "remove_duplicates",
     "remove_outliers",
+    "error_curve",
+    "samples_of",
 ]

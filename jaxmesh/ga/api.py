@@ -23,7 +23,7 @@ from .fitness import FitnessWeights, evaluate_population
 from .population import GAOptions, run_ga
 from .samples import Samples
 
-__all__ = ["scan_to_mesh", "ScanInfo", "METHODS", "samples_of"]
+__all__ = ["scan_to_mesh", "ScanInfo", "METHODS", "samples_of", "error_curve"]
 
 METHODS = ("ga", "error-driven", "deb", "greedy", "uniform")
 
@@ -222,3 +222,25 @@ def _ga_tick(bar):
         bar.set_postfix(gen=gen, rms=f"{h['rms']:.4g}", max=f"{h['max_error']:.4g}", F=f"{h['mean_f']:.3f}")
 
     return f
+
+
+def error_curve(data, counts, methods=("uniform", "greedy", "error-driven", "deb", "ga"), *, seed: int = 0,
+                spacing: float | None = None, options: GAOptions | None = None) -> dict:
+    """Deb's figure 4.9 as a table: the errors of each method at each vertex count.
+
+    Returns ``{method: [{"n_vertices", "rms", "max_error", "mean_f", "min_angle", "seconds"}, ...]}``
+    in the order of ``counts``; :func:`jaxmesh.viz.plot_error_curve` draws it. The
+    samples are built once and shared by every run.
+    """
+    samples = samples_of(data, spacing)
+    out = {}
+    for method in methods:
+        rows = []
+        for n in counts:
+            t = time.perf_counter()
+            _, info = scan_to_mesh(samples, int(n), method=method, seed=seed, options=options, return_info=True)
+            rows.append({"n_vertices": info.n_vertices, "rms": info.rms, "max_error": info.max_error,
+                         "mean_f": info.mean_f, "min_angle": info.min_angle,
+                         "seconds": time.perf_counter() - t})
+        out[method] = rows
+    return out

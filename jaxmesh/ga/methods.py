@@ -160,8 +160,8 @@ def error_driven(samples: Samples, vertices, *, error: str = "vertical", insert:
     error; ``"centroid"``: the scan point nearest the centroid, Deb's step 5). The move
     is kept when the total error (``error="vertical"``: sum of squared vertical errors
     over all samples; ``"deb"``: equations 3.1-3.3) drops, otherwise k halves. Stops
-    when the error changed by less than ``tol`` (relative) ``patience`` times in a
-    row, when k reaches 0, or at ``max_iterations``. With ``max_error``, a move must
+    when kept moves changed the error by less than ``tol`` (relative) ``patience``
+    times in a row, when k reaches 0, or at ``max_iterations``. With ``max_error``, a move must
     also keep the largest vertical error within ``max(max_error, current one)``.
     """
     rng = np.random.default_rng(seed)
@@ -195,7 +195,6 @@ def error_driven(samples: Samples, vertices, *, error: str = "vertical", insert:
             quiet = quiet + 1 if change < tol else 0
         else:
             k //= 2
-            quiet += 1
         history.append(total)
         if progress is not None:
             progress(it, ev)
