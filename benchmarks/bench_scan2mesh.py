@@ -33,8 +33,9 @@ vertices in filled cells.
 
 Fitness throughput: fuji, 64 candidates of about 50,000 triangles (greedy insertion
 to 25,000 vertices, each copy then mutated), ``jaxmesh.ga.population_measures`` (one
-jitted, vmapped call; compile apart, best of 5) against a loop of
-``jaxmesh.ga.fitness_numpy`` over the candidates on the same arrays (best of 3).
+jitted call over the padded population; compile apart, best of 5; and its
+``vmap`` form) against a loop of ``jaxmesh.ga.fitness_numpy`` over the candidates on
+the same arrays, given the same per-triangle counts (best of 3).
 
 Writes ``benchmarks/out/scan2mesh.json`` and appends the table to
 ``benchmarks/RESULTS.md`` (not with ``--quick`` or ``--no-append``).
@@ -231,6 +232,12 @@ def throughput(args) -> dict:
         t = time.perf_counter()
         jax.block_until_ready(FZ.population_measures(*dev))
         best_jax = min(best_jax, time.perf_counter() - t)
+    jax.block_until_ready(FZ.population_measures_vmap(*dev))
+    best_vmap = math.inf
+    for _ in range(3):
+        t = time.perf_counter()
+        jax.block_until_ready(FZ.population_measures_vmap(*dev))
+        best_vmap = min(best_vmap, time.perf_counter() - t)
     # the same, including the host-side padding and the copy to the device
     best_jax_host = math.inf
     for _ in range(3):
@@ -241,17 +248,18 @@ def throughput(args) -> dict:
     for _ in range(3):
         t = time.perf_counter()
         for e in evs:
-            FZ.fitness_numpy(samples.x, samples.y, samples.z, e.triangles, e.tid, len(e.vertices))
+            FZ.fitness_numpy(samples.x, samples.y, samples.z, e.triangles, e.tid, len(e.vertices), e.count, e.zsum)
         best_np = min(best_np, time.perf_counter() - t)
     p = len(evs)
     out = {"population": p, "triangles_mean": float(np.mean([len(e.triangles) for e in evs])),
            "samples": samples.n, "jax_s": best_jax, "jax_with_padding_s": best_jax_host, "numpy_s": best_np,
-           "compile_s": compile_s, "jax_evals_per_s": p / best_jax, "numpy_evals_per_s": p / best_np,
+           "compile_s": compile_s, "jax_evals_per_s": p / best_jax, "vmap_s": best_vmap,
+           "vmap_evals_per_s": p / best_vmap, "numpy_evals_per_s": p / best_np,
            "ratio": best_np / best_jax, "ratio_with_padding": best_np / best_jax_host,
            "numba_evaluate_s_per_candidate": numba_s, "device": str(jax.devices()[0])}
     print(f"--- fitness throughput: {p} x {out['triangles_mean']:,.0f} triangles, {samples.n:,d} samples: JAX "
           f"{out['jax_evals_per_s']:.1f} evals/s ({out['jax_s'] * 1e3:.1f} ms, compile {compile_s:.2f} s; "
-          f"{p / best_jax_host:.1f}/s with padding and copy), NumPy loop {out['numpy_evals_per_s']:.1f} evals/s: "
+          f"{p / best_jax_host:.1f}/s with padding and copy; vmap form {p / best_vmap:.1f}/s), NumPy loop {out['numpy_evals_per_s']:.1f} evals/s: "
           f"{out['ratio']:.2f}x ({out['ratio_with_padding']:.2f}x); numba triangulate+assign {numba_s * 1e3:.1f} ms "
           "per candidate")
     return out
@@ -294,7 +302,8 @@ def markdown(results, thr, args, seconds) -> str:
         lines.append(f"Fitness throughput (fuji, {thr['population']} candidates x {thr['triangles_mean']:,.0f} "
                      f"triangles, {thr['samples']:,d} samples, {thr['device']}): jitted JAX "
                      f"{thr['jax_evals_per_s']:.1f} evaluations/s ({thr['jax_with_padding_s'] and thr['population'] / thr['jax_with_padding_s']:.1f}/s "
-                     f"with padding and copy; compile {thr['compile_s']:.2f} s apart), NumPy loop "
+                     f"with padding and copy; compile {thr['compile_s']:.2f} s apart; the vmap form "
+                     f"{thr['vmap_evals_per_s']:.1f}/s), NumPy loop "
                      f"{thr['numpy_evals_per_s']:.1f}/s: **{thr['ratio']:.2f}x** (target >= 50x). The numba side "
                      f"(Delaunay, tie flips, assignment) takes {thr['numba_evaluate_s_per_candidate'] * 1e3:.1f} ms per "
                      "candidate.")

@@ -209,6 +209,12 @@ def test_batched_fitness_equals_numpy_loop(field):
             assert getattr(m, key)[i] == pytest.approx(val, rel=1e-10, abs=1e-10), key
         assert m.rms[i] == pytest.approx(e.rms, rel=1e-10)
         assert m.deb_error[i] == pytest.approx(e.deb_terms.sum(), rel=1e-10)
+    # the vmap form gives the same numbers: vmap(f)(xs) == stack([f(x) for x in xs])
+    sx, sy, sz, sm = FZ.pad_samples(field.x, field.y, field.z)
+    arrays = FZ.pad_population(evs, field.n)
+    mv = FZ.population_measures_vmap(sx, sy, sz, sm, *arrays)
+    for key in m._fields:
+        np.testing.assert_allclose(np.asarray(getattr(mv, key)), getattr(m, key), rtol=1e-12, atol=1e-12)
 
 
 def test_fitness_is_zero_for_equilateral_triangles():

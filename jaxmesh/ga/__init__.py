@@ -16,7 +16,14 @@ Building blocks, for users who want their own objective:
   drawn by :func:`jaxmesh.viz.plot_error_curve`.
 """
 
-from .fitness import FitnessWeights, Measures, evaluate_population, fitness_numpy, population_measures
+from .fitness import (
+    FitnessWeights,
+    Measures,
+    evaluate_population,
+    fitness_numpy,
+    population_measures,
+    population_measures_vmap,
+)
 from .methods import deb, error_driven, greedy, uniform
 from .population import GAOptions, GAResult, crossover, mutate, run_ga, tournament
 from .prepare import crop, merge_scans, remove_duplicates, remove_outliers, transform_points
@@ -29,6 +36,7 @@ __all__ = [
     "FitnessWeights",
     "Measures",
     "population_measures",
+    "population_measures_vmap",
     "evaluate_population",
     "fitness_numpy",
     "GAOptions",

@@ -17,7 +17,8 @@ holding it; this module measures, for every candidate at once:
 - ``n_vertices``.
 
 and the weighted sum of :class:`FitnessWeights` (lower is better). Written for one
-candidate on 1D arrays, ``vmap``-ped over the population and ``jit``-ted at module level;
+candidate on 1D arrays and mapped over the population inside one ``jit``-ted call
+(:func:`population_measures`; :func:`population_measures_vmap` is the ``vmap`` form);
 the samples are shared, not copied per candidate. Inputs are padded to size buckets
 (:func:`pad_population`) so that a run compiles once per bucket; padded triangles and
 samples carry a mask. :func:`fitness_numpy` is the plain NumPy twin the tests hold it to.
@@ -40,6 +41,7 @@ __all__ = [
     "Measures",
     "candidate_measures",
     "population_measures",
+    "population_measures_vmap",
     "weighted_fitness",
     "pad_population",
     "fitness_numpy",
@@ -138,13 +140,27 @@ def candidate_measures(sx, sy, sz, smask, t0, t1, t2, tmask, tid, count, zsum, n
     return Measures(rms, max_error, deb_error, mean_f, min_angle, jnp.asarray(n_vertices, sz.dtype))
 
 
-_population = jax.vmap(candidate_measures, in_axes=(None, None, None, None, 0, 0, 0, 0, 0, 0, 0, 0))
+_vmapped = jax.vmap(candidate_measures, in_axes=(None, None, None, None, 0, 0, 0, 0, 0, 0, 0, 0))
 
 
 @jax.jit
 def population_measures(sx, sy, sz, smask, t0, t1, t2, tmask, tid, count, zsum, n_vertices) -> Measures:
-    """:func:`candidate_measures` for every candidate: all but the samples have a leading (P,) axis."""
-    return _population(sx, sy, sz, smask, t0, t1, t2, tmask, tid, count, zsum, n_vertices)
+    """:func:`candidate_measures` for every candidate in one jitted call; all but the samples have a leading (P,) axis.
+
+    The candidates run one after another inside the call (``lax.map``): on XLA's CPU
+    backend that is about 3x faster than :func:`population_measures_vmap`, whose
+    batched gathers (a (P, S) index array into (P, T) tables) XLA lowers to a slow
+    generic gather (measured on fuji, 16 candidates of 11k triangles over 262k
+    samples: 1.8 vs 5.5 ms per candidate). Both give the same numbers.
+    """
+    per = (t0, t1, t2, tmask, tid, count, zsum, n_vertices)
+    return jax.lax.map(lambda c: candidate_measures(sx, sy, sz, smask, *c), per)
+
+
+@jax.jit
+def population_measures_vmap(sx, sy, sz, smask, t0, t1, t2, tmask, tid, count, zsum, n_vertices) -> Measures:
+    """:func:`population_measures` as ``vmap(candidate_measures)`` (the same numbers; slower on CPU)."""
+    return _vmapped(sx, sy, sz, smask, t0, t1, t2, tmask, tid, count, zsum, n_vertices)
 
 
 def weighted_fitness(m, w: FitnessWeights, n_samples: int):
@@ -227,11 +243,13 @@ def evaluate_population(samples, evaluations, weights: FitnessWeights):
     return weighted_fitness(m, weights, samples.n), m, time.perf_counter() - t
 
 
-def fitness_numpy(sx, sy, sz, triangles, tid, n_vertices) -> dict:
+def fitness_numpy(sx, sy, sz, triangles, tid, n_vertices, count=None, zsum=None) -> dict:
     """Plain NumPy measures of one candidate (the reference the tests hold the JAX program to).
 
     sx, sy, sz: (S,) samples; triangles: (m, 3) sample ids, counter-clockwise; tid: (S,)
-    the triangle of each sample. Returns a dict with the :class:`Measures` fields.
+    the triangle of each sample; count, zsum: the per-triangle sample counts and height
+    sums the JAX program is given (computed here with ``bincount`` when omitted).
+    Returns a dict with the :class:`Measures` fields.
     """
     tri = np.asarray(triangles)
     p = [(sx[tri[:, k]], sy[tri[:, k]], sz[tri[:, k]]) for k in range(3)]
@@ -241,8 +259,8 @@ def fitness_numpy(sx, sy, sz, triangles, tid, n_vertices) -> dict:
     b = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / det
     c = z0 - a * x0 - b * y0
     err = sz - (c[tid] + a[tid] * sx + b[tid] * sy)
-    cnt = np.bincount(tid, minlength=len(tri))
-    zs = np.bincount(tid, weights=sz, minlength=len(tri))
+    cnt = np.bincount(tid, minlength=len(tri)) if count is None else count
+    zs = np.bincount(tid, weights=sz, minlength=len(tri)) if zsum is None else zsum
     with np.errstate(invalid="ignore", divide="ignore"):
         d = np.where(cnt > 0, np.abs(zs / cnt - (z0 + z1 + z2) / 3.0), 0.0)
 
