@@ -21,8 +21,8 @@ DATASETS = {
                                        "3,476 triangles, cracked (576 boundary edges)"),
     "fuji": ("fuji.png", "Mt Fuji DEM tile (martini, ISC; Mapbox Terrain-RGB): height field 512x512, 13.7-3751 m"),
     "srtm_boulder": ("srtm_boulder.asc", "NASA SRTM 3'' DEM west of Boulder (landlab, MIT; data public domain): "
-                                         "height field 240x144, 90 m cells"),
-    "hugo_site": ("hugo_site.asc", "landlab's Hugo site watershed (MIT): height field 76x55, 10 m cells, NODATA "
+                                         "height field of 144 rows x 240 columns, 90 m cells"),
+    "hugo_site": ("hugo_site.asc", "landlab's Hugo site watershed (MIT): height field of 55 rows x 76 columns, 10 m cells, NODATA "
                                    "outside the basin"),
     "agisoft_points": ("trimesh_points_agisoft.xyz", "trimesh's Agisoft photogrammetry points (MIT): 100 scan "
                                                      "points, UTM metres"),

@@ -1256,6 +1256,292 @@ SIMPLIFY = [
 ]
 
 
+SCAN_TO_MESH = [
+    new_markdown_cell(
+        "# From scans to meshes: greedy insertion, Deb's pipeline and a population GA\n\n"
+        "`jaxmesh.scan_to_mesh(data, n_vertices or max_error, method=...)` turns a height field or a scan point cloud into a 2.5D triangle mesh: the vertices are some of the scan samples, the triangles their Delaunay triangulation in (x, y), and the error is the vertical distance from every sample to the mesh.\n\n"
+        "The pipeline follows Deb's report *GA optimization of reverse-engineering meshes*:\n\n"
+        "1. **phase 1**, scan merging and cleaning (ICP, crop, duplicates, outliers: `jaxmesh.ga.prepare`);\n"
+        "2. **phase 2**, error-driven point organisation at a fixed vertex count: vertices move from triangles that fit well to triangles that fit badly while the total error drops (`jaxmesh.ga.error_driven`);\n"
+        "3. **phase 3**, Deb's GA: each generation the worst-fitted triangles make children (edge-midpoint and centroid splits snapped to scan points) and the best child's point joins the mesh, until it has the vertices asked for (`method=\"deb\"`).\n\n"
+        "jaxmesh's own GA (`method=\"ga\"`, the default) is a population GA over *whole retriangulations*: a genome is the set of samples that are vertices, children come from region crossover and error-guided mutations (swap a calm vertex for the worst-fitted sample, move a vertex to a neighbour), and each generation's fitness (RMS and maximum vertical error, Deb's error, Deb's equiangularity F) is one jitted, vmapped JAX call over the padded population. It starts from greedy insertion (Garland & Heckbert's algorithm, the one pydelatin implements) and its phase-2 improvement, so it can only end at or below its seeds' fitness.\n\n"
+        "The data ship with the package: a Mapbox Terrain-RGB tile of Mt Fuji (from mapbox/martini, ISC), the Hugo site watershed (landlab, MIT) with NODATA outside the basin, and trimesh's 100 Agisoft photogrammetry points (MIT)."
+    ),
+    new_code_cell(
+        "import importlib.util\n"
+        "import json\n"
+        "import os\n"
+        "import tempfile\n"
+        "import time\n"
+        "from pathlib import Path\n\n"
+        "import matplotlib.pyplot as plt\n"
+        "from matplotlib.ticker import NullFormatter\n"
+        "import numpy as np\n"
+        "import jaxmesh\n"
+        "from jaxmesh import ga, viz\n"
+        "from jaxmesh.datasets import load_dataset\n"
+        "from jaxmesh.ga.api import samples_of\n"
+        "from jaxmesh.io import as_heightfield\n\n"
+        "SMALL = os.environ.get('JAXMESH_NOTEBOOK_SMALL') == '1'   # the test suite runs this notebook small\n"
+        "fuji = load_dataset('fuji')\n"
+        "STEP = 4 if SMALL else 1                                    # small: every 4th row and column\n"
+        "hf = as_heightfield(fuji.heights[::STEP, ::STEP], spacing=STEP * fuji.spacing)\n"
+        "H = hf.heights\n"
+        "N = 300 if SMALL else 2000\n"
+        "GA_OPTIONS = ga.GAOptions(population=12, generations=25, patience=10) if SMALL else ga.GAOptions(population=24, generations=150, patience=30)\n"
+        "print(f'fuji: {fuji.heights.shape} -> {H.shape} samples, spacing {hf.spacing} px, heights {np.nanmin(H):.0f}-{np.nanmax(H):.0f} m; {N} vertices')"
+    ),
+    new_markdown_cell(
+        "## Fuji with every method at one vertex count\n\n"
+        "All five methods at the same vertex count, measured the same way over every sample: RMS and largest vertical error (metres), Deb's mean F per triangle (equation 3.10, 0 for equilateral triangles) and the smallest angle, both in the (x, y) plane. `reason` says why the last stage stopped. The times include one-off compiles: the first row pays for compiling the final measurement (a jitted JAX call), the GA's row for its fitness at the population's size (`ga_compile` in `info.times`)."
+    ),
+    new_code_cell(
+        "METHODS = ['uniform', 'greedy', 'error-driven', 'deb', 'ga']\n"
+        "meshes, infos = {}, {}\n"
+        "for method in METHODS:\n"
+        "    meshes[method], infos[method] = jaxmesh.scan_to_mesh(hf, N, method=method, options=GA_OPTIONS, return_info=True)\n"
+        "print(f\"{'method':13s} {'verts':>6s} {'tris':>6s} {'RMS m':>8s} {'max m':>8s} {'mean F':>7s} {'min deg':>8s} {'seconds':>8s}  reason\")\n"
+        "for method, i in infos.items():\n"
+        "    print(f'{method:13s} {i.n_vertices:6d} {i.n_triangles:6d} {i.rms:8.2f} {i.max_error:8.1f} {i.mean_f:7.3f} {i.min_angle:8.2f} {i.times[\"total\"]:8.2f}  {i.reason}')\n"
+        "print('GA times (s):', {k: round(v, 3) for k, v in infos['ga'].times.items() if k.startswith('ga')})"
+    ),
+    new_markdown_cell(
+        "## The GA, generation by generation\n\n"
+        "`info.history` holds one dict per generation: the best and the mean fitness of the population (lower is better; the errors are divided by the starting mesh's RMS, so the fitness has no unit) and the best candidate's measures. The dashed lines are the GA's seed, the error-driven mesh: the elite is kept, so the best fitness never rises, but RMS and F can trade against each other inside it."
+    ),
+    new_code_cell(
+        "h = infos['ga'].history\n"
+        "gen = [r['generation'] for r in h]\n"
+        "seed = infos['error-driven']\n"
+        "fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))\n"
+        "axes[0].plot(gen, [r['best'] for r in h], label='best')\n"
+        "axes[0].plot(gen, [r['mean'] for r in h], label='population mean')\n"
+        "axes[0].set_ylabel('fitness (lower is better)'); axes[0].legend()\n"
+        "axes[1].plot(gen, [r['rms'] for r in h], color='C2')\n"
+        "axes[1].axhline(seed.rms, color='k', ls='--', lw=0.8)\n"
+        "axes[1].set_ylabel('RMS vertical error of the best (m)')\n"
+        "axes[2].plot(gen, [r['mean_f'] for r in h], color='C3')\n"
+        "axes[2].axhline(seed.mean_f, color='k', ls='--', lw=0.8)\n"
+        "axes[2].set_ylabel(\"Deb's mean F of the best\")\n"
+        "for ax in axes:\n"
+        "    ax.set_xlabel('generation'); ax.grid(alpha=0.3)\n"
+        "fig.suptitle(f\"fuji, {N} vertices: {len(h)} generations of {GA_OPTIONS.population} candidates ({infos['ga'].reason})\")\n"
+        "fig.tight_layout()"
+    ),
+    new_markdown_cell(
+        "## Error against vertex count\n\n"
+        "RMS vertical error of every method over a range of vertex counts (the GA with fewer generations here than above). pydelatin, the peer (in the `bench` extra), builds its meshes by greedy insertion to a maximum error; this cell runs it at the maximum errors jaxmesh's greedy insertion reached, and measures its meshes with the same yardstick (every sample's vertical error, through `Samples.evaluate` with pydelatin's own triangles). Without pydelatin it says so and shows jaxmesh alone."
+    ),
+    new_code_cell(
+        "counts = [100, 200, 400] if SMALL else [250, 500, 1000, 2000, 4000, 8000]\n"
+        "curve_options = ga.GAOptions(population=8, generations=8, patience=4) if SMALL else ga.GAOptions(population=24, generations=40, patience=10)\n"
+        "curves = {m: [] for m in METHODS}\n"
+        "for n in counts:\n"
+        "    for method in METHODS:\n"
+        "        _, i = jaxmesh.scan_to_mesh(hf, n, method=method, options=curve_options, return_info=True)\n"
+        "        curves[method].append((i.n_vertices, i.rms, i.max_error, i.times['total']))\n\n"
+        "samples = samples_of(hf)\n"
+        "if importlib.util.find_spec('pydelatin'):\n"
+        "    import pydelatin\n"
+        "    rows = H.shape[0]\n"
+        "    for n, rms, max_err, _ in curves['greedy']:\n"
+        "        t = time.perf_counter()\n"
+        "        d = pydelatin.Delatin(H.astype(np.float32), max_error=max_err)\n"
+        "        sec = time.perf_counter() - t\n"
+        "        col, row = d.vertices[:, 0], rows - 1 - d.vertices[:, 1]          # pydelatin: x = column, y = flipped row\n"
+        "        ids = samples.nearest(np.column_stack([col, row]) * hf.spacing)   # its vertices as sample ids\n"
+        "        tri = ids[d.triangles]\n"
+        "        p = samples.points()\n"
+        "        u, w = p[tri[:, 1], :2] - p[tri[:, 0], :2], p[tri[:, 2], :2] - p[tri[:, 0], :2]\n"
+        "        area = u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]\n"
+        "        tri[area < 0] = tri[area < 0][:, ::-1]                            # the row flip turned them clockwise\n"
+        "        ev = samples.evaluate(np.unique(tri), triangles=tri)\n"
+        "        curves.setdefault('pydelatin', []).append((len(d.vertices), ev.rms, ev.max_error, sec))\n"
+        "else:\n"
+        "    print('pydelatin is not installed (it is in the bench extra): jaxmesh alone here.')\n\n"
+        "fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))\n"
+        "for name, pts in curves.items():\n"
+        "    n, rms, mx, _ = np.array(pts).T\n"
+        "    style = dict(marker='o', ls='--' if name == 'pydelatin' else '-', label=name)\n"
+        "    axes[0].loglog(n, rms, **style)\n"
+        "    axes[1].loglog(n, mx, **style)\n"
+        "for ax, what in zip(axes, ('RMS', 'largest')):\n"
+        "    ax.set_xticks(counts, [str(c) for c in counts]); ax.xaxis.set_minor_formatter(NullFormatter())\n"
+        "    ax.set_xlabel('vertices'); ax.set_ylabel(f'{what} vertical error (m)'); ax.grid(True, which='both', alpha=0.3); ax.legend()\n"
+        "fig.suptitle(f'fuji {H.shape[0]}x{H.shape[1]}: error against vertex count')\n"
+        "fig.tight_layout()\n"
+        "print('RMS vertical error (m)' + (', pydelatin with its own vertex count' if 'pydelatin' in curves else ''))\n"
+        "print(f\"{'vertices':>8s} \" + ' '.join(f'{m:>12s}' for m in curves))\n"
+        "for k in range(len(counts)):\n"
+        "    print(f'{counts[k]:8d} ' + ' '.join(f'{curves[m][k][1]:12.2f}' for m in METHODS)\n"
+        "          + (f\"{curves['pydelatin'][k][1]:7.2f} ({curves['pydelatin'][k][0]:.0f})\" if 'pydelatin' in curves else ''))"
+    ),
+    new_markdown_cell(
+        "## The benchmark, when it has been run\n\n"
+        "`python benchmarks/bench_scan2mesh.py` runs jaxmesh's methods and pydelatin side by side in one process on the full-size terrains and writes `benchmarks/out/scan2mesh.json`. This cell draws the RMS-against-vertices curves it finds there, per input; when the file is not there, or holds nothing this cell can read, it says so and steps aside."
+    ),
+    new_code_cell(
+        "repo = Path(jaxmesh.__file__).resolve().parents[1]\n"
+        "names = ('benchmarks/out/scan2mesh.json', 'benchmarks/results/scan2mesh.json')\n"
+        "found = [q for name in names for q in (repo / name, Path(name), Path('..') / name) if q.exists()]\n\n"
+        "def records(node, inp='input', key=None):\n"
+        "    # (input, tool, vertex count, RMS) for every dict holding both; the layout is not fixed, so look everywhere\n"
+        "    if isinstance(node, dict):\n"
+        "        inp = next((node[k] for k in ('name', 'input', 'dataset') if isinstance(node.get(k), str)), inp)\n"
+        "        tool = next((node[k] for k in ('tool', 'method') if isinstance(node.get(k), str)), key)\n"
+        "        n = next((node[k] for k in ('n_vertices', 'vertices') if isinstance(node.get(k), (int, float))), None)\n"
+        "        if n is not None and isinstance(node.get('rms'), (int, float)) and 'generation' not in node:   # not a GA history row\n"
+        "            yield inp, str(tool), float(n), float(node['rms'])\n"
+        "        for k, v in node.items():\n"
+        "            yield from records(v, inp, k)\n"
+        "    elif isinstance(node, list):\n"
+        "        for v in node:\n"
+        "            yield from records(v, inp, key)\n\n"
+        "rows = []\n"
+        "if found:\n"
+        "    try:\n"
+        "        rows = list(records(json.loads(found[0].read_text())))\n"
+        "    except (ValueError, OSError) as e:\n"
+        "        print(f'{found[0]} could not be read: {e}')\n"
+        "if rows:\n"
+        "    by_input = {}\n"
+        "    for inp, tool, n, rms in rows:\n"
+        "        by_input.setdefault(inp, {}).setdefault(tool, []).append((n, rms))\n"
+        "    print(found[0].resolve())\n"
+        "    fig, axes = plt.subplots(1, len(by_input), figsize=(5.5 * len(by_input), 4), squeeze=False)\n"
+        "    for ax, (inp, tools) in zip(axes[0], by_input.items()):\n"
+        "        for tool, pts in tools.items():\n"
+        "            n, rms = np.array(sorted(pts)).T\n"
+        "            ax.loglog(n, rms, 'o--' if tool == 'pydelatin' else 'o-', label=tool)\n"
+        "            print(f'{inp:12s} {tool:13s} ' + '  '.join(f'{a:.0f}: {b:.3g}' for a, b in zip(n, rms)))\n"
+        "        ax.set_title(inp); ax.set_xlabel('vertices'); ax.set_ylabel('RMS vertical error'); ax.grid(True, which='both', alpha=0.3); ax.legend(fontsize='small')\n"
+        "    fig.suptitle(f'{found[0].name}: RMS against vertex count')\n"
+        "    fig.tight_layout()\n"
+        "elif found:\n"
+        "    print(f'{found[0]} holds no (vertex count, RMS) records this notebook can read.')\n"
+        "else:\n"
+        "    print('The peer benchmark has not been run (no benchmarks/out/scan2mesh.json): python benchmarks/bench_scan2mesh.py')"
+    ),
+    new_markdown_cell(
+        "## The GA's mesh of Fuji\n\n"
+        "The mesh in 3D (heights exaggerated: the tile's grid step is one pixel, its heights metres, so the picture scales heights to a third of the tile's width), and in plan, coloured by each triangle's RMS vertical error over the samples it covers. The plan keeps the raster's orientation, row 0 at the top; red dots: the vertices."
+    ),
+    new_code_cell(
+        "mesh = meshes['ga']\n"
+        "p = mesh.points.copy()\n"
+        "p[:, 2] = (p[:, 2] - p[:, 2].min()) * (np.ptp(p[:, 0]) / 3 / np.ptp(p[:, 2]))\n"
+        "ev = samples.evaluate(mesh.point_data['sample'], triangles=mesh.point_data['sample'][mesh.triangles])\n"
+        "tri_rms = np.sqrt(ev.sse / np.maximum(ev.count, 1))\n"
+        "fig = plt.figure(figsize=(13, 5))\n"
+        "viz.plot_surface(p, mesh.triangles, values=mesh.points[mesh.triangles, 2].mean(axis=1), ax=fig.add_subplot(1, 2, 1, projection='3d'),\n"
+        "                 elev=35, azim=-70, title=f'GA mesh: {len(mesh.triangles):,d} triangles (colour: height, m)')\n"
+        "ax = viz.plot_mesh(mesh.points[:, :2], mesh.triangles, tri_rms, ax=fig.add_subplot(1, 2, 2), cmap='magma', linewidth=0.15,\n"
+        "                   title='plan: RMS vertical error per triangle (m)')\n"
+        "ax.plot(*mesh.points[:, :2].T, 'r.', ms=1.5)\n"
+        "ax.invert_yaxis()\n"
+        "fig.tight_layout()"
+    ),
+    new_markdown_cell(
+        "## A scan point cloud\n\n"
+        "trimesh's 100 Agisoft photogrammetry points, in UTM metres, meshed in (x, y) (2.5D): a dense patch and a few far points. With all 100 points as vertices the mesh interpolates them (error 0); it is their Delaunay triangulation, which fills the whole convex hull, and the triangles that reach the far points are long and thin (red). Deb's filter `max_perimeter` drops the triangles whose (x, y) perimeter is longer than the limit, after the errors are measured (`info.dropped` counts them). On the right: the GA's 40-vertex mesh of the same points, with the filter."
+    ),
+    new_code_cell(
+        "cloud = load_dataset('agisoft_points')\n"
+        "print(cloud.shape, 'extent (m):', np.round(np.ptp(cloud, axis=0), 2))\n"
+        "LIMIT = 30.0   # metres of (x, y) perimeter\n"
+        "full, full_info = jaxmesh.scan_to_mesh(cloud, len(cloud), method='greedy', return_info=True)\n"
+        "pp = full.points\n"
+        "per = sum(np.linalg.norm(pp[full.triangles[:, k], :2] - pp[full.triangles[:, (k + 1) % 3], :2], axis=1) for k in range(3))\n"
+        "cut, cut_info = jaxmesh.scan_to_mesh(cloud, len(cloud), method='greedy', max_perimeter=LIMIT, return_info=True)\n"
+        "coarse, coarse_info = jaxmesh.scan_to_mesh(cloud, 40, method='ga', options=GA_OPTIONS, max_perimeter=LIMIT, return_info=True)\n"
+        "origin = cloud[:, :2].min(axis=0)\n"
+        "fig, axes = plt.subplots(1, 2, figsize=(10, 6))\n"
+        "viz.plot_mesh(full.points[:, :2] - origin, full.triangles, full.points[full.triangles, 2].mean(axis=1), ax=axes[0], colorbar=False,\n"
+        "              highlight=per > LIMIT, highlight_label=f'perimeter > {LIMIT:g} m', title=f'all {len(cloud)} points: {len(full.triangles)} triangles')\n"
+        "viz.plot_mesh(coarse.points[:, :2] - origin, coarse.triangles, coarse.points[coarse.triangles, 2].mean(axis=1), ax=axes[1],\n"
+        "              title=f'GA, 40 vertices, max_perimeter={LIMIT:g} m ({coarse_info.dropped} dropped)')\n"
+        "for ax in axes:\n"
+        "    ax.plot(*(cloud[:, :2] - origin).T, 'k.', ms=2)\n"
+        "    ax.set_xlabel('easting - min (m)')\n"
+        "axes[0].set_ylabel('northing - min (m)')\n"
+        "fig.tight_layout()\n"
+        "print(f'100 vertices: RMS {full_info.rms:.1e} m; max_perimeter={LIMIT:g} m drops {cut_info.dropped} of {cut_info.n_triangles} triangles')\n"
+        "print(f'40 vertices: RMS {coarse_info.rms:.3f} m, max {coarse_info.max_error:.3f} m, min angle {coarse_info.min_angle:.1f} deg '\n"
+        "      f'(measured before the filter dropped {coarse_info.dropped})')"
+    ),
+    new_markdown_cell(
+        "### To STL, with normals\n\n"
+        "`jaxmesh.io.write_stl` writes one unit normal per facet (right-hand rule; counter-clockwise in (x, y), so every normal of a 2.5D mesh points up). `jaxmesh.io.facet_matrices` gives Deb's output format (report 4.2): per triangle a 4x3 matrix, three vertices and the outward normal. Binary STL stores float32, which at a UTM northing of 5.6 million metres is a step of half a metre: write ASCII (float64 `repr`) for georeferenced meshes, or move them to a local origin first."
+    ),
+    new_code_cell(
+        "out = Path(tempfile.mkdtemp(prefix='jaxmesh_ga_'))\n"
+        "F = jaxmesh.io.facet_matrices(coarse)\n"
+        "print('facet_matrices:', F.shape, '| all normals point up:', bool((F[:, 3, 2] > 0).all()))\n"
+        "print(np.array2string(F[0], precision=3, suppress_small=True))\n"
+        "for binary in (True, False):\n"
+        "    path = out / f\"agisoft_{'binary' if binary else 'ascii'}.stl\"\n"
+        "    jaxmesh.io.write_stl(path, coarse, binary=binary)\n"
+        "    back = jaxmesh.io.read_stl(path)\n"
+        "    moved = np.abs(back.points[back.triangles] - coarse.points[coarse.triangles]).max()\n"
+        "    print(f'{path.name:20s} {path.stat().st_size:6d} bytes, {len(back.triangles)} facets, largest coordinate change {moved:.3g} m')"
+    ),
+    new_markdown_cell(
+        "## NODATA: a watershed\n\n"
+        "The Hugo site field is NODATA (NaN) outside its basin. Only valid cells are samples, so the errors are measured over the basin only; the triangulation covers the convex hull of the valid samples, so triangles bridge the NODATA bays of the outline. `drop_nodata=True` (the default) drops the triangles whose centroid falls in a NODATA cell; `drop_nodata=False` keeps the whole hull."
+    ),
+    new_code_cell(
+        "hugo = load_dataset('hugo_site')\n"
+        "print(f'hugo_site {hugo.shape}, {hugo.spacing} m cells: {int(hugo.valid.sum())} of {hugo.heights.size} valid')\n"
+        "n_hugo = 150 if SMALL else 400\n"
+        "fig, axes = plt.subplots(1, 2, figsize=(12, 5.5))\n"
+        "for ax, drop in zip(axes, (False, True)):\n"
+        "    m, i = jaxmesh.scan_to_mesh(hugo, n_hugo, method='ga', options=GA_OPTIONS, drop_nodata=drop, return_info=True)\n"
+        "    s_ = hugo.spacing   # grey: NODATA cells; the raster's row 0 at the top\n"
+        "    ax.imshow(np.where(hugo.valid, np.nan, 1.0), cmap='Greys', vmin=0, vmax=2,\n"
+        "              extent=(-s_ / 2, (hugo.shape[1] - 0.5) * s_, (hugo.shape[0] - 0.5) * s_, -s_ / 2))\n"
+        "    viz.plot_mesh(m.points[:, :2], m.triangles, m.points[m.triangles, 2].mean(axis=1), ax=ax, linewidth=0.2,\n"
+        "                  title=f'drop_nodata={drop}: {len(m.triangles)} triangles ({i.dropped} dropped)')\n"
+        "    print(f'drop_nodata={drop!s:5s}: RMS {i.rms:.3f} m, max {i.max_error:.2f} m over the {samples_of(hugo).n} valid samples')\n"
+        "fig.tight_layout()"
+    ),
+    new_markdown_cell(
+        "## Your own objective\n\n"
+        "The GA ranks candidates by `FitnessWeights`: weights of the RMS and the largest error (divided by the seed mesh's RMS), of Deb's error, of Deb's mean F, of the smallest angle and of the vertex count. Three weightings on Fuji: errors only, the default, and one that pays for well-shaped triangles. They run with the shorter GA budget of the curves above; the GA is stochastic, so differences of a few per cent between rows are within what another seed would give."
+    ),
+    new_code_cell(
+        "weightings = {\n"
+        "    'errors only': ga.FitnessWeights(rms=1.0, max_error=0.1, mean_f=0.0),\n"
+        "    'default': ga.FitnessWeights(),\n"
+        "    'shape-heavy': ga.FitnessWeights(rms=1.0, max_error=0.0, mean_f=2.0, min_angle=0.5),\n"
+        "}\n"
+        "print(f\"{'weights':12s} {'RMS m':>8s} {'max m':>8s} {'mean F':>7s} {'min deg':>8s} {'generations':>12s}\")\n"
+        "for name, w in weightings.items():\n"
+        "    _, i = jaxmesh.scan_to_mesh(hf, N, method='ga', weights=w, options=curve_options, return_info=True)\n"
+        "    print(f'{name:12s} {i.rms:8.2f} {i.max_error:8.1f} {i.mean_f:7.3f} {i.min_angle:8.2f} {len(i.history):12d}')"
+    ),
+    new_markdown_cell(
+        "Or skip the GA and call the batched fitness yourself: `Samples.evaluate` triangulates a candidate (a set of sample ids) and assigns every sample to its triangle (numba), `evaluate_population` pads a list of candidates and measures them all in one jitted, vmapped JAX call (`population_measures`), and any function of those `Measures` ranks them. Here: the starting meshes of four methods and 12 mutants of the error-driven one (three guided mutations each), ranked by my own objective, the largest error plus four times the RMS; `fitness_numpy`, the plain NumPy twin of the JAX program, checks the winner's measures."
+    ),
+    new_code_cell(
+        "rng = np.random.default_rng(1)\n"
+        "starts = {'uniform': ga.uniform(samples, N), 'greedy': ga.greedy(samples, N)[0], 'deb': ga.deb(samples, N)[0]}\n"
+        "starts['error-driven'] = ga.error_driven(samples, starts['greedy'])[0]\n"
+        "ev0 = samples.evaluate(starts['error-driven'])\n"
+        "for k in range(12):\n"
+        "    starts[f'mutant {k}'] = ga.mutate(samples, starts['error-driven'], ev0, 3, rng)\n"
+        "evs = [samples.evaluate(g) for g in starts.values()]\n"
+        "_, measures, seconds = ga.evaluate_population(samples, evs, ga.FitnessWeights())\n"
+        "mine = measures.max_error + 4 * measures.rms          # my objective: any function of the measures\n"
+        "order = np.argsort(mine)\n"
+        "print(f'{len(evs)} candidates measured in one JAX call, {seconds * 1e3:.1f} ms; ranked by max + 4 RMS:')\n"
+        "for i in order[:6]:\n"
+        "    print(f'  {list(starts)[i]:13s} max + 4 RMS {mine[i]:7.1f}   RMS {measures.rms[i]:6.2f}  max {measures.max_error[i]:6.1f}  mean F {measures.mean_f[i]:.3f}  min angle {measures.min_angle[i]:.2f}')\n"
+        "best = int(order[0])\n"
+        "ref = ga.fitness_numpy(samples.x, samples.y, samples.z, evs[best].triangles, evs[best].tid, len(evs[best].vertices))\n"
+        "print('fitness_numpy agrees on the winner:', all(np.isclose(ref[k], getattr(measures, k)[best], rtol=1e-9, atol=1e-9) for k in ref))"
+    ),
+]
+
 def _with_ids(name, cells):
     # stable cell ids, so that regenerating a notebook writes the same file
     for i, cell in enumerate(cells):
@@ -1270,6 +1556,7 @@ NOTEBOOKS = {
     "04_smoothing": _with_ids("04_smoothing", SMOOTHING),
     "05_quasiconvex": _with_ids("05_quasiconvex", QUASICONVEX),
     "06_simplify": _with_ids("06_simplify", SIMPLIFY),
+    "07_ga": _with_ids("07_ga", SCAN_TO_MESH),
 }
 
 

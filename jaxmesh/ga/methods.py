@@ -46,23 +46,35 @@ def _check_count(samples: Samples, n) -> int:
 
 
 def uniform(samples: Samples, n: int, seed: int = 0) -> np.ndarray:
-    """n sample ids spread uniformly: hull corners plus a lattice (height field) or a random choice."""
+    """n sample ids spread uniformly: the hull corners plus a lattice (height field) or a random choice.
+
+    On a height field the lattice spans the whole grid, first and last rows and
+    columns included (``round(linspace(0, rows - 1, k))`` by ``round(linspace(0, cols - 1, l))``
+    with ``k / l`` the grid's aspect), its points on NODATA cells skipped; random
+    valid samples make up (or random lattice points trim) the exact count.
+    """
     n = _check_count(samples, n)
     rng = np.random.default_rng(seed)
     chosen = np.zeros(samples.n, bool)
     chosen[samples.hull] = True
     want = n - len(samples.hull)
     if samples.grid is not None and want > 0:
-        sc, sr, _ = samples._lattice()
-        # the lattice of stride d whose valid points number about `want`
-        d = math.sqrt(samples.n / want)
+        rows, cols = samples.grid
+        of_cell = samples._lattice()[2]
+        frac = samples.n / (rows * cols)  # the valid share of the grid
+        ids = np.zeros(0, np.int64)
+        scale = 1.0
         for _ in range(60):
-            on = (np.abs(sr / d - np.round(sr / d)) * d < 0.5) & (np.abs(sc / d - np.round(sc / d)) * d < 0.5)
-            on &= ~chosen
-            if on.sum() >= want or d <= 1.0:
+            total = max(want / frac * scale, 1.0)
+            k = min(rows, max(2, int(round(math.sqrt(total * rows / cols)))))
+            l = min(cols, max(2, int(round(total / k))))
+            r = np.unique(np.round(np.linspace(0, rows - 1, k)).astype(np.int64))
+            c = np.unique(np.round(np.linspace(0, cols - 1, l)).astype(np.int64))
+            ids = of_cell[(r[:, None] * cols + c[None, :]).ravel()]
+            ids = ids[(ids >= 0) & ~chosen[np.maximum(ids, 0)]]
+            if len(ids) >= want or (k == rows and l == cols):
                 break
-            d *= 0.97
-        ids = np.flatnonzero(on)
+            scale *= 1.05
         if len(ids) > want:
             ids = rng.choice(ids, want, replace=False)
         chosen[ids] = True
@@ -273,7 +285,13 @@ def deb(samples: Samples, n: int, *, start: float = 0.5, phase2_iterations: int 
         _, first = np.unique(new, return_index=True)
         new = new[np.sort(first)][:p]  # in parent rank order
         if len(new) == 0:
-            reason = "no child left"
-            break
+            # no valid child (every snapped point is a vertex or outside its parent, e.g. on a
+            # sparse cloud): the parents' worst-fitted samples join instead, so the count is reached
+            new = ev.arg[np.argsort(-ev.emax, kind="stable")]
+            new = new[new >= 0]
+            new = new[~is_vertex[new]][:p]
+            if len(new) == 0:
+                reason = "no child left"
+                break
         v = np.union1d(v, new)
     return v, {"generations": gen, "reason": reason, "phase2": info2}
