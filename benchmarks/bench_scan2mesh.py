@@ -110,21 +110,9 @@ def filled(h: np.ndarray) -> np.ndarray:
 def measure_mesh(samples: Samples, full: Samples, valid_cell: np.ndarray, vid, tri) -> dict:
     """Errors over the valid samples of a mesh given on the filled grid ``full`` (sample ids of ``full``)."""
     ev = full.evaluate(vid, tri)
-    t = ev.tid
-    x, y, z = full.x, full.y, full.z
-    p = [(x[tri[:, k]], y[tri[:, k]], z[tri[:, k]]) for k in range(3)]
-    (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = p
-    det = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-    a = ((z1 - z0) * (y2 - y0) - (z2 - z0) * (y1 - y0)) / det
-    b = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / det
-    c = z0 - a * x0 - b * y0
-    err = z - (c[t] + a[t] * x + b[t] * y)
-    keep = valid_cell[full.cell]
-    err = err[keep]
-    m = FZ.fitness_numpy(x, y, z, tri, t, len(vid))
-    return {"rms": float(np.sqrt(np.mean(err**2))), "max_error": float(np.abs(err).max()),
-            "mean_f": m["mean_f"], "min_angle": m["min_angle"], "n_vertices": int(len(np.unique(tri))),
-            "n_triangles": int(len(tri))}
+    m = FZ.fitness_numpy(full.x, full.y, full.z, tri, ev.tid, len(vid), measured=valid_cell[full.cell])
+    return {"rms": m["rms"], "max_error": m["max_error"], "mean_f": m["mean_f"], "min_angle": m["min_angle"],
+            "n_vertices": int(len(np.unique(tri))), "n_triangles": int(len(tri))}
 
 
 def run_pydelatin(hf, full: Samples, e: float):

@@ -138,6 +138,11 @@ def test_tie_flips_keep_delaunay_and_lower_the_error(field):
             d = edges[(w, u)]
             assert incircle(field.x[u], field.y[u], field.x[w], field.y[w], field.x[o], field.y[o],
                             field.x[d], field.y[d]) <= 0
+    # the GA's flip gene below 1: more error-reducing flips, still a valid cover, the error lower still
+    bent = field.evaluate(v, angle_ratio=0.8)
+    assert_valid_cover(field, bent)
+    assert bent.sse.sum() < flipped.sse.sum()
+    assert not np.array_equal(np.sort(np.sort(bent.triangles, 1), 0), np.sort(np.sort(tri, 1), 0))
 
 
 # -- greedy insertion -------------------------------------------------------------

@@ -11,7 +11,7 @@ exact incircle restore the Delaunay property (a cocircular quad keeps the diagon
 it has, as in pydelatin), and every triangle that changed is rasterised again.
 
 Rasterisation: on a height field the lattice points of a triangle are enumerated
-row by row with exact integer edge functions (as in :func:`jaxmesh.ga._kernels.assign_grid`);
+row by row with exact integer edge functions (:func:`jaxmesh.ga._kernels.row_span`);
 on a point cloud the bucket cells of its bounding box are scanned with exact orient2d.
 """
 
@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from .._predicates_kernels import incircle, orient2d
+from ._kernels import _cell, flip, plane_of, row_span, set_neighbour
 
 __all__ = ["greedy_insert", "HIT_N", "HIT_ERROR", "EXACT", "HIT_CAP"]
 
@@ -31,28 +32,9 @@ HIT_CAP = 3  # the triangle capacity was exhausted (cannot happen with cap = 2 n
 
 
 @njit(cache=True)
-def _plane(tri, t, sx, sy, sz):
-    i = tri[t, 0]
-    j = tri[t, 1]
-    k = tri[t, 2]
-    x1 = sx[j] - sx[i]
-    y1 = sy[j] - sy[i]
-    z1 = sz[j] - sz[i]
-    x2 = sx[k] - sx[i]
-    y2 = sy[k] - sy[i]
-    z2 = sz[k] - sz[i]
-    d = x1 * y2 - x2 * y1
-    if d == 0.0:  # flat in floating point (an exact sliver): its samples lie on its edges
-        return 0.0, 0.0, sz[i]
-    a = (z1 * y2 - z2 * y1) / d
-    b = (x1 * z2 - x2 * z1) / d
-    return a, b, sz[i] - a * sx[i] - b * sy[i]
-
-
-@njit(cache=True)
 def _candidate_grid(tri, t, sx, sy, sz, sc, sr, of_cell, cols):
     """(sample, error) with the largest vertical error in closed triangle t, vertices excluded."""
-    pa, pb, pc = _plane(tri, t, sx, sy, sz)
+    pa, pb, pc = plane_of(tri, t, sx, sy, sz)
     v0 = tri[t, 0]
     v1 = tri[t, 1]
     v2 = tri[t, 2]
@@ -60,21 +42,10 @@ def _candidate_grid(tri, t, sx, sy, sz, sc, sr, of_cell, cols):
     vr = (sr[v0], sr[v1], sr[v2])
     best = -1
     best_e = -1.0
+    c0 = min(vc[0], vc[1], vc[2])
+    c1 = max(vc[0], vc[1], vc[2])
     for r in range(min(vr[0], vr[1], vr[2]), max(vr[0], vr[1], vr[2]) + 1):
-        lo = min(vc[0], vc[1], vc[2])
-        hi = max(vc[0], vc[1], vc[2])
-        for e in range(3):
-            ac = vc[e]
-            ar = vr[e]
-            da = vc[(e + 1) % 3] - ac
-            db = vr[(e + 1) % 3] - ar
-            rhs = da * (r - ar)
-            if db > 0:
-                hi = min(hi, ac + rhs // db)
-            elif db < 0:
-                lo = max(lo, ac - (rhs // (-db)))
-            elif rhs < 0:
-                hi = lo - 1
+        lo, hi = row_span(vc, vr, r, c0, c1)
         base = r * cols
         for c in range(lo, hi + 1):
             s = of_cell[base + c]
@@ -88,14 +59,8 @@ def _candidate_grid(tri, t, sx, sy, sz, sc, sr, of_cell, cols):
 
 
 @njit(cache=True)
-def _cell(v, v0, h, g):
-    c = int(np.floor((v - v0) / h))
-    return min(max(c, 0), g - 1)
-
-
-@njit(cache=True)
 def _candidate_buckets(tri, t, sx, sy, sz, x0, y0, h, gx, gy, start, order):
-    pa, pb, pc = _plane(tri, t, sx, sy, sz)
+    pa, pb, pc = plane_of(tri, t, sx, sy, sz)
     a = tri[t, 0]
     b = tri[t, 1]
     c = tri[t, 2]
@@ -186,15 +151,6 @@ def _compact(hk, ht, hv, size, version):
 
 
 @njit(cache=True)
-def _set_nbr(nbr, w, old, new):
-    if w >= 0:
-        for l in range(3):
-            if nbr[w, l] == old:
-                nbr[w, l] = new
-                return
-
-
-@njit(cache=True)
 def _legalize(tri, nbr, sx, sy, stack, sp, changed, nc):
     """Lawson flips from the (triangle, local index of the new point) pairs on the stack."""
     while sp > 0:
@@ -215,24 +171,7 @@ def _legalize(tri, nbr, sx, sy, stack, sp, changed, nc):
         d = tri[u, k]
         if incircle(sx[c], sy[c], sx[a], sy[a], sx[b], sy[b], sx[d], sy[d]) <= 0.0:
             continue
-        n_bc = nbr[t, (j + 1) % 3]
-        n_ca = nbr[t, (j + 2) % 3]
-        n_ad = nbr[u, (k + 1) % 3]
-        n_db = nbr[u, (k + 2) % 3]
-        tri[t, 0] = c
-        tri[t, 1] = a
-        tri[t, 2] = d
-        nbr[t, 0] = n_ad
-        nbr[t, 1] = u
-        nbr[t, 2] = n_ca
-        tri[u, 0] = c
-        tri[u, 1] = d
-        tri[u, 2] = b
-        nbr[u, 0] = n_db
-        nbr[u, 1] = n_bc
-        nbr[u, 2] = t
-        _set_nbr(nbr, n_ad, u, t)
-        _set_nbr(nbr, n_bc, t, u)
+        flip(tri, nbr, t, j, u, k)
         changed[nc] = u
         nc += 1
         # the new point c is local 0 of both; their far edges are opposite it
@@ -341,8 +280,8 @@ def greedy_insert(sx, sy, sz, tri0, nbr0, n_target, max_error, grid, sc, sr, of_
             nbr[t1, 0], nbr[t1, 1], nbr[t1, 2] = t2, t, n_a
             tri[t2, 0], tri[t2, 1], tri[t2, 2] = c, a, p
             nbr[t2, 0], nbr[t2, 1], nbr[t2, 2] = t, t1, n_b
-            _set_nbr(nbr, n_a, t, t1)
-            _set_nbr(nbr, n_b, t, t2)
+            set_neighbour(nbr, n_a, t, t1)
+            set_neighbour(nbr, n_b, t, t2)
             for w in (t, t1, t2):
                 changed[nc] = w
                 nc += 1
@@ -361,7 +300,7 @@ def greedy_insert(sx, sy, sz, tri0, nbr0, n_target, max_error, grid, sc, sr, of_
             ntri += 1
             tri[t, 0], tri[t, 1], tri[t, 2] = cc, aa, p
             tri[t1, 0], tri[t1, 1], tri[t1, 2] = cc, p, bb
-            _set_nbr(nbr, n_bc, t, t1)
+            set_neighbour(nbr, n_bc, t, t1)
             if u >= 0:
                 k = 0
                 while tri[u, k] == aa or tri[u, k] == bb:
@@ -377,7 +316,7 @@ def greedy_insert(sx, sy, sz, tri0, nbr0, n_target, max_error, grid, sc, sr, of_
                 nbr[t1, 0], nbr[t1, 1], nbr[t1, 2] = u, n_bc, t
                 nbr[u, 0], nbr[u, 1], nbr[u, 2] = t1, u1, n_db
                 nbr[u1, 0], nbr[u1, 1], nbr[u1, 2] = t, n_ad, u
-                _set_nbr(nbr, n_ad, u, u1)
+                set_neighbour(nbr, n_ad, u, u1)
                 for w in (u, u1):
                     changed[nc] = w
                     nc += 1

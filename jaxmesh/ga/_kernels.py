@@ -23,7 +23,7 @@ from numba import njit
 
 from .._predicates_kernels import incircle, orient2d
 
-__all__ = ["build_buckets", "assign", "assign_grid", "flip_pass", "triangle_stats", "vertex_errors", "deb_children"]
+__all__ = ["build_buckets", "assign", "assign_grid", "row_span", "plane_of", "flip", "set_neighbour", "flip_pass", "triangle_stats", "vertex_errors", "deb_children"]
 
 
 @njit(cache=True)
@@ -106,6 +106,29 @@ def assign(tri, sx, sy, x0, y0, h, gx, gy, start, order, tid):
 
 
 @njit(cache=True)
+def row_span(vc, vr, r, lo, hi):
+    """The columns ``lo..hi`` (clipped to the given ones) of lattice row r inside the closed
+    triangle with integer vertices ``(vc[k], vr[k])``, counter-clockwise.
+
+    Edge e's function ``(b_c - a_c)(r - a_r) - (b_r - a_r)(c - a_c) >= 0`` bounds c on
+    one side; exact integer floor division finds each bound. An empty row gives hi < lo.
+    """
+    for e in range(3):
+        ac = vc[e]
+        ar = vr[e]
+        da = vc[(e + 1) % 3] - ac
+        db = vr[(e + 1) % 3] - ar
+        rhs = da * (r - ar)  # E >= 0  <=>  db * (c - ac) <= rhs
+        if db > 0:
+            hi = min(hi, ac + rhs // db)
+        elif db < 0:
+            lo = max(lo, ac - (rhs // (-db)))  # c - ac >= rhs / db = -(rhs / -db): a ceiling
+        elif rhs < 0:
+            hi = lo - 1
+    return lo, hi
+
+
+@njit(cache=True)
 def assign_grid(tri, sc, sr, sample_of_cell, cols, tid):
     """:func:`assign` for height-field samples, by exact integer rasterisation.
 
@@ -125,20 +148,7 @@ def assign_grid(tri, sc, sr, sample_of_cell, cols, tid):
         c0 = min(vc[0], vc[1], vc[2])
         c1 = max(vc[0], vc[1], vc[2])
         for r in range(r0, r1 + 1):
-            lo = c0
-            hi = c1
-            for e in range(3):
-                ac = vc[e]
-                ar = vr[e]
-                da = vc[(e + 1) % 3] - ac
-                db = vr[(e + 1) % 3] - ar
-                rhs = da * (r - ar)  # E >= 0  <=>  db * (c - ac) <= rhs
-                if db > 0:
-                    hi = min(hi, ac + rhs // db)
-                elif db < 0:
-                    lo = max(lo, ac - (rhs // (-db)))  # c - ac >= rhs / db = -(rhs / -db): ceil
-                elif rhs < 0:
-                    hi = lo - 1
+            lo, hi = row_span(vc, vr, r, c0, c1)
             base = r * cols
             for c in range(lo, hi + 1):
                 s = sample_of_cell[base + c]
@@ -152,32 +162,38 @@ def assign_grid(tri, sc, sr, sample_of_cell, cols, tid):
 
 
 @njit(cache=True)
+def plane_of(tri, t, sx, sy, sz):
+    """``(a, b, c)`` of the plane ``z = c + a x + b y`` through triangle t's vertices.
+
+    A triangle that is flat in floating point (an exact sliver, its samples on its
+    edges) gets the horizontal plane through its first vertex.
+    """
+    i = tri[t, 0]
+    j = tri[t, 1]
+    k = tri[t, 2]
+    x1 = sx[j] - sx[i]
+    y1 = sy[j] - sy[i]
+    z1 = sz[j] - sz[i]
+    x2 = sx[k] - sx[i]
+    y2 = sy[k] - sy[i]
+    z2 = sz[k] - sz[i]
+    d = x1 * y2 - x2 * y1
+    if d == 0.0:
+        return 0.0, 0.0, sz[i]
+    a = (z1 * y2 - z2 * y1) / d
+    b = (x1 * z2 - x2 * z1) / d
+    return a, b, sz[i] - a * sx[i] - b * sy[i]
+
+
+@njit(cache=True)
 def _planes(tri, sx, sy, sz):
-    """Per triangle the plane ``z = c + a x + b y`` through its three vertices."""
+    """:func:`plane_of` of every triangle: ``(a, b, c)``, each (m,)."""
     m = tri.shape[0]
     pa = np.empty(m)
     pb = np.empty(m)
     pc = np.empty(m)
     for t in range(m):
-        i = tri[t, 0]
-        j = tri[t, 1]
-        k = tri[t, 2]
-        x1 = sx[j] - sx[i]
-        y1 = sy[j] - sy[i]
-        z1 = sz[j] - sz[i]
-        x2 = sx[k] - sx[i]
-        y2 = sy[k] - sy[i]
-        z2 = sz[k] - sz[i]
-        d = x1 * y2 - x2 * y1
-        if d == 0.0:  # flat in floating point (an exact sliver): its samples lie on its edges
-            a = 0.0
-            b = 0.0
-        else:
-            a = (z1 * y2 - z2 * y1) / d
-            b = (x1 * z2 - x2 * z1) / d
-        pa[t] = a
-        pb[t] = b
-        pc[t] = sz[i] - a * sx[i] - b * sy[i]
+        pa[t], pb[t], pc[t] = plane_of(tri, t, sx, sy, sz)
     return pa, pb, pc
 
 
@@ -241,23 +257,27 @@ def _fan_cost(px, py, pz, ax, ay, az, bx, by, bz, x, y, z):
 
 
 @njit(cache=True)
+def _angle(px, py, qx, qy, rx, ry):
+    """The angle at p of triangle p q r, by atan2(|cross|, dot)."""
+    ux = qx - px
+    uy = qy - py
+    vx = rx - px
+    vy = ry - py
+    return math.atan2(abs(ux * vy - uy * vx), ux * vx + uy * vy)
+
+
+@njit(cache=True)
+def _angles(ax, ay, bx, by, cx, cy):
+    """The three angles (at a, b, c) of a triangle in the plane."""
+    return (_angle(ax, ay, bx, by, cx, cy), _angle(bx, by, cx, cy, ax, ay), _angle(cx, cy, ax, ay, bx, by))
+
+
+@njit(cache=True)
 def _angle_term(ax, ay, bx, by, cx, cy):
     """Deb's equiangularity of one triangle in (x, y): sum over its angles of (alpha - pi/3)^2."""
-    out = 0.0
-    for k in range(3):
-        if k == 0:
-            px, py, qx, qy, rx, ry = ax, ay, bx, by, cx, cy
-        elif k == 1:
-            px, py, qx, qy, rx, ry = bx, by, cx, cy, ax, ay
-        else:
-            px, py, qx, qy, rx, ry = cx, cy, ax, ay, bx, by
-        ux = qx - px
-        uy = qy - py
-        vx = rx - px
-        vy = ry - py
-        ang = math.atan2(abs(ux * vy - uy * vx), ux * vx + uy * vy)
-        out += (ang - math.pi / 3.0) ** 2
-    return out
+    a0, a1, a2 = _angles(ax, ay, bx, by, cx, cy)
+    t = math.pi / 3.0
+    return (a0 - t) ** 2 + (a1 - t) ** 2 + (a2 - t) ** 2
 
 
 @njit(cache=True)
@@ -343,26 +363,56 @@ def deb_children(tri, parents, tid, sx, sy, sz, snapped, error_weight, shape_wei
 
 @njit(cache=True)
 def _min_angle(ax, ay, bx, by, cx, cy):
-    out = np.pi
-    for k in range(3):
-        if k == 0:
-            px, py, qx, qy, rx, ry = ax, ay, bx, by, cx, cy
-        elif k == 1:
-            px, py, qx, qy, rx, ry = bx, by, cx, cy, ax, ay
-        else:
-            px, py, qx, qy, rx, ry = cx, cy, ax, ay, bx, by
-        ux = qx - px
-        uy = qy - py
-        vx = rx - px
-        vy = ry - py
-        out = min(out, math.atan2(abs(ux * vy - uy * vx), ux * vx + uy * vy))
-    return out
+    a0, a1, a2 = _angles(ax, ay, bx, by, cx, cy)
+    return min(a0, a1, a2)
 
 
 @njit(cache=True)
 def _plane_err(i, j, k, sx, sy, sz, s):
     """Squared vertical error of sample s against the plane through samples i, j, k."""
     return _fan_cost(sx[i], sy[i], sz[i], sx[j], sy[j], sz[j], sx[k], sy[k], sz[k], sx[s], sy[s], sz[s])
+
+
+@njit(cache=True)
+def set_neighbour(nbr, w, old, new):
+    """In triangle w (if any), point the neighbour slot that held ``old`` at ``new``."""
+    if w >= 0:
+        for l in range(3):
+            if nbr[w, l] == old:
+                nbr[w, l] = new
+                return
+
+
+@njit(cache=True)
+def flip(tri, nbr, t, j, u, k):
+    """Flip the edge between triangles t and u in place.
+
+    t = (c, a, b) with c its local vertex j; u holds b, a and d, d its local vertex k.
+    Afterwards t = (c, a, d) and u = (c, d, b), both counter-clockwise when the quad
+    c a d b is convex, with every neighbour link (theirs and their neighbours') updated.
+    """
+    c = tri[t, j]
+    a = tri[t, (j + 1) % 3]
+    b = tri[t, (j + 2) % 3]
+    d = tri[u, k]
+    n_bc = nbr[t, (j + 1) % 3]
+    n_ca = nbr[t, (j + 2) % 3]
+    n_ad = nbr[u, (k + 1) % 3]
+    n_db = nbr[u, (k + 2) % 3]
+    tri[t, 0] = c
+    tri[t, 1] = a
+    tri[t, 2] = d
+    nbr[t, 0] = n_ad
+    nbr[t, 1] = u
+    nbr[t, 2] = n_ca
+    tri[u, 0] = c
+    tri[u, 1] = d
+    tri[u, 2] = b
+    nbr[u, 0] = n_db
+    nbr[u, 1] = n_bc
+    nbr[u, 2] = t
+    set_neighbour(nbr, n_ad, u, t)
+    set_neighbour(nbr, n_bc, t, u)
 
 
 @njit(cache=True)
@@ -441,30 +491,7 @@ def flip_pass(tri, nbr, tid, sx, sy, sz, angle_ratio, max_passes):
                         s = nxt[s]
                 if not e_new < e_old * (1.0 - 1e-12):
                     continue
-                n_bc = nbr[t, (j + 1) % 3]
-                n_ca = nbr[t, (j + 2) % 3]
-                n_ad = nbr[u, (k + 1) % 3]
-                n_db = nbr[u, (k + 2) % 3]
-                tri[t, 0] = c
-                tri[t, 1] = a
-                tri[t, 2] = d
-                nbr[t, 0] = n_ad
-                nbr[t, 1] = u
-                nbr[t, 2] = n_ca
-                tri[u, 0] = c
-                tri[u, 1] = d
-                tri[u, 2] = b
-                nbr[u, 0] = n_db
-                nbr[u, 1] = n_bc
-                nbr[u, 2] = t
-                if n_ad >= 0:
-                    for l in range(3):
-                        if nbr[n_ad, l] == u:
-                            nbr[n_ad, l] = t
-                if n_bc >= 0:
-                    for l in range(3):
-                        if nbr[n_bc, l] == t:
-                            nbr[n_bc, l] = u
+                flip(tri, nbr, t, j, u, k)
                 # re-split the quad's samples between the new t and u
                 pool = head[t]
                 if pool < 0:

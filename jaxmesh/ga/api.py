@@ -34,8 +34,9 @@ class ScanInfo:
 
     method, n_vertices, n_triangles; rms, max_error: vertical errors over all valid
     samples; mean_f: Deb's equiangularity per triangle (eq. 3.10, in the (x, y)
-    plane); min_angle (degrees); deb_error: equations 3.1-3.3; reason: why the last
-    stage stopped; history: per GA generation (best fitness and its measures) or per
+    plane); min_angle (degrees); deb_error: equations 3.1-3.3; angle_ratio: the GA's
+    flip gene (1: a Delaunay triangulation; lower: error-reducing flips that keep that
+    share of the smallest angle); reason: why the last stage stopped; history: per GA generation (best fitness and its measures) or per
     phase-3 generation; times: seconds per stage; dropped: triangles removed by the
     perimeter / NODATA filters (after measuring).
     """
@@ -52,6 +53,7 @@ class ScanInfo:
     history: list = field(default_factory=list)
     times: dict = field(default_factory=dict)
     dropped: int = 0
+    angle_ratio: float = 1.0
 
 
 def samples_of(data, spacing=None) -> Samples:
@@ -117,6 +119,7 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
     history = []
     reason = ""
     own = None  # the greedy's own triangulation, kept for method="greedy"
+    ratio = 1.0  # the GA's flip gene
     try:
         t = time.perf_counter()
         if n_vertices is not None:
@@ -147,14 +150,14 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
                     w = w._replace(max_limit=float(max_error) if max_error > 0 else 1e-12)
                 o = options or GAOptions(seed=seed)
                 res = run_ga(samples, [v, greedy_v], o, w, progress=_ga_tick(bar))
-                v, history, reason = res.vertices, res.history, res.reason
+                v, history, reason, ratio = res.vertices, res.history, res.reason, res.angle_ratio
                 times["ga"] = time.perf_counter() - t
                 times.update({f"ga_{k}": val for k, val in res.times.items()})
     finally:
         if bar is not None:
             bar.close()
 
-    ev = samples.evaluate(v, own)
+    ev = samples.evaluate(v, own, angle_ratio=ratio)
     _, meas, _ = evaluate_population(samples, [ev], FitnessWeights())
     tri = ev.triangles
     keep = np.ones(len(tri), bool)
@@ -177,7 +180,7 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
         return mesh
     info = ScanInfo(method, len(v), len(ev.triangles), float(meas.rms[0]), float(meas.max_error[0]),
                     float(meas.mean_f[0]), float(meas.min_angle[0]), float(meas.deb_error[0]), reason, history,
-                    times, int((~keep).sum()))
+                    times, int((~keep).sum()), ratio)
     return mesh, info
 
 

@@ -1,4 +1,4 @@
-"""The GA's fitness: one jitted, vmapped JAX call over a whole padded population.
+"""The GA's fitness: one jitted JAX call over a whole padded population.
 
 A candidate is a triangulation of a subset of the scan samples. The numba side
 (:mod:`jaxmesh.ga.samples`) triangulates it and assigns every sample to the triangle
@@ -243,12 +243,13 @@ def evaluate_population(samples, evaluations, weights: FitnessWeights):
     return weighted_fitness(m, weights, samples.n), m, time.perf_counter() - t
 
 
-def fitness_numpy(sx, sy, sz, triangles, tid, n_vertices, count=None, zsum=None) -> dict:
+def fitness_numpy(sx, sy, sz, triangles, tid, n_vertices, count=None, zsum=None, measured=None) -> dict:
     """Plain NumPy measures of one candidate (the reference the tests hold the JAX program to).
 
     sx, sy, sz: (S,) samples; triangles: (m, 3) sample ids, counter-clockwise; tid: (S,)
     the triangle of each sample; count, zsum: the per-triangle sample counts and height
-    sums the JAX program is given (computed here with ``bincount`` when omitted).
+    sums the JAX program is given (computed here with ``bincount`` when omitted);
+    measured: (S,) bool, the samples the RMS and max error cover (all by default).
     Returns a dict with the :class:`Measures` fields.
     """
     tri = np.asarray(triangles)
@@ -259,6 +260,8 @@ def fitness_numpy(sx, sy, sz, triangles, tid, n_vertices, count=None, zsum=None)
     b = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / det
     c = z0 - a * x0 - b * y0
     err = sz - (c[tid] + a[tid] * sx + b[tid] * sy)
+    if measured is not None:
+        err = err[measured]
     cnt = np.bincount(tid, minlength=len(tri)) if count is None else count
     zs = np.bincount(tid, weights=sz, minlength=len(tri)) if zsum is None else zsum
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -1,11 +1,14 @@
 """A population GA over whole candidate retriangulations of the scan samples.
 
 Genome: the set of sample ids that are vertices (a sorted int64 array), always holding
-the convex hull's corners. The phenotype is the exact Delaunay triangulation of those
-points in (x, y) (:meth:`~jaxmesh.ga.samples.Samples.triangulate`), so every candidate
-is a valid triangulation covering the domain, and the triangulation that maximises
-the smallest angle for its vertex set (the equiangularity part of the fitness comes
-for free; the GA searches where the vertices are).
+the convex hull's corners, plus one *flip gene* ``angle_ratio`` in
+``[GAOptions.min_angle_ratio, 1]``. The phenotype is the exact Delaunay triangulation
+of the vertices in (x, y), its ties broken by the data, then the error-reducing edge
+flips the flip gene allows (a flip must keep ``angle_ratio`` of the quad's smallest
+angle: 1 keeps the triangulation Delaunay, lower trades angles for vertical error;
+:meth:`~jaxmesh.ga.samples.Samples.evaluate`). Every candidate is therefore a valid
+triangulation covering the domain; the GA searches where the vertices are and how far
+the triangulation may bend to the data, and the fitness weighs the two.
 
 Operators (all seeded from one ``numpy.random.Generator``):
 
@@ -20,7 +23,7 @@ Operators (all seeded from one ``numpy.random.Generator``):
 - tournament selection, elitism, termination on a generation cap, on stagnation of
   the best fitness, or on a time limit.
 
-Fitness: :mod:`jaxmesh.ga.fitness`, one jitted, vmapped JAX call per generation over
+Fitness: :mod:`jaxmesh.ga.fitness`, one jitted JAX call per generation over
 the padded population.
 """
 
@@ -49,7 +52,9 @@ class GAOptions:
     ``tol`` (relative) for this many generations; time_limit: seconds (None: none);
     crossover_rate: probability that a child comes from two parents; mutations:
     the largest number of mutations per child (each child draws 1..that many:
-    few, so that a good change is not drowned by bad ones); move_rate: share of ``move`` among mutations
+    few, so that a good change is not drowned by bad ones); min_angle_ratio: the
+    lowest flip gene (1 turns data-dependent flips off); flip_rate, flip_step: the
+    chance that a child's flip gene moves, and by how much at most; move_rate: share of ``move`` among mutations
     (the rest are ``swap``); tournament: tournament size; neighbours: how many
     nearest scan points a ``move`` chooses from; seed.
     """
@@ -62,6 +67,9 @@ class GAOptions:
     time_limit: float | None = None
     crossover_rate: float = 0.7
     mutations: int = 4
+    min_angle_ratio: float = 0.95
+    flip_rate: float = 0.2
+    flip_step: float = 0.05
     move_rate: float = 0.5
     tournament: int = 3
     neighbours: int = 8
@@ -70,7 +78,8 @@ class GAOptions:
 
 @dataclass
 class GAResult:
-    """What :func:`run_ga` found: the best genome, its evaluation and measures, and the history per generation."""
+    """What :func:`run_ga` found: the best genome (vertices and flip gene), its evaluation and measures, and the
+    history per generation."""
 
     vertices: np.ndarray
     evaluation: Evaluation
@@ -80,6 +89,7 @@ class GAResult:
     generations: int = 0
     reason: str = ""
     times: dict = field(default_factory=dict)
+    angle_ratio: float = 1.0
 
 
 def tournament(fitness: np.ndarray, size: int, rng) -> int:
@@ -167,10 +177,12 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
            progress=None) -> GAResult:
     """Evolve a population from ``seeds`` (genomes of equal vertex count). Returns a :class:`GAResult`.
 
-    The first population is the seeds plus mutated copies of them. Each generation
-    keeps the ``elite`` best, fills the rest with children (tournament parents,
-    :func:`crossover` with probability ``crossover_rate``, then :func:`mutate`), and
-    evaluates all the new ones in one JAX call. ``weights.error_scale`` defaults to
+    The first population is the seeds (flip gene 1) plus mutated copies of them (flip
+    genes drawn uniformly in ``[min_angle_ratio, 1]``). Each generation keeps the
+    ``elite`` best, fills the rest with children (tournament parents, :func:`crossover`
+    with probability ``crossover_rate``, then :func:`mutate`; the child's flip gene is
+    one parent's, moved with probability ``flip_rate``), and evaluates all the new ones
+    in one JAX call. ``weights.error_scale`` defaults to
     the first seed's RMS. ``progress(generation, best_fitness, best_measures)`` is
     called after each generation.
     """
@@ -188,14 +200,23 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     t_start = time.perf_counter()
     times = {"numba": 0.0, "fitness": 0.0, "compile": 0.0, "operators": 0.0}
 
-    def evaluate(genomes):
+    if not 0.0 < o.min_angle_ratio <= 1.0:
+        raise MeshError(f"min_angle_ratio must lie in (0, 1], got {o.min_angle_ratio}")
+
+    def evaluate(genomes, ratios):
         t = time.perf_counter()
-        evs = [samples.evaluate(g) for g in genomes]
+        evs = [samples.evaluate(g, angle_ratio=r) for g, r in zip(genomes, ratios)]
         times["numba"] += time.perf_counter() - t
         return evs
 
+    def new_ratio(r):
+        if o.min_angle_ratio < 1.0 and rng.random() < o.flip_rate:
+            r = r + rng.uniform(-o.flip_step, o.flip_step)
+        return float(min(1.0, max(o.min_angle_ratio, r)))
+
     genomes = [np.asarray(s, np.int64) for s in seeds]
-    evs = evaluate(genomes)
+    ratios = [1.0] * len(genomes)
+    evs = evaluate(genomes, ratios)
     if weights is None:
         weights = FitnessWeights()
     if weights.error_scale == 1.0:
@@ -205,7 +226,8 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
         i = len(genomes) % len(seeds)
         genomes.append(mutate(samples, genomes[i], evs[i], int(rng.integers(1, max_mut + 1)), rng, o.move_rate,
                               o.neighbours, fixed))
-    evs += evaluate(genomes[len(evs):])
+        ratios.append(float(rng.uniform(o.min_angle_ratio, 1.0)))
+    evs += evaluate(genomes[len(evs):], ratios[len(evs):])
     fit, meas, dt = evaluate_population(samples, evs, weights)
     times["compile"] += dt  # the first call compiles
     history = []
@@ -217,32 +239,37 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
         t = time.perf_counter()
         order = np.argsort(fit, kind="stable")
         new_g = [genomes[i] for i in order[: o.elite]]
+        new_r = [ratios[i] for i in order[: o.elite]]
         new_e = [evs[i] for i in order[: o.elite]]
         children = []
-        parents = []
+        child_r = []
         while len(new_g) + len(children) < o.population:
             a = tournament(fit, o.tournament, rng)
+            r = ratios[a]
             if rng.random() < o.crossover_rate:
                 b = tournament(fit, o.tournament, rng)
                 child = crossover(samples, genomes[a], genomes[b], rng, fixed) if b != a else genomes[a]
+                r = ratios[a] if rng.random() < 0.5 else ratios[b]
             else:
                 child = genomes[a]
             child = mutate(samples, child, evs[a], int(rng.integers(1, max_mut + 1)), rng, o.move_rate,
                            o.neighbours, fixed)
             children.append(child)
-            parents.append(a)
+            child_r.append(new_ratio(r))
         times["operators"] += time.perf_counter() - t
-        child_evs = evaluate(children)
+        child_evs = evaluate(children, child_r)
         f_c, m_c, dt = evaluate_population(samples, child_evs, weights)
         times["fitness"] += dt
         keep = order[: o.elite]
         genomes = new_g + children
+        ratios = new_r + child_r
         evs = new_e + child_evs
         fit = np.concatenate([fit[keep], f_c])
         meas = type(meas)(*(np.concatenate([getattr(meas, k)[keep], getattr(m_c, k)]) for k in meas._fields))
         i_best = int(np.argmin(fit))
         history.append({"generation": gen, "best": float(fit[i_best]), "mean": float(fit.mean()),
-                        **{k: float(getattr(meas, k)[i_best]) for k in meas._fields}})
+                        **{k: float(getattr(meas, k)[i_best]) for k in meas._fields},
+                        "angle_ratio": ratios[i_best]})
         if progress is not None:
             progress(gen, history[-1])
         if fit[i_best] < best * (1.0 - o.tol) if best > 0 else fit[i_best] < best - o.tol:
@@ -257,4 +284,5 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     i_best = int(np.argmin(fit))
     times["total"] = time.perf_counter() - t_start
     return GAResult(genomes[i_best], evs[i_best], float(fit[i_best]),
-                    {k: float(getattr(meas, k)[i_best]) for k in meas._fields}, history, gen, reason, times)
+                    {k: float(getattr(meas, k)[i_best]) for k in meas._fields}, history, gen, reason, times,
+                    ratios[i_best])
