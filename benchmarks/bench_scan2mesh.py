@@ -18,7 +18,8 @@ smallest angle, in the (x, y) plane):
 - (c) jaxmesh ``error-driven`` (greedy insertion, then Deb's phase 2 with the true
   vertical error);
 - (d) ``deb``: Deb's phases 2 and 3 as the report gives them;
-- (e) ``ga``: the population GA (defaults, ``time_limit=--ga-time`` seconds);
+- (e) ``ga``: the population GA (defaults but ``time_limit=--ga-time`` seconds and
+  ``generations=--generations``);
 - and jaxmesh ``greedy`` (its own greedy insertion: the same algorithm as pydelatin).
 
 "Uniform needs": the vertex count at which uniform subsampling reaches the method's
@@ -302,7 +303,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--inputs", default="", help=f"comma-separated subset of {', '.join(INPUTS)}")
     ap.add_argument("--ga-time", type=float, default=45.0, help="GA time limit per run, seconds (default 45)")
-    ap.add_argument("--generations", type=int, default=200, help="GA generation cap (default 200)")
+    ap.add_argument("--generations", type=int, default=1000,
+                    help="GA generation cap (default 1000: the time limit, or stagnation, ends the run)")
     ap.add_argument("--population", type=int, default=64, help="candidates in the throughput test (default 64)")
     ap.add_argument("--quick", action="store_true", help="fuji and hugo only, GA 10 s, smaller throughput test")
     ap.add_argument("--no-throughput", action="store_true")

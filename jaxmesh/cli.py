@@ -208,7 +208,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="vertex selection (default ga)")
     g.add_argument("--seed", type=int, default=0, help="random seed (default 0): the same seed gives the same mesh")
     g.add_argument("--spacing", type=float, default=None, help="grid spacing of a height field (default: the file's, or 1)")
-    g.add_argument("--generations", type=int, default=None, metavar="G", help="GA generation cap (default 200)")
+    g.add_argument("--generations", type=int, default=None, metavar="G", help="GA generation cap (default 500)")
     g.add_argument("--population", type=int, default=None, metavar="P", help="GA population (default 24)")
     g.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop the GA after S seconds")
     g.add_argument("--max-perimeter", type=float, default=None, metavar="L",

@@ -67,7 +67,7 @@ class FitnessWeights(NamedTuple):
     rms: float = 1.0
     max_error: float = 0.01
     deb_error: float = 0.0
-    mean_f: float = 0.25
+    mean_f: float = 0.5
     min_angle: float = 0.0
     vertices: float = 0.0
     error_scale: float = 1.0

@@ -61,7 +61,7 @@ class GAOptions:
 
     population: int = 24
     elite: int = 2
-    generations: int = 200
+    generations: int = 500
     patience: int = 40
     tol: float = 1e-6
     time_limit: float | None = None
