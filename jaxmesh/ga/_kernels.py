@@ -363,8 +363,15 @@ def deb_children(tri, parents, tid, sx, sy, sz, snapped, error_weight, shape_wei
 
 @njit(cache=True)
 def _min_angle(ax, ay, bx, by, cx, cy):
-    a0, a1, a2 = _angles(ax, ay, bx, by, cx, cy)
-    return min(a0, a1, a2)
+    """The smallest angle of a triangle: the one opposite its shortest edge (one atan2)."""
+    la = (bx - cx) ** 2 + (by - cy) ** 2
+    lb = (cx - ax) ** 2 + (cy - ay) ** 2
+    lc = (ax - bx) ** 2 + (ay - by) ** 2
+    if la <= lb and la <= lc:
+        return _angle(ax, ay, bx, by, cx, cy)
+    if lb <= lc:
+        return _angle(bx, by, cx, cy, ax, ay)
+    return _angle(cx, cy, ax, ay, bx, by)
 
 
 @njit(cache=True)
@@ -442,6 +449,11 @@ def flip_pass(tri, nbr, tid, sx, sy, sz, angle_ratio, max_passes):
             head[t] = s
     dirty = np.ones(m, np.bool_)
     touched = np.zeros(m, np.bool_)
+    tmin = np.empty(m)  # each triangle's smallest angle, kept up to date through the flips
+    if angle_ratio < 1.0:
+        for t in range(m):
+            a, b, c = tri[t, 0], tri[t, 1], tri[t, 2]
+            tmin[t] = _min_angle(sx[a], sy[a], sx[b], sy[b], sx[c], sy[c])
     flips = 0
     for _ in range(max_passes):
         n_pass = 0
@@ -469,11 +481,12 @@ def flip_pass(tri, nbr, tid, sx, sy, sz, angle_ratio, max_passes):
                 if not tie:
                     if angle_ratio >= 1.0:
                         continue
-                    old = min(_min_angle(sx[c], sy[c], sx[a], sy[a], sx[b], sy[b]),
-                              _min_angle(sx[b], sy[b], sx[a], sy[a], sx[d], sy[d]))
-                    new = min(_min_angle(sx[c], sy[c], sx[a], sy[a], sx[d], sy[d]),
-                              _min_angle(sx[c], sy[c], sx[d], sy[d], sx[b], sy[b]))
-                    if new < angle_ratio * old:
+                    bound = angle_ratio * min(tmin[t], tmin[u])
+                    new_t = _min_angle(sx[c], sy[c], sx[a], sy[a], sx[d], sy[d])
+                    if new_t < bound:
+                        continue
+                    new_u = _min_angle(sx[c], sy[c], sx[d], sy[d], sx[b], sy[b])
+                    if new_u < bound:
                         continue
                 e_old = 0.0
                 e_new = 0.0
@@ -492,6 +505,9 @@ def flip_pass(tri, nbr, tid, sx, sy, sz, angle_ratio, max_passes):
                 if not e_new < e_old * (1.0 - 1e-12):
                     continue
                 flip(tri, nbr, t, j, u, k)
+                if angle_ratio < 1.0:
+                    tmin[t] = _min_angle(sx[c], sy[c], sx[a], sy[a], sx[d], sy[d])
+                    tmin[u] = _min_angle(sx[c], sy[c], sx[d], sy[d], sx[b], sy[b])
                 # re-split the quad's samples between the new t and u
                 pool = head[t]
                 if pool < 0:
