@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from .._predicates_kernels import incircle, orient2d
-from ._kernels import _cell, flip, plane_of, row_span, set_neighbour
+from ._kernels import _cell, flip, in_triangle, plane_of, row_span, set_neighbour
 
 __all__ = ["greedy_insert", "HIT_N", "HIT_ERROR", "EXACT", "HIT_CAP"]
 
@@ -72,17 +72,9 @@ def _candidate_buckets(tri, t, sx, sy, sz, x0, y0, h, gx, gy, start, order):
             cell = j * gx + i
             for k in range(start[cell], start[cell + 1]):
                 s = order[k]
-                if s == a or s == b or s == c:
+                if s == a or s == b or s == c or not in_triangle(ax, ay, bx, by, cx, cy, sx[s], sy[s]):
                     continue
-                px = sx[s]
-                py = sy[s]
-                if orient2d(ax, ay, bx, by, px, py) < 0.0:
-                    continue
-                if orient2d(bx, by, cx, cy, px, py) < 0.0:
-                    continue
-                if orient2d(cx, cy, ax, ay, px, py) < 0.0:
-                    continue
-                err = abs(sz[s] - (pc + pa * px + pb * py))
+                err = abs(sz[s] - (pc + pa * sx[s] + pb * sy[s]))
                 if err > best_e:
                     best_e = err
                     best = s

@@ -23,7 +23,20 @@ from numba import njit
 
 from .._predicates_kernels import incircle, orient2d
 
-__all__ = ["build_buckets", "assign", "assign_grid", "row_span", "plane_of", "flip", "set_neighbour", "flip_pass", "triangle_stats", "vertex_errors", "deb_children"]
+__all__ = [
+    "in_triangle",
+    "build_buckets",
+    "assign",
+    "assign_grid",
+    "row_span",
+    "plane_of",
+    "flip",
+    "set_neighbour",
+    "flip_pass",
+    "triangle_stats",
+    "vertex_errors",
+    "deb_children",
+]
 
 
 @njit(cache=True)
@@ -34,6 +47,22 @@ def _cell(v, v0, h, g):
     if c >= g:
         return g - 1
     return c
+
+
+@njit(cache=True)
+def in_triangle(ax, ay, bx, by, cx, cy, px, py):
+    """True when p lies in the closed counter-clockwise triangle abc (exact orient2d)."""
+    return (orient2d(ax, ay, bx, by, px, py) >= 0.0 and orient2d(bx, by, cx, cy, px, py) >= 0.0
+            and orient2d(cx, cy, ax, ay, px, py) >= 0.0)
+
+
+@njit(cache=True)
+def _unassigned(tid):
+    left = 0
+    for s in range(tid.shape[0]):
+        if tid[s] < 0:
+            left += 1
+    return left
 
 
 @njit(cache=True)
@@ -87,22 +116,9 @@ def assign(tri, sx, sy, x0, y0, h, gx, gy, start, order, tid):
                 cell = j * gx + i
                 for k in range(start[cell], start[cell + 1]):
                     s = order[k]
-                    if tid[s] >= 0:
-                        continue
-                    px = sx[s]
-                    py = sy[s]
-                    if orient2d(ax, ay, bx, by, px, py) < 0.0:
-                        continue
-                    if orient2d(bx, by, cx, cy, px, py) < 0.0:
-                        continue
-                    if orient2d(cx, cy, ax, ay, px, py) < 0.0:
-                        continue
-                    tid[s] = t
-    left = 0
-    for s in range(tid.shape[0]):
-        if tid[s] < 0:
-            left += 1
-    return left
+                    if tid[s] < 0 and in_triangle(ax, ay, bx, by, cx, cy, sx[s], sy[s]):
+                        tid[s] = t
+    return _unassigned(tid)
 
 
 @njit(cache=True)
@@ -154,11 +170,7 @@ def assign_grid(tri, sc, sr, sample_of_cell, cols, tid):
                 s = sample_of_cell[base + c]
                 if s >= 0 and tid[s] < 0:
                     tid[s] = t
-    left = 0
-    for s in range(tid.shape[0]):
-        if tid[s] < 0:
-            left += 1
-    return left
+    return _unassigned(tid)
 
 
 @njit(cache=True)
@@ -345,11 +357,7 @@ def deb_children(tri, parents, tid, sx, sy, sz, snapped, error_weight, shape_wei
                 s = members[idx]
                 for r in range(n_t):
                     i0, i1, i2 = kids[r, 0], kids[r, 1], kids[r, 2]
-                    if orient2d(sx[i0], sy[i0], sx[i1], sy[i1], sx[s], sy[s]) < 0.0:
-                        continue
-                    if orient2d(sx[i1], sy[i1], sx[i2], sy[i2], sx[s], sy[s]) < 0.0:
-                        continue
-                    if orient2d(sx[i2], sy[i2], sx[i0], sy[i0], sx[s], sy[s]) < 0.0:
+                    if not in_triangle(sx[i0], sy[i0], sx[i1], sy[i1], sx[i2], sy[i2], sx[s], sy[s]):
                         continue
                     err += _fan_cost(sx[i2], sy[i2], sz[i2], sx[i0], sy[i0], sz[i0], sx[i1], sy[i1], sz[i1],
                                      sx[s], sy[s], sz[s])

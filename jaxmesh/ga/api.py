@@ -36,9 +36,10 @@ class ScanInfo:
     samples; mean_f: Deb's equiangularity per triangle (eq. 3.10, in the (x, y)
     plane); min_angle (degrees); deb_error: equations 3.1-3.3; angle_ratio: the GA's
     flip gene (1: a Delaunay triangulation; lower: error-reducing flips that keep that
-    share of the smallest angle); reason: why the last stage stopped; history: per GA generation (best fitness and its measures) or per
-    phase-3 generation; times: seconds per stage; dropped: triangles removed by the
-    perimeter / NODATA filters (after measuring).
+    share of the smallest angle); reason: why the last stage stopped; history: per GA
+    generation (best fitness and its measures) or per phase-3 generation; times:
+    seconds per stage; dropped: triangles removed by the perimeter / NODATA filters.
+    The counts and measures describe the mesh before those filters.
     """
 
     method: str
@@ -80,7 +81,8 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
         sample ``H[r, c]`` is the point ``(c s, r s, H[r, c])``, ``s = spacing``,
         default 1), or an ``(n, 3)`` point cloud meshed in (x, y) (2.5D; points with
         the same (x, y) keep the first). A ``(k, 3)`` array is read as points; pass a
-        HeightField for a 3-column grid.
+        HeightField for a 3-column grid. A :class:`~jaxmesh.ga.Samples` built once
+        (:func:`samples_of`) can be passed instead, to mesh the same data many times.
     n_vertices: the vertex count; or max_error: the largest vertical error allowed
         (one of the two; with both, n_vertices is used and max_error becomes a GA
         constraint). With max_error only, the count is the one greedy insertion needs.

@@ -190,7 +190,8 @@ def bucket(n: int, minimum: int = 256) -> int:
 
 
 def pad_population(evaluations: list, n_samples: int):
-    """Stack candidates (:class:`~jaxmesh.ga.samples.Evaluation`) into the padded arrays :func:`population_measures` takes.
+    """Stack candidates (:class:`~jaxmesh.ga.samples.Evaluation`) into the padded arrays of
+    :func:`population_measures`.
 
     Returns ``(t0, t1, t2, tmask, tid, count, zsum, nv)`` as NumPy arrays, the
     triangle axis padded to :func:`bucket` of the largest triangle count and the

@@ -32,7 +32,7 @@ from . import _greedy_kernels as _gk
 from . import _kernels as _k
 from .samples import Samples
 
-__all__ = ["uniform", "greedy", "error_driven", "deb", "deb_terms"]
+__all__ = ["uniform", "greedy", "error_driven", "deb"]
 
 
 def _check_count(samples: Samples, n) -> int:
@@ -124,7 +124,8 @@ def greedy(samples: Samples, n: int | None = None, max_error: float | None = Non
 
 
 def _donor_vertices(ev, fixed_mask, k, rule, rng, terms):
-    """k distinct vertices to delete: lowest local error (``"vertex"``) or a random vertex of each lowest-error triangle (``"deb"``)."""
+    """k distinct vertices to delete: those of lowest local error (``"vertex"``), or a random
+    vertex of each lowest-error triangle (``"deb"``)."""
     if rule == "vertex":
         cost = _k.vertex_errors(ev.triangles, terms, len(fixed_mask))
         cand = ev.vertices[~fixed_mask[ev.vertices]]
@@ -144,7 +145,8 @@ def _donor_vertices(ev, fixed_mask, k, rule, rng, terms):
 
 
 def _receiver_points(samples, ev, k, insert, terms, chosen):
-    """Up to k new sample ids in the highest-error triangles: their worst sample, or the scan point nearest the centroid."""
+    """Up to k new sample ids in the highest-error triangles: their worst sample (``"max"``), or
+    the scan point nearest the centroid (``"centroid"``)."""
     out = []
     for t in np.argsort(-terms, kind="stable"):
         if insert == "max":
@@ -224,13 +226,8 @@ def _terms(ev, error):
     if error == "vertical":
         return ev.sse
     if error == "deb":
-        return deb_terms(ev)
+        return ev.deb_terms
     raise MeshError(f"error must be 'vertical' or 'deb', not {error!r}")
-
-
-def deb_terms(ev) -> np.ndarray:
-    """D_i^2 per triangle, Deb's equation 3.1 (0 for a triangle holding no sample)."""
-    return ev.deb_terms
 
 
 def deb(samples: Samples, n: int, *, start: float = 0.5, phase2_iterations: int = 50, parents: float = 0.1,
@@ -258,7 +255,7 @@ def deb(samples: Samples, n: int, *, start: float = 0.5, phase2_iterations: int 
         ev = samples.evaluate(v)
         if progress is not None:
             progress(gen, ev)
-        terms = deb_terms(ev)
+        terms = ev.deb_terms
         m = len(ev.triangles)
         p = min(n - len(v), max(1, int(math.ceil(parents * m))))
         # rank the triangles; evaluate the children of three times as many as needed

@@ -227,12 +227,6 @@ class Samples:
             self._cache[key] = np.asarray(idx[:, 1:], np.int64)
         return self._cache[key]
 
-    def diagonal(self) -> float:
-        return float(math.hypot(np.ptp(self.x), np.ptp(self.y)))
-
-    def z_range(self) -> float:
-        return float(np.ptp(self.z))
-
 
 def _hull(x, y) -> np.ndarray:
     """The sample ids at the corners of the convex hull (collinear hull points excluded)."""
