@@ -341,6 +341,9 @@ def test_scan_to_mesh_validates():
         jaxmesh.scan_to_mesh(h, 50, method="nope")
     with pytest.raises(MeshError, match="max_error"):
         jaxmesh.scan_to_mesh(h, max_error=-1.0)
+    with pytest.raises(MeshError, match="max_error"):
+        jaxmesh.scan_to_mesh(h, max_error="big")
+    assert len(jaxmesh.scan_to_mesh(h, max_error=np.int64(3), method="greedy").points) >= 4  # a NumPy integer is fine
     with pytest.raises(MeshError, match="n_vertices or max_error"):
         jaxmesh.scan_to_mesh(h)
     with pytest.raises(MeshError, match="collinear"):

@@ -109,9 +109,14 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
         raise MeshError(f"method must be one of {METHODS}, not {method!r}")
     if n_vertices is None and max_error is None:
         raise MeshError("give n_vertices or max_error")
-    if max_error is not None and not (isinstance(max_error, (int, float)) and math.isfinite(max_error)
-                                      and max_error >= 0):
-        raise MeshError(f"max_error must be a finite number >= 0, got {max_error!r}")
+    if max_error is not None:
+        try:
+            bound = float(max_error)
+        except (TypeError, ValueError):
+            bound = math.nan
+        if not (math.isfinite(bound) and bound >= 0):
+            raise MeshError(f"max_error must be a finite number >= 0, got {max_error!r}")
+        max_error = bound
     if max_perimeter is not None and not max_perimeter > 0:
         raise MeshError(f"max_perimeter must be > 0, got {max_perimeter!r}")
     t0 = time.perf_counter()
