@@ -174,6 +174,22 @@ def assign_grid(tri, sc, sr, sample_of_cell, cols, tid):
 
 
 @njit(cache=True)
+def _plane_through(px, py, pz, ax, ay, az, bx, by, bz):
+    """``(a, b, ok)``: the slopes of the plane ``z = pz + a (x - px) + b (y - py)`` through
+    p, a and b; ``ok`` is False (and the slopes 0) when the three are flat in floating point."""
+    x1 = ax - px
+    y1 = ay - py
+    z1 = az - pz
+    x2 = bx - px
+    y2 = by - py
+    z2 = bz - pz
+    d = x1 * y2 - x2 * y1
+    if d == 0.0:
+        return 0.0, 0.0, False
+    return (z1 * y2 - z2 * y1) / d, (x1 * z2 - x2 * z1) / d, True
+
+
+@njit(cache=True)
 def plane_of(tri, t, sx, sy, sz):
     """``(a, b, c)`` of the plane ``z = c + a x + b y`` through triangle t's vertices.
 
@@ -183,17 +199,7 @@ def plane_of(tri, t, sx, sy, sz):
     i = tri[t, 0]
     j = tri[t, 1]
     k = tri[t, 2]
-    x1 = sx[j] - sx[i]
-    y1 = sy[j] - sy[i]
-    z1 = sz[j] - sz[i]
-    x2 = sx[k] - sx[i]
-    y2 = sy[k] - sy[i]
-    z2 = sz[k] - sz[i]
-    d = x1 * y2 - x2 * y1
-    if d == 0.0:
-        return 0.0, 0.0, sz[i]
-    a = (z1 * y2 - z2 * y1) / d
-    b = (x1 * z2 - x2 * z1) / d
+    a, b, _ = _plane_through(sx[i], sy[i], sz[i], sx[j], sy[j], sz[j], sx[k], sy[k], sz[k])
     return a, b, sz[i] - a * sx[i] - b * sy[i]
 
 
@@ -253,17 +259,9 @@ def vertex_errors(tri, sse, n_samples):
 @njit(cache=True)
 def _fan_cost(px, py, pz, ax, ay, az, bx, by, bz, x, y, z):
     """Squared vertical error of (x, y, z) against the plane through p, a, b (inf when degenerate)."""
-    x1 = ax - px
-    y1 = ay - py
-    z1 = az - pz
-    x2 = bx - px
-    y2 = by - py
-    z2 = bz - pz
-    d = x1 * y2 - x2 * y1
-    if d == 0.0:
+    a, b, ok = _plane_through(px, py, pz, ax, ay, az, bx, by, bz)
+    if not ok:
         return np.inf
-    a = (z1 * y2 - z2 * y1) / d
-    b = (x1 * z2 - x2 * z1) / d
     e = z - (pz + a * (x - px) + b * (y - py))
     return e * e
 

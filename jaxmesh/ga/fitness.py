@@ -236,9 +236,9 @@ def evaluate_population(samples, evaluations, weights: FitnessWeights):
     Returns ``(fitness (P,), measures as NumPy, seconds)``.
     """
     t = time.perf_counter()
-    sx, sy, sz, smask = samples._cache.get("padded") or samples._cache.setdefault(
-        "padded", tuple(jnp.asarray(a) for a in pad_samples(samples.x, samples.y, samples.z))
-    )
+    if "padded" not in samples._cache:  # the samples go to JAX once per Samples
+        samples._cache["padded"] = tuple(jnp.asarray(a) for a in pad_samples(samples.x, samples.y, samples.z))
+    sx, sy, sz, smask = samples._cache["padded"]
     m = population_measures(sx, sy, sz, smask, *pad_population(evaluations, samples.n))
     m = Measures(*(np.asarray(a) for a in m))
     return weighted_fitness(m, weights, samples.n), m, time.perf_counter() - t

@@ -147,18 +147,23 @@ def _donor_vertices(ev, fixed_mask, k, rule, rng, terms):
 def _receiver_points(samples, ev, k, insert, terms, chosen):
     """Up to k new sample ids in the highest-error triangles: their worst sample (``"max"``), or
     the scan point nearest the centroid (``"centroid"``)."""
+    ranked = np.argsort(-terms, kind="stable")
     out = []
-    for t in np.argsort(-terms, kind="stable"):
+    lo, step = 0, 4 * k + 16  # rank in blocks: one k-d tree query per block for the centroid rule
+    while lo < len(ranked) and len(out) < k:
+        block = ranked[lo: lo + step]
         if insert == "max":
-            s = ev.arg[t]
+            cand = ev.arg[block]
         else:
-            c = ev.triangles[t]
-            s = int(samples.nearest([[samples.x[c].mean(), samples.y[c].mean()]])[0])
-        if s >= 0 and not chosen[s]:
-            chosen[s] = True
-            out.append(s)
-            if len(out) == k:
-                break
+            tri = ev.triangles[block]
+            cand = samples.nearest(np.column_stack([samples.x[tri].mean(axis=1), samples.y[tri].mean(axis=1)]))
+        for s in cand:
+            if s >= 0 and not chosen[s]:
+                chosen[s] = True
+                out.append(s)
+                if len(out) == k:
+                    break
+        lo += step
     return np.asarray(out, np.int64)
 
 

@@ -36,7 +36,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import MeshError
-from . import _kernels as _k
 from .fitness import FitnessWeights, evaluate_population
 from .samples import Evaluation, Samples
 
@@ -145,8 +144,8 @@ def mutate(samples: Samples, genome: np.ndarray, ev: Evaluation, count: int, rng
     is_v = np.zeros(samples.n, bool)
     is_v[genome] = True
     m = len(ev.triangles)
-    bad = np.argsort(-ev.sse, kind="stable")[: max(1, m // 4)]
-    local = _k.vertex_errors(ev.triangles, ev.sse, samples.n)
+    bad = ev.worst_triangles[: max(1, m // 4)]
+    local = ev.vertex_cost  # both cached on the evaluation: a parent's children share them
     free = genome[~fixed[genome]]
     if len(free) == 0:
         return genome

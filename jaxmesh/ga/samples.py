@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -60,6 +61,16 @@ class Evaluation:
         with np.errstate(invalid="ignore", divide="ignore"):
             d = np.where(self.count > 0, self.zsum / np.maximum(self.count, 1) - mean_v, 0.0)
         return d * d
+
+    @cached_property
+    def worst_triangles(self) -> np.ndarray:
+        """(m,) triangle indices by decreasing summed squared error (stable), computed once."""
+        return np.argsort(-self.sse, kind="stable")
+
+    @cached_property
+    def vertex_cost(self) -> np.ndarray:
+        """(S,) per sample the summed squared error of the triangles around it (0 off the mesh), computed once."""
+        return _k.vertex_errors(self.triangles, self.sse, len(self.tid))
 
     @property
     def max_error(self) -> float:
