@@ -146,7 +146,7 @@ def smooth_runs(mesh, repeat: int, **kw):
     warm median of solve_time.
     """
     t0 = time.perf_counter()
-    out, info = jaxmesh.smooth(mesh, **kw)
+    out, info = jaxmesh.smooth(mesh, **kw, return_info=True)
     wall = time.perf_counter() - t0
     fig = dict(first_s=wall, compile_s=float(info.compile_time), first_run_s=float(info.run_time))
     walls, runs, solves = [], [], []
@@ -159,7 +159,7 @@ def smooth_runs(mesh, repeat: int, **kw):
         solves.append((info.solver or {}).get("solve_time"))
     while len(walls) < repeat:
         t0 = time.perf_counter()
-        out, info = jaxmesh.smooth(mesh, **kw)
+        out, info = jaxmesh.smooth(mesh, **kw, return_info=True)
         walls.append(time.perf_counter() - t0)
         runs.append(float(info.run_time))
         solves.append((info.solver or {}).get("solve_time"))

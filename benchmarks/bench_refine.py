@@ -3,7 +3,7 @@
 Usage: python benchmarks/bench_refine.py [--cases a,b,c] [--quick] [--budget 1.0] [--timeout 20] [--no-append]
 
 Cases (each switch string is given to Triangle as is and, through
-:func:`jaxmesh.refine.switches.parse_triangle_switches`, to jaxmesh as keyword
+:func:`jaxmesh.refinement.switches.parse_triangle_switches`, to jaxmesh as keyword
 arguments, so both get the same parameters):
 
 a. every PSLG in ../shared/data/pslg that :func:`jaxmesh.read_pslg` reads, plus
@@ -65,7 +65,7 @@ sys.path.insert(0, str(HERE))
 
 import jaxmesh  # noqa: E402
 from jaxmesh import PSLG  # noqa: E402
-from jaxmesh.refine.switches import parse_triangle_switches  # noqa: E402
+from jaxmesh.refinement.switches import parse_triangle_switches  # noqa: E402
 from _common import machine_info, save  # noqa: E402
 
 DATA = Path(os.environ.get("JAXMESH_DATA", HERE.parent.parent / "shared" / "data"))

@@ -5,7 +5,7 @@ Usage: python benchmarks/bench_simplify.py [--inputs a,b,c] [--targets 0.1,0.01]
 
 The method under test is quadric-error edge collapse (M. Garland and P. S.
 Heckbert, "Surface simplification using quadric error metrics", SIGGRAPH 1997),
-``jaxmesh.simplify.simplify(vertices, faces, target_faces=N, boundary=...)``
+``jaxmesh.simplify(vertices, faces, target_faces=N, boundary=...)``
 (its defaults otherwise). Its peers, all on the same arrays in this process:
 
 - fast-simplification (Sven Forstmann's Fast-Quadric-Mesh-Simplification, FQMS):
@@ -91,7 +91,7 @@ import jax  # noqa: E402
 import jaxmesh  # noqa: E402
 import jaxmesh.io  # noqa: E402
 from jaxmesh import topology  # noqa: E402
-from jaxmesh.simplify import simplify  # noqa: E402
+from jaxmesh.simplification import simplify  # noqa: E402
 from _common import machine_info, save  # noqa: E402
 from bench_smooth import DATA, errored, fmt_s, peer, why  # noqa: E402
 
@@ -297,7 +297,7 @@ def measure(inp: dict, vo: np.ndarray, fo: np.ndarray, args) -> dict:
 
 def run_jaxmesh(v, f, target, args):
     t0 = time.perf_counter()
-    vo, fo, info = simplify(v, f, target_faces=target, boundary=args.boundary)
+    vo, fo, info = simplify(v, f, target_faces=target, boundary=args.boundary, return_info=True)
     wall = time.perf_counter() - t0
     compile_s = float(info.times["compile"])
     return vo, fo, dict(seconds=wall - compile_s, wall_s=wall, compile_s=compile_s, convert_s=0.0,

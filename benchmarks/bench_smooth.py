@@ -15,7 +15,7 @@ a. throughput of one ODT sweep, ``jaxmesh.smooth(mesh, method="odt",
    (a 55^3 grid of cubes, six Kuhn tets each, interior vertices jittered by 15%
    of a cell): compile time apart (``info.compile_time`` of the first call),
    then the warm median of ``info.run_time`` and of the whole call, in million
-   cells per second; beside it the bare jitted ``jaxmesh.smooth.sweep`` (warm
+   cells per second; beside it the bare jitted ``jaxmesh.smoothing.sweep`` (warm
    median, ``block_until_ready``) and the same sweep written in NumPy
    (``np.bincount``), whose output the jaxmesh sweep is checked against.
 b. the quality pipeline, refinement at 30 degrees then ODT smoothing with flips
@@ -581,12 +581,12 @@ def smooth_timed(mesh, repeat: int, **kw):
     time and of info.run_time), and what the last call reported.
     """
     t0 = time.perf_counter()
-    _, info = jaxmesh.smooth(mesh, **kw)
+    _, info = jaxmesh.smooth(mesh, **kw, return_info=True)
     fig = dict(first_s=time.perf_counter() - t0, compile_s=float(info.compile_time), first_run_s=float(info.run_time))
     walls, runs = [], []
     for _ in range(max(repeat, 1)):
         t0 = time.perf_counter()
-        out, info = jaxmesh.smooth(mesh, **kw)
+        out, info = jaxmesh.smooth(mesh, **kw, return_info=True)
         walls.append(time.perf_counter() - t0)
         runs.append(float(info.run_time))
     hist = info.history
@@ -630,9 +630,9 @@ def staged_sweeps(mesh, repeat: int) -> dict:
     Uses jaxmesh.smooth's internals (api._State, _staged), because the public call also times the
     input validation, the locality renumbering and the quality history.
     """
-    api = importlib.import_module("jaxmesh.smooth.api")
-    staged = importlib.import_module("jaxmesh.smooth._staged")
-    prep = importlib.import_module("jaxmesh.smooth._prep")
+    api = importlib.import_module("jaxmesh.smoothing.api")
+    staged = importlib.import_module("jaxmesh.smoothing._staged")
+    prep = importlib.import_module("jaxmesh.smoothing._prep")
     prob = prep.problem(mesh, None, fixed=None, boundary="fixed", constrained_edges=None)
     st = api._State(prob, None)
     st.keep, st.relax = True, 1.0
@@ -933,7 +933,7 @@ def markdown_a(rows, args) -> list[str]:
               "'first call' is the first jaxmesh.smooth call "
               "(its compile time, info.compile_time, in brackets); 'run_time' is the warm info.run_time; "
               "'whole call' the warm wall time of jaxmesh.smooth; 'jitted sweep()' the bare "
-              "jaxmesh.smooth.sweep under jax.jit (points as given, boundary vertices fixed); 'sweep vs NumPy' the "
+              "jaxmesh.smoothing.sweep under jax.jit (points as given, boundary vertices fixed); 'sweep vs NumPy' the "
               "largest coordinate difference between the two sweeps.", ""]
     return lines
 

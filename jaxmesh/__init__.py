@@ -13,38 +13,21 @@ from .mesh import PSLG, CellCheck, TetMesh, TriMesh, check_cells
 from . import topology
 from .topology import boundary_edges, boundary_loops, euler_characteristic
 
-# constrained delaunay, flips -------------------------------------------------
-from .delaunay.cdt import triangulate
-from .flips import make_delaunay
-
-# refinement ----------------------------------------------------------------
-from . import refine
-from .refine import RefineInfo
+# triangulation, refinement --------------------------------------------------
+# The public verbs are functions; the packages behind them are nouns
+# (triangulation/, refinement/, smoothing/, simplification/), so no verb shadows a package.
+from . import triangulation, refinement
+from .triangulation import delaunay, make_delaunay
+from .meshing import triangulate
+from .refinement import RefineInfo, refine
 
 # smoothing -----------------------------------------------------------------
-# As for delaunay below: ``jaxmesh.smooth(...)`` is the function; the pure-JAX
-# pieces ride on it as attributes (``jaxmesh.smooth.sweep``, ``.odt_energy``) and
-# ``from jaxmesh.smooth import ...`` still reaches the subpackage.
-from .smooth import SmoothInfo
-from .smooth.api import odt_energy as _odt_energy, smooth, sweep as _sweep
-
-smooth.sweep = _sweep
-smooth.odt_energy = _odt_energy
-smooth.SmoothInfo = SmoothInfo
-del _odt_energy, _sweep
-# quasiconvex (max-min) optimal point placement: one star or a batch
-from .smooth.quasiconvex import OptimalPosition, optimal_position
+from . import smoothing
+from .smoothing import OptimalPosition, SmoothInfo, optimal_position, smooth
 
 # simplification and surface distance ----------------------------------------
-# As for smooth: ``jaxmesh.simplify(...)`` is the function; ``from jaxmesh.simplify
-# import quadrics`` still reaches the subpackage's batched JAX quadric programs.
-from .simplify import SimplifyInfo
-from .simplify import quadrics as _quadrics
-from .simplify.api import simplify
-
-simplify.quadrics = _quadrics  # so that ``import jaxmesh.simplify.quadrics as q`` resolves too
-simplify.SimplifyInfo = SimplifyInfo
-del _quadrics
+from . import simplification
+from .simplification import SimplifyInfo, simplify
 from .distance import SurfaceDistance, closest_points, surface_distance
 
 # scan-to-mesh and the GA ------------------------------------------------------
@@ -52,11 +35,6 @@ from .distance import SurfaceDistance, closest_points, surface_distance
 from . import ga
 from .ga.api import ScanInfo, scan_to_mesh
 from .io.terrain import HeightField, read_heightfield, read_points
-
-# delaunay ------------------------------------------------------------------
-# The function shadows the subpackage's attribute on purpose: ``jaxmesh.delaunay(points)``
-# is the function; ``from jaxmesh.delaunay import ...`` still reaches the subpackage.
-from .delaunay import delaunay
 
 # predicates ----------------------------------------------------------------
 from . import predicates
@@ -139,6 +117,10 @@ __all__ = [
     "OptimalPosition",
     "refine",
     "RefineInfo",
+    "triangulation",
+    "refinement",
+    "smoothing",
+    "simplification",
     "delaunay",
     "quality",
     "quality_report",

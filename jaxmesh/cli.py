@@ -9,7 +9,16 @@ import sys
 import time
 from pathlib import Path
 
-_SMOOTH_METHODS = ("odt", "laplace", "smart-laplace", "cvt", "odt-energy", "quasiconvex")
+from .quality import TET_MEASURES, TRIANGLE_MEASURES
+from .smoothing import METHODS as _SMOOTH_METHODS
+
+
+def _measure_list(title: str, names) -> str:
+    """'Title: a, b, c.' wrapped like the rest of a help epilog."""
+    import textwrap
+
+    return textwrap.fill(f"{title}: {', '.join(names)}.", width=86)
+
 
 EPILOG_QUALITY = """examples:
   jaxmesh quality mesh.vtu                 # table of min/max/mean/percentiles per measure
@@ -21,10 +30,7 @@ n_degenerate, file, measures.{name}.{unit, n_nonfinite, min, max, mean, std,
 percentiles.{p1, p5, p25, p50, p75, p95, p99}, histogram.{edges, counts}}, and for
 tets classes.{round, needle, wedge, sliver, cap}. Statistics cover finite values;
 n_nonfinite counts the rest (e.g. the infinite circumradius of a flat triangle).
-Triangle measures: area, min_angle, max_angle, min/max_edge_length, circumradius,
-inradius, radius_edge_ratio, radius_ratio, aspect_ratio, mean_ratio, equiangularity.
-Tet measures: volume, min/max_dihedral_angle, min/max_solid_angle, min/max_edge_length,
-circumradius, inradius, radius_edge_ratio, radius_ratio, mean_ratio, min_dihedral_sine.
+""" + _measure_list("Triangle measures", TRIANGLE_MEASURES) + "\n" + _measure_list("Tet measures", TET_MEASURES) + """
 Angles are in degrees, solid angles in steradians."""
 
 EPILOG_SCAN2MESH = """examples:
@@ -35,8 +41,10 @@ EPILOG_SCAN2MESH = """examples:
 Samples: a height field's valid cells, sample H[r, c] at (c s, r s, H[r, c]); NODATA
 cells are never vertices and never measured. A point cloud is meshed in (x, y).
 Errors are vertical, over every sample. --report writes OUT.scan2mesh.json: method,
-n_vertices, n_triangles, rms, max_error, mean_f (Deb's equiangularity per triangle),
-min_angle (degrees), deb_error (Deb's eq. 3.1-3.3), reason, times, history."""
+n_vertices, n_triangles (of the file written), rms, max_error, mean_f (Deb's
+equiangularity per triangle), min_angle (degrees), deb_error (Deb's eq. 3.1-3.3),
+reason, times, history; dropped (triangles --max-perimeter and NODATA removed) and
+measured_on (the counts before them, of the mesh the errors were measured on)."""
 
 EPILOG_DEMO = """examples:
   jaxmesh demo                      # writes ./jaxmesh-demo/
@@ -223,12 +231,29 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _check_extensions(*paths) -> None:
+    """Refuse, before any work, a path whose extension names no format (the CLI has no ``format=``)."""
+    from .errors import MeshError
+    from .io.dispatch import EXTENSIONS
+
+    for path in paths:
+        ext = Path(path).suffix.lower()
+        if ext not in EXTENSIONS:
+            raise MeshError(f"cannot tell the format from the extension {ext or '(none)'!r}; known extensions: "
+                            f"{' '.join(EXTENSIONS)}", path=str(path))
+
+
 def _cmd_quality(args) -> int:
     from . import io, quality
+    from .errors import MeshError
 
+    _check_extensions(args.file)
     mesh = io.read(args.file)
     if not hasattr(mesh, "cells"):
         raise SystemExit(f"jaxmesh quality: {args.file} holds a PSLG, not a mesh")
+    if len(mesh.cells) == 0:
+        raise MeshError(f"the file holds no cells ({len(mesh.points)} points): there is no quality to report",
+                        path=str(args.file))
     report = quality.quality_report(mesh, bins=args.bins)
     report["file"] = str(args.file)
     if args.output:
@@ -288,9 +313,10 @@ def _report_path(output) -> Path:
 
 def _cmd_triangulate(args) -> int:
     from . import io, quality
-    from .delaunay import triangulate
-    from .refine import RefineInfo
+    from .meshing import triangulate
+    from .refinement import RefineInfo
 
+    _check_extensions(args.file, args.output)
     source = _read_triangulate_input(args.file)
     options = dict(min_angle=args.min_angle, max_area=args.max_area, max_steiner=args.max_steiner,
                    boundary_steiner=not args.no_boundary_steiner, conforming=args.conforming, insertion=args.insertion)
@@ -301,9 +327,10 @@ def _cmd_triangulate(args) -> int:
     wanted = isinstance(info, RefineInfo)  # a plain CDT returns its CDTInfo instead
     smooth_info = None
     if args.smooth:
-        from .smooth import smooth
+        from .smoothing import smooth
 
-        mesh, smooth_info = smooth(mesh, method=args.smooth, iterations=args.smooth_iterations, progress=not args.no_progress)
+        mesh, smooth_info = smooth(mesh, method=args.smooth, iterations=args.smooth_iterations, progress=not args.no_progress,
+                                     return_info=True)
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     io.write(args.output, mesh)
     refined, block = _refinement_summary(mesh, info, wanted)
@@ -392,26 +419,23 @@ def _parse_criterion(text):
 
 
 def _read_smooth_input(path: str):
-    """A 2D TriMesh (points with z = 0 count as planar) or a TetMesh."""
-    import numpy as np
-
+    """A 2D TriMesh (``jaxmesh.read`` gives a file whose z are all 0 as planar) or a TetMesh."""
     from . import io
     from .mesh import TriMesh
 
     mesh = io.read(path)
-    if isinstance(mesh, TriMesh) and mesh.dim == 3:
-        if np.any(mesh.points[:, 2] != 0):
-            raise SystemExit(f"jaxmesh smooth: {path} is a surface mesh (z not 0); smoothing needs a planar or tet mesh")
-        mesh = io.read(path, dim=2, cell_type="triangle")
     if not hasattr(mesh, "cells"):
         raise SystemExit(f"jaxmesh smooth: {path} holds a PSLG, not a mesh")
+    if isinstance(mesh, TriMesh) and mesh.dim == 3:
+        raise SystemExit(f"jaxmesh smooth: {path} is a surface mesh (z not 0); smoothing needs a planar or tet mesh")
     return mesh.replace(cell_data={})
 
 
 def _cmd_smooth(args) -> int:
     from . import io, quality
-    from .smooth import smooth
+    from .smoothing import smooth
 
+    _check_extensions(args.file, args.output)
     mesh = _read_smooth_input(args.file)
     t0 = time.perf_counter()
     extra = {}
@@ -421,7 +445,7 @@ def _cmd_smooth(args) -> int:
         raise SystemExit("jaxmesh smooth: --criterion is for --method quasiconvex")
     out, info = smooth(mesh, method=args.method, iterations=args.iterations, tol=args.tol, boundary=args.boundary,
                        flips=not args.no_flips, energy=args.energy, solver=args.solver, progress=not args.no_progress,
-                       **extra)
+                       return_info=True, **extra)
     elapsed = time.perf_counter() - t0
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     io.write(args.output, out)
@@ -446,8 +470,9 @@ def _cmd_simplify(args) -> int:
     from . import io
     from .errors import MeshError
     from .mesh import TriMesh
-    from .simplify import simplify
+    from .simplification import simplify
 
+    _check_extensions(args.file, args.output)
     mesh = io.read(args.file)
     if not isinstance(mesh, TriMesh):
         raise MeshError(f"{args.file} holds no triangle surface mesh")
@@ -469,7 +494,8 @@ def _cmd_simplify(args) -> int:
     out, info = simplify(mesh, target_faces=target_faces, target_error=target_error, boundary=args.boundary,
                          boundary_weight=args.boundary_weight, feature_angle=args.feature_angle,
                          memoryless=args.memoryless, placement=args.placement,
-                         max_normal_angle=args.max_normal_angle, progress=not args.no_progress)
+                         max_normal_angle=args.max_normal_angle, progress=not args.no_progress,
+                         return_info=True)
     elapsed = time.perf_counter() - t0
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     io.write(args.output, out)
@@ -500,6 +526,7 @@ def _cmd_scan2mesh(args) -> int:
     from .ga.api import scan_to_mesh
     from .mesh import TriMesh
 
+    _check_extensions(args.output)
     path = Path(args.file)
     ext = path.suffix.lower()
     if ext in (".asc", ".png", ".tif", ".tiff"):
@@ -532,11 +559,17 @@ def _cmd_scan2mesh(args) -> int:
         io.write_stl(args.output, mesh, binary=not args.ascii)
     else:
         io.write(args.output, mesh)
-    print(f"{args.file}: {info.method}, {info.n_vertices:,d} vertices, {len(mesh.triangles):,d} triangles; vertical "
-          f"error RMS {info.rms:.4g}, max {info.max_error:.4g}; mean F {info.mean_f:.4f}, min angle "
+    dropped = f" ({info.dropped:,d} dropped by the filters)" if info.dropped else ""
+    print(f"{args.file}: {info.method}, {len(mesh.points):,d} vertices, {len(mesh.triangles):,d} triangles{dropped}; "
+          f"vertical error RMS {info.rms:.4g}, max {info.max_error:.4g}; mean F {info.mean_f:.4f}, min angle "
           f"{info.min_angle:.2f} deg ({info.reason}) in {elapsed:.2f} s -> {args.output}")
     if args.report:
         block = {k: _jsonable(v) for k, v in dataclasses.asdict(info).items()}
+        # the counts describe the file written; ScanInfo's are those of the mesh the errors and quality were
+        # measured on, before the perimeter / NODATA filters dropped `dropped` triangles (and the vertices
+        # only they used)
+        block["n_vertices"], block["n_triangles"] = len(mesh.points), len(mesh.triangles)
+        block["measured_on"] = {"n_vertices": info.n_vertices, "n_triangles": info.n_triangles}
         block["input"] = str(args.file)
         block["file"] = str(args.output)
         rpath = Path(str(args.output)).with_suffix(".scan2mesh.json")
@@ -600,7 +633,7 @@ def _cmd_demo(args) -> int:
     steps.update()
 
     steps.set_postfix_str("triangulate")
-    from .delaunay import triangulate
+    from .meshing import triangulate
 
     pslg = io.read(dataset_path("dude"))
     t1 = time.perf_counter()
@@ -639,12 +672,12 @@ def _cmd_demo(args) -> int:
     steps.update()
 
     steps.set_postfix_str("smooth")
-    from .smooth import smooth
+    from .smoothing import smooth
 
     # a finer mesh, so that interior vertices outnumber the fixed boundary ones
     area = float(np.asarray(quality.triangle_area(refined.points, refined.triangles)).sum())
     fine = triangulate(pslg, min_angle=DEMO_MIN_ANGLE, max_area=area / DEMO_SMOOTH_CELLS)
-    smoothed, sinfo = smooth(fine, method="odt", iterations=DEMO_SMOOTH_SWEEPS)
+    smoothed, sinfo = smooth(fine, method="odt", iterations=DEMO_SMOOTH_SWEEPS, return_info=True)
     smoothed_path = out / "dude_smoothed.vtu"
     io.write(smoothed_path, smoothed)
     steps.update()
@@ -657,7 +690,8 @@ def _cmd_demo(args) -> int:
     steps.update()
 
     steps.set_postfix_str("quasiconvex")
-    optimal, qinfo = smooth(smoothed, method="quasiconvex", criterion="min-angle", iterations=DEMO_QC_SWEEPS)
+    optimal, qinfo = smooth(smoothed, method="quasiconvex", criterion="min-angle", iterations=DEMO_QC_SWEEPS,
+                            return_info=True)
     optimal_path = out / "dude_maxmin.vtu"
     io.write(optimal_path, optimal)
     steps.update()
@@ -671,9 +705,9 @@ def _cmd_demo(args) -> int:
 
     steps.set_postfix_str("simplify")
     from .distance import surface_distance
-    from .simplify import simplify
+    from .simplification import simplify
 
-    simple, sminfo = simplify(mesh, target_faces=int(DEMO_SIMPLIFY_RATIO * len(mesh.triangles)))
+    simple, sminfo = simplify(mesh, target_faces=int(DEMO_SIMPLIFY_RATIO * len(mesh.triangles)), return_info=True)
     sdist = surface_distance(mesh, simple)
     diag = float(np.linalg.norm(mesh.points.max(axis=0) - mesh.points.min(axis=0)))
     simple_path = out / "spot_simplified.vtu"

@@ -7,7 +7,7 @@ and doing the same the other way round:
 
 - :func:`closest_points` gives the exact nearest point of a triangle set to each
   query point, through a bounding volume hierarchy in numba
-  (:mod:`jaxmesh._distance_kernels`: median-split AABB tree, nearest-first
+  (:mod:`jaxmesh._kernels.bvh`: median-split AABB tree, nearest-first
   branch and bound, Ericson's closest point on a triangle).
 - :func:`surface_distance` samples each surface (all its vertices plus
   area-uniform random points, with a fixed seed), measures every sample's
@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from . import _distance_kernels as _kernels
+from ._kernels import bvh as _kernels
 from .errors import MeshError
 from .mesh import TriMesh, as_index_array, as_points
 

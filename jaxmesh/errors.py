@@ -1,4 +1,4 @@
-"""The one exception type jaxmesh raises for bad input."""
+"""jaxmesh's exceptions: MeshError for bad input, InternalError for a broken kernel invariant (a bug)."""
 
 from __future__ import annotations
 
@@ -20,3 +20,19 @@ class MeshError(ValueError):
         super().__init__(where + message)
         self.path = path
         self.line = line
+
+
+class InternalError(RuntimeError):
+    """A broken invariant inside a kernel: a jaxmesh bug, not bad input.
+
+    Distinct from :class:`MeshError` (bad input, which the caller can fix): this one
+    asks for a bug report. ``kernel`` names the kernel, ``status`` its status code.
+    """
+
+    def __init__(self, kernel: str, status: int, detail: str = ""):
+        text = f"internal error in {kernel} (status {int(status)})"
+        if detail:
+            text += f": {detail}"
+        super().__init__(text + "; please report this input as a jaxmesh bug")
+        self.kernel = kernel
+        self.status = int(status)

@@ -444,3 +444,17 @@ def _points_cells(mesh_or_points, cells=None) -> tuple[np.ndarray, np.ndarray]:
 
 
 points_cells = _points_cells
+
+
+def as_given(given_container: bool, out, info=None, return_info: bool = False):
+    """jaxmesh's one public contract for calls that transform a mesh.
+
+    A call returns what it was given, transformed: the container (``out``, a
+    TriMesh / TetMesh) for a container, the ``(points, cells)`` arrays for arrays;
+    ``return_info=True`` appends the info object (``(mesh, info)`` or
+    ``(points, cells, info)``).
+    """
+    result = out if given_container else (np.asarray(out.points), np.asarray(out.cells))
+    if not return_info:
+        return result
+    return (result, info) if given_container else (*result, info)

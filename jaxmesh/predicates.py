@@ -7,7 +7,7 @@ J. R. Shewchuk, "Adaptive Precision Floating-Point Arithmetic and Fast Robust
 Geometric Predicates", *Discrete & Computational Geometry* 18:305-363, 1997:
 a floating-point filter with a proven error bound decides easy inputs in a few
 flops; harder ones fall through to exact expansion arithmetic, adaptively
-(kernels and error bounds in :mod:`jaxmesh._predicates_kernels`).
+(kernels and error bounds in :mod:`jaxmesh._kernels.predicates`).
 
 Two doors:
 
@@ -56,7 +56,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._predicates_kernels import (
+from ._kernels.predicates import (
     EPSILON,
     incircle,
     incircle_batch,

@@ -1,7 +1,7 @@
 """Mesh topology: edges, faces, neighbours, vertex rings, boundaries, manifold checks.
 
 Everything here is combinatorial (no coordinates): thin NumPy wrappers over numba
-kernels (:mod:`jaxmesh._topology_kernels`) that group facets by counting sort and
+kernels (:mod:`jaxmesh._kernels.topology`) that group facets by counting sort and
 walk fans, components and boundaries in O(m + n). Functions take plain index
 arrays, ``triangles (m, 3)`` (in the plane or in space) or ``tets (m, 4)``, or a
 :class:`~jaxmesh.TriMesh` / :class:`~jaxmesh.TetMesh`. Indices must be in range
@@ -34,7 +34,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import _topology_kernels as _kernels
+from ._kernels import topology as _kernels
 from .errors import MeshError
 from .mesh import TetMesh, TriMesh, as_index_array, check_distinct_vertices
 

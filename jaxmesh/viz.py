@@ -8,7 +8,8 @@
 
 Each plot function takes an optional ``ax`` and returns it, so pictures compose.
 Named measures are looked up as ``jaxmesh.quality.triangle_<name>`` (or
-``tet_<name>``); angle measures are shown in degrees.
+``tet_<name>``); those :data:`jaxmesh.quality.TRIANGLE_MEASURES` /
+:data:`~jaxmesh.quality.TET_MEASURES` give in radians are shown in degrees.
 """
 
 from __future__ import annotations
@@ -35,15 +36,18 @@ def element_values(points, cells, values) -> tuple[np.ndarray, str]:
     if isinstance(values, str):
         from . import quality
 
-        prefix = "tet_" if cells.shape[1] == 4 else "triangle_"
+        tets = cells.shape[1] == 4
+        prefix = "tet_" if tets else "triangle_"
+        units = quality.TET_MEASURES if tets else quality.TRIANGLE_MEASURES
         fn = getattr(quality, prefix + values, None)
         if fn is None or not callable(fn):
-            raise MeshError(f"unknown quality measure {values!r} (no jaxmesh.quality.{prefix}{values})")
+            named = ", ".join(k for k in units if hasattr(quality, prefix + k))
+            raise MeshError(f"unknown quality measure {values!r} (no jaxmesh.quality.{prefix}{values}; measures: {named})")
         v = np.asarray(fn(points, cells), dtype=np.float64)
         if v.ndim != 1:
             raise MeshError(f"measure {values!r} gives shape {v.shape}, not one value per element")
         label = values.replace("_", " ")
-        if "angle" in values:
+        if units.get(values) == "rad":
             v = np.degrees(v)
             label += " (deg)"
         return v, label

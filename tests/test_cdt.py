@@ -21,8 +21,8 @@ from matplotlib.path import Path
 import jaxmesh
 from conftest import data_file
 from jaxmesh import MeshError, PSLG, cli, topology
-from jaxmesh.delaunay import triangulate
-from jaxmesh.delaunay.cdt import CDTInfo
+from jaxmesh import triangulate
+from jaxmesh.triangulation import CDTInfo
 from jaxmesh.io.pslg_formats import pslg_rings
 from jaxmesh.predicates import incircle_array, orient2d, orient2d_array
 
@@ -447,7 +447,7 @@ def test_random_edge_subsets_of_random_triangulations(seed, n, grid, frac):
     mesh, info = triangulate(P, segs, return_info=True)
     assert_valid_cdt(mesh)
     assert_segments_recovered(mesh, P, segs)
-    ref, _ = jaxmesh.make_delaunay(P, T, constrained_edges=segs)
+    _, ref = jaxmesh.make_delaunay(P, T, constrained_edges=segs)
     ours = set(map(tuple, np.sort(mesh.triangles, 1)))
     if not grid:  # general position: the CDT is unique
         theirs = set(map(tuple, np.sort(ref, 1)))
@@ -562,13 +562,13 @@ def test_cli_triangulate_writes_mesh(tmp_path, capsys):
 @SETTINGS
 @given(st.integers(0, 2**32 - 1), st.integers(2, 60), st.booleans())
 def test_crossing_detection_matches_brute_force(seed, k, grid):
-    from jaxmesh.delaunay import _cdt_kernels
+    from jaxmesh._kernels import crossing_search
 
     rng = np.random.default_rng(seed)
     P = rng.integers(0, 8, (2 * k, 2)).astype(float) if grid else rng.random((2 * k, 2)) * rng.uniform(0.1, 1, (1, 2))
     S = np.arange(2 * k).reshape(k, 2)
     S = S[(P[S[:, 0]] != P[S[:, 1]]).any(axis=1)]
-    found = _cdt_kernels.segment_crossings(P[:, 0].copy(), P[:, 1].copy(), S[:, 0].copy(), S[:, 1].copy(),
+    found = crossing_search.segment_crossings(P[:, 0].copy(), P[:, 1].copy(), S[:, 0].copy(), S[:, 1].copy(),
                                            np.ones(len(S), bool), 10**6, 0)[0]
 
     def side(a, b, c):

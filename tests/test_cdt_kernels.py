@@ -1,4 +1,4 @@
-"""Kernels of :mod:`jaxmesh.delaunay.cdt` against slow, obvious references.
+"""Kernels of :mod:`jaxmesh.triangulation.cdt` against slow, obvious references.
 
 Exact crossing points against Python's exact ``Fraction`` / ``int`` arithmetic
 (random, integer, near-parallel, wide-range and tie-breaking inputs); broad
@@ -20,11 +20,11 @@ from hypothesis import strategies as st
 
 import jaxmesh
 from jaxmesh import MeshError
-from jaxmesh.delaunay import triangulate
+from jaxmesh import triangulate
 from jaxmesh.predicates import orient2d, orient2d_array
 
-K = importlib.import_module("jaxmesh.delaunay._cdt_kernels")
-cdt = importlib.import_module("jaxmesh.delaunay.cdt")
+from jaxmesh._kernels import carving, cleaning, crossing_search, exact_crossings, segment_insertion, splitting, trilinks
+cdt = importlib.import_module("jaxmesh.triangulation.cdt")
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -71,7 +71,7 @@ def random_segments(rng, k, grid):
 
 
 def check_crossing(a, b, c, d):
-    x, y, ok = K.crossing_point(*map(float, (*a, *b, *c, *d)))
+    x, y, ok = exact_crossings.crossing_point(*map(float, (*a, *b, *c, *d)))
     expected = fraction_crossing(a, b, c, d)
     assert cdt._exact_crossing(*a, *b, *c, *d) == expected  # the Python fallback
     if max(map(abs, expected)) < 2.0**100:  # in the kernel's exact range
@@ -107,28 +107,28 @@ def test_crossing_point_ties_round_to_even(c, d):
     h = 2.0**-53
     for k, expected in [(1, 1.0), (3, 1.0 + 4 * h)]:  # 1 + k 2**-53 for odd k: a tie
         a, b = (1.0, -1.0), (1.0 + 2 * k * h, 1.0)
-        x, y, ok = K.crossing_point(*a, *b, *c, *d)
+        x, y, ok = exact_crossings.crossing_point(*a, *b, *c, *d)
         assert ok and (x, y) == (expected, 0.0) == fraction_crossing(a, b, c, d)
     rng = np.random.default_rng(0)
     ties = 0
     for x0, x1 in rng.random((200, 2)) + 1.0:  # the crossing is (x0 + x1) / 2: often a tie
         a, b = (x0, -1.0), (x1, 1.0)
         ties += Fraction(x0 + x1) != Fraction(x0) + Fraction(x1)
-        x, y, ok = K.crossing_point(*a, *b, *c, *d)
+        x, y, ok = exact_crossings.crossing_point(*a, *b, *c, *d)
         assert ok and (x, y) == fraction_crossing(a, b, c, d)
     assert ties > 50
 
 
 def test_crossing_point_sign_of_zero_and_parallel_lines():
-    x, y, ok = K.crossing_point(-1.0, -1.0, 1.0, 1.0, -1.0, 1.0, 1.0, -1.0)
+    x, y, ok = exact_crossings.crossing_point(-1.0, -1.0, 1.0, 1.0, -1.0, 1.0, 1.0, -1.0)
     assert ok and (x, y) == (0.0, 0.0) and np.copysign(1, x) == 1 and np.copysign(1, y) == 1
-    _, _, ok = K.crossing_point(0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 2.0)
+    _, _, ok = exact_crossings.crossing_point(0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 2.0)
     assert not ok  # parallel: the caller never asks, but the kernel says so
 
 
 def test_crossing_point_outside_exact_range_falls_back():
     a, b, c, d = (0.0, 0.0), (1e-200, 1e-200), (0.0, 1e-200), (1e-200, 0.0)
-    *_, ok = K.crossing_point(*a, *b, *c, *d)
+    *_, ok = exact_crossings.crossing_point(*a, *b, *c, *d)
     assert not ok
     assert cdt._crossing_point(np.array([a, b, c, d]), 0, 1, 2, 3) == fraction_crossing(a, b, c, d)
     big = np.array([[0.0, 0.0], [3e200, 1e200], [0.0, 1e200], [3e200, 0.0]])
@@ -144,10 +144,10 @@ def test_rounded_quotient_of_expansions():
         hi = rng.normal() * 2.0 ** rng.integers(-40, 40)
         n = np.array([hi * 2.0**-60, hi])  # a two-component expansion (nonoverlapping)
         d = np.array([rng.normal() * 2.0 ** rng.integers(-40, 40)])
-        q, ok = K.rounded_quotient(n, d)
+        q, ok = exact_crossings.rounded_quotient(n, d)
         assert ok and q == float((Fraction(n[0]) + Fraction(n[1])) / Fraction(d[0]))
-    assert K.rounded_quotient(np.array([0.0]), np.array([-3.0])) == (0.0, True)
-    assert not K.rounded_quotient(np.array([1.0]), np.array([0.0]))[1]
+    assert exact_crossings.rounded_quotient(np.array([0.0]), np.array([-3.0])) == (0.0, True)
+    assert not exact_crossings.rounded_quotient(np.array([1.0]), np.array([0.0]))[1]
 
 
 # --------------------------------------------------------------------------- broad phases
@@ -160,7 +160,7 @@ def test_flagged_crossings_and_candidates_match_brute_force(seed, k, grid, frac)
     P, S = random_segments(rng, k, grid)
     x, y, sa, sb = P[:, 0].copy(), P[:, 1].copy(), S[:, 0].copy(), S[:, 1].copy()
     flagged = rng.random(len(S)) < frac
-    pairs, cand, complete = K.segment_crossings(x, y, sa, sb, flagged, 10**6, 10**6)
+    pairs, cand, complete = crossing_search.segment_crossings(x, y, sa, sb, flagged, 10**6, 10**6)
     assert as_set(pairs) == brute_pairs(P, sa, sb, flagged)
     if flagged.all() and len(S) > 1:
         lo, hi = np.minimum(P[sa], P[sb]), np.maximum(P[sa], P[sb])
@@ -175,11 +175,11 @@ def test_crossings_in_batches_match_brute_force(max_candidates):
     rng = np.random.default_rng(11)
     P, S = random_segments(rng, 400, False)
     x, y, sa, sb = P[:, 0].copy(), P[:, 1].copy(), S[:, 0].copy(), S[:, 1].copy()
-    pairs, cand, complete = K.segment_crossings(x, y, sa, sb, np.ones(len(S), bool), 10**6, max_candidates)
+    pairs, cand, complete = crossing_search.segment_crossings(x, y, sa, sb, np.ones(len(S), bool), 10**6, max_candidates)
     assert as_set(pairs) == brute_pairs(P, sa, sb)
     assert complete == (max_candidates == 10**6) and (complete or len(cand) == 0)
     flagged = rng.random(len(S)) < 0.1
-    assert as_set(K.segment_crossings(x, y, sa, sb, flagged, 10**6, max_candidates)[0]) == brute_pairs(P, sa, sb, flagged)
+    assert as_set(crossing_search.segment_crossings(x, y, sa, sb, flagged, 10**6, max_candidates)[0]) == brute_pairs(P, sa, sb, flagged)
 
 
 @SETTINGS
@@ -187,24 +187,24 @@ def test_crossings_in_batches_match_brute_force(max_candidates):
 def test_one_split_round_then_piece_crossings(seed, k, grid):
     rng = np.random.default_rng(seed)
     P, S = random_segments(rng, k, grid)
-    mapping = K.merge_vertices(P[:, 0].copy(), P[:, 1].copy())
-    keep, _, sa, sb, src, _, _ = K.clean_segments(mapping, S)
+    mapping = cleaning.merge_vertices(P[:, 0].copy(), P[:, 1].copy())
+    keep, _, sa, sb, src, _, _ = cleaning.clean_segments(mapping, S)
     x, y = P[keep, 0].copy(), P[keep, 1].copy()
-    pairs, cand, complete = K.segment_crossings(x, y, sa, sb, np.ones(len(sa), bool), 10**6, 10**6)
+    pairs, cand, complete = crossing_search.segment_crossings(x, y, sa, sb, np.ones(len(sa), bool), 10**6, 10**6)
     assert complete
     if len(pairs) == 0:
         return
-    qx, qy, ok = K.crossing_points(x, y, sa, sb, pairs)
+    qx, qy, ok = exact_crossings.crossing_points(x, y, sa, sb, pairs)
     for i, (s, r) in enumerate(pairs.tolist()):
         assert ok[i] and (qx[i], qy[i]) == fraction_crossing((x[sa[s]], y[sa[s]]), (x[sb[s]], y[sb[s]]),
                                                              (x[sa[r]], y[sa[r]]), (x[sb[r]], y[sb[r]]))
-    x2, y2, sa2, sb2, src2, new2, n_new = K.split_segments(x, y, sa, sb, src, pairs, qx, qy)
+    x2, y2, sa2, sb2, src2, new2, n_new = splitting.split_segments(x, y, sa, sb, src, pairs, qx, qy)
     check_split(x, y, sa, sb, src, pairs, qx, qy, x2, y2, sa2, sb2, src2, new2, n_new)
     P2 = np.c_[x2, y2]
-    found = as_set(K.piece_crossings(x2, y2, sa2, sb2, src2, new2, src[cand], int(src.max()) + 1))
+    found = as_set(crossing_search.piece_crossings(x2, y2, sa2, sb2, src2, new2, src[cand], int(src.max()) + 1))
     assert found == brute_pairs(P2, sa2, sb2, new2)
     assert brute_pairs(P2, sa2, sb2) == found  # old segments cross nothing any more
-    query = as_set(K.segment_crossings(x2, y2, sa2, sb2, new2, 10**6, 0)[0])
+    query = as_set(crossing_search.segment_crossings(x2, y2, sa2, sb2, new2, 10**6, 0)[0])
     assert query == found
 
 
@@ -217,17 +217,17 @@ def test_rounds_of_splitting_a_star(seed):
     u = np.c_[np.cos(theta), np.sin(theta)]
     P = np.concatenate([[0.1, 0.2] + rng.uniform(0.5, 1, (k, 1)) * u, [0.1, 0.2] - rng.uniform(0.5, 1, (k, 1)) * u])
     x, y, sa, sb, src = P[:, 0].copy(), P[:, 1].copy(), np.arange(k), k + np.arange(k), np.arange(k)
-    pairs, cand, complete = K.segment_crossings(x, y, sa, sb, np.ones(k, bool), 10**6, 10**6)
+    pairs, cand, complete = crossing_search.segment_crossings(x, y, sa, sb, np.ones(k, bool), 10**6, 10**6)
     assert complete and len(pairs) == k * (k - 1) // 2
     cand = src[cand]  # pairs of sources
     rounds = 0
     while len(pairs):
         rounds += 1
         assert rounds <= cdt.MAX_SPLIT_ROUNDS
-        qx, qy, ok = K.crossing_points(x, y, sa, sb, pairs)
+        qx, qy, ok = exact_crossings.crossing_points(x, y, sa, sb, pairs)
         assert ok.all()
-        x, y, sa, sb, src, new, _ = K.split_segments(x, y, sa, sb, src, pairs, qx, qy)
-        pairs = K.piece_crossings(x, y, sa, sb, src, new, cand, k)
+        x, y, sa, sb, src, new, _ = splitting.split_segments(x, y, sa, sb, src, pairs, qx, qy)
+        pairs = crossing_search.piece_crossings(x, y, sa, sb, src, new, cand, k)
         assert as_set(pairs) == brute_pairs(np.c_[x, y], sa, sb)
     assert rounds >= 2
     with warnings.catch_warnings():
@@ -309,12 +309,12 @@ def numpy_mapping(P) -> np.ndarray:
 def test_merge_and_clean_match_numpy(seed, n, k):
     rng = np.random.default_rng(seed)
     P = rng.integers(-2, 3, (n, 2)).astype(float) * rng.choice([1.0, -0.0, 0.5], (n, 2))
-    mapping = K.merge_vertices(P[:, 0].copy(), P[:, 1].copy())
+    mapping = cleaning.merge_vertices(P[:, 0].copy(), P[:, 1].copy())
     assert np.array_equal(mapping, numpy_mapping(P)) if n else len(mapping) == 0
     if n == 0:
         return
     S = rng.integers(0, n, (k, 2))
-    keep, remap, sa, sb, src, zero, n_dup = K.clean_segments(mapping, S)
+    keep, remap, sa, sb, src, zero, n_dup = cleaning.clean_segments(mapping, S)
     assert np.array_equal(keep, np.flatnonzero(mapping == np.arange(n)))
     assert np.array_equal(keep[remap], mapping)
     seen, rows, zeros = set(), [], []
@@ -331,7 +331,7 @@ def test_merge_and_clean_match_numpy(seed, n, k):
     for u, v in S.tolist():
         first.append((min(u, v), max(u, v)) not in seen)
         seen.add((min(u, v), max(u, v)))
-    assert K.first_occurrences(S[:, 0].copy(), S[:, 1].copy(), n).tolist() == first
+    assert cleaning.first_occurrences(S[:, 0].copy(), S[:, 1].copy(), n).tolist() == first
 
 
 # --------------------------------------------------------------------------- carving and output
@@ -353,7 +353,7 @@ def test_morton_order_matches_numpy(n):
     pts = rng.random((n, 2)) * [3.0, 0.01]
     pts[: n // 4] = pts[:1]  # ties
     expected = numpy_morton(pts) if n >= 2 else np.arange(n)
-    assert np.array_equal(K.morton_order(pts[:, 0].copy(), pts[:, 1].copy()), expected)
+    assert np.array_equal(carving.morton_order(pts[:, 0].copy(), pts[:, 1].copy()), expected)
 
 
 @SETTINGS
@@ -366,7 +366,7 @@ def test_locate_matches_brute_force(seed, grid):
     res = jaxmesh.delaunay(P, return_neighbors=True)
     T, N = res.triangles, res.neighbors
     q = np.concatenate([rng.random((20, 2)) * 7 - 0.5, P[:5], (P[T[:5, 0]] + P[T[:5, 1]]) / 2])
-    loc = K.locate(P[:, 0].copy(), P[:, 1].copy(), T, N, q[:, 0].copy(), q[:, 1].copy(), np.full(len(q), -1, np.int64))
+    loc = carving.locate(P[:, 0].copy(), P[:, 1].copy(), T, N, q[:, 0].copy(), q[:, 1].copy(), np.full(len(q), -1, np.int64))
     for i, (t, edge, vertex) in enumerate(loc.tolist()):
         qq = np.broadcast_to(q[i], (len(T), 2))
         inside = ((orient2d_array(P[T[:, 0]], P[T[:, 1]], qq) >= 0) & (orient2d_array(P[T[:, 1]], P[T[:, 2]], qq) >= 0)
@@ -398,18 +398,18 @@ def test_small_output_kernels_match_numpy():
     alive = rng.random(40) < 0.5
     label = rng.integers(-1, 3, 40)
     values = np.array([1.5, np.nan, -2.0])
-    assert np.array_equal(K.live_triangles(tri, alive), tri[alive])
+    assert np.array_equal(carving.live_triangles(tri, alive), tri[alive])
     expected = np.where(label >= 0, values[np.maximum(label, 0)], 7.0)[alive]
-    assert np.array_equal(K.live_values(label, alive, values, 7.0), expected, equal_nan=True)
+    assert np.array_equal(carving.live_values(label, alive, values, 7.0), expected, equal_nan=True)
     v = rng.random((30, 2))
     keep = np.array([0, 3, 4, 29])
-    p, x, y = K.take_points(v, keep)
+    p, x, y = carving.take_points(v, keep)
     assert np.array_equal(p, v[keep]) and np.array_equal(x, v[keep, 0]) and np.array_equal(y, v[keep, 1])
     P = rng.random((20, 2))
     T = np.array([[0, 1, 2], [3, 4, 5], [2, 1, 0]])
     T[0] = T[0] if orient2d(*P[0], *P[1], *P[2]) > 0 else T[0][::-1]
     T[2] = T[0][::-1]
     T[1] = T[1] if orient2d(*P[3], *P[4], *P[5]) > 0 else T[1][::-1]
-    con, vt, bad = K.start_insertion(P[:, 0].copy(), P[:, 1].copy(), T, 20)
+    con, vt, bad = segment_insertion.start_insertion(P[:, 0].copy(), P[:, 1].copy(), T, 20)
     assert (con == -1).all() and con.shape == T.shape and bad == 2
-    assert np.array_equal(vt, K.vertex_triangles(T, 20))
+    assert np.array_equal(vt, trilinks.vertex_triangles(T, 20))

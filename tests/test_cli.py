@@ -310,7 +310,7 @@ def test_simplify_command_matches_the_api(tmp_path, capsys):
     out = tmp_path / "s.obj"
     assert cli.main(["simplify", str(src), "-o", str(out), "--ratio", "0.2", "--no-progress", "--report"]) == 0
     back = jaxmesh.read(out)
-    _, ref_info = jaxmesh.simplify(load_dataset("spot"), target_faces=int(round(0.2 * 5856)))
+    _, ref_info = jaxmesh.simplify(load_dataset("spot"), target_faces=int(round(0.2 * 5856)), return_info=True)
     assert len(back.triangles) == ref_info.faces_out
     report = json.loads(out.with_suffix(".simplify.json").read_text())
     assert report["faces_out"] == ref_info.faces_out and report["distance"]["hausdorff"] > 0

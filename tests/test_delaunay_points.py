@@ -23,8 +23,8 @@ from hypothesis import strategies as st
 
 import jaxmesh
 from jaxmesh import MeshError
-from jaxmesh.delaunay import _order
-from jaxmesh.delaunay.points import DelaunayResult, _delaunay_in_order, delaunay
+from jaxmesh._kernels import order as _order
+from jaxmesh.triangulation.points import DelaunayResult, _delaunay_in_order, delaunay
 from jaxmesh.predicates import incircle_array, orient2d_array
 from jaxmesh.topology import TRI_EDGES, euler_characteristic, neighbors
 
@@ -175,15 +175,12 @@ def test_tiny_sets_match_exact_brute_force(n):
 
 
 def test_top_level_function_and_modules():
-    # jaxmesh.delaunay is the function; the subpackage is reached by from-imports
-    # (``import jaxmesh.delaunay.points as m`` would look the name up on the function).
+    # jaxmesh.delaunay is the function; its package is the noun jaxmesh.triangulation
     import importlib
-    import sys
 
-    from jaxmesh.delaunay import points as points_module
+    from jaxmesh.triangulation import points as points_module
 
-    assert importlib.import_module("jaxmesh.delaunay.points") is points_module
-    assert sys.modules["jaxmesh.delaunay"].delaunay is delaunay
+    assert importlib.import_module("jaxmesh.triangulation.points") is points_module
     assert jaxmesh.delaunay is delaunay is points_module.delaunay
     assert callable(jaxmesh.delaunay)
     assert "delaunay" in jaxmesh.__all__
@@ -427,7 +424,7 @@ def test_orders_that_hit_the_hull_and_cavity_special_cases():
 
 def test_flip_stack_growth_resumes_half_inserted_points():
     """A tiny first flip stack forces the grow-and-resume path on every busy insertion."""
-    from jaxmesh.delaunay import _insert_kernels as kernels
+    from jaxmesh.triangulation import _insert_kernels as kernels
 
     ring = _circle_lattice_points(32045**2)  # 324 exactly cocircular points
     rng = np.random.default_rng(11)

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from jaxmesh import MeshError, TriMesh
-from jaxmesh import _distance_kernels as _kernels
+from jaxmesh._kernels import bvh as _kernels
 from jaxmesh.distance import SurfaceDistance, closest_points, sample_surface, surface_distance
 
 from conftest import data_file

@@ -22,7 +22,9 @@ from jaxmesh.io import (
     write_earcut_json,
     write_poly2tri_dat,
 )
-from jaxmesh.io._interior import interior_point, orient2d_sign, point_in_ring
+from jaxmesh.io import _interior
+from jaxmesh.io._interior import interior_point, point_in_ring
+from jaxmesh.predicates import orient2d_sign
 from conftest import data_file
 
 
@@ -231,12 +233,56 @@ def test_cdt_round_trip_arbitrary_segments(tmp_path_factory, pts, t):
     write_cdt_txt(path, p)
     q = read_cdt_txt(path)
     assert np.array_equal(q.vertices, v) and np.array_equal(q.segments, segs)
-    # exact orientation vs Fractions
-    a, b, c = v[0], v[1], v[-1]
-    exact = (Fraction(b[0]) - Fraction(a[0])) * (Fraction(c[1]) - Fraction(a[1])) - (Fraction(b[1]) - Fraction(a[1])) * (
+
+
+def _exact_orient(a, b, c) -> int:
+    d = (Fraction(b[0]) - Fraction(a[0])) * (Fraction(c[1]) - Fraction(a[1])) - (Fraction(b[1]) - Fraction(a[1])) * (
         Fraction(c[0]) - Fraction(a[0])
     )
-    assert orient2d_sign(a[None], b[None], c[None])[0] == (exact > 0) - (exact < 0)
+    return (d > 0) - (d < 0)
+
+
+def _point_in_ring_fractions(q, ring) -> int:
+    """point_in_ring's even-odd rule with every orientation in exact rationals (the independent reference)."""
+    k = len(ring)
+    crossings = 0
+    for i in range(k):
+        p, r = ring[i], ring[(i + 1) % k]
+        s = _exact_orient(p, r, q)
+        if s == 0 and min(p[0], r[0]) <= q[0] <= max(p[0], r[0]) and min(p[1], r[1]) <= q[1] <= max(p[1], r[1]):
+            return 0
+        crossings += (p[1] <= q[1] < r[1] and s > 0) + (r[1] <= q[1] < p[1] and s < 0)
+    return 1 if crossings % 2 else -1
+
+
+# coordinates in the exact range of jaxmesh.predicates (magnitudes 2**-100 .. 2**100, or 0)
+_EXACT_RANGE = st.floats(-1e3, 1e3).filter(lambda x: x == 0 or abs(x) >= 2.0**-100)
+
+
+def test_point_in_ring_asks_the_exact_predicates(monkeypatch):
+    # one home for predicates: the ring test's orientations come from jaxmesh.predicates, not a copy of its own
+    assert not hasattr(_interior, "orient2d_sign")
+    calls = []
+    real = _interior.orient2d_array
+    monkeypatch.setattr(_interior, "orient2d_array", lambda *a: calls.append(1) or real(*a))
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    assert point_in_ring(np.array([0.5, 0.5]), square) == 1 and calls
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    ring=st.lists(st.tuples(_EXACT_RANGE, _EXACT_RANGE), min_size=3, max_size=7),
+    i=st.integers(0, 6),
+    t=st.floats(-2, 2),
+)
+def test_point_in_ring_matches_fractions_near_edges(ring, i, t):
+    ring = np.array(ring)
+    a, b = ring[i % len(ring)], ring[(i + 1) % len(ring)]
+    q = a + t * (b - a)  # on (or within rounding of) the line through an edge: the orientation test's hard case
+    if not all(x == 0 or abs(x) >= 2.0**-100 for x in q):
+        return
+    assert point_in_ring(q, ring) == _point_in_ring_fractions(q, ring)
+    assert orient2d_sign(*a, *b, *q) == _exact_orient(a, b, q)
 
 
 def test_interior_point_of_awkward_rings():

@@ -23,6 +23,13 @@ from jaxmesh.predicates import incircle_array, orient2d, orient2d_array
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
+def _flipped(*args, **kw):
+    """make_delaunay's triangles and flip count, whatever it was given."""
+    res = make_delaunay(*args, return_info=True, **kw)
+    tri = res[0].triangles if isinstance(res[0], TriMesh) else res[1]
+    return np.asarray(tri), res[-1].n_flips
+
+
 def tri_set(T) -> set:
     return set(map(tuple, np.sort(np.asarray(T), axis=1).tolist()))
 
@@ -75,7 +82,7 @@ def convex_position(rng, k):
 def test_fan_of_convex_polygon_becomes_delaunay(seed, k):
     P = convex_position(np.random.default_rng(seed), k)
     fan = np.array([[0, i, i + 1] for i in range(1, len(P) - 1)])
-    T, n_flips = make_delaunay(P, fan)
+    T, n_flips = _flipped(P, fan)
     assert T.dtype == np.int64 and T.shape == fan.shape
     assert (orient2d_array(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]]) > 0).all()
     assert non_delaunay_count(P, T) == 0
@@ -94,14 +101,14 @@ def test_random_flips_of_delaunay_come_back(seed, n, grid):
     D = jaxmesh.delaunay(P)
     S = random_flips(P, D, 4 * len(P), rng)
     S0 = S.copy()
-    T, n_flips = make_delaunay(P, S)
+    T, n_flips = _flipped(P, S)
     assert np.array_equal(S, S0)  # input untouched
     assert non_delaunay_count(P, T) == 0
     assert topology.is_edge_manifold(T) and len(T) == len(D)
     assert (orient2d_array(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]]) > 0).all()
     if not grid:
         assert tri_set(T) == tri_set(D)
-    again, zero = make_delaunay(P, T)
+    again, zero = _flipped(P, T)
     assert zero == 0 and np.array_equal(again, T)
 
 
@@ -114,7 +121,7 @@ def test_constrained_edges_are_kept_and_the_rest_is_cdt(seed, n, frac):
     edges = topology.unique_edges(S, n)[0]
     cons = edges[rng.random(len(edges)) < frac]
     scrambled = random_flips(P, S, 3 * n, rng, keep=cons)
-    T, _ = make_delaunay(P, scrambled, constrained_edges=cons)
+    T, _ = _flipped(P, scrambled, constrained_edges=cons)
     assert edge_set(cons) <= edge_set(topology.unique_edges(T, n)[0])
     assert non_delaunay_count(P, T, cons) == 0
     # the CDT is unique in general position: triangulate (segment insertion) agrees
@@ -129,27 +136,27 @@ def test_non_convex_domain_with_holes():
     rng = np.random.default_rng(3)
     scrambled = random_flips(mesh.points, mesh.triangles, 200, rng, keep=mesh.segments)
     assert non_delaunay_count(mesh.points, scrambled, mesh.segments) > 0
-    T, n_flips = make_delaunay(mesh.points, scrambled, constrained_edges=mesh.segments)
+    T, n_flips = _flipped(mesh.points, scrambled, constrained_edges=mesh.segments)
     assert n_flips > 0 and tri_set(T) == tri_set(mesh.triangles)
     # a TriMesh brings its segments as the constraints
-    T2, _ = make_delaunay(TriMesh(mesh.points, scrambled, mesh.segments))
+    T2, _ = _flipped(TriMesh(mesh.points, scrambled, mesh.segments))
     assert np.array_equal(T, T2)
     # without constraints the hole's boundary edges may flip too, but the result is still valid
-    T3, _ = make_delaunay(mesh.points, scrambled)
+    T3, _ = _flipped(mesh.points, scrambled)
     assert non_delaunay_count(mesh.points, T3) == 0 and len(T3) == len(T)
 
 
 def test_delaunay_input_needs_no_flips():
     P = np.random.default_rng(0).random((200, 2))
     D = jaxmesh.delaunay(P)
-    T, n_flips = make_delaunay(P, D)
+    T, n_flips = _flipped(P, D)
     assert n_flips == 0 and np.array_equal(T, D)
 
 
 def test_clockwise_input_is_accepted_and_returned_ccw():
     P = np.array([[0, 0], [1, 0], [1, 1], [0, 0.8]], float)
     cw = np.array([[0, 2, 1], [0, 3, 2]])  # diagonal 0-2, both clockwise
-    T, n_flips = make_delaunay(P, cw)
+    T, n_flips = _flipped(P, cw)
     assert (orient2d_array(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]]) > 0).all()
     assert tri_set(T) == tri_set(Delaunay(P).simplices) and n_flips == 1
 

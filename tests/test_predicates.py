@@ -22,7 +22,7 @@ from numba import njit
 
 import jaxmesh
 from jaxmesh import MeshError, predicates
-from jaxmesh import _predicates_kernels as K
+from jaxmesh._kernels import predicates as K
 
 RNG_SEED = 20240611
 SCALES = [1e-12, 1e-6, 1.0, 1e6, 1e12]
@@ -765,7 +765,7 @@ def test_inlined_filters_give_the_same_values_as_the_predicates():
     what orient2d / incircle return, on random, near-degenerate and degenerate inputs."""
     from numba import njit
 
-    from jaxmesh._predicates_kernels import incircle, incircle_inline, orient2d, orient2d_inline
+    from jaxmesh._kernels.predicates import incircle, incircle_inline, orient2d, orient2d_inline
 
     @njit
     def both(p):

@@ -739,15 +739,41 @@ def test_quality_report_tets_and_classes():
 
 
 def test_quality_report_empty_and_errors():
-    r = q.quality_report(np.zeros((3, 2)), np.zeros((0, 3), int))
-    json.dumps(r, allow_nan=False)
-    area = r["measures"]["area"]
-    assert r["n_cells"] == 0 and area["min"] is None and area["histogram"]["counts"] == []
-    assert "0 cells" in q.format_report(r)
+    # a mesh with no cells has no quality: an error, not a table of empty statistics
+    with pytest.raises(MeshError, match=r"no cells \(3 points\)"):
+        q.quality_report(np.zeros((3, 2)), np.zeros((0, 3), int))
+    with pytest.raises(MeshError, match="no cells"):
+        q.quality_report(TriMesh(np.zeros((0, 3)), np.zeros((0, 3), int)))
     with pytest.raises(MeshError):
         q.quality_report(np.zeros((3, 2)))
     with pytest.raises(MeshError, match="out of range"):
         q.quality_report(np.zeros((3, 2)), np.array([[0, 1, 5]]))
+
+
+def test_measure_names_have_one_source():
+    from jaxmesh import cli, viz
+
+    # the report tables are the measure tables, with radians shown as degrees
+    for table, report in ((q.TRIANGLE_MEASURES, q.TRIANGLE_REPORT_MEASURES), (q.TET_MEASURES, q.TET_REPORT_MEASURES)):
+        assert list(report) == list(table)
+        assert all(report[k] == ("deg" if u == "rad" else u) for k, u in table.items())
+    # every listed measure is computed, one value per element, by the all-in-one call
+    P, T = small_tri_mesh()
+    tri = q.triangle_quality(P, T)
+    assert all(np.shape(tri[name]) == (len(T),) for name in q.TRIANGLE_MEASURES)
+    tet_p, tet_t = np.array(TETS["regular"][0], float), np.array([[0, 1, 2, 3]])
+    tet = q.tet_quality(tet_p, tet_t)
+    assert all(np.shape(tet[name]) == (1,) for name in q.TET_MEASURES)
+    r = q.quality_report(P, T)
+    assert list(r["measures"]) == list(q.TRIANGLE_MEASURES)
+    # the CLI help names each of them, and viz shows exactly the "rad" ones in degrees
+    help_text = " ".join(cli.EPILOG_QUALITY.split())
+    for name in (*q.TRIANGLE_MEASURES, *q.TET_MEASURES):
+        assert name in help_text, name
+    for name, unit in q.TET_MEASURES.items():
+        if hasattr(q, "tet_" + name):
+            v, label = viz.element_values(tet_p, tet_t, name)
+            assert ("(deg)" in label) == (unit == "rad"), name
 
 
 def test_top_level_exports():

@@ -1,4 +1,4 @@
-"""jaxmesh.smooth.quasiconvex / _criteria: optimal (max-min) point placement against independent references.
+"""jaxmesh.smoothing.quasiconvex / _criteria: optimal (max-min) point placement against independent references.
 
 Amenta, Bern & Eppstein, "Optimal point placement for mesh smoothing", J. Algorithms 30 (1999): for the
 quasiconvex criteria the worst element quality of a star is a quasiconcave function of the free vertex, so its
@@ -33,8 +33,8 @@ import pytest
 
 import jaxmesh
 from jaxmesh.predicates import orient2d_array, orient3d_array
-from jaxmesh.smooth import _criteria
-from jaxmesh.smooth import quasiconvex as qc
+from jaxmesh.smoothing import _criteria
+from jaxmesh.smoothing import quasiconvex as qc
 
 SQ3 = math.sqrt(3.0)
 TOL = 1e-6  # optimal_position's default

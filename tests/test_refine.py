@@ -20,7 +20,7 @@ import jaxmesh
 from conftest import data_file
 from jaxmesh import MeshError, PSLG
 from jaxmesh.predicates import incircle_array, orient2d_array
-from jaxmesh.refine import refine
+from jaxmesh import refine
 from jaxmesh.topology import boundary_edges, neighbors
 
 
@@ -77,6 +77,20 @@ def assert_quality(mesh, info, theta):
     if theta > 0 and ok.any():
         assert ang[ok].min() >= theta - 1e-9
         assert ang[ok].max() <= 180 - 2 * theta + 1e-9
+
+
+def assert_explained(mesh, info, theta):
+    """Every triangle below ``theta`` is exempt, with a small input angle (< 60 degrees) at
+    an input vertex to blame, or unresolved under a status that says why; ``"done"``
+    means nothing is unresolved."""
+    assert info.status in ("done", "steiner_cap", "failed", "precision", "boundary_steiner", "size_rounds")
+    assert (len(info.unresolved) == 0) == (info.status == "done")
+    assert len(info.exempt) == len(info.exempt_angle) == len(info.exempt_apex)
+    assert (info.exempt_angle < 60.0).all()
+    assert (np.asarray(mesh.point_data["source"])[info.exempt_apex] >= 0).all()
+    if theta > 0:
+        below = np.flatnonzero(angles_deg(mesh).min(axis=1) < theta - 1e-9)
+        assert set(below.tolist()) <= set(info.exempt.tolist()) | set(info.unresolved.tolist())
 
 
 def assert_segments_kept(mesh, cdt):
@@ -143,7 +157,7 @@ def annulus(n_out=40, n_in=20, r_in=0.3) -> PSLG:
 def test_square_and_annulus_guarantees(theta):
     for pslg, area in ((SQUARE, 0.003), (annulus(), 0.01)):
         cdt = cdt_of(pslg)
-        out, info = refine(cdt, min_angle=theta, max_area=area)
+        out, info = refine(cdt, min_angle=theta, max_area=area, return_info=True)
         assert_valid(out, cdt)
         assert_quality(out, info, theta)
         assert areas(out).max() <= area * (1 + 1e-12)
@@ -155,7 +169,7 @@ def test_square_and_annulus_guarantees(theta):
 
 def test_holes_stay_empty():
     pslg = annulus()
-    out, _ = refine(cdt_of(pslg), min_angle=30, max_area=0.001)
+    out, _ = refine(cdt_of(pslg), min_angle=30, max_area=0.001, return_info=True)
     assert not inside_any(out, np.zeros(2))
     # and the hole is the same size: the outer ring's area minus the inner ring's
     assert math.isclose(areas(out).sum(), areas(cdt_of(pslg)).sum(), rel_tol=1e-12)
@@ -166,7 +180,7 @@ def test_holes_stay_empty():
 def test_real_pslgs(name, theta):
     pslg = read(name)
     cdt = cdt_of(pslg)
-    out, info = refine(cdt, min_angle=theta)
+    out, info = refine(cdt, min_angle=theta, return_info=True)
     assert_valid(out, cdt)
     assert_quality(out, info, theta)
     assert_segments_kept(out, cdt)
@@ -177,7 +191,7 @@ def test_real_pslgs(name, theta):
 
 def test_real_pslg_at_35_degrees_terminates():
     cdt = cdt_of(read("A.poly"))
-    out, info = refine(cdt, min_angle=35.0)
+    out, info = refine(cdt, min_angle=35.0, return_info=True)
     assert_valid(out, cdt)
     assert info.status in ("done", "steiner_cap")
     if info.status == "done":
@@ -187,7 +201,7 @@ def test_real_pslg_at_35_degrees_terminates():
 def test_unreachable_angle_stops_at_the_cap_with_a_warning():
     cdt = cdt_of(SQUARE)
     with pytest.warns(UserWarning, match="Steiner cap"):
-        out, info = refine(cdt, min_angle=50.0, max_steiner=500)
+        out, info = refine(cdt, min_angle=50.0, max_steiner=500, return_info=True)
     assert info.status == "steiner_cap"
     assert info.n_steiner <= 500 + 1
     assert len(info.unresolved) > 0
@@ -201,7 +215,7 @@ def test_small_input_angle_is_exempt_and_reported():
     s = np.array([[0, 1], [1, 2], [2, 0]])
     pslg = PSLG(v, s)
     cdt = cdt_of(pslg)
-    out, info = refine(cdt, min_angle=30.0)
+    out, info = refine(cdt, min_angle=30.0, return_info=True)
     assert_valid(out, cdt)
     assert len(info.exempt) > 0
     assert info.exempt_apex.tolist() == [0] * len(info.exempt)
@@ -216,7 +230,7 @@ def test_region_attributes_and_area_bounds():
     s = np.array([[0, 4], [4, 1], [1, 2], [2, 5], [5, 3], [3, 0], [4, 5]])
     regions = np.array([[0.5, 0.5, 7.0, 0.001], [1.5, 0.5, 9.0, np.nan]])
     cdt = cdt_of(PSLG(v, s, regions=regions))
-    out, info = refine(cdt, min_angle=25.0)
+    out, info = refine(cdt, min_angle=25.0, return_info=True)
     c = out.points[out.triangles].mean(axis=1)
     left = c[:, 0] < 1
     np.testing.assert_array_equal(out.cell_data["region"], np.where(left, 7.0, 9.0))
@@ -232,7 +246,7 @@ def test_sizing_function():
         return 0.02 + 0.2 * np.linalg.norm(p, axis=1)
 
     cdt = cdt_of(SQUARE)
-    out, info = refine(cdt, min_angle=25.0, size=size)
+    out, info = refine(cdt, min_angle=25.0, size=size, return_info=True)
     c = out.points[out.triangles].mean(axis=1)
     bound = math.sqrt(3) / 4 * size(c) ** 2
     assert (areas(out) <= bound * (1 + 1e-12)).all()
@@ -243,14 +257,14 @@ def test_sizing_function():
     # the same with a JAX callable returning areas
     import jax.numpy as jnp
 
-    out2, _ = refine(cdt, min_angle=25.0, size=lambda p: 1e-3 + 0 * jnp.asarray(p)[:, 0], size_is_area=True)
+    out2, _ = refine(cdt, min_angle=25.0, size=lambda p: 1e-3 + 0 * jnp.asarray(p)[:, 0], size_is_area=True, return_info=True)
     assert areas(out2).max() <= 1e-3 * (1 + 1e-12)
 
 
 def test_boundary_steiner_false_adds_no_boundary_vertex():
     pslg = annulus(24, 12)
     cdt = cdt_of(pslg)
-    out, info = refine(cdt, min_angle=25.0, max_area=0.01, boundary_steiner=False)
+    out, info = refine(cdt, min_angle=25.0, max_area=0.01, boundary_steiner=False, return_info=True)
     be = boundary_edges(out.triangles)
     assert set(np.unique(be).tolist()) <= set(range(len(cdt.points)))
     assert_valid(out, cdt)
@@ -260,15 +274,15 @@ def test_boundary_steiner_false_adds_no_boundary_vertex():
 
 def test_conforming_is_truly_delaunay():
     cdt = cdt_of(read("face.poly"))
-    out, info = refine(cdt, min_angle=25.0, conforming=True)
+    out, info = refine(cdt, min_angle=25.0, conforming=True, return_info=True)
     assert_valid(out, cdt, delaunay_constrained=False)  # every edge, constrained or not
     assert_quality(out, info, 25.0)
 
 
 def test_refining_an_existing_mesh_keeps_it_and_its_segments():
     cdt = cdt_of(read("A.poly"))
-    coarse, _ = refine(cdt, min_angle=20.0)
-    fine, info = refine(coarse, min_angle=30.0, max_area=areas(coarse).mean() / 4)
+    coarse, _ = refine(cdt, min_angle=20.0, return_info=True)
+    fine, info = refine(coarse, min_angle=30.0, max_area=areas(coarse).mean() / 4, return_info=True)
     np.testing.assert_array_equal(fine.points[: len(coarse.points)], coarse.points)
     assert_valid(fine, coarse)
     assert_quality(fine, info, 30.0)
@@ -278,10 +292,10 @@ def test_refining_an_existing_mesh_keeps_it_and_its_segments():
 def test_other_insertion_rules_also_meet_the_guarantees(rule):
     for name in ("face.poly", "cdt_kidney.txt"):
         cdt = cdt_of(read(name))
-        out, info = refine(cdt, min_angle=30.0, insertion=rule)
+        out, info = refine(cdt, min_angle=30.0, insertion=rule, return_info=True)
         assert_valid(out, cdt)
         assert_quality(out, info, 30.0)
-    out, info = refine(cdt_of(annulus()), min_angle=25.0, max_area=0.005, insertion=rule)
+    out, info = refine(cdt_of(annulus()), min_angle=25.0, max_area=0.005, insertion=rule, return_info=True)
     assert_quality(out, info, 25.0)
     assert areas(out).max() <= 0.005 * (1 + 1e-12)
 
@@ -289,8 +303,8 @@ def test_other_insertion_rules_also_meet_the_guarantees(rule):
 def test_inputs_not_mutated_and_deterministic():
     cdt = cdt_of(annulus())
     before = (cdt.points.copy(), cdt.triangles.copy(), cdt.segments.copy())
-    a, _ = refine(cdt, min_angle=30, max_area=0.02)
-    b, _ = refine(cdt, min_angle=30, max_area=0.02)
+    a, _ = refine(cdt, min_angle=30, max_area=0.02, return_info=True)
+    b, _ = refine(cdt, min_angle=30, max_area=0.02, return_info=True)
     np.testing.assert_array_equal(a.triangles, b.triangles)
     np.testing.assert_array_equal(a.points, b.points)
     for x, y in zip(before, (cdt.points, cdt.triangles, cdt.segments)):
@@ -301,12 +315,12 @@ def test_rotation_and_scale_invariant_counts_roughly():
     # refinement is not exactly invariant (rounding, shells at powers of two), but a
     # rotated, scaled copy needs about as many triangles
     cdt = cdt_of(read("face.poly"))
-    n0 = len(refine(cdt, min_angle=30)[0].triangles)
+    n0 = len(refine(cdt, min_angle=30, return_info=True)[0].triangles)
     c, s = math.cos(0.7), math.sin(0.7)
     pslg = read("face.poly")
     v = 1e6 * pslg.vertices @ np.array([[c, s], [-s, c]])
     rot = PSLG(v, pslg.segments, holes=1e6 * pslg.holes @ np.array([[c, s], [-s, c]]))
-    n1 = len(refine(cdt_of(rot), min_angle=30)[0].triangles)
+    n1 = len(refine(cdt_of(rot), min_angle=30, return_info=True)[0].triangles)
     assert 0.7 < n1 / n0 < 1.4
 
 
@@ -357,16 +371,52 @@ def test_fuzz_star_polygons(v, theta, area):
         if len(cdt.triangles) == 0:
             return
         try:
-            out, info = refine(cdt, min_angle=theta, max_area=area, max_steiner=20000)
+            out, info = refine(cdt, min_angle=theta, max_area=area, max_steiner=20000, return_info=True)
         except MeshError as e:  # only for coordinates that underflow the predicates' error bounds
             assert "refinement needs every coordinate" in str(e)
             assert ((v != 0) & (np.abs(v) < 2.0**-500)).any()
             return
     assert_valid(out, cdt)
+    assert_explained(out, info, theta)
     if info.status == "done":
         assert_quality(out, info, theta)
         if area is not None:
             assert areas(out).max() <= area * (1 + 1e-12)
+
+
+#: A star polygon found by test_fuzz_star_polygons (angles 0, 1/32, 1, 1.5, 1.75, 2, 3, 4, 5 and the
+#: float below 2 pi; radii 0.75, 0.25, 1 x 6, 0.5, 0.75): segment 9-0 is 8.5e-16 long, its input
+#: angles are 90.9 (at 0) and 128.3 degrees (at 9), the smallest input angle is 89.2 (at 2).
+TINY_SEGMENT_STAR = np.array([
+    [0.75, 0.0],
+    [0.2498779396212841, 0.00781122849633152],
+    [0.5403023058681398, 0.8414709848078965],
+    [0.0707372016677029, 0.9974949866040544],
+    [-0.17824605564949209, 0.9839859468739369],
+    [-0.4161468365471424, 0.9092974268256817],
+    [-0.9899924966004454, 0.1411200080598672],
+    [-0.6536436208636119, -0.7568024953079282],
+    [0.14183109273161312, -0.4794621373315692],
+    [0.75, -8.498308346471969e-16],
+])
+
+
+@pytest.mark.parametrize("theta", [15.0, 25.0, 30.0])
+def test_tiny_segment_is_graded_to_not_left(theta):
+    # a triangle at vertex 9 (size 1e-15) put its off-center beyond segment 8-9 (length 0.77), whose
+    # end piece needs ~50 halvings to reach its size; each halving was one retry of the triangle,
+    # and after 40 it was left as unresolved with status "done". No input angle is small here, so
+    # nothing may be exempt: the mesh must grade down to the short segment.
+    v = TINY_SEGMENT_STAR
+    n = len(v)
+    cdt = cdt_of(PSLG(v, np.c_[np.arange(n), (np.arange(n) + 1) % n]))
+    out, info = refine(cdt, min_angle=theta, max_steiner=20000, return_info=True)
+    assert_valid(out, cdt)
+    assert_explained(out, info, theta)
+    assert info.status == "done" and len(info.unresolved) == 0
+    assert len(info.exempt) == 0
+    assert_quality(out, info, theta)
+    assert_segments_kept(out, cdt)
 
 
 # --------------------------------------------------------------------------- through jaxmesh.triangulate
@@ -375,7 +425,7 @@ def test_fuzz_star_polygons(v, theta, area):
 def test_triangulate_keywords_equal_refine_of_the_cdt():
     pslg = read("face.poly")
     a = jaxmesh.triangulate(pslg, min_angle=30.0, max_area=20.0)
-    b, _ = refine(cdt_of(pslg), min_angle=30.0, max_area=20.0)
+    b, _ = refine(cdt_of(pslg), min_angle=30.0, max_area=20.0, return_info=True)
     np.testing.assert_array_equal(a.triangles, b.triangles)
     np.testing.assert_array_equal(a.points, b.points)
 
@@ -426,7 +476,7 @@ def test_domain_pinched_at_a_vertex():
     s = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [2, 4], [4, 5], [5, 6], [6, 2]])
     cdt = cdt_of(PSLG(v, s))
     for theta in (20.0, 33.0):
-        out, info = refine(cdt, min_angle=theta, max_area=0.05)
+        out, info = refine(cdt, min_angle=theta, max_area=0.05, return_info=True)
         assert_valid(out, cdt)
         assert_quality(out, info, theta)
         assert_segments_kept(out, cdt)
@@ -438,7 +488,7 @@ def test_shipped_coastline_resolves_everything(theta):
 
     pslg = jaxmesh.read_pslg(dataset_path("water3"))
     cdt = cdt_of(pslg)
-    out, info = refine(cdt, min_angle=theta)
+    out, info = refine(cdt, min_angle=theta, return_info=True)
     assert_valid(out, cdt)
     assert_quality(out, info, theta)  # no unresolved triangle; the skinny ones are exempt
     assert (info.exempt_angle < 60.0).all()
@@ -470,7 +520,7 @@ def test_spike_of_nearly_collinear_vertices_is_exempt():
     ])
     n = len(v)
     cdt = cdt_of(PSLG(v, np.c_[np.arange(n), (np.arange(n) + 1) % n]))
-    out, info = refine(cdt, min_angle=30.0)
+    out, info = refine(cdt, min_angle=30.0, return_info=True)
     assert_valid(out, cdt)
     assert_quality(out, info, 30.0)
     assert 13 in info.exempt_apex.tolist()
@@ -480,10 +530,10 @@ def test_progress_pauses_change_nothing(monkeypatch):
     # the kernel pauses every CHUNK insertions for the progress bar; its queues persist
     import sys
 
-    rmod = sys.modules["jaxmesh.refine.refine"]
+    rmod = sys.modules["jaxmesh.refinement.refiner"]
     cdt = cdt_of(annulus())
-    a, _ = refine(cdt, min_angle=30.0, max_area=0.002)
+    a, _ = refine(cdt, min_angle=30.0, max_area=0.002, return_info=True)
     monkeypatch.setattr(rmod, "CHUNK", 37)
-    b, _ = refine(cdt, min_angle=30.0, max_area=0.002, progress=True)
+    b, _ = refine(cdt, min_angle=30.0, max_area=0.002, progress=True, return_info=True)
     np.testing.assert_array_equal(a.triangles, b.triangles)
     np.testing.assert_array_equal(a.points, b.points)

@@ -34,7 +34,8 @@ import trimesh
 
 import jaxmesh
 from jaxmesh import MeshError, TriMesh, topology
-from jaxmesh.simplify import quadrics, simplify
+from jaxmesh import simplify
+from jaxmesh.simplification import quadrics
 
 from conftest import data_file
 
@@ -551,7 +552,7 @@ def test_batched_programs_chunk_and_pad(monkeypatch):
 
 def test_numba_placement_twin_matches_jax():
     """The collapse loop re-costs in numba (``_kernels.place``); it must agree with the JAX program."""
-    from jaxmesh.simplify import _kernels
+    from jaxmesh.simplification import _kernels
 
     q, u, v, mode, x_ref, c_ref = _reference_cases(2049)
     x, c = _kernels.place_batch(np.ascontiguousarray(q), np.ascontiguousarray(np.vstack([u.T, v.T])), mode)
@@ -582,7 +583,7 @@ _OPTIONS = {"default": {}, "memoryless": {"memoryless": True}, "endpoints": {"pl
 def test_closed_manifold_invariants(name, options):
     make, target, outward = CLOSED[name]
     V0, F0 = make()
-    V, F, info = simplify(V0, F0, target, **options)
+    V, F, info = simplify(V0, F0, target, **options, return_info=True)
     assert info.reason == "target faces" and info.collapses == (len(V0) - len(V))
     if options.get("placement") == "endpoints":
         # every output vertex is its survivor's input position, exactly, survivors in input order
@@ -594,7 +595,7 @@ def test_closed_manifold_invariants(name, options):
 
 def test_closed_manifold_down_to_a_tetrahedron():
     V0, F0 = _icosphere(3)
-    V, F, info = simplify(V0, F0, 0)
+    V, F, info = simplify(V0, F0, 0, return_info=True)
     check_closed(V0, F0, V, F, info, None, _radial)
     assert len(F) == 4 and info.reason == "no valid collapse left"
 
@@ -603,7 +604,7 @@ def test_two_components_stay_two():
     V1, F1 = _icosphere(2)
     V0 = np.vstack([V1, V1 + [3.0, 0.0, 0.0]])
     F0 = np.vstack([F1, F1 + len(V1)])
-    V, F, info = simplify(V0, F0, 100)
+    V, F, info = simplify(V0, F0, 100, return_info=True)
     outward = lambda c: c - np.where(c[:, :1] > 1.5, [3.0, 0.0, 0.0], 0.0)  # noqa: E731
     check_closed(V0, F0, V, F, info, 100, outward)
     assert jaxmesh.euler_characteristic(F) == 4
@@ -614,7 +615,7 @@ def test_two_components_stay_two():
 
 def test_flat_grid_with_locked_boundary():
     V0, F0 = grid(30)
-    V, F, info = simplify(V0, F0, 0, boundary="locked")
+    V, F, info = simplify(V0, F0, 0, boundary="locked", return_info=True)
     check_output(V0, F0, V, F, info)
     nb = 4 * 29
     # a polygon of 116 vertices needs 114 triangles, plus 2 per interior vertex left (the shape check keeps a
@@ -630,7 +631,7 @@ def test_flat_grid_with_locked_boundary():
 
 def test_flat_grid_with_quadric_boundary_at_zero_error():
     V0, F0 = grid(30)
-    V, F, info = simplify(V0, F0, target_error=0.0)
+    V, F, info = simplify(V0, F0, target_error=0.0, return_info=True)
     check_output(V0, F0, V, F, info)
     # observed: 1682 -> 2 faces (the square as two triangles)
     assert len(F) <= 0.05 * len(F0)
@@ -647,21 +648,21 @@ def test_flat_grid_with_quadric_boundary_at_zero_error():
 def test_corners_of_a_flat_grid_stay_exact():
     for n in (6, 30):
         V0, F0 = grid(n)
-        V, F, info = simplify(V0, F0, target_error=0.0)
+        V, F, info = simplify(V0, F0, target_error=0.0, return_info=True)
         assert rows_equal(np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]), V).all(), n
         assert exact_planar_area(V, F) == 1
 
 
 def test_a_lone_triangle_is_never_collapsed():
-    V, F, info = simplify(np.eye(3), np.array([[0, 1, 2]]), 0)
+    V, F, info = simplify(np.eye(3), np.array([[0, 1, 2]]), 0, return_info=True)
     assert len(F) == 1 and (info.vertex_map >= 0).all()
     # a triangle soup (every face its own component): observed 320 -> 160 faces by deleting 160 whole triangles
     V1, F1 = _icosphere(2)
     soup = V1[F1].reshape(-1, 3)
-    V, F, info = simplify(soup, np.arange(len(soup)).reshape(-1, 3), len(F1) // 2)
+    V, F, info = simplify(soup, np.arange(len(soup)).reshape(-1, 3), len(F1) // 2, return_info=True)
     assert len(F) == len(F1)
     V0, F0 = grid(4)
-    V, F, info = simplify(V0, F0, 0)
+    V, F, info = simplify(V0, F0, 0, return_info=True)
     assert len(F) >= 1 and len(jaxmesh.boundary_loops(F)) == 1
 
 
@@ -675,7 +676,7 @@ def _check_on_cube(V):
 
 def test_cube_keeps_its_corners():
     V0, F0 = _cube()
-    V, F, info = simplify(V0, F0, 50)
+    V, F, info = simplify(V0, F0, 50, return_info=True)
     check_closed(V0, F0, V, F, info, 50, _nearest_input_normal(V0, F0))
     near = np.abs(V[None] - CUBE_CORNERS[:, None]).max(axis=2).min(axis=1)
     assert near.max() <= 1e-15  # within rounding (bit-identical: test_cube_corners_bit_identical)
@@ -685,7 +686,7 @@ def test_cube_keeps_its_corners():
 
 def test_cube_at_zero_error_reaches_twelve_faces():
     V0, F0 = _cube()
-    V, F, info = simplify(V0, F0, target_error=0.0)
+    V, F, info = simplify(V0, F0, target_error=0.0, return_info=True)
     check_closed(V0, F0, V, F, info, None, _nearest_input_normal(V0, F0))
     assert len(F) == 12 and len(V) == 8 and info.error == 0.0  # observed: the two-triangles-per-side cube
     near = np.abs(V[None] - CUBE_CORNERS[:, None]).max(axis=2).min(axis=1)
@@ -694,7 +695,7 @@ def test_cube_at_zero_error_reaches_twelve_faces():
 
 def test_cube_with_features_reaches_twelve_faces():
     V0, F0 = _cube()
-    V, F, info = simplify(V0, F0, 12, feature_angle=60)
+    V, F, info = simplify(V0, F0, 12, feature_angle=60, return_info=True)
     check_closed(V0, F0, V, F, info, 12, _nearest_input_normal(V0, F0))
     assert len(F) == 12 and len(V) == 8
     assert rows_equal(V, CUBE_CORNERS).all() and rows_equal(CUBE_CORNERS, V).all()  # held: bit-identical
@@ -703,14 +704,14 @@ def test_cube_with_features_reaches_twelve_faces():
 
 def test_cube_corners_bit_identical():
     V0, F0 = _cube()
-    V, F, info = simplify(V0, F0, 50)
+    V, F, info = simplify(V0, F0, 50, return_info=True)
     assert rows_equal(CUBE_CORNERS, V).all()
 
 
 @pytest.mark.parametrize("target", [12, 24])
 def test_cube_to_few_faces_at_zero_error(target):
     V0, F0 = _cube()
-    V, F, info = simplify(V0, F0, target)
+    V, F, info = simplify(V0, F0, target, return_info=True)
     assert info.error <= 1e-12
     near = np.abs(V[None] - CUBE_CORNERS[:, None]).max(axis=2).min(axis=1)
     assert near.max() <= 1e-12
@@ -730,7 +731,7 @@ def test_open_mesh_locked_boundary(name):
     data_file(f"surface/{name}")
     V0, F0 = _read_surface(name)
     target = len(F0) // 4
-    V, F, info = simplify(V0, F0, target, boundary="locked")
+    V, F, info = simplify(V0, F0, target, boundary="locked", return_info=True)
     check_output(V0, F0, V, F, info, target)
     assert topology.is_manifold(F) and topology.is_consistently_oriented(F)
     assert jaxmesh.euler_characteristic(F) == jaxmesh.euler_characteristic(F0)
@@ -748,7 +749,7 @@ def test_open_mesh_quadric_boundary(name):
     data_file(f"surface/{name}")
     V0, F0 = _read_surface(name)
     target = len(F0) // 4
-    V, F, info = simplify(V0, F0, target)
+    V, F, info = simplify(V0, F0, target, return_info=True)
     check_output(V0, F0, V, F, info, target)
     assert topology.is_manifold(F) and topology.is_consistently_oriented(F)
     assert jaxmesh.euler_characteristic(F) == jaxmesh.euler_characteristic(F0)
@@ -771,16 +772,16 @@ def test_locked_vertices_survive_bit_identical():
     V0, F0 = _bumpy_sphere()
     rng = np.random.default_rng(10)
     lock = rng.choice(len(V0), 40, replace=False)
-    V, F, info = simplify(V0, F0, 150, locked=lock)
+    V, F, info = simplify(V0, F0, 150, locked=lock, return_info=True)
     check_closed(V0, F0, V, F, info, 150, _radial)
     vm = info.vertex_map
     assert np.array_equal(V[vm[lock]], V0[lock]) and len(np.unique(vm[lock])) == len(lock)
     mask = np.zeros(len(V0), bool)
     mask[lock] = True
-    V2, F2, info2 = simplify(V0, F0, 150, locked=mask)
+    V2, F2, info2 = simplify(V0, F0, 150, locked=mask, return_info=True)
     assert np.array_equal(V, V2) and np.array_equal(F, F2)
     # as far as it goes: locked vertices are never removed
-    V3, F3, info3 = simplify(V0, F0, 0, locked=lock)
+    V3, F3, info3 = simplify(V0, F0, 0, locked=lock, return_info=True)
     assert np.array_equal(V3[info3.vertex_map[lock]], V0[lock])
     assert info3.locked_vertices >= len(lock)
 
@@ -788,7 +789,7 @@ def test_locked_vertices_survive_bit_identical():
 @pytest.mark.parametrize("target", [12, 50])
 def test_cube_feature_edges_stay_on_cube_edges(target):
     V0, F0 = _cube()
-    V, F, info = simplify(V0, F0, target, feature_angle=60)
+    V, F, info = simplify(V0, F0, target, feature_angle=60, return_info=True)
     check_closed(V0, F0, V, F, info, target, _nearest_input_normal(V0, F0))
     fe = feature_edges(V, F, 60)
     a, b = V[fe[:, 0]], V[fe[:, 1]]
@@ -810,7 +811,7 @@ def test_fandisk_feature_edges_stay_on_input_feature_edges():
         P = np.concatenate([a, b, 0.5 * (a + b), 0.25 * a + 0.75 * b, 0.75 * a + 0.25 * b])
         return point_segment_distance(P, V0[fe0[:, 0]], V0[fe0[:, 1]]).max() / diag
 
-    V, F, info = simplify(V0, F0, 2000, feature_angle=60)
+    V, F, info = simplify(V0, F0, 2000, feature_angle=60, return_info=True)
     check_output(V0, F0, V, F, info, 2000)
     assert topology.is_manifold(F) and topology.is_consistently_oriented(F)
     assert jaxmesh.euler_characteristic(F) == jaxmesh.euler_characteristic(F0)
@@ -825,29 +826,29 @@ def test_target_error_bounds_every_collapse():
     V0, F0 = _bumpy_sphere()
     faces = []
     for te in (0.005, 0.02):
-        V, F, info = simplify(V0, F0, target_error=te)
+        V, F, info = simplify(V0, F0, target_error=te, return_info=True)
         check_closed(V0, F0, V, F, info, None, _radial)
         assert info.error <= te and info.reason == "target error"
         faces.append(len(F))
     assert faces[1] < faces[0] < len(F0)
     # zero error on a curved surface: nothing to collapse, the output is the input
-    V, F, info = simplify(V0, F0, target_error=0.0)
+    V, F, info = simplify(V0, F0, target_error=0.0, return_info=True)
     assert np.array_equal(V, V0) and np.array_equal(F, F0) and info.collapses == 0
 
 
 def test_target_faces_at_or_above_the_input_is_the_identity():
     V0, F0 = _icosphere(2)
-    V, F, info = simplify(V0, F0, len(F0) + 10)
+    V, F, info = simplify(V0, F0, len(F0) + 10, return_info=True)
     assert np.array_equal(V, V0) and np.array_equal(F, F0)
     assert np.array_equal(info.vertex_map, np.arange(len(V0))) and info.reason == "target faces"
 
 
 def test_both_targets_stop_at_the_first_reached():
     V0, F0 = _bumpy_sphere()
-    _, F1, i1 = simplify(V0, F0, target_error=0.02)
-    _, F2, i2 = simplify(V0, F0, len(F1) + 200, target_error=0.02)
+    _, F1, i1 = simplify(V0, F0, target_error=0.02, return_info=True)
+    _, F2, i2 = simplify(V0, F0, len(F1) + 200, target_error=0.02, return_info=True)
     assert len(F2) in (len(F1) + 200, len(F1) + 199) and i2.reason == "target faces"
-    _, F3, i3 = simplify(V0, F0, len(F1) - 200, target_error=0.02)
+    _, F3, i3 = simplify(V0, F0, len(F1) - 200, target_error=0.02, return_info=True)
     assert len(F3) == len(F1) and i3.reason == "target error"
 
 
@@ -862,7 +863,7 @@ def test_non_manifold_beetle():
     nmv0 = topology.non_manifold_vertices(F0)
     assert nme0 > 0
     try:
-        V, F, info = simplify(V0, F0, target)
+        V, F, info = simplify(V0, F0, target, return_info=True)
     except MeshError as e:  # allowed, if it says why
         assert "manifold" in str(e)
         return
@@ -944,10 +945,10 @@ def test_inputs_are_not_mutated_and_trimesh_in_trimesh_out():
     lock = np.zeros(len(V), bool)
     lock[:5] = True
     lock_copy = lock.copy()
-    Va, Fa, info_a = simplify(V, F, 300, locked=lock, feature_angle=40)
+    Va, Fa, info_a = simplify(V, F, 300, locked=lock, feature_angle=40, return_info=True)
     assert np.array_equal(V, V0) and np.array_equal(F, F0) and np.array_equal(lock, lock_copy)
     mesh = TriMesh(V0, F0)
-    out, info_b = simplify(mesh, target_faces=300, locked=lock, feature_angle=40)
+    out, info_b = simplify(mesh, target_faces=300, locked=lock, feature_angle=40, return_info=True)
     assert isinstance(out, TriMesh) and out.dim == 3
     assert np.array_equal(out.points, Va) and np.array_equal(out.triangles, Fa)
     assert np.array_equal(info_a.vertex_map, info_b.vertex_map)
@@ -958,15 +959,51 @@ def test_unreferenced_vertices_map_to_minus_one():
     V1, F1 = _icosphere(2)
     V0 = np.vstack([[[9.0, 9.0, 9.0]], V1])  # vertex 0 is used by no face
     F0 = F1 + 1
-    V, F, info = simplify(V0, F0, 100)
+    V, F, info = simplify(V0, F0, 100, return_info=True)
     assert info.vertex_map[0] == -1
     check_closed(V0, F0, V, F, info, 100, _radial)
 
 
 def test_progress_bar_runs(capsys):
     V0, F0 = _icosphere(2)
-    V, F, info = simplify(V0, F0, 100, progress=True)
+    V, F, info = simplify(V0, F0, 100, progress=True, return_info=True)
     assert len(F) == 100
+
+
+def _recording_bars(monkeypatch):
+    """Make tqdm.auto.tqdm record its bars (written to a buffer) and any update that passes the total."""
+    import io
+
+    import tqdm.auto
+    import tqdm.std
+
+    bars = []
+
+    class Recording(tqdm.std.tqdm):
+        def __init__(self, *args, **kwargs):
+            kwargs["file"] = io.StringIO()
+            super().__init__(*args, **kwargs)
+            self.overshoot = []
+            bars.append(self)
+
+        def update(self, n=1):
+            if self.total is not None and self.n + n > self.total:
+                self.overshoot.append((self.n + n, self.total))
+            return super().update(n)
+
+    monkeypatch.setattr(tqdm.auto, "tqdm", Recording)
+    return bars
+
+
+@pytest.mark.parametrize("target", [101, 100, 7])
+def test_progress_bar_total_is_exact(monkeypatch, target):
+    # a closed mesh loses two faces a collapse: asking for 101 of 320 removes 220, not the 219 the bar first expects
+    bars = _recording_bars(monkeypatch)
+    V0, F0 = _icosphere(2)
+    V, F, info = simplify(V0, F0, target, progress=True, return_info=True)
+    (bar,) = bars
+    assert bar.overshoot == []  # never 220/219
+    assert bar.n == bar.total == info.faces_in - info.faces_out == len(F0) - len(F)
 
 
 # --------------------------------------------------------------------------- 12. rigid motions and scale
@@ -979,14 +1016,14 @@ def test_rigid_motion_and_scale(options):
 
     V0, F0 = _bumpy_sphere()
     R = Rotation.random(random_state=3).as_matrix()
-    _, F, info = simplify(V0, F0, **options)
-    _, Fr, info_r = simplify(V0 @ R.T + [3.0, -7.0, 11.0], F0, **options)
+    _, F, info = simplify(V0, F0, **options, return_info=True)
+    _, Fr, info_r = simplify(V0 @ R.T + [3.0, -7.0, 11.0], F0, **options, return_info=True)
     assert len(Fr) == len(F)
     assert abs(info_r.error - info.error) <= 1e-9 * info.error
     s = 2.5
     scaled = dict(options)
     if "target_error" in scaled:
         scaled["target_error"] *= s  # length units
-    _, Fs, info_s = simplify(s * V0, F0, **scaled)
+    _, Fs, info_s = simplify(s * V0, F0, **scaled, return_info=True)
     assert len(Fs) == len(F)
     assert abs(info_s.error - s * info.error) <= 1e-9 * s * info.error

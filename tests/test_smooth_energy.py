@@ -1,4 +1,4 @@
-"""Global energies and their minimiser (jaxmesh.smooth.energy).
+"""Global energies and their minimiser (jaxmesh.smoothing.energy).
 
 References: exact rational integration (``fractions.Fraction``) of the linear
 interpolant of |x|^2 minus |x|^2 with quadrature rules that are exact for quadratics
@@ -23,7 +23,7 @@ import pytest
 
 import jaxmesh
 from jaxmesh import MeshError, TriMesh
-from jaxmesh.smooth import energy as E
+from jaxmesh.smoothing import energy as E
 
 EPS = np.finfo(np.float64).eps
 STEPS = 200  # one max_steps for every solve: it is part of the compiled solver's key
@@ -164,6 +164,17 @@ def test_odt_energy_matches_exact_integral(dim):
     np.testing.assert_allclose(float(E.odt_energy(pts, cells)), exact.sum(), rtol=1e-12, atol=1e-12 * scale)
     w = rng.uniform(0, 2, len(cells))
     np.testing.assert_allclose(float(E.odt_energy(pts, cells, w)), w @ exact, rtol=1e-11, atol=1e-12 * scale)
+
+
+def test_one_odt_energy_and_it_is_what_smooth_records():
+    # jaxmesh.smoothing.odt_energy was a second implementation of the same Chen-Xu energy; now one function
+    assert jaxmesh.smoothing.odt_energy is E.odt_energy
+    assert jaxmesh.smoothing.api.odt_energy is E.odt_energy
+    pts, tri = random_square_mesh(5)
+    out, info = jaxmesh.smooth(TriMesh(pts, tri), method="odt", iterations=2, return_info=True)
+    h = info.history["odt_energy"]
+    np.testing.assert_allclose(h[0], float(jaxmesh.smoothing.odt_energy(pts, tri)), rtol=1e-12)
+    np.testing.assert_allclose(h[-1], float(jaxmesh.smoothing.odt_energy(out)), rtol=1e-12)
 
 
 def test_odt_energy_of_mesh_is_sum_of_parts_and_accepts_a_trimesh():

@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import jaxmesh
-from jaxmesh.refine.switches import IGNORED_SWITCHES, UNSUPPORTED_SWITCHES, parse_triangle_switches
+from jaxmesh.refinement.switches import IGNORED_SWITCHES, UNSUPPORTED_SWITCHES, parse_triangle_switches
 
 EXAMPLES = [
     ("", {}),

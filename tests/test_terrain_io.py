@@ -394,6 +394,34 @@ def test_ply_vertex_only(tmp_path, fmt):
     assert np.array_equal(read_points(path), np.delete(xyz, 4, axis=0))
 
 
+@pytest.mark.parametrize("fmt", ["ascii", "binary_little_endian"])
+def test_ply_points_and_read_ply_share_one_parser(tmp_path, monkeypatch, fmt):
+    import inspect
+
+    from jaxmesh.io import ply, read_ply, terrain
+
+    xyz = RNG.normal(size=(4, 3))
+    head = (f"ply\nformat {fmt} 1.0\nelement vertex 4\nproperty double x\nproperty double y\nproperty double z\n"
+            "element face 2\nproperty list uchar int vertex_indices\nend_header\n")
+    faces = [[0, 1, 2], [0, 2, 3]]
+    if fmt == "ascii":
+        body = ("".join(f"{a!r} {b!r} {c!r}\n" for a, b, c in xyz.tolist()) + "3 0 1 2\n3 0 2 3\n").encode()
+    else:
+        body = xyz.astype("<f8").tobytes() + b"".join(struct.pack("<B3i", 3, *f) for f in faces)
+    path = tmp_path / "s.ply"
+    path.write_bytes(head.encode() + body)
+    elements, values = ply.read_ply_elements(path)
+    assert [(el.name, el.count, el.line) for el in elements] == [("vertex", 4, 3), ("face", 2, 7)]
+    counts, flat = values["face"]["vertex_indices"]
+    assert np.array_equal(counts, [3, 3]) and np.array_equal(flat, np.ravel(faces))
+    # both readers go through it, and terrain no longer reaches into ply's private helpers
+    seen = []
+    monkeypatch.setattr(terrain, "read_ply_elements", lambda p: seen.append("points") or ply.read_ply_elements(p))
+    assert np.array_equal(read_points(path), xyz) and seen == ["points"]
+    assert np.array_equal(read_ply(path).points, xyz)
+    assert "from .ply import _" not in inspect.getsource(terrain)
+
+
 def test_npy(tmp_path):
     grid, pts = RNG.normal(size=(3, 4)), RNG.normal(size=(5, 3))
     grid[1, 1] = np.nan

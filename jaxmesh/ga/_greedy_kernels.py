@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._predicates_kernels import incircle, orient2d
+from .._kernels.predicates import incircle, orient2d
 from ._kernels import _cell, flip, in_triangle, plane_of, row_span, set_neighbour
 
 __all__ = ["greedy_insert", "HIT_N", "HIT_ERROR", "EXACT", "HIT_CAP"]

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .._predicates_kernels import incircle, orient2d
+from .._kernels.predicates import incircle, orient2d
 
 __all__ = [
     "in_triangle",

@@ -34,7 +34,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..quality._ops import safe_div
+from .._jaxops import safe_div
 
 __all__ = [
     "FitnessWeights",

@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from ..errors import MeshError
-from ..delaunay.points import delaunay
+from ..triangulation.points import delaunay
 from . import _greedy_kernels as _gk
 from . import _kernels as _k
 from .samples import Samples

@@ -22,7 +22,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..delaunay.points import delaunay
+from ..triangulation.points import delaunay
 from ..errors import MeshError
 from ..mesh import as_points
 from . import _kernels as _k

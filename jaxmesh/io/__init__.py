@@ -10,6 +10,10 @@
 - :mod:`jaxmesh.io.terrain`: height fields (ESRI ``.asc``, Terrain-RGB ``.png``, GeoTIFF,
   organised ``.pcd``, ``.npy``) and scan point clouds (``.xyz``, ``.pcd``, ``.ply``);
 - :mod:`jaxmesh.io.triangle_formats`: Shewchuk's ``.node`` / ``.ele`` / ``.poly`` ...
+
+Planar files read back planar: :func:`read` returns a triangle mesh whose every
+``z`` is exactly 0 with ``(n, 2)`` points, though most formats store three
+coordinates (``dim=3`` keeps ``z``; see :func:`read`).
 """
 
 from .dispatch import FORMATS, read, read_pslg, write

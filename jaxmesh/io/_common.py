@@ -113,14 +113,18 @@ def pad_3d(points: np.ndarray) -> np.ndarray:
 
 
 def apply_dim(mesh, dim: int | None, path=None):
-    """Apply ``read``'s ``dim=`` option.
+    """Apply ``read``'s ``dim=`` option, and the planar rule when it is ``None``.
 
-    ``None`` keeps the points as the file gives them. ``2`` drops a ``z`` column
-    that is identically zero (raising, naming the first vertex, when it is not)
-    and is the only choice for a PSLG; ``3`` pads planar points with ``z = 0``.
+    ``None``: a triangle mesh whose every ``z`` is exactly 0 comes back planar,
+    ``(n, 2)`` points (VTU, VTK, Gmsh, OBJ, OFF, PLY and STL store three
+    coordinates, so a 2D mesh written to them would otherwise read back 3D);
+    anything else keeps the points as the file gives them. ``2`` drops a ``z``
+    column that is identically zero (raising, naming the first vertex, when it is
+    not) and is the only choice for a PSLG; ``3`` keeps or pads ``z`` (planar
+    points get ``z = 0``), for a planar mesh wanted as a surface in 3D.
     """
     if dim is None:
-        return mesh
+        return _planar(mesh)
     if dim not in (2, 3):
         raise MeshError(f"dim must be None, 2 or 3, got {dim!r}", path=path)
     if isinstance(mesh, PSLG):
@@ -141,3 +145,10 @@ def apply_dim(mesh, dim: int | None, path=None):
         i = int(np.flatnonzero(z != 0)[0])
         raise MeshError(f"dim=2 needs every z to be 0, but vertex {i} has z = {z[i]!r}", path=path)
     return mesh.replace(points=mesh.points[:, :2])
+
+
+def _planar(mesh):
+    """The planar rule: a TriMesh with points and every ``z`` exactly 0 loses its ``z`` column."""
+    if isinstance(mesh, TriMesh) and mesh.dim == 3 and len(mesh.points) and not np.any(mesh.points[:, 2]):
+        return mesh.replace(points=mesh.points[:, :2])
+    return mesh

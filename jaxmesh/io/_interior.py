@@ -1,4 +1,4 @@
-"""A point strictly inside a polygon ring, for hole seeds; exact orientation and point-in-ring tests.
+"""A point strictly inside a polygon ring, for hole seeds; an exact point-in-ring test.
 
 Rings are ``(k, 2) float64`` vertex lists, implicitly closed. "Inside" is the
 even-odd rule, which for a simple ring is its interior.
@@ -8,46 +8,23 @@ consecutive distinct vertex heights no vertex lies on the line, so the ring's
 edges cut it at isolated points and the stretches between the 1st and 2nd, 3rd
 and 4th, ... cuts are inside. The midpoint of the widest stretch on the line
 through the middle of one of the tallest height gaps is well away from the
-boundary; it is then checked with the exact test (``orient2d`` in floating
-point with Shewchuk's static error bound, redone in rational arithmetic when the
-sign is in doubt), and the next candidate line is tried if it fails.
+boundary; it is then checked with the exact test, and the next candidate line
+is tried if it fails.
 
-The orientation test belongs with the exact predicates; it lives here until
-jaxmesh has a home for them that this module can use.
+The test's orientations are those of :func:`jaxmesh.predicates.orient2d_array`
+(Shewchuk's adaptive predicates), the ones the triangulation asks about the same
+vertices: exact for every coordinate of magnitude between 2**-100 and 2**100
+(or zero), the range in which the mesh built from these seeds is exact too.
+Coordinates must be finite (``MeshError`` otherwise).
 """
 
 from __future__ import annotations
 
-from fractions import Fraction
-
 import numpy as np
 
-__all__ = ["orient2d_sign", "point_in_ring", "interior_point", "ring_area2"]
+from ..predicates import orient2d_array
 
-_EPS = np.finfo(np.float64).eps / 2  # unit roundoff
-_CCW_BOUND = (3.0 + 16.0 * _EPS) * _EPS  # Shewchuk, "Adaptive precision floating-point arithmetic" (1997), ccwerrboundA
-
-
-def orient2d_sign(a, b, c) -> np.ndarray:
-    """Exact sign of ``(b - a) x (c - a)`` per row: +1 left turn, -1 right turn, 0 collinear.
-
-    a, b, c: (k, 2) float64 (or broadcastable). Returns (k,) int8.
-    """
-    a, b, c = (np.asarray(x, dtype=np.float64) for x in (a, b, c))
-    a, b, c = np.broadcast_arrays(a, b, c)
-    left = (a[..., 0] - c[..., 0]) * (b[..., 1] - c[..., 1])
-    right = (a[..., 1] - c[..., 1]) * (b[..., 0] - c[..., 0])
-    det = left - right
-    bound = _CCW_BOUND * (np.abs(left) + np.abs(right))
-    sign = np.sign(det).astype(np.int8)
-    doubt = np.flatnonzero(~(np.abs(det) > bound))
-    for i in doubt:
-        ax, ay = (Fraction(float(v)) for v in a.reshape(-1, 2)[i])
-        bx, by = (Fraction(float(v)) for v in b.reshape(-1, 2)[i])
-        cx, cy = (Fraction(float(v)) for v in c.reshape(-1, 2)[i])
-        d = (ax - cx) * (by - cy) - (ay - cy) * (bx - cx)
-        sign.reshape(-1)[i] = (d > 0) - (d < 0)
-    return sign
+__all__ = ["point_in_ring", "interior_point", "ring_area2"]
 
 
 def point_in_ring(q, ring) -> int:
@@ -55,7 +32,7 @@ def point_in_ring(q, ring) -> int:
     q = np.asarray(q, dtype=np.float64)
     p = np.asarray(ring, dtype=np.float64)
     r = np.roll(p, -1, axis=0)
-    s = orient2d_sign(p, r, q[None, :])
+    s = np.sign(orient2d_array(p, r, q))
     lo, hi = np.minimum(p, r), np.maximum(p, r)
     on_edge = (s == 0) & np.all((lo <= q) & (q <= hi), axis=1)
     if on_edge.any():

@@ -31,10 +31,12 @@ Choices made for all formats (details in each reader's docstring):
   overlapping triangles) and ``cell_data["face"]`` numbers the original faces.
 - Faces that repeat a vertex or duplicate another face are dropped with a
   warning (``TriMesh`` holds neither); STL vertices are welded exactly.
-- Points keep the dimension the file gives: VTU, VTK, Gmsh, OBJ, OFF, PLY and
-  STL store three coordinates, so a planar mesh written to them reads back 3D.
-  ``dim=2`` drops an identically zero ``z`` column (and raises naming a vertex
-  whose ``z`` is not zero); ``dim=3`` pads planar points with ``z = 0``.
+- Planar files read back planar: VTU, VTK, Gmsh, OBJ, OFF, PLY and STL store
+  three coordinates, so when every ``z`` of a triangle mesh is exactly 0 its
+  points come back ``(n, 2)``; any other mesh keeps the coordinates the file
+  gives. ``dim=3`` keeps (or pads) ``z`` instead, for a planar mesh wanted as a
+  surface in 3D; ``dim=2`` asks for 2D points and raises, naming a vertex, when a
+  ``z`` is not zero. Tetrahedral meshes are always 3D.
 - Every malformed file raises :class:`~jaxmesh.MeshError` naming the path (and
   the line when known) with the underlying exception chained; a missing file
   raises ``FileNotFoundError``.
@@ -101,9 +103,12 @@ def read(path, format: str | None = None, *, dim: int | None = None, cell_type: 
 
     path: the file (for Triangle's pair, the ``.node``, the ``.ele`` or the base
     name without extension). format: a name from :data:`FORMATS` (or an alias)
-    to override the extension. dim: ``None`` keeps the file's coordinates;
-    ``2`` / ``3`` as described in the module docstring. cell_type: ``None``,
-    ``"tetra"`` or ``"triangle"``, which cells to read from a file with both.
+    to override the extension. dim: ``None`` applies the planar rule (a
+    triangle mesh whose every ``z`` is exactly 0 comes back with ``(n, 2)``
+    points; anything else keeps the file's coordinates); ``3`` keeps ``z`` (pads
+    it for a 2D file); ``2`` requires every ``z`` to be 0 and drops it.
+    cell_type: ``None``, ``"tetra"`` or ``"triangle"``, which cells to read from
+    a file with both.
 
     Returns a :class:`~jaxmesh.TriMesh`, :class:`~jaxmesh.TetMesh` or (for
     ``poly``, ``earcut``, ``poly2tri``, ``cdt``) :class:`~jaxmesh.PSLG`.

@@ -34,7 +34,7 @@ import numpy as np
 from ..mesh import TriMesh
 from ._common import clean_faces, fail, fan_triangulate, reading
 
-__all__ = ["read_ply", "decode_tristrips"]
+__all__ = ["read_ply", "read_ply_elements", "decode_tristrips", "PlyElement", "PlyProperty"]
 
 _TYPES = {
     "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
@@ -45,18 +45,22 @@ _TYPES = {
 
 
 @dataclass
-class _Property:
+class PlyProperty:
+    """One ``property`` line of a PLY header: a scalar, or a list with its count type."""
+
     name: str
     dtype: str  # item type
     count_dtype: str | None = None  # None for a scalar property
 
 
 @dataclass
-class _Element:
+class PlyElement:
+    """One ``element NAME COUNT`` block of a PLY header; ``line`` is its header line."""
+
     name: str
     count: int
     line: int
-    props: list[_Property] = field(default_factory=list)
+    props: list[PlyProperty] = field(default_factory=list)
 
 
 def read_ply(path) -> TriMesh:
@@ -67,14 +71,31 @@ def read_ply(path) -> TriMesh:
     """
     path = os.fspath(path)
     with reading(path, "PLY"):
-        with open(path, "rb") as f:
-            data = f.read()
-        fmt, elements, body_start, body_line = _header(data)
-        if fmt == "ascii":
-            values = _ascii_body(data[body_start:], elements, body_line)
-        else:
-            values = _binary_body(data, body_start, elements, "<" if fmt == "binary_little_endian" else ">")
+        elements, values = read_ply_elements(path)
         return _mesh(elements, values, path)
+
+
+def read_ply_elements(path) -> tuple[list[PlyElement], dict]:
+    """The header and the element records of a PLY file (ASCII or binary), no mesh built.
+
+    Returns ``(elements, values)``: the header's :class:`PlyElement` blocks in file
+    order, and ``values[element name][property name]``, an array (the property's
+    dtype) for a scalar property and a ``(counts (k,) int64, flat)`` pair for a list
+    property. The one PLY parser of :mod:`jaxmesh.io`: :func:`read_ply` builds a mesh
+    from it and :func:`jaxmesh.io.read_points` takes the vertices of a scan.
+
+    Raises ``MeshError`` naming the header line, the ASCII line or the binary byte
+    offset, without the path: call it inside :func:`jaxmesh.io._common.reading`,
+    which adds it.
+    """
+    with open(path, "rb") as f:
+        data = f.read()
+    fmt, elements, body_start, body_line = _header(data)
+    if fmt == "ascii":
+        values = _ascii_body(data[body_start:], elements, body_line)
+    else:
+        values = _binary_body(data, body_start, elements, "<" if fmt == "binary_little_endian" else ">")
+    return elements, values
 
 
 # --------------------------------------------------------------------------- header
@@ -88,7 +109,7 @@ def _header(data: bytes):
     body_start = len(data) if eol < 0 else eol + 1
     lines = data[:end].decode("ascii", "replace").splitlines()
     fmt = None
-    elements: list[_Element] = []
+    elements: list[PlyElement] = []
     for lineno, raw in enumerate(lines, 1):
         tok = raw.split()
         if not tok or tok[0] in ("ply", "comment", "obj_info"):
@@ -100,14 +121,14 @@ def _header(data: bytes):
         elif tok[0] == "element":
             if len(tok) != 3 or not tok[2].isdigit():
                 raise fail(f"expected 'element NAME COUNT', got {raw.strip()!r}", lineno)
-            elements.append(_Element(tok[1], int(tok[2]), lineno))
+            elements.append(PlyElement(tok[1], int(tok[2]), lineno))
         elif tok[0] == "property":
             if not elements:
                 raise fail("property before any element", lineno)
             if len(tok) == 5 and tok[1] == "list" and tok[2] in _TYPES and tok[3] in _TYPES:
-                elements[-1].props.append(_Property(tok[4], _TYPES[tok[3]], _TYPES[tok[2]]))
+                elements[-1].props.append(PlyProperty(tok[4], _TYPES[tok[3]], _TYPES[tok[2]]))
             elif len(tok) == 3 and tok[1] in _TYPES:
-                elements[-1].props.append(_Property(tok[2], _TYPES[tok[1]]))
+                elements[-1].props.append(PlyProperty(tok[2], _TYPES[tok[1]]))
             else:
                 raise fail(f"bad property line {raw.strip()!r}", lineno)
         else:
@@ -121,7 +142,7 @@ def _header(data: bytes):
 # values[element][property] is an array (scalar) or a (counts, flat) pair (list)
 
 
-def _ascii_body(body: bytes, elements: list[_Element], first_line: int):
+def _ascii_body(body: bytes, elements: list[PlyElement], first_line: int):
     rows = [(i, line.split()) for i, line in enumerate(body.decode("ascii", "replace").splitlines(), first_line)]
     rows = [r for r in rows if r[1]]
     pos = 0
@@ -136,7 +157,7 @@ def _ascii_body(body: bytes, elements: list[_Element], first_line: int):
     return values
 
 
-def _ascii_element(el: _Element, chunk):
+def _ascii_element(el: PlyElement, chunk):
     if el.count and len({len(t) for _, t in chunk}) == 1:
         try:  # fast path: equal-length records (all scalars, or lists of one length)
             table = np.array([t for _, t in chunk], dtype=np.float64)
@@ -162,7 +183,7 @@ def _ascii_element(el: _Element, chunk):
     return _ascii_slow(el, chunk)
 
 
-def _ascii_slow(el: _Element, chunk):
+def _ascii_slow(el: PlyElement, chunk):
     scal = {p.name: np.empty(el.count, p.dtype) for p in el.props if p.count_dtype is None}
     lists = {p.name: ([], []) for p in el.props if p.count_dtype is not None}
     for r, (lineno, tok) in enumerate(chunk):
@@ -191,7 +212,7 @@ def _ascii_slow(el: _Element, chunk):
     return out
 
 
-def _binary_body(data: bytes, offset: int, elements: list[_Element], endian: str):
+def _binary_body(data: bytes, offset: int, elements: list[PlyElement], endian: str):
     values = {}
     for el in elements:
         values[el.name], offset = _binary_element(data, offset, el, endian)
@@ -200,7 +221,7 @@ def _binary_body(data: bytes, offset: int, elements: list[_Element], endian: str
     return values
 
 
-def _need(data: bytes, offset: int, size: int, el: _Element, record: int):
+def _need(data: bytes, offset: int, size: int, el: PlyElement, record: int):
     if offset + size > len(data):
         raise fail(
             f"binary PLY is truncated: element {el.name!r} record {record} needs bytes {offset}..{offset + size}, "
@@ -208,7 +229,7 @@ def _need(data: bytes, offset: int, size: int, el: _Element, record: int):
         )
 
 
-def _binary_element(data: bytes, offset: int, el: _Element, endian: str):
+def _binary_element(data: bytes, offset: int, el: PlyElement, endian: str):
     """Fixed-size records as one structured read when every list has the first record's length; else record by record."""
     if el.count == 0:
         return {p.name: (np.zeros(0, np.int64), np.zeros(0, p.dtype)) if p.count_dtype else np.zeros(0, p.dtype) for p in el.props}, offset
@@ -244,7 +265,7 @@ def _binary_element(data: bytes, offset: int, el: _Element, endian: str):
     return _binary_slow(data, offset, el, endian)
 
 
-def _binary_slow(data: bytes, offset: int, el: _Element, endian: str):
+def _binary_slow(data: bytes, offset: int, el: PlyElement, endian: str):
     scal = {p.name: np.empty(el.count, p.dtype) for p in el.props if p.count_dtype is None}
     lists = {p.name: ([], []) for p in el.props if p.count_dtype is not None}
     for r in range(el.count):
@@ -307,7 +328,7 @@ def _list_faces(counts: np.ndarray, flat: np.ndarray):
     return [f.tolist() for f in np.split(flat, ends[:-1])] if len(counts) else []
 
 
-def _mesh(elements: list[_Element], values: dict, path: str) -> TriMesh:
+def _mesh(elements: list[PlyElement], values: dict, path: str) -> TriMesh:
     by_name = {el.name: el for el in elements}
     if "vertex" not in by_name:
         raise fail("PLY file has no 'vertex' element")

@@ -61,6 +61,7 @@ from numba import njit
 
 from ..errors import MeshError
 from ._common import fail, reading
+from .ply import read_ply_elements
 
 __all__ = ["HeightField", "as_heightfield", "read_heightfield", "read_points", "lzf_decompress"]
 
@@ -177,6 +178,21 @@ def read_points(path) -> np.ndarray:
         return np.ascontiguousarray(p[np.isfinite(p).all(axis=1)])
 
 
+def _floats(values, located) -> np.ndarray:
+    """``values`` (nested lists of number strings) as float64; if one is not a number, a ``MeshError``
+    naming the first such token and its line, found in ``located``: ``(line, tokens)`` pairs."""
+    try:
+        return np.array(values, dtype=np.float64)
+    except ValueError:
+        for lineno, tok in located:
+            for t in tok:
+                try:
+                    float(t)
+                except ValueError:
+                    raise fail(f"{t!r} is not a number", lineno) from None
+        raise
+
+
 # --------------------------------------------------------------------------- ESRI ASCII grid
 
 _ASC_KEYS = ("ncols", "nrows", "xllcorner", "xllcenter", "yllcorner", "yllcenter", "cellsize", "nodata_value")
@@ -233,16 +249,7 @@ def _asc(path):
                 raise fail(f"more than nrows * ncols = {nrows} * {ncols} = {want} values (value {want} is here)", lineno)
             seen += len(tok)
         raise fail(f"the grid has {len(flat)} values, the header announces nrows * ncols = {nrows} * {ncols} = {want}", last)
-    try:
-        values = np.array(flat, dtype=np.float64)
-    except ValueError:
-        for lineno, tok in tokens:
-            for t in tok:
-                try:
-                    float(t)
-                except ValueError:
-                    raise fail(f"{t!r} is not a number", lineno) from None
-        raise
+    values = _floats(flat, tokens)
     heights = values.reshape(nrows, ncols)
     if "nodata_value" in header:
         heights[heights == header["nodata_value"][0]] = np.nan
@@ -383,32 +390,15 @@ def _xyz(path):
         where.append(lineno)
     if not rows:
         return np.zeros((0, 3))
-    try:
-        return np.array(rows, dtype=np.float64)
-    except ValueError:
-        for lineno, tok in zip(where, rows):
-            for t in tok:
-                try:
-                    float(t)
-                except ValueError:
-                    raise fail(f"{t!r} is not a number", lineno) from None
-        raise
+    return _floats(rows, zip(where, rows))
 
 
 # --------------------------------------------------------------------------- PLY (vertices only)
 
 
 def _ply_points(path):
-    # the PLY parser of jaxmesh.io.ply, without building a TriMesh (a scan has no faces and may hold NaN)
-    from .ply import _ascii_body, _binary_body, _header
-
-    with open(path, "rb") as f:
-        data = f.read()
-    fmt, elements, body_start, body_line = _header(data)
-    if fmt == "ascii":
-        values = _ascii_body(data[body_start:], elements, body_line)
-    else:
-        values = _binary_body(data, body_start, elements, "<" if fmt == "binary_little_endian" else ">")
+    # the vertices only, without building a TriMesh (a scan has no faces and may hold NaN)
+    elements, values = read_ply_elements(path)
     vertex = next((el for el in elements if el.name == "vertex"), None)
     if vertex is None:
         raise fail("PLY file has no 'vertex' element")
@@ -520,17 +510,8 @@ def _pcd_xyz(path) -> tuple[np.ndarray, _Pcd]:
             if len(t) != width:
                 raise fail(f"expected {width} values (the FIELDS' COUNTs), got {len(t)}", ln)
         cols = [int(col[i]) for i in idx]
-        try:
-            xyz = np.array([[t[c] for c in cols] for _, t in rows[:n]], dtype=np.float64).reshape(n, 3)
-        except ValueError:
-            for ln, t in rows[:n]:
-                for c in cols:
-                    try:
-                        float(t[c])
-                    except ValueError:
-                        raise fail(f"{t[c]!r} is not a number", ln) from None
-            raise
-        return xyz, h
+        picked = [(ln, [t[c] for c in cols]) for ln, t in rows[:n]]
+        return _floats([t for _, t in picked], picked).reshape(n, 3), h
     itemsizes = [d.itemsize * c for d, c in zip(h.dtypes, h.counts)]
     record = sum(itemsizes)
     if h.data == "binary":

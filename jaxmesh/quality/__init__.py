@@ -18,11 +18,16 @@ limit: needles and flat elements, exact or within 1e-90 of it, are covered (this
 what the hypothesis tests draw). Angles are normalised to (sin, cos) before
 ``atan2`` and 2D/3D triangle areas use the cross product of the two shortest
 edges, so needles keep full relative accuracy.
+
+*Names.* :data:`TRIANGLE_MEASURES` and :data:`TET_MEASURES` (name -> unit) are the
+one list of the per-element measures; the reports, the ``jaxmesh quality`` help and
+:mod:`jaxmesh.viz` derive theirs from them.
 """
 
 from .report import TET_REPORT_MEASURES, TRIANGLE_REPORT_MEASURES, format_report, quality_report
 from .tets import (
     TET_CLASSES,
+    TET_MEASURES,
     TET_EDGES,
     classify_from_angles,
     tet_circumradius,
@@ -43,6 +48,7 @@ from .tets import (
     tet_volume,
 )
 from .triangles import (
+    TRIANGLE_MEASURES,
     triangle_angles,
     triangle_area,
     triangle_aspect_ratio,
@@ -66,6 +72,8 @@ __all__ = [
     "format_report",
     "TRIANGLE_REPORT_MEASURES",
     "TET_REPORT_MEASURES",
+    "TRIANGLE_MEASURES",
+    "TET_MEASURES",
     "triangle_measures_one",
     "triangle_quality",
     "triangle_angles",

@@ -7,45 +7,22 @@ import math
 import numpy as np
 
 from ..mesh import check_cells, points_cells
-from .tets import TET_CLASSES, classify_from_angles, tet_quality
-from .triangles import triangle_quality
+from ..errors import MeshError
+from .tets import TET_CLASSES, TET_MEASURES, classify_from_angles, tet_quality
+from .triangles import TRIANGLE_MEASURES, triangle_quality
 
 __all__ = ["quality_report", "format_report", "TRIANGLE_REPORT_MEASURES", "TET_REPORT_MEASURES"]
 
 _DEG = 180.0 / math.pi
 
-#: name -> unit of the measures in a triangle report (angles converted to degrees).
-TRIANGLE_REPORT_MEASURES = {
-    "area": "length^2",
-    "min_angle": "deg",
-    "max_angle": "deg",
-    "min_edge_length": "length",
-    "max_edge_length": "length",
-    "circumradius": "length",
-    "inradius": "length",
-    "radius_edge_ratio": "",
-    "radius_ratio": "",
-    "aspect_ratio": "",
-    "mean_ratio": "",
-    "equiangularity": "",
-}
+#: How a unit of :data:`TRIANGLE_MEASURES` / :data:`TET_MEASURES` appears in a report (radians as degrees).
+_REPORT_UNITS = {"rad": "deg"}
 
-#: name -> unit of the measures in a tet report (angles in degrees, solid angles in sr).
-TET_REPORT_MEASURES = {
-    "volume": "length^3",
-    "min_dihedral_angle": "deg",
-    "max_dihedral_angle": "deg",
-    "min_solid_angle": "sr",
-    "max_solid_angle": "sr",
-    "min_edge_length": "length",
-    "max_edge_length": "length",
-    "circumradius": "length",
-    "inradius": "length",
-    "radius_edge_ratio": "",
-    "radius_ratio": "",
-    "mean_ratio": "",
-    "min_dihedral_sine": "",
-}
+#: name -> unit of the measures in a triangle report (angles converted to degrees), from TRIANGLE_MEASURES.
+TRIANGLE_REPORT_MEASURES = {name: _REPORT_UNITS.get(unit, unit) for name, unit in TRIANGLE_MEASURES.items()}
+
+#: name -> unit of the measures in a tet report (angles in degrees, solid angles in sr), from TET_MEASURES.
+TET_REPORT_MEASURES = {name: _REPORT_UNITS.get(unit, unit) for name, unit in TET_MEASURES.items()}
 
 
 def _percentile_key(q) -> str:
@@ -98,10 +75,12 @@ def quality_report(mesh_or_points, cells=None, *, bins: int = 20, percentiles=(1
     (negative for inverted cells, see the measure functions). Bank–Smith quality
     equals ``mean_ratio`` for triangles and is not repeated.
 
-    An empty mesh (no cells) is not an error: it gives ``n_cells`` 0 and measures
-    whose statistics are ``None`` with empty histograms.
+    A mesh with no cells raises :class:`~jaxmesh.MeshError`: there is no quality to
+    report (and a table of empty statistics would read as a result).
     """
     points, cells = points_cells(mesh_or_points, cells)
+    if len(cells) == 0:
+        raise MeshError(f"the mesh has no cells ({len(points)} points): there is no quality to report")
     tetra = cells.shape[1] == 4
     check = check_cells(points, cells)
     report = {

@@ -41,9 +41,10 @@ import numpy as np
 
 from .. import topology as _topology
 from ._inputs import element_inputs, gather_vertices
-from ._ops import blowup_div, cross, dot, max_of, min_of, neg, safe_atan2, safe_div, safe_pow, safe_sqrt, sub
+from .._jaxops import blowup_div, cross, dot, max_of, min_of, neg, safe_atan2, safe_div, safe_pow, safe_sqrt, sub
 
 __all__ = [
+    "TET_MEASURES",
     "TET_EDGES",
     "TET_CLASSES",
     "tet_measures_one",
@@ -70,6 +71,27 @@ __all__ = [
 TET_EDGES = tuple(tuple(e) for e in _topology.TET_EDGES.tolist())
 #: Names of the codes returned by :func:`tet_classify` (code = index).
 TET_CLASSES = ("round", "needle", "wedge", "sliver", "cap")
+#: The per-tet scalar measures, name -> unit, in report order: the ``(m,)`` arrays
+#: of :func:`tet_quality` that :func:`jaxmesh.quality_report` summarises (each also
+#: ``tet_<name>`` where that function exists). Units: "rad" (dihedral angles), "sr"
+#: (solid angles), "length", "length^3", "" (ratios). The one list of tet measure
+#: names: the report, the ``jaxmesh quality`` help and :mod:`jaxmesh.viz` derive
+#: theirs from it.
+TET_MEASURES = {
+    "volume": "length^3",
+    "min_dihedral_angle": "rad",
+    "max_dihedral_angle": "rad",
+    "min_solid_angle": "sr",
+    "max_solid_angle": "sr",
+    "min_edge_length": "length",
+    "max_edge_length": "length",
+    "circumradius": "length",
+    "inradius": "length",
+    "radius_edge_ratio": "",
+    "radius_ratio": "",
+    "mean_ratio": "",
+    "min_dihedral_sine": "",
+}
 
 
 def tet_measures_one(p0, p1, p2, p3) -> dict:
@@ -164,14 +186,7 @@ def _jit_measure(name: str):
 
 
 _quality = jax.jit(_all_measures)
-_measure = {
-    name: _jit_measure(name)
-    for name in (
-        "signed_volume", "volume", "edge_lengths", "dihedral_angles", "min_dihedral_angle",
-        "max_dihedral_angle", "solid_angles", "circumradius", "inradius", "radius_edge_ratio",
-        "radius_ratio", "mean_ratio", "min_dihedral_sine",
-    )
-}
+_measure = {name: _jit_measure(name) for name in ("signed_volume", *_TUPLE_FIELDS, *TET_MEASURES)}
 
 
 def _inputs(points, tets):
@@ -183,11 +198,8 @@ def tet_quality(points, tets=None) -> dict:
 
     points: (n, 3) float64 (or a TetMesh, with ``tets=None``); tets: (m, 4) int.
     Returns name -> float64 array: ``edge_lengths`` and ``dihedral_angles`` (m, 6),
-    ``solid_angles`` (m, 4), and (m,) arrays ``signed_volume``, ``volume``,
-    ``min_dihedral_angle``, ``max_dihedral_angle``, ``min_solid_angle``,
-    ``max_solid_angle``, ``circumradius``, ``inradius``, ``radius_edge_ratio``,
-    ``radius_ratio``, ``mean_ratio``, ``min_dihedral_sine``, ``min_edge_length``,
-    ``max_edge_length``. Compiles once per (n, m).
+    ``solid_angles`` (m, 4), and (m,) arrays ``signed_volume`` and the measures named
+    in :data:`TET_MEASURES`. Compiles once per (n, m).
     """
     return _quality(*_inputs(points, tets))
 

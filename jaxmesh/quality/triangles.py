@@ -51,9 +51,10 @@ import jax.numpy as jnp
 
 from ..errors import MeshError
 from ._inputs import element_inputs, gather_vertices
-from ._ops import blowup_div, cross, cross2, dot, max_of, min_of, neg, safe_atan2, safe_div, safe_sqrt, sub
+from .._jaxops import blowup_div, cross, cross2, dot, max_of, min_of, neg, safe_atan2, safe_div, safe_sqrt, sub
 
 __all__ = [
+    "TRIANGLE_MEASURES",
     "triangle_measures_one",
     "triangle_quality",
     "triangle_angles",
@@ -73,6 +74,27 @@ __all__ = [
 ]
 
 _PI = math.pi
+
+#: The per-triangle scalar measures, name -> unit, in report order: the ``(m,)``
+#: arrays of :func:`triangle_quality` that :func:`jaxmesh.quality_report`
+#: summarises (each also ``triangle_<name>`` where that function exists). Units:
+#: "rad" (angles), "length", "length^2", "" (ratios). The one list of triangle
+#: measure names: the report, the ``jaxmesh quality`` help and :mod:`jaxmesh.viz`
+#: derive theirs from it. (``bank_smith`` equals ``mean_ratio`` and is left out.)
+TRIANGLE_MEASURES = {
+    "area": "length^2",
+    "min_angle": "rad",
+    "max_angle": "rad",
+    "min_edge_length": "length",
+    "max_edge_length": "length",
+    "circumradius": "length",
+    "inradius": "length",
+    "radius_edge_ratio": "",
+    "radius_ratio": "",
+    "aspect_ratio": "",
+    "mean_ratio": "",
+    "equiangularity": "",
+}
 
 
 def _angles(two_area, dots, sq, sum_sq):
@@ -186,14 +208,7 @@ def _jit_measure(name: str):
 
 
 _quality = jax.jit(_all_measures)
-_measure = {
-    name: _jit_measure(name)
-    for name in (
-        "angles", "edge_lengths", "min_angle", "max_angle", "signed_area", "area", "circumradius",
-        "inradius", "radius_edge_ratio", "radius_ratio", "aspect_ratio", "mean_ratio",
-        "equiangularity",
-    )
-}
+_measure = {name: _jit_measure(name) for name in ("angles", "edge_lengths", "signed_area", *TRIANGLE_MEASURES)}
 
 
 def _inputs(points, triangles):
@@ -205,12 +220,10 @@ def triangle_quality(points, triangles=None) -> dict:
 
     points: (n, 2|3) float64 (or a TriMesh, with ``triangles=None``).
     triangles: (m, 3) int, indices into points.
-    Returns name -> float64 array: ``angles`` and ``edge_lengths`` (m, 3); ``area``,
-    ``min_angle``, ``max_angle``, ``circumradius``, ``inradius``,
-    ``radius_edge_ratio``, ``radius_ratio``, ``aspect_ratio``, ``mean_ratio``,
-    ``bank_smith``, ``equiangularity``, ``min_edge_length``, ``max_edge_length``
-    (m,); and, for 2D points, ``signed_area`` (m,). Each is the value of the
-    function of the same name below. Compiles once per (n, m, d).
+    Returns name -> float64 array: ``angles`` and ``edge_lengths`` (m, 3); the (m,)
+    measures named in :data:`TRIANGLE_MEASURES`, and ``bank_smith`` (m,); and, for
+    2D points, ``signed_area`` (m,). Each is the value of the function of the same
+    name below. Compiles once per (n, m, d).
     """
     return _quality(*_inputs(points, triangles))
 

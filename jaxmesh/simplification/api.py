@@ -1,0 +1,509 @@
+"""``jaxmesh.simplify``: quadric-error edge collapse (Garland & Heckbert 1997).
+
+The work is split by kind (STYLE.md): the face quadrics are a batched JAX program
+(:mod:`.quadrics`); the collapses run in numba (:mod:`._kernels`) with an exact
+priority queue (a small 4-ary heap over an unsorted rest, lazy deletion) and the
+link-condition / flip / shape checks on every collapse. A run alternates rounds:
+
+1. numba pops candidates cheapest first and applies every one that passes the checks,
+   until the face target, the round's budget (1/64 of the live faces, at least 16
+   collapses), or a popped cost over twice the round's first (cheaper re-costs may be
+   waiting); a vertex changed in the round is *dirty* and is not collapsed again in it;
+2. the edges at the dirty vertices are re-costed and queued.
+
+With accumulated quadrics every round runs inside one numba call; with memoryless
+ones, the dirty vertices' quadrics are re-derived by the JAX program between rounds.
+The placements and costs run in numba (:func:`._kernels.place`), the twin of the
+batched, differentiable JAX program :func:`.quadrics.placements` (held equal by the
+tests): measured on the 1.3M-face sphere, handing each candidate's 17 numbers to XLA
+and back cost more than the solve itself (~0.6 s for the 2M initial edges; ~0.5 us
+per candidate in the rounds, against ~0.05 us in numba), and a popped entry needs
+its placement at once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from ..errors import MeshError
+from ..mesh import TriMesh, as_given, as_index_array, as_points, trusted
+from .._kernels.bvh import morton_codes
+from . import _kernels as K
+from . import quadrics as _q
+
+__all__ = ["simplify", "SimplifyInfo"]
+
+#: A round collapses at most max(ROUND_MIN, live faces // ROUND_DIV) edges.
+ROUND_DIV = 64
+ROUND_MIN = 16
+#: Cap on rounds (each collapses at least one edge or ends the run).
+MAX_ROUNDS = 1_000_000
+
+_BOUNDARY = ("quadric", "locked")
+_PLACEMENT = ("optimal", "endpoints")
+
+
+@dataclasses.dataclass(frozen=True)
+class SimplifyInfo:
+    """What :func:`simplify` did.
+
+    vertex_map: (n_in,) int64, the output vertex each input vertex collapsed into
+        (itself, renumbered, if it survived); -1 for input vertices no face used.
+    error: the largest error of an applied collapse: the weighted RMS distance from
+        the new point to the planes of the input faces merged into it (the quadric
+        error divided by the merged weight, square-rooted), in input length units.
+    max_cost: the largest quadric cost applied (normalised units: the mesh is scaled
+        to a unit bounding box inside).
+    reason: why it stopped: "target faces", "target error" or "no valid collapse
+        left" (every remaining edge fails a check or is held).
+    rejected: candidates refused by the link condition ("link") and by the flip /
+        shape checks ("geometry"), queue entries dropped as out of date ("stale"; and
+        "scanned": entries the queue's refills looked at), and candidates queued again
+        for their shape ("delayed", see ``shape_threshold``).
+    times: seconds for "setup", "collapse" (the numba rounds with their
+        re-costing), "jax" (run) and "compile" (JAX compile, apart from the rest),
+        and "total" (without compile).
+    """
+
+    vertex_map: np.ndarray
+    error: float
+    max_cost: float
+    faces_in: int
+    faces_out: int
+    vertices_in: int
+    vertices_out: int
+    collapses: int
+    rounds: int
+    reason: str
+    rejected: dict
+    locked_vertices: int
+    times: dict
+    notes: str = ""
+
+    def summary(self) -> str:
+        return (f"{self.faces_in} -> {self.faces_out} faces, {self.vertices_in} -> {self.vertices_out} vertices, "
+                f"{self.collapses} collapses in {self.rounds} rounds ({self.reason}); max error {self.error:.3g}")
+
+
+def _validate(vertices, faces):
+    V = as_points(vertices, "vertices", dims=(3,))
+    F = as_index_array(faces, "faces", 3, V.shape[0])
+    if F.shape[0] == 0:
+        raise MeshError("faces is empty: nothing to simplify")
+    i = K.first_repeated_vertex_face(F)
+    if i >= 0:
+        raise MeshError(f"faces[{i}] = {F[i].tolist()} repeats a vertex")
+    return V, F
+
+
+def _mask(locked, n, name="locked"):
+    if locked is None:
+        return np.zeros(n, bool)
+    a = np.asarray(locked)
+    if a.dtype == np.bool_:
+        if a.shape != (n,):
+            raise MeshError(f"{name} mask must have shape ({n},), got {a.shape}")
+        return a.copy()
+    if a.size and not np.issubdtype(a.dtype, np.integer):
+        raise MeshError(f"{name} must be a bool mask or vertex indices, got dtype {a.dtype}")
+    a = a.reshape(-1).astype(np.int64)
+    bad = (a < 0) | (a >= n)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise MeshError(f"{name}[{i}] = {a[i]} is out of range for {n} vertices")
+    m = np.zeros(n, bool)
+    m[a] = True
+    return m
+
+
+def simplify(
+    vertices,
+    faces=None,
+    target_faces=None,
+    target_error=None,
+    *,
+    boundary: str = "quadric",
+    boundary_weight: float = 10.0,
+    feature_angle=None,
+    feature_weight: float = 10.0,
+    locked=None,
+    area_weighted: bool = True,
+    memoryless: bool = False,
+    placement: str = "optimal",
+    max_normal_angle: float = 75.0,
+    min_quality: float = 0.02,
+    shape_threshold: float = 0.3,
+    progress: bool = False,
+    return_info: bool = False,
+):
+    """Simplify a triangle surface by quadric-error edge collapse.
+
+    vertices (n, 3) float, faces (m, 3) int (a :class:`~jaxmesh.TriMesh` with 3D
+    points may be passed as ``vertices`` with ``faces=None``). Neither is mutated.
+    The surface may be open, non-orientable-free of duplicates; non-manifold edges and
+    vertices are held in place (their vertices are never removed or moved).
+
+    Stops at the first of: ``target_faces`` reached (a collapse removes two faces,
+    one on the boundary, so the result has target_faces or one fewer), or, with
+    ``target_error``, no collapse left whose error (the weighted RMS distance of the
+    new point to the planes of the input faces it merges, in length units) is at
+    most ``target_error``: no applied collapse exceeds it. With neither given, the
+    target is half the faces.
+
+    boundary: ``"quadric"`` (default): each boundary edge adds the plane through it
+        perpendicular to its face, weight ``boundary_weight`` (times |edge|^2 when
+        area-weighted), boundary vertices move only along boundary edges;
+        ``"locked"``: boundary vertices never move and are never removed.
+    feature_angle: degrees; edges whose dihedral angle (between face normals) is at
+        least this are features, treated like boundary edges (constraint planes of
+        weight ``feature_weight``; feature vertices move only along feature edges;
+        ends and junctions of feature lines are held). None: no features.
+    locked: vertices that never move and are never removed (bool mask or indices).
+    area_weighted: face quadrics weighted by area (else by 1).
+    memoryless: re-derive the quadrics of the changed vertices from the current faces
+        after each round (Lindstrom & Turk's memoryless idea) instead of summing
+        the input quadrics (Garland & Heckbert).
+    placement: ``"optimal"``: the point minimising the quadric by a closed-form 3x3
+        solve, falling back to the best point of the edge (the segment minimiser,
+        the ends, the midpoint) when the quadric is singular or the point lies over
+        two edge lengths away; ``"endpoints"``: the better end (output vertices are
+        input vertices).
+    max_normal_angle: a collapse is refused if a surviving face's normal turns by
+        more than this in the collapse (degrees, under 90), or makes a negative
+        dot product with that face's normal in the input: no face ever flips.
+    min_quality: a collapse is refused if a surviving face's shape quality
+        ``4 sqrt(3) area / sum(edge^2)`` (1 equilateral, 0 degenerate) falls below
+        this and below the worst quality of the faces around the edge before (so a
+        needle is never made, and meshes of needles, like CAD tessellations, can
+        still be simplified without making worse ones).
+    shape_threshold: a collapse whose surviving faces' worst shape quality q is
+        below this is queued again, once, at cost * shape_threshold / q, so better
+        shaped collapses of similar cost go first (vcglib's quality threshold, as
+        in MeshLab's quadric edge collapse); 0 turns it off.
+    progress: a tqdm bar over the faces removed.
+
+    Every collapse keeps a manifold manifold (the link condition), so a closed
+    manifold stays closed with the same Euler characteristic, open boundaries keep
+    their number of loops, and faces keep their orientation.
+
+    return_info: also return a :class:`SimplifyInfo` (the vertex map, the final error).
+
+    Returns ``(vertices (n', 3), faces (m', 3))``, compacted (no unreferenced
+    vertices; surviving vertices keep their input order; vertices that never moved
+    are bit-identical), or a TriMesh for a TriMesh input; with ``return_info``
+    ``(vertices, faces, info)`` / ``(mesh, info)``.
+    """
+    t_start = time.perf_counter()
+    as_mesh = isinstance(vertices, TriMesh)
+    if as_mesh:
+        if faces is not None:
+            raise MeshError("pass either a TriMesh or (vertices, faces), not both")
+        if vertices.dim != 3:
+            raise MeshError("simplify needs a surface in 3D; this TriMesh has 2D points")
+        V0, F0 = vertices.points, vertices.triangles
+        if F0.shape[0] == 0:
+            raise MeshError("faces is empty: nothing to simplify")
+    else:
+        if faces is None:
+            raise MeshError("faces is missing: simplify(vertices, faces, ...)")
+        V0, F0 = _validate(vertices, faces)
+    n, m = V0.shape[0], F0.shape[0]
+    if boundary not in _BOUNDARY:
+        raise MeshError(f"boundary={boundary!r}; expected one of {_BOUNDARY}")
+    if placement not in _PLACEMENT:
+        raise MeshError(f"placement={placement!r}; expected one of {_PLACEMENT}")
+    for name, val in (("boundary_weight", boundary_weight), ("feature_weight", feature_weight)):
+        if not (isinstance(val, (int, float)) and math.isfinite(val) and val >= 0):
+            raise MeshError(f"{name}={val!r}; expected a finite number >= 0")
+    if not (isinstance(max_normal_angle, (int, float)) and 0 < max_normal_angle < 90):
+        raise MeshError(f"max_normal_angle={max_normal_angle!r}; expected degrees in (0, 90)")
+    if not (isinstance(min_quality, (int, float)) and 0 <= min_quality < 1):
+        raise MeshError(f"min_quality={min_quality!r}; expected a number in [0, 1)")
+    if not (isinstance(shape_threshold, (int, float)) and 0 <= shape_threshold <= 1):
+        raise MeshError(f"shape_threshold={shape_threshold!r}; expected a number in [0, 1]")
+    if feature_angle is not None and not (isinstance(feature_angle, (int, float)) and 0 < feature_angle < 180):
+        raise MeshError(f"feature_angle={feature_angle!r}; expected degrees in (0, 180) or None")
+    if target_faces is not None:
+        if isinstance(target_faces, bool) or not isinstance(target_faces, (int, np.integer)) or target_faces < 0:
+            raise MeshError(f"target_faces={target_faces!r}; expected an integer >= 0")
+        target_faces = int(target_faces)
+    if target_error is not None:
+        if not (isinstance(target_error, (int, float)) and math.isfinite(target_error) and target_error >= 0):
+            raise MeshError(f"target_error={target_error!r}; expected a finite number >= 0")
+    if target_faces is None:
+        target_faces = 0 if target_error is not None else m // 2
+    # Work on a renumbered copy: vertices along a Morton curve and faces by their lowest
+    # vertex, so that neighbours sit near each other in memory (the collapse loop and
+    # the gathers are bound by memory latency). perm[new] = old.
+    perm = np.argsort(morton_codes(V0), kind="stable")
+    inv = np.empty(n, np.int64)
+    inv[perm] = np.arange(n)
+    F = inv[F0]
+    forder = K.faces_by_lowest_vertex(F, n)
+    F = np.ascontiguousarray(F[forder])
+    lock = _mask(locked, n)[perm]
+    V0w = V0[perm]
+
+    vf_start, vf_count, vf_data, vf_end = K.build_incidence(F, n, 2.0)
+    if not as_mesh:
+        i, j = K.first_duplicate_face(F, vf_start, vf_count, vf_data)
+        if i >= 0:
+            i, j = sorted((int(forder[i]), int(forder[j])))
+            raise MeshError(f"faces[{i}] and faces[{j}] are the same face {F0[i].tolist()}")
+
+    # normalise to a unit box for well-scaled quadrics
+    lo, hi = V0.min(axis=0), V0.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    scale = float((hi - lo).max()) or 1.0
+    V = (V0w - centre) / scale
+
+    progs = _q.BatchedPrograms(area_weighted, True)
+
+    # topology flags
+    count, other = K.edge_faces(F, vf_start, vf_count, vf_data)
+    is_bnd = count == 1
+    nonman_edge = count > 2
+    referenced = vf_count > 0
+    vbound = np.zeros(n, np.uint8)
+    bf, bk = np.nonzero(is_bnd)
+    vbound[F[bf, bk]] = 1
+    vbound[F[bf, (bk + 1) % 3]] = 1
+    held = lock.copy()
+    nf, nk = np.nonzero(nonman_edge)
+    held[F[nf, nk]] = True
+    held[F[nf, (nk + 1) % 3]] = True
+    held |= K.non_manifold_vertices(F, n, vf_start, vf_count, vf_data).astype(bool)
+    vclass = np.zeros(n, np.int8)
+    fbits = np.zeros(m, np.uint8)
+    line_count = np.zeros(n, np.int64)  # constraint edges at each vertex
+    if boundary == "locked":
+        held |= vbound.astype(bool)
+    else:
+        fbits |= (is_bnd[:, 0] * 1 + is_bnd[:, 1] * 2 + is_bnd[:, 2] * 4).astype(np.uint8)
+        np.add.at(line_count, F[bf, bk], 1)
+        np.add.at(line_count, F[bf, (bk + 1) % 3], 1)
+    if feature_angle is not None:
+        e1 = V[F[:, 1]] - V[F[:, 0]]
+        e2 = V[F[:, 2]] - V[F[:, 0]]
+        fn = np.cross(e1, e2)
+        fl = np.linalg.norm(fn, axis=1)
+        fn = fn / np.where(fl > 0, fl, 1.0)[:, None]
+        two = count == 2
+        ff, fk = np.nonzero(two)
+        g = other[ff, fk]
+        cosang = np.einsum("ij,ij->i", fn[ff], fn[g])
+        feat = cosang <= math.cos(math.radians(feature_angle))
+        ff, fk = ff[feat], fk[feat]
+        fbits[ff] |= (1 << fk).astype(np.uint8)
+        # each feature edge appears in two faces: count it once per vertex
+        a, b = F[ff, fk], F[ff, (fk + 1) % 3]
+        once = ff < other[ff, fk]
+        np.add.at(line_count, a[once], 1)
+        np.add.at(line_count, b[once], 1)
+    vclass[line_count > 0] = 1
+    vclass[(line_count > 0) & (line_count != 2)] = 2  # line ends and junctions
+    vclass[held] = 2
+
+    # input face normals: no face may ever turn against its own
+    e1 = V[F[:, 1]] - V[F[:, 0]]
+    e2 = V[F[:, 2]] - V[F[:, 0]]
+    N0 = np.cross(e1, e2)
+    del e1, e2
+
+    # quadrics
+    Q = np.zeros((n, 11))
+    allf = np.arange(m, dtype=np.int64)
+    fq = progs.face_quadrics(K.face_rows(V, F, allf))
+    dummy = np.zeros(n, np.int64)
+    K.accumulate_face_quadrics(Q, F, allf, fq, False, dummy, 0)
+    bw = boundary_weight
+    fw = feature_weight
+    flagged = np.flatnonzero(fbits).astype(np.int64)
+    falive0 = np.ones(m, np.uint8)
+    if flagged.size:
+        rows, w, fo, ko = K.constraint_rows(V, F, falive0, fbits, flagged, bw, fw, vf_start, vf_count, vf_data)
+        eq = progs.edge_quadrics(rows, w)
+        K.accumulate_edge_quadrics(Q, F, fo, ko, eq, False, dummy, 0)
+
+    alive = referenced.astype(np.uint8)
+    ver = np.where(referenced, 0, -1).astype(np.int64)
+    parent = np.where(referenced, np.arange(n), -1).astype(np.int64)
+    moved = np.zeros(n, np.uint8)
+    falive = np.ones(m, np.uint8)
+    marks = np.zeros(n, np.int64)
+    held = np.zeros(n, np.int32)
+    flag = np.zeros(n, np.uint8)
+    dirty = np.zeros(n, np.int64)
+    blocked = np.zeros(n, np.uint8)
+    dirty_list = np.zeros(n, np.int64)
+    fmark = np.zeros(m, np.int64)
+    cnt = np.zeros(K.N_COUNTERS, np.int64)
+    cnt[K.C_FACES] = m
+    cnt[K.C_VFEND] = vf_end
+    fst = np.zeros(K.N_FSTATE)
+    fst[K.F_T] = -np.inf
+
+    st = {}  # the queue's arrays (heap and rest), grown on demand
+    names = ("hk", "huv", "htag", "rk", "ruv", "rtag")
+
+    def grow(extra):
+        need = int(cnt[K.C_HEAP] + cnt[K.C_REST]) + int(extra)
+        old = st["hk"].shape[0] if st else 0
+        if need <= old:
+            return
+        cap = max(need, int(1.5 * old), 1024)
+        for key in names:
+            new = np.empty(cap, np.float64 if key.endswith("k") else np.int64)
+            if key in st:
+                new[:old] = st[key]
+            st[key] = new
+
+    def queue_args():
+        return tuple(st[k] for k in names)
+
+    def recost_dirty(nd):
+        grow(K.dirty_room(vf_count, alive, dirty_list, nd))
+        K.recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
+                 dirty, dirty_list, *queue_args(), ver, cnt, fst, placement == "endpoints", plain)
+
+    grow(4 * m)  # the ~1.5 m edges, and room for the pushes of the first rounds
+    K.initial_push(V, F, count, other, fbits, Q, vclass, *queue_args(), ver, cnt, fst, placement == "endpoints")
+    t_setup = time.perf_counter() - t_start - progs.compile_time
+
+    max_err2 = np.inf if target_error is None else (float(target_error) / scale) ** 2
+    min_cos = math.cos(math.radians(max_normal_angle))
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=max(m - target_faces, 0), desc="simplify", unit="face")
+
+    def advance(removed: int):
+        # a collapse removes one face or two, so the last one can pass the target by one: the total
+        # grows to what was removed rather than the bar reading 4498/4497
+        if bar is not None:
+            bar.total = max(bar.total, bar.n + removed)
+            bar.update(removed)
+    t_col = 0.0
+    rounds = 0
+    status = K.S_EMPTY
+    notes = []
+    endpoints = placement == "endpoints"
+    plain = not bool(is_bnd.any()) and not bool(fbits.any())  # no constraint edge now or later
+    total_remove = max(m - target_faces, 1)
+    status = K.S_EMPTY
+    while not memoryless:
+        # accumulated quadrics: every round and its re-costing inside one numba call,
+        # back here only to grow the queue or to move the progress bar
+        stop = int(cnt[K.C_FACES]) - total_remove // 50 if bar is not None else -1
+        faces_before = int(cnt[K.C_FACES])
+        t0 = time.perf_counter()
+        status, r = K.run_rounds(
+            V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
+            vf_start, vf_count, vf_data, *queue_args(),
+            marks, held, flag, dirty, blocked, dirty_list, cnt, fst,
+            ROUND_MIN, ROUND_DIV, MAX_ROUNDS - rounds, stop, target_faces, max_err2, min_cos, float(min_quality),
+            float(shape_threshold), endpoints, plain)
+        t_col += time.perf_counter() - t0
+        rounds += int(r)
+        advance(faces_before - int(cnt[K.C_FACES]))
+        if status == K.S_ROOM:
+            budget = max(ROUND_MIN, int(cnt[K.C_FACES]) // ROUND_DIV)
+            grow(8 * budget + 1024)
+            if cnt[K.C_PENDING]:
+                cnt[K.C_PENDING] = 0
+                recost_dirty(int(cnt[K.C_NDIRTY]))
+            continue
+        if status == K.S_CHECK:
+            continue
+        if status == K.S_CAP:
+            notes.append(f"stopped at the cap of {MAX_ROUNDS} rounds")
+        break
+    while memoryless:
+        if rounds >= MAX_ROUNDS:
+            notes.append(f"stopped at the cap of {MAX_ROUNDS} rounds")
+            break
+        budget = max(ROUND_MIN, int(cnt[K.C_FACES]) // ROUND_DIV)
+        grow(8 * budget + 1024)
+        t0 = time.perf_counter()
+        faces_before = int(cnt[K.C_FACES])
+        status, done = K.collapse_round(
+            V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
+            vf_start, vf_count, vf_data,
+            *queue_args(),
+            marks, dirty, blocked, dirty_list, cnt, fst,
+            budget, target_faces, max_err2, min_cos, float(min_quality), float(shape_threshold), True, endpoints)
+        rounds += 1
+        nd = int(cnt[K.C_NDIRTY])
+        if nd:
+            # the quadrics of the changed vertices, afresh from their current faces
+            rnd = int(cnt[K.C_ROUND])
+            K.reset_quadrics(Q, dirty_list, nd)
+            faces_r = K.round_faces(F, falive, vf_start, vf_count, vf_data, fmark, dirty_list, nd, rnd)
+            fq = progs.face_quadrics(K.face_rows(V, F, faces_r))
+            K.accumulate_face_quadrics(Q, F, faces_r, fq, True, dirty, rnd)
+            fl = faces_r[fbits[faces_r] != 0]
+            if fl.size:
+                rows, w, fo, ko = K.constraint_rows(V, F, falive, fbits, fl, bw, fw, vf_start, vf_count, vf_data)
+                eq = progs.edge_quadrics(rows, w)
+                K.accumulate_edge_quadrics(Q, F, fo, ko, eq, True, dirty, rnd)
+            recost_dirty(nd)
+        t_col += time.perf_counter() - t0
+        advance(faces_before - int(cnt[K.C_FACES]))
+        if status == K.S_TARGET or (status == K.S_EMPTY and nd == 0):
+            break
+    if bar is not None:
+        bar.total = bar.n  # exact: the faces removed (fewer than asked when no valid collapse was left)
+        bar.refresh()
+        bar.close()
+
+    # compact, back in input order: survivors by input index, faces by input index
+    keep = np.flatnonzero(falive)
+    keep = keep[np.argsort(forder[keep], kind="stable")]
+    Fk = F[keep]
+    used = np.zeros(n, bool)
+    used[Fk.ravel()] = True
+    used_orig = np.zeros(n, bool)
+    used_orig[perm[used]] = True
+    index_orig = np.full(n, -1, np.int64)
+    index_orig[used_orig] = np.arange(int(used_orig.sum()))
+    new_index = index_orig[perm]  # work vertex -> output vertex
+    root = K.resolve_parents(parent, alive)
+    vmap = np.full(n, -1, np.int64)
+    vmap[perm] = np.where(root >= 0, new_index[np.maximum(root, 0)], -1)
+    out_work = np.flatnonzero(used)
+    out_work = out_work[np.argsort(perm[out_work], kind="stable")]
+    Vout = np.where(moved[out_work, None].astype(bool), V[out_work] * scale + centre, V0w[out_work])
+    Fout = new_index[Fk]
+    if status == K.S_TARGET:
+        reason = "target faces"
+    elif target_error is not None:
+        reason = "target error"
+    else:
+        reason = "no valid collapse left"
+    total = time.perf_counter() - t_start - progs.compile_time
+    info = SimplifyInfo(
+        vertex_map=vmap,
+        error=float(math.sqrt(fst[K.F_MAXERR2]) * scale),
+        max_cost=float(fst[K.F_MAXCOST]),
+        faces_in=m,
+        faces_out=int(Fout.shape[0]),
+        vertices_in=n,
+        vertices_out=int(Vout.shape[0]),
+        collapses=int(cnt[K.C_COLLAPSES]),
+        rounds=rounds,
+        reason=reason,
+        rejected={"link": int(cnt[K.C_REJ_LINK]), "geometry": int(cnt[K.C_REJ_GEOM]),
+                  "stale": int(cnt[K.C_STALE]), "scanned": int(cnt[K.C_SCANNED]),
+                  "delayed": int(cnt[K.C_PENALISED])},
+        locked_vertices=int((vclass == 2).sum()),
+        times={"setup": t_setup, "collapse": t_col, "jax": progs.run_time, "compile": progs.compile_time,
+               "total": total},
+        notes="; ".join(notes),
+    )
+    return as_given(as_mesh, trusted(TriMesh, points=Vout, triangles=Fout), info, return_info)
+

@@ -1,0 +1,244 @@
+"""``smooth(method="quasiconvex")``: colour by colour, every vertex of an independent set
+moves to its star's optimal point at once (one jitted, vmapped solve per batch).
+
+A sweep: greedy colouring (numba; vertices of one colour share no element), then
+for each colour the stars are gathered "moving vertex first" (numba), grouped by
+valence into padded batches, solved by :func:`.quasiconvex.solve`, and a vertex
+moves only if its star's worst quality strictly improves in floating point *and*
+every element of its star is positively oriented at the new point by the exact
+predicates. Between sweeps, exact Lawson flips (2D) make the mesh (constrained)
+Delaunay again, which also never lowers the smallest angle.
+"""
+
+from __future__ import annotations
+
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..errors import MeshError
+from .._kernels import lawson as _lk
+from . import _color_kernels as _ck
+from . import _criteria
+from . import _prep
+from . import _qc_kernels as _qk
+from . import _staged
+from . import quasiconvex as _qc
+
+#: Star sizes the batches are padded to (elements per star).
+_K_BUCKETS = (8, 16, 32, 64, 128, 256, 512, 1024)
+
+
+def _k_bucket(v: int) -> int:
+    for k in _K_BUCKETS:
+        if v <= k:
+            return k
+    return int(2 ** np.ceil(np.log2(v)))
+
+
+#: Batch sizes the solver is compiled for: a group pads to the smallest that holds it, big groups go in
+#: chunks of the largest (at most three shapes per star size: few compiles, at most 8x padding).
+_BATCHES = (64, 512, 4096)
+
+
+def _chunks(b: int):
+    """(lo, hi, padded size) chunks of b stars."""
+    big = _BATCHES[-1]
+    out, lo = [], 0
+    while b - lo > big:
+        out.append((lo, lo + big, big))
+        lo += big
+    rest = b - lo
+    if rest:
+        out.append((lo, b, next(B for B in _BATCHES if rest <= B)))
+    return out
+
+
+class _Compiled:
+    """AOT-compiled batched solvers, keyed by shapes, with the compile time kept apart."""
+
+    def __init__(self, spec, d, tol, max_iter):
+        self.spec, self.d, self.tol, self.max_iter = spec, d, tol, max_iter
+        self.cache = {}
+        self.compile_time = 0.0
+
+    def __call__(self, slide, *args):
+        key = (slide,) + tuple(a.shape for a in args)
+        exe = self.cache.get(key)
+        if exe is None:
+            t = time.perf_counter()
+            fn = _qc._batched_solver(self.spec, self.d, slide, self.tol, self.max_iter)
+            exe = fn.lower(*args).compile()
+            self.compile_time += time.perf_counter() - t
+            self.cache[key] = exe
+        return exe(*args)
+
+
+def _padded_stats(points, cells):
+    """The smoothing history entries (min/max angle, mean min angle, mean radius ratio, ODT energy)."""
+    n, d = points.shape
+    m = len(cells)
+    n_pad, m_pad = _prep.bucket(n + 1), _prep.bucket(m + 1)
+    pts = np.zeros((n_pad, d))
+    pts[:n] = points
+    c = np.full((m_pad, d + 1), n_pad - 1, np.int64)
+    c[:m] = cells
+    real = np.zeros(m_pad, bool)
+    real[:m] = True
+    X = tuple(jnp.asarray(pts[:, a]) for a in range(d))
+    C = tuple(jnp.asarray(c[:, j].astype(np.int32)) for j in range(d + 1))
+    real = jnp.asarray(real)
+    return _staged.stats(_staged.check_at(X, C, real), real)
+
+
+_RAW = {}
+
+
+def criterion_worst(spec, points, cells):
+    """The mesh's worst raw value of a single criterion (NaN for mixtures)."""
+    if len(spec) != 1 or len(cells) == 0:
+        return float("nan")
+    d = points.shape[1]
+    name = spec[0][0]
+    key = (name, d)
+    fn = _RAW.get(key)
+    if fn is None:
+        raw = _criteria.functions(name, d)[2]
+
+        def all_raw(P):
+            x = tuple(P[:, 0, a] for a in range(d))
+            f = tuple(tuple(P[:, j, a] for a in range(d)) for j in range(1, d + 1))
+            return raw(x, f, 1.0)
+
+        fn = _RAW[key] = jax.jit(all_raw)
+    v = np.asarray(fn(jnp.asarray(points[cells])))
+    return float(v.min() if _criteria.CRITERIA[d][name][1] == "min" else v.max())
+
+
+def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
+    """The quasiconvex smoothing loop on a validated problem. Returns (points, cells, history, info)."""
+    d = prob.dim
+    spec = _qc.criterion_spec(criterion, d)
+    pts = prob.points.copy()
+    tri = prob.cells.copy()
+    n = len(pts)
+    nbr = prob.nbr.copy() if d == 2 else None
+    con = prob.con.copy() if d == 2 else None
+    slide_dir = np.ascontiguousarray(prob.slide_dir)
+    slide_ends = np.ascontiguousarray(prob.slide_ends)
+    front = np.array([[0, 1, 2], [1, 2, 0], [2, 0, 1]], np.int64) if d == 2 else _qk._TET_FRONT
+    solver = _Compiled(spec, d, float(placement_tol), None)
+    hist = {k: [] for k in ("min_angle", "max_angle", "mean_min_angle", "mean_radius_ratio", "odt_energy", "criterion")}
+    per = {k: [] for k in ("max_move", "reverted", "flips", "moved", "placements")}
+    notes = []
+
+    def record():
+        for key, v in zip(hist, _padded_stats(pts, tri)):
+            hist[key].append(v)
+        hist["criterion"].append(criterion_worst(spec, pts, tri))
+
+    record()
+    edge = 0.0
+    if len(tri):
+        e = pts[tri[:, 1]] - pts[tri[:, 0]]
+        edge = float(np.sqrt((e * e).sum(axis=1)).mean())
+    solve_time = 0.0
+    n_place = 0
+    n_unconverged = 0
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=iterations, desc="smooth quasiconvex", unit="sweep")
+    done, converged, reason = 0, False, "iterations"
+    if iterations == 0:
+        converged, reason = True, "iterations=0"
+    for it in range(iterations):
+        colors = _ck.greedy_colors(tri, n)
+        off, ids = _ck.vertex_cells_csr(tri, n)
+        moved = rejected = placed = 0
+        max_move = 0.0
+        for c in range(int(colors.max()) + 1 if n else 0):
+            verts = np.flatnonzero((colors == c) & prob.movable)
+            if len(verts) == 0:
+                continue
+            val = _qk.valence(off, verts)
+            slide = slide_ends[verts, 0] >= 0
+            kb = np.array([_k_bucket(int(v)) for v in np.unique(val)])[np.unique(val, return_inverse=True)[1]]
+            for is_slide in (False, True):
+                for K in np.unique(kb[slide == is_slide]):
+                    group = verts[(kb == K) & (slide == is_slide)]
+                    fixed, mask, x0, center, radius, direction = _qk.gather_stars(
+                        pts, tri, off, ids, group.astype(np.int64), int(K), slide_dir, slide_ends, front)
+                    b = len(group)
+                    xs, qs, starts = [], [], []
+                    for lo, hi, B in _chunks(b):
+                        def padded(a, lo=lo, hi=hi, B=B):
+                            part = a[lo:hi]
+                            pad = B - len(part)
+                            return jnp.asarray(np.concatenate([part, np.repeat(part[:1], pad, axis=0)]) if pad else part)
+
+                        t0, ct0 = time.perf_counter(), solver.compile_time  # compiling is counted apart
+                        out = solver(bool(is_slide), *(padded(a) for a in (fixed, mask, x0, center, radius, direction)))
+                        xs.append(np.asarray(out["x"])[: hi - lo])
+                        qs.append(np.asarray(out["quality"])[: hi - lo])
+                        starts.append(np.asarray(out["start"])[: hi - lo])
+                        n_unconverged += int((~np.asarray(out["converged"])[: hi - lo]).sum())
+                        solve_time += time.perf_counter() - t0 - (solver.compile_time - ct0)
+                    x = np.concatenate(xs)
+                    take = np.concatenate(qs) > np.concatenate(starts)
+                    placed += b
+                    if take.any():
+                        ok = _qk.exactly_positive(fixed[take], mask[take], np.ascontiguousarray(x[take]))
+                        rejected += int((~ok).sum())
+                        idx = np.flatnonzero(take)[ok]
+                        if len(idx):
+                            step = np.sqrt(((x[idx] - x0[idx]) ** 2).sum(axis=1))
+                            max_move = max(max_move, float(step.max()))
+                            pts[group[idx]] = x[idx]
+                            moved += len(idx)
+        n_place += placed
+        nf = 0
+        if flips and d == 2 and len(tri):
+            vt = np.full(n, -1, np.int64)
+            cap = 10 * len(tri) + 1000
+            nf, status = _lk.make_delaunay_kernel(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]),
+                                                  tri, nbr, con, vt, cap)
+            if status != 0:
+                raise MeshError(f"Lawson flips did not finish within {cap} flips (overlapping triangulation?)")
+        per["max_move"].append(max_move)
+        per["reverted"].append(rejected)
+        per["flips"].append(int(nf))
+        per["moved"].append(moved)
+        per["placements"].append(placed)
+        record()
+        done = it + 1
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(moved=moved, worst=f"{hist['criterion'][-1]:.4g}")
+        if moved == 0 and nf == 0:
+            converged, reason = True, "no star improved"
+            break
+        if edge > 0 and max_move <= tol * edge and nf == 0:
+            converged, reason = True, f"largest move {max_move:.3g} <= tol * mean edge length"
+            break
+    if bar is not None:
+        bar.close()
+    if sum(per["reverted"]):
+        notes.append(f"{sum(per['reverted']):,d} solver answers rejected by the exact orientation test")
+    if n_unconverged:
+        notes.append(f"{n_unconverged:,d} of {n_place:,d} placements stopped at the iteration budget "
+                     f"before tol={placement_tol:g}")
+    info = {
+        "criterion": spec,
+        "quasiconvex": all(_criteria.CRITERIA[d][name][0] for name, _ in spec),
+        "placements": n_place,
+        "solve_time": solve_time,
+        "placements_per_second": n_place / solve_time if solve_time > 0 else float("nan"),
+        "placement_tol": placement_tol,
+        "unconverged": n_unconverged,
+    }
+    history = {**{k: np.asarray(v) for k, v in hist.items()}, **{k: np.asarray(v) for k, v in per.items()}}
+    return pts, tri, history, info, done, converged, reason, "; ".join(notes), solver.compile_time

@@ -1,0 +1,576 @@
+"""``jaxmesh.smooth``: batched, guarded vertex smoothing of triangle and tet meshes.
+
+A run alternates Jacobi sweeps (every movable vertex moves at once; run as a
+pipeline of small jitted stages, :mod:`._staged`, on the per-cell arithmetic of
+:mod:`._sweeps`) with exact Lawson flips in 2D (:mod:`jaxmesh.flips`), and
+records the quality after every sweep. Shapes are padded to size buckets
+(:func:`._prep.bucket`), so each stage compiles once per bucket and method.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import time
+from typing import Mapping
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..errors import MeshError
+from .._kernels import lawson as _lk
+from ..mesh import TetMesh, TriMesh, as_given, trusted
+from ..quality.tets import tet_measures_one
+from ..quality.triangles import triangle_measures_one
+from . import _color_kernels as _ck
+from . import _prep
+from . import _staged
+from . import _sweeps as _sw
+# jaxmesh.smoothing.odt_energy is the one ODT energy (Chen & Xu 2004), defined in .energy
+from .energy import odt_energy  # noqa: F401
+
+__all__ = ["smooth", "SmoothInfo", "METHODS"]
+
+METHODS = ("odt", "laplace", "smart-laplace", "cvt", "odt-energy", "quasiconvex")
+_BARRIER = jax.lax.optimization_barrier
+
+
+@dataclasses.dataclass(frozen=True)
+class SmoothInfo:
+    """What :func:`smooth` did.
+
+    history: name -> 1D array. Entry 0 of "min_angle", "max_angle" (triangle
+    angles in 2D, dihedral angles in 3D, degrees), "mean_min_angle",
+    "mean_radius_ratio" and "odt_energy" describes the input, entry k the mesh
+    after sweep k; "max_move" (largest displacement), "reverted" (vertices whose
+    move the guard shortened or undid) and "flips" have one entry per sweep.
+    method="quasiconvex" adds "criterion" (the mesh's worst value of the
+    criterion, in its units, per entry; NaN for mixtures), "moved" and
+    "placements" per sweep; "reverted" counts answers the exact orientation
+    test rejected, and ``solver`` holds the placement count and rate.
+    iterations: sweeps done (for odt-energy: solver rounds, each followed by flips).
+    guard: which safety rules fired, in words ("" when none).
+    compile_time / run_time: seconds spent compiling the jitted sweeps in this
+    call / everything else.
+    """
+
+    method: str
+    iterations: int
+    converged: bool
+    stop_reason: str
+    history: Mapping[str, np.ndarray]
+    guard: str
+    compile_time: float
+    run_time: float
+    solver: Mapping | None = None
+
+
+# --------------------------------------------------------------------------- jitted pieces
+
+
+def _smart(X, C, w, real, tables, movable, slide, color, n_colors, acc):
+    """Smart Laplacian: colour by colour, a vertex moves only if its star's worst quality improves."""
+    n = X[0].shape[0]
+
+    def star_min(Xc):
+        P = _sw._corners(Xc, C)
+        qual = _quality_for_smart(P)
+        qual = jnp.where(real, qual, jnp.inf)
+        return _min_per_vertex(qual, C, n)
+
+    def body(c, Xc):
+        sums, mass, _ = _sw.proposal("laplace", Xc, C, w, None, acc)
+        mine = movable & (color == c)
+        Xn = _sw.apply(Xc, sums, mass, mine, slide)
+        before = star_min(Xc)
+        after = star_min(Xn)
+        take = mine & (after > before)
+        return tuple(jnp.where(take, xn, xc) for xn, xc in zip(Xn, Xc))
+
+    return jax.lax.fori_loop(0, n_colors, body, X)
+
+
+def _quality_for_smart(P):
+    """Min angle (2D) or min dihedral angle (3D) per cell, signed: < 0 when inverted."""
+    if len(P) == 3:
+        out = triangle_measures_one(*P)
+        return jnp.where(out["signed_area"] > 0, out["min_angle"], -1.0)
+    out = tet_measures_one(*P)
+    return jnp.where(out["signed_volume"] > 0, out["min_dihedral_angle"], -1.0)
+
+
+def _min_per_vertex(vals, C, n):
+    s = jnp.full(n, jnp.inf)
+    vals = _BARRIER(vals)
+    for c in C:
+        s = s.at[c].min(vals)
+    return s
+
+
+# --------------------------------------------------------------------------- padded state
+
+
+class _State:
+    """The padded, renumbered arrays of one run (vertices along a Morton curve)."""
+
+    def __init__(self, prob: _prep.Problem, size):
+        p, t = prob.points, prob.cells
+        self.n, self.d = p.shape
+        self.k = self.d + 1
+        self.perm = _prep.locality_order(p)
+        inv = np.empty(self.n, np.int64)
+        inv[self.perm] = np.arange(self.n)
+        self.inv = inv
+        cells = inv[t]
+        self.row_order = np.argsort(cells.min(axis=1), kind="stable")
+        self.tri = np.ascontiguousarray(cells[self.row_order])
+        self.m = len(self.tri)
+        self.n_pad = _prep.bucket(self.n + 1)
+        self.m_pad = _prep.bucket(self.m + 1)  # at least one padding cell (the guard pads with it)
+        self.dummy = self.n_pad - 1
+        pts = np.zeros((self.n_pad, self.d))
+        pts[: self.n] = p[self.perm]
+        self.X0 = tuple(jnp.asarray(pts[:, a]) for a in range(self.d))
+        self.X = self.X0
+        mov = np.zeros(self.n_pad, bool)
+        mov[: self.n] = prob.movable[self.perm]
+        self.movable = jnp.asarray(mov)
+        self.size = size
+        self.slide = None
+        if self.d == 2 and (prob.slide_ends[:, 0] >= 0).any():
+            D = np.zeros((self.n_pad, 2))
+            D[: self.n] = prob.slide_dir[self.perm]
+            ends = np.full((self.n_pad, 2), self.dummy, np.int64)
+            e = prob.slide_ends[self.perm]
+            has = e[:, 0] >= 0
+            ends[: self.n][has] = inv[e[has]]
+            self.slide = (
+                self.X0,
+                tuple(jnp.asarray(D[:, a]) for a in range(2)),
+                jnp.asarray(ends[:, 0].astype(np.int32)),
+                jnp.asarray(ends[:, 1].astype(np.int32)),
+            )
+        self.nbr = self.con = None
+        if self.d == 2:
+            rank = np.empty(self.m, np.int64)
+            rank[self.row_order] = np.arange(self.m)
+            nbr = prob.nbr[self.row_order]
+            self.nbr = np.ascontiguousarray(np.where(nbr >= 0, rank[np.maximum(nbr, 0)], -1))
+            self.con = np.ascontiguousarray(prob.con[self.row_order])
+        self.colors = None
+        self.checked = None
+        self.rebuild()
+
+    def rebuild(self):
+        """Cells, weights, hard-edge flags and incidence tables from ``self.tri``."""
+        m, m_pad, k = self.m, self.m_pad, self.k
+        cells = np.full((m_pad, k), self.dummy, np.int64)
+        cells[:m] = self.tri
+        self.C = tuple(jnp.asarray(cells[:, j].astype(np.int32)) for j in range(k))
+        real = np.zeros(m_pad, bool)
+        real[:m] = True
+        self.real = jnp.asarray(real)
+        self.w = jnp.asarray(real.astype(np.float64))
+        if self.d == 2:
+            hard = np.zeros((m_pad, 3), bool)
+            hard[:m] = (self.con >= 0) | (self.nbr < 0)
+            self.hard = tuple(jnp.asarray(hard[:, j]) for j in range(3))
+        else:
+            self.hard = None
+        # corner incidences e = j * m_pad + c; the filler e = k * m_pad reads a zero
+        width = _prep.TABLE_WIDTH[self.d]
+        table, over_v, over_e = _ck.incidence_table(self.tri, self.n_pad, width, m_pad)
+        # the overflow list only grows within a run, so flips do not trigger recompiles
+        r_pad = max(_prep.bucket(2 * len(over_v)), getattr(self, "r_pad", 0))
+        self.r_pad = r_pad
+        ov = np.full(r_pad, self.dummy, np.int32)
+        oe = np.full(r_pad, k * m_pad, np.int32)
+        ov[: len(over_v)] = over_v
+        oe[: len(over_v)] = over_e
+        # the same incidences by cell (c, filler m_pad) for values shared by a cell's corners
+        cell_table = np.where(table == k * m_pad, m_pad, table % m_pad).astype(np.int32)
+        oc = np.where(oe == k * m_pad, m_pad, oe % m_pad).astype(np.int32)
+        count = np.bincount(self.tri.reshape(-1), minlength=self.n_pad).astype(np.float64)
+        self.tables = tuple(jnp.asarray(a) for a in (table, cell_table, ov, oe, oc, count))
+        self.host = (cells, cell_table, over_v, np.where(oe[: len(over_v)] == k * m_pad, m_pad, oe[: len(over_v)] % m_pad),
+                     m, m_pad - 1)
+        self.checked = _staged.check_at(self.X, self.C, self.real)
+
+    def ensure_colors(self):
+        # greedy in the caller's vertex order, so the colouring (the Gauss-Seidel order of
+        # smart-laplace) does not depend on the Morton renumbering, hence not on a rigid motion
+        col = np.zeros(self.n_pad, np.int64)
+        col[: self.n] = _ck.greedy_colors(np.ascontiguousarray(self.perm[self.tri]), self.n)[self.perm]
+        col[self.dummy] = -1
+        self.colors = jnp.asarray(col.astype(np.int32))
+        self.n_colors = int(col.max()) + 1
+
+    def update_weights(self):
+        if self.size is None:
+            return
+        pts = np.stack([np.asarray(x) for x in self.X], axis=1)
+        centroids = pts[self.tri].mean(axis=1)
+        h = np.asarray(self.size(centroids), np.float64).reshape(-1)
+        if h.shape != (self.m,):
+            raise MeshError(f"size returned shape {h.shape} for {self.m} points; expected ({self.m},)")
+        bad = np.flatnonzero(~np.isfinite(h) | (h <= 0))
+        if len(bad):
+            raise MeshError(f"size returned {h[bad[0]]!r} at {centroids[bad[0]].tolist()}; sizes must be positive and finite")
+        w = np.zeros(self.m_pad)
+        w[: self.m] = (h / np.median(h)) ** (-(self.d + 2))
+        self.w = jnp.asarray(w)
+
+    def points(self) -> np.ndarray:
+        pts = np.stack([np.asarray(x)[: self.n] for x in self.X], axis=1)
+        out = np.empty_like(pts)
+        out[self.perm] = pts
+        return out
+
+    def cells(self) -> np.ndarray:
+        out = np.empty_like(self.tri)
+        out[self.row_order] = self.perm[self.tri]
+        return out
+
+
+
+# --------------------------------------------------------------------------- public
+
+
+def _check_options(method, iterations, tol, flips, dim):
+    if method not in METHODS:
+        raise MeshError(f"method={method!r}; expected one of {', '.join(METHODS)}")
+    if method == "cvt" and dim == 3:
+        raise MeshError("method='cvt' is for 2D meshes (Lloyd on Voronoi cells clipped to the domain)")
+    if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 0:
+        raise MeshError(f"iterations={iterations!r}; expected an integer >= 0")
+    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol >= 0):
+        raise MeshError(f"tol={tol!r}; expected a finite number >= 0")
+
+
+def smooth(
+    mesh_or_points,
+    cells=None,
+    *,
+    method: str = "odt",
+    iterations: int = 20,
+    tol: float = 1e-4,
+    fixed=None,
+    boundary: str = "fixed",
+    flips: bool = True,
+    size=None,
+    constrained_edges=None,
+    energy: str = "odt",
+    solver: str = "lbfgs",
+    keep_worst: bool = True,
+    relax: float = 1.0,
+    criterion=None,
+    placement_tol: float = 1e-3,
+    progress: bool = False,
+    return_info: bool = False,
+):
+    """Move the vertices of a triangle or tet mesh to improve its elements.
+
+    mesh_or_points: a :class:`~jaxmesh.TriMesh` with 2D points (its ``segments``
+        are constrained edges), a :class:`~jaxmesh.TetMesh`, or points ``(n, 2)`` /
+        ``(n, 3)`` float with ``cells`` ``(m, 3)`` triangles / ``(m, 4)`` tets.
+        Neither is mutated. Cells of either orientation; mixed orientations raise.
+    method: ``"odt"`` (area/volume-weighted circumcenters: the VTM/ODT update of
+        Alliez et al. 2005 and Chen & Xu 2004, with a backtracking line search
+        that makes the ODT energy decrease every sweep), ``"laplace"`` (the mean of
+        the other corners of the vertex's cells: the neighbours' mean for interior
+        2D vertices),
+        ``"smart-laplace"`` (colour by colour, a vertex moves to its neighbours'
+        mean only if the smallest angle (2D) / dihedral angle (3D) of its star
+        increases), ``"cvt"`` (2D: Lloyd's centroid of the Voronoi cell, clipped at
+        boundary and constrained edges), or ``"odt-energy"`` (global minimisation of
+        ``energy`` = ``"odt"`` or ``"mean-ratio"`` with ``solver`` = ``"lbfgs"``,
+        ``"bfgs"`` (optimistix) or ``"jaxopt-lbfgs"``, and an inversion barrier; see
+        :mod:`jaxmesh.smoothing.energy`).
+    iterations: the most sweeps (solver steps for odt-energy); tol: stop once the
+        largest move is below ``tol`` times the mean edge length.
+    fixed: extra vertices that must not move: a bool mask (n,) or indices.
+    boundary: ``"fixed"``: vertices on boundary edges / faces and on constrained
+        edges stay where they are (bit-identical); ``"slide"`` (2D): such a vertex
+        whose two boundary or constrained edges are exactly collinear moves along
+        that line, strictly between its two neighbours on it; corners stay.
+    flips: 2D only: after every sweep, exact Lawson flips make the mesh
+        (constrained) Delaunay again; constrained and boundary edges never flip.
+        Tets keep their connectivity.
+    size: a callable ``h(points (k, d)) -> (k,)`` desired edge length; each cell's
+        weight in the update is ``h(centroid)^-(d+2)`` (the ODT density of a mesh
+        with edge length h), so graded meshes come out graded.
+    constrained_edges: (k, 2) extra edges (2D) that are never flipped and whose
+        vertices are treated like boundary vertices.
+    keep_worst: no sweep may make a poor element worse: an element may fall to,
+        not below, the floor (the larger of the mesh's worst value and 30 degrees
+        smallest angle in 2D, 15 degrees smallest dihedral angle in 3D), and one already below it
+        may not get worse; offending moves are shortened or put back like
+        inverting ones. So the mesh's worst angle never decreases. Plain ODT, CVT
+        and Laplacian updates otherwise may lower the minimum angle while they
+        raise the mean (Eppstein's seed: Laplacian "can make quality worse"), and
+        ODT with fixed connectivity makes slivers in tet meshes.
+    progress: show a tqdm bar over the sweeps.
+    return_info: also return a :class:`SmoothInfo` with the quality per sweep.
+
+    Returns what it was given, smoothed: a new TriMesh / TetMesh on the same vertices
+    (same numbering; a TriMesh keeps its segments and data, cells counter-clockwise /
+    positively oriented), or ``(points, cells)`` arrays for arrays; with
+    ``return_info`` the info is appended.
+
+    Safety: after every sweep, the vertices of any element that became inverted
+    or degenerate (shape quality <= 0, or below 1e-4 and below its old value) are
+    put back, repeatedly, so no output element is inverted or degenerate when no
+    input element was. ``info.guard`` says when this fired.
+    """
+    prob = _prep.problem(mesh_or_points, cells, fixed=fixed, boundary=boundary, constrained_edges=constrained_edges)
+    _check_options(method, iterations, tol, flips, prob.dim)
+    if size is not None and not callable(size):
+        raise MeshError("size must be a callable h(points) -> desired edge lengths")
+    if not (isinstance(relax, (int, float)) and 0 < relax < 2):
+        raise MeshError(f"relax={relax!r}; expected a number in (0, 2)")
+    if method == "quasiconvex":
+        out, info = _quasiconvex(prob, criterion, iterations, tol, flips, placement_tol, progress)
+        return as_given(prob.mesh is not None, out, info, return_info)
+    if criterion is not None:
+        raise MeshError(f"criterion is for method='quasiconvex', not method={method!r}")
+    t_start = time.perf_counter()
+    _staged.reset_compile_time()
+    st = _State(prob, size)
+    st.keep = bool(keep_worst)
+    st.relax = float(relax)
+    compile_time = 0.0
+    hist = {key: [] for key in ("min_angle", "max_angle", "mean_min_angle", "mean_radius_ratio", "odt_energy")}
+    per = {key: [] for key in ("max_move", "reverted", "flips")}
+
+    def record():
+        for key, v in zip(hist, _staged.stats(st.checked, st.real)):
+            hist[key].append(v)
+
+    record()
+    edge = _mean_edge(st)
+    guard_notes = []
+    solver_info = None
+    done, converged, reason = 0, False, "iterations"
+    if method == "odt-energy":
+        # rounds of at most ENERGY_ROUND solver steps with Lawson flips between them (2D)
+        rounds = []
+        while done < iterations:
+            steps = min(iterations - done, ENERGY_ROUND if (flips and st.d == 2) else iterations)
+            used, solver_info, ct = _energy_round(st, energy, solver, steps, tol, per, guard_notes)
+            compile_time += ct
+            done += max(used, 1)
+            nf = _flip(st) if (flips and st.d == 2) else 0
+            per["flips"].append(nf)
+            rounds.append({k: solver_info.get(k) for k in ("steps", "converged", "energy_before", "energy_after")})
+            record()
+            if solver_info.get("converged") and nf == 0:
+                converged, reason = True, f"solver converged ({solver_info.get('message', '')})".strip()
+                break
+            reason = str(solver_info.get("message", ""))
+        if solver_info is not None:
+            solver_info["rounds"] = rounds
+        done = len(rounds)
+    else:
+        bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=iterations, desc=f"smooth {method}", unit="sweep")
+        if method == "smart-laplace":
+            st.ensure_colors()
+        line_search = method == "odt" and size is None
+        for it in range(iterations):
+            st.update_weights()
+            base = st.checked
+            if method == "smart-laplace":
+                X_new = _staged.call(_smart_stage, st.X, st.C, st.w, st.real, st.tables, st.movable, st.slide, st.colors,
+                                     n_colors=st.n_colors)
+            else:
+                X_new = _staged.propose(method, base, st.C, st.w, st.hard, st.tables, st.movable, st.slide,
+                                        jnp.float64(st.relax))
+            acc, n_back, hit = _staged.guard(base, X_new, st.C, st.real, st.tables, st.keep, st.host)
+            if line_search and not hit and acc.energy > base.energy:
+                acc = _staged_backtrack(st, base, acc)
+            max_move = _staged.max_move(acc.X, base.X)
+            st.X, st.checked = acc.X, acc
+            per["max_move"].append(max_move)
+            per["reverted"].append(int(n_back))
+            if hit:
+                guard_notes.append(f"sweep {it + 1}: the guard's cap of {_sw.GUARD_ROUNDS} rounds was hit, the sweep undone")
+            nf = _flip(st) if (flips and st.d == 2) else 0
+            per["flips"].append(nf)
+            if nf and method == "smart-laplace":
+                st.ensure_colors()
+            record()
+            done = it + 1
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(min_angle=f"{hist['min_angle'][-1]:.2f}")
+            if edge > 0 and max_move <= tol * edge:
+                converged, reason = True, f"largest move {max_move:.3g} <= tol * mean edge length"
+                break
+        if bar is not None:
+            bar.close()
+        if iterations == 0:
+            converged, reason = True, "iterations=0"
+    back = np.asarray(per["reverted"])
+    if back.sum():
+        guard_notes.insert(0, (
+            f"{int(back.sum()):,d} vertex moves shortened or put back in {int((back > 0).sum())} of {len(back)} sweeps "
+            f"(they would have inverted or degenerated an element{', or taken one below the quality floor' if keep_worst else ''})"))
+    compile_time += _staged.compile_time()
+    run_time = time.perf_counter() - t_start - compile_time
+    info = SmoothInfo(
+        method=method,
+        iterations=done,
+        converged=converged,
+        stop_reason=reason,
+        history={**{k: np.asarray(v) for k, v in hist.items()}, **{k: np.asarray(v) for k, v in per.items()}},
+        guard="; ".join(guard_notes),
+        compile_time=compile_time,
+        run_time=run_time,
+        solver=solver_info,
+    )
+    return as_given(prob.mesh is not None, _output(prob, st), info, return_info)
+
+
+def _quasiconvex(prob, criterion, iterations, tol, flips, placement_tol, progress):
+    from . import _qc_run
+
+    if not (isinstance(placement_tol, (int, float)) and 0 < placement_tol < 1):
+        raise MeshError(f"placement_tol={placement_tol!r}; expected a number in (0, 1)")
+    t_start = time.perf_counter()
+    pts, tri, history, sinfo, done, converged, reason, guard, ct = _qc_run.run(
+        prob, criterion=criterion, iterations=iterations, tol=tol, flips=flips,
+        placement_tol=float(placement_tol), progress=progress)
+
+    class _Out:
+        d = prob.dim
+
+        @staticmethod
+        def points():
+            return pts
+
+        @staticmethod
+        def cells():
+            return tri
+
+    info = SmoothInfo(method="quasiconvex", iterations=done, converged=converged, stop_reason=reason,
+                      history=history, guard=guard, compile_time=ct,
+                      run_time=time.perf_counter() - t_start - ct, solver=sinfo)
+    return _output(prob, _Out), info
+
+
+def _smart_stage(X, C, w, real, tables, movable, slide, color, *, n_colors):
+    acc = functools.partial(_sw.accumulate_table, tables)
+    return _smart(X, C, w, real, tables, movable, slide, color, n_colors, acc)
+
+
+def _staged_backtrack(st, base, acc):
+    """Halve the sweep's moves until the ODT energy does not increase (6 halvings, then no move)."""
+    for h in range(1, 7):
+        Xa = _staged.scaled(base, acc.X, 0.5**h)
+        cand, _, hit = _staged.guard(base, Xa, st.C, st.real, st.tables, st.keep, st.host)
+        if not hit and cand.energy <= base.energy:
+            return cand
+    return base
+
+
+def _mean_edge(st) -> float:
+    if st.m == 0:
+        return 0.0
+    pts = np.stack([np.asarray(x)[: st.n] for x in st.X0], axis=1)
+    e = pts[st.tri[:, 1]] - pts[st.tri[:, 0]]
+    return float(np.sqrt((e * e).sum(axis=1)).mean())
+
+
+def _flip(st) -> int:
+    """Exact Lawson flips on the current positions; rebuilds the tables when anything flipped."""
+    if st.m == 0:
+        return 0
+    x = np.ascontiguousarray(np.asarray(st.X[0])[: st.n])
+    y = np.ascontiguousarray(np.asarray(st.X[1])[: st.n])
+    vt = np.full(st.n, -1, np.int64)
+    cap = 10 * st.m + 1000
+    n_flips, status = _lk.make_delaunay_kernel(x, y, st.tri, st.nbr, st.con, vt, cap)
+    if status != 0:
+        raise MeshError(f"Lawson flips did not finish within {cap} flips (overlapping triangulation?)")
+    if n_flips:
+        st.rebuild()
+    return int(n_flips)
+
+
+#: Solver steps between two rounds of Lawson flips for method="odt-energy" (2D).
+ENERGY_ROUND = 25
+
+
+def _energy_round(st, energy, solver, steps, tol, per, guard_notes):
+    """One solver run from the current positions, then the guard. Returns (steps, info, compile s)."""
+    from . import energy as _energy_mod
+
+    pts = np.stack([np.asarray(x)[: st.n] for x in st.X], axis=1)
+    movable = np.asarray(st.movable)[: st.n]
+    slide_dir = None
+    if st.slide is not None:
+        slide_dir = np.stack([np.asarray(d)[: st.n] for d in st.slide[1]], axis=1)
+    weights = None if st.size is None else np.asarray(st.w)[: st.m]
+    new, sinfo = _energy_mod.minimize_energy(
+        pts, st.tri, movable, slide_dir, energy=energy, solver=solver, max_steps=steps,
+        rtol=max(tol, 1e-12), atol=max(tol, 1e-12) * 1e-2, weights=weights,
+    )
+    sinfo = dict(sinfo)
+    padded = [np.asarray(x).copy() for x in st.X]
+    for a in range(st.d):
+        padded[a][: st.n] = np.where(movable, new[:, a], pts[:, a])
+    acc, n_back, hit = _staged.guard(st.checked, tuple(jnp.asarray(p) for p in padded), st.C, st.real, st.tables, st.keep, st.host)
+    if hit:
+        guard_notes.append("the guard's cap was hit: a solver result was undone")
+    per["max_move"].append(_staged.max_move(acc.X, st.X))
+    st.X, st.checked = acc.X, acc
+    per["reverted"].append(int(n_back))
+    return int(sinfo.get("steps", 0)), sinfo, float(sinfo.get("compile_time", 0.0))
+
+
+def _output(prob, st):
+    pts = st.points()
+    pts[~prob.movable] = prob.points[~prob.movable]  # bit-identical, whatever happened
+    cells = st.cells()
+    mesh = prob.mesh
+    if isinstance(mesh, TriMesh):
+        fields = {f.name: getattr(mesh, f.name) for f in dataclasses.fields(TriMesh)}
+        return trusted(TriMesh, **{**fields, "points": pts, "triangles": cells})
+    if isinstance(mesh, TetMesh):
+        fields = {f.name: getattr(mesh, f.name) for f in dataclasses.fields(TetMesh)}
+        return trusted(TetMesh, **{**fields, "points": pts, "tets": cells})
+    if st.d == 2:
+        return trusted(TriMesh, points=pts, triangles=cells, segments=prob.constrained)
+    return trusted(TetMesh, points=pts, tets=cells)
+
+
+def sweep(points, cells, movable, method: str = "odt", weights=None):
+    """One Jacobi sweep as a pure JAX function (no guard, no flips): jit-, vmap- and grad-able.
+
+    points: (n, d) float64 (d = 2 or 3); cells: (m, d+1) int, positively
+    oriented; movable: (n,) bool; method: "odt", "laplace" or "cvt" (2D; no
+    clipping at the boundary here); weights: (m,) per-cell weights or None.
+    Returns the new points (n, d); vertices that are not movable, or touch no
+    cell, keep their coordinates exactly.
+    """
+    if method not in ("odt", "laplace", "cvt"):
+        raise MeshError(f"sweep method={method!r}; expected 'odt', 'laplace' or 'cvt'")
+    points = jnp.asarray(points)
+    cells = jnp.asarray(cells)
+    d = points.shape[-1]
+    if method == "cvt" and d != 2:
+        raise MeshError("method='cvt' is for 2D meshes")
+    X = tuple(points[:, a] for a in range(d))
+    C = tuple(cells[:, j] for j in range(cells.shape[1]))
+    w = jnp.ones(cells.shape[0]) if weights is None else jnp.asarray(weights, jnp.float64)
+    hard = tuple(jnp.zeros(cells.shape[0], bool) for _ in range(3))
+    acc = functools.partial(_sw.accumulate_scatter, points.shape[0], C)
+    sums, mass, _ = _sw.proposal(method, X, C, w, hard, acc)
+    new = _sw.apply(X, sums, mass, jnp.asarray(movable, bool), None)
+    return jnp.stack(new, axis=1)
+

@@ -1,0 +1,13 @@
+"""2D Delaunay and constrained Delaunay triangulation, and Lawson flips.
+
+- :mod:`.points`: :func:`delaunay` of a point set (incremental insertion in BRIO/Hilbert order);
+- :mod:`.cdt`: :func:`constrained_delaunay` of a PSLG (no refinement: :func:`jaxmesh.triangulate`
+  is the public door that also refines);
+- :mod:`.flips`: :func:`make_delaunay`, Lawson's flips from any triangulation.
+"""
+
+from .cdt import CDTInfo, constrained_delaunay
+from .flips import FlipInfo, make_delaunay
+from .points import DelaunayResult, delaunay
+
+__all__ = ["delaunay", "DelaunayResult", "constrained_delaunay", "CDTInfo", "make_delaunay", "FlipInfo"]

@@ -1,0 +1,168 @@
+"""Lawson's flip algorithm: any triangulation to the (constrained) Delaunay one.
+
+C. L. Lawson, "Software for C1 surface interpolation", in *Mathematical Software
+III*, 1977; the flip loop as in Rotenberg's mesh-generation lecture (UCSD CSE291,
+"Edge flipping") and Shewchuk's 2004 short course. Every interior edge whose
+opposite vertex lies strictly inside the circumcircle of the triangle on the
+other side (exact ``incircle``) is flipped, when its quadrilateral is strictly
+convex (exact ``orient2d``), until none is left; a stack holds the suspect edges.
+Constrained edges are never flipped, so the result is then the *constrained*
+Delaunay triangulation of the domain with those edges (Lee and Lin 1986).
+Kernels: :mod:`jaxmesh._kernels.lawson`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .. import topology
+from ..errors import MeshError
+from ..mesh import TriMesh, as_given, as_index_array, as_points, check_distinct_vertices, trusted
+from .._kernels import lawson as _k
+
+__all__ = ["make_delaunay", "FlipInfo"]
+
+
+def counter_clockwise(p: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``t`` with every row counter-clockwise (flipped when most rows are clockwise), by exact orient2d.
+
+    Raises :class:`~jaxmesh.MeshError` naming the first degenerate triangle, or the
+    first one whose orientation differs from the majority's (as inverted).
+    """
+    x = np.ascontiguousarray(p[:, 0])
+    y = np.ascontiguousarray(p[:, 1])
+    sign = _k.orientations(x, y, t)
+    if (sign == 0).any():
+        i = int(np.flatnonzero(sign == 0)[0])
+        raise MeshError(f"triangles[{i}] = {t[i].tolist()} is degenerate (zero area by exact orient2d)")
+    n_pos = int((sign > 0).sum())
+    majority = 1 if 2 * n_pos >= len(t) else -1
+    if (sign != majority).any():
+        i = int(np.flatnonzero(sign != majority)[0])
+        raise MeshError(
+            f"triangles[{i}] = {t[i].tolist()} is inverted: its orientation differs from "
+            f"{max(n_pos, len(t) - n_pos)} of the {len(t)} triangles"
+        )
+    return t if majority > 0 else np.ascontiguousarray(t[:, [0, 2, 1]])
+
+
+def _validated(points, triangles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(points (n, 2), triangles (m, 3), neighbors (m, 3))``, triangles made counter-clockwise.
+
+    Raises when a triangle is degenerate (a repeated vertex included), when
+    orientations are mixed (the minority is named as inverted), or when an edge
+    is non-manifold or shared by two triangles on the same side of it (which
+    also catches duplicate triangles).
+    """
+    p = as_points(points, dims=(2,))
+    t = np.array(as_index_array(triangles, "triangles", 3, len(p)))
+    if len(t) == 0:
+        return p, t, np.zeros((0, 3), np.int64)
+    t = counter_clockwise(p, t)
+    nbr = topology.neighbors(t, len(p))
+    if (nbr == -2).any():
+        i, j = np.argwhere(nbr == -2)[0]
+        e = t[i, [(j + 1) % 3, (j + 2) % 3]].tolist()
+        raise MeshError(f"edge {e} of triangles[{i}] is shared by more than two triangles (non-manifold)")
+    i, j = _k.first_unpaired_edge(t, nbr)
+    if i >= 0:
+        e = t[i, [(j + 1) % 3, (j + 2) % 3]].tolist()
+        raise MeshError(f"triangles[{i}] and triangles[{nbr[i, j]}] lie on the same side of their edge {e} (they overlap)")
+    return p, t, nbr
+
+
+def _constraint_marks(t: np.ndarray, n: int, constrained_edges) -> np.ndarray:
+    """``con (m, 3) int64``: the index of the constrained edge on each local edge, -1 elsewhere."""
+    con = np.full(t.shape, -1, np.int64)
+    if constrained_edges is None:
+        return con
+    c = as_index_array(constrained_edges, "constrained_edges", 2, n)
+    check_distinct_vertices(c, "constrained_edges")
+    if len(c) == 0:
+        return con
+    edges, cell_edges = topology.unique_edges(t, n)
+    key = edges[:, 0] * n + edges[:, 1]
+    ckey = np.minimum(c[:, 0], c[:, 1]) * n + np.maximum(c[:, 0], c[:, 1])
+    pos = np.minimum(np.searchsorted(key, ckey), len(key) - 1)
+    missing = key[pos] != ckey
+    if missing.any():
+        i = int(np.flatnonzero(missing)[0])
+        raise MeshError(f"constrained_edges[{i}] = {c[i].tolist()} is not an edge of the triangulation")
+    owner = np.full(len(edges), -1, np.int64)
+    owner[pos[::-1]] = np.arange(len(c))[::-1]  # a repeated constraint keeps its first index
+    return owner[cell_edges]
+
+
+@dataclasses.dataclass(frozen=True)
+class FlipInfo:
+    """What :func:`make_delaunay` did: ``n_flips`` edge flips."""
+
+    n_flips: int = 0
+
+
+def make_delaunay(points, triangles=None, constrained_edges=None, *, return_info: bool = False):
+    """Flip a valid triangulation to the (constrained) Delaunay triangulation.
+
+    points: (n, 2) float64, or a :class:`~jaxmesh.TriMesh` (then ``triangles`` is
+        taken from it and, when ``constrained_edges`` is None, its ``segments``).
+    triangles: (m, 3) int, indices into points, all counter-clockwise or all
+        clockwise, edge-manifold, no triangle of zero area. The domain may be
+        non-convex and have holes. Not mutated.
+    constrained_edges: (k, 2) int vertex pairs, each an edge of ``triangles``;
+        they are never flipped.
+
+    return_info: also return a :class:`FlipInfo` (the number of flips).
+
+    Returns what it was given: a TriMesh for a TriMesh (its points, segments and
+    point data kept; its cell data dropped when a flip happened, since flipped
+    triangles have no single source), ``(points, triangles (m, 3) int64)`` for
+    arrays, with the info appended on request. The triangles are counter-clockwise
+    triangles over the same vertices (the input rows, made counter-clockwise, when
+    no flip happened) in which every
+    interior unconstrained edge is locally Delaunay by exact ``incircle``: the
+    Delaunay triangulation of the domain (constrained Delaunay with
+    constraints). Where four points are cocircular either diagonal may remain.
+
+    Raises :class:`~jaxmesh.MeshError` for a degenerate or inverted triangle, a
+    non-manifold edge, two triangles overlapping across an edge, a constrained
+    edge that is not in the mesh, or (never seen; Lawson's loop terminates after
+    O(n^2) flips) when ``n^2 + 1000`` flips did not finish. A triangulation
+    that wraps around a vertex more than once is not detected.
+    """
+    mesh = None
+    if isinstance(points, TriMesh):
+        if triangles is not None:
+            raise MeshError("pass either a TriMesh or (points, triangles), not both")
+        mesh = points
+        points, triangles = mesh.points, mesh.triangles
+        if constrained_edges is None and len(mesh.segments):
+            constrained_edges = mesh.segments
+    elif triangles is None:
+        raise MeshError("triangles is required when points are given as an array")
+    p, t, nbr = _validated(points, triangles)
+    n = len(p)
+    con = _constraint_marks(t, n, constrained_edges)
+    if len(t) == 0:
+        return _result(mesh, p, t.copy(), 0, return_info)
+    nbr = np.ascontiguousarray(nbr, np.int64)
+    tri = np.ascontiguousarray(t)  # a private copy already
+    vt = np.full(n, -1, np.int64)
+    cap = n * n + 1000
+    x = np.ascontiguousarray(p[:, 0])
+    y = np.ascontiguousarray(p[:, 1])
+    n_flips, status = _k.make_delaunay_kernel(x, y, tri, nbr, con, vt, cap)
+    if status != 0:
+        raise MeshError(f"Lawson flips did not finish within the cap of {cap} flips (is the triangulation overlapping?)")
+    return _result(mesh, p, tri, int(n_flips), return_info)
+
+
+def _result(mesh, points, tri, n_flips, return_info):
+    if mesh is None:
+        out = trusted(TriMesh, points=points, triangles=tri)
+    else:
+        fields = {f.name: getattr(mesh, f.name) for f in dataclasses.fields(TriMesh)}
+        cell_data = fields["cell_data"] if n_flips == 0 else {}
+        out = trusted(TriMesh, **{**fields, "triangles": tri, "cell_data": cell_data})
+    return as_given(mesh is not None, out, FlipInfo(n_flips), return_info)
