@@ -1561,18 +1561,57 @@ NOTEBOOKS = {
 }
 
 
-def main(names=None):
-    """Write the notebooks named (default: every one in :data:`NOTEBOOKS`)."""
+def execute(path, small: bool = False, timeout: int = 1800):
+    """Run a written notebook top to bottom in a fresh kernel and store its outputs in the file,
+    so that a reader browsing the repository sees the pictures (figures at a modest resolution)."""
+    import os
+
+    import nbclient
+
+    env = {"MPLBACKEND": "module://matplotlib_inline.backend_inline", "PYTHONPATH": str(ROOT)}
+    if small:
+        env["JAXMESH_NOTEBOOK_SMALL"] = "1"
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    try:
+        nb = nbformat.read(path, as_version=4)
+        nb.cells.insert(0, nbformat.v4.new_code_cell("%config InlineBackend.figure_formats = ['png']\n"
+                                                     "import matplotlib as _mpl; _mpl.rcParams['figure.dpi'] = 60"))
+        nbclient.NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                                resources={"metadata": {"path": str(path.parent)}}).execute()
+        del nb.cells[0]
+        nbformat.write(nb, path)
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def main(argv=None):
+    """Write the notebooks named (default: every one in :data:`NOTEBOOKS`); ``--execute`` also runs
+    them and stores their outputs (``--small`` at the test suite's small sizes)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("names", nargs="*")
+    ap.add_argument("--execute", action="store_true")
+    ap.add_argument("--small", action="store_true")
+    args = ap.parse_args(argv)
     out = ROOT / "notebooks"
     out.mkdir(exist_ok=True)
     meta = {"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}}
-    for name in names or NOTEBOOKS:
+    for name in args.names or NOTEBOOKS:
         if name not in NOTEBOOKS:
             raise SystemExit(f"make_notebooks: unknown notebook {name!r}; choose from {', '.join(NOTEBOOKS)}")
-        nbformat.write(new_notebook(cells=NOTEBOOKS[name], metadata=meta), out / f"{name}.ipynb")
+        path = out / f"{name}.ipynb"
+        nbformat.write(new_notebook(cells=NOTEBOOKS[name], metadata=meta), path)
+        if args.execute:
+            t = __import__("time").perf_counter()
+            execute(path, small=args.small)
+            print(f"{name}: executed in {__import__('time').perf_counter() - t:.0f} s")
 
 
 if __name__ == "__main__":
-    import sys
-
-    main(sys.argv[1:])
+    main()

@@ -29,3 +29,12 @@ def test_notebook_runs(path, monkeypatch, tmp_path):
     client.execute()
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_is_committed_with_its_pictures(path):
+    # a reader browsing the repository sees the outputs: every notebook is stored executed
+    nb = nbformat.read(path, as_version=4)
+    images = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+              if "image/png" in o.get("data", {})]
+    assert images, f"{path.name} has no stored figure: run python notebooks/make_notebooks.py --execute"

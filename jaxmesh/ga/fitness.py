@@ -34,6 +34,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _jit
 from .._jaxops import safe_div
 
 __all__ = [
@@ -182,11 +183,8 @@ def weighted_fitness(m, w: FitnessWeights, n_samples: int):
 
 
 def bucket(n: int, minimum: int = 256) -> int:
-    """The padded size for ``n``: the next of 256, 320, 384, ... (steps of 1/4 octave)."""
-    size = minimum
-    while size < n:
-        size = int(math.ceil(size * 1.25 / 64.0) * 64)
-    return size
+    """The padded size for ``n`` (:func:`jaxmesh._jit.steps_of_64`: 256, 320, 384, ...)."""
+    return _jit.steps_of_64(n, minimum)
 
 
 def pad_population(evaluations: list, n_samples: int):

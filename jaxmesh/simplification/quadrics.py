@@ -31,6 +31,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _jit
+
 __all__ = [
     "QUADRIC_SIZE",
     "PLACE_OPTIMAL",
@@ -252,16 +254,8 @@ SIZES = (2048, 16384, 65536)
 
 
 def _chunks(k: int):
-    """(lo, hi, padded size) chunks covering k items."""
-    big = SIZES[-1]
-    out, lo = [], 0
-    while k - lo > big:
-        out.append((lo, lo + big, big))
-        lo += big
-    if k - lo > 0 or not out:
-        rest = k - lo
-        out.append((lo, k, next(b for b in SIZES if rest <= b)))
-    return out
+    """(lo, hi, padded size) chunks covering k items (one chunk when k is 0)."""
+    return _jit.chunks(k, SIZES, empty_chunk=True)
 
 
 class BatchedPrograms:
@@ -274,9 +268,12 @@ class BatchedPrograms:
     def __init__(self, area_weighted: bool, length_weighted: bool):
         self.area_weighted = bool(area_weighted)
         self.length_weighted = bool(length_weighted)
-        self.compile_time = 0.0
         self.run_time = 0.0
-        self._exe = {}
+        self._exe = _jit.Compiled()
+
+    @property
+    def compile_time(self) -> float:
+        return self._exe.compile_time
 
     def _call(self, name, fn, rows, statics, n_out):
         """Run fn over the columns of rows (r, k) float64 in padded chunks -> (n_out, k)."""
@@ -287,12 +284,7 @@ class BatchedPrograms:
             buf = np.zeros((rows.shape[0], size))
             buf[:, : hi - lo] = rows[:, lo:hi]
             args = [buf[i] for i in range(rows.shape[0])] + list(statics)
-            exe = self._exe.get(key)
-            if exe is None:
-                t = time.perf_counter()
-                exe = fn.lower(*args).compile()
-                self.compile_time += time.perf_counter() - t
-                self._exe[key] = exe
+            exe = self._exe.get(key, lambda: fn.lower(*args))
             t = time.perf_counter()
             res = exe(*args)
             for i in range(n_out):

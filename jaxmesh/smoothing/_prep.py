@@ -9,11 +9,10 @@ the jitted sweeps compile once per bucket, not once per mesh.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
-from .. import predicates, topology
+from .. import _jit, predicates, topology
 from ..errors import MeshError
 from ..mesh import TetMesh, TriMesh, as_index_array, as_points, check_distinct_vertices
 
@@ -26,11 +25,8 @@ MIN_BUCKET = 1024
 
 
 def bucket(k: int) -> int:
-    """The padded length for ``k`` items: the next of 1, 1.25, 1.5, 1.75 x 2^j (>= MIN_BUCKET)."""
-    k = max(int(k), MIN_BUCKET)
-    j = max(int(math.floor(math.log2(k))) - 2, 0)
-    step = 1 << j
-    return int(-(-k // step) * step)
+    """The padded length for ``k`` items (:func:`jaxmesh._jit.linear_quarters`, >= MIN_BUCKET)."""
+    return _jit.linear_quarters(k, MIN_BUCKET)
 
 
 @dataclasses.dataclass

@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _jit
 from ..errors import MeshError
 from .._kernels import lawson as _lk
 from . import _color_kernels as _ck
@@ -32,10 +33,7 @@ _K_BUCKETS = (8, 16, 32, 64, 128, 256, 512, 1024)
 
 
 def _k_bucket(v: int) -> int:
-    for k in _K_BUCKETS:
-        if v <= k:
-            return k
-    return int(2 ** np.ceil(np.log2(v)))
+    return _jit.from_table(v, _K_BUCKETS)
 
 
 #: Batch sizes the solver is compiled for: a group pads to the smallest that holds it, big groups go in
@@ -45,15 +43,7 @@ _BATCHES = (64, 512, 4096)
 
 def _chunks(b: int):
     """(lo, hi, padded size) chunks of b stars."""
-    big = _BATCHES[-1]
-    out, lo = [], 0
-    while b - lo > big:
-        out.append((lo, lo + big, big))
-        lo += big
-    rest = b - lo
-    if rest:
-        out.append((lo, b, next(B for B in _BATCHES if rest <= B)))
-    return out
+    return _jit.chunks(b, _BATCHES)
 
 
 class _Compiled:
@@ -61,18 +51,16 @@ class _Compiled:
 
     def __init__(self, spec, d, tol, max_iter):
         self.spec, self.d, self.tol, self.max_iter = spec, d, tol, max_iter
-        self.cache = {}
-        self.compile_time = 0.0
+        self.cache = _jit.Compiled()
+
+    @property
+    def compile_time(self) -> float:
+        return self.cache.compile_time
 
     def __call__(self, slide, *args):
         key = (slide,) + tuple(a.shape for a in args)
-        exe = self.cache.get(key)
-        if exe is None:
-            t = time.perf_counter()
-            fn = _qc._batched_solver(self.spec, self.d, slide, self.tol, self.max_iter)
-            exe = fn.lower(*args).compile()
-            self.compile_time += time.perf_counter() - t
-            self.cache[key] = exe
+        exe = self.cache.get(key, lambda: _qc._batched_solver(self.spec, self.d, slide, self.tol,
+                                                              self.max_iter).lower(*args))
         return exe(*args)
 
 

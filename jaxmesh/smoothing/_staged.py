@@ -21,12 +21,12 @@ from __future__ import annotations
 
 import functools
 import math
-import time
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _jit
 from ..quality.tets import tet_measures_one
 from ..quality.triangles import triangle_measures_one
 from . import _sweeps as _sw
@@ -35,33 +35,25 @@ from . import _sweeps as _sw
 #: sin(30 degrees) of the smallest angle (2D), sin(15 degrees) of the smallest dihedral angle (3D).
 FLOOR = {2: 0.5, 3: 0.2588190451025208}
 
-#: name -> compiled executable, keyed by the static arguments and the shapes.
-_CACHE: dict = {}
-#: Seconds spent compiling since the last :func:`reset_compile_time`.
-_COMPILE = [0.0]
+#: The stages' compiled executables, keyed by name, static arguments and shapes.
+_CACHE = _jit.Compiled()
+#: ``_CACHE.compile_time`` at the last :func:`reset_compile_time`.
+_COMPILE_MARK = [0.0]
 
 
 def reset_compile_time() -> None:
-    _COMPILE[0] = 0.0
+    _COMPILE_MARK[0] = _CACHE.compile_time
 
 
 def compile_time() -> float:
-    return _COMPILE[0]
-
-
-def _key(args) -> tuple:
-    return tuple((tuple(a.shape), str(a.dtype)) for a in jax.tree_util.tree_leaves(args))
+    """Seconds spent compiling since the last :func:`reset_compile_time`."""
+    return _CACHE.compile_time - _COMPILE_MARK[0]
 
 
 def call(fn, *args, **static):
     """``fn(*args, **static)`` through an ahead-of-time compiled executable (compile time recorded)."""
-    key = (fn.__name__, tuple(sorted(static.items())), _key(args), jax.tree_util.tree_structure(args))
-    exe = _CACHE.get(key)
-    if exe is None:
-        t = time.perf_counter()
-        exe = jax.jit(fn, static_argnames=tuple(static)).lower(*args, **static).compile()
-        _COMPILE[0] += time.perf_counter() - t
-        _CACHE[key] = exe
+    key = (fn.__name__, tuple(sorted(static.items())), _jit.shape_key(args))
+    exe = _CACHE.get(key, lambda: jax.jit(fn, static_argnames=tuple(static)).lower(*args, **static))
     return exe(*args)
 
 
@@ -288,10 +280,7 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
     return base, int(np.asarray(moved).sum()), True
 
 
-def _bucket(k: int) -> int:
-    """Padded length of the guard's cell / vertex lists: powers of two from 1024, so that the
-    rounds of a run (whose list lengths vary widely) share few compiled shapes."""
-    return max(1024, 1 << max(int(k) - 1, 0).bit_length())
+_bucket = _jit.power_of_two  # the guard's lists: the rounds of a run share few compiled shapes
 
 
 def propose(method, base: Checked, C, w, hard, tables, movable, slide, relax):
