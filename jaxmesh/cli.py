@@ -438,14 +438,17 @@ def _cmd_smooth(args) -> int:
     _check_extensions(args.file, args.output)
     mesh = _read_smooth_input(args.file)
     t0 = time.perf_counter()
-    extra = {}
+    from .smoothing import EnergyMin, Quasiconvex
+
+    method = args.method
     if args.method == "quasiconvex":
-        extra = {"criterion": _parse_criterion(args.criterion), "placement_tol": args.placement_tol}
+        method = Quasiconvex(_parse_criterion(args.criterion), tol=args.placement_tol)
     elif args.criterion is not None:
         raise SystemExit("jaxmesh smooth: --criterion is for --method quasiconvex")
-    out, info = smooth(mesh, method=args.method, iterations=args.iterations, tol=args.tol, boundary=args.boundary,
-                       flips=not args.no_flips, energy=args.energy, solver=args.solver, progress=not args.no_progress,
-                       return_info=True, **extra)
+    elif args.method == "odt-energy":
+        method = EnergyMin(energy=args.energy, solver=args.solver)
+    out, info = smooth(mesh, method=method, iterations=args.iterations, tol=args.tol, boundary=args.boundary,
+                       flips=not args.no_flips, progress=not args.no_progress, return_info=True)
     elapsed = time.perf_counter() - t0
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     io.write(args.output, out)
@@ -524,7 +527,6 @@ def _cmd_scan2mesh(args) -> int:
     from .errors import MeshError
     from .ga import GAOptions
     from .ga.api import scan_to_mesh
-    from .mesh import TriMesh
 
     _check_extensions(args.output)
     path = Path(args.file)
@@ -592,6 +594,18 @@ DEMO_SCAN_GENERATIONS = 20
 DEMO_SIMPLIFY_RATIO = 0.1
 
 
+def _demo_picture(steps, mesh, path: Path, title: str, **surface_options) -> Path:
+    """One step of the demo: ``mesh`` coloured by its minimum angles beside their histogram, saved to ``path``."""
+    import matplotlib.pyplot as plt
+
+    from . import viz
+
+    steps.set_postfix_str("picture")
+    plt.close(viz.quality_figure(mesh, measure="min_angle", path=path, title=title, **surface_options))
+    steps.update()
+    return path
+
+
 def _cmd_demo(args) -> int:
     from tqdm.auto import tqdm
 
@@ -624,13 +638,8 @@ def _cmd_demo(args) -> int:
     (out / "quality.txt").write_text(text + "\n")
     steps.update()
 
-    steps.set_postfix_str("picture")
-    png = out / "spot_quality.png"
-    fig = viz.quality_figure(mesh, measure="min_angle", path=png, title="Spot the cow: minimum angle per triangle", up="y", elev=15.0, azim=-50.0)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    steps.update()
+    png = _demo_picture(steps, mesh, out / "spot_quality.png", "Spot the cow: minimum angle per triangle",
+                        up="y", elev=15.0, azim=-50.0)
 
     steps.set_postfix_str("triangulate")
     from .meshing import triangulate
@@ -646,11 +655,8 @@ def _cmd_demo(args) -> int:
     io.write(cdt_path, cdt)
     steps.update()
 
-    steps.set_postfix_str("picture")
-    cdt_png = out / "dude_cdt.png"
-    fig = viz.quality_figure(cdt, measure="min_angle", path=cdt_png, title="Constrained Delaunay triangulation of the poly2tri 'dude' (2 holes)")
-    plt.close(fig)
-    steps.update()
+    cdt_png = _demo_picture(steps, cdt, out / "dude_cdt.png",
+                            "Constrained Delaunay triangulation of the poly2tri 'dude' (2 holes)")
 
     steps.set_postfix_str("refine")
     t1 = time.perf_counter()
@@ -664,12 +670,8 @@ def _cmd_demo(args) -> int:
     io.write(refined_path, refined)
     steps.update()
 
-    steps.set_postfix_str("picture")
-    refined_png = out / "dude_refined.png"
-    fig = viz.quality_figure(refined, measure="min_angle", path=refined_png,
-                             title=f"Delaunay refinement of the 'dude' to {DEMO_MIN_ANGLE:g} degrees (off-centers)")
-    plt.close(fig)
-    steps.update()
+    refined_png = _demo_picture(steps, refined, out / "dude_refined.png",
+                                f"Delaunay refinement of the 'dude' to {DEMO_MIN_ANGLE:g} degrees (off-centers)")
 
     steps.set_postfix_str("smooth")
     from .smoothing import smooth
@@ -682,12 +684,8 @@ def _cmd_demo(args) -> int:
     io.write(smoothed_path, smoothed)
     steps.update()
 
-    steps.set_postfix_str("picture")
-    smoothed_png = out / "dude_smoothed.png"
-    fig = viz.quality_figure(smoothed, measure="min_angle", path=smoothed_png,
-                             title=f"ODT smoothing with Lawson flips: {sinfo.iterations} sweeps")
-    plt.close(fig)
-    steps.update()
+    smoothed_png = _demo_picture(steps, smoothed, out / "dude_smoothed.png",
+                                 f"ODT smoothing with Lawson flips: {sinfo.iterations} sweeps")
 
     steps.set_postfix_str("quasiconvex")
     optimal, qinfo = smooth(smoothed, method="quasiconvex", criterion="min-angle", iterations=DEMO_QC_SWEEPS,
@@ -696,12 +694,8 @@ def _cmd_demo(args) -> int:
     io.write(optimal_path, optimal)
     steps.update()
 
-    steps.set_postfix_str("picture")
-    optimal_png = out / "dude_maxmin.png"
-    fig = viz.quality_figure(optimal, measure="min_angle", path=optimal_png,
-                             title=f"Max-min-angle (quasiconvex) smoothing after ODT: {qinfo.iterations} sweeps")
-    plt.close(fig)
-    steps.update()
+    optimal_png = _demo_picture(steps, optimal, out / "dude_maxmin.png",
+                                f"Max-min-angle (quasiconvex) smoothing after ODT: {qinfo.iterations} sweeps")
 
     steps.set_postfix_str("simplify")
     from .distance import surface_distance
@@ -714,12 +708,9 @@ def _cmd_demo(args) -> int:
     io.write(simple_path, simple)
     steps.update()
 
-    steps.set_postfix_str("picture")
-    simple_png = out / "spot_simplified.png"
-    fig = viz.quality_figure(simple, measure="min_angle", path=simple_png, up="y", elev=15.0, azim=-50.0,
-                             title=f"Spot simplified to {len(simple.triangles)} faces (QEM edge collapse)")
-    plt.close(fig)
-    steps.update()
+    simple_png = _demo_picture(steps, simple, out / "spot_simplified.png",
+                               f"Spot simplified to {len(simple.triangles)} faces (QEM edge collapse)",
+                               up="y", elev=15.0, azim=-50.0)
 
     steps.set_postfix_str("scan2mesh")
     from .ga import GAOptions
@@ -733,6 +724,8 @@ def _cmd_demo(args) -> int:
     io.write_stl(terrain_path, terrain)
     steps.update()
     terrain_png = out / "srtm_boulder.png"
+    import matplotlib.pyplot as plt
+
     # in cells, heights in cells of 90 m (3 arc-seconds) exaggerated 3x, coloured by height
     shown = TriMesh(terrain.points / np.array([dem.spacing, dem.spacing, 30.0]), terrain.triangles)
     fig = plt.figure(figsize=(9, 6))

@@ -43,7 +43,7 @@ def triangulate(
     max_steiner: int | None = None,
     boundary_steiner: bool = True,
     conforming: bool = False,
-    insertion: str = "offcenter",
+    insertion="offcenter",
     triangle_switches: str | None = None,
     progress: bool = False,
     return_info: bool = False,
@@ -103,8 +103,9 @@ def triangulate(
     bounds always apply), ``size`` (a vectorised sizing function of position
     returning the desired edge length, or area with ``size_is_area``),
     ``max_steiner``, ``boundary_steiner=False`` (Triangle's ``-Y``),
-    ``conforming=True`` (``-D``), ``insertion`` ("offcenter" or "circumcenter"),
-    or ``triangle_switches`` (a Triangle switch string such as ``"pq33a0.01"``,
+    ``conforming=True`` (``-D``), ``insertion`` (a rule of
+    :mod:`jaxmesh.refinement.insertion`, ``OffCenter(factor=0.45)``, or its name:
+    "offcenter", "circumcenter", "sink"), or ``triangle_switches`` (a Triangle switch string such as ``"pq33a0.01"``,
     see :func:`jaxmesh.refinement.switches.parse_triangle_switches`), the CDT is
     refined; a :class:`~jaxmesh.TriMesh` as the first argument is refined as it is
     (Triangle's ``-r``), with ``segments`` as extra constraints. ``return_info``

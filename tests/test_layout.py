@@ -131,3 +131,38 @@ def test_internal_errors_are_not_mesh_errors():
     err = jaxmesh.errors.InternalError("_kernels.segment_insertion.insert_segments", 3, "detail")
     assert isinstance(err, RuntimeError) and not isinstance(err, ValueError)
     assert "segment_insertion.insert_segments" in str(err) and "status 3" in str(err) and err.status == 3
+
+
+def test_method_values_and_their_names_are_the_same_call():
+    from jaxmesh.refinement import Circumcenter, OffCenter
+    from jaxmesh.smoothing import CVT, ODT, EnergyMin, Quasiconvex
+
+    mesh = _annulus_mesh()
+    for name, value in [("odt", ODT()), ("cvt", CVT()), ("odt-energy", EnergyMin()), ("quasiconvex", Quasiconvex())]:
+        a = jaxmesh.smooth(mesh, method=name, iterations=2)
+        b = jaxmesh.smooth(mesh, method=value, iterations=2)
+        np.testing.assert_array_equal(a.points, b.points)
+    c = jaxmesh.smooth(mesh, method="quasiconvex", criterion="max-edge", placement_tol=1e-2, iterations=1)
+    d = jaxmesh.smooth(mesh, method=Quasiconvex("max-edge", tol=1e-2), iterations=1)
+    np.testing.assert_array_equal(c.points, d.points)
+    # a value with other parameters gives another mesh
+    e = jaxmesh.smooth(mesh, method=ODT(relax=0.5), iterations=2)
+    assert not np.array_equal(e.points, jaxmesh.smooth(mesh, method="odt", iterations=2).points)
+    tank = jaxmesh.datasets.load_dataset("tank")
+    for name, value in [("offcenter", OffCenter()), ("circumcenter", Circumcenter())]:
+        np.testing.assert_array_equal(jaxmesh.triangulate(tank, min_angle=30, insertion=name).triangles,
+                                      jaxmesh.triangulate(tank, min_angle=30, insertion=value).triangles)
+    f = jaxmesh.triangulate(tank, min_angle=30, insertion=OffCenter(factor=0.3))
+    assert len(f.triangles) != len(jaxmesh.triangulate(tank, min_angle=30).triangles)
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: jaxmesh.smoothing.ODT(relax=0), r"ODT\(relax=0\)"),
+    (lambda: jaxmesh.smoothing.Quasiconvex(tol=1.5), r"Quasiconvex\(tol=1.5\)"),
+    (lambda: jaxmesh.smoothing.Quasiconvex(criterion=3), "criterion"),
+    (lambda: jaxmesh.smoothing.EnergyMin(energy="dirichlet"), "EnergyMin"),
+    (lambda: jaxmesh.refinement.OffCenter(factor=0.7), r"OffCenter\(factor=0.7\)"),
+])
+def test_method_values_check_their_parameters(make, match):
+    with pytest.raises(jaxmesh.MeshError, match=match):
+        make()

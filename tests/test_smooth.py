@@ -475,7 +475,8 @@ def test_odt_energy_minimisation():
     # (each energy and each fixed set compiles anew, seconds each: one call covers both)
     idx = np.flatnonzero(~lattice_b)[::5]
     held = lattice_b | np.isin(np.arange(len(q)), idx)
-    out, _ = jaxmesh.smooth(q, k, method="odt-energy", energy="mean-ratio", iterations=30, fixed=idx, return_info=True)
+    out, _ = jaxmesh.smooth(q, k, method=jaxmesh.smoothing.EnergyMin(energy="mean-ratio"), iterations=30, fixed=idx,
+                            return_info=True)
     assert np.array_equal(out.points[held], q[held])
     assert np.abs(out.points[~held] - q[~held]).max() > 1e-3
     assert_no_inverted(out)
@@ -931,10 +932,14 @@ def test_bad_input_raises_mesh_error_naming_it():
     surface = jaxmesh.TriMesh(np.column_stack([p, np.zeros(len(p))]), t)
     with pytest.raises(jaxmesh.MeshError):
         jaxmesh.smooth(surface)
-    with pytest.raises(jaxmesh.MeshError):
-        jaxmesh.smooth(mesh, method="odt-energy", energy="nope")
-    with pytest.raises(jaxmesh.MeshError):
-        jaxmesh.smooth(mesh, method="odt-energy", solver="nope")
+    with pytest.raises(jaxmesh.MeshError, match="EnergyMin"):
+        jaxmesh.smooth(mesh, method=jaxmesh.smoothing.EnergyMin(energy="nope"))
+    with pytest.raises(jaxmesh.MeshError, match="EnergyMin"):
+        jaxmesh.smooth(mesh, method=jaxmesh.smoothing.EnergyMin(solver="nope"))
+    with pytest.raises(jaxmesh.MeshError, match="ODT"):
+        jaxmesh.smooth(mesh, method=jaxmesh.smoothing.ODT(relax=2.5))
+    with pytest.raises(jaxmesh.MeshError, match="expected one of 'odt'"):
+        jaxmesh.smooth(mesh, method="nope")
 
 
 def test_inputs_are_not_mutated():

@@ -235,7 +235,7 @@ def test_mixture_and_errors(grid):
         jaxmesh.smooth(grid, method="quasiconvex", criterion="min-solid-angle")
     with pytest.raises(MeshError, match="criterion is for method='quasiconvex'"):
         jaxmesh.smooth(grid, method="odt", criterion="min-angle")
-    with pytest.raises(MeshError, match="placement_tol"):
+    with pytest.raises(MeshError, match=r"Quasiconvex\(tol=0.0\)"):
         jaxmesh.smooth(grid, method="quasiconvex", placement_tol=0.0)
     with pytest.raises(MeshError, match="weight"):
         jaxmesh.smooth(grid, method="quasiconvex", criterion={"min-angle": -1})

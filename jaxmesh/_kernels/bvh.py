@@ -39,6 +39,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .. import _numba  # noqa: F401  (a fork-safe threading layer before closest_points can start numba's pool)
+
 #: Quickselect rounds before a node's range is heap-sorted instead (worst-case guard).
 _SELECT_ROUNDS = 64
 #: Queries per parallel work item (each item allocates one traversal stack).

@@ -1,4 +1,5 @@
-"""numba kernels for :mod:`jaxmesh.triangulation.flips`: the edge flip and Lawson's flip loop.
+"""The edge flip with its neighbour fix-up and Lawson's flip loops (edge-driven, and around a
+newly inserted point), shared by the CDT, :func:`jaxmesh.make_delaunay`, smoothing and the GA.
 
 A triangulation is held in three ``(m, 3) int64`` arrays: ``tri`` (vertices,
 counter-clockwise), ``nbr`` (``nbr[t, j]`` is the triangle across the edge
@@ -34,10 +35,13 @@ def index_of_neighbor(nbr, u, t):
 
 
 @njit(cache=True)
-def _replace_neighbor(nbr, w, old, new):
+def set_neighbour(nbr, w, old, new):
+    """In triangle ``w`` (if any), point the neighbour slot that held ``old`` at ``new``."""
     if w >= 0:
-        k = index_of_neighbor(nbr, w, old)
-        nbr[w, k] = new
+        for k in range(3):
+            if nbr[w, k] == old:
+                nbr[w, k] = new
+                return
 
 
 @njit(cache=True)
@@ -70,17 +74,16 @@ def locally_delaunay(x, y, tri, nbr, t, j):
 
 
 @njit(cache=True)
-def flip(tri, nbr, con, vt, t, j):
-    """Flip the edge opposite local vertex ``j`` of triangle ``t`` (no geometric check).
+def flip_links(tri, nbr, t, j, u, k):
+    """Flip the edge between ``t`` and ``u`` (no geometric check): vertices and neighbours only.
 
-    With ``t = (a, b, c)`` (``a = tri[t, j]``) and its neighbour ``u = (d, c, b)``
-    across edge bc, the slots become ``t = (a, b, d)`` and ``u = (a, d, c)``: the new
-    edge ad is local edge 1 of t and local edge 2 of u. Returns ``u``.
+    With ``t = (a, b, c)`` (``a = tri[t, j]``) and its neighbour ``u`` holding ``c, b``
+    and ``d = tri[u, k]``, the slots become ``t = (a, b, d)`` and ``u = (a, d, c)``:
+    the new edge ad is local edge 1 of t and local edge 2 of u; the neighbours of
+    both, and their neighbours' links back, are updated.
     """
     j1 = (j + 1) % 3
     j2 = (j + 2) % 3
-    u = nbr[t, j]
-    k = index_of_neighbor(nbr, u, t)
     k1 = (k + 1) % 3
     k2 = (k + 2) % 3
     a = tri[t, j]
@@ -88,37 +91,47 @@ def flip(tri, nbr, con, vt, t, j):
     c = tri[t, j2]
     d = tri[u, k]
     n_ca = nbr[t, j1]
-    c_ca = con[t, j1]
     n_ab = nbr[t, j2]
-    c_ab = con[t, j2]
     n_bd = nbr[u, k1]
-    c_bd = con[u, k1]
     n_dc = nbr[u, k2]
-    c_dc = con[u, k2]
     tri[t, 0] = a
     tri[t, 1] = b
     tri[t, 2] = d
     nbr[t, 0] = n_bd
-    con[t, 0] = c_bd
     nbr[t, 1] = u
-    con[t, 1] = -1
     nbr[t, 2] = n_ab
-    con[t, 2] = c_ab
     tri[u, 0] = a
     tri[u, 1] = d
     tri[u, 2] = c
     nbr[u, 0] = n_dc
-    con[u, 0] = c_dc
     nbr[u, 1] = n_ca
-    con[u, 1] = c_ca
     nbr[u, 2] = t
+    set_neighbour(nbr, n_bd, u, t)
+    set_neighbour(nbr, n_ca, t, u)
+
+
+@njit(cache=True)
+def flip(tri, nbr, con, vt, t, j):
+    """:func:`flip_links` of the edge opposite local vertex ``j`` of ``t``, keeping the
+    constraint marks ``con`` and one triangle per vertex ``vt`` up to date. Returns the
+    neighbour ``u``, which now holds the new edge as its local edge 2 (t: local edge 1)."""
+    u = nbr[t, j]
+    k = index_of_neighbor(nbr, u, t)
+    c_ca = con[t, (j + 1) % 3]
+    c_ab = con[t, (j + 2) % 3]
+    c_bd = con[u, (k + 1) % 3]
+    c_dc = con[u, (k + 2) % 3]
+    flip_links(tri, nbr, t, j, u, k)
+    con[t, 0] = c_bd
+    con[t, 1] = -1
+    con[t, 2] = c_ab
+    con[u, 0] = c_dc
+    con[u, 1] = c_ca
     con[u, 2] = -1
-    _replace_neighbor(nbr, n_bd, u, t)
-    _replace_neighbor(nbr, n_ca, t, u)
-    vt[a] = t
-    vt[b] = t
-    vt[d] = t
-    vt[c] = u
+    vt[tri[t, 0]] = t
+    vt[tri[t, 1]] = t
+    vt[tri[t, 2]] = t
+    vt[tri[u, 2]] = u
     return u
 
 
@@ -164,6 +177,51 @@ def lawson(x, y, tri, nbr, con, vt, stack, size, max_flips):
         stack, size = push(stack, size, u, 0)
         stack, size = push(stack, size, u, 1)
     return n_flips, 0
+
+
+@njit(cache=True)
+def legalize_star(tri, nbr, x, y, stack, sp, changed, nc):
+    """Lawson's flips around a newly inserted point (the incremental-insertion form).
+
+    ``stack[:sp]`` holds ``(triangle, local index of the new point)`` pairs whose edge
+    opposite the point is unchecked; an edge is flipped when the vertex across it lies
+    strictly inside the circumcircle (exact incircle), and the two new outer edges are
+    checked in turn. ``changed[:nc]`` collects the triangles flipped into. Returns
+    ``(sp, nc, done)``: ``done`` False when ``stack`` or ``changed`` is full (the
+    triangulation is consistent then: the caller grows them and calls again).
+
+    The point-set Delaunay kernel (:mod:`jaxmesh.triangulation._insert_kernels`) has its
+    own copy of this loop on a flat ``3 t + j`` layout with ghost triangles, chosen there
+    on a measurement (the flat layout and the inlined incircle made insertion ~2x faster).
+    """
+    while sp > 0:
+        if sp + 2 > stack.shape[0] or nc + 2 > changed.shape[0]:
+            return sp, nc, False
+        sp -= 1
+        t = stack[sp, 0]
+        j = stack[sp, 1]
+        u = nbr[t, j]
+        if u < 0:
+            continue
+        c = tri[t, j]
+        a = tri[t, (j + 1) % 3]
+        b = tri[t, (j + 2) % 3]
+        k = 0
+        while tri[u, k] == a or tri[u, k] == b:
+            k += 1
+        d = tri[u, k]
+        if incircle(x[c], y[c], x[a], y[a], x[b], y[b], x[d], y[d]) <= 0.0:
+            continue
+        flip_links(tri, nbr, t, j, u, k)
+        changed[nc] = u
+        nc += 1
+        # the new point c is local 0 of both; their far edges are opposite it
+        stack[sp, 0] = t
+        stack[sp, 1] = 0
+        stack[sp + 1, 0] = u
+        stack[sp + 1, 1] = 0
+        sp += 2
+    return sp, nc, True
 
 
 @njit(cache=True)

@@ -22,7 +22,7 @@ among cocircular points), so rounding here can cost speed, never correctness.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 #: Bits per coordinate of the Hilbert grid (2**16 cells a side; 32-bit curve keys).
 HILBERT_BITS = 16
@@ -107,7 +107,7 @@ def _mix64(z):
     return z ^ (z >> np.uint64(31))
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def order_keys(points, bits, first, ratio, seed):
     """Sort keys ``(round << 2 bits) | hilbert`` for the rows of ``points``.
 
@@ -143,7 +143,7 @@ def order_keys(points, bits, first, ratio, seed):
         size *= ratio
     bounds[rounds - 1] = np.inf
     keys = np.empty(n, np.int64)
-    for i in prange(n):
+    for i in range(n):  # serial: memory-bound, a second thread measured no faster (jaxmesh._numba)
         ix = min(max(int((points[i, 0] - xmin) * scale), 0), top)
         iy = min(max(int((points[i, 1] - ymin) * scale), 0), top)
         h = _hilbert_index(ix, iy, bits)
@@ -194,13 +194,16 @@ def radix_argsort(keys, key_bits):
     return idx
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def gather_xy(points, perm):
-    """``points[perm, 0]`` and ``points[perm, 1]`` as two contiguous (n,) float64 arrays."""
+    """``points[perm, 0]`` and ``points[perm, 1]`` as two contiguous (n,) float64 arrays.
+
+    Serial: a memory-bound gather (7 ms per million points), slower on two threads (:mod:`jaxmesh._numba`).
+    """
     n = perm.shape[0]
     xs = np.empty(n)
     ys = np.empty(n)
-    for i in prange(n):
+    for i in range(n):
         k = perm[i]
         xs[i] = points[k, 0]
         ys[i] = points[k, 1]

@@ -313,8 +313,8 @@ def insert_segments(x, y, tri, nbr, con, vt, sa, sb, src, max_flips):
     crossed edge; on other failures ``[src, a, b, 0]``.
 
     Most segments of real inputs are already edges: they are found by a walk
-    around one endpoint written out in this loop (a call per segment cost more
-    than the walk); the others go to :func:`_insert_segment`.
+    around one endpoint (:func:`~jaxmesh._kernels.trilinks.find_edge`'s walk, inlined);
+    the others go to :func:`_insert_segment`.
     """
     m = tri.shape[0]
     info = np.zeros(4, np.int64)
@@ -327,30 +327,8 @@ def insert_segments(x, y, tri, nbr, con, vt, sa, sb, src, max_flips):
     for s in range(sa.shape[0]):
         a = sa[s]
         b = sb[s]
-        # is ab an edge? (as find_edge: around a, one way then the other)
-        te = -1
-        je = -1
-        t0 = vt[a]
-        if t0 >= 0 and a != b:
-            for direction in range(2):
-                t = t0
-                for _ in range(m + 3):
-                    i = 0 if tri[t, 0] == a else (1 if tri[t, 1] == a else 2)
-                    i1 = (i + 1) % 3
-                    i2 = (i + 2) % 3
-                    if tri[t, i1] == b:
-                        te = t
-                        je = i2
-                        break
-                    if tri[t, i2] == b:
-                        te = t
-                        je = i1
-                        break
-                    t = nbr[t, i1] if direction == 0 else nbr[t, i2]
-                    if t < 0 or t == t0:
-                        break
-                if te >= 0 or t == t0:
-                    break
+        # is ab an edge? (the walk is inlined: a call per segment cost more than the walk)
+        te, je = _edge_of(tri, nbr, vt, a, b) if a != b else (-1, -1)
         if te >= 0:
             if con[te, je] < 0:  # mark_edge, unless another segment owns the edge
                 con[te, je] = src[s]

@@ -105,7 +105,7 @@ def _local(tri, t, v):
 
 @njit(cache=True, inline="always")
 def _edge_of(tri, nbr, vt, u, v):
-    """:func:`find_edge`, inlined into the flip loops."""
+    """:func:`find_edge`, inlined into the flip loops and the segment loop (one walk for all)."""
     t0 = vt[u]
     if t0 < 0:
         return -1, -1

@@ -20,8 +20,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._kernels.predicates import incircle, orient2d
-from ._kernels import _cell, flip, in_triangle, plane_of, row_span, set_neighbour
+from .._kernels.predicates import orient2d
+from .._kernels.lawson import legalize_star, set_neighbour
+from ._kernels import _cell, in_triangle, plane_of, row_span
 
 __all__ = ["greedy_insert", "HIT_N", "HIT_ERROR", "EXACT", "HIT_CAP"]
 
@@ -140,39 +141,6 @@ def _compact(hk, ht, hv, size, version):
     for q in range(m):
         size = _push(hk, ht, hv, size, tk[q], tt[q], tv[q])
     return size
-
-
-@njit(cache=True)
-def _legalize(tri, nbr, sx, sy, stack, sp, changed, nc):
-    """Lawson flips from the (triangle, local index of the new point) pairs on the stack."""
-    while sp > 0:
-        if sp + 2 > stack.shape[0] or nc + 2 > changed.shape[0]:
-            return sp, nc, False  # the caller grows the arrays and calls again
-        sp -= 1
-        t = stack[sp, 0]
-        j = stack[sp, 1]
-        u = nbr[t, j]
-        if u < 0:
-            continue
-        c = tri[t, j]
-        a = tri[t, (j + 1) % 3]
-        b = tri[t, (j + 2) % 3]
-        k = 0
-        while tri[u, k] == a or tri[u, k] == b:
-            k += 1
-        d = tri[u, k]
-        if incircle(sx[c], sy[c], sx[a], sy[a], sx[b], sy[b], sx[d], sy[d]) <= 0.0:
-            continue
-        flip(tri, nbr, t, j, u, k)
-        changed[nc] = u
-        nc += 1
-        # the new point c is local 0 of both; their far edges are opposite it
-        stack[sp, 0] = t
-        stack[sp, 1] = 0
-        stack[sp + 1, 0] = u
-        stack[sp + 1, 1] = 0
-        sp += 2
-    return sp, nc, True
 
 
 @njit(cache=True)
@@ -329,7 +297,7 @@ def greedy_insert(sx, sy, sz, tri0, nbr0, n_target, max_error, grid, sc, sr, of_
             stack[sp + 1, 1] = 1
             sp += 2
         while True:
-            sp, nc, ok = _legalize(tri, nbr, sx, sy, stack, sp, changed, nc)
+            sp, nc, ok = legalize_star(tri, nbr, sx, sy, stack, sp, changed, nc)
             if ok:
                 break
             bigger = np.empty((2 * stack.shape[0], 2), np.int64)

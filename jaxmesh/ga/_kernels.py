@@ -21,6 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .._kernels.lawson import flip_links as flip  # t = (c, a, b), u across ab -> t = (c, a, d), u = (c, d, b)
 from .._kernels.predicates import incircle, orient2d
 
 __all__ = [
@@ -30,8 +31,6 @@ __all__ = [
     "assign_grid",
     "row_span",
     "plane_of",
-    "flip",
-    "set_neighbour",
     "flip_pass",
     "triangle_stats",
     "vertex_errors",
@@ -384,48 +383,6 @@ def _min_angle(ax, ay, bx, by, cx, cy):
 def _plane_err(i, j, k, sx, sy, sz, s):
     """Squared vertical error of sample s against the plane through samples i, j, k."""
     return _fan_cost(sx[i], sy[i], sz[i], sx[j], sy[j], sz[j], sx[k], sy[k], sz[k], sx[s], sy[s], sz[s])
-
-
-@njit(cache=True)
-def set_neighbour(nbr, w, old, new):
-    """In triangle w (if any), point the neighbour slot that held ``old`` at ``new``."""
-    if w >= 0:
-        for l in range(3):
-            if nbr[w, l] == old:
-                nbr[w, l] = new
-                return
-
-
-@njit(cache=True)
-def flip(tri, nbr, t, j, u, k):
-    """Flip the edge between triangles t and u in place.
-
-    t = (c, a, b) with c its local vertex j; u holds b, a and d, d its local vertex k.
-    Afterwards t = (c, a, d) and u = (c, d, b), both counter-clockwise when the quad
-    c a d b is convex, with every neighbour link (theirs and their neighbours') updated.
-    """
-    c = tri[t, j]
-    a = tri[t, (j + 1) % 3]
-    b = tri[t, (j + 2) % 3]
-    d = tri[u, k]
-    n_bc = nbr[t, (j + 1) % 3]
-    n_ca = nbr[t, (j + 2) % 3]
-    n_ad = nbr[u, (k + 1) % 3]
-    n_db = nbr[u, (k + 2) % 3]
-    tri[t, 0] = c
-    tri[t, 1] = a
-    tri[t, 2] = d
-    nbr[t, 0] = n_ad
-    nbr[t, 1] = u
-    nbr[t, 2] = n_ca
-    tri[u, 0] = c
-    tri[u, 1] = d
-    tri[u, 2] = b
-    nbr[u, 0] = n_db
-    nbr[u, 1] = n_bc
-    nbr[u, 2] = t
-    set_neighbour(nbr, n_ad, u, t)
-    set_neighbour(nbr, n_bc, t, u)
 
 
 @njit(cache=True)

@@ -5,6 +5,9 @@
 parsed by :mod:`.switches`.
 """
 
-from .refiner import INSERTION_RULES, RefineInfo, default_max_steiner, refine
+from . import insertion
+from .insertion import INSERTION_RULES, Circumcenter, OffCenter, Sink
+from .refiner import RefineInfo, default_max_steiner, refine
 
-__all__ = ["refine", "RefineInfo", "INSERTION_RULES", "default_max_steiner"]
+__all__ = ["refine", "RefineInfo", "INSERTION_RULES", "default_max_steiner", "insertion", "OffCenter",
+           "Circumcenter", "Sink"]

@@ -23,7 +23,9 @@ constrained Delaunay triangulation, as described in Shewchuk's seed slides
   circumcenter lies farther, or the circumcenter of a sink (H. Edelsbrunner and
   D. Guoy, 2002: follow circumcenters to a triangle that holds its own);
 - a new vertex that would encroach a subsegment, or that lies beyond one, is not
-  inserted: those subsegments are split instead and the triangle is retried;
+  inserted: those subsegments are split instead and the triangle is retried (and
+  left after ``MAX_DEFERRALS`` retries, where retries that grade the mesh toward
+  a small feature count a fraction);
 - subsegments with exactly one input vertex as an endpoint, where the input
   angle is acute, are split on concentric shells (powers of two) around it
   (Ruppert, section 4), others at the midpoint;
@@ -125,11 +127,12 @@ QH_SIZE = QH_META + 5  # meta: free head, lowest word, entries handed out, encro
 #: MAX_CHUNK vertices (at most SINK_STEPS + 3 stamps each), so they never overflow.
 STAMP_RESET = 1 << 29
 MAX_CHUNK = 1 << 22
-#: A triangle retried this many times (its vertex encroached each time) is left. A retry counts
-#: 1 / ``DEFERRAL_UNIT`` of one when it asks for a subsegment more than twice as long as the
-#: triangle's longest edge to be split: that is grading toward a small feature (a short input
-#: segment: 50 halvings of a unit segment reach one of length 1e-15), not a split that keeps
-#: failing, and the subsegments it splits shrink geometrically, so such retries are bounded.
+#: A triangle retried this many times (its vertex encroached each time) is left. A retry that
+#: asks for a subsegment more than twice as long as the triangle's longest edge to be split
+#: counts only ``1 / DEFERRAL_UNIT``: that is grading toward a small feature, not a split that
+#: keeps failing (a triangle of size 1e-15 at a short input segment waits for the ~50 halvings
+#: of the unit segment beside it), and each split shrinks that subsegment geometrically, so
+#: such retries are bounded too (``MAX_DEFERRALS * DEFERRAL_UNIT`` in all).
 MAX_DEFERRALS = 40
 DEFERRAL_UNIT = 16
 #: Largest cavity (triangles) handled; larger ones are refused (DROP_FAILED).
@@ -259,7 +262,12 @@ def _nbr_index(M, u, t):
 @njit(cache=True)
 def _find_edge(M, V, u, v):
     """``(t, j)`` with edge uv opposite local j of t, walking around u from ``V[u, VT]``
-    in both directions; ``(-1, -1)`` when not found (one fan only is seen)."""
+    in both directions; ``(-1, -1)`` when not found (one fan only is seen).
+
+    The packed-layout twin of :func:`jaxmesh._kernels.trilinks.find_edge` (the same walk
+    over the columns of ``M``): refinement keeps vertices, neighbours and marks of a
+    triangle in one int32 row, chosen on a measurement (see this module's docstring).
+    """
     t0 = V[u, VT]
     if t0 < 0:
         return -1, -1

@@ -34,12 +34,10 @@ from ..errors import InternalError, MeshError
 from .._kernels import lawson as _lk
 from ..mesh import TriMesh, trusted
 from . import _kernels as _k
+from .insertion import insertion_value
 
-__all__ = ["refine", "RefineInfo", "INSERTION_RULES", "default_max_steiner"]
+__all__ = ["refine", "RefineInfo", "default_max_steiner"]
 
-#: Insertion rules: ``"offcenter"`` (Üngör, the default), ``"circumcenter"`` (Ruppert), ``"sink"``
-#: (Edelsbrunner-Guoy: the circumcenter of the "sink" reached by following circumcenters).
-INSERTION_RULES = ("offcenter", "circumcenter", "sink")
 
 #: Off-center distance from the shortest edge's midpoint, as a fraction of ``|pq| cot(min_angle / 2)``
 #: (0.5 would make the new triangle's angle exactly ``min_angle``), by minimum angle: 0.49 up to 33
@@ -245,8 +243,7 @@ def refine(
     max_steiner: int | None = None,
     boundary_steiner: bool = True,
     conforming: bool = False,
-    insertion: str = "offcenter",
-    offcenter_factor: float | None = None,
+    insertion="offcenter",
     progress: bool = False,
     shell_angle: float = 90.0,
     order: str = "edge",
@@ -276,10 +273,13 @@ def refine(
     conforming: encroachment by diametral circles instead of lenses, so that every
         constrained edge is locally Delaunay and the mesh is truly Delaunay
         (Triangle's ``-D``).
-    insertion: one of :data:`INSERTION_RULES`. Measured on 10 real PSLGs at 30
-        degrees, relative to off-centers: circumcenters need 1.9x the triangles
-        (3.6x at 33), sink insertion 1.4x (1.7x at 33).
-    offcenter_factor: see :data:`OFFCENTER_FACTOR` (None: :func:`offcenter_factor_for` the angle).
+    insertion: a rule of :mod:`jaxmesh.refinement.insertion` or its name:
+        :class:`~.insertion.OffCenter` ``"offcenter"`` (Üngör, the default;
+        ``OffCenter(factor=...)``, see :data:`OFFCENTER_FACTOR`),
+        :class:`~.insertion.Circumcenter` ``"circumcenter"`` (Ruppert), or
+        :class:`~.insertion.Sink` ``"sink"`` (Edelsbrunner-Guoy). Measured on 10 real
+        PSLGs at 30 degrees, relative to off-centers: circumcenters need 1.9x the
+        triangles (3.6x at 33), sink insertion 1.4x (1.7x at 33).
     progress: show a tqdm bar of inserted vertices (the result does not depend on it).
     shell_angle: concentric shells (power-of-two split radii) around input
         vertices whose smallest input angle is below this (degrees, at most 90).
@@ -299,8 +299,8 @@ def refine(
         raise MeshError("refine needs a 2D TriMesh (the output of jaxmesh.triangulate)")
     if order not in ("edge", "angle"):
         raise MeshError(f"unknown order {order!r}; choose 'edge' or 'angle'")
-    if insertion not in INSERTION_RULES:
-        raise MeshError(f"unknown insertion rule {insertion!r}; choose one of {INSERTION_RULES}")
+    rule = insertion_value(insertion)
+    insertion = rule.name
     theta = 0.0 if min_angle is None else float(min_angle)
     if not (0.0 <= theta < 60.0):
         raise MeshError(f"min_angle must be in [0, 60) degrees, got {min_angle}")
@@ -310,10 +310,9 @@ def refine(
         raise MeshError("size must be a callable f(points (k, 2)) -> (k,)")
     if not (0.0 < shell_angle <= 90.0):
         raise MeshError(f"shell_angle must be in (0, 90] degrees, got {shell_angle}")
+    offcenter_factor = getattr(rule, "factor", None)
     if offcenter_factor is None:
         offcenter_factor = offcenter_factor_for(theta)
-    if not (0.0 < offcenter_factor <= 0.5):
-        raise MeshError(f"offcenter_factor must be in (0, 0.5], got {offcenter_factor}")
     tri0 = np.ascontiguousarray(mesh.triangles, np.int64)
     n, m = len(mesh.points), len(tri0)
     if m == 0:

@@ -7,9 +7,11 @@ quasiconvex (max-min) placement.
 max-min solver (:func:`optimal_position`).
 """
 
-from . import energy, quasiconvex
+from . import energy, methods, quasiconvex
 from .api import METHODS, SmoothInfo, odt_energy, smooth, sweep
+from .methods import CVT, ODT, EnergyMin, Laplace, Quasiconvex, SmartLaplace
 from .quasiconvex import CRITERIA, OptimalPosition, optimal_position
 
-__all__ = ["smooth", "sweep", "odt_energy", "SmoothInfo", "METHODS", "energy", "quasiconvex",
+__all__ = ["smooth", "sweep", "odt_energy", "SmoothInfo", "METHODS", "energy", "quasiconvex", "methods",
+           "ODT", "Laplace", "SmartLaplace", "CVT", "EnergyMin", "Quasiconvex",
            "optimal_position", "OptimalPosition", "CRITERIA"]

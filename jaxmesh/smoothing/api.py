@@ -28,12 +28,13 @@ from . import _color_kernels as _ck
 from . import _prep
 from . import _staged
 from . import _sweeps as _sw
-# jaxmesh.smoothing.odt_energy is the one ODT energy (Chen & Xu 2004), defined in .energy
-from .energy import odt_energy  # noqa: F401
+from .energy import odt_energy  # re-exported: jaxmesh.smoothing's one ODT energy (Chen & Xu 2004)
+from .methods import METHOD_TYPES, Quasiconvex, method_value
 
-__all__ = ["smooth", "SmoothInfo", "METHODS"]
+__all__ = ["smooth", "SmoothInfo", "METHODS", "odt_energy"]
 
-METHODS = ("odt", "laplace", "smart-laplace", "cvt", "odt-energy", "quasiconvex")
+#: The methods' names (the strings that stand for them with their defaults).
+METHODS = tuple(cls.name for cls in METHOD_TYPES)
 _BARRIER = jax.lax.optimization_barrier
 
 
@@ -238,11 +239,7 @@ class _State:
 # --------------------------------------------------------------------------- public
 
 
-def _check_options(method, iterations, tol, flips, dim):
-    if method not in METHODS:
-        raise MeshError(f"method={method!r}; expected one of {', '.join(METHODS)}")
-    if method == "cvt" and dim == 3:
-        raise MeshError("method='cvt' is for 2D meshes (Lloyd on Voronoi cells clipped to the domain)")
+def _check_options(iterations, tol, flips):
     if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 0:
         raise MeshError(f"iterations={iterations!r}; expected an integer >= 0")
     if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol >= 0):
@@ -253,7 +250,7 @@ def smooth(
     mesh_or_points,
     cells=None,
     *,
-    method: str = "odt",
+    method="odt",
     iterations: int = 20,
     tol: float = 1e-4,
     fixed=None,
@@ -261,12 +258,9 @@ def smooth(
     flips: bool = True,
     size=None,
     constrained_edges=None,
-    energy: str = "odt",
-    solver: str = "lbfgs",
     keep_worst: bool = True,
-    relax: float = 1.0,
     criterion=None,
-    placement_tol: float = 1e-3,
+    placement_tol: float | None = None,
     progress: bool = False,
     return_info: bool = False,
 ):
@@ -276,18 +270,23 @@ def smooth(
         are constrained edges), a :class:`~jaxmesh.TetMesh`, or points ``(n, 2)`` /
         ``(n, 3)`` float with ``cells`` ``(m, 3)`` triangles / ``(m, 4)`` tets.
         Neither is mutated. Cells of either orientation; mixed orientations raise.
-    method: ``"odt"`` (area/volume-weighted circumcenters: the VTM/ODT update of
-        Alliez et al. 2005 and Chen & Xu 2004, with a backtracking line search
-        that makes the ODT energy decrease every sweep), ``"laplace"`` (the mean of
-        the other corners of the vertex's cells: the neighbours' mean for interior
-        2D vertices),
-        ``"smart-laplace"`` (colour by colour, a vertex moves to its neighbours'
-        mean only if the smallest angle (2D) / dihedral angle (3D) of its star
-        increases), ``"cvt"`` (2D: Lloyd's centroid of the Voronoi cell, clipped at
-        boundary and constrained edges), or ``"odt-energy"`` (global minimisation of
-        ``energy`` = ``"odt"`` or ``"mean-ratio"`` with ``solver`` = ``"lbfgs"``,
-        ``"bfgs"`` (optimistix) or ``"jaxopt-lbfgs"``, and an inversion barrier; see
-        :mod:`jaxmesh.smoothing.energy`).
+    method: a method value of :mod:`jaxmesh.smoothing.methods` or its name, which
+        stands for it with its defaults: :class:`~.methods.ODT` ``"odt"``
+        (area/volume-weighted circumcenters: the VTM/ODT update of Alliez et al. 2005
+        and Chen & Xu 2004, with a backtracking line search that makes the ODT energy
+        decrease every sweep), :class:`~.methods.Laplace` ``"laplace"`` (the mean of the
+        other corners of the vertex's cells), :class:`~.methods.SmartLaplace`
+        ``"smart-laplace"`` (colour by colour, a vertex moves to its neighbours' mean
+        only if the smallest angle (2D) / dihedral angle (3D) of its star increases),
+        :class:`~.methods.CVT` ``"cvt"`` (2D: Lloyd's centroid of the Voronoi cell,
+        clipped at boundary and constrained edges), :class:`~.methods.EnergyMin`
+        ``"odt-energy"`` (global minimisation of an energy with an inversion barrier:
+        ``EnergyMin(energy="mean-ratio", solver="bfgs")``), or
+        :class:`~.methods.Quasiconvex` ``"quasiconvex"`` (max-min placement:
+        ``Quasiconvex(criterion="min-angle", tol=1e-3)``).
+    criterion, placement_tol: shorthand of ``method="quasiconvex"``:
+        ``method="quasiconvex", criterion=c, placement_tol=t`` is
+        ``method=Quasiconvex(c, tol=t)``.
     iterations: the most sweeps (solver steps for odt-energy); tol: stop once the
         largest move is below ``tol`` times the mean edge length.
     fixed: extra vertices that must not move: a bool mask (n,) or indices.
@@ -325,21 +324,19 @@ def smooth(
     input element was. ``info.guard`` says when this fired.
     """
     prob = _prep.problem(mesh_or_points, cells, fixed=fixed, boundary=boundary, constrained_edges=constrained_edges)
-    _check_options(method, iterations, tol, flips, prob.dim)
+    spec = method_value(method, criterion=criterion, placement_tol=placement_tol, dim=prob.dim)
+    method = spec.name
+    _check_options(iterations, tol, flips)
     if size is not None and not callable(size):
         raise MeshError("size must be a callable h(points) -> desired edge lengths")
-    if not (isinstance(relax, (int, float)) and 0 < relax < 2):
-        raise MeshError(f"relax={relax!r}; expected a number in (0, 2)")
-    if method == "quasiconvex":
-        out, info = _quasiconvex(prob, criterion, iterations, tol, flips, placement_tol, progress)
+    if isinstance(spec, Quasiconvex):
+        out, info = _quasiconvex(prob, spec.criterion, iterations, tol, flips, spec.tol, progress)
         return as_given(prob.mesh is not None, out, info, return_info)
-    if criterion is not None:
-        raise MeshError(f"criterion is for method='quasiconvex', not method={method!r}")
     t_start = time.perf_counter()
     _staged.reset_compile_time()
     st = _State(prob, size)
     st.keep = bool(keep_worst)
-    st.relax = float(relax)
+    st.relax = float(getattr(spec, "relax", 1.0))
     compile_time = 0.0
     hist = {key: [] for key in ("min_angle", "max_angle", "mean_min_angle", "mean_radius_ratio", "odt_energy")}
     per = {key: [] for key in ("max_move", "reverted", "flips")}
@@ -358,7 +355,7 @@ def smooth(
         rounds = []
         while done < iterations:
             steps = min(iterations - done, ENERGY_ROUND if (flips and st.d == 2) else iterations)
-            used, solver_info, ct = _energy_round(st, energy, solver, steps, tol, per, guard_notes)
+            used, solver_info, ct = _energy_round(st, spec.energy, spec.solver, steps, tol, per, guard_notes)
             compile_time += ct
             done += max(used, 1)
             nf = _flip(st) if (flips and st.d == 2) else 0
@@ -439,8 +436,6 @@ def smooth(
 def _quasiconvex(prob, criterion, iterations, tol, flips, placement_tol, progress):
     from . import _qc_run
 
-    if not (isinstance(placement_tol, (int, float)) and 0 < placement_tol < 1):
-        raise MeshError(f"placement_tol={placement_tol!r}; expected a number in (0, 1)")
     t_start = time.perf_counter()
     pts, tri, history, sinfo, done, converged, reason, guard, ct = _qc_run.run(
         prob, criterion=criterion, iterations=iterations, tol=tol, flips=flips,

@@ -54,6 +54,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _jit
 from ..errors import MeshError
 from ..mesh import TetMesh, TriMesh
 from .._jaxops import cross, cross2, dot, safe_div, safe_pow, sub
@@ -254,15 +255,7 @@ def inversion_barrier(points, cells=None, weights=None, *, tau=1e-2):
 # --------------------------------------------------------------------------- minimisation
 
 
-def _bucket(x: int, minimum: int) -> int:
-    """Smallest quarter-octave size ``>= x`` (at most ~19% padding), so that meshes of
-    similar size share one compiled solver."""
-    size = minimum
-    step = 0
-    while size < x:
-        step += 1
-        size = math.ceil(minimum * 2.0 ** (step / 4.0))
-    return size
+_bucket = _jit.geometric_quarters  # meshes of similar size share one compiled solver
 
 
 def _slot_displacements(y, data):
@@ -578,24 +571,15 @@ def _solve_impl(y0, data, *, energy: str, solver: str, max_steps: int):
 
 
 _solve = jax.jit(_solve_impl, static_argnames=("energy", "solver", "max_steps"))
-_COMPILED: dict = {}
-_CACHE_SIZE = 32
+_COMPILED = _jit.Compiled(max_entries=32)
 
 
 def _compiled_solver(y0, data, energy, solver, max_steps):
     """The compiled solve for these shapes and options, and its compile time (0 when cached)."""
-    leaves = jax.tree_util.tree_leaves((y0, data))
-    key = (energy, solver, max_steps, jax.tree_util.tree_structure((y0, data)),
-           tuple((x.shape, str(x.dtype)) for x in leaves))
-    if key in _COMPILED:
-        return _COMPILED[key], 0.0
-    t = time.perf_counter()
-    fn = _solve.lower(y0, data, energy=energy, solver=solver, max_steps=max_steps).compile()
-    compile_time = time.perf_counter() - t
-    if len(_COMPILED) >= _CACHE_SIZE:
-        _COMPILED.pop(next(iter(_COMPILED)))
-    _COMPILED[key] = fn
-    return fn, compile_time
+    key = (energy, solver, max_steps, _jit.shape_key((y0, data)))
+    before = _COMPILED.compile_time
+    fn = _COMPILED.get(key, lambda: _solve.lower(y0, data, energy=energy, solver=solver, max_steps=max_steps))
+    return fn, _COMPILED.compile_time - before
 
 
 def _check_options(energy, solver, max_steps, rtol, atol, barrier_weight, tau):
