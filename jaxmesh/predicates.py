@@ -57,7 +57,6 @@ from __future__ import annotations
 import numpy as np
 
 from ._kernels.predicates import (
-    EPSILON,
     incircle,
     incircle_batch,
     incircle_sign,
@@ -71,6 +70,7 @@ from ._kernels.predicates import (
     orient3d_batch,
     orient3d_sign,
 )
+from ._kernels.expansions import EPSILON
 from .errors import MeshError
 
 __all__ = [

@@ -22,6 +22,7 @@ from numba import njit
 
 import jaxmesh
 from jaxmesh import MeshError, predicates
+from jaxmesh._kernels import expansions as E
 from jaxmesh._kernels import predicates as K
 
 RNG_SEED = 20240611
@@ -166,27 +167,27 @@ finite = st.floats(min_value=-1e30, max_value=1e30, allow_nan=False, allow_infin
 @settings(max_examples=300, deadline=None)
 @given(finite, finite)
 def test_error_free_transformations_are_exact(a, b):
-    x, y = K.two_sum(a, b)
+    x, y = E.two_sum(a, b)
     assert x == a + b and Fraction(x) + Fraction(y) == Fraction(a) + Fraction(b)
-    x, y = K.two_diff(a, b)
+    x, y = E.two_diff(a, b)
     assert x == a - b and Fraction(x) + Fraction(y) == Fraction(a) - Fraction(b)
     big, small = (a, b) if abs(a) >= abs(b) else (b, a)
-    x, y = K.fast_two_sum(big, small)
+    x, y = E.fast_two_sum(big, small)
     assert Fraction(x) + Fraction(y) == Fraction(a) + Fraction(b)
-    hi, lo = K.split(a)
+    hi, lo = E.split(a)
     assert Fraction(hi) + Fraction(lo) == Fraction(a)
     for part in (hi, lo):  # each half fits in 26 significant bits
         num = abs(Fraction(part).numerator)
         assert num == 0 or (num >> (num & -num).bit_length() - 1).bit_length() <= 26
     # Catches a fused multiply-add sneaking into the split arithmetic.
-    x, y = K.two_product(a, b)
+    x, y = E.two_product(a, b)
     assert x == a * b and Fraction(x) + Fraction(y) == Fraction(a) * Fraction(b)
 
 
 def _make_expansion(values):
     e = np.array([values[0]])
     for v in values[1:]:
-        e = K.grow_expansion_zeroelim(e, v)
+        e = E.grow_expansion_zeroelim(e, v)
     return e
 
 
@@ -201,31 +202,31 @@ def test_expansion_arithmetic_is_exact(xs, ys, b):
     assert _is_expansion(e) and _value(e) == sum(map(Fraction, xs))
     assert _is_expansion(f) and _value(f) == sum(map(Fraction, ys))
     cases = [
-        (K.fast_expansion_sum_zeroelim(e, f), _value(e) + _value(f)),
-        (K.expansion_sum_zeroelim(e, f), _value(e) + _value(f)),
-        (K.expansion_diff(e, f), _value(e) - _value(f)),
-        (K.scale_expansion_zeroelim(e, b), _value(e) * Fraction(b)),
-        (K.expansion_product(e, f), _value(e) * _value(f)),
-        (K.compress(e), _value(e)),
+        (E.fast_expansion_sum_zeroelim(e, f), _value(e) + _value(f)),
+        (E.expansion_sum_zeroelim(e, f), _value(e) + _value(f)),
+        (E.expansion_diff(e, f), _value(e) - _value(f)),
+        (E.scale_expansion_zeroelim(e, b), _value(e) * Fraction(b)),
+        (E.expansion_product(e, f), _value(e) * _value(f)),
+        (E.compress(e), _value(e)),
     ]
     for h, want in cases:
         assert _is_expansion(h)
         assert _value(h) == want
-    c = K.compress(K.expansion_product(e, f))
+    c = E.compress(E.expansion_product(e, f))
     assert _value(c) == _value(e) * _value(f)
     top = c[-1]
     assert np.sign(top) == _sign(_value(c))
-    assert np.sign(K.expansion_value(K.expansion_product(e, f))) == _sign(_value(e) * _value(f))
-    est = K.estimate(e)
+    assert np.sign(E.expansion_value(E.expansion_product(e, f))) == _sign(_value(e) * _value(f))
+    est = E.estimate(e)
     assert est == pytest.approx(float(_value(e)), rel=1e-15, abs=0.0)
 
 
 def test_expansion_cancellation_to_zero():
     e = _make_expansion([0.1, 1e20, -0.3])
-    z = K.expansion_diff(e, e)
+    z = E.expansion_diff(e, e)
     assert list(z) == [0.0]
-    assert K.expansion_value(z) == 0.0
-    assert list(K.scale_expansion_zeroelim(e, 0.0)) == [0.0]
+    assert E.expansion_value(z) == 0.0
+    assert list(E.scale_expansion_zeroelim(e, 0.0)) == [0.0]
 
 
 # --------------------------------------------------------------------------- random inputs
@@ -531,8 +532,8 @@ def test_incircle_stage_b_in_place_matches_allocating_expansions():
         want = K._incircle_exact(*a, *b, *c, *d, False)
         assert got.tobytes() == want.tobytes(), (a, b, c, d)
         assert _is_expansion(got)
-        value = K._expansion_value_at(w, K._IC_FIN, n, K._IC_G)
-        assert value == K.expansion_value(want) or (np.isnan(value) and np.isnan(K.expansion_value(want)))
+        value = E._expansion_value_at(w, K._IC_FIN, n, K._IC_G)
+        assert value == E.expansion_value(want) or (np.isnan(value) and np.isnan(E.expansion_value(want)))
         if all(Fraction(x) == _fr(p) - _fr(q) for x, p, q in zip(diffs, (*a, *b, *c), (d[0], d[1]) * 3)):
             assert _value(got) == _exact_lifted(a, b, c, d)
         _check(K.incircle, [a, b, c, d])
@@ -547,16 +548,16 @@ def test_in_place_expansion_kernels_match_allocating_ones():
         ne, nf = e.shape[0], f.shape[0]
         w = np.full(200, np.nan)
         w[:ne], w[10 : 10 + nf] = e, f
-        n = K._fast_sum_into(w, 0, ne, 10, nf, 20)
-        assert w[20 : 20 + n].tobytes() == K.fast_expansion_sum_zeroelim(e, f).tobytes()
-        n = K._scale_into(w, 0, ne, b, 20)
-        assert w[20 : 20 + n].tobytes() == K.scale_expansion_zeroelim(e, b).tobytes()
-        n = K._product_into(w, 0, ne, 10, nf, 20, 70, 120)
-        prod = K.expansion_product(e, f)
+        n = E._fast_sum_into(w, 0, ne, 10, nf, 20)
+        assert w[20 : 20 + n].tobytes() == E.fast_expansion_sum_zeroelim(e, f).tobytes()
+        n = E._scale_into(w, 0, ne, b, 20)
+        assert w[20 : 20 + n].tobytes() == E.scale_expansion_zeroelim(e, b).tobytes()
+        n = E._product_into(w, 0, ne, 10, nf, 20, 70, 120)
+        prod = E.expansion_product(e, f)
         assert w[20 : 20 + n].tobytes() == prod.tobytes()
-        assert K._expansion_value_at(w, 20, n, 140) == K.expansion_value(prod)
-        n = K._two_product_into(w, e[-1], b, 20)
-        assert w[20 : 20 + n].tobytes() == K.scale_expansion_zeroelim(e[-1:], b).tobytes()
+        assert E._expansion_value_at(w, 20, n, 140) == E.expansion_value(prod)
+        n = E._two_product_into(w, e[-1], b, 20)
+        assert w[20 : 20 + n].tobytes() == E.scale_expansion_zeroelim(e[-1:], b).tobytes()
 
 
 def test_small_integer_classification():

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .predicates import (
+from .expansions import (
     _difference,
     expansion_diff,
     expansion_product,

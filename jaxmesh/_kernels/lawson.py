@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._kernels.predicates import incircle, orient2d
+from .predicates import incircle, orient2d
 
 
 @njit(cache=True)
