@@ -114,3 +114,10 @@ class Compiled:
 
     def __contains__(self, key) -> bool:
         return key in self._exe
+
+    def __iter__(self):
+        """The keys compiled so far (oldest first)."""
+        return iter(self._exe)
+
+    def __len__(self) -> int:
+        return len(self._exe)

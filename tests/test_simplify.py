@@ -552,7 +552,7 @@ def test_batched_programs_chunk_and_pad(monkeypatch):
 
 def test_numba_placement_twin_matches_jax():
     """The collapse loop re-costs in numba (``_kernels.place``); it must agree with the JAX program."""
-    from jaxmesh.simplification import _kernels
+    from jaxmesh.simplification import _placement as _kernels
 
     q, u, v, mode, x_ref, c_ref = _reference_cases(2049)
     x, c = _kernels.place_batch(np.ascontiguousarray(q), np.ascontiguousarray(np.vstack([u.T, v.T])), mode)

@@ -1,7 +1,7 @@
 """``jaxmesh.simplify``: quadric-error edge collapse (Garland & Heckbert 1997).
 
 The work is split by kind (STYLE.md): the face quadrics are a batched JAX program
-(:mod:`.quadrics`); the collapses run in numba (:mod:`._kernels`) with an exact
+(:mod:`.quadrics`); the collapses run in numba (:mod:`._collapse`, :mod:`._incidence`, :mod:`._queue`) with an exact
 priority queue (a small 4-ary heap over an unsorted rest, lazy deletion) and the
 link-condition / flip / shape checks on every collapse. A run alternates rounds:
 
@@ -13,7 +13,7 @@ link-condition / flip / shape checks on every collapse. A run alternates rounds:
 
 With accumulated quadrics every round runs inside one numba call; with memoryless
 ones, the dirty vertices' quadrics are re-derived by the JAX program between rounds.
-The placements and costs run in numba (:func:`._kernels.place`), the twin of the
+The placements and costs run in numba (:func:`._placement.place`), the twin of the
 batched, differentiable JAX program :func:`.quadrics.placements` (held equal by the
 tests): measured on the 1.3M-face sphere, handing each candidate's 17 numbers to XLA
 and back cost more than the solve itself (~0.6 s for the 2M initial edges; ~0.5 us
@@ -32,7 +32,9 @@ import numpy as np
 from ..errors import MeshError
 from ..mesh import TriMesh, as_given, as_index_array, as_points, trusted
 from .._kernels.bvh import morton_codes
-from . import _kernels as K
+from . import _collapse as collapse
+from . import _incidence as incidence
+from . import _state as state
 from . import quadrics as _q
 
 __all__ = ["simplify", "SimplifyInfo"]
@@ -94,7 +96,7 @@ def _validate(vertices, faces):
     F = as_index_array(faces, "faces", 3, V.shape[0])
     if F.shape[0] == 0:
         raise MeshError("faces is empty: nothing to simplify")
-    i = K.first_repeated_vertex_face(F)
+    i = incidence.first_repeated_vertex_face(F)
     if i >= 0:
         raise MeshError(f"faces[{i}] = {F[i].tolist()} repeats a vertex")
     return V, F
@@ -243,14 +245,14 @@ def simplify(
     inv = np.empty(n, np.int64)
     inv[perm] = np.arange(n)
     F = inv[F0]
-    forder = K.faces_by_lowest_vertex(F, n)
+    forder = incidence.faces_by_lowest_vertex(F, n)
     F = np.ascontiguousarray(F[forder])
     lock = _mask(locked, n)[perm]
     V0w = V0[perm]
 
-    vf_start, vf_count, vf_data, vf_end = K.build_incidence(F, n, 2.0)
+    vf_start, vf_count, vf_data, vf_end = incidence.build_incidence(F, n, 2.0)
     if not as_mesh:
-        i, j = K.first_duplicate_face(F, vf_start, vf_count, vf_data)
+        i, j = incidence.first_duplicate_face(F, vf_start, vf_count, vf_data)
         if i >= 0:
             i, j = sorted((int(forder[i]), int(forder[j])))
             raise MeshError(f"faces[{i}] and faces[{j}] are the same face {F0[i].tolist()}")
@@ -264,7 +266,7 @@ def simplify(
     progs = _q.BatchedPrograms(area_weighted, True)
 
     # topology flags
-    count, other = K.edge_faces(F, vf_start, vf_count, vf_data)
+    count, other = incidence.edge_faces(F, vf_start, vf_count, vf_data)
     is_bnd = count == 1
     nonman_edge = count > 2
     referenced = vf_count > 0
@@ -276,7 +278,7 @@ def simplify(
     nf, nk = np.nonzero(nonman_edge)
     held[F[nf, nk]] = True
     held[F[nf, (nk + 1) % 3]] = True
-    held |= K.non_manifold_vertices(F, n, vf_start, vf_count, vf_data).astype(bool)
+    held |= incidence.non_manifold_vertices(F, n, vf_start, vf_count, vf_data).astype(bool)
     vclass = np.zeros(n, np.int8)
     fbits = np.zeros(m, np.uint8)
     line_count = np.zeros(n, np.int64)  # constraint edges at each vertex
@@ -317,17 +319,17 @@ def simplify(
     # quadrics
     Q = np.zeros((n, 11))
     allf = np.arange(m, dtype=np.int64)
-    fq = progs.face_quadrics(K.face_rows(V, F, allf))
+    fq = progs.face_quadrics(incidence.face_rows(V, F, allf))
     dummy = np.zeros(n, np.int64)
-    K.accumulate_face_quadrics(Q, F, allf, fq, False, dummy, 0)
+    incidence.accumulate_face_quadrics(Q, F, allf, fq, False, dummy, 0)
     bw = boundary_weight
     fw = feature_weight
     flagged = np.flatnonzero(fbits).astype(np.int64)
     falive0 = np.ones(m, np.uint8)
     if flagged.size:
-        rows, w, fo, ko = K.constraint_rows(V, F, falive0, fbits, flagged, bw, fw, vf_start, vf_count, vf_data)
+        rows, w, fo, ko = incidence.constraint_rows(V, F, falive0, fbits, flagged, bw, fw, vf_start, vf_count, vf_data)
         eq = progs.edge_quadrics(rows, w)
-        K.accumulate_edge_quadrics(Q, F, fo, ko, eq, False, dummy, 0)
+        incidence.accumulate_edge_quadrics(Q, F, fo, ko, eq, False, dummy, 0)
 
     alive = referenced.astype(np.uint8)
     ver = np.where(referenced, 0, -1).astype(np.int64)
@@ -341,17 +343,17 @@ def simplify(
     blocked = np.zeros(n, np.uint8)
     dirty_list = np.zeros(n, np.int64)
     fmark = np.zeros(m, np.int64)
-    cnt = np.zeros(K.N_COUNTERS, np.int64)
-    cnt[K.C_FACES] = m
-    cnt[K.C_VFEND] = vf_end
-    fst = np.zeros(K.N_FSTATE)
-    fst[K.F_T] = -np.inf
+    cnt = np.zeros(state.N_COUNTERS, np.int64)
+    cnt[state.C_FACES] = m
+    cnt[state.C_VFEND] = vf_end
+    fst = np.zeros(state.N_FSTATE)
+    fst[state.F_T] = -np.inf
 
     st = {}  # the queue's arrays (heap and rest), grown on demand
     names = ("hk", "huv", "htag", "rk", "ruv", "rtag")
 
     def grow(extra):
-        need = int(cnt[K.C_HEAP] + cnt[K.C_REST]) + int(extra)
+        need = int(cnt[state.C_HEAP] + cnt[state.C_REST]) + int(extra)
         old = st["hk"].shape[0] if st else 0
         if need <= old:
             return
@@ -362,16 +364,20 @@ def simplify(
                 new[:old] = st[key]
             st[key] = new
 
-    def queue_args():
-        return tuple(st[k] for k in names)
+    def queue():
+        return state.Queue(*(st[k] for k in names))
 
     def recost_dirty(nd):
-        grow(K.dirty_room(vf_count, alive, dirty_list, nd))
-        K.recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
-                 dirty, dirty_list, *queue_args(), ver, cnt, fst, placement == "endpoints", plain)
+        grow(collapse.dirty_room(vf_count, alive, dirty_list, nd))
+        collapse.recost(mesh, verts, inc, queue(), scratch, cnt, fst, lim)
+
+    mesh = state.Mesh(V, F, N0, falive, fbits)
+    verts = state.Vertices(Q, alive, ver, vclass, vbound, parent, moved)
+    inc = state.Incidence(vf_start, vf_count, vf_data)
+    scratch = state.Scratch(marks, held, flag, dirty, blocked, dirty_list)
 
     grow(4 * m)  # the ~1.5 m edges, and room for the pushes of the first rounds
-    K.initial_push(V, F, count, other, fbits, Q, vclass, *queue_args(), ver, cnt, fst, placement == "endpoints")
+    collapse.initial_push(mesh, verts, queue(), cnt, fst, count, other, placement == "endpoints")
     t_setup = time.perf_counter() - t_start - progs.compile_time
 
     max_err2 = np.inf if target_error is None else (float(target_error) / scale) ** 2
@@ -390,71 +396,64 @@ def simplify(
             bar.update(removed)
     t_col = 0.0
     rounds = 0
-    status = K.S_EMPTY
+    status = state.S_EMPTY
     notes = []
     endpoints = placement == "endpoints"
     plain = not bool(is_bnd.any()) and not bool(fbits.any())  # no constraint edge now or later
+    lim = state.Limits(int(target_faces), float(max_err2), float(min_cos), float(min_quality), float(shape_threshold),
+                       bool(endpoints), bool(plain))
     total_remove = max(m - target_faces, 1)
-    status = K.S_EMPTY
+    status = state.S_EMPTY
     while not memoryless:
         # accumulated quadrics: every round and its re-costing inside one numba call,
         # back here only to grow the queue or to move the progress bar
-        stop = int(cnt[K.C_FACES]) - total_remove // 50 if bar is not None else -1
-        faces_before = int(cnt[K.C_FACES])
+        stop = int(cnt[state.C_FACES]) - total_remove // 50 if bar is not None else -1
+        faces_before = int(cnt[state.C_FACES])
         t0 = time.perf_counter()
-        status, r = K.run_rounds(
-            V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
-            vf_start, vf_count, vf_data, *queue_args(),
-            marks, held, flag, dirty, blocked, dirty_list, cnt, fst,
-            ROUND_MIN, ROUND_DIV, MAX_ROUNDS - rounds, stop, target_faces, max_err2, min_cos, float(min_quality),
-            float(shape_threshold), endpoints, plain)
+        status, r = collapse.run_rounds(mesh, verts, inc, queue(), scratch, cnt, fst, lim,
+                                        ROUND_MIN, ROUND_DIV, MAX_ROUNDS - rounds, stop)
         t_col += time.perf_counter() - t0
         rounds += int(r)
-        advance(faces_before - int(cnt[K.C_FACES]))
-        if status == K.S_ROOM:
-            budget = max(ROUND_MIN, int(cnt[K.C_FACES]) // ROUND_DIV)
+        advance(faces_before - int(cnt[state.C_FACES]))
+        if status == state.S_ROOM:
+            budget = max(ROUND_MIN, int(cnt[state.C_FACES]) // ROUND_DIV)
             grow(8 * budget + 1024)
-            if cnt[K.C_PENDING]:
-                cnt[K.C_PENDING] = 0
-                recost_dirty(int(cnt[K.C_NDIRTY]))
+            if cnt[state.C_PENDING]:
+                cnt[state.C_PENDING] = 0
+                recost_dirty(int(cnt[state.C_NDIRTY]))
             continue
-        if status == K.S_CHECK:
+        if status == state.S_CHECK:
             continue
-        if status == K.S_CAP:
+        if status == state.S_CAP:
             notes.append(f"stopped at the cap of {MAX_ROUNDS} rounds")
         break
     while memoryless:
         if rounds >= MAX_ROUNDS:
             notes.append(f"stopped at the cap of {MAX_ROUNDS} rounds")
             break
-        budget = max(ROUND_MIN, int(cnt[K.C_FACES]) // ROUND_DIV)
+        budget = max(ROUND_MIN, int(cnt[state.C_FACES]) // ROUND_DIV)
         grow(8 * budget + 1024)
         t0 = time.perf_counter()
-        faces_before = int(cnt[K.C_FACES])
-        status, done = K.collapse_round(
-            V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
-            vf_start, vf_count, vf_data,
-            *queue_args(),
-            marks, dirty, blocked, dirty_list, cnt, fst,
-            budget, target_faces, max_err2, min_cos, float(min_quality), float(shape_threshold), True, endpoints)
+        faces_before = int(cnt[state.C_FACES])
+        status, done = collapse.collapse_round(mesh, verts, inc, queue(), scratch, cnt, fst, lim, budget, True)
         rounds += 1
-        nd = int(cnt[K.C_NDIRTY])
+        nd = int(cnt[state.C_NDIRTY])
         if nd:
             # the quadrics of the changed vertices, afresh from their current faces
-            rnd = int(cnt[K.C_ROUND])
-            K.reset_quadrics(Q, dirty_list, nd)
-            faces_r = K.round_faces(F, falive, vf_start, vf_count, vf_data, fmark, dirty_list, nd, rnd)
-            fq = progs.face_quadrics(K.face_rows(V, F, faces_r))
-            K.accumulate_face_quadrics(Q, F, faces_r, fq, True, dirty, rnd)
+            rnd = int(cnt[state.C_ROUND])
+            collapse.reset_quadrics(Q, dirty_list, nd)
+            faces_r = collapse.round_faces(F, falive, vf_start, vf_count, vf_data, fmark, dirty_list, nd, rnd)
+            fq = progs.face_quadrics(incidence.face_rows(V, F, faces_r))
+            incidence.accumulate_face_quadrics(Q, F, faces_r, fq, True, dirty, rnd)
             fl = faces_r[fbits[faces_r] != 0]
             if fl.size:
-                rows, w, fo, ko = K.constraint_rows(V, F, falive, fbits, fl, bw, fw, vf_start, vf_count, vf_data)
+                rows, w, fo, ko = incidence.constraint_rows(V, F, falive, fbits, fl, bw, fw, vf_start, vf_count, vf_data)
                 eq = progs.edge_quadrics(rows, w)
-                K.accumulate_edge_quadrics(Q, F, fo, ko, eq, True, dirty, rnd)
+                incidence.accumulate_edge_quadrics(Q, F, fo, ko, eq, True, dirty, rnd)
             recost_dirty(nd)
         t_col += time.perf_counter() - t0
-        advance(faces_before - int(cnt[K.C_FACES]))
-        if status == K.S_TARGET or (status == K.S_EMPTY and nd == 0):
+        advance(faces_before - int(cnt[state.C_FACES]))
+        if status == state.S_TARGET or (status == state.S_EMPTY and nd == 0):
             break
     if bar is not None:
         bar.total = bar.n  # exact: the faces removed (fewer than asked when no valid collapse was left)
@@ -472,14 +471,14 @@ def simplify(
     index_orig = np.full(n, -1, np.int64)
     index_orig[used_orig] = np.arange(int(used_orig.sum()))
     new_index = index_orig[perm]  # work vertex -> output vertex
-    root = K.resolve_parents(parent, alive)
+    root = collapse.resolve_parents(parent, alive)
     vmap = np.full(n, -1, np.int64)
     vmap[perm] = np.where(root >= 0, new_index[np.maximum(root, 0)], -1)
     out_work = np.flatnonzero(used)
     out_work = out_work[np.argsort(perm[out_work], kind="stable")]
     Vout = np.where(moved[out_work, None].astype(bool), V[out_work] * scale + centre, V0w[out_work])
     Fout = new_index[Fk]
-    if status == K.S_TARGET:
+    if status == state.S_TARGET:
         reason = "target faces"
     elif target_error is not None:
         reason = "target error"
@@ -488,18 +487,18 @@ def simplify(
     total = time.perf_counter() - t_start - progs.compile_time
     info = SimplifyInfo(
         vertex_map=vmap,
-        error=float(math.sqrt(fst[K.F_MAXERR2]) * scale),
-        max_cost=float(fst[K.F_MAXCOST]),
+        error=float(math.sqrt(fst[state.F_MAXERR2]) * scale),
+        max_cost=float(fst[state.F_MAXCOST]),
         faces_in=m,
         faces_out=int(Fout.shape[0]),
         vertices_in=n,
         vertices_out=int(Vout.shape[0]),
-        collapses=int(cnt[K.C_COLLAPSES]),
+        collapses=int(cnt[state.C_COLLAPSES]),
         rounds=rounds,
         reason=reason,
-        rejected={"link": int(cnt[K.C_REJ_LINK]), "geometry": int(cnt[K.C_REJ_GEOM]),
-                  "stale": int(cnt[K.C_STALE]), "scanned": int(cnt[K.C_SCANNED]),
-                  "delayed": int(cnt[K.C_PENALISED])},
+        rejected={"link": int(cnt[state.C_REJ_LINK]), "geometry": int(cnt[state.C_REJ_GEOM]),
+                  "stale": int(cnt[state.C_STALE]), "scanned": int(cnt[state.C_SCANNED]),
+                  "delayed": int(cnt[state.C_PENALISED])},
         locked_vertices=int((vclass == 2).sum()),
         times={"setup": t_setup, "collapse": t_col, "jax": progs.run_time, "compile": progs.compile_time,
                "total": total},

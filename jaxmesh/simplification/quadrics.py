@@ -116,6 +116,10 @@ def _quad_form(q, x, y, z):
 def _placement(q, ux, uy, uz, vx, vy, vz, mode):
     """Position minimising the quadric q for the collapse (u, v) and the cost there.
 
+    Twin of the numba :func:`jaxmesh.simplification._placement.place` (the collapse loop
+    re-costs in numba, where it cannot call JAX per edge); ``tests/test_simplify.py`` holds
+    the two equal.
+
     ``mode`` (PLACE_*) holds one end, forbids the collapse, or asks for the optimum:
     the closed-form solve of B x = -w when B is well conditioned and the point lies
     within MAX_REACH edge lengths of the midpoint; otherwise the minimiser of the

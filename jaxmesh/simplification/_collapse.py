@@ -1,5 +1,7 @@
-"""numba kernels of QEM edge collapse: incidence, topology flags, the priority queue and
-the collapses themselves.
+"""numba kernels of QEM edge collapse: the checked collapses, their rounds and the re-costing.
+
+Set-up kernels are in :mod:`._incidence`, the queue in :mod:`._queue`, the placement in
+:mod:`._placement`, the state indices in :mod:`._state`.
 
 State lives in flat arrays owned by :mod:`.api` and passed to every call:
 
@@ -34,519 +36,35 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-# counters (cnt, int64)
-C_HEAP = 0
-C_SCANNED = 1  # rest entries scanned by refills
-C_FACES = 2
-C_ROUND = 3
-C_STAMP = 4
-C_VFEND = 5
-C_COLLAPSES = 6
-C_REJ_LINK = 7
-C_REJ_GEOM = 8
-C_STALE = 9
-C_NDIRTY = 10
-C_VFCOMPACT = 11
-C_REST = 12
-C_PENALISED = 13
-C_PENDING = 14  # run_rounds stopped with a re-cost pending
-N_COUNTERS = 15
-# float state (fst, float64)
-F_MAXERR2 = 0  # largest cost / W of a performed collapse (normalised units squared)
-F_MAXCOST = 1
-F_T = 2  # the queue's threshold between heap and rest
-N_FSTATE = 3
-
-# round status
-S_TARGET = 0
-S_BUDGET = 1
-S_EMPTY = 2
-
-# placement modes (same values as quadrics.PLACE_*)
-_OPT = 0
-_AT_U = 1
-_AT_V = 2
-_FORBID = 3
-
-
-# --------------------------------------------------------------------------- incidence and flags
-
-
-@njit(cache=True)
-def build_incidence(F, n, slack):
-    """Vertex -> face lists of F (m, 3) over n vertices; vf_data has room for ``slack`` x 3m refs."""
-    m = F.shape[0]
-    count = np.zeros(n, np.int64)
-    for f in range(m):
-        for k in range(3):
-            count[F[f, k]] += 1
-    start = np.zeros(n, np.int64)
-    s = 0
-    for v in range(n):
-        start[v] = s
-        s += count[v]
-    cap = max(int(slack * 3 * m), 3 * m + 16)
-    data = np.empty(cap, np.int64)
-    fill = np.zeros(n, np.int64)
-    for f in range(m):
-        for k in range(3):
-            v = F[f, k]
-            data[start[v] + fill[v]] = f
-            fill[v] += 1
-    return start, count, data, s
-
-
-@njit(cache=True)
-def _has(F, f, a):
-    return F[f, 0] == a or F[f, 1] == a or F[f, 2] == a
-
-
-@njit(cache=True)
-def _edge_slot(F, f, a, b):
-    """k with {F[f,k], F[f,k+1]} == {a, b}, or -1."""
-    for k in range(3):
-        p = F[f, k]
-        q = F[f, (k + 1) % 3]
-        if (p == a and q == b) or (p == b and q == a):
-            return k
-    return -1
-
-
-@njit(cache=True)
-def edge_faces(F, vf_start, vf_count, vf_data):
-    """For every face edge k of face f: the number of faces holding that edge and one other face.
-
-    Returns (count (m, 3), other (m, 3)); other is -1 on boundary edges and the first
-    other face on non-manifold ones.
-    """
-    m = F.shape[0]
-    count = np.zeros((m, 3), np.int64)
-    other = np.full((m, 3), -1, np.int64)
-    for f in range(m):
-        for k in range(3):
-            a = F[f, k]
-            b = F[f, (k + 1) % 3]
-            c = 0
-            for i in range(vf_start[a], vf_start[a] + vf_count[a]):
-                g = vf_data[i]
-                if F[g, 0] == b or F[g, 1] == b or F[g, 2] == b:
-                    c += 1
-                    if g != f and other[f, k] < 0:
-                        other[f, k] = g
-            count[f, k] = c
-    return count, other
-
-
-@njit(cache=True)
-def _find(parent, i):
-    r = i
-    while parent[r] != r:
-        r = parent[r]
-    while parent[i] != r:
-        nxt = parent[i]
-        parent[i] = r
-        i = nxt
-    return r
-
-
-@njit(cache=True)
-def non_manifold_vertices(F, n, vf_start, vf_count, vf_data):
-    """1 for vertices whose faces form more than one fan (components joined through edges at v).
-
-    The same answer as :func:`jaxmesh.topology.non_manifold_vertices`, from the
-    incidence lists the simplifier builds anyway (~0.07 s against ~0.5 s on 1.3M faces).
-    """
-    out = np.zeros(n, np.uint8)
-    comp = np.empty(256, np.int64)
-    for v in range(n):
-        lo = vf_start[v]
-        c = vf_count[v]
-        if c <= 1:
-            continue
-        if c > comp.shape[0]:
-            comp = np.empty(2 * c, np.int64)
-        for i in range(c):
-            comp[i] = i
-        for i in range(c):
-            fi = vf_data[lo + i]
-            for j in range(i + 1, c):
-                fj = vf_data[lo + j]
-                for a in range(3):
-                    x = F[fi, a]
-                    if x != v and (x == F[fj, 0] or x == F[fj, 1] or x == F[fj, 2]):
-                        ri = _find(comp, i)
-                        rj = _find(comp, j)
-                        if ri != rj:
-                            comp[max(ri, rj)] = min(ri, rj)
-                        break
-        r0 = _find(comp, 0)
-        for i in range(1, c):
-            if _find(comp, i) != r0:
-                out[v] = 1
-                break
-    return out
-
-
-@njit(cache=True)
-def face_rows(V, F, faces):
-    """(9, k) rows x0 y0 z0 x1 y1 z1 x2 y2 z2 of the listed faces."""
-    k = faces.shape[0]
-    out = np.empty((9, k))
-    for i in range(k):
-        f = faces[i]
-        for c in range(3):
-            v = F[f, c]
-            for d in range(3):
-                out[3 * c + d, i] = V[v, d]
-    return out
-
-
-@njit(cache=True)
-def constraint_rows(V, F, falive, fbits, faces, bweight, fweight, vf_start, vf_count, vf_data):
-    """Rows (9, k) a, b, face normal, and weights (k,), of the flagged edges of the listed faces.
-
-    A flagged edge held by one live face is a boundary edge (weight ``bweight``), else
-    a feature edge (``fweight``). Also returns the (face, slot) of each row.
-    """
-    total = 0
-    for i in range(faces.shape[0]):
-        b = fbits[faces[i]]
-        total += (b & 1) + ((b >> 1) & 1) + ((b >> 2) & 1)
-    rows = np.empty((9, total))
-    w = np.empty(total)
-    fo = np.empty(total, np.int64)
-    ko = np.empty(total, np.int64)
-    t = 0
-    for i in range(faces.shape[0]):
-        f = faces[i]
-        b = fbits[f]
-        if b == 0:
-            continue
-        p0 = V[F[f, 0]]
-        p1 = V[F[f, 1]]
-        p2 = V[F[f, 2]]
-        e1 = p1 - p0
-        e2 = p2 - p0
-        nx = e1[1] * e2[2] - e1[2] * e2[1]
-        ny = e1[2] * e2[0] - e1[0] * e2[2]
-        nz = e1[0] * e2[1] - e1[1] * e2[0]
-        for k in range(3):
-            if (b >> k) & 1:
-                a = F[f, k]
-                c = F[f, (k + 1) % 3]
-                held = 0
-                for j in range(vf_start[a], vf_start[a] + vf_count[a]):
-                    g = vf_data[j]
-                    if falive[g] and _has(F, g, c):
-                        held += 1
-                for d in range(3):
-                    rows[d, t] = V[a, d]
-                    rows[3 + d, t] = V[c, d]
-                rows[6, t] = nx
-                rows[7, t] = ny
-                rows[8, t] = nz
-                w[t] = bweight if held == 1 else fweight
-                fo[t] = f
-                ko[t] = k
-                t += 1
-    return rows, w, fo, ko
-
-
-@njit(cache=True)
-def accumulate_face_quadrics(Q, F, faces, fq, only_round, dirty, rnd):
-    """Q[v] += fq[:, i] for each corner v of face faces[i] (only dirty corners if only_round)."""
-    for i in range(faces.shape[0]):
-        f = faces[i]
-        for c in range(3):
-            v = F[f, c]
-            if only_round and dirty[v] != rnd:
-                continue
-            for j in range(11):
-                Q[v, j] += fq[j, i]
-
-
-@njit(cache=True)
-def accumulate_edge_quadrics(Q, F, fo, ko, eq, only_round, dirty, rnd):
-    """Q[a] += eq, Q[b] += eq for each flagged face edge (fo[i], ko[i]) = (a, b)."""
-    for i in range(fo.shape[0]):
-        f = fo[i]
-        k = ko[i]
-        for v in (F[f, k], F[f, (k + 1) % 3]):
-            if only_round and dirty[v] != rnd:
-                continue
-            for j in range(11):
-                Q[v, j] += eq[j, i]
-
-
-# --------------------------------------------------------------------------- priority queue
-#
-# A two-level exact priority queue with lazy deletion: a 4-ary min-heap ``h*``
-# holding every queued entry with cost <= T, and an unsorted array ``r*`` holding
-# those with cost > T. Pushes go to one or the other; when the heap runs empty it is
-# refilled with the k smallest entries of the rest (a selection, then a bottom-up
-# heapify) and T moves up. So pops come out in exact cost order, while the heap
-# stays small enough to live in cache (a 2M-entry binary heap cost ~0.6 us a pop
-# here, mostly cache misses).
-#
-# An entry is (cost, uv = u << 32 | v, tag = ver[u] << 32 | ver[v]): it is stale once
-# either version moved on (a dead vertex has version -1). Stale entries are dropped
-# when popped, and from the rest at every refill. Nothing else is stored: the
-# placement is recomputed when an entry is popped valid (same quadrics and
-# positions, so the same point and cost), which keeps an entry at 24 bytes.
-
-#: a refill moves max(REFILL_MIN, rest // REFILL_DIV) entries into the heap
-REFILL_MIN = 65536
-REFILL_DIV = 8
-_D = 4  # heap arity
-_LOW = 0xFFFFFFFF
-_VER = 0x7FFFFFFF  # versions fit in 31 bits; bit 31 of a tag marks a shape-penalised entry
-_PEN = 0x80000000
-
-
-@njit(cache=True)
-def _sift_up(hk, huv, htag, i, key, uv, tag):
-    while i > 0:
-        p = (i - 1) // _D
-        if hk[p] <= key:
-            break
-        hk[i] = hk[p]
-        huv[i] = huv[p]
-        htag[i] = htag[p]
-        i = p
-    hk[i] = key
-    huv[i] = uv
-    htag[i] = tag
-
-
-@njit(cache=True)
-def _sift_down(hk, huv, htag, i, size, key, uv, tag):
-    while True:
-        c = _D * i + 1
-        if c >= size:
-            break
-        best = c
-        bk = hk[c]
-        end = min(c + _D, size)
-        for j in range(c + 1, end):
-            if hk[j] < bk:
-                bk = hk[j]
-                best = j
-        if bk >= key:
-            break
-        hk[i] = bk
-        huv[i] = huv[best]
-        htag[i] = htag[best]
-        i = best
-    hk[i] = key
-    huv[i] = uv
-    htag[i] = tag
-
-
-@njit(cache=True)
-def _heapify(hk, huv, htag, size):
-    for i in range((size - 2) // _D, -1, -1):
-        _sift_down(hk, huv, htag, i, size, hk[i], huv[i], htag[i])
-
-
-@njit(cache=True)
-def _fresh(uv, tag, ver):
-    return ver[uv >> 32] == (tag >> 32) and ver[uv & _LOW] == (tag & _VER)
-
-
-@njit(cache=True)
-def _refill(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst):
-    """Move the smallest entries of the rest into the (empty) heap, dropping stale ones."""
-    while cnt[C_HEAP] == 0 and cnt[C_REST] > 0:
-        nr = cnt[C_REST]
-        k = max(REFILL_MIN, nr // REFILL_DIV)
-        if k >= nr:
-            T = np.inf
-        else:
-            T = np.partition(rk[:nr].copy(), k)[k]
-        c = 0
-        r = 0
-        for j in range(nr):
-            if not _fresh(ruv[j], rtag[j], ver):
-                continue
-            if rk[j] <= T:
-                hk[c] = rk[j]
-                huv[c] = ruv[j]
-                htag[c] = rtag[j]
-                c += 1
-            else:
-                rk[r] = rk[j]
-                ruv[r] = ruv[j]
-                rtag[r] = rtag[j]
-                r += 1
-        cnt[C_STALE] += nr - c - r
-        cnt[C_SCANNED] += nr
-        _heapify(hk, huv, htag, c)
-        cnt[C_HEAP] = c
-        cnt[C_REST] = r
-        fst[F_T] = T
-
-
-@njit(cache=True)
-def _queue_pop(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst):
-    """Remove a minimum entry; returns (cost, uv, tag), uv = -1 if the queue is empty."""
-    if cnt[C_HEAP] == 0:
-        _refill(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst)
-        if cnt[C_HEAP] == 0:
-            return 0.0, -1, -1
-    size = cnt[C_HEAP] - 1
-    key = hk[0]
-    uv = huv[0]
-    tag = htag[0]
-    if size > 0:
-        _sift_down(hk, huv, htag, 0, size, hk[size], huv[size], htag[size])
-    cnt[C_HEAP] = size
-    return key, uv, tag
-
-
-@njit(cache=True)
-def _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, c, u, v):
-    _queue_push_raw(hk, huv, htag, rk, ruv, rtag, cnt, fst, c, (u << 32) | v, (ver[u] << 32) | ver[v])
-
-
-@njit(cache=True)
-def _queue_push_raw(hk, huv, htag, rk, ruv, rtag, cnt, fst, c, uv, tag):
-    if c <= fst[F_T]:
-        hs = cnt[C_HEAP]
-        _sift_up(hk, huv, htag, hs, c, uv, tag)
-        cnt[C_HEAP] = hs + 1
-    else:
-        rs = cnt[C_REST]
-        rk[rs] = c
-        ruv[rs] = uv
-        rtag[rs] = tag
-        cnt[C_REST] = rs + 1
-
-
-# --------------------------------------------------------------------------- candidates
-
-
-@njit(cache=True)
-def _mode(cw, cx, special):
-    """Placement mode of edge (w, x) from the vertex classes and whether it is a constraint edge."""
-    if cw == 2 and cx == 2:
-        return _FORBID
-    if cw == 2:
-        return _AT_U
-    if cx == 2:
-        return _AT_V
-    if cw == 1 and cx == 1:
-        return _OPT if special else _FORBID
-    if cw == 1:
-        return _AT_U
-    if cx == 1:
-        return _AT_V
-    return _OPT
-
-
-# --------------------------------------------------------------------------- placement (numba twin)
-
-SINGULAR_RTOL = 1e-10  # same as quadrics.SINGULAR_RTOL
-MAX_REACH = 2.0  # same as quadrics.MAX_REACH
-
-
-@njit(cache=True)
-def _qform(q, x, y, z):
-    return (q[0] * x * x + 2.0 * q[1] * x * y + 2.0 * q[2] * x * z + 2.0 * q[3] * x
-            + q[4] * y * y + 2.0 * q[5] * y * z + 2.0 * q[6] * y
-            + q[7] * z * z + 2.0 * q[8] * z + q[9])
-
-
-@njit(cache=True)
-def place(q, ux, uy, uz, vx, vy, vz, mode):
-    """The numba twin of :func:`jaxmesh.simplification.quadrics._placement` (same formulas,
-    same fallbacks; the tests hold them equal). Returns (x, y, z, cost)."""
-    if mode == _FORBID:
-        return ux, uy, uz, np.inf
-    if mode == _AT_U or mode == _AT_V or mode == 4:
-        if mode == 4:
-            at_u = _qform(q, ux, uy, uz) <= _qform(q, vx, vy, vz)
-        else:
-            at_u = mode == _AT_U
-        if at_u:
-            return ux, uy, uz, max(_qform(q, ux, uy, uz), 0.0)
-        return vx, vy, vz, max(_qform(q, vx, vy, vz), 0.0)
-    b00 = q[0]
-    b01 = q[1]
-    b02 = q[2]
-    w0 = q[3]
-    b11 = q[4]
-    b12 = q[5]
-    w1 = q[6]
-    b22 = q[7]
-    w2 = q[8]
-    c00 = b11 * b22 - b12 * b12
-    c01 = b02 * b12 - b01 * b22
-    c02 = b01 * b12 - b02 * b11
-    c11 = b00 * b22 - b02 * b02
-    c12 = b01 * b02 - b00 * b12
-    c22 = b00 * b11 - b01 * b01
-    det = b00 * c00 + b01 * c01 + b02 * c02
-    tr = (b00 + b11 + b22) / 3.0
-    dx = vx - ux
-    dy = vy - uy
-    dz = vz - uz
-    fu = _qform(q, ux, uy, uz)
-    fv = _qform(q, vx, vy, vz)
-    if det > SINGULAR_RTOL * tr * tr * tr:
-        ox = -(c00 * w0 + c01 * w1 + c02 * w2) / det
-        oy = -(c01 * w0 + c11 * w1 + c12 * w2) / det
-        oz = -(c02 * w0 + c12 * w1 + c22 * w2) / det
-        mx = 0.5 * (ux + vx)
-        my = 0.5 * (uy + vy)
-        mz = 0.5 * (uz + vz)
-        l2 = dx * dx + dy * dy + dz * dz
-        reach2 = (ox - mx) ** 2 + (oy - my) ** 2 + (oz - mz) ** 2
-        if reach2 <= MAX_REACH * MAX_REACH * l2:
-            fo = _qform(q, ox, oy, oz)
-            if fu <= fo:
-                return ux, uy, uz, max(fu, 0.0)
-            if fv <= fo:
-                return vx, vy, vz, max(fv, 0.0)
-            return ox, oy, oz, max(fo, 0.0)
-    bdx = b00 * dx + b01 * dy + b02 * dz
-    bdy = b01 * dx + b11 * dy + b12 * dz
-    bdz = b02 * dx + b12 * dy + b22 * dz
-    dbd = dx * bdx + dy * bdy + dz * bdz
-    slope = ux * bdx + uy * bdy + uz * bdz + w0 * dx + w1 * dy + w2 * dz
-    if dbd > 0.0:
-        t = min(max(-slope / dbd, 0.0), 1.0)
-    else:
-        t = 1.0 if fv < fu else 0.0
-    x = ux + t * dx
-    y = uy + t * dy
-    z = uz + t * dz
-    fx = _qform(q, x, y, z)
-    if fu <= fx:
-        return ux, uy, uz, max(fu, 0.0)
-    if fv <= fx:
-        return vx, vy, vz, max(fv, 0.0)
-    return x, y, z, max(fx, 0.0)
-
-
-@njit(cache=True)
-def place_batch(q, pos, mode):
-    """place() over columns: q (11, k), pos (6, k), mode (k,) -> (x (3, k), cost (k,))."""
-    k = q.shape[1]
-    x = np.empty((3, k))
-    cost = np.empty(k)
-    qq = np.empty(11)
-    for i in range(k):
-        for j in range(11):
-            qq[j] = q[j, i]
-        a, b, c, d = place(qq, pos[0, i], pos[1, i], pos[2, i], pos[3, i], pos[4, i], pos[5, i], mode[i])
-        x[0, i] = a
-        x[1, i] = b
-        x[2, i] = c
-        cost[i] = d
-    return x, cost
-
-
-# --------------------------------------------------------------------------- one collapse
+from ._incidence import _edge_slot, _has
+from ._placement import place
+from ._queue import _LOW, _PEN, _fresh, _mode, _queue_pop, _queue_push, _queue_push_raw
+from ._state import (
+    C_COLLAPSES,
+    C_FACES,
+    C_HEAP,
+    C_NDIRTY,
+    C_PENALISED,
+    C_PENDING,
+    C_REJ_GEOM,
+    C_REJ_LINK,
+    C_REST,
+    C_ROUND,
+    C_STALE,
+    C_STAMP,
+    C_VFCOMPACT,
+    C_VFEND,
+    F_MAXCOST,
+    F_MAXERR2,
+    S_BUDGET,
+    S_CAP,
+    S_CHECK,
+    S_EMPTY,
+    S_ROOM,
+    S_TARGET,
+    _FORBID,
+    _OPT,
+)
 
 
 @njit(cache=True)
@@ -808,12 +326,7 @@ def _mark_dirty(w, dirty, dirty_list, rnd, nd):
 
 
 @njit(cache=True)
-def collapse_round(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
-                   vf_start, vf_count, vf_data,
-                   hk, huv, htag, rk, ruv, rtag,
-                   marks, dirty, blocked, dirty_list, cnt, fst,
-                   budget, target_faces, max_err2, min_cos, min_quality, shape_threshold, memoryless,
-                   endpoints_only):
+def collapse_round(mesh, verts, inc, queue, scratch, cnt, fst, lim, budget, memoryless):
     """Pop and apply checked collapses until the face target, the round budget or an empty heap.
 
     A vertex changed in this round is *dirty*: its version is bumped (so its queued
@@ -821,6 +334,12 @@ def collapse_round(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, paren
     caller to re-cost. Candidates whose error ``cost / W`` exceeds ``max_err2`` are
     dropped, never applied. Returns (status, collapses this round).
     """
+    V, F, N0, falive, fbits = mesh
+    Q, alive, ver, vclass, vbound, parent, moved = verts
+    vf_start, vf_count, vf_data = inc
+    hk, huv, htag, rk, ruv, rtag = queue
+    marks, held, flag, dirty, blocked, dirty_list = scratch
+    target_faces, max_err2, min_cos, min_quality, shape_threshold, endpoints_only, plain = lim
     rnd = cnt[C_ROUND] + 1
     cnt[C_ROUND] = rnd
     nd = 0
@@ -1022,18 +541,6 @@ def resolve_parents(parent, alive):
     return root
 
 
-@njit(cache=True)
-def first_duplicate_face(F, vf_start, vf_count, vf_data):
-    """(i, j), i < j, of the first two faces with the same vertex set, or (-1, -1)."""
-    for f in range(F.shape[0]):
-        a = F[f, 0]
-        for i in range(vf_start[a], vf_start[a] + vf_count[a]):
-            g = vf_data[i]
-            if g < f and _has(F, g, F[f, 1]) and _has(F, g, F[f, 2]):
-                return g, f
-    return -1, -1
-
-
 @njit(cache=True, inline="always")
 def _cost_and_queue(Q, V, qq, a, b, md, endpoints_only, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst):
     """Cost the collapse (a, b) under Q[a] + Q[b] with :func:`place` (mode md) and queue
@@ -1050,8 +557,7 @@ def _cost_and_queue(Q, V, qq, a, b, md, endpoints_only, hk, huv, htag, rk, ruv, 
 
 
 @njit(cache=True)
-def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
-           dirty, dirty_list, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, endpoints_only, plain):
+def recost(mesh, verts, inc, queue, scratch, cnt, fst, lim):
     """Re-cost every edge at the dirty vertices (:func:`place`) and queue it (each edge once).
 
     The placement mode follows the vertex classes (two held ends: not queued; a held
@@ -1061,6 +567,12 @@ def recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, m
     collapse makes no boundary), so the per-edge face count is skipped. The queue
     arrays must have room for :func:`dirty_room` more entries. Returns the number queued.
     """
+    V, F, N0, falive, fbits = mesh
+    Q, alive, ver, vclass, vbound, parent, moved = verts
+    vf_start, vf_count, vf_data = inc
+    hk, huv, htag, rk, ruv, rtag = queue
+    marks, held, flag, dirty, blocked, dirty_list = scratch
+    target_faces, max_err2, min_cos, min_quality, shape_threshold, endpoints_only, plain = lim
     rnd = cnt[C_ROUND]
     nd = cnt[C_NDIRTY]
     # in vertex order (a Morton curve): neighbouring dirty vertices share cache lines
@@ -1127,10 +639,12 @@ def dirty_room(vf_count, alive, dirty_list, nd):
 
 
 @njit(cache=True)
-def initial_push(V, F, count, other, fbits, Q, vclass, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst,
-                 endpoints_only):
+def initial_push(mesh, verts, queue, cnt, fst, count, other, endpoints_only):
     """Cost every input edge (:func:`place`) and queue it, each once (from the
     lowest-numbered face holding it). Returns the number queued."""
+    V, F, N0, falive, fbits = mesh
+    Q, alive, ver, vclass, vbound, parent, moved = verts
+    hk, huv, htag, rk, ruv, rtag = queue
     m = F.shape[0]
     qq = np.empty(11)
     pushed = 0
@@ -1148,17 +662,8 @@ def initial_push(V, F, count, other, fbits, Q, vclass, hk, huv, htag, rk, ruv, r
     return pushed
 
 
-S_ROOM = 3  # the queue arrays need room (the caller grows them and calls again)
-S_CHECK = 4  # a progress checkpoint was passed
-S_CAP = 5  # the round cap was reached
-
-
 @njit(cache=True)
-def run_rounds(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
-               vf_start, vf_count, vf_data, hk, huv, htag, rk, ruv, rtag,
-               marks, held, flag, dirty, blocked, dirty_list, cnt, fst,
-               round_min, round_div, max_rounds, stop_faces, target_faces, max_err2, min_cos, min_quality,
-               shape_threshold, endpoints_only, plain):
+def run_rounds(mesh, verts, inc, queue, scratch, cnt, fst, lim, round_min, round_div, max_rounds, stop_faces):
     """Rounds of :func:`collapse_round` + :func:`recost` (accumulated quadrics) in one call.
 
     Returns (status, rounds run): S_TARGET or S_EMPTY when done, S_ROOM when the queue
@@ -1166,6 +671,10 @@ def run_rounds(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, m
     vertices still wait for :func:`recost`), S_CHECK once the face count is at most
     ``stop_faces`` (progress), S_CAP after ``max_rounds``.
     """
+    hk = queue[0]
+    alive = verts[1]
+    vf_count = inc[1]
+    dirty_list = scratch[5]
     cap = hk.shape[0]
     r = 0
     while True:
@@ -1176,51 +685,15 @@ def run_rounds(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, m
         budget = max(round_min, cnt[C_FACES] // round_div)
         if cap - cnt[C_HEAP] - cnt[C_REST] < 8 * budget + 1024:
             return S_ROOM, r
-        status, done = collapse_round(V, F, N0, falive, fbits, Q, alive, ver, vclass, vbound, parent, moved,
-                                      vf_start, vf_count, vf_data, hk, huv, htag, rk, ruv, rtag,
-                                      marks, dirty, blocked, dirty_list, cnt, fst,
-                                      budget, target_faces, max_err2, min_cos, min_quality, shape_threshold,
-                                      False, endpoints_only)
+        status, done = collapse_round(mesh, verts, inc, queue, scratch, cnt, fst, lim, budget, False)
         r += 1
         nd = cnt[C_NDIRTY]
         if nd > 0:
             if cap - cnt[C_HEAP] - cnt[C_REST] < dirty_room(vf_count, alive, dirty_list, nd):
                 cnt[C_PENDING] = 1
                 return S_ROOM, r
-            recost(V, F, falive, fbits, Q, alive, vclass, vf_start, vf_count, vf_data, marks, held, flag,
-                   dirty, dirty_list, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, endpoints_only, plain)
+            recost(mesh, verts, inc, queue, scratch, cnt, fst, lim)
         if status == S_TARGET:
             return S_TARGET, r
         if status == S_EMPTY and nd == 0:
             return S_EMPTY, r
-
-
-# --------------------------------------------------------------------------- setup helpers
-
-
-@njit(cache=True)
-def first_repeated_vertex_face(F):
-    """Index of the first face naming a vertex twice, or -1."""
-    for f in range(F.shape[0]):
-        if F[f, 0] == F[f, 1] or F[f, 1] == F[f, 2] or F[f, 0] == F[f, 2]:
-            return f
-    return -1
-
-
-@njit(cache=True)
-def faces_by_lowest_vertex(F, n):
-    """A stable order of the faces by their lowest vertex (counting sort)."""
-    m = F.shape[0]
-    count = np.zeros(n + 1, np.int64)
-    low = np.empty(m, np.int64)
-    for f in range(m):
-        a = min(F[f, 0], min(F[f, 1], F[f, 2]))
-        low[f] = a
-        count[a + 1] += 1
-    for v in range(n):
-        count[v + 1] += count[v]
-    order = np.empty(m, np.int64)
-    for f in range(m):
-        order[count[low[f]]] = f
-        count[low[f]] += 1
-    return order
