@@ -122,6 +122,174 @@ def _mask(locked, n, name="locked"):
     return m
 
 
+def _inputs(vertices, faces, target_faces, target_error, *, boundary, placement, boundary_weight, feature_weight,
+            max_normal_angle, min_quality, shape_threshold, feature_angle):
+    """Validate :func:`simplify`'s input and options: ``(as_mesh, V0, F0, target_faces)``."""
+    as_mesh = isinstance(vertices, TriMesh)
+    if as_mesh:
+        if faces is not None:
+            raise MeshError("pass either a TriMesh or (vertices, faces), not both")
+        if vertices.dim != 3:
+            raise MeshError("simplify needs a surface in 3D; this TriMesh has 2D points")
+        V0, F0 = vertices.points, vertices.triangles
+        if F0.shape[0] == 0:
+            raise MeshError("faces is empty: nothing to simplify")
+    else:
+        if faces is None:
+            raise MeshError("faces is missing: simplify(vertices, faces, ...)")
+        V0, F0 = _validate(vertices, faces)
+    m = F0.shape[0]
+    if boundary not in _BOUNDARY:
+        raise MeshError(f"boundary={boundary!r}; expected one of {_BOUNDARY}")
+    if placement not in _PLACEMENT:
+        raise MeshError(f"placement={placement!r}; expected one of {_PLACEMENT}")
+    for name, val in (("boundary_weight", boundary_weight), ("feature_weight", feature_weight)):
+        if not (isinstance(val, (int, float)) and math.isfinite(val) and val >= 0):
+            raise MeshError(f"{name}={val!r}; expected a finite number >= 0")
+    if not (isinstance(max_normal_angle, (int, float)) and 0 < max_normal_angle < 90):
+        raise MeshError(f"max_normal_angle={max_normal_angle!r}; expected degrees in (0, 90)")
+    if not (isinstance(min_quality, (int, float)) and 0 <= min_quality < 1):
+        raise MeshError(f"min_quality={min_quality!r}; expected a number in [0, 1)")
+    if not (isinstance(shape_threshold, (int, float)) and 0 <= shape_threshold <= 1):
+        raise MeshError(f"shape_threshold={shape_threshold!r}; expected a number in [0, 1]")
+    if feature_angle is not None and not (isinstance(feature_angle, (int, float)) and 0 < feature_angle < 180):
+        raise MeshError(f"feature_angle={feature_angle!r}; expected degrees in (0, 180) or None")
+    if target_faces is not None:
+        if isinstance(target_faces, bool) or not isinstance(target_faces, (int, np.integer)) or target_faces < 0:
+            raise MeshError(f"target_faces={target_faces!r}; expected an integer >= 0")
+        target_faces = int(target_faces)
+    if target_error is not None:
+        if not (isinstance(target_error, (int, float)) and math.isfinite(target_error) and target_error >= 0):
+            raise MeshError(f"target_error={target_error!r}; expected a finite number >= 0")
+    if target_faces is None:
+        target_faces = 0 if target_error is not None else m // 2
+    return as_mesh, V0, F0, target_faces
+
+
+def _classify(V, F, count, other, lock, vf_start, vf_count, vf_data, boundary, feature_angle):
+    """Topology flags of the working copy: ``(is_bnd (m, 3), referenced (n,), vbound (n,) uint8,
+    vclass (n,) int8: 0 free, 1 on a boundary / feature line, 2 held, fbits (m,) uint8)``."""
+    n, m = len(vf_count), len(F)
+    is_bnd = count == 1
+    nonman_edge = count > 2
+    referenced = vf_count > 0
+    vbound = np.zeros(n, np.uint8)
+    bf, bk = np.nonzero(is_bnd)
+    vbound[F[bf, bk]] = 1
+    vbound[F[bf, (bk + 1) % 3]] = 1
+    held = lock.copy()
+    nf, nk = np.nonzero(nonman_edge)
+    held[F[nf, nk]] = True
+    held[F[nf, (nk + 1) % 3]] = True
+    held |= incidence.non_manifold_vertices(F, n, vf_start, vf_count, vf_data).astype(bool)
+    vclass = np.zeros(n, np.int8)
+    fbits = np.zeros(m, np.uint8)
+    line_count = np.zeros(n, np.int64)  # constraint edges at each vertex
+    if boundary == "locked":
+        held |= vbound.astype(bool)
+    else:
+        fbits |= (is_bnd[:, 0] * 1 + is_bnd[:, 1] * 2 + is_bnd[:, 2] * 4).astype(np.uint8)
+        np.add.at(line_count, F[bf, bk], 1)
+        np.add.at(line_count, F[bf, (bk + 1) % 3], 1)
+    if feature_angle is not None:
+        e1 = V[F[:, 1]] - V[F[:, 0]]
+        e2 = V[F[:, 2]] - V[F[:, 0]]
+        fn = np.cross(e1, e2)
+        fl = np.linalg.norm(fn, axis=1)
+        fn = fn / np.where(fl > 0, fl, 1.0)[:, None]
+        two = count == 2
+        ff, fk = np.nonzero(two)
+        g = other[ff, fk]
+        cosang = np.einsum("ij,ij->i", fn[ff], fn[g])
+        feat = cosang <= math.cos(math.radians(feature_angle))
+        ff, fk = ff[feat], fk[feat]
+        fbits[ff] |= (1 << fk).astype(np.uint8)
+        # each feature edge appears in two faces: count it once per vertex
+        a, b = F[ff, fk], F[ff, (fk + 1) % 3]
+        once = ff < other[ff, fk]
+        np.add.at(line_count, a[once], 1)
+        np.add.at(line_count, b[once], 1)
+    vclass[line_count > 0] = 1
+    vclass[(line_count > 0) & (line_count != 2)] = 2  # line ends and junctions
+    vclass[held] = 2
+    return is_bnd, referenced, vbound, vclass, fbits
+
+
+def _working_copy(V0, F0, locked, *, check_duplicates: bool):
+    """The renumbered, normalised copy the kernels work on: ``(perm, forder, F, lock, V0w,
+    (vf_start, vf_count, vf_data, vf_end), centre, scale, V)``."""
+    n = len(V0)
+    # Work on a renumbered copy: vertices along a Morton curve and faces by their lowest
+    # vertex, so that neighbours sit near each other in memory (the collapse loop and
+    # the gathers are bound by memory latency). perm[new] = old.
+    perm = np.argsort(morton_codes(V0), kind="stable")
+    inv = np.empty(n, np.int64)
+    inv[perm] = np.arange(n)
+    F = inv[F0]
+    forder = incidence.faces_by_lowest_vertex(F, n)
+    F = np.ascontiguousarray(F[forder])
+    lock = _mask(locked, n)[perm]
+    V0w = V0[perm]
+
+    vf_start, vf_count, vf_data, vf_end = incidence.build_incidence(F, n, 2.0)
+    if check_duplicates:
+        i, j = incidence.first_duplicate_face(F, vf_start, vf_count, vf_data)
+        if i >= 0:
+            i, j = sorted((int(forder[i]), int(forder[j])))
+            raise MeshError(f"faces[{i}] and faces[{j}] are the same face {F0[i].tolist()}")
+
+    # normalise to a unit box for well-scaled quadrics
+    lo, hi = V0.min(axis=0), V0.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    scale = float((hi - lo).max()) or 1.0
+    V = (V0w - centre) / scale
+    return perm, forder, F, lock, V0w, (vf_start, vf_count, vf_data, vf_end), centre, scale, V
+
+
+def _initial_quadrics(V, F, fbits, progs, bw, fw, vf_start, vf_count, vf_data):
+    """``Q (n, 11)``: every vertex's face quadrics plus its constraint edges' (Garland & Heckbert 1997)."""
+    n, m = len(vf_count), len(F)
+    Q = np.zeros((n, 11))
+    allf = np.arange(m, dtype=np.int64)
+    fq = progs.face_quadrics(incidence.face_rows(V, F, allf))
+    dummy = np.zeros(n, np.int64)
+    incidence.accumulate_face_quadrics(Q, F, allf, fq, False, dummy, 0)
+    flagged = np.flatnonzero(fbits).astype(np.int64)
+    falive0 = np.ones(m, np.uint8)
+    if flagged.size:
+        rows, w, fo, ko = incidence.constraint_rows(V, F, falive0, fbits, flagged, bw, fw, vf_start, vf_count, vf_data)
+        eq = progs.edge_quadrics(rows, w)
+        incidence.accumulate_edge_quadrics(Q, F, fo, ko, eq, False, dummy, 0)
+    return Q
+
+
+class _GrowingQueue:
+    """The collapse queue's arrays (heap and rest), grown on demand; calling it gives the
+    :class:`._state.Queue` the kernels take."""
+
+    names = ("hk", "huv", "htag", "rk", "ruv", "rtag")
+
+    def __init__(self, cnt):
+        self.cnt = cnt
+        self.st = {}
+
+    def grow(self, extra):
+        """Room for ``extra`` more entries (grown by at least half)."""
+        need = int(self.cnt[state.C_HEAP] + self.cnt[state.C_REST]) + int(extra)
+        old = self.st["hk"].shape[0] if self.st else 0
+        if need <= old:
+            return
+        cap = max(need, int(1.5 * old), 1024)
+        for key in self.names:
+            new = np.empty(cap, np.float64 if key.endswith("k") else np.int64)
+            if key in self.st:
+                new[:old] = self.st[key]
+            self.st[key] = new
+
+    def __call__(self):
+        return state.Queue(*(self.st[k] for k in self.names))
+
+
 def simplify(
     vertices,
     faces=None,
@@ -200,115 +368,19 @@ def simplify(
     ``(vertices, faces, info)`` / ``(mesh, info)``.
     """
     t_start = time.perf_counter()
-    as_mesh = isinstance(vertices, TriMesh)
-    if as_mesh:
-        if faces is not None:
-            raise MeshError("pass either a TriMesh or (vertices, faces), not both")
-        if vertices.dim != 3:
-            raise MeshError("simplify needs a surface in 3D; this TriMesh has 2D points")
-        V0, F0 = vertices.points, vertices.triangles
-        if F0.shape[0] == 0:
-            raise MeshError("faces is empty: nothing to simplify")
-    else:
-        if faces is None:
-            raise MeshError("faces is missing: simplify(vertices, faces, ...)")
-        V0, F0 = _validate(vertices, faces)
+    as_mesh, V0, F0, target_faces = _inputs(
+        vertices, faces, target_faces, target_error, boundary=boundary, placement=placement,
+        boundary_weight=boundary_weight, feature_weight=feature_weight, max_normal_angle=max_normal_angle,
+        min_quality=min_quality, shape_threshold=shape_threshold, feature_angle=feature_angle)
     n, m = V0.shape[0], F0.shape[0]
-    if boundary not in _BOUNDARY:
-        raise MeshError(f"boundary={boundary!r}; expected one of {_BOUNDARY}")
-    if placement not in _PLACEMENT:
-        raise MeshError(f"placement={placement!r}; expected one of {_PLACEMENT}")
-    for name, val in (("boundary_weight", boundary_weight), ("feature_weight", feature_weight)):
-        if not (isinstance(val, (int, float)) and math.isfinite(val) and val >= 0):
-            raise MeshError(f"{name}={val!r}; expected a finite number >= 0")
-    if not (isinstance(max_normal_angle, (int, float)) and 0 < max_normal_angle < 90):
-        raise MeshError(f"max_normal_angle={max_normal_angle!r}; expected degrees in (0, 90)")
-    if not (isinstance(min_quality, (int, float)) and 0 <= min_quality < 1):
-        raise MeshError(f"min_quality={min_quality!r}; expected a number in [0, 1)")
-    if not (isinstance(shape_threshold, (int, float)) and 0 <= shape_threshold <= 1):
-        raise MeshError(f"shape_threshold={shape_threshold!r}; expected a number in [0, 1]")
-    if feature_angle is not None and not (isinstance(feature_angle, (int, float)) and 0 < feature_angle < 180):
-        raise MeshError(f"feature_angle={feature_angle!r}; expected degrees in (0, 180) or None")
-    if target_faces is not None:
-        if isinstance(target_faces, bool) or not isinstance(target_faces, (int, np.integer)) or target_faces < 0:
-            raise MeshError(f"target_faces={target_faces!r}; expected an integer >= 0")
-        target_faces = int(target_faces)
-    if target_error is not None:
-        if not (isinstance(target_error, (int, float)) and math.isfinite(target_error) and target_error >= 0):
-            raise MeshError(f"target_error={target_error!r}; expected a finite number >= 0")
-    if target_faces is None:
-        target_faces = 0 if target_error is not None else m // 2
-    # Work on a renumbered copy: vertices along a Morton curve and faces by their lowest
-    # vertex, so that neighbours sit near each other in memory (the collapse loop and
-    # the gathers are bound by memory latency). perm[new] = old.
-    perm = np.argsort(morton_codes(V0), kind="stable")
-    inv = np.empty(n, np.int64)
-    inv[perm] = np.arange(n)
-    F = inv[F0]
-    forder = incidence.faces_by_lowest_vertex(F, n)
-    F = np.ascontiguousarray(F[forder])
-    lock = _mask(locked, n)[perm]
-    V0w = V0[perm]
-
-    vf_start, vf_count, vf_data, vf_end = incidence.build_incidence(F, n, 2.0)
-    if not as_mesh:
-        i, j = incidence.first_duplicate_face(F, vf_start, vf_count, vf_data)
-        if i >= 0:
-            i, j = sorted((int(forder[i]), int(forder[j])))
-            raise MeshError(f"faces[{i}] and faces[{j}] are the same face {F0[i].tolist()}")
-
-    # normalise to a unit box for well-scaled quadrics
-    lo, hi = V0.min(axis=0), V0.max(axis=0)
-    centre = 0.5 * (lo + hi)
-    scale = float((hi - lo).max()) or 1.0
-    V = (V0w - centre) / scale
+    perm, forder, F, lock, V0w, (vf_start, vf_count, vf_data, vf_end), centre, scale, V = _working_copy(
+        V0, F0, locked, check_duplicates=not as_mesh)
 
     progs = _q.BatchedPrograms(area_weighted, True)
 
-    # topology flags
     count, other = incidence.edge_faces(F, vf_start, vf_count, vf_data)
-    is_bnd = count == 1
-    nonman_edge = count > 2
-    referenced = vf_count > 0
-    vbound = np.zeros(n, np.uint8)
-    bf, bk = np.nonzero(is_bnd)
-    vbound[F[bf, bk]] = 1
-    vbound[F[bf, (bk + 1) % 3]] = 1
-    held = lock.copy()
-    nf, nk = np.nonzero(nonman_edge)
-    held[F[nf, nk]] = True
-    held[F[nf, (nk + 1) % 3]] = True
-    held |= incidence.non_manifold_vertices(F, n, vf_start, vf_count, vf_data).astype(bool)
-    vclass = np.zeros(n, np.int8)
-    fbits = np.zeros(m, np.uint8)
-    line_count = np.zeros(n, np.int64)  # constraint edges at each vertex
-    if boundary == "locked":
-        held |= vbound.astype(bool)
-    else:
-        fbits |= (is_bnd[:, 0] * 1 + is_bnd[:, 1] * 2 + is_bnd[:, 2] * 4).astype(np.uint8)
-        np.add.at(line_count, F[bf, bk], 1)
-        np.add.at(line_count, F[bf, (bk + 1) % 3], 1)
-    if feature_angle is not None:
-        e1 = V[F[:, 1]] - V[F[:, 0]]
-        e2 = V[F[:, 2]] - V[F[:, 0]]
-        fn = np.cross(e1, e2)
-        fl = np.linalg.norm(fn, axis=1)
-        fn = fn / np.where(fl > 0, fl, 1.0)[:, None]
-        two = count == 2
-        ff, fk = np.nonzero(two)
-        g = other[ff, fk]
-        cosang = np.einsum("ij,ij->i", fn[ff], fn[g])
-        feat = cosang <= math.cos(math.radians(feature_angle))
-        ff, fk = ff[feat], fk[feat]
-        fbits[ff] |= (1 << fk).astype(np.uint8)
-        # each feature edge appears in two faces: count it once per vertex
-        a, b = F[ff, fk], F[ff, (fk + 1) % 3]
-        once = ff < other[ff, fk]
-        np.add.at(line_count, a[once], 1)
-        np.add.at(line_count, b[once], 1)
-    vclass[line_count > 0] = 1
-    vclass[(line_count > 0) & (line_count != 2)] = 2  # line ends and junctions
-    vclass[held] = 2
+    is_bnd, referenced, vbound, vclass, fbits = _classify(V, F, count, other, lock, vf_start, vf_count, vf_data,
+                                                          boundary, feature_angle)
 
     # input face normals: no face may ever turn against its own
     e1 = V[F[:, 1]] - V[F[:, 0]]
@@ -316,20 +388,9 @@ def simplify(
     N0 = np.cross(e1, e2)
     del e1, e2
 
-    # quadrics
-    Q = np.zeros((n, 11))
-    allf = np.arange(m, dtype=np.int64)
-    fq = progs.face_quadrics(incidence.face_rows(V, F, allf))
-    dummy = np.zeros(n, np.int64)
-    incidence.accumulate_face_quadrics(Q, F, allf, fq, False, dummy, 0)
     bw = boundary_weight
     fw = feature_weight
-    flagged = np.flatnonzero(fbits).astype(np.int64)
-    falive0 = np.ones(m, np.uint8)
-    if flagged.size:
-        rows, w, fo, ko = incidence.constraint_rows(V, F, falive0, fbits, flagged, bw, fw, vf_start, vf_count, vf_data)
-        eq = progs.edge_quadrics(rows, w)
-        incidence.accumulate_edge_quadrics(Q, F, fo, ko, eq, False, dummy, 0)
+    Q = _initial_quadrics(V, F, fbits, progs, bw, fw, vf_start, vf_count, vf_data)
 
     alive = referenced.astype(np.uint8)
     ver = np.where(referenced, 0, -1).astype(np.int64)
@@ -349,23 +410,8 @@ def simplify(
     fst = np.zeros(state.N_FSTATE)
     fst[state.F_T] = -np.inf
 
-    st = {}  # the queue's arrays (heap and rest), grown on demand
-    names = ("hk", "huv", "htag", "rk", "ruv", "rtag")
-
-    def grow(extra):
-        need = int(cnt[state.C_HEAP] + cnt[state.C_REST]) + int(extra)
-        old = st["hk"].shape[0] if st else 0
-        if need <= old:
-            return
-        cap = max(need, int(1.5 * old), 1024)
-        for key in names:
-            new = np.empty(cap, np.float64 if key.endswith("k") else np.int64)
-            if key in st:
-                new[:old] = st[key]
-            st[key] = new
-
-    def queue():
-        return state.Queue(*(st[k] for k in names))
+    queue = _GrowingQueue(cnt)
+    grow = queue.grow
 
     def recost_dirty(nd):
         grow(collapse.dirty_room(vf_count, alive, dirty_list, nd))
@@ -460,6 +506,24 @@ def simplify(
         bar.refresh()
         bar.close()
 
+    Vout, Fout, vmap = _compact(falive, F, forder, perm, parent, alive, moved, V, V0w, scale, centre)
+    if status == state.S_TARGET:
+        reason = "target faces"
+    elif target_error is not None:
+        reason = "target error"
+    else:
+        reason = "no valid collapse left"
+    total = time.perf_counter() - t_start - progs.compile_time
+    info = _info(vmap, fst, cnt, scale, m, n, Vout, Fout, rounds, reason, vclass,
+                 {"setup": t_setup, "collapse": t_col, "jax": progs.run_time, "compile": progs.compile_time,
+                  "total": total}, notes)
+    return as_given(as_mesh, trusted(TriMesh, points=Vout, triangles=Fout), info, return_info)
+
+
+def _compact(falive, F, forder, perm, parent, alive, moved, V, V0w, scale, centre):
+    """The output, back in input order (survivors and faces by input index): ``(Vout, Fout, vmap)``;
+    vertices that never moved are the input's, bit-identical."""
+    n = len(parent)
     # compact, back in input order: survivors by input index, faces by input index
     keep = np.flatnonzero(falive)
     keep = keep[np.argsort(forder[keep], kind="stable")]
@@ -478,14 +542,11 @@ def simplify(
     out_work = out_work[np.argsort(perm[out_work], kind="stable")]
     Vout = np.where(moved[out_work, None].astype(bool), V[out_work] * scale + centre, V0w[out_work])
     Fout = new_index[Fk]
-    if status == state.S_TARGET:
-        reason = "target faces"
-    elif target_error is not None:
-        reason = "target error"
-    else:
-        reason = "no valid collapse left"
-    total = time.perf_counter() - t_start - progs.compile_time
-    info = SimplifyInfo(
+    return Vout, Fout, vmap
+
+
+def _info(vmap, fst, cnt, scale, m, n, Vout, Fout, rounds, reason, vclass, times, notes) -> SimplifyInfo:
+    return SimplifyInfo(
         vertex_map=vmap,
         error=float(math.sqrt(fst[state.F_MAXERR2]) * scale),
         max_cost=float(fst[state.F_MAXCOST]),
@@ -500,9 +561,6 @@ def simplify(
                   "stale": int(cnt[state.C_STALE]), "scanned": int(cnt[state.C_SCANNED]),
                   "delayed": int(cnt[state.C_PENALISED])},
         locked_vertices=int((vclass == 2).sum()),
-        times={"setup": t_setup, "collapse": t_col, "jax": progs.run_time, "compile": progs.compile_time,
-               "total": total},
+        times=times,
         notes="; ".join(notes),
     )
-    return as_given(as_mesh, trusted(TriMesh, points=Vout, triangles=Fout), info, return_info)
-
