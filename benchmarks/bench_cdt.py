@@ -28,10 +28,6 @@ and appends a table to ``benchmarks/RESULTS.md``.
 
 from __future__ import annotations
 
-import argparse
-import datetime
-import os
-import platform
 import sys
 import time
 import warnings
@@ -46,9 +42,9 @@ sys.path.insert(0, str(HERE))
 
 import jaxmesh  # noqa: E402
 from jaxmesh import PSLG  # noqa: E402
-from _common import save  # noqa: E402
+from _common import DATA as SHARED_DATA, arg_parser, heading, require, save  # noqa: E402
 
-DATA = Path(os.environ.get("JAXMESH_DATA", HERE.parent.parent / "shared" / "data")) / "pslg"
+DATA = SHARED_DATA / "pslg"
 
 
 def holes_pslg(nx=125, ny=100, k=8, seed=0) -> PSLG:
@@ -157,16 +153,12 @@ def run_case(name: str, pslg: PSLG, split: bool, repeat: int, min_time: float) -
 
 
 def markdown(results: list[dict], repeat: int, min_time: float) -> str:
-    now = datetime.datetime.now().isoformat(timespec="seconds")
-    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
-    lines = [
-        f"### constrained Delaunay triangulation vs Triangle -p ({now})",
-        "",
-        f"Machine: {platform.platform()}, {os.cpu_count()} CPUs (load {load}); Python {platform.python_version()}, "
+    lines = heading(
+        "constrained Delaunay triangulation vs Triangle -p",
         f"NumPy {np.__version__}; numba threads {numba.get_num_threads()}; median of at least {repeat} warm runs "
         f"(and {min_time:g} s) each, jaxmesh and Triangle alternating; "
         "Triangle via the `triangle` package, same process.",
-        "",
+    ) + [
         "| input | vertices | segments | holes | triangles (jaxmesh / Triangle) | same | jaxmesh | of which point DT | Triangle -p | ratio | first call |",
         "|---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|",
     ]
@@ -192,16 +184,11 @@ def markdown(results: list[dict], repeat: int, min_time: float) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = arg_parser(__doc__, quick="small synthetic inputs (a smoke test)")
     ap.add_argument("--repeat", type=int, default=5, help="least number of timed runs of each program")
     ap.add_argument("--min-time", type=float, default=0.5, help="least seconds of timed runs of each program")
-    ap.add_argument("--quick", action="store_true", help="small synthetic inputs (a smoke test)")
-    ap.add_argument("--no-append", action="store_true", help="do not append to RESULTS.md")
     args = ap.parse_args(argv)
-    try:
-        import triangle  # noqa: F401
-    except ImportError:
-        print("bench_cdt needs the optional 'triangle' package (pip install jaxmesh[bench])", file=sys.stderr)
+    if not require("triangle", "bench_cdt"):
         return 1
     cases = [
         ("earcut_water-huge2.json", lambda: read("earcut_water-huge2.json"), True),

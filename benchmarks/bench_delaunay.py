@@ -22,7 +22,6 @@ appends a table to ``benchmarks/RESULTS.md``.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import math
 import os
@@ -42,7 +41,7 @@ ROOT = HERE.parent
 sys.path.insert(0, str(ROOT))
 
 import jaxmesh  # noqa: E402
-from _common import machine_info  # noqa: E402
+from _common import arg_parser, heading, machine_info, now, save  # noqa: E402
 
 try:
     import triangle as _triangle
@@ -206,11 +205,9 @@ def compile_times() -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="100k points instead of 1M, fewer repeats")
+    ap = arg_parser(__doc__, quick="100k points instead of 1M, fewer repeats", no_append="--no-results-md")
     ap.add_argument("--repeat", type=int, default=5, help="warm repetitions of jaxmesh and Triangle (median)")
     ap.add_argument("--no-memory", action="store_true", help="skip the per-(method, input) memory subprocesses")
-    ap.add_argument("--no-results-md", action="store_true", help="do not append to benchmarks/RESULTS.md")
     ap.add_argument("--memory-child", nargs=3, metavar=("METHOD", "INPUT", "N"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
 
@@ -284,7 +281,7 @@ def main(argv=None) -> int:
             versions[pkg] = None
     result = {
         "benchmark": "delaunay_points",
-        "date": datetime.datetime.now().isoformat(timespec="seconds"),
+        "date": now(),
         "machine": machine_info(),
         "versions": versions,
         "quick": args.quick,
@@ -293,18 +290,7 @@ def main(argv=None) -> int:
         "scaling": scaling,
         "memory_method": "fresh subprocess per (method, input); peak RSS during the call minus RSS before it",
     }
-    out = HERE / "out"
-    out.mkdir(exist_ok=True)
-    (out / "delaunay.json").write_text(json.dumps(result, indent=2))
-
-    text = "\n".join(markdown(result, methods))
-    print(text)
-    if not args.no_results_md:
-        md = HERE / "RESULTS.md"
-        if not md.exists():
-            md.write_text("# Benchmark results\n\nAppended by the scripts in `benchmarks/`; newest last.\n\n")
-        with md.open("a") as f:
-            f.write("\n" + text + "\n")
+    save("delaunay", result, "\n".join(markdown(result, methods)), append=not args.no_results_md)
     return 0
 
 
@@ -318,16 +304,13 @@ def markdown(result: dict, methods: list[str]) -> list[str]:
 
     label = {"jaxmesh": "jaxmesh", "triangle": "Triangle", "qhull": "Qhull"}
     v = result["versions"]
-    mach = result["machine"]
-    lines = [
-        f"### Delaunay of 2D points: jaxmesh vs Triangle vs Qhull ({result['date']})",
-        "",
-        f"Machine: {mach['platform']}, {mach['cpu_count']} CPUs (load "
-        f"{', '.join(f'{x:.1f}' for x in mach['load_average'] or [])}); Python {v['python']}, NumPy {v['numpy']}, "
-        f"numba {v['numba']}, scipy {v['scipy']} (Qhull), triangle {v['triangle'] or 'not installed'}. "
+    lines = heading(
+        "Delaunay of 2D points: jaxmesh vs Triangle vs Qhull",
+        f"NumPy {v['numpy']}, numba {v['numba']}, scipy {v['scipy']} (Qhull), triangle {v['triangle'] or 'not installed'}. "
         "Median wall time of warm runs (Qhull: one run at 1M); peak memory = peak RSS during the call minus RSS "
         "before it, in a fresh subprocess per (method, input), in MiB.",
-        "",
+        machine=result["machine"], date=result["date"],
+    ) + [
         "| input | n | "
         + " | ".join(f"{label[m]} (s)" for m in methods)
         + (" | jaxmesh / Triangle" if "triangle" in methods else "")

@@ -12,9 +12,6 @@ median) apart from the warm medians (``block_until_ready``). Writes
 
 from __future__ import annotations
 
-import argparse
-import datetime
-import json
 import math
 import platform
 import sys
@@ -29,7 +26,7 @@ sys.path.insert(0, str(HERE.parent))
 import jax  # noqa: E402
 
 import jaxmesh  # noqa: E402
-from _common import machine_info  # noqa: E402
+from _common import arg_parser, heading, machine_info, now, save  # noqa: E402
 from jaxmesh.quality import triangle_quality  # noqa: E402
 
 
@@ -98,10 +95,9 @@ def timed(fn, repeat: int):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = arg_parser(__doc__, no_append="--no-results-md")
     ap.add_argument("--n", type=int, default=2_000_000, help="number of triangles (default 2,000,000)")
     ap.add_argument("--repeat", type=int, default=5, help="warm repetitions (median reported)")
-    ap.add_argument("--no-results-md", action="store_true", help="do not append to benchmarks/RESULTS.md")
     args = ap.parse_args(argv)
 
     points, tris = structured_mesh(args.n)
@@ -133,7 +129,7 @@ def main(argv=None) -> int:
     np_med, jx_med, jx_np_med = (float(np.median(t)) for t in (np_warm, jx_warm, jx_np_warm))
     result = {
         "benchmark": "triangle_quality",
-        "date": datetime.datetime.now().isoformat(timespec="seconds"),
+        "date": now(),
         "machine": machine_info(jax_backend=jax.default_backend()),
         "versions": {
             "python": platform.python_version(),
@@ -162,23 +158,17 @@ def main(argv=None) -> int:
         "agreement": agreement,
         "agree": agree,
     }
-    out = HERE / "out"
-    out.mkdir(exist_ok=True)
-    (out / "quality.json").write_text(json.dumps(result, indent=2))
-
     rows = [
         ("NumPy, vectorised", np_med, "-"),
         ("JAX jit, JAX arrays in", jx_med, f"{jx_first - jx_med:.2f}"),
         ("JAX jit, NumPy arrays in (checks + copy)", jx_np_med, "-"),
     ]
-    table = [
-        f"### triangle quality, {m:,} triangles, all {len(got)} measures ({result['date']})",
-        "",
-        f"Machine: {result['machine']['platform']}, {result['machine']['cpu_count']} CPUs "
-        f"(load {', '.join(f'{x:.1f}' for x in result['machine']['load_average'] or [])}); "
-        f"Python {result['versions']['python']}, NumPy {np.__version__}, JAX {jax.__version__} "
-        f"({result['machine']['jax_backend']}), float64; median of {args.repeat} warm runs.",
-        "",
+    table = heading(
+        f"triangle quality, {m:,} triangles, all {len(got)} measures",
+        f"NumPy {np.__version__}, JAX {jax.__version__} ({result['machine']['jax_backend']}), float64; "
+        f"median of {args.repeat} warm runs.",
+        machine=result["machine"], date=result["date"],
+    ) + [
         "| implementation | median time | Mtri/s | compile (s) |",
         "|---|---|---|---|",
         *(f"| {name} | {t * 1e3:.0f} ms | {m / t / 1e6:.1f} | {c} |" for name, t, c in rows),
@@ -187,14 +177,7 @@ def main(argv=None) -> int:
         f"{worst_rel:.1e} ({'agree' if agree else 'DISAGREE'}).",
         "",
     ]
-    text = "\n".join(table)
-    print(text)
-    if not args.no_results_md:
-        md = HERE / "RESULTS.md"
-        if not md.exists():
-            md.write_text("# Benchmark results\n\nAppended by the scripts in `benchmarks/`; newest last.\n\n")
-        with md.open("a") as f:
-            f.write(text + "\n")
+    save("quality", result, "\n".join(table), append=not args.no_results_md)
     return 0 if agree else 1
 
 

@@ -79,11 +79,7 @@ solver figures) and appends the tables to ``benchmarks/RESULTS.md`` (not with
 
 from __future__ import annotations
 
-import argparse
-import datetime
 import math
-import os
-import platform
 import sys
 import time
 import warnings
@@ -99,12 +95,12 @@ import jax  # noqa: E402
 
 import jaxmesh  # noqa: E402
 from jaxmesh import PSLG, TetMesh, TriMesh  # noqa: E402
-from _common import machine_info, save  # noqa: E402
+from _common import arg_parser, chosen_cases, heading, machine_info, now, plain, save  # noqa: E402
 from bench_refine import annulus  # noqa: E402
 from bench_smooth import (  # noqa: E402
     ANNULUS_AREA, AREA_FACTOR, BIG_ANNULUS_AREA, QUICK_ANNULUS_AREA, QUICK_ANNULUS_AREA_B, VOLUME_DIR,
-    domain_area, errored, fmt_s, gmsh_case, interior_vertices, peer, quality_pslgs, smallest_input_angle, switches,
-    tet_stats, tri_stats, triangle_mesh, volume_inputs, why,
+    domain_area, errored, fmt_s, gmsh_case, interior_vertices, peer, peer_versions, quality_pslgs,
+    smallest_input_angle, switches, tet_stats, tri_stats, triangle_mesh, volume_inputs, why,
 )
 
 #: the issue's throughput target (optimal vertex placements per second)
@@ -119,17 +115,6 @@ TETGEN_KW = dict(minratio=1.5, mindihedral=10.0)
 
 
 # --- running jaxmesh.smooth -----------------------------------------------------------------------
-
-
-def _plain(x):
-    """JSON-friendly copy of a solver dict (tuples of criteria as lists, NumPy scalars as Python)."""
-    if isinstance(x, dict):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (tuple, list)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.generic):
-        return x.item()
-    return x
 
 
 def smooth_runs(mesh, repeat: int, **kw):
@@ -171,7 +156,7 @@ def smooth_runs(mesh, repeat: int, **kw):
                flips=int(np.sum(hist["flips"])) if "flips" in hist else None,
                history={k: np.asarray(v).tolist() for k, v in hist.items()})
     if info.solver is not None and "placements" in info.solver:
-        s = _plain(dict(info.solver))
+        s = plain(dict(info.solver))
         if all(v is not None for v in solves):
             s["solve_time_median"] = float(np.median(solves))
             s["placements_per_second_median"] = s["placements"] / s["solve_time_median"] if s["solve_time_median"] else None
@@ -488,18 +473,10 @@ def case_c(args) -> list[dict]:
 
 
 def header(title: str, args) -> list[str]:
-    now = datetime.datetime.now().isoformat(timespec="seconds")
-    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
-    vers = [f"jax {jax.__version__} ({jax.default_backend()})", f"NumPy {np.__version__}"]
-    for name in ("gmsh", "triangle", "tetgen"):
-        mod = peer(name)
-        vers.append(f"{name} {getattr(mod, '__version__', '?')}" if mod else f"{name} not installed")
     timing = ("one warm run each (--quick)" if args.quick else
               f"warm medians ({args.repeat_qc} quasiconvex run(s), {args.repeat} for the others) after a first call")
-    return [f"### {title} ({now})", "",
-            f"Machine: {platform.platform()}, {os.cpu_count()} CPUs (load {load}); Python {platform.python_version()}, "
-            + ", ".join(vers) + f"; {timing}; all programs in this process on the same input; quality from "
-            "jaxmesh.quality for every program.", ""]
+    return heading(title, ", ".join(peer_versions()) + f"; {timing}; all programs in this process on the same input; "
+                   "quality from jaxmesh.quality for every program.")
 
 
 KEYS_2D = ("min_angle", "max_angle", "mean_min_angle")
@@ -666,9 +643,7 @@ CASES = {"a": case_a, "b": case_b, "c": case_c}
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", default="a,b,c", help="comma-separated subset of a,b,c")
-    ap.add_argument("--quick", action="store_true", help="small inputs, one warm run each (a smoke test)")
+    ap = arg_parser(__doc__, cases="a,b,c", quick="small inputs, one warm run each (a smoke test)")
     ap.add_argument("--repeat", type=int, default=3, help="warm runs per ODT / smart Laplacian / gmsh timing (median)")
     ap.add_argument("--repeat-qc", type=int, default=1, help="warm runs per quasiconvex timing (median)")
     ap.add_argument("--repeat-tets", type=int, default=1, help="warm runs per ODT / smart Laplacian timing in case c")
@@ -684,16 +659,12 @@ def main(argv=None) -> int:
     ap.add_argument("--pslg-triangles", type=int, default=20_000, help="about this many triangles per PSLG in case a")
     ap.add_argument("--gmsh-criterion", default="min-dihedral-sine",
                     help="quasiconvex criterion on gmsh's unoptimised tets in case c")
-    ap.add_argument("--no-append", action="store_true", help="do not append to RESULTS.md")
     args = ap.parse_args(argv)
     if args.quick:
         args.repeat = args.repeat_qc = args.repeat_tets = 1
         args.repeat_qc_tets = 0
         args.tet_iterations = min(args.tet_iterations, 2)
-    cases = [c.strip() for c in args.cases.split(",") if c.strip()]
-    unknown = set(cases) - set(CASES)
-    if unknown:
-        ap.error(f"unknown case(s) {sorted(unknown)}; choose from {', '.join(CASES)}")
+    cases = chosen_cases(ap, args.cases, CASES)
     results = {}
     t_all = time.perf_counter()
     for c in cases:
@@ -702,7 +673,7 @@ def main(argv=None) -> int:
         results[c] = CASES[c](args)
         print(f"--- case {c}: {fmt_s(time.perf_counter() - t0)}")
     record = dict(machine=machine_info(jax_backend=jax.default_backend()), args=vars(args),
-                  date=datetime.datetime.now().isoformat(timespec="seconds"),
+                  date=now(),
                   seconds=time.perf_counter() - t_all, results=results)
     text = "\n".join(line for c in cases for line in MARKDOWN[c](results[c], args))
     save("quasiconvex", record, text, append=not args.no_append and not args.quick)

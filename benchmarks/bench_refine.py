@@ -44,13 +44,9 @@ Writes ``benchmarks/out/refine.json`` and appends the tables to
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import datetime
 import inspect
 import multiprocessing as mp
-import os
-import platform
 import sys
 import time
 import warnings
@@ -66,9 +62,8 @@ sys.path.insert(0, str(HERE))
 import jaxmesh  # noqa: E402
 from jaxmesh import PSLG  # noqa: E402
 from jaxmesh.refinement.switches import parse_triangle_switches  # noqa: E402
-from _common import machine_info, save  # noqa: E402
+from _common import DATA, arg_parser, chosen_cases, heading, machine_info, require, save  # noqa: E402
 
-DATA = Path(os.environ.get("JAXMESH_DATA", HERE.parent.parent / "shared" / "data"))
 PSLG_DIR = DATA / "pslg"
 
 ANGLES_A = (20, 25, 30, 33, 34)
@@ -555,21 +550,16 @@ def _cells(r: dict):
 
 
 def header(title: str, args) -> list[str]:
-    now = datetime.datetime.now().isoformat(timespec="seconds")
-    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     import triangle
 
-    return [
-        f"### {title} ({now})",
-        "",
-        f"Machine: {platform.platform()}, {os.cpu_count()} CPUs (load {load}); Python {platform.python_version()}, "
+    return heading(
+        title,
         f"NumPy {np.__version__}, numba {numba.__version__} ({numba.get_num_threads()} threads), "
         f"triangle {getattr(triangle, '__version__', '?')}; "
         + ("one run each (--quick)" if args.quick else f"best of N warm runs, N grown until the runs fill {args.budget:g} s ({args.min_n} <= N <= {args.max_n})")
         + "; both programs in this process on the same PSLG; jaxmesh "
         + ("refines." if REFINE else "has no refinement yet (jaxmesh columns n/a)."),
-        "",
-    ]
+    )
 
 
 COLS = ("| input | switches | triangles jaxmesh / Triangle (ratio) | time jaxmesh / Triangle | ratio | first call "
@@ -627,27 +617,18 @@ def markdown(results: dict, args) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", default="a,b,c", help="comma-separated subset of a,b,c")
-    ap.add_argument("--quick", action="store_true", help="small subset, one run each (a smoke test)")
+    ap = arg_parser(__doc__, cases="a,b,c", quick="small subset, one run each (a smoke test)")
     ap.add_argument("--budget", type=float, default=1.0, help="seconds of repeated runs per program and case")
     ap.add_argument("--max-n", type=int, default=50, help="at most this many timed runs")
     ap.add_argument("--min-n", type=int, default=3, help="at least this many timed runs")
     ap.add_argument("--timeout", type=float, default=20.0, help="seconds before a child run counts as not terminating")
-    ap.add_argument("--no-append", action="store_true", help="do not append to RESULTS.md")
     args = ap.parse_args(argv)
     if args.quick:
         args.budget, args.max_n, args.min_n = 0.0, 1, 1
-    try:
-        import triangle  # noqa: F401
-    except ImportError:
-        print("bench_refine needs the optional 'triangle' package (pip install jaxmesh[bench])", file=sys.stderr)
+    if not require("triangle", "bench_refine"):
         return 1
-    cases = [c.strip() for c in args.cases.split(",") if c.strip()]
-    unknown = set(cases) - {"a", "b", "c"}
-    if unknown:
-        ap.error(f"unknown case(s) {sorted(unknown)}; choose from a, b, c")
     run = {"a": case_a, "b": case_b, "c": case_c}
+    cases = chosen_cases(ap, args.cases, run)
     sandbox = Sandbox()
     results = {}
     try:

@@ -44,7 +44,6 @@ Writes ``benchmarks/out/scan2mesh.json`` and appends the table to
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -54,7 +53,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from _common import machine_info, save  # noqa: E402
+from _common import arg_parser, machine_info, save  # noqa: E402
 
 import jaxmesh  # noqa: E402
 from jaxmesh.ga import GAOptions, fitness as FZ  # noqa: E402
@@ -300,15 +299,13 @@ def markdown(results, thr, args, seconds) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = arg_parser(__doc__, quick="fuji and hugo only, GA 10 s, smaller throughput test")
     ap.add_argument("--inputs", default="", help=f"comma-separated subset of {', '.join(INPUTS)}")
     ap.add_argument("--ga-time", type=float, default=45.0, help="GA time limit per run, seconds (default 45)")
     ap.add_argument("--generations", type=int, default=1000,
                     help="GA generation cap (default 1000: the time limit, or stagnation, ends the run)")
     ap.add_argument("--population", type=int, default=64, help="candidates in the throughput test (default 64)")
-    ap.add_argument("--quick", action="store_true", help="fuji and hugo only, GA 10 s, smaller throughput test")
     ap.add_argument("--no-throughput", action="store_true")
-    ap.add_argument("--no-append", action="store_true", help="do not append to RESULTS.md")
     args = ap.parse_args(argv)
     names = [n for n in args.inputs.split(",") if n] or list(INPUTS)
     if args.quick:

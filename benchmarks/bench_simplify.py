@@ -71,10 +71,7 @@ or ``--no-append``).
 from __future__ import annotations
 
 import argparse
-import datetime
 import importlib.metadata
-import os
-import platform
 import sys
 import time
 import warnings
@@ -92,7 +89,7 @@ import jaxmesh  # noqa: E402
 import jaxmesh.io  # noqa: E402
 from jaxmesh import topology  # noqa: E402
 from jaxmesh.simplification import simplify  # noqa: E402
-from _common import machine_info, save  # noqa: E402
+from _common import arg_parser, heading, machine_info, now, plain, save  # noqa: E402
 from bench_smooth import DATA, errored, fmt_s, peer, why  # noqa: E402
 
 try:
@@ -539,18 +536,14 @@ ALIGN = ("---", "---:", "---:", "---") + ("---:",) * 13
 
 
 def markdown(results: list[dict], warm: dict, args, seconds: float) -> list[str]:
-    now = datetime.datetime.now().isoformat(timespec="seconds")
-    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     timing = ("one run each (--quick)" if args.quick else
               f"best of {args.repeat} runs ({args.repeat_big} for {BIG_NAME}) after a warm-up call of every program")
-    lines = [f"### QEM surface simplification: jaxmesh.simplify vs fast-simplification, pyfqmr, pymeshlab; "
-             f"distances sampled with {sampling(args)} ({now})", "",
-             f"Machine: {platform.platform()}, {os.cpu_count()} CPUs (load {load}); Python "
-             f"{platform.python_version()}, " + ", ".join(versions()) + f"; {timing}; all programs in this process "
-             f"on the same arrays; distances from jaxmesh.distance.surface_distance and topology from "
-             f"jaxmesh.topology for every program; whole run {fmt_s(seconds)}.", "",
-             "| " + " | ".join(HEADER) + " |",
-             "|" + "|".join(ALIGN) + "|"]
+    lines = heading(f"QEM surface simplification: jaxmesh.simplify vs fast-simplification, pyfqmr, pymeshlab; "
+                    f"distances sampled with {sampling(args)}",
+                    ", ".join(versions()) + f"; {timing}; all programs in this process "
+                    f"on the same arrays; distances from jaxmesh.distance.surface_distance and topology from "
+                    f"jaxmesh.topology for every program; whole run {fmt_s(seconds)}.")
+    lines += ["| " + " | ".join(HEADER) + " |", "|" + "|".join(ALIGN) + "|"]
     notes = []
     for rec in results:
         ti = rec["topology"]
@@ -660,24 +653,12 @@ def summary(results: list[dict], warm: dict, args) -> list[str]:
     return lines
 
 
-def _plain(x):
-    if isinstance(x, dict):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (tuple, list)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.generic):
-        return x.item()
-    return x
-
-
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = arg_parser(__doc__, quick=f"inputs of at most {QUICK_MAX_FACES:,} faces (unless named), {BIG_NAME} at "
+                                  f"subdivisions {QUICK_SUBDIVISIONS}, one run each")
     ap.add_argument("--inputs", default="", help=f"comma-separated subset of the surface files (name or stem) and {BIG_NAME}")
     ap.add_argument("--targets", default=",".join(f"{t:g}" for t in TARGETS),
                     help="comma-separated target fractions of the input faces (default 0.1,0.01)")
-    ap.add_argument("--quick", action="store_true",
-                    help=f"inputs of at most {QUICK_MAX_FACES:,} faces (unless named), {BIG_NAME} at subdivisions "
-                         f"{QUICK_SUBDIVISIONS}, one run each")
     ap.add_argument("--big-only", action="store_true", help=f"only {BIG_NAME}")
     ap.add_argument("--repeat", type=int, default=3, help="runs per timing (best of)")
     ap.add_argument("--repeat-big", type=int, default=1, help=f"runs per timing on {BIG_NAME} (best of)")
@@ -686,7 +667,6 @@ def main(argv=None) -> int:
                          "clamped to 100k..1M)")
     ap.add_argument("--boundary", default="quadric", choices=("quadric", "locked"),
                     help="jaxmesh.simplify's boundary option (the peers' settings are fixed)")
-    ap.add_argument("--no-append", action="store_true", help="do not append to RESULTS.md")
     args = ap.parse_args(argv)
     try:
         args.target_list = [float(t) for t in args.targets.split(",") if t.strip()]
@@ -720,10 +700,10 @@ def main(argv=None) -> int:
             results.append(dict(name=name, label=name, **errored(err), targets=[], topology=None))
     seconds = time.perf_counter() - t_all
     ok = [r for r in results if r.get("topology") is not None]
-    record = dict(machine=machine_info(jax_backend=jax.default_backend()), args=_plain(vars(args)),
-                  versions=versions(), date=datetime.datetime.now().isoformat(timespec="seconds"),
-                  seconds=seconds, warm_up=_plain(warm), meshlab_kwargs=_MESHLAB_KW, meshlab_notes=_MESHLAB_NOTE,
-                  results=_plain(results))
+    record = dict(machine=machine_info(jax_backend=jax.default_backend()), args=plain(vars(args)),
+                  versions=versions(), date=now(),
+                  seconds=seconds, warm_up=plain(warm), meshlab_kwargs=_MESHLAB_KW, meshlab_notes=_MESHLAB_NOTE,
+                  results=plain(results))
     text = "\n".join(markdown(ok, warm, args, seconds)
                      + [f"- {r['name']}: {r['error']}" for r in results if r.get("topology") is None])
     save("simplify", record, text, append=not args.no_append and not args.quick)

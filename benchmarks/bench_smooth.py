@@ -59,13 +59,9 @@ JIT compiles.
 
 from __future__ import annotations
 
-import argparse
-import datetime
 import functools
 import importlib
 import math
-import os
-import platform
 import sys
 import time
 import warnings
@@ -81,10 +77,9 @@ import jax  # noqa: E402
 
 import jaxmesh  # noqa: E402
 from jaxmesh import PSLG, TetMesh, TriMesh  # noqa: E402
-from _common import machine_info, save  # noqa: E402
+from _common import DATA, arg_parser, chosen_cases, heading, machine_info, now, save  # noqa: E402
 from bench_refine import PSLG_DIR, annulus, clean, inputs_a, read, triangle_input  # noqa: E402
 
-DATA = Path(os.environ.get("JAXMESH_DATA", HERE.parent.parent / "shared" / "data"))
 VOLUME_DIR = DATA / "volume"
 
 #: case a: the 1.5M-triangle annulus of bench_refine (Triangle q30 at this area gives 1,504,014)
@@ -878,22 +873,22 @@ def print_d(r: dict) -> None:
 
 
 def header(title: str, args) -> list[str]:
-    now = datetime.datetime.now().isoformat(timespec="seconds")
-    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    return heading(
+        title,
+        ", ".join(peer_versions()) + "; "
+        + ("one warm run each (--quick)" if args.quick else f"medians of {args.repeat} warm runs after a first call")
+        + "; all programs in this process on the same input; quality from jaxmesh.quality for every program; "
+        + ("jaxmesh.smooth present." if has_smooth() else "jaxmesh.smooth not present yet (jaxmesh columns n/a)."),
+    )
+
+
+def peer_versions() -> list[str]:
+    """JAX (and its backend), NumPy and the mesh generators compared with, for a results heading."""
     vers = [f"jax {jax.__version__} ({jax.default_backend()})", f"NumPy {np.__version__}"]
     for name in ("gmsh", "triangle", "tetgen"):
         mod = peer(name)
         vers.append(f"{name} {getattr(mod, '__version__', '?')}" if mod else f"{name} not installed")
-    return [
-        f"### {title} ({now})",
-        "",
-        f"Machine: {platform.platform()}, {os.cpu_count()} CPUs (load {load}); Python {platform.python_version()}, "
-        + ", ".join(vers) + "; "
-        + ("one warm run each (--quick)" if args.quick else f"medians of {args.repeat} warm runs after a first call")
-        + "; all programs in this process on the same input; quality from jaxmesh.quality for every program; "
-        + ("jaxmesh.smooth present." if has_smooth() else "jaxmesh.smooth not present yet (jaxmesh columns n/a)."),
-        "",
-    ]
+    return vers
 
 
 def _q(s: dict | None, keys=("min_angle", "max_angle", "mean_min_angle")) -> list[str]:
@@ -1056,29 +1051,23 @@ CASES = {"a": case_a, "b": case_b, "c": case_c, "d": case_d}
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", default="a,b,c,d", help="comma-separated subset of a,b,c,d")
-    ap.add_argument("--quick", action="store_true", help="small inputs, one warm run each (a smoke test)")
+    ap = arg_parser(__doc__, cases="a,b,c,d", quick="small inputs, one warm run each (a smoke test)")
     ap.add_argument("--repeat", type=int, default=3, help="warm runs per timing (median reported)")
     ap.add_argument("--repeat-tets", type=int, default=1, help="warm runs per jaxmesh timing in case d")
     ap.add_argument("--iterations", type=int, default=None, help="ODT sweeps in case b (default: jaxmesh.smooth's)")
     ap.add_argument("--pslg-triangles", type=int, default=20_000, help="about this many triangles per PSLG in b and c")
     ap.add_argument("--tetgen-minratio", type=float, default=1.5)
     ap.add_argument("--tetgen-mindihedral", type=float, default=10.0)
-    ap.add_argument("--no-append", action="store_true", help="do not append to RESULTS.md")
     args = ap.parse_args(argv)
     if args.quick:
         args.repeat = args.repeat_tets = 1
-    cases = [c.strip() for c in args.cases.split(",") if c.strip()]
-    unknown = set(cases) - set(CASES)
-    if unknown:
-        ap.error(f"unknown case(s) {sorted(unknown)}; choose from {', '.join(CASES)}")
+    cases = chosen_cases(ap, args.cases, CASES)
     results = {}
     for c in cases:
         print(f"--- case {c}")
         results[c] = CASES[c](args)
     record = dict(machine=machine_info(jax_backend=jax.default_backend()), jaxmesh_smooths=has_smooth(),
-                  args=vars(args), date=datetime.datetime.now().isoformat(timespec="seconds"), results=results)
+                  args=vars(args), date=now(), results=results)
     text = "\n".join(line for c in cases for line in MARKDOWN[c](results[c], args))
     save("smooth", record, text, append=not args.no_append and not args.quick)
     return 0

@@ -382,6 +382,46 @@ def test_cli_scan2mesh(tmp_path, capsys):
     assert "hull corners" in capsys.readouterr().err
 
 
+def test_cli_scan2mesh_report_describes_the_written_file(tmp_path, capsys):
+    from jaxmesh.cli import main
+
+    h = bumpy(rows=12, cols=15, nodata=False)
+    src = tmp_path / "dem.npy"
+    np.save(src, h)
+    out = tmp_path / "dem.stl"
+    # a perimeter bound that drops some triangles (and maybe the vertices only they used)
+    assert main(["scan2mesh", str(src), "-o", str(out), "--vertices", "40", "--method", "greedy",
+                 "--max-perimeter", "9", "--report", "--no-progress"]) == 0
+    rep = json.loads((tmp_path / "dem.scan2mesh.json").read_text())
+    back = jaxmesh.io.read_stl(out)
+    assert rep["dropped"] > 0
+    assert rep["n_triangles"] == len(back.triangles) == int.from_bytes(out.read_bytes()[80:84], "little")
+    assert rep["n_vertices"] == len(back.points)
+    assert rep["measured_on"]["n_triangles"] == rep["n_triangles"] + rep["dropped"]
+    assert f"{len(back.triangles):,d} triangles" in capsys.readouterr().out
+
+
+def test_scan2mesh_progress_bars_have_the_caps_as_totals(monkeypatch):
+    import io
+
+    import tqdm.auto
+    import tqdm.std
+
+    made = []
+
+    def bar(*args, **kwargs):
+        made.append(tqdm.std.tqdm(*args, file=io.StringIO(), **kwargs))
+        return made[-1]
+
+    monkeypatch.setattr(tqdm.auto, "tqdm", bar)
+    jaxmesh.scan_to_mesh(bumpy(rows=12, cols=15), 30, method="ga", options=GAOptions(generations=3, population=4),
+                         progress=True)
+    ga = [b for b in made if b.desc.endswith("GA")]
+    assert len(ga) == 1 and ga[0].total == 3 and 1 <= ga[0].n <= 3  # the generation cap
+    assert [b.desc for b in made] == ["scan2mesh ga: error-driven", "scan2mesh ga: GA"]
+    assert all(b.total is not None and b.n <= b.total for b in made)
+
+
 def test_error_curve_matches_single_runs_and_plots():
     import matplotlib
 

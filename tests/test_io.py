@@ -45,8 +45,9 @@ def test_round_trip_planar_trimesh(tmp_path, ext):
     jaxmesh.write(path, TriMesh(P2, T2), **({"binary": False} if ext == "stl" else {}))
     m = jaxmesh.read(path, dim=2)
     same_geometry(m, P2, T2)
-    if ext == "mesh":  # MEDIT says 'Dimension 2': planar without asking
-        assert jaxmesh.read(path).dim == 2
+    # planar files read back planar: every z is 0, so no dim= is needed (MEDIT even says 'Dimension 2')
+    same_geometry(jaxmesh.read(path), P2, T2)
+    assert jaxmesh.read(path, dim=3).points.shape == (len(P2), 3)
 
 
 @pytest.mark.parametrize("ext", [e for e in SURFACE_FORMATS if e != "stl"])  # STL: tests/test_io_stl.py
@@ -190,7 +191,9 @@ def trimeshes(draw, dim):
 def test_random_meshes_round_trip_exactly(tmp_path, mesh, ext):
     path = tmp_path / f"r.{ext}"
     jaxmesh.write(path, mesh)
-    same_geometry(jaxmesh.read(path), mesh.points, mesh.triangles)
+    same_geometry(jaxmesh.read(path, dim=3), mesh.points, mesh.triangles)  # dim=3: the z of a mesh drawn in z = 0
+    if np.any(mesh.points[:, 2]):
+        same_geometry(jaxmesh.read(path), mesh.points, mesh.triangles)
 
 
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -199,6 +202,7 @@ def test_random_planar_meshes_round_trip_exactly(tmp_path, mesh, ext):
     path = tmp_path / f"r.{ext}"
     jaxmesh.write(path, mesh)
     same_geometry(jaxmesh.read(path, dim=2), mesh.points, mesh.triangles)
+    same_geometry(jaxmesh.read(path), mesh.points, mesh.triangles)  # planar files read back planar
 
 
 # --------------------------------------------------------------------------- real files
@@ -302,8 +306,9 @@ def test_real_medit_tet_meshes(relative, v, tri, tet):
 
 def test_dim_option(tmp_path):
     jaxmesh.write(tmp_path / "p.vtu", TriMesh(P2, T2))
-    assert jaxmesh.read(tmp_path / "p.vtu").dim == 3
+    assert jaxmesh.read(tmp_path / "p.vtu").dim == 2  # the planar rule
     assert jaxmesh.read(tmp_path / "p.vtu", dim=3).dim == 3
+    assert np.array_equal(jaxmesh.read(tmp_path / "p.vtu", dim=3).points, np.column_stack([P2, np.zeros(len(P2))]))
     jaxmesh.write(tmp_path / "q.vtu", TriMesh(P3, T2))
     with pytest.raises(MeshError, match=r"vertex 0 has z = "):
         jaxmesh.read(tmp_path / "q.vtu", dim=2)
@@ -312,6 +317,28 @@ def test_dim_option(tmp_path):
         jaxmesh.read(tmp_path / "t.vtu", dim=2)
     jaxmesh.write(tmp_path / "m.mesh", TriMesh(P2, T2))
     assert np.array_equal(jaxmesh.read(tmp_path / "m.mesh", dim=3).points[:, :2], P2)
+
+
+def test_planar_rule_only_for_all_zero_z(tmp_path):
+    # one vertex off the plane, or a tet mesh in z = 0 (flat, but a volume mesh), keeps three coordinates
+    P = np.column_stack([P2, np.zeros(len(P2))])
+    P[3, 2] = 1e-300
+    jaxmesh.write(tmp_path / "bent.vtu", TriMesh(P, T2))
+    assert jaxmesh.read(tmp_path / "bent.vtu").dim == 3
+    flat = TET_P.copy()
+    flat[:, 2] = 0.0
+    jaxmesh.write(tmp_path / "flat.vtu", TetMesh(flat, TETS))
+    assert jaxmesh.read(tmp_path / "flat.vtu").points.shape[1] == 3
+    # -0.0 is zero; data and segments ride along
+    P = np.column_stack([P2, np.full(len(P2), -0.0)])
+    jaxmesh.write(tmp_path / "neg.vtu", TriMesh(P, T2, segments=S2, point_data={"a": np.arange(len(P2), dtype=float)}))
+    m = jaxmesh.read(tmp_path / "neg.vtu")
+    assert m.dim == 2 and np.array_equal(m.segments, S2) and np.array_equal(m.point_data["a"], np.arange(len(P2)))
+
+
+def test_unknown_extension_in_python_mentions_format(tmp_path):
+    with pytest.raises(MeshError, match=r"extension '\.xyz'; pass format="):
+        jaxmesh.read(tmp_path / "m.xyz")
 
 
 def test_format_override_and_case(tmp_path):
@@ -511,8 +538,9 @@ def test_ply_big_endian_mixed_faces_with_face_property(tmp_path):
     )  # fmt: skip
     path = tmp_path / "be.ply"
     path.write_bytes(_ply_header("binary_big_endian", 5, 2, "property short group\n") + vert.tobytes() + faces)
-    m = jaxmesh.read(path)
+    m = jaxmesh.read(path, dim=3)  # every z is 0: planar without dim=3
     assert np.array_equal(m.points, QUAD_PTS) and np.array_equal(m.triangles, [[0, 1, 2], [0, 2, 3], [1, 4, 2]])
+    assert np.array_equal(jaxmesh.read(path).points, QUAD_PTS[:, :2])
     assert np.array_equal(m.point_data["flag"], [1, 2, 3, 4, 5])
     assert np.array_equal(m.cell_data["group"], [7, 7, 9]) and np.array_equal(m.cell_data["face"], [0, 0, 1])
 

@@ -750,7 +750,7 @@ def test_quality_report_empty_and_errors():
         q.quality_report(np.zeros((3, 2)), np.array([[0, 1, 5]]))
 
 
-def test_measure_names_have_one_source():
+def test_measure_names_have_one_source(capsys):
     from jaxmesh import cli, viz
 
     # the report tables are the measure tables, with radians shown as degrees
@@ -767,7 +767,9 @@ def test_measure_names_have_one_source():
     r = q.quality_report(P, T)
     assert list(r["measures"]) == list(q.TRIANGLE_MEASURES)
     # the CLI help names each of them, and viz shows exactly the "rad" ones in degrees
-    help_text = " ".join(cli.EPILOG_QUALITY.split())
+    with pytest.raises(SystemExit):
+        cli.main(["quality", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
     for name in (*q.TRIANGLE_MEASURES, *q.TET_MEASURES):
         assert name in help_text, name
     for name, unit in q.TET_MEASURES.items():

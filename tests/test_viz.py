@@ -59,3 +59,15 @@ def test_surface_and_quality_figure(tmp_path):
     fig = viz.quality_figure(PTS, TRIS, "radius_ratio", path=tmp_path / "q.png")
     assert (tmp_path / "q.png").stat().st_size > 1000
     plt.close(fig)
+
+
+def test_planar_file_draws_as_a_planar_mesh(tmp_path):
+    # a 2D mesh written to .vtu (three coordinates stored) reads back 2D, so it is drawn flat, not as a tilted 3D view
+    path = tmp_path / "flat.vtu"
+    jaxmesh.write(path, jaxmesh.TriMesh(PTS, TRIS))
+    fig = viz.quality_figure(jaxmesh.read(path), measure="min_angle")
+    assert fig.axes[0].name == "rectilinear"
+    plt.close(fig)
+    smoothed = jaxmesh.smooth(jaxmesh.read(path), iterations=2)  # and smooth takes it as the planar mesh it is
+    assert smoothed.points.shape == PTS.shape
+

@@ -28,8 +28,6 @@ def _sign(v):
     return 1 if v > 0.0 else (-1 if v < 0.0 else 0)
 
 
-
-
 #: Coordinates of magnitude in [2**-100, 2**100] (or zero) keep every product in
 #: :func:`crossing_point` free of underflow and overflow, so its arithmetic is exact.
 EXACT_MIN = 2.0**-100

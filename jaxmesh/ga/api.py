@@ -9,6 +9,7 @@ format, :func:`jaxmesh.io.facet_matrices`).
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from dataclasses import dataclass, field
@@ -99,7 +100,8 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
     max_perimeter: Deb's filter of over-long triangles: drop triangles whose (x, y)
         perimeter exceeds it (after the errors are measured). drop_nodata: drop the
         triangles whose centroid lies in a NODATA cell of a height field.
-    progress: a tqdm bar per stage / generation.
+    progress: a tqdm bar per stage, each with the stage's cap as its total (the GA's:
+        ``options.generations``).
 
     Returns a :class:`~jaxmesh.TriMesh` with 3D points (``point_data["sample"]``: the
     sample each vertex is; for a height field also ``"cell"``, its flat index
@@ -122,7 +124,7 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
     t0 = time.perf_counter()
     samples = samples_of(data, spacing)
     times = {"setup": time.perf_counter() - t0}
-    bar = _bar(progress, method)
+    bars = _Bars(progress, method)
     history = []
     reason = ""
     own = None  # the greedy's own triangulation, kept for method="greedy"
@@ -137,7 +139,8 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
             if method == "uniform":
                 v, reason = _m.uniform(samples, n, seed), "uniform"
             else:
-                v, di = _m.deb(samples, n, seed=seed, progress=_tick(bar))
+                v, di = _m.deb(samples, n, seed=seed,
+                               progress=bars.tick("phase 3", _default(_m.deb, "max_generations"), "generation"))
                 reason, history = di["reason"], di.get("history", [])
             times[method] = time.perf_counter() - t
         else:
@@ -147,7 +150,9 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
             if method in ("ga", "error-driven"):
                 t = time.perf_counter()
                 greedy_v = v
-                v, ei = _m.error_driven(samples, greedy_v, seed=seed, max_error=max_error, progress=_tick(bar))
+                v, ei = _m.error_driven(samples, greedy_v, seed=seed, max_error=max_error,
+                                        progress=bars.tick("error-driven", _default(_m.error_driven, "max_iterations"),
+                                                           "iteration"))
                 own, reason = None, ei["reason"]
                 times["error-driven"] = time.perf_counter() - t
             if method == "ga":
@@ -156,13 +161,12 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
                 if max_error is not None:
                     w = w._replace(max_limit=float(max_error) if max_error > 0 else 1e-12)
                 o = options or GAOptions(seed=seed)
-                res = run_ga(samples, [v, greedy_v], o, w, progress=_ga_tick(bar))
+                res = run_ga(samples, [v, greedy_v], o, w, progress=bars.ga_tick(o.generations))
                 v, history, reason, ratio = res.vertices, res.history, res.reason, res.angle_ratio
                 times["ga"] = time.perf_counter() - t
                 times.update({f"ga_{k}": val for k, val in res.times.items()})
     finally:
-        if bar is not None:
-            bar.close()
+        bars.close()
 
     ev = samples.evaluate(v, own, angle_ratio=ratio)
     _, meas, _ = evaluate_population(samples, [ev], FitnessWeights())
@@ -203,35 +207,56 @@ def _centroid_valid(samples: Samples, tri) -> np.ndarray:
     return valid[r * cols + c]
 
 
-def _bar(progress, method):
-    if not progress:
-        return None
-    from tqdm.auto import tqdm
-
-    return tqdm(desc=f"scan2mesh {method}", unit="step")
+def _default(fn, name: str):
+    """The default of keyword argument ``name`` of ``fn``: a stage's cap, the total of its bar."""
+    return inspect.signature(fn).parameters[name].default
 
 
-def _tick(bar):
-    if bar is None:
-        return None
+class _Bars:
+    """One tqdm bar per stage, each with the stage's cap (iterations, generations) as its total.
 
-    def f(step, ev):
-        bar.update(1)
-        if ev is not None:
-            bar.set_postfix(n=len(ev.vertices), rms=f"{ev.rms:.4g}")
+    A stage that stops early (stable, stagnation, the GA's time limit) leaves its bar short of
+    the total, as a loop that breaks out of ``tqdm(range(cap))`` does.
+    """
 
-    return f
+    def __init__(self, progress: bool, method: str):
+        self.enabled, self.method, self.bar = progress, method, None
 
+    def _new(self, stage: str, total: int, unit: str):
+        from tqdm.auto import tqdm
 
-def _ga_tick(bar):
-    if bar is None:
-        return None
+        self.close()
+        self.bar = tqdm(total=total, desc=f"scan2mesh {self.method}: {stage}", unit=unit)
+        return self.bar
 
-    def f(gen, h):
-        bar.update(1)
-        bar.set_postfix(gen=gen, rms=f"{h['rms']:.4g}", max=f"{h['max_error']:.4g}", F=f"{h['mean_f']:.3f}")
+    def tick(self, stage: str, total: int, unit: str):
+        if not self.enabled:
+            return None
+        bar = self._new(stage, total, unit)
 
-    return f
+        def f(step, ev):
+            bar.update(1)
+            if ev is not None:
+                bar.set_postfix(n=len(ev.vertices), rms=f"{ev.rms:.4g}")
+
+        return f
+
+    def ga_tick(self, generations: int):
+        """The GA's bar: its total is the generation cap (``GAOptions.generations``)."""
+        if not self.enabled:
+            return None
+        bar = self._new("GA", generations, "generation")
+
+        def f(gen, h):
+            bar.update(1)
+            bar.set_postfix(rms=f"{h['rms']:.4g}", max=f"{h['max_error']:.4g}", F=f"{h['mean_f']:.3f}")
+
+        return f
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def error_curve(data, counts, methods=("uniform", "greedy", "error-driven", "deb", "ga"), *, seed: int = 0,

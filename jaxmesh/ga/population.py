@@ -182,8 +182,9 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     with probability ``crossover_rate``, then :func:`mutate`; the child's flip gene is
     one parent's, moved with probability ``flip_rate``), and evaluates all the new ones
     in one JAX call. ``weights.error_scale`` defaults to
-    the first seed's RMS. ``progress(generation, best_fitness, best_measures)`` is
-    called after each generation.
+    the first seed's RMS. ``progress(generation, entry)`` is called after each
+    generation with its ``history`` entry: at most ``options.generations`` times (the
+    cap, a progress bar's total; stagnation or the time limit can end the run sooner).
     """
     if not seeds:
         raise MeshError("run_ga needs at least one seed genome")
