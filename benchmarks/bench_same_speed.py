@@ -50,7 +50,8 @@ def _size(result):
         return int(len(r.triangles))
     if hasattr(r, "tets"):
         return int(len(r.tets))
-    return int(np.asarray(r).shape[0])
+    r = np.asarray(r)
+    return int(r.shape[0]) if r.ndim else 1
 
 
 def cases(jm, quick: bool):
@@ -119,11 +120,13 @@ def main(argv=None) -> int:
     for name in calls_new:
         calls_old[name]()  # warm-up: numba loads / compiles, XLA compiles
         calls_new[name]()
+        # before, after, before, after: the better median of each (the machine drifts)
         t_old, r_old = timed(calls_old[name], args.repeats)
         t_new, r_new = timed(calls_new[name], args.repeats)
-        t_old2, _ = timed(calls_old[name], args.repeats)  # old again: the machine's drift shows
-        rows.append({"case": name, "before_s": min(t_old, t_old2), "after_s": t_new,
-                     "ratio": t_new / min(t_old, t_old2), "size_before": _size(r_old), "size_after": _size(r_new)})
+        t_old = min(t_old, timed(calls_old[name], args.repeats)[0])
+        t_new = min(t_new, timed(calls_new[name], args.repeats)[0])
+        rows.append({"case": name, "before_s": t_old, "after_s": t_new,
+                     "ratio": t_new / t_old, "size_before": _size(r_old), "size_after": _size(r_new)})
         r = rows[-1]
         print(f"{name:40s} before {r['before_s'] * 1e3:9.1f} ms  after {r['after_s'] * 1e3:9.1f} ms  "
               f"ratio {r['ratio']:.2f}  size {r['size_before']} / {r['size_after']}", flush=True)
@@ -134,7 +137,7 @@ def main(argv=None) -> int:
     if not args.no_results:
         lines = [f"\n## Same speed after the redesign (issue 16), {stamp}\n",
                  "Each public call as a user makes it, warm (numba and XLA compile kept out), median of "
-                 f"{args.repeats}; 'before' is the better of two medians taken around 'after' (the machine's drift). "
+                 f"{args.repeats}, the better of two such medians for each (taken before, after, before, after: the machine drifts). "
                  "The two packages run in one process on the same inputs (`python benchmarks/bench_same_speed.py "
                  "--before <old checkout>`).\n",
                  "| call | before | after | after / before | size before / after |", "|---|---|---|---|---|"]
