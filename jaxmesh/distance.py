@@ -26,9 +26,10 @@ import math
 
 import numpy as np
 
+from . import _numba
 from ._kernels import bvh as _kernels
 from .errors import MeshError
-from .mesh import TriMesh, as_index_array, as_points
+from .mesh import TriMesh, as_index_array, as_points, unpack
 
 __all__ = ["closest_points", "surface_distance", "SurfaceDistance", "sample_surface", "DEFAULT_LEAF_SIZE"]
 
@@ -117,7 +118,11 @@ class _BVH:
     def query(self, queries: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         q = np.ascontiguousarray(queries, np.float64)
         perm = np.argsort(_kernels.morton_codes(q))  # a coherent order: measured 3-7x faster on 1M queries
-        kernel = _kernels.closest_points if len(q) >= _PARALLEL_FROM else _kernels.closest_points_serial
+        if len(q) >= _PARALLEL_FROM:
+            _numba.use_forksafe_layer()  # before numba's pool can start: children forked later must survive it
+            kernel = _kernels.closest_points
+        else:
+            kernel = _kernels.closest_points_serial
         d, f, x, overflow = kernel(
             q, perm, self.bounds, self.left, self.first, self.count, self.order, self.tri, int(self.depth) + 2
         )
@@ -142,12 +147,7 @@ def closest_points(points, vertices, faces=None, *, leaf_size: int = DEFAULT_LEA
     in the dimension of the input.
     Each call builds the BVH (O(m log m)) and then answers the queries in parallel.
     """
-    if isinstance(vertices, TriMesh):
-        if faces is not None:
-            raise MeshError("pass either a TriMesh or (vertices, faces), not both")
-        vertices, faces = vertices.points, vertices.triangles
-    elif faces is None:
-        raise MeshError("faces is required when vertices are given as an array")
+    vertices, faces, _ = unpack(vertices, faces, kinds=(TriMesh,), names=("vertices", "faces"))
     v = as_points(vertices, "vertices")
     q = as_points(points, "points", dims=(v.shape[1],))
     p, f = _arrays(v, faces, "surface")

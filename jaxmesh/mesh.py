@@ -425,15 +425,30 @@ def check_cells(mesh_or_points, cells=None, *, rtol: float = 1e-12) -> CellCheck
     return CellCheck(np.flatnonzero(degenerate), np.flatnonzero(inverted), len(cells))
 
 
+def unpack(mesh_or_points, cells, *, kinds=None, names=("points", "cells")):
+    """The one door for "a mesh, or (points, cells) arrays": ``(points, cells, mesh)``.
+
+    ``mesh`` is the container when one was given (``kinds``: the container types accepted,
+    default TriMesh and TetMesh), else None; the arrays are returned as given (validation is
+    the caller's, who knows the widths it needs). ``names`` name the two arguments in errors.
+    """
+    kinds = (TriMesh, TetMesh) if kinds is None else kinds
+    if isinstance(mesh_or_points, kinds):
+        if cells is not None:
+            kind = " / ".join(k.__name__ for k in kinds)
+            raise MeshError(f"pass either a {kind} or ({names[0]}, {names[1]}), not both")
+        return mesh_or_points.points, mesh_or_points.cells, mesh_or_points
+    if cells is None:
+        raise MeshError(f"{names[1]} are required when {names[0]} are given as an array")
+    return mesh_or_points, cells, None
+
+
 def _points_cells(mesh_or_points, cells=None) -> tuple[np.ndarray, np.ndarray]:
     """Accept a container or ``(points, cells)`` arrays; return validated arrays."""
-    if isinstance(mesh_or_points, (TriMesh, TetMesh)):
-        if cells is not None:
-            raise MeshError("pass either a mesh or (points, cells), not both")
-        return mesh_or_points.points, mesh_or_points.cells
-    if cells is None:
-        raise MeshError("cells is required when points are given as an array")
-    points = as_points(mesh_or_points)
+    points, cells, mesh = unpack(mesh_or_points, cells)
+    if mesh is not None:
+        return points, cells
+    points = as_points(points)
     c = np.asarray(cells)
     width = c.shape[1] if c.ndim == 2 else -1
     if width not in (3, 4):

@@ -58,43 +58,14 @@ def triangulate(
         seed gets the attribute (and the area bound, NaN for none).
     split_intersections: False (default) raises :class:`~jaxmesh.MeshError` naming
         both segments and the crossing point when two segments cross; True inserts
-        a vertex at each crossing instead (see below).
+        a vertex at each crossing instead (see :func:`~jaxmesh.triangulation.constrained_delaunay`).
     return_info: also return a :class:`~jaxmesh.triangulation.CDTInfo`.
 
-    Returns a :class:`~jaxmesh.TriMesh` (and the info):
-
-    - ``points (n', 2)``: the distinct input vertices in input order (duplicates
-      merged into the first, every input vertex kept, even in holes), then the
-      inserted crossing vertices; ``point_data["source"]`` is the input vertex of
-      each (-1 for inserted ones) and the PSLG's ``vertex_data`` is carried (0 for
-      inserted vertices);
-    - ``triangles (m, 3) int64``, counter-clockwise by exact orient2d; every
-      interior edge that is not a segment is locally Delaunay by exact incircle;
-    - ``segments (s', 2)``: the constrained edges present in the mesh, i.e. the
-      input segments split where they pass through vertices or crossings, ordered
-      by source and along it; ``segment_data["source"]`` is the input segment each
-      came from (where input segments overlap, the lowest index), and the PSLG's
-      ``segment_data`` (e.g. ``"marker"``) is carried from the source; a piece
-      with removed triangles on both sides (e.g. a dangling segment in a hole,
-      or a ring running back along itself on the hull) is not listed;
-    - ``cell_data["region"]`` float64: the attribute of the region seed whose
-      region holds the triangle, 0 where none does; ``cell_data["max_area"]``
-      (NaN where unbounded) when some region has an area bound.
-
-    Domain, as in Triangle: when the segments enclose some area, the triangles
-    reachable from the convex hull without crossing a segment are removed. With
-    no segments, or segments that enclose nothing (Triangle would then remove
-    every triangle), the convex hull is kept. A hole or region seed outside the
-    triangulation is ignored (as in Triangle); one exactly on a segment or on a
-    vertex of a segment is ambiguous and ignored too, with a warning; a region
-    seed in a removed part is ignored. Where region seeds share a region, the
-    later one wins.
-
-    With ``split_intersections`` each crossing is computed exactly and rounded
-    to the nearest float; the rounded vertex is generally off both lines by up
-    to half an ulp, so the two halves of each crossed segment are very slightly
-    bent (not collinear). Detection repeats on the pieces until none crosses.
-    The triangulation is then built like any other, so no triangle is inverted.
+    Returns the :class:`~jaxmesh.TriMesh` of
+    :func:`jaxmesh.triangulation.constrained_delaunay` (and the info), refined when
+    asked: its docstring says what the points, triangles, segments and cell data
+    hold, how the domain, holes and regions are found (as in Triangle) and how
+    crossings are split.
 
     Fewer than three distinct vertices, or all on one line, give no triangles.
 

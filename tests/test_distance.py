@@ -433,7 +433,7 @@ def test_bad_input():
         surface_distance(a, a, samples_per_area=float("inf"))
     with pytest.raises(MeshError, match="points"):
         closest_points(np.zeros((3, 2)), *a)
-    with pytest.raises(MeshError, match="faces is required"):
+    with pytest.raises(MeshError, match="faces are required"):
         closest_points(np.zeros((3, 3)), a[0])
     with pytest.raises(MeshError, match="no faces"):
         closest_points(np.zeros((3, 3)), a[0], np.zeros((0, 3), int))

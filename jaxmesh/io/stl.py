@@ -20,7 +20,7 @@ import os
 import numpy as np
 
 from ..errors import MeshError
-from ..mesh import TriMesh, as_index_array, as_points, points_cells
+from ..mesh import TriMesh, as_index_array, as_points, points_cells, unpack
 from ._common import clean_faces, fail, pad_3d, reading
 
 __all__ = ["read_stl", "write_stl", "facet_matrices", "facet_normals"]
@@ -235,15 +235,10 @@ def write_stl(path, mesh_or_points, triangles=None, *, binary: bool = True, name
     the 80-byte header (binary; never beginning with ``solid``, which would
     make naive readers take the file for ASCII).
     """
-    if isinstance(mesh_or_points, TriMesh):
-        if triangles is not None:
-            raise MeshError("pass either a TriMesh or (points, triangles), not both")
-        p, t = mesh_or_points.points, mesh_or_points.triangles
-    else:
-        if triangles is None:
-            raise MeshError("triangles is required when points are given as an array")
-        p = as_points(mesh_or_points)
-        t = as_index_array(triangles, "triangles", 3, len(p))
+    p, t, mesh = unpack(mesh_or_points, triangles, kinds=(TriMesh,), names=("points", "triangles"))
+    if mesh is None:
+        p = as_points(p)
+        t = as_index_array(t, "triangles", 3, len(p))
     p = pad_3d(p)
     normals = facet_normals(p, t)
     if binary:

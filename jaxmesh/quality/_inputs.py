@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..errors import MeshError
-from ..mesh import TetMesh, TriMesh
+from ..mesh import unpack
 
 
 def _is_jax(x) -> bool:
@@ -25,12 +25,7 @@ def element_inputs(points, cells, width: int, dims: tuple[int, ...]):
     would force a device sync, and a traced one cannot be checked at all; out-of-
     range indices into a JAX gather are clamped by XLA, not reported.
     """
-    if isinstance(points, (TriMesh, TetMesh)):
-        if cells is not None:
-            raise MeshError("pass either a mesh or (points, cells), not both")
-        points, cells = points.points, points.cells
-    elif cells is None:
-        raise MeshError("cells are required when points are given as an array")
+    points, cells, _ = unpack(points, cells)
     kind = "triangles" if width == 3 else "tets"
     if np.ndim(points) != 2 or np.shape(points)[1] not in dims:
         want = " or ".join(f"(n, {d})" for d in dims)

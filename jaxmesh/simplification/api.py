@@ -30,7 +30,7 @@ import time
 import numpy as np
 
 from ..errors import MeshError
-from ..mesh import TriMesh, as_given, as_index_array, as_points, trusted
+from ..mesh import TriMesh, as_given, as_index_array, as_points, trusted, unpack
 from .._kernels.bvh import morton_codes
 from . import _collapse as collapse
 from . import _incidence as incidence
@@ -125,19 +125,17 @@ def _mask(locked, n, name="locked"):
 def _inputs(vertices, faces, target_faces, target_error, *, boundary, placement, boundary_weight, feature_weight,
             max_normal_angle, min_quality, shape_threshold, feature_angle):
     """Validate :func:`simplify`'s input and options: ``(as_mesh, V0, F0, target_faces)``."""
-    as_mesh = isinstance(vertices, TriMesh)
+    if faces is None and not isinstance(vertices, TriMesh):
+        raise MeshError("faces is missing: simplify(vertices, faces, ...)")
+    V0, F0, mesh = unpack(vertices, faces, kinds=(TriMesh,), names=("vertices", "faces"))
+    as_mesh = mesh is not None
     if as_mesh:
-        if faces is not None:
-            raise MeshError("pass either a TriMesh or (vertices, faces), not both")
-        if vertices.dim != 3:
+        if mesh.dim != 3:
             raise MeshError("simplify needs a surface in 3D; this TriMesh has 2D points")
-        V0, F0 = vertices.points, vertices.triangles
         if F0.shape[0] == 0:
             raise MeshError("faces is empty: nothing to simplify")
     else:
-        if faces is None:
-            raise MeshError("faces is missing: simplify(vertices, faces, ...)")
-        V0, F0 = _validate(vertices, faces)
+        V0, F0 = _validate(V0, F0)
     m = F0.shape[0]
     if boundary not in _BOUNDARY:
         raise MeshError(f"boundary={boundary!r}; expected one of {_BOUNDARY}")

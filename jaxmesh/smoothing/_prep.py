@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import _jit, predicates, topology
 from ..errors import MeshError
-from ..mesh import TetMesh, TriMesh, as_index_array, as_points, check_distinct_vertices
+from ..mesh import TriMesh, as_index_array, as_points, check_distinct_vertices, unpack
 
 #: Incidence-table width: triangles (mean degree 6) and tets (mean degree ~ 24).
 TABLE_WIDTH = {2: 8, 3: 28}
@@ -176,12 +176,8 @@ def problem(mesh_or_points, cells, *, fixed, boundary: str, constrained_edges) -
     """Validate the input of :func:`jaxmesh.smooth` and decide who moves."""
     if boundary not in ("fixed", "slide"):
         raise MeshError(f"boundary={boundary!r}; expected 'fixed' or 'slide'")
-    mesh = None
-    if isinstance(mesh_or_points, (TriMesh, TetMesh)):
-        if cells is not None:
-            raise MeshError("pass either a TriMesh / TetMesh or (points, cells), not both")
-        mesh = mesh_or_points
-        points, cells = mesh.points, mesh.cells
+    points, cells, mesh = unpack(mesh_or_points, cells)
+    if mesh is not None:
         if isinstance(mesh, TriMesh) and mesh.dim != 2:
             raise MeshError("smoothing a surface TriMesh (3D points) is not supported: points must be (n, 2)")
         if isinstance(mesh, TriMesh) and constrained_edges is None and len(mesh.segments):

@@ -56,7 +56,7 @@ import numpy as np
 
 from .. import _jit
 from ..errors import MeshError
-from ..mesh import TetMesh, TriMesh
+from ..mesh import unpack
 from .._jaxops import cross, cross2, dot, safe_div, safe_pow, sub
 
 __all__ = [
@@ -150,12 +150,7 @@ def shape_barrier(q, tau=1e-2):
 
 def _mesh_arrays(points, cells):
     """Check shapes/dtypes (and values for host arrays); return (points, cells, d) as JAX arrays."""
-    if isinstance(points, (TriMesh, TetMesh)):
-        if cells is not None:
-            raise MeshError("pass either a mesh or (points, cells), not both")
-        points, cells = points.points, points.cells
-    elif cells is None:
-        raise MeshError("cells are required when points are given as an array")
+    points, cells, _ = unpack(points, cells)
     shape = np.shape(points)
     if len(shape) != 2 or shape[1] not in (2, 3):
         raise MeshError(f"points must have shape (n, 2) or (n, 3), got {shape}")

@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import topology
 from ..errors import MeshError
-from ..mesh import TriMesh, as_given, as_index_array, as_points, check_distinct_vertices, trusted
+from ..mesh import TriMesh, as_given, as_index_array, as_points, check_distinct_vertices, trusted, unpack
 from .._kernels import lawson as _k
 
 __all__ = ["make_delaunay", "FlipInfo"]
@@ -131,16 +131,9 @@ def make_delaunay(points, triangles=None, constrained_edges=None, *, return_info
     O(n^2) flips) when ``n^2 + 1000`` flips did not finish. A triangulation
     that wraps around a vertex more than once is not detected.
     """
-    mesh = None
-    if isinstance(points, TriMesh):
-        if triangles is not None:
-            raise MeshError("pass either a TriMesh or (points, triangles), not both")
-        mesh = points
-        points, triangles = mesh.points, mesh.triangles
-        if constrained_edges is None and len(mesh.segments):
-            constrained_edges = mesh.segments
-    elif triangles is None:
-        raise MeshError("triangles is required when points are given as an array")
+    points, triangles, mesh = unpack(points, triangles, kinds=(TriMesh,), names=("points", "triangles"))
+    if mesh is not None and constrained_edges is None and len(mesh.segments):
+        constrained_edges = mesh.segments
     p, t, nbr = _validated(points, triangles)
     n = len(p)
     con = _constraint_marks(t, n, constrained_edges)
