@@ -41,6 +41,17 @@ SWEEP_METHODS = ["odt", "laplace", "cvt"]
 
 SQ3 = math.sqrt(3.0)
 
+def _smooth(*args, **kw):
+    """jaxmesh.smooth with array inputs given back as a mesh (these tests read ``out.points`` /
+    ``out.triangles``); the return rule itself is tested in test_arrays_in_arrays_out_*."""
+    res = jaxmesh.smooth(*args, **kw)
+    if isinstance(args[0], (jaxmesh.TriMesh, jaxmesh.TetMesh)):
+        return res
+    pts, cells = res[0], res[1]
+    mesh = (jaxmesh.TriMesh if cells.shape[1] == 3 else jaxmesh.TetMesh)(pts, cells)
+    return (mesh, res[2]) if kw.get("return_info") else mesh
+
+
 
 # --------------------------------------------------------------------------- independent helpers (NumPy)
 
@@ -334,7 +345,7 @@ def test_result_types_info_and_history():
     p, t = jittered_hex(0)
     mesh = jaxmesh.TriMesh(p, t, point_data={"id": np.arange(len(p))})
     t0 = time.perf_counter()
-    out, info = jaxmesh.smooth(mesh, method="odt", iterations=4, tol=0.0, return_info=True)
+    out, info = _smooth(mesh, method="odt", iterations=4, tol=0.0, return_info=True)
     wall = time.perf_counter() - t0
     assert isinstance(out, jaxmesh.TriMesh) and out.points.shape == p.shape and out.points.dtype == np.float64
     assert np.array_equal(out.point_data["id"], np.arange(len(p)))
@@ -358,25 +369,27 @@ def test_result_types_info_and_history():
         assert h["mean_min_angle"][i] == pytest.approx(ang.min(1).mean(), rel=1e-9)
         assert h["odt_energy"][i] == pytest.approx(odt_energy_np(q, k), rel=1e-9)
     # the largest move of the last sweep is what it says (compare with the previous sweep's output)
-    prev, _ = jaxmesh.smooth(mesh, method="odt", iterations=3, tol=0.0, return_info=True)
+    prev, _ = _smooth(mesh, method="odt", iterations=3, tol=0.0, return_info=True)
     assert h["max_move"][-1] == pytest.approx(np.linalg.norm(out.points - prev.points, axis=1).max(), rel=1e-6)
 
 
-def test_arrays_in_same_type_out_and_zero_iterations():
+def test_arrays_in_arrays_out_and_zero_iterations():
     p, t = jittered_hex(1)
-    out, info = jaxmesh.smooth(p, t, iterations=0, return_info=True)
-    assert isinstance(out, jaxmesh.TriMesh) and info.iterations == 0
-    assert np.array_equal(out.points, p) and tri_set(out.triangles) == tri_set(t)
+    p2, t2, info = jaxmesh.smooth(p, t, iterations=0, return_info=True)
+    assert isinstance(p2, np.ndarray) and isinstance(t2, np.ndarray) and info.iterations == 0
+    assert np.array_equal(p2, p) and tri_set(t2) == tri_set(t)
     q, k = jittered_tets(0, n=4)
-    out3, _ = jaxmesh.smooth(q, k, method="laplace", iterations=1, return_info=True)
-    assert isinstance(out3, jaxmesh.TetMesh) and np.array_equal(out3.tets, k)
+    q3, k3 = jaxmesh.smooth(q, k, method="laplace", iterations=1)
+    assert q3.shape == q.shape and np.array_equal(k3, k)
+    mesh3 = jaxmesh.smooth(jaxmesh.TetMesh(q, k), method="laplace", iterations=1)
+    assert isinstance(mesh3, jaxmesh.TetMesh) and np.array_equal(mesh3.points, q3)
 
 
 def test_tol_stops_early_and_reports_convergence():
     p, t = jittered_hex(2)
-    _, info = jaxmesh.smooth(p, t, method="odt", iterations=50, tol=10.0, return_info=True)  # any move is below 10 mean edges
+    _, info = _smooth(p, t, method="odt", iterations=50, tol=10.0, return_info=True)  # any move is below 10 mean edges
     assert info.iterations == 1 and info.converged
-    _, info = jaxmesh.smooth(p, t, method="odt", iterations=3, tol=0.0, return_info=True)
+    _, info = _smooth(p, t, method="odt", iterations=3, tol=0.0, return_info=True)
     assert info.iterations == 3 and not info.converged
 
 
@@ -387,7 +400,7 @@ def test_tol_stops_early_and_reports_convergence():
 @pytest.mark.parametrize("method", METHODS_2D)
 def test_equilateral_lattice_is_a_fixed_point(method, flips):
     p, t, b = hex_patch(5)
-    out, info = jaxmesh.smooth(jaxmesh.TriMesh(p, t), method=method, iterations=5, tol=0.0, flips=flips, return_info=True)
+    out, info = _smooth(jaxmesh.TriMesh(p, t), method=method, iterations=5, tol=0.0, flips=flips, return_info=True)
     assert np.abs(out.points - p).max() <= 1e-12  # lattice spacing 1
     assert tri_set(out.triangles) == tri_set(t)
     assert np.array_equal(out.points[b], p[b])
@@ -406,8 +419,8 @@ def _rotation(angle):
 def test_rigid_motion_invariance(method, flips, seed, angle, shift):
     p, t = jittered_hex(seed, jitter=0.3)
     R, s = _rotation(angle), np.array(shift)
-    a, _ = jaxmesh.smooth(p, t, method=method, iterations=4, tol=0.0, flips=flips, return_info=True)
-    b, _ = jaxmesh.smooth(p @ R.T + s, t, method=method, iterations=4, tol=0.0, flips=flips, return_info=True)
+    a, _ = _smooth(p, t, method=method, iterations=4, tol=0.0, flips=flips, return_info=True)
+    b, _ = _smooth(p @ R.T + s, t, method=method, iterations=4, tol=0.0, flips=flips, return_info=True)
     assert tri_set(a.triangles) == tri_set(b.triangles)
     scale = np.abs(p).max() + np.abs(s).max()
     assert np.abs((a.points @ R.T + s) - b.points).max() <= 1e-9 * scale
@@ -420,7 +433,7 @@ def test_rigid_motion_invariance(method, flips, seed, angle, shift):
 @pytest.mark.parametrize("seed", [3, 4])
 def test_odt_energy_decreases_every_sweep(seed, flips):
     p, t = jittered_hex(seed, jitter=0.35)
-    out, info = jaxmesh.smooth(p, t, method="odt", iterations=12, tol=0.0, flips=flips, return_info=True)
+    out, info = _smooth(p, t, method="odt", iterations=12, tol=0.0, flips=flips, return_info=True)
     e = info.history["odt_energy"]
     assert e.shape == (13,)
     assert e[0] == pytest.approx(odt_energy_np(p, t), rel=1e-12)
@@ -448,11 +461,11 @@ def test_odt_energy_minimisation():
     lattice_p, lattice_t, lattice_b = hex_patch(5)
     e_opt = odt_energy_np(lattice_p, lattice_t)
     # the equilateral lattice is a fixed point
-    out, _ = jaxmesh.smooth(lattice_p, lattice_t, method="odt-energy", iterations=30, return_info=True)
+    out, _ = _smooth(lattice_p, lattice_t, method="odt-energy", iterations=30, return_info=True)
     assert np.abs(out.points - lattice_p).max() <= 1e-12
     # the energy goes down to (about) the lattice's; history entry 0 = input, last = output
     p, t = jittered_hex(5, jitter=0.35)
-    out, info = jaxmesh.smooth(p, t, method="odt-energy", iterations=30, return_info=True)
+    out, info = _smooth(p, t, method="odt-energy", iterations=30, return_info=True)
     e0, e1 = odt_energy_np(p, t), odt_energy_np(out.points, out.triangles)
     assert e1 - e_opt < 0.1 * (e0 - e_opt), (e0, e1, e_opt)  # measured: 20.19 -> 16.238, lattice 16.238
     assert info.history["odt_energy"][0] == pytest.approx(e0, rel=1e-12)
@@ -461,13 +474,13 @@ def test_odt_energy_minimisation():
     assert_no_inverted(out)
     # the timings of a warm call add up (consistency, not speed): both >= 0 and within the wall time
     t0 = time.perf_counter()
-    _, info = jaxmesh.smooth(p, t, method="odt-energy", iterations=30, return_info=True)
+    _, info = _smooth(p, t, method="odt-energy", iterations=30, return_info=True)
     wall = time.perf_counter() - t0
     assert 0 <= info.compile_time and 0 <= info.run_time, (info.compile_time, info.run_time)
     assert info.compile_time + info.run_time <= 1.05 * wall + 0.05, (info.compile_time, info.run_time, wall)
     # a tangled-looking input never inverts (same size and fixed set as above: no new compile)
     q, k = tangled_hex()
-    out, _ = jaxmesh.smooth(q, k, method="odt-energy", iterations=30, return_info=True)
+    out, _ = _smooth(q, k, method="odt-energy", iterations=30, return_info=True)
     assert_no_inverted(out)
     assert np.array_equal(out.points[lattice_b], q[lattice_b])
     assert np.abs(out.points - q).max() > 1e-3
@@ -475,7 +488,7 @@ def test_odt_energy_minimisation():
     # (each energy and each fixed set compiles anew, seconds each: one call covers both)
     idx = np.flatnonzero(~lattice_b)[::5]
     held = lattice_b | np.isin(np.arange(len(q)), idx)
-    out, _ = jaxmesh.smooth(q, k, method=jaxmesh.smoothing.EnergyMin(energy="mean-ratio"), iterations=30, fixed=idx,
+    out, _ = _smooth(q, k, method=jaxmesh.smoothing.EnergyMin(energy="mean-ratio"), iterations=30, fixed=idx,
                             return_info=True)
     assert np.array_equal(out.points[held], q[held])
     assert np.abs(out.points[~held] - q[~held]).max() > 1e-3
@@ -485,7 +498,7 @@ def test_odt_energy_minimisation():
 def test_odt_energy_on_tets():
     p, t = jittered_tets(21)
     b = boundary_mask(t, len(p))
-    out, info = jaxmesh.smooth(jaxmesh.TetMesh(p, t), method="odt-energy", iterations=20, return_info=True)
+    out, info = _smooth(jaxmesh.TetMesh(p, t), method="odt-energy", iterations=20, return_info=True)
     assert isinstance(out, jaxmesh.TetMesh) and np.array_equal(out.tets, t)
     assert_no_inverted(out)
     assert np.array_equal(out.points[b], p[b])
@@ -657,7 +670,7 @@ def test_fixed_vertices_are_bit_identical(method):
     mask[rng.choice(inner, 12, replace=False)] = True
     for fixed, held in ((None, b), (mask, b | mask), (idx, b | np.isin(np.arange(len(p)), idx)),
                         (idx.tolist(), b | np.isin(np.arange(len(p)), idx))):
-        out, _ = jaxmesh.smooth(mesh, method=method, iterations=5, fixed=fixed, return_info=True)
+        out, _ = _smooth(mesh, method=method, iterations=5, fixed=fixed, return_info=True)
         assert np.array_equal(out.points[held], p[held])
         assert np.abs(out.points[~held] - p[~held]).max() > 1e-3  # the others do move
 
@@ -668,13 +681,13 @@ def test_segment_vertices_of_a_quality_mesh_are_bit_identical(method):
     on_segment = np.zeros(len(mesh.points), bool)
     on_segment[mesh.segments.ravel()] = True
     assert (~on_segment).sum() >= 10
-    out, _ = jaxmesh.smooth(mesh, method=method, iterations=5, return_info=True)
+    out, _ = _smooth(mesh, method=method, iterations=5, return_info=True)
     assert np.array_equal(out.points[on_segment], mesh.points[on_segment])
     assert np.array_equal(out.segments, mesh.segments)
     assert edge_set(mesh.segments) <= edge_set(out.triangles)
     assert np.abs(out.points - mesh.points).max() > 1e-4
     # the same constraint given as arrays
-    out2, _ = jaxmesh.smooth(mesh.points, mesh.triangles, method=method, iterations=5,
+    out2, _ = _smooth(mesh.points, mesh.triangles, method=method, iterations=5,
                              constrained_edges=mesh.segments, return_info=True)
     assert np.array_equal(out2.points[on_segment], mesh.points[on_segment])
     assert edge_set(mesh.segments) <= edge_set(out2.triangles)
@@ -697,7 +710,7 @@ HARD_2D = {
 def test_no_inverted_triangle(case, method, flips):
     p, t = HARD_2D[case]()
     b = boundary_mask(t, len(p))
-    out, info = jaxmesh.smooth(p, t, method=method, iterations=8, flips=flips, return_info=True)
+    out, info = _smooth(p, t, method=method, iterations=8, flips=flips, return_info=True)
     assert_no_inverted(out)
     assert np.array_equal(out.points[b], p[b])
     assert len(out.triangles) == len(t)
@@ -711,7 +724,7 @@ def test_l_fan_unguarded_sweep_inverts_but_smooth_reverts():
     raw = np.asarray(jaxmesh.smoothing.sweep(jnp.asarray(p), jnp.asarray(t), jnp.asarray(movable), method="laplace"))
     np.testing.assert_allclose(raw[0], p[1:].mean(0), rtol=1e-14)
     assert (orient2d_all(raw, t) < 0).any()
-    out, info = jaxmesh.smooth(p, t, method="laplace", iterations=3, flips=False, return_info=True)
+    out, info = _smooth(p, t, method="laplace", iterations=3, flips=False, return_info=True)
     assert np.array_equal(out.points, p)
     assert info.history["reverted"].sum() >= 1
 
@@ -726,7 +739,7 @@ TET_METHODS = ["odt", "laplace", "smart-laplace"]
 def test_jittered_tets_never_invert(method):
     p, t = jittered_tets(21)
     b = boundary_mask(t, len(p))
-    out, info = jaxmesh.smooth(jaxmesh.TetMesh(p, t), method=method, iterations=6, return_info=True)
+    out, info = _smooth(jaxmesh.TetMesh(p, t), method=method, iterations=6, return_info=True)
     assert isinstance(out, jaxmesh.TetMesh) and np.array_equal(out.tets, t)
     assert_no_inverted(out)
     assert np.array_equal(out.points[b], p[b])
@@ -748,7 +761,7 @@ def test_real_tet_mesh_never_inverts(name, method):
         mesh = sub_tetmesh(mesh, 3000)
     p, t = mesh.points, mesh.tets
     b = boundary_mask(t, len(p))
-    out, _ = jaxmesh.smooth(mesh, method=method, iterations=5, return_info=True)
+    out, _ = _smooth(mesh, method=method, iterations=5, return_info=True)
     assert_no_inverted(out)
     assert np.array_equal(out.points[b], p[b])
     if method == "smart-laplace":
@@ -763,7 +776,7 @@ def test_real_tet_mesh_never_inverts(name, method):
 @given(seed=st.integers(0, 2**31 - 1))
 def test_smart_laplace_never_lowers_the_worst_angle(flips, seed):
     p, t = clustered_square(seed)
-    out, info = jaxmesh.smooth(p, t, method="smart-laplace", iterations=6, tol=0.0, flips=flips, return_info=True)
+    out, info = _smooth(p, t, method="smart-laplace", iterations=6, tol=0.0, flips=flips, return_info=True)
     h = info.history["min_angle"]
     assert h[0] == pytest.approx(min_angles(p, t).min(), rel=1e-9)
     assert h[-1] == pytest.approx(min_angles(out.points, out.triangles).min(), rel=1e-9)
@@ -817,7 +830,7 @@ def _slide_mesh(seed):
 def test_boundary_slide_keeps_vertices_on_their_lines(method):
     mesh, lines = _slide_mesh(31)
     p = mesh.points
-    out, _ = jaxmesh.smooth(mesh, method=method, iterations=10, boundary="slide", return_info=True)
+    out, _ = _smooth(mesh, method=method, iterations=10, boundary="slide", return_info=True)
     q = out.points
     assert_no_inverted(out)
     moved_on_lines = 0.0
@@ -836,7 +849,7 @@ def test_boundary_slide_keeps_vertices_on_their_lines(method):
     assert signed_areas(q, out.triangles).sum() == pytest.approx(25.0, rel=1e-12)
     assert edge_set(mesh.segments) <= edge_set(out.triangles)
     # with the default (fixed) boundary none of these vertices moves
-    held, _ = jaxmesh.smooth(mesh, method=method, iterations=3, return_info=True)
+    held, _ = _smooth(mesh, method=method, iterations=3, return_info=True)
     on_lines = np.concatenate([c for _, _, c in lines])
     assert np.array_equal(held.points[on_lines], p[on_lines])
 
@@ -848,12 +861,12 @@ def test_boundary_slide_keeps_vertices_on_their_lines(method):
 def test_flips_give_constrained_delaunay_and_keep_segments(method):
     mesh = jaxmesh.triangulate(square_with_slit_pslg(), min_angle=25)
     # scramble it first: lattice-like moves without flips leave a non-Delaunay input
-    rough, _ = jaxmesh.smooth(mesh, method="laplace", iterations=2, flips=False, return_info=True)
-    out, info = jaxmesh.smooth(rough, method=method, iterations=6, flips=True, return_info=True)
+    rough, _ = _smooth(mesh, method="laplace", iterations=2, flips=False, return_info=True)
+    out, info = _smooth(rough, method=method, iterations=6, flips=True, return_info=True)
     assert edge_set(mesh.segments) <= edge_set(out.triangles)
     assert non_delaunay_edges(out.points, out.triangles, out.segments) == []
     assert_no_inverted(out)
-    still, info0 = jaxmesh.smooth(rough, method=method, iterations=6, flips=False, return_info=True)
+    still, info0 = _smooth(rough, method=method, iterations=6, flips=False, return_info=True)
     assert np.array_equal(still.triangles, rough.triangles)
     assert (info0.history["flips"] == 0).all()
 
@@ -861,7 +874,7 @@ def test_flips_give_constrained_delaunay_and_keep_segments(method):
 def test_flips_repair_a_non_delaunay_input():
     p, t = long_diagonal_mesh()
     assert non_delaunay_edges(p, t)  # the input is not Delaunay
-    out, info = jaxmesh.smooth(p, t, method="odt", iterations=1, flips=True, return_info=True)
+    out, info = _smooth(p, t, method="odt", iterations=1, flips=True, return_info=True)
     assert info.history["flips"].sum() > 0
     assert non_delaunay_edges(out.points, out.triangles) == []
     assert_no_inverted(out)
@@ -878,8 +891,8 @@ def test_size_function_grades_the_mesh():
         seen.append(np.shape(x))
         return 0.05 + 0.15 * np.asarray(x)[:, 0]
 
-    plain, _ = jaxmesh.smooth(p, t, method="odt", iterations=25, return_info=True)
-    graded, _ = jaxmesh.smooth(p, t, method="odt", iterations=25, size=h, return_info=True)
+    plain, _ = _smooth(p, t, method="odt", iterations=25, return_info=True)
+    graded, _ = _smooth(p, t, method="odt", iterations=25, size=h, return_info=True)
     assert seen and all(len(s) == 2 and s[1] == 2 for s in seen)
 
     def half_means(m):
@@ -896,7 +909,7 @@ def test_size_function_grades_the_mesh():
 @pytest.mark.parametrize("name", ["pslg/poly2tri_tank.dat", "pslg/double_hex.poly"])
 def test_odt_with_flips_raises_the_mean_min_angle(name):
     mesh = jaxmesh.triangulate(jaxmesh.read_pslg(data_file(name)), min_angle=25)
-    out, info = jaxmesh.smooth(mesh, method="odt", flips=True, return_info=True)
+    out, info = _smooth(mesh, method="odt", flips=True, return_info=True)
     before, after = min_angles(mesh.points, mesh.triangles).mean(), min_angles(out.points, out.triangles).mean()
     assert after > before + 0.1, (before, after)  # measured: tank 37.62 -> 37.98, double_hex more
     assert info.history["mean_min_angle"][-1] == pytest.approx(after, rel=1e-9)
@@ -914,32 +927,32 @@ def test_bad_input_raises_mesh_error_naming_it():
     p, t = jittered_hex(61)
     mesh = jaxmesh.TriMesh(p, t)
     with pytest.raises(jaxmesh.MeshError, match="laplace") as e:
-        jaxmesh.smooth(mesh, method="lloyd-ish")
+        _smooth(mesh, method="lloyd-ish")
     assert all(m in str(e.value) for m in ("odt", "smart-laplace", "cvt", "odt-energy"))
     with pytest.raises(jaxmesh.MeshError, match="slide") as e:
-        jaxmesh.smooth(mesh, boundary="free")
+        _smooth(mesh, boundary="free")
     assert "fixed" in str(e.value)
     with pytest.raises(jaxmesh.MeshError, match=str(len(p) + 7)):
-        jaxmesh.smooth(mesh, fixed=np.array([0, len(p) + 7]))
+        _smooth(mesh, fixed=np.array([0, len(p) + 7]))
     with pytest.raises(jaxmesh.MeshError):
-        jaxmesh.smooth(mesh, fixed=np.zeros(len(p) + 1, bool))
+        _smooth(mesh, fixed=np.zeros(len(p) + 1, bool))
     with pytest.raises(jaxmesh.MeshError, match="iterations"):
-        jaxmesh.smooth(mesh, iterations=-1)
+        _smooth(mesh, iterations=-1)
     q, k = jittered_tets(0, n=4)
     for kwargs in (dict(method="cvt"), dict(boundary="slide")):
         with pytest.raises(jaxmesh.MeshError):
-            jaxmesh.smooth(jaxmesh.TetMesh(q, k), **kwargs)
+            _smooth(jaxmesh.TetMesh(q, k), **kwargs)
     surface = jaxmesh.TriMesh(np.column_stack([p, np.zeros(len(p))]), t)
     with pytest.raises(jaxmesh.MeshError):
-        jaxmesh.smooth(surface)
+        _smooth(surface)
     with pytest.raises(jaxmesh.MeshError, match="EnergyMin"):
-        jaxmesh.smooth(mesh, method=jaxmesh.smoothing.EnergyMin(energy="nope"))
+        _smooth(mesh, method=jaxmesh.smoothing.EnergyMin(energy="nope"))
     with pytest.raises(jaxmesh.MeshError, match="EnergyMin"):
-        jaxmesh.smooth(mesh, method=jaxmesh.smoothing.EnergyMin(solver="nope"))
+        _smooth(mesh, method=jaxmesh.smoothing.EnergyMin(solver="nope"))
     with pytest.raises(jaxmesh.MeshError, match="ODT"):
-        jaxmesh.smooth(mesh, method=jaxmesh.smoothing.ODT(relax=2.5))
+        _smooth(mesh, method=jaxmesh.smoothing.ODT(relax=2.5))
     with pytest.raises(jaxmesh.MeshError, match="expected one of 'odt'"):
-        jaxmesh.smooth(mesh, method="nope")
+        _smooth(mesh, method="nope")
 
 
 def test_inputs_are_not_mutated():
@@ -949,7 +962,7 @@ def test_inputs_are_not_mutated():
     mask[:5] = True
     mask_in = mask.copy()
     for method in ("odt", "smart-laplace"):
-        out, _ = jaxmesh.smooth(p, t, method=method, iterations=3, fixed=mask, return_info=True)
+        out, _ = _smooth(p, t, method=method, iterations=3, fixed=mask, return_info=True)
         assert np.array_equal(p, p_in) and np.array_equal(t, t_in) and np.array_equal(mask, mask_in)
         assert not np.shares_memory(out.points, p)
     movable = ~boundary_mask(t, len(p))
@@ -968,7 +981,7 @@ def test_cli_smooth_matches_the_api(tmp_path, capsys):
     assert cli.main(["smooth", str(src), "-o", str(dst), "--method", "odt", "--iterations", "3"]) == 0
     capsys.readouterr()
     got = jaxmesh.read(dst, dim=2)
-    want, _ = jaxmesh.smooth(jaxmesh.read(src, dim=2), method="odt", iterations=3, return_info=True)
+    want, _ = _smooth(jaxmesh.read(src, dim=2), method="odt", iterations=3, return_info=True)
     assert np.allclose(got.points, want.points, rtol=0, atol=1e-12)
     assert tri_set(got.triangles) == tri_set(want.triangles)
     assert np.abs(got.points - p).max() > 1e-3
@@ -1029,6 +1042,6 @@ def test_cli_triangulate_then_smooth(tmp_path, capsys):
     assert_no_inverted(b)
     assert signed_areas(b.points, b.triangles).sum() == pytest.approx(1.0 - 0.04, rel=1e-12)
     # the same as the API: triangulate, then smooth with its defaults
-    want, _ = jaxmesh.smooth(jaxmesh.triangulate(jaxmesh.read_pslg(src), min_angle=30, max_area=0.005), method="odt", return_info=True)
+    want, _ = _smooth(jaxmesh.triangulate(jaxmesh.read_pslg(src), min_angle=30, max_area=0.005), method="odt", return_info=True)
     np.testing.assert_allclose(b.points, want.points, rtol=0, atol=1e-12)
     assert tri_set(b.triangles) == tri_set(want.triangles)

@@ -14,6 +14,17 @@ import jaxmesh
 from jaxmesh import MeshError, TetMesh, TriMesh, predicates
 from jaxmesh.smoothing import _color_kernels as _ck
 
+def _smooth(*args, **kw):
+    """jaxmesh.smooth with array inputs given back as a mesh (these tests read ``out.points`` /
+    ``out.triangles``); the return rule itself is tested in test_arrays_in_arrays_out_*."""
+    res = jaxmesh.smooth(*args, **kw)
+    if isinstance(args[0], (jaxmesh.TriMesh, jaxmesh.TetMesh)):
+        return res
+    pts, cells = res[0], res[1]
+    mesh = (jaxmesh.TriMesh if cells.shape[1] == 3 else jaxmesh.TetMesh)(pts, cells)
+    return (mesh, res[2]) if kw.get("return_info") else mesh
+
+
 
 def jittered_grid(k=9, jitter=0.3, seed=0):
     """A k x k grid of the unit square, interior points jittered, Delaunay triangulated."""
@@ -41,7 +52,7 @@ def grid():
 
 @pytest.fixture(scope="module")
 def smoothed(grid):
-    return jaxmesh.smooth(grid, method="quasiconvex", iterations=6)
+    return _smooth(grid, method="quasiconvex", iterations=6, return_info=True)
 
 
 def test_min_angle_never_decreases_and_rises(grid, smoothed):
@@ -68,7 +79,7 @@ def test_boundary_bit_identical_and_inputs_untouched(grid, smoothed):
 
 @pytest.mark.parametrize("criterion,sense", [("min-area", 1), ("max-edge", -1), ("bank-smith", 1), ("max-angle", -1)])
 def test_worst_value_monotone_per_criterion(grid, criterion, sense):
-    out, info = jaxmesh.smooth(grid, method="quasiconvex", criterion=criterion, iterations=3, flips=False, return_info=True)
+    out, info = _smooth(grid, method="quasiconvex", criterion=criterion, iterations=3, flips=False, return_info=True)
     h = info.history["criterion"]
     assert np.all(sense * np.diff(h) >= -1e-12), h
     assert np.array_equal(out.triangles, grid.triangles) or set(map(tuple, np.sort(out.triangles, 1))) == set(
@@ -103,7 +114,7 @@ def _star_worst(points, tris, v):
 
 def _one_colour(grid):
     """(ccw triangles, the interior vertices of colour 0, a fixed mask for everyone else)."""
-    tris = np.asarray(jaxmesh.smooth(grid, method="odt", iterations=0, return_info=True)[0].triangles)  # ccw, same numbering
+    tris = np.asarray(_smooth(grid, method="odt", iterations=0, return_info=True)[0].triangles)  # ccw, same numbering
     colors = _ck.greedy_colors(tris, len(grid.points))
     movers = [v for v in np.flatnonzero(colors == 0) if _star_polygon(tris, v) is not None]
     fixed = np.ones(len(grid.points), bool)
@@ -120,7 +131,7 @@ def test_batched_sweep_matches_one_star_at_a_time(grid):
     """
     tris, movers, fixed = _one_colour(grid)
     tol = 1e-3
-    out, info = jaxmesh.smooth(grid, method="quasiconvex", iterations=1, flips=False, placement_tol=tol, fixed=fixed, return_info=True)
+    out, info = _smooth(grid, method="quasiconvex", iterations=1, flips=False, placement_tol=tol, fixed=fixed, return_info=True)
     assert info.history["placements"][0] == len(movers) > 5
     p = grid.points
     loops = [_star_polygon(tris, v) for v in movers]
@@ -142,7 +153,7 @@ def test_single_star_reaches_brute_force():
     ring = np.c_[r * np.cos(th), r * np.sin(th)]
     pts = np.r_[ring, [[0.3, -0.2]]]
     tris = np.array([[7, i, (i + 1) % 7] for i in range(7)])
-    out, _ = jaxmesh.smooth(pts, tris, method="quasiconvex", iterations=1, flips=False, placement_tol=1e-6, return_info=True)
+    out, _ = _smooth(pts, tris, method="quasiconvex", iterations=1, flips=False, placement_tol=1e-6, return_info=True)
     # brute force: the star's min angle on a grid, refined twice around the best point
     best, bx = -np.inf, np.zeros(2)
     for span in (1.5, 0.05, 0.002):
@@ -168,8 +179,8 @@ def test_rotation_invariant(grid):
     """A quarter turn (exact in floating point) gives the same optimal star qualities."""
     tris, movers, fixed = _one_colour(grid)
     R = np.array([[0.0, -1.0], [1.0, 0.0]])
-    a, _ = jaxmesh.smooth(grid, method="quasiconvex", iterations=1, flips=False, fixed=fixed, return_info=True)
-    b, _ = jaxmesh.smooth(grid.points @ R.T, grid.triangles, method="quasiconvex", iterations=1, flips=False, fixed=fixed, return_info=True)
+    a, _ = _smooth(grid, method="quasiconvex", iterations=1, flips=False, fixed=fixed, return_info=True)
+    b, _ = _smooth(grid.points @ R.T, grid.triangles, method="quasiconvex", iterations=1, flips=False, fixed=fixed, return_info=True)
     for v in movers:
         assert _star_worst(a.points, tris, v) == pytest.approx(_star_worst(b.points, tris, v), abs=1e-6)
     assert np.array_equal(a.points[fixed] @ R.T, b.points[fixed])
@@ -184,7 +195,7 @@ def test_slide_keeps_boundary_vertices_on_their_line():
     side = (np.isclose(p[:, 1], 0) & (p[:, 0] > 0) & (p[:, 0] < 1))
     p[side, 0] += rng.uniform(-0.3, 0.3, side.sum()) / (k - 1)
     mesh = TriMesh(p, jaxmesh.delaunay(p))
-    out, info = jaxmesh.smooth(mesh, method="quasiconvex", iterations=3, boundary="slide", return_info=True)
+    out, info = _smooth(mesh, method="quasiconvex", iterations=3, boundary="slide", return_info=True)
     assert np.array_equal(out.points[side, 1], p[side, 1])  # y = 0 exactly
     assert not np.array_equal(out.points[side, 0], p[side, 0])
     corners = (np.isin(p[:, 0], (0, 1))) & (np.isin(p[:, 1], (0, 1)))
@@ -216,7 +227,7 @@ def cube_tets(k=4, jitter=0.2, seed=0):
 @pytest.mark.parametrize("criterion", ["min-solid-angle", "min-dihedral-sine"])
 def test_tets_monotone_exact_and_boundary_fixed(criterion):
     mesh = cube_tets(k=3)
-    out, info = jaxmesh.smooth(mesh, method="quasiconvex", criterion=criterion, iterations=2, return_info=True)
+    out, info = _smooth(mesh, method="quasiconvex", criterion=criterion, iterations=2, return_info=True)
     h = info.history["criterion"]
     assert np.all(np.diff(h) >= -1e-12) and h[-1] > h[0]
     t = out.tets
@@ -228,21 +239,21 @@ def test_tets_monotone_exact_and_boundary_fixed(criterion):
 
 
 def test_mixture_and_errors(grid):
-    out, info = jaxmesh.smooth(grid, method="quasiconvex", criterion={"min-angle": 1, "min-area": 0.5}, iterations=1, return_info=True)
+    out, info = _smooth(grid, method="quasiconvex", criterion={"min-angle": 1, "min-area": 0.5}, iterations=1, return_info=True)
     assert np.isnan(info.history["criterion"]).all()
     assert all_ccw(out.points, out.triangles)
     with pytest.raises(MeshError, match="not a triangle criterion"):
-        jaxmesh.smooth(grid, method="quasiconvex", criterion="min-solid-angle")
+        _smooth(grid, method="quasiconvex", criterion="min-solid-angle")
     with pytest.raises(MeshError, match="criterion is for method='quasiconvex'"):
-        jaxmesh.smooth(grid, method="odt", criterion="min-angle")
+        _smooth(grid, method="odt", criterion="min-angle")
     with pytest.raises(MeshError, match=r"Quasiconvex\(tol=0.0\)"):
-        jaxmesh.smooth(grid, method="quasiconvex", placement_tol=0.0)
+        _smooth(grid, method="quasiconvex", placement_tol=0.0)
     with pytest.raises(MeshError, match="weight"):
-        jaxmesh.smooth(grid, method="quasiconvex", criterion={"min-angle": -1})
+        _smooth(grid, method="quasiconvex", criterion={"min-angle": -1})
 
 
 def test_iterations_zero_returns_input(grid):
-    out, info = jaxmesh.smooth(grid, method="quasiconvex", iterations=0, return_info=True)
+    out, info = _smooth(grid, method="quasiconvex", iterations=0, return_info=True)
     assert np.array_equal(out.points, grid.points) and info.converged and isinstance(out, TriMesh)
 
 
@@ -257,7 +268,7 @@ def test_cli_quasiconvex_matches_the_api(grid, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "optimal placements" in printed
     got = jaxmesh.read(dst, dim=2)
-    want, info = jaxmesh.smooth(jaxmesh.read(src, dim=2), method="quasiconvex",
+    want, info = _smooth(jaxmesh.read(src, dim=2), method="quasiconvex",
                                 criterion={"min-angle": 1.0, "min-area": 0.5}, iterations=2, return_info=True)
     assert np.allclose(got.points, want.points, rtol=0, atol=1e-12)
     import json

@@ -351,67 +351,12 @@ def smooth(
     solver_info = None
     done, converged, reason = 0, False, "iterations"
     if method == "odt-energy":
-        # rounds of at most ENERGY_ROUND solver steps with Lawson flips between them (2D)
-        rounds = []
-        while done < iterations:
-            steps = min(iterations - done, ENERGY_ROUND if (flips and st.d == 2) else iterations)
-            used, solver_info, ct = _energy_round(st, spec.energy, spec.solver, steps, tol, per, guard_notes)
-            compile_time += ct
-            done += max(used, 1)
-            nf = _flip(st) if (flips and st.d == 2) else 0
-            per["flips"].append(nf)
-            rounds.append({k: solver_info.get(k) for k in ("steps", "converged", "energy_before", "energy_after")})
-            record()
-            if solver_info.get("converged") and nf == 0:
-                converged, reason = True, f"solver converged ({solver_info.get('message', '')})".strip()
-                break
-            reason = str(solver_info.get("message", ""))
-        if solver_info is not None:
-            solver_info["rounds"] = rounds
-        done = len(rounds)
+        done, converged, reason, solver_info, ct = _energy_rounds(st, spec, iterations, tol, flips, per, guard_notes,
+                                                                   record)
+        compile_time += ct
     else:
-        bar = None
-        if progress:
-            from tqdm.auto import tqdm
-
-            bar = tqdm(total=iterations, desc=f"smooth {method}", unit="sweep")
-        if method == "smart-laplace":
-            st.ensure_colors()
-        line_search = method == "odt" and size is None
-        for it in range(iterations):
-            st.update_weights()
-            base = st.checked
-            if method == "smart-laplace":
-                X_new = _staged.call(_smart_stage, st.X, st.C, st.w, st.real, st.tables, st.movable, st.slide, st.colors,
-                                     n_colors=st.n_colors)
-            else:
-                X_new = _staged.propose(method, base, st.C, st.w, st.hard, st.tables, st.movable, st.slide,
-                                        jnp.float64(st.relax))
-            acc, n_back, hit = _staged.guard(base, X_new, st.C, st.real, st.tables, st.keep, st.host)
-            if line_search and not hit and acc.energy > base.energy:
-                acc = _staged_backtrack(st, base, acc)
-            max_move = _staged.max_move(acc.X, base.X)
-            st.X, st.checked = acc.X, acc
-            per["max_move"].append(max_move)
-            per["reverted"].append(int(n_back))
-            if hit:
-                guard_notes.append(f"sweep {it + 1}: the guard's cap of {_sw.GUARD_ROUNDS} rounds was hit, the sweep undone")
-            nf = _flip(st) if (flips and st.d == 2) else 0
-            per["flips"].append(nf)
-            if nf and method == "smart-laplace":
-                st.ensure_colors()
-            record()
-            done = it + 1
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix(min_angle=f"{hist['min_angle'][-1]:.2f}")
-            if edge > 0 and max_move <= tol * edge:
-                converged, reason = True, f"largest move {max_move:.3g} <= tol * mean edge length"
-                break
-        if bar is not None:
-            bar.close()
-        if iterations == 0:
-            converged, reason = True, "iterations=0"
+        done, converged, reason = _sweeps(st, method, iterations, tol, flips, size, progress, edge, hist, per,
+                                          guard_notes, record)
     back = np.asarray(per["reverted"])
     if back.sum():
         guard_notes.insert(0, (
@@ -431,6 +376,79 @@ def smooth(
         solver=solver_info,
     )
     return as_given(prob.mesh is not None, _output(prob, st), info, return_info)
+
+
+def _energy_rounds(st, spec, iterations, tol, flips, per, guard_notes, record):
+    """``method="odt-energy"``: rounds of at most ENERGY_ROUND solver steps with Lawson flips between
+    them (2D). Returns ``(rounds done, converged, reason, solver info, compile seconds)``."""
+    done, converged, reason, solver_info, compile_time = 0, False, "iterations", None, 0.0
+    rounds = []
+    while done < iterations:
+        steps = min(iterations - done, ENERGY_ROUND if (flips and st.d == 2) else iterations)
+        used, solver_info, ct = _energy_round(st, spec.energy, spec.solver, steps, tol, per, guard_notes)
+        compile_time += ct
+        done += max(used, 1)
+        nf = _flip(st) if (flips and st.d == 2) else 0
+        per["flips"].append(nf)
+        rounds.append({k: solver_info.get(k) for k in ("steps", "converged", "energy_before", "energy_after")})
+        record()
+        if solver_info.get("converged") and nf == 0:
+            converged, reason = True, f"solver converged ({solver_info.get('message', '')})".strip()
+            break
+        reason = str(solver_info.get("message", ""))
+    if solver_info is not None:
+        solver_info["rounds"] = rounds
+    done = len(rounds)
+    return done, converged, reason, solver_info, compile_time
+
+
+def _sweeps(st, method, iterations, tol, flips, size, progress, edge, hist, per, guard_notes, record):
+    """The Jacobi sweeps of the point methods, each guarded, then flipped (2D). Returns
+    ``(sweeps done, converged, reason)``."""
+    done, converged, reason = 0, False, "iterations"
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=iterations, desc=f"smooth {method}", unit="sweep")
+    if method == "smart-laplace":
+        st.ensure_colors()
+    line_search = method == "odt" and size is None
+    for it in range(iterations):
+        st.update_weights()
+        base = st.checked
+        if method == "smart-laplace":
+            X_new = _staged.call(_smart_stage, st.X, st.C, st.w, st.real, st.tables, st.movable, st.slide, st.colors,
+                                 n_colors=st.n_colors)
+        else:
+            X_new = _staged.propose(method, base, st.C, st.w, st.hard, st.tables, st.movable, st.slide,
+                                    jnp.float64(st.relax))
+        acc, n_back, hit = _staged.guard(base, X_new, st.C, st.real, st.tables, st.keep, st.host)
+        if line_search and not hit and acc.energy > base.energy:
+            acc = _staged_backtrack(st, base, acc)
+        max_move = _staged.max_move(acc.X, base.X)
+        st.X, st.checked = acc.X, acc
+        per["max_move"].append(max_move)
+        per["reverted"].append(int(n_back))
+        if hit:
+            guard_notes.append(f"sweep {it + 1}: the guard's cap of {_sw.GUARD_ROUNDS} rounds was hit, the sweep undone")
+        nf = _flip(st) if (flips and st.d == 2) else 0
+        per["flips"].append(nf)
+        if nf and method == "smart-laplace":
+            st.ensure_colors()
+        record()
+        done = it + 1
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(min_angle=f"{hist['min_angle'][-1]:.2f}")
+        if edge > 0 and max_move <= tol * edge:
+            converged, reason = True, f"largest move {max_move:.3g} <= tol * mean edge length"
+            break
+    if bar is not None:
+        bar.close()
+    if iterations == 0:
+        converged, reason = True, "iterations=0"
+    return done, converged, reason
 
 
 def _quasiconvex(prob, criterion, iterations, tol, flips, placement_tol, progress):
