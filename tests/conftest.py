@@ -1,4 +1,17 @@
-"""Shared test fixtures: the real-data folder next to the checkout."""
+"""Shared test fixtures: the real-data folder next to the checkout; the hypothesis profiles.
+
+Hypothesis profiles (``JAXMESH_HYPOTHESIS_PROFILE``, default ``"deterministic"``):
+
+- ``"deterministic"``: ``derandomize=True`` (the examples are a function of the test, so
+  CI never fails at random, and nothing is replayed from a local ``.hypothesis`` database),
+  no deadline, the reproduction blob printed on failure;
+- ``"wide"``: random examples, for wide searches, ten times as many
+  (``JAXMESH_HYPOTHESIS_SCALE`` times, see :func:`pytest_collection_modifyitems`).
+
+A test's own ``@settings(...)`` overrides the profile only for the keys it names: the
+``max_examples`` the test files name win over any profile, while ``derandomize``,
+``deadline`` and ``print_blob``, which they do not name, come from the profile.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +19,34 @@ import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+settings.register_profile("deterministic", derandomize=True, deadline=None, print_blob=True)
+settings.register_profile("wide", derandomize=False, deadline=None, print_blob=True, max_examples=1000)
+#: The profile in force (the profile is loaded before the test modules are imported, so
+#: their ``settings(...)`` objects inherit from it).
+HYPOTHESIS_PROFILE = os.environ.get("JAXMESH_HYPOTHESIS_PROFILE", "deterministic")
+settings.load_profile(HYPOTHESIS_PROFILE)
+#: Under the "wide" profile, each test's own ``max_examples`` is multiplied by this.
+WIDE_SCALE = int(os.environ.get("JAXMESH_HYPOTHESIS_SCALE", "10"))
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under the "wide" profile, scale the ``max_examples`` a test names itself (the profile's
+    own value reaches only the tests that name none). Hypothesis keeps a test's settings in
+    ``_hypothesis_internal_use_settings`` and reads it when the test runs; without that
+    attribute (another Hypothesis) the tests run with their own counts."""
+    if HYPOTHESIS_PROFILE != "wide" or WIDE_SCALE == 1:
+        return
+    seen = set()
+    for item in items:
+        fn = getattr(getattr(item, "obj", None), "__func__", getattr(item, "obj", None))
+        own = getattr(fn, "_hypothesis_internal_use_settings", None)
+        if own is None or own is settings.default or id(fn) in seen or not hasattr(fn, "hypothesis"):
+            continue  # not a hypothesis test, one with the profile's own settings, or done
+        seen.add(id(fn))
+        fn._hypothesis_internal_use_settings = settings(own, max_examples=own.max_examples * WIDE_SCALE)
+
 
 ROOT = Path(__file__).resolve().parents[1]
 #: ../shared/data beside the checkout (CI always has it; a user's clone may not).

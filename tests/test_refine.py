@@ -44,8 +44,11 @@ def areas(mesh) -> np.ndarray:
     return 0.5 * ((P[:, 1, 0] - P[:, 0, 0]) * (P[:, 2, 1] - P[:, 0, 1]) - (P[:, 1, 1] - P[:, 0, 1]) * (P[:, 2, 0] - P[:, 0, 0]))
 
 
-def assert_valid(mesh, cdt, *, delaunay_constrained=True):
-    """CCW (exact), conforming, same area as the CDT, constrained Delaunay (exact)."""
+def assert_valid(mesh, cdt, *, delaunay_constrained=True, area_atol=0.0):
+    """CCW (exact), conforming, same area as the CDT, constrained Delaunay (exact).
+
+    area_atol: for domains so thin that the rounding of the vertices put on segments
+    (about an ulp off the line each) moves the area by more than 1e-12 of it."""
     P, T = mesh.points, mesh.triangles
     assert P.dtype == np.float64 and T.dtype == np.int64
     o = orient2d_array(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]])
@@ -53,7 +56,7 @@ def assert_valid(mesh, cdt, *, delaunay_constrained=True):
     nb = neighbors(T)
     assert (nb != -2).all()
     a0 = math.fsum(areas(cdt))
-    assert math.isclose(math.fsum(areas(mesh)), a0, rel_tol=1e-12)
+    assert math.isclose(math.fsum(areas(mesh)), a0, rel_tol=1e-12, abs_tol=area_atol)
     # every unconstrained interior edge is locally Delaunay (exact incircle)
     seg = {tuple(e) for e in np.sort(mesh.segments, axis=1).tolist()}
     t_idx, j_idx = np.nonzero(nb >= 0)
@@ -417,6 +420,30 @@ def test_tiny_segment_is_graded_to_not_left(theta):
     assert len(info.exempt) == 0
     assert_quality(out, info, theta)
     assert_segments_kept(out, cdt)
+
+
+def test_flat_needle_is_exempt_at_its_tiny_input_angle():
+    # found by benchmarks/fuzz_refine.py: the domain is a needle with input angles of 1.3e-12
+    # (at 0) and 9.3e-6 degrees (at 2); a flat triangle whose smallest angle is at vertex 1
+    # (no small input angle) has its other small angle at vertex 2: that is the one to blame
+    v = np.array([[0.25, 0.0], [0.24999999999998673, 8.140943319467764e-08], [0.24999999999998673, 8.140944451895249e-08]])
+    cdt = cdt_of(PSLG(v, np.array([[0, 1], [1, 2], [2, 0]])))
+    out, info = refine(cdt, min_angle=30.0, return_info=True)
+    assert_valid(out, cdt, area_atol=1e-21)  # the area is 7.5e-29: vertices on the 8e-8 segments move it
+    assert_explained(out, info, 30.0)
+    assert info.status == "done"
+    assert 2 in info.exempt_apex.tolist() and (info.exempt_angle < 1e-5).all()
+
+
+def test_segment_below_the_resolution_is_reported_as_precision():
+    # found by benchmarks/fuzz_refine.py: segment 0-1 is 7e-26 long at x = 0.75 (ulp 1.1e-16); the
+    # triangles at it cannot be fixed in floating point, and the status says so
+    v = np.array([[0.75, 9.666306665593689e-12], [0.75, 9.66630666559376e-12], [-0.5717644025970192, 0.22359298383355747]])
+    cdt = cdt_of(PSLG(v, np.array([[0, 1], [1, 2], [2, 0]])))
+    out, info = refine(cdt, min_angle=15.0, return_info=True)
+    assert_valid(out, cdt, area_atol=1e-16)  # the area is 4.7e-26: vertices on the long segments move it
+    assert_explained(out, info, 15.0)
+    assert info.status == "precision" and len(info.unresolved) > 0
 
 
 # --------------------------------------------------------------------------- through jaxmesh.triangulate

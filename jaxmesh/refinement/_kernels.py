@@ -83,9 +83,9 @@ QUEUE_FULL = 5
 
 #: Drop codes (values >= 0 are the apex vertex of a small input angle).
 DROP_NONE = -1
-DROP_PRECISION = -2  #: a subsegment too short to split in floating point
+DROP_PRECISION = -2  #: at the resolution of floating point (a triangle a few ulps thin)
 DROP_BOUNDARY = -3  #: would need a vertex on the boundary (``boundary_steiner=False``)
-DROP_FAILED = -4  #: no valid cavity (never expected; reported)
+DROP_FAILED = -4  #: no valid cavity, splits that keep failing, well above the resolution (never expected)
 
 INPUT = 0
 SEGMENT = 1
@@ -630,6 +630,62 @@ def _grading_split(X, M, t, a, b):
     return (X[b, 0] - X[a, 0]) ** 2 + (X[b, 1] - X[a, 1]) ** 2 > 4.0 * lmax2
 
 
+#: A triangle whose smallest altitude is at most this many ulps (of its largest coordinate)
+#: is "ulp-thin": the vertices that would fix it are at the resolution of floating point
+#: (``DROP_PRECISION``).
+ULP_THIN = 64
+
+
+@njit(cache=True)
+def _ulp_thin(X, M, t):
+    """True when the smallest altitude of triangle t (at most its shortest edge) is at most
+    ``ULP_THIN`` ulps of its largest coordinate."""
+    a = M[t, 0]
+    b = M[t, 1]
+    c = M[t, 2]
+    lmax2 = 0.0
+    big = 0.0
+    for j in range(3):
+        u = M[t, (j + 1) % 3]
+        v = M[t, (j + 2) % 3]
+        lmax2 = max(lmax2, (X[v, 0] - X[u, 0]) ** 2 + (X[v, 1] - X[u, 1]) ** 2)
+        big = max(big, abs(X[u, 0]), abs(X[u, 1]))
+    area2 = abs(orient2d(X[a, 0], X[a, 1], X[b, 0], X[b, 1], X[c, 0], X[c, 1]))  # twice the area
+    limit = ULP_THIN * 2.220446049250313e-16 * big
+    return area2 <= limit * math.sqrt(lmax2)
+
+
+@njit(cache=True)
+def _stuck(X, M, t):
+    """The drop code of a triangle that cannot be fixed (no valid cavity, splits that keep
+    failing) with no small input angle to blame: ``DROP_PRECISION`` when it is ulp-thin
+    (:data:`ULP_THIN`), else ``DROP_FAILED``."""
+    return DROP_PRECISION if _ulp_thin(X, M, t) else DROP_FAILED
+
+
+@njit(cache=True)
+def _small_angle_corner(X, M, vang, t, sin2, small_deg):
+    """The input vertex of triangle t with the smallest input angle below ``small_deg``
+    among those where t's own angle is below the bound (``sin2``: sin^2 of it), or -1."""
+    best = -1
+    cos2 = 1.0 - sin2
+    for i in range(3):
+        a = M[t, i]
+        if a >= vang.shape[0] or not (vang[a] < small_deg):
+            continue
+        b = M[t, (i + 1) % 3]
+        c = M[t, (i + 2) % 3]
+        ux = X[b, 0] - X[a, 0]
+        uy = X[b, 1] - X[a, 1]
+        vx = X[c, 0] - X[a, 0]
+        vy = X[c, 1] - X[a, 1]
+        dot = ux * vx + uy * vy
+        if dot > 0.0 and dot * dot > cos2 * (ux * ux + uy * uy) * (vx * vx + vy * vy):
+            if best < 0 or vang[a] < vang[best]:
+                best = a
+    return best
+
+
 @njit(cache=True)
 def _split_point(X, V, P, pang, shell_deg, k, a, b):
     """Where subsegment ab (of piece k) is split: on a concentric shell (power-of-two
@@ -896,7 +952,7 @@ def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
         lmin = -1.0
         if beyond >= 0:
             if beyond == nb:
-                M[t, TDROP] = DROP_FAILED
+                M[t, TDROP] = _stuck(X, M, t)
                 continue
             # the new vertex lies beyond (or on) a subsegment: split that instead
             if not boundary_steiner and S[beyond, SBO] < 0:
@@ -942,7 +998,7 @@ def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
                 stamp += 1
                 k_new = _commit(M, F, V, S, SF, stamp, p, ncav, nb, ntri, -1, -1, -1, False)
                 if k_new < 0:
-                    M[t, TDROP] = DROP_FAILED
+                    M[t, TDROP] = _stuck(X, M, t)
                     continue
                 ntri += nb - ncav
                 nv += 1
@@ -967,10 +1023,16 @@ def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
         # retry the triangle after the splits
         M[t, TDEF] += 1 if grading else DEFERRAL_UNIT
         if M[t, TDEF] > MAX_DEFERRALS * DEFERRAL_UNIT:
-            # the splits it asks for keep failing; at the apex of a small input angle
-            # (e.g. a spike of nearly collinear vertices) that is the angle's doing
-            r = M[t, js]
-            M[t, TDROP] = r if (r < vang.shape[0] and vang[r] < small_deg) else DROP_FAILED
+            # the splits it asks for keep failing; for a skinny triangle at the apex of a
+            # small input angle (e.g. a spike of nearly collinear vertices) that is the
+            # angle's doing, also when the triangle is flat and that apex holds its other
+            # small angle; in a triangle a few ulps thin it is the floating point's
+            r = -1
+            if skinny_only:
+                r = M[t, js]
+                if not (r < vang.shape[0] and vang[r] < small_deg):
+                    r = _small_angle_corner(X, M, vang, t, sin2, small_deg)
+            M[t, TDROP] = r if r >= 0 else _stuck(X, M, t)
             continue
         if not _queue_push(Q, QH, t, ver, bucket):
             full = True

@@ -80,10 +80,12 @@ class RefineInfo:
         short to split in floating point); empty after a normal run.
     status: why the run ended as it did: ``"done"`` (``unresolved`` is empty),
         ``"steiner_cap"`` (stopped at the cap), or, when triangles are left
-        unresolved, the most serious reason among them: ``"failed"`` (the splits a
-        triangle asks for kept failing with no small input angle to blame, e.g.
-        subsegments too short to split in floating point, or no valid cavity),
-        ``"precision"`` (its new vertex is not finite in floating point),
+        unresolved, the most serious reason among them: ``"failed"`` (no valid
+        cavity, or splits that kept failing, with no small input angle to blame and
+        the triangle well above the resolution of floating point: never expected,
+        please report the input), ``"precision"`` (the triangle is a few ulps thin,
+        so the vertices that would fix it cannot be placed in floating point, or
+        its new vertex is not finite),
         ``"boundary_steiner"`` (it needs a vertex on the boundary, which
         ``boundary_steiner=False`` forbids), ``"size_rounds"`` (the sizing function
         still asked for smaller triangles after :data:`MAX_SIZE_ROUNDS` rounds).
@@ -460,7 +462,7 @@ def _status(status: int, why: np.ndarray, size_capped: bool) -> str:
         return "boundary_steiner"
     if ((why == _k.DROP_BOUNDARY) | (why == _k.DROP_PRECISION)).all():
         return "precision"
-    return "failed"  # DROP_FAILED, a too-large triangle left at an apex, or (never expected) one not left
+    return "failed"  # DROP_FAILED, or a triangle left at an apex that is too large for its (new) size bound
 
 
 def _output(mesh: TriMesh, st: _State, P, piece_src, vang, theta, status, rounds, max_steiner):
