@@ -473,3 +473,18 @@ def as_given(given_container: bool, out, info=None, return_info: bool = False):
     if not return_info:
         return result
     return (result, info) if given_container else (*result, info)
+
+
+#: Smallest non-zero coordinate magnitude the exact 2D kernels accept (2^-500): below it the
+#: squares of differences leave the normal range and the predicates' error bounds underflow.
+TINY = 2.0**-500
+
+
+def check_tiny(points: np.ndarray, name: str, what: str) -> None:
+    """Raise a MeshError naming the first coordinate that is not 0 but below :data:`TINY`."""
+    tiny = (points != 0) & (np.abs(points) < TINY)
+    if tiny.any():
+        i, j = np.argwhere(tiny)[0]
+        raise MeshError(f"{name}[{i}, {j}] = {float(points[i, j])!r}: {what} needs every coordinate to be 0 or at "
+                        f"least {TINY:.3g} in magnitude (smaller ones underflow in the exact predicates' error "
+                        "bounds); round it to 0 or rescale the input")

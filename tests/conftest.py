@@ -4,7 +4,7 @@ Hypothesis profiles (``JAXMESH_HYPOTHESIS_PROFILE``, default ``"deterministic"``
 
 - ``"deterministic"``: ``derandomize=True`` (the examples are a function of the test, so
   CI never fails at random, and nothing is replayed from a local ``.hypothesis`` database),
-  no deadline, the reproduction blob printed on failure;
+  no deadline, no timing health check, the reproduction blob printed on failure;
 - ``"wide"``: random examples, for wide searches, ten times as many
   (``JAXMESH_HYPOTHESIS_SCALE`` times, see :func:`pytest_collection_modifyitems`).
 
@@ -19,9 +19,12 @@ import os
 from pathlib import Path
 
 import pytest
-from hypothesis import settings
+from hypothesis import HealthCheck, settings
 
-settings.register_profile("deterministic", derandomize=True, deadline=None, print_blob=True)
+# too_slow is the one health check that depends on the machine's speed: a loaded 2-core CI
+# machine must not fail a test the code passes
+settings.register_profile("deterministic", derandomize=True, deadline=None, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("wide", derandomize=False, deadline=None, print_blob=True, max_examples=1000)
 #: The profile in force (the profile is loaded before the test modules are imported, so
 #: their ``settings(...)`` objects inherit from it).

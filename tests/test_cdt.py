@@ -577,3 +577,16 @@ def test_crossing_detection_matches_brute_force(seed, k, grid):
     brute = {(i, j) for i in range(len(S)) for j in range(i + 1, len(S))
              if side(*S[i], S[j, 0]) * side(*S[i], S[j, 1]) < 0 and side(*S[j], S[i, 0]) * side(*S[j], S[i, 1]) < 0}
     assert set(map(tuple, found.tolist())) == brute and len(found) == len(brute)
+
+
+def test_subnormal_coordinates_are_refused_not_an_internal_error():
+    # found by benchmarks/fuzz_refine.py: a subnormal coordinate made the kernels' error
+    # bounds underflow and the CDT raised InternalError; it is bad input, named as such
+    v = np.array([[0.25, 0.0], [0.25, 1e-323], [1.0, 0.0], [0.0, 1.0]])
+    seg = np.array([[0, 1], [1, 2], [2, 3], [3, 0]])
+    with pytest.raises(MeshError, match=r"vertices\[1, 1\] = 1e-323"):
+        jaxmesh.triangulate(v, seg)
+    with pytest.raises(MeshError, match=r"vertices\[1, 1\]"):
+        jaxmesh.triangulate(v, seg, min_angle=20)
+    v[1, 1] = 0.0  # zero is fine
+    assert len(jaxmesh.triangulate(v, seg).triangles) >= 1

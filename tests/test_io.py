@@ -186,7 +186,7 @@ def trimeshes(draw, dim):
     return TriMesh(pts, np.array(keep))
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(mesh=trimeshes(3), ext=st.sampled_from(["vtu", "obj", "off", "ply", "mesh"]))
 def test_random_meshes_round_trip_exactly(tmp_path, mesh, ext):
     path = tmp_path / f"r.{ext}"
@@ -196,7 +196,7 @@ def test_random_meshes_round_trip_exactly(tmp_path, mesh, ext):
         same_geometry(jaxmesh.read(path), mesh.points, mesh.triangles)
 
 
-@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(mesh=trimeshes(2), ext=st.sampled_from(["vtk", "msh", "ply"]))
 def test_random_planar_meshes_round_trip_exactly(tmp_path, mesh, ext):
     path = tmp_path / f"r.{ext}"

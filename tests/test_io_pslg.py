@@ -186,7 +186,7 @@ def star(center, radius, angles, radii):
 angles_st = st.lists(st.floats(0, 2 * np.pi, exclude_max=True), min_size=3, max_size=12, unique=True)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(
     outer=angles_st,
     holes=st.lists(angles_st, max_size=3),

@@ -84,7 +84,7 @@ _coord = st.integers(-2, 2).map(float)
 _point = st.tuples(_coord, _coord, _coord)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(
     pts=st.lists(_point, min_size=3, max_size=12),
     picks=st.lists(st.tuples(st.integers(0, 11), st.integers(0, 11), st.integers(0, 11)), min_size=1, max_size=15),

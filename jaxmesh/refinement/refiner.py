@@ -32,7 +32,8 @@ import numpy as np
 from .._kernels import carving, segment_insertion, trilinks
 from ..errors import InternalError, MeshError
 from .._kernels import lawson as _lk
-from ..mesh import TriMesh, trusted
+from ..mesh import TINY as _TINY
+from ..mesh import TriMesh, check_tiny, trusted
 from . import _kernels as _k
 from .insertion import insertion_value
 
@@ -57,8 +58,8 @@ def offcenter_factor_for(min_angle: float) -> float:
 #: Small input angles (degrees): the apexes the Miller-Pav-Walkington rule and Shewchuk's rule look at.
 SMALL_INPUT_ANGLE = 60.0
 
-#: Smallest non-zero coordinate magnitude refinement accepts (2^-500: squares of differences stay normal).
-TINY = 2.0**-500
+#: Smallest non-zero coordinate magnitude refinement accepts (see :data:`jaxmesh.mesh.TINY`).
+TINY = _TINY
 
 #: Rounds of refinement against the sizing function before giving up.
 MAX_SIZE_ROUNDS = 32
@@ -322,12 +323,7 @@ def refine(
 
     x0 = np.ascontiguousarray(mesh.points[:, 0])
     y0 = np.ascontiguousarray(mesh.points[:, 1])
-    tiny = (mesh.points != 0) & (np.abs(mesh.points) < TINY)
-    if tiny.any():
-        i, j = np.argwhere(tiny)[0]
-        raise MeshError(f"points[{i}, {j}] = {mesh.points[i, j]!r}: refinement needs every coordinate to be 0 or at "
-                        f"least {TINY:.3g} in magnitude (smaller ones underflow in the exact predicates' error "
-                        "bounds); round it to 0 or rescale the input")
+    check_tiny(mesh.points, "points", "refinement")
     if (_lk.orientations(x0, y0, tri0) <= 0).any():
         i = int(np.flatnonzero(_lk.orientations(x0, y0, tri0) <= 0)[0])
         raise MeshError(f"triangle {i} {tri0[i].tolist()} is not strictly counter-clockwise")

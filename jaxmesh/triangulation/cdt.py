@@ -49,7 +49,7 @@ import numpy as np
 
 from .._kernels.predicates import orient2d_batch
 from ..errors import InternalError, MeshError
-from ..mesh import PSLG, TriMesh, trusted
+from ..mesh import PSLG, TriMesh, check_tiny, trusted
 from .._kernels import carving, cleaning, crossing_search, exact_crossings, segment_insertion, splitting
 from .points import delaunay
 
@@ -343,6 +343,7 @@ def constrained_delaunay(
     """
     pslg = _as_pslg(pslg_or_vertices, segments, holes, regions)
     v = pslg.vertices
+    check_tiny(v, "vertices", "the constrained Delaunay triangulation")
     split = split_intersections and len(pslg.segments) > 1
     built = None
     if split:  # crossings are found on the merged vertices, before triangulating
