@@ -9,9 +9,6 @@ import sys
 import time
 from pathlib import Path
 
-from .quality import TET_MEASURES, TRIANGLE_MEASURES
-from .smoothing import METHODS as _SMOOTH_METHODS
-
 
 def _measure_list(title: str, names) -> str:
     """'Title: a, b, c.' wrapped like the rest of a help epilog."""
@@ -30,8 +27,16 @@ n_degenerate, file, measures.{name}.{unit, n_nonfinite, min, max, mean, std,
 percentiles.{p1, p5, p25, p50, p75, p95, p99}, histogram.{edges, counts}}, and for
 tets classes.{round, needle, wedge, sliver, cap}. Statistics cover finite values;
 n_nonfinite counts the rest (e.g. the infinite circumradius of a flat triangle).
-""" + _measure_list("Triangle measures", TRIANGLE_MEASURES) + "\n" + _measure_list("Tet measures", TET_MEASURES) + """
-Angles are in degrees, solid angles in steradians."""
+"""
+
+
+def _epilog_quality() -> str:
+    """EPILOG_QUALITY with the measure names (they come from jaxmesh.quality, which imports JAX)."""
+    from .quality import TET_MEASURES, TRIANGLE_MEASURES
+
+    return (EPILOG_QUALITY + _measure_list("Triangle measures", TRIANGLE_MEASURES) + "\n"
+            + _measure_list("Tet measures", TET_MEASURES) + "\nAngles are in degrees, solid angles in steradians.")
+
 
 EPILOG_SCAN2MESH = """examples:
   jaxmesh scan2mesh fuji.png -o fuji.stl --vertices 5000 --method ga
@@ -135,16 +140,27 @@ keeps them. --feature-angle DEG keeps edges sharper than DEG like boundaries.
 two-sided Hausdorff / mean distance to the input (jaxmesh.surface_distance)."""
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(light: bool = False, command: str | None = None) -> argparse.ArgumentParser:
+    """The command line. ``light``: enough for ``jaxmesh --help`` / ``--version`` only (no JAX, no numba:
+    the commands' option choices and the quality measure names are left out). ``command``: only that
+    command's choices and help are complete (the others' cost imports: smoothing's methods, numba)."""
+    from . import __version__
+
+    smooth_methods = epilog_quality = None
+    if not light and command in (None, "smooth", "triangulate"):
+        from .smoothing import METHODS as smooth_methods
+    if not light and command in (None, "quality"):
+        epilog_quality = _epilog_quality()
     p = argparse.ArgumentParser(
         prog="jaxmesh",
         description="Mesh generation and optimisation on JAX.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="run 'jaxmesh COMMAND --help' for examples of each command",
     )
+    p.add_argument("--version", action="version", version=f"jaxmesh {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    q = sub.add_parser("quality", help="quality report of a mesh file", epilog=EPILOG_QUALITY, formatter_class=argparse.RawDescriptionHelpFormatter)
+    q = sub.add_parser("quality", help="quality report of a mesh file", epilog=epilog_quality, formatter_class=argparse.RawDescriptionHelpFormatter)
     q.add_argument("file", help="mesh file (vtu, vtk, msh, obj, ply, stl, off, mesh, node/ele)")
     q.add_argument("--json", action="store_true", help="print the report as JSON")
     q.add_argument("-o", "--output", help="also write the JSON report to this file")
@@ -166,14 +182,14 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--triangle-switches", default=None, metavar="SWITCHES", help="Triangle's switch string, e.g. pq33a0.01")
     t.add_argument("--report", action="store_true", help="write OUT.quality.json beside the mesh and print the quality table")
     t.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    t.add_argument("--smooth", default=None, metavar="METHOD", choices=_SMOOTH_METHODS,
+    t.add_argument("--smooth", default=None, metavar="METHOD", choices=smooth_methods,
                    help="smooth the result (odt, laplace, smart-laplace, cvt, odt-energy); see 'jaxmesh smooth --help'")
     t.add_argument("--smooth-iterations", type=int, default=20, metavar="N", help="sweeps for --smooth (default 20)")
 
     s = sub.add_parser("smooth", help="move mesh vertices to improve element quality", epilog=EPILOG_SMOOTH, formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("file", help="2D triangle or tet mesh file (vtu, vtk, msh, mesh, node/ele, off, ...)")
     s.add_argument("-o", "--output", required=True, help="mesh file to write")
-    s.add_argument("--method", default="odt", choices=_SMOOTH_METHODS, help="smoothing method (default odt)")
+    s.add_argument("--method", default="odt", choices=smooth_methods, help="smoothing method (default odt)")
     s.add_argument("--iterations", type=int, default=20, help="most sweeps / solver steps (default 20)")
     s.add_argument("--tol", type=float, default=1e-4, help="stop when the largest move < tol * mean edge length")
     s.add_argument("--boundary", default="fixed", choices=("fixed", "slide"), help="boundary vertices fixed or sliding (2D)")
@@ -606,126 +622,172 @@ def _demo_picture(steps, mesh, path: Path, title: str, **surface_options) -> Pat
     return path
 
 
-def _cmd_demo(args) -> int:
-    from tqdm.auto import tqdm
+class _Demo:
+    """What the demo's steps share: the output folder, the step bar, the meshes made so far, and
+    the files written (in order)."""
 
-    from . import io, quality, viz
-    from .datasets import DATASETS, dataset_path
+    def __init__(self, out: Path, steps):
+        self.out, self.steps, self.files = out, steps, []
 
-    out = Path(args.out).resolve()
-    out.mkdir(parents=True, exist_ok=True)
-    steps = tqdm(total=16, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
-    t0 = time.perf_counter()
+    def step(self, name: str):
+        self.steps.set_postfix_str(name)
 
-    steps.set_postfix_str("read")
-    mesh = io.read(dataset_path("spot"))
-    steps.update()
+    def done(self, *paths):
+        self.files.extend(paths)
+        self.steps.update()
 
-    steps.set_postfix_str("quality")
-    report = quality.quality_report(mesh)
-    report["input"] = DATASETS["spot"][1]
-    per_cell = quality.triangle_quality(mesh.points, mesh.triangles)
-    steps.update()
+    def picture(self, mesh, name: str, title: str, **view):
+        self.files.append(_demo_picture(self.steps, mesh, self.out / name, title, **view))
 
-    steps.set_postfix_str("write")
+
+def _demo_quality(d: _Demo) -> str:
+    """Spot's quality report and per-triangle measures; returns the report's text."""
     import numpy as np
 
+    from . import io, quality
+    from .datasets import DATASETS, dataset_path
+
+    d.step("read")
+    d.spot = io.read(dataset_path("spot"))
+    d.steps.update()
+    d.step("quality")
+    report = quality.quality_report(d.spot)
+    report["input"] = DATASETS["spot"][1]
+    per_cell = quality.triangle_quality(d.spot.points, d.spot.triangles)
+    d.steps.update()
+    d.step("write")
     cell_data = {k: np.asarray(v) for k, v in per_cell.items() if np.ndim(v) == 1}
-    mesh_path = out / "spot_quality.vtu"
-    io.write(mesh_path, mesh.replace(cell_data=cell_data))
-    (out / "quality.json").write_text(json.dumps(report, indent=2))
+    io.write(d.out / "spot_quality.vtu", d.spot.replace(cell_data=cell_data))
+    (d.out / "quality.json").write_text(json.dumps(report, indent=2))
     text = quality.format_report(report)
-    (out / "quality.txt").write_text(text + "\n")
-    steps.update()
+    (d.out / "quality.txt").write_text(text + "\n")
+    d.done(d.out / "spot_quality.vtu", d.out / "quality.json", d.out / "quality.txt")
+    d.picture(d.spot, "spot_quality.png", "Spot the cow: minimum angle per triangle", up="y", elev=15.0, azim=-50.0)
+    return text
 
-    png = _demo_picture(steps, mesh, out / "spot_quality.png", "Spot the cow: minimum angle per triangle",
-                        up="y", elev=15.0, azim=-50.0)
 
-    steps.set_postfix_str("triangulate")
+def _demo_cdt(d: _Demo) -> str:
+    from . import io
+    from .datasets import DATASETS, dataset_path
     from .meshing import triangulate
 
-    pslg = io.read(dataset_path("dude"))
+    d.step("triangulate")
+    d.pslg = pslg = io.read(dataset_path("dude"))
     t1 = time.perf_counter()
     cdt = triangulate(pslg)  # the first call also compiles (or loads) the numba kernels
     t_first = time.perf_counter() - t1
     t1 = time.perf_counter()
     cdt = triangulate(pslg)
     t_cdt = time.perf_counter() - t1
-    cdt_path = out / "dude_cdt.vtu"
-    io.write(cdt_path, cdt)
-    steps.update()
+    io.write(d.out / "dude_cdt.vtu", cdt)
+    d.done(d.out / "dude_cdt.vtu")
+    d.picture(cdt, "dude_cdt.png", "Constrained Delaunay triangulation of the poly2tri 'dude' (2 holes)")
+    return (f"CDT   : {DATASETS['dude'][1]}: {len(pslg.vertices)} vertices, {len(pslg.segments)} segments, "
+            f"{len(pslg.holes)} holes -> {len(cdt.triangles)} triangles in {t_cdt * 1e3:.1f} ms "
+            f"(first call {t_first:.1f} s: numba compiles once, then loads from its cache)")
 
-    cdt_png = _demo_picture(steps, cdt, out / "dude_cdt.png",
-                            "Constrained Delaunay triangulation of the poly2tri 'dude' (2 holes)")
 
-    steps.set_postfix_str("refine")
+def _demo_refine(d: _Demo) -> str:
+    import numpy as np
+
+    from . import io, quality
+    from .meshing import triangulate
+
+    d.step("refine")
     t1 = time.perf_counter()
-    refined, info = triangulate(pslg, min_angle=DEMO_MIN_ANGLE, return_info=True)  # first call: numba compiles or loads
+    refined, info = triangulate(d.pslg, min_angle=DEMO_MIN_ANGLE, return_info=True)  # first call: numba compiles or loads
     t_refine_first = time.perf_counter() - t1
     t1 = time.perf_counter()
-    refined, info = triangulate(pslg, min_angle=DEMO_MIN_ANGLE, return_info=True)
+    refined, info = triangulate(d.pslg, min_angle=DEMO_MIN_ANGLE, return_info=True)
     t_refine = time.perf_counter() - t1
+    d.refined = refined
     refined_angle = float(np.degrees(np.asarray(quality.triangle_min_angle(refined.points, refined.triangles))).min())
-    refined_path = out / "dude_refined.vtu"
-    io.write(refined_path, refined)
-    steps.update()
+    io.write(d.out / "dude_refined.vtu", refined)
+    d.done(d.out / "dude_refined.vtu")
+    d.picture(refined, "dude_refined.png", f"Delaunay refinement of the 'dude' to {DEMO_MIN_ANGLE:g} degrees (off-centers)")
+    return (f"refine: min angle {DEMO_MIN_ANGLE:g} deg -> {len(refined.triangles)} triangles, min angle {refined_angle:.2f} deg, "
+            f"{info.n_steiner} Steiner points, {len(info.exempt)} exempt, {len(info.unresolved)} unresolved triangles "
+            f"in {t_refine * 1e3:.1f} ms (first call {t_refine_first:.1f} s)")
 
-    refined_png = _demo_picture(steps, refined, out / "dude_refined.png",
-                                f"Delaunay refinement of the 'dude' to {DEMO_MIN_ANGLE:g} degrees (off-centers)")
 
-    steps.set_postfix_str("smooth")
+def _demo_smooth(d: _Demo) -> str:
+    import numpy as np
+
+    from . import io, quality
+    from .meshing import triangulate
     from .smoothing import smooth
 
+    d.step("smooth")
     # a finer mesh, so that interior vertices outnumber the fixed boundary ones
-    area = float(np.asarray(quality.triangle_area(refined.points, refined.triangles)).sum())
-    fine = triangulate(pslg, min_angle=DEMO_MIN_ANGLE, max_area=area / DEMO_SMOOTH_CELLS)
-    smoothed, sinfo = smooth(fine, method="odt", iterations=DEMO_SMOOTH_SWEEPS, return_info=True)
-    smoothed_path = out / "dude_smoothed.vtu"
-    io.write(smoothed_path, smoothed)
-    steps.update()
+    area = float(np.asarray(quality.triangle_area(d.refined.points, d.refined.triangles)).sum())
+    fine = triangulate(d.pslg, min_angle=DEMO_MIN_ANGLE, max_area=area / DEMO_SMOOTH_CELLS)
+    d.smoothed, sinfo = smooth(fine, method="odt", iterations=DEMO_SMOOTH_SWEEPS, return_info=True)
+    io.write(d.out / "dude_smoothed.vtu", d.smoothed)
+    d.done(d.out / "dude_smoothed.vtu")
+    d.picture(d.smoothed, "dude_smoothed.png", f"ODT smoothing with Lawson flips: {sinfo.iterations} sweeps")
+    h = sinfo.history
+    return (f"smooth: the 'dude' at {DEMO_MIN_ANGLE:g} deg with max area {area / DEMO_SMOOTH_CELLS:.3g} ({len(fine.triangles)} triangles), "
+            f"ODT + Lawson flips, {sinfo.iterations} sweeps -> min angle {h['min_angle'][0]:.2f} -> {h['min_angle'][-1]:.2f} deg, "
+            f"mean min angle {h['mean_min_angle'][0]:.2f} -> {h['mean_min_angle'][-1]:.2f} deg, max angle "
+            f"{h['max_angle'][0]:.2f} -> {h['max_angle'][-1]:.2f} deg in {sinfo.run_time * 1e3:.0f} ms "
+            f"(+ {sinfo.compile_time:.1f} s JIT compile)")
 
-    smoothed_png = _demo_picture(steps, smoothed, out / "dude_smoothed.png",
-                                 f"ODT smoothing with Lawson flips: {sinfo.iterations} sweeps")
 
-    steps.set_postfix_str("quasiconvex")
-    optimal, qinfo = smooth(smoothed, method="quasiconvex", criterion="min-angle", iterations=DEMO_QC_SWEEPS,
+def _demo_quasiconvex(d: _Demo) -> str:
+    from . import io
+    from .smoothing import smooth
+
+    d.step("quasiconvex")
+    optimal, qinfo = smooth(d.smoothed, method="quasiconvex", criterion="min-angle", iterations=DEMO_QC_SWEEPS,
                             return_info=True)
-    optimal_path = out / "dude_maxmin.vtu"
-    io.write(optimal_path, optimal)
-    steps.update()
+    io.write(d.out / "dude_maxmin.vtu", optimal)
+    d.done(d.out / "dude_maxmin.vtu")
+    d.picture(optimal, "dude_maxmin.png", f"Max-min-angle (quasiconvex) smoothing after ODT: {qinfo.iterations} sweeps")
+    qh = qinfo.history
+    return (f"maxmin: quasiconvex max-min-angle smoothing of that mesh (each vertex to its star's optimal point, colour by "
+            f"colour, + Lawson flips), {qinfo.iterations} sweeps -> min angle {qh['min_angle'][0]:.2f} -> "
+            f"{qh['min_angle'][-1]:.2f} deg, max angle {qh['max_angle'][0]:.2f} -> {qh['max_angle'][-1]:.2f} deg; "
+            f"{qinfo.solver['placements']:,d} optimal placements in {qinfo.run_time:.2f} s (+ {qinfo.compile_time:.1f} s JIT compile)")
 
-    optimal_png = _demo_picture(steps, optimal, out / "dude_maxmin.png",
-                                f"Max-min-angle (quasiconvex) smoothing after ODT: {qinfo.iterations} sweeps")
 
-    steps.set_postfix_str("simplify")
+def _demo_simplify(d: _Demo) -> str:
+    import numpy as np
+
+    from . import io
     from .distance import surface_distance
     from .simplification import simplify
 
+    d.step("simplify")
+    mesh = d.spot
     simple, sminfo = simplify(mesh, target_faces=int(DEMO_SIMPLIFY_RATIO * len(mesh.triangles)), return_info=True)
     sdist = surface_distance(mesh, simple)
     diag = float(np.linalg.norm(mesh.points.max(axis=0) - mesh.points.min(axis=0)))
-    simple_path = out / "spot_simplified.vtu"
-    io.write(simple_path, simple)
-    steps.update()
+    io.write(d.out / "spot_simplified.vtu", simple)
+    d.done(d.out / "spot_simplified.vtu")
+    d.picture(simple, "spot_simplified.png", f"Spot simplified to {len(simple.triangles)} faces (QEM edge collapse)",
+              up="y", elev=15.0, azim=-50.0)
+    return (f"simplify: Spot {sminfo.faces_in:,d} -> {sminfo.faces_out:,d} faces by quadric-error edge collapse "
+            f"(link condition, no flips) in {sminfo.times['total'] * 1e3:.0f} ms (+ {sminfo.times['compile']:.1f} s JIT "
+            f"compile); distance to the input: Hausdorff {sdist.hausdorff / diag:.2e}, mean {sdist.mean / diag:.2e} "
+            f"of the bounding-box diagonal")
 
-    simple_png = _demo_picture(steps, simple, out / "spot_simplified.png",
-                               f"Spot simplified to {len(simple.triangles)} faces (QEM edge collapse)",
-                               up="y", elev=15.0, azim=-50.0)
 
-    steps.set_postfix_str("scan2mesh")
+def _demo_scan(d: _Demo) -> str:
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from . import io, viz
+    from .datasets import DATASETS, dataset_path
     from .ga import GAOptions
     from .ga.api import scan_to_mesh
     from .mesh import TriMesh
 
+    d.step("scan2mesh")
     dem = io.read_heightfield(dataset_path("srtm_boulder"))
     terrain, tinfo = scan_to_mesh(dem, max_error=DEMO_SCAN_MAX_ERROR, method="ga", return_info=True,
                                   options=GAOptions(generations=DEMO_SCAN_GENERATIONS))
-    terrain_path = out / "srtm_boulder.stl"
-    io.write_stl(terrain_path, terrain)
-    steps.update()
-    terrain_png = out / "srtm_boulder.png"
-    import matplotlib.pyplot as plt
-
+    io.write_stl(d.out / "srtm_boulder.stl", terrain)
+    d.done(d.out / "srtm_boulder.stl")
     # in cells, heights in cells of 90 m (3 arc-seconds) exaggerated 3x, coloured by height
     shown = TriMesh(terrain.points / np.array([dem.spacing, dem.spacing, 30.0]), terrain.triangles)
     fig = plt.figure(figsize=(9, 6))
@@ -734,64 +796,50 @@ def _cmd_demo(args) -> int:
                      elev=45.0, azim=-70.0, edgecolor="k", linewidth=0.05,
                      title=f"SRTM west of Boulder: {tinfo.n_vertices:,d} vertices, vertical RMS {tinfo.rms:.1f} m "
                            f"(height, m; 3x)")
-    fig.savefig(terrain_png, dpi=120)
+    fig.savefig(d.out / "srtm_boulder.png", dpi=120)
     plt.close(fig)
-    steps.update()
-    steps.close()
+    d.done(d.out / "srtm_boulder.png")
+    return (f"scan2mesh: {DATASETS['srtm_boulder'][1].split(' (')[0]}, {dem.heights.size:,d} cells -> "
+            f"{tinfo.n_vertices:,d} vertices (greedy insertion to max error {DEMO_SCAN_MAX_ERROR:g} m, Deb's phase 2, "
+            f"{len(tinfo.history)} GA generations): vertical RMS {tinfo.rms:.2f} m, max {tinfo.max_error:.2f} m, "
+            f"mean F {tinfo.mean_f:.3f} in {tinfo.times['total']:.1f} s")
 
+
+#: The demo's steps, in order (``jaxmesh demo --help`` lists them from here).
+DEMO_STEPS = (_demo_quality, _demo_cdt, _demo_refine, _demo_smooth, _demo_quasiconvex, _demo_simplify, _demo_scan)
+
+
+def _cmd_demo(args) -> int:
+    from tqdm.auto import tqdm
+
+    from .datasets import DATASETS
+
+    out = Path(args.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    steps = tqdm(total=16, desc="jaxmesh demo", unit="step", disable=args.no_progress, file=sys.stderr)
+    t0 = time.perf_counter()
+    d = _Demo(out, steps)
+    text, *lines = [step(d) for step in DEMO_STEPS]
+    steps.close()
     print(text)
     print()
     print(f"input : {DATASETS['spot'][1]}")
-    print(
-        f"CDT   : {DATASETS['dude'][1]}: {len(pslg.vertices)} vertices, {len(pslg.segments)} segments, "
-        f"{len(pslg.holes)} holes -> {len(cdt.triangles)} triangles in {t_cdt * 1e3:.1f} ms "
-        f"(first call {t_first:.1f} s: numba compiles once, then loads from its cache)"
-    )
-    print(
-        f"refine: min angle {DEMO_MIN_ANGLE:g} deg -> {len(refined.triangles)} triangles, min angle {refined_angle:.2f} deg, "
-        f"{info.n_steiner} Steiner points, {len(info.exempt)} exempt, {len(info.unresolved)} unresolved triangles "
-        f"in {t_refine * 1e3:.1f} ms (first call {t_refine_first:.1f} s)"
-    )
-    h = sinfo.history
-    print(
-        f"smooth: the 'dude' at {DEMO_MIN_ANGLE:g} deg with max area {area / DEMO_SMOOTH_CELLS:.3g} ({len(fine.triangles)} triangles), "
-        f"ODT + Lawson flips, {sinfo.iterations} sweeps -> min angle {h['min_angle'][0]:.2f} -> {h['min_angle'][-1]:.2f} deg, "
-        f"mean min angle {h['mean_min_angle'][0]:.2f} -> {h['mean_min_angle'][-1]:.2f} deg, max angle "
-        f"{h['max_angle'][0]:.2f} -> {h['max_angle'][-1]:.2f} deg in {sinfo.run_time * 1e3:.0f} ms "
-        f"(+ {sinfo.compile_time:.1f} s JIT compile)"
-    )
-    qh = qinfo.history
-    print(
-        f"maxmin: quasiconvex max-min-angle smoothing of that mesh (each vertex to its star's optimal point, colour by "
-        f"colour, + Lawson flips), {qinfo.iterations} sweeps -> min angle {qh['min_angle'][0]:.2f} -> "
-        f"{qh['min_angle'][-1]:.2f} deg, max angle {qh['max_angle'][0]:.2f} -> {qh['max_angle'][-1]:.2f} deg; "
-        f"{qinfo.solver['placements']:,d} optimal placements in {qinfo.run_time:.2f} s (+ {qinfo.compile_time:.1f} s JIT compile)"
-    )
-    print(
-        f"simplify: Spot {sminfo.faces_in:,d} -> {sminfo.faces_out:,d} faces by quadric-error edge collapse "
-        f"(link condition, no flips) in {sminfo.times['total'] * 1e3:.0f} ms (+ {sminfo.times['compile']:.1f} s JIT "
-        f"compile); distance to the input: Hausdorff {sdist.hausdorff / diag:.2e}, mean {sdist.mean / diag:.2e} "
-        f"of the bounding-box diagonal"
-    )
-    print(
-        f"scan2mesh: {DATASETS['srtm_boulder'][1].split(' (')[0]}, {dem.heights.size:,d} cells -> "
-        f"{tinfo.n_vertices:,d} vertices (greedy insertion to max error {DEMO_SCAN_MAX_ERROR:g} m, Deb's phase 2, "
-        f"{len(tinfo.history)} GA generations): vertical RMS {tinfo.rms:.2f} m, max {tinfo.max_error:.2f} m, "
-        f"mean F {tinfo.mean_f:.3f} in {tinfo.times['total']:.1f} s"
-    )
+    for line in lines:
+        print(line)
     print(f"output: {out}")
-    for p in (mesh_path, out / "quality.json", out / "quality.txt", png, cdt_path, cdt_png, refined_path, refined_png,
-              smoothed_path, smoothed_png, optimal_path, optimal_png, simple_path, simple_png, terrain_path,
-              terrain_png):
+    for p in d.files:
         print(f"  {p.name:20s} {p.stat().st_size:>9,d} bytes")
     print(f"done in {time.perf_counter() - t0:.1f} s")
     return 0
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help", "--version"):
+        _parser(light=True).parse_args(argv)  # prints the help / version or the usage error, and exits
     from .errors import MeshError
 
-    args = _parser().parse_args(argv)
+    args = _parser(command=argv[0]).parse_args(argv)
     try:
         return {"quality": _cmd_quality, "demo": _cmd_demo, "triangulate": _cmd_triangulate,
                 "smooth": _cmd_smooth, "simplify": _cmd_simplify, "scan2mesh": _cmd_scan2mesh}[args.command](args)

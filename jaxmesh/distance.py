@@ -118,14 +118,13 @@ class _BVH:
     def query(self, queries: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         q = np.ascontiguousarray(queries, np.float64)
         perm = np.argsort(_kernels.morton_codes(q))  # a coherent order: measured 3-7x faster on 1M queries
+        args = (q, perm, self.bounds, self.left, self.first, self.count, self.order, self.tri, int(self.depth) + 2)
         if len(q) >= _PARALLEL_FROM:
             _numba.use_forksafe_layer()  # before numba's pool can start: children forked later must survive it
-            kernel = _kernels.closest_points
+            with _numba.PARALLEL_LOCK:  # one parallel region at a time (workqueue aborts on two)
+                d, f, x, overflow = _kernels.closest_points(*args)
         else:
-            kernel = _kernels.closest_points_serial
-        d, f, x, overflow = kernel(
-            q, perm, self.bounds, self.left, self.first, self.count, self.order, self.tri, int(self.depth) + 2
-        )
+            d, f, x, overflow = _kernels.closest_points_serial(*args)
         if overflow:  # cannot happen for a median-split tree; a guard, not a code path
             raise RuntimeError(f"BVH traversal stack overflowed (depth {self.depth}); this is a jaxmesh bug")
         return d, f, x

@@ -100,6 +100,44 @@ def test_quality_command_reports_bad_file(tmp_path, capsys):
     assert "bad.off" in err and "error" in err
 
 
+def test_quality_command_refuses_a_file_without_cells(tmp_path, capsys):
+    for name, text in (("empty.obj", ""), ("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n")):
+        path = tmp_path / name
+        path.write_text(text)
+        assert cli.main(["quality", str(path)]) == 2
+        captured = capsys.readouterr()
+        assert name in captured.err and "no cells" in captured.err and "---" not in captured.out
+
+
+def test_unknown_extension_names_the_known_ones(tmp_path, capsys):
+    src = tmp_path / "mesh.xyz"
+    src.write_text("0 0 0\n")
+    assert cli.main(["quality", str(src)]) == 2
+    err = capsys.readouterr().err
+    assert "mesh.xyz" in err and ".vtu" in err and ".stl" in err and "format=" not in err
+    good = tmp_path / "m.off"
+    good.write_bytes(dataset_path("blob").read_bytes())
+    assert cli.main(["simplify", str(good), "-o", str(tmp_path / "out.abc"), "--ratio", "0.5", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "out.abc" in err and ".obj" in err and "format=" not in err
+    assert not (tmp_path / "out.abc").exists()
+
+
+def test_smooth_command_reads_a_planar_file_as_planar(tmp_path, capsys):
+    # jaxmesh.read gives a planar .vtu back 2D, so the CLI needs no re-read of its own and agrees with the API
+    pts = np.random.default_rng(3).random((40, 2))
+    src, dst = tmp_path / "in.vtu", tmp_path / "out.vtu"
+    jaxmesh.write(src, jaxmesh.TriMesh(pts, np.asarray(jaxmesh.delaunay(pts))))
+    assert cli.main(["smooth", str(src), "-o", str(dst), "--iterations", "2", "--no-progress"]) == 0
+    want = jaxmesh.smooth(jaxmesh.read(src), iterations=2)
+    assert np.allclose(jaxmesh.read(dst).points, want.points, rtol=0, atol=1e-12)
+    surface = tmp_path / "bent.vtu"
+    bent = np.column_stack([pts, np.linspace(0, 1, len(pts))])
+    jaxmesh.write(surface, jaxmesh.TriMesh(bent, np.asarray(jaxmesh.delaunay(pts))))
+    with pytest.raises(SystemExit, match="surface mesh"):
+        cli.main(["smooth", str(surface), "-o", str(dst), "--no-progress"])
+
+
 def test_console_script_help():
     r = subprocess.run([sys.executable, "-m", "jaxmesh", "quality", "--help"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and "examples:" in r.stdout and "--json" in r.stdout

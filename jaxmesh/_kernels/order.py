@@ -143,7 +143,7 @@ def order_keys(points, bits, first, ratio, seed):
         size *= ratio
     bounds[rounds - 1] = np.inf
     keys = np.empty(n, np.int64)
-    for i in range(n):  # serial: memory-bound, a second thread measured no faster (jaxmesh._numba)
+    for i in range(n):  # serial: two threads measured no faster (see jaxmesh._numba)
         ix = min(max(int((points[i, 0] - xmin) * scale), 0), top)
         iy = min(max(int((points[i, 1] - ymin) * scale), 0), top)
         h = _hilbert_index(ix, iy, bits)
@@ -198,7 +198,7 @@ def radix_argsort(keys, key_bits):
 def gather_xy(points, perm):
     """``points[perm, 0]`` and ``points[perm, 1]`` as two contiguous (n,) float64 arrays.
 
-    Serial: a memory-bound gather (7 ms per million points), slower on two threads (:mod:`jaxmesh._numba`).
+    Serial: a memory-bound gather (9 ms per million points), slower on two threads (:mod:`jaxmesh._numba`).
     """
     n = perm.shape[0]
     xs = np.empty(n)

@@ -54,7 +54,7 @@ insertion loop and never reassigned inside it, for the same reason.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .._kernels.predicates import incircle, orient2d
 
@@ -521,10 +521,14 @@ def compact(tri, nbr, ntri, ghost, want_neighbors):
     return m, hull_next
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def relabel(a, k, table):
-    """``a[:k] = table[a[:k]]`` in place, in parallel."""
-    for i in prange(k):
+    """``a[:k] = table[a[:k]]`` in place.
+
+    Serial: a memory-bound pass, 2% of a 1M-point delaunay at best, rarely faster on two threads
+    (:mod:`jaxmesh._numba`).
+    """
+    for i in range(k):
         a[i] = table[a[i]]
 
 

@@ -11,11 +11,9 @@ coordinates, cocircular and collinear subsets included. Kernels:
 
 from __future__ import annotations
 
-import contextlib
 import warnings
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
 from ..errors import InternalError, MeshError
@@ -97,31 +95,7 @@ def delaunay(points, *, return_neighbors: bool = False, return_hull: bool = Fals
     pts = _input_points(points)
     if len(pts) < 3:
         raise MeshError(f"Delaunay triangulation needs at least 3 distinct points; got {len(pts)} points")
-    with _threads_for(len(pts)):
-        return _delaunay_in_order(pts, insertion_order(pts), return_neighbors, return_hull, return_mapping)
-
-
-#: Below this many points the parallel kernels (sort keys, gathers) run on one thread.
-PARALLEL_MIN = 200_000
-
-
-@contextlib.contextmanager
-def _threads_for(n: int):
-    """One numba thread for small inputs.
-
-    Waking the thread pool costs more than it saves below ``PARALLEL_MIN`` points,
-    and on a loaded machine a pool barrier stalls: 2,619 points took 50 ms with
-    two threads and 1.3 ms with one (measured here, machine load 2).
-    """
-    if n >= PARALLEL_MIN:
-        yield
-        return
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(before)
+    return _delaunay_in_order(pts, insertion_order(pts), return_neighbors, return_hull, return_mapping)
 
 
 def _delaunay_in_order(pts, perm, return_neighbors=False, return_hull=False, return_mapping=False):
