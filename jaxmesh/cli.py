@@ -55,19 +55,15 @@ EPILOG_DEMO = """examples:
   jaxmesh demo                      # writes ./jaxmesh-demo/
   jaxmesh demo --out /tmp/demo --no-progress
 
-The demo reads Spot the cow (CC0, shipped in the package), measures the quality of
-its 5,856 triangles, and writes the mesh with per-triangle quality (VTU), the
-quality report (JSON and text) and a picture (PNG). Then it triangulates the
-poly2tri 'dude' outline with its two holes (constrained Delaunay, shipped PSLG)
-and writes that mesh (VTU) and its picture (PNG), and refines it to a minimum
-angle of 30 degrees (Delaunay refinement with off-centers), writing
-dude_refined.vtu and dude_refined.png, and smooths a finer 30-degree mesh of it
-(ODT with Lawson flips; no angle gets worse than the refinement's), writing
-dude_smoothed.vtu and dude_smoothed.png, and finally moves every vertex of that mesh to
-its star's max-min-angle point (quasiconvex smoothing), writing dude_maxmin.vtu and
-dude_maxmin.png. Last, it simplifies Spot to 10% of its faces by quadric-error edge
-collapse and measures the sampled Hausdorff and mean distance to the original,
-writing spot_simplified.vtu and spot_simplified.png."""
+Every input is shipped in the package. The steps, in order:"""
+
+
+def _epilog_demo() -> str:
+    """The demo's help: its examples, then one line per step from :data:`DEMO_STEPS`."""
+    lines = [EPILOG_DEMO]
+    for k, step in enumerate(DEMO_STEPS, 1):
+        lines.append(f"  {k}. {step.__doc__.strip()}")
+    return "\n".join(lines)
 
 
 EPILOG_TRIANGULATE = """examples:
@@ -241,7 +237,7 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
     g.add_argument("--report", action="store_true", help="write OUT.scan2mesh.json with the errors, quality and GA history")
     g.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
-    d = sub.add_parser("demo", help="run the main job on a mesh shipped in the package", epilog=EPILOG_DEMO, formatter_class=argparse.RawDescriptionHelpFormatter)
+    d = sub.add_parser("demo", help="run the main job on a mesh shipped in the package", epilog=_epilog_demo(), formatter_class=argparse.RawDescriptionHelpFormatter)
     d.add_argument("--out", default="jaxmesh-demo", help="output folder (default ./jaxmesh-demo)")
     d.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return p
@@ -641,7 +637,7 @@ class _Demo:
 
 
 def _demo_quality(d: _Demo) -> str:
-    """Spot's quality report and per-triangle measures; returns the report's text."""
+    """quality: Spot the cow (CC0), 5,856 triangles -> spot_quality.vtu (per-triangle measures), quality.json, quality.txt, spot_quality.png"""
     import numpy as np
 
     from . import io, quality
@@ -667,6 +663,7 @@ def _demo_quality(d: _Demo) -> str:
 
 
 def _demo_cdt(d: _Demo) -> str:
+    """triangulate: constrained Delaunay of the poly2tri 'dude' outline with two holes -> dude_cdt.vtu, dude_cdt.png"""
     from . import io
     from .datasets import DATASETS, dataset_path
     from .meshing import triangulate
@@ -688,6 +685,7 @@ def _demo_cdt(d: _Demo) -> str:
 
 
 def _demo_refine(d: _Demo) -> str:
+    """refine: Delaunay refinement of the dude to 30 degrees (off-centers) -> dude_refined.vtu, dude_refined.png"""
     import numpy as np
 
     from . import io, quality
@@ -711,6 +709,7 @@ def _demo_refine(d: _Demo) -> str:
 
 
 def _demo_smooth(d: _Demo) -> str:
+    """smooth: ODT with Lawson flips on a finer 30-degree mesh -> dude_smoothed.vtu, dude_smoothed.png"""
     import numpy as np
 
     from . import io, quality
@@ -734,6 +733,7 @@ def _demo_smooth(d: _Demo) -> str:
 
 
 def _demo_quasiconvex(d: _Demo) -> str:
+    """quasiconvex: every vertex to its star's max-min-angle point -> dude_maxmin.vtu, dude_maxmin.png"""
     from . import io
     from .smoothing import smooth
 
@@ -751,6 +751,7 @@ def _demo_quasiconvex(d: _Demo) -> str:
 
 
 def _demo_simplify(d: _Demo) -> str:
+    """simplify: Spot to 10% of its faces (QEM edge collapse), with the distance to the input -> spot_simplified.vtu, spot_simplified.png"""
     import numpy as np
 
     from . import io
@@ -773,6 +774,7 @@ def _demo_simplify(d: _Demo) -> str:
 
 
 def _demo_scan(d: _Demo) -> str:
+    """scan2mesh: an SRTM tile west of Boulder (public domain) within 20 m of vertical error (greedy, Deb's phase 2, a few GA generations) -> srtm_boulder.stl, srtm_boulder.png"""
     import matplotlib.pyplot as plt
     import numpy as np
 

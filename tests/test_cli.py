@@ -373,3 +373,16 @@ def test_simplify_bad_options_exit_2_naming_them(tmp_path, capsys, argv, needle)
     assert cli.main(["simplify", str(dataset_path("blob")), "-o", str(out), "--no-progress", *argv]) == 2
     assert needle in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_demo_help_lists_every_step_and_file(capsys):
+    with pytest.raises(SystemExit) as e:
+        cli.main(["demo", "--help"])
+    assert e.value.code == 0
+    text = capsys.readouterr().out
+    for k, step in enumerate(cli.DEMO_STEPS, 1):
+        assert f"  {k}. {step.__doc__.strip()}" in text
+    for name in ("spot_quality.vtu", "quality.json", "quality.txt", "spot_quality.png", "dude_cdt.vtu", "dude_cdt.png",
+                 "dude_refined.vtu", "dude_refined.png", "dude_smoothed.vtu", "dude_smoothed.png", "dude_maxmin.vtu",
+                 "dude_maxmin.png", "spot_simplified.vtu", "spot_simplified.png", "srtm_boulder.stl", "srtm_boulder.png"):
+        assert name in text, name
