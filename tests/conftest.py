@@ -67,3 +67,16 @@ def data_file(relative: str) -> Path:
 @pytest.fixture
 def data():
     return data_file
+
+
+def smooth_as_mesh(*args, **kw):
+    """jaxmesh.smooth with array inputs given back as a mesh (tests that read ``out.points`` /
+    ``out.triangles``); the return rule itself is tested in test_smooth.py and test_layout.py."""
+    import jaxmesh
+
+    res = jaxmesh.smooth(*args, **kw)
+    if isinstance(args[0], (jaxmesh.TriMesh, jaxmesh.TetMesh)):
+        return res
+    pts, cells = res[0], res[1]
+    mesh = (jaxmesh.TriMesh if cells.shape[1] == 3 else jaxmesh.TetMesh)(pts, cells)
+    return (mesh, res[2]) if kw.get("return_info") else mesh

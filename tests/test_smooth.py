@@ -31,6 +31,7 @@ from jaxmesh import cli
 from jaxmesh.predicates import incircle_array, orient2d_array, orient3d_array
 
 from conftest import data_file
+from conftest import smooth_as_mesh as _smooth
 
 # no shrinking: every example runs a smoothing, and shrinking a failure would take minutes
 SETTINGS = settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow],
@@ -40,16 +41,6 @@ METHODS_2D = ["odt", "laplace", "smart-laplace", "cvt"]
 SWEEP_METHODS = ["odt", "laplace", "cvt"]
 
 SQ3 = math.sqrt(3.0)
-
-def _smooth(*args, **kw):
-    """jaxmesh.smooth with array inputs given back as a mesh (these tests read ``out.points`` /
-    ``out.triangles``); the return rule itself is tested in test_arrays_in_arrays_out_*."""
-    res = jaxmesh.smooth(*args, **kw)
-    if isinstance(args[0], (jaxmesh.TriMesh, jaxmesh.TetMesh)):
-        return res
-    pts, cells = res[0], res[1]
-    mesh = (jaxmesh.TriMesh if cells.shape[1] == 3 else jaxmesh.TetMesh)(pts, cells)
-    return (mesh, res[2]) if kw.get("return_info") else mesh
 
 
 

@@ -11,18 +11,9 @@ import numpy as np
 import pytest
 
 import jaxmesh
+from conftest import smooth_as_mesh as _smooth
 from jaxmesh import MeshError, TetMesh, TriMesh, predicates
 from jaxmesh.smoothing import _color_kernels as _ck
-
-def _smooth(*args, **kw):
-    """jaxmesh.smooth with array inputs given back as a mesh (these tests read ``out.points`` /
-    ``out.triangles``); the return rule itself is tested in test_arrays_in_arrays_out_*."""
-    res = jaxmesh.smooth(*args, **kw)
-    if isinstance(args[0], (jaxmesh.TriMesh, jaxmesh.TetMesh)):
-        return res
-    pts, cells = res[0], res[1]
-    mesh = (jaxmesh.TriMesh if cells.shape[1] == 3 else jaxmesh.TetMesh)(pts, cells)
-    return (mesh, res[2]) if kw.get("return_info") else mesh
 
 
 
