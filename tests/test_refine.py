@@ -329,9 +329,11 @@ def test_rotation_and_scale_invariant_counts_roughly():
 
 def test_subnormal_coordinates_are_refused_with_the_index():
     v = np.array([[0.5, 0.0], [1.0, 2.2e-309], [0.6, 0.5]])
-    cdt = jaxmesh.triangulate(v, np.array([[0, 1], [1, 2], [2, 0]]))
+    with pytest.raises(MeshError, match=r"vertices\[1, 1\] = 2.2e-309"):
+        jaxmesh.triangulate(v, np.array([[0, 1], [1, 2], [2, 0]]))  # the CDT refuses it already
+    mesh = jaxmesh.TriMesh(v, np.array([[0, 1, 2]]))
     with pytest.raises(MeshError, match=r"points\[1, 1\]"):
-        refine(cdt, min_angle=20)
+        refine(mesh, min_angle=20)
 
 
 @pytest.mark.parametrize("bad, match", [
