@@ -110,7 +110,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-results", action="store_true", help="do not append to RESULTS.md")
-    ap.add_argument("--only", default="", help="run only the cases whose name contains this")
+    ap.add_argument("--only", default="", help="run only the cases whose name contains one of these (comma-separated)")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     import jaxmesh as new
@@ -118,7 +118,7 @@ def main(argv=None) -> int:
     old = load_before(args.before.resolve())
     calls_new, calls_old = cases(new, args.quick), cases(old, args.quick)
     rows = []
-    for name in [n for n in calls_new if args.only in n]:
+    for name in [n for n in calls_new if any(o in n for o in args.only.split(","))]:
         calls_old[name]()  # warm-up: numba loads / compiles, XLA compiles
         calls_new[name]()
         # before, after, before, after: the better median of each (the machine drifts)
