@@ -32,7 +32,6 @@ import numpy as np
 from .._kernels import carving, segment_insertion, trilinks
 from ..errors import InternalError, MeshError
 from .._kernels import lawson as _lk
-from ..mesh import TINY as _TINY
 from ..mesh import TriMesh, check_tiny, trusted
 from . import _kernels as _k
 from .insertion import insertion_value
@@ -58,8 +57,6 @@ def offcenter_factor_for(min_angle: float) -> float:
 #: Small input angles (degrees): the apexes the Miller-Pav-Walkington rule and Shewchuk's rule look at.
 SMALL_INPUT_ANGLE = 60.0
 
-#: Smallest non-zero coordinate magnitude refinement accepts (see :data:`jaxmesh.mesh.TINY`).
-TINY = _TINY
 
 #: Rounds of refinement against the sizing function before giving up.
 MAX_SIZE_ROUNDS = 32

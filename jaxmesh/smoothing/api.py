@@ -349,7 +349,6 @@ def smooth(
     edge = _mean_edge(st)
     guard_notes = []
     solver_info = None
-    done, converged, reason = 0, False, "iterations"
     if method == "odt-energy":
         done, converged, reason, solver_info, ct = _energy_rounds(st, spec, iterations, tol, flips, per, guard_notes,
                                                                    record)
