@@ -1,4 +1,4 @@
-"""numba's threading layer for jaxmesh's parallel kernels: a fork-safe one.
+"""numba's threading layer for jaxmesh's parallel kernels (a fork-safe one), and one compiled type per kernel.
 
 numba runs a ``parallel=True`` kernel on a thread pool from one of three
 *threading layers*, chosen once per process when the first parallel region
@@ -64,6 +64,20 @@ setting is process-wide, so the user's own ``parallel=True`` code in the same
 process also runs on workqueue when tbb is absent; such code, if it starts
 parallel regions from several threads, should install tbb or set
 ``NUMBA_THREADING_LAYER`` itself (both are respected).
+
+One compiled type per kernel. numba compiles a function once per tuple of
+argument types, and a first call pays for every compile (0.2-2 s each on the
+2-core machine, 290 s for the whole demo before this rule). Two things made
+needless copies, 47 of 389 compiles in ``jaxmesh demo``:
+
+- read-only arrays (a :class:`jaxmesh.Mesh` field, a JAX result) are another type
+  than writable ones: call sites pass :func:`kernel_array`;
+- a counter that starts at a literal ``0`` and grows in a loop is typed
+  ``Literal[int](0)`` on numba's first type-inference pass, and every kernel it is
+  passed to is compiled for that literal too, then again for ``int64``. Small
+  helpers called with constants (the expansion arithmetic, heap and stack pushes)
+  therefore carry one explicit signature, and the few call sites that start a
+  counter passed to a big kernel write ``np.int64(0)``.
 """
 
 from __future__ import annotations
@@ -72,6 +86,7 @@ import os
 import threading
 
 import numba
+import numpy as np
 from numba.np.ufunc import parallel as _parallel
 
 #: The layer jaxmesh asks for: tbb when installed, else workqueue (both survive fork).
@@ -104,3 +119,16 @@ def use_forksafe_layer() -> None:
 
 
 use_forksafe_layer()
+
+
+def kernel_array(a, dtype=None) -> np.ndarray:
+    """``a`` as the one array type jaxmesh's kernels are compiled for: C-contiguous and writable.
+
+    numba compiles a kernel once per argument type, and a read-only array (a
+    :class:`jaxmesh.Mesh` field, a JAX result, ``np.broadcast_to``, a memory map) is
+    another type than a writable one: passing one would compile a second copy of the
+    kernel and every kernel it calls (seconds each on a first call). A copy is made
+    only when ``a`` is read-only, not contiguous or of another dtype; the caller's
+    array is never written.
+    """
+    return np.require(a, dtype, ("C", "W"))

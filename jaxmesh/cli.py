@@ -136,6 +136,16 @@ keeps them. --feature-angle DEG keeps edges sharper than DEG like boundaries.
 two-sided Hausdorff / mean distance to the input (jaxmesh.surface_distance)."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose epilog may be a callable, called only when help is shown (the quality
+    measure names import JAX: a plain ``jaxmesh quality FILE`` must not pay for its help text)."""
+
+    def format_help(self) -> str:
+        if callable(self.epilog):
+            self.epilog = self.epilog()
+        return super().format_help()
+
+
 def _parser(light: bool = False, command: str | None = None) -> argparse.ArgumentParser:
     """The command line. ``light``: enough for ``jaxmesh --help`` / ``--version`` only (no JAX, no numba:
     the commands' option choices and the quality measure names are left out). ``command``: only that
@@ -146,7 +156,7 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
     if not light and command in (None, "smooth", "triangulate"):
         from .smoothing import METHODS as smooth_methods
     if not light and command in (None, "quality"):
-        epilog_quality = _epilog_quality()
+        epilog_quality = _epilog_quality  # called by _Parser.format_help, only for --help
     p = argparse.ArgumentParser(
         prog="jaxmesh",
         description="Mesh generation and optimisation on JAX.",
@@ -154,7 +164,7 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
         epilog="run 'jaxmesh COMMAND --help' for examples of each command",
     )
     p.add_argument("--version", action="version", version=f"jaxmesh {__version__}")
-    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
 
     q = sub.add_parser("quality", help="quality report of a mesh file", epilog=epilog_quality, formatter_class=argparse.RawDescriptionHelpFormatter)
     q.add_argument("file", help="mesh file (vtu, vtk, msh, obj, ply, stl, off, mesh, node/ele)")

@@ -45,14 +45,14 @@ def _is_traced(x) -> bool:
 
 
 def as_points(points, name: str = "points", dims=(2, 3)) -> np.ndarray:
-    """Validate and return ``points`` as a read-only ``(n, d) float64`` copy."""
+    """Validate and return ``points`` as a read-only, C-contiguous ``(n, d) float64`` copy."""
     a = np.asarray(points)
     if a.dtype == object or not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
         raise MeshError(f"{name} must hold real numbers, got dtype {a.dtype}")
     if a.ndim != 2 or a.shape[1] not in dims:
         want = " or ".join(f"(n, {d})" for d in dims)
         raise MeshError(f"{name} must have shape {want}, got {a.shape}")
-    a = a.astype(np.float64)
+    a = a.astype(np.float64, order="C")
     bad = ~np.isfinite(a)
     if bad.any():
         i, j = np.argwhere(bad)[0]
@@ -61,7 +61,7 @@ def as_points(points, name: str = "points", dims=(2, 3)) -> np.ndarray:
 
 
 def as_index_array(cells, name: str, width: int, n_points: int) -> np.ndarray:
-    """Validate and return ``cells`` as a read-only ``(m, width) int64`` copy."""
+    """Validate and return ``cells`` as a read-only, C-contiguous ``(m, width) int64`` copy."""
     a = np.asarray(cells)
     if a.size == 0 and a.ndim in (1, 2):
         a = a.reshape(0, width)
@@ -69,7 +69,7 @@ def as_index_array(cells, name: str, width: int, n_points: int) -> np.ndarray:
         raise MeshError(f"{name} must have an integer dtype, got {a.dtype}")
     if a.ndim != 2 or a.shape[1] != width:
         raise MeshError(f"{name} must have shape (m, {width}), got {a.shape}")
-    a = a.astype(np.int64)
+    a = a.astype(np.int64, order="C")  # C order: the one layout the kernels are compiled for
     bad = (a < 0) | (a >= n_points)
     if bad.any():
         i, j = np.argwhere(bad)[0]

@@ -34,9 +34,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._kernels import topology as _kernels
 from .errors import MeshError
 from .mesh import TetMesh, TriMesh, as_index_array, check_distinct_vertices
+
+
+def _kernels():
+    """The numba kernels, imported on first use: the tables above are read by modules (quality.tets)
+    that must not load numba on import."""
+    from ._kernels import topology
+
+    return topology
+
 
 __all__ = [
     "TRI_EDGES",
@@ -124,7 +132,7 @@ def _group_rows(rows: np.ndarray, n: int) -> _Groups:
         n = len(used)
     if n ** (k - 1) >= 2**63:
         raise MeshError(f"{n} vertices are too many to index faces with int64 keys")
-    unique, order, first, counts, inverse = _kernels.group_rows(rows, n)
+    unique, order, first, counts, inverse = _kernels().group_rows(rows, n)
     if used is not None:
         unique = used[unique]
     return _Groups(unique, inverse, counts, order, first)
@@ -141,11 +149,11 @@ def _facet_rows(c: np.ndarray) -> np.ndarray:
 
 
 def _facet_groups(c: np.ndarray, n: int) -> _Groups:
-    return _group_rows(_kernels.cell_facet_rows(c, _facet_table(c.shape[1])), n)
+    return _group_rows(_kernels().cell_facet_rows(c, _facet_table(c.shape[1])), n)
 
 
 def _edge_groups(c: np.ndarray, n: int) -> _Groups:
-    return _group_rows(_kernels.cell_facet_rows(c, TRI_EDGES if c.shape[1] == 3 else TET_EDGES), n)
+    return _group_rows(_kernels().cell_facet_rows(c, TRI_EDGES if c.shape[1] == 3 else TET_EDGES), n)
 
 
 def _interior_pairs(g: _Groups) -> tuple[np.ndarray, np.ndarray]:
@@ -306,10 +314,10 @@ def _boundary_chains(c: np.ndarray, nbr: np.ndarray) -> tuple[list[np.ndarray], 
     bid = np.full(3 * len(c), -1, np.int64)
     bid[flat] = np.arange(b)
     bt, bj = flat // 3, flat % 3
-    mate = _kernels.fan_mates(c, nbr, bid, bt, bj)
+    mate = _kernels().fan_mates(c, nbr, bid, bt, bj)
     ends = c.ravel()[3 * np.repeat(bt, 2) + (np.tile([1, 2], b) + np.repeat(bj, 2)) % 3]
     _pair_leftover_ends(mate, ends)
-    vertices, offsets, closed = _kernels.trace_chains(mate, ends)
+    vertices, offsets, closed = _kernels().trace_chains(mate, ends)
     pieces = np.split(vertices, offsets[1:-1]) if len(closed) else []
     loops = [p for p, cl in zip(pieces, closed) if cl]
     chains = [p for p, cl in zip(pieces, closed) if not cl]
@@ -349,7 +357,7 @@ def is_edge_manifold(triangles, n_points=None) -> bool:
 def _non_manifold_vertices(c: np.ndarray, n: int, g: _Groups, nbr: np.ndarray) -> np.ndarray:
     bad = np.zeros(n, bool)
     bad[g.unique[g.counts > 2].ravel()] = True
-    bad |= _kernels.fan_counts(c, nbr, n) > 1
+    bad |= _kernels().fan_counts(c, nbr, n) > 1
     return np.flatnonzero(bad)
 
 
@@ -388,14 +396,14 @@ def is_orientable(triangles, n_points=None) -> bool:
     Non-manifold edges impose nothing, as in :func:`is_consistently_oriented`.
     """
     c, n = _as_cells(triangles, n_points, widths=(3,))
-    return bool(_kernels.orientable(c, _neighbors(c, n)))
+    return bool(_kernels().orientable(c, _neighbors(c, n)))
 
 
 # --------------------------------------------------------------------------- global counts
 
 
 def _facet_components(c: np.ndarray, g: _Groups) -> tuple[int, np.ndarray]:
-    nc, labels = _kernels.label_groups(len(c), g.order // c.shape[1], g.first, g.counts)
+    nc, labels = _kernels().label_groups(len(c), g.order // c.shape[1], g.first, g.counts)
     return int(nc), labels
 
 
@@ -417,7 +425,7 @@ def connected_components(cells, n_points=None, *, through_vertices: bool = False
     offsets, members = _vertex_cells(c, n)
     first, counts = offsets[:-1], np.diff(offsets)
     used = counts > 0
-    nc, labels = _kernels.label_groups(len(c), members, first[used], counts[used])
+    nc, labels = _kernels().label_groups(len(c), members, first[used], counts[used])
     return int(nc), labels
 
 
@@ -462,7 +470,7 @@ def genus(triangles, n_points=None) -> int:
         raise MeshError(
             f"genus needs a manifold surface; vertex {int(bad[0])} is non-manifold ({len(bad)} such vertices)"
         )
-    if not _kernels.orientable(c, nbr):
+    if not _kernels().orientable(c, nbr):
         raise MeshError("genus needs an orientable surface; this one is not")
     n_comp, _ = _facet_components(c, g)
     loops, _ = _boundary_chains(c, nbr)

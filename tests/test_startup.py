@@ -169,3 +169,44 @@ def test_the_cache_is_written_and_read_back(tmp_path):
     if int(r.stdout.split()[-1]) == first and "Target machine feature" in r.stderr:
         pytest.skip("XLA's CPU loader rejects every cache entry on this CPU (JAX issue 38445)")
     assert int(r.stdout.split()[-1]) > first
+
+
+def test_quality_of_a_mesh_file_loads_no_numba(tmp_path):
+    """``jaxmesh quality FILE`` reads a mesh and runs JAX measures: numba (the PSLG interior test, the
+    topology kernels, the LZF decoder) must stay unloaded, and so must the help text's imports."""
+    path = tmp_path / "two.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n")
+    loaded = _loaded_after(f"from jaxmesh.cli import main; main(['quality', {str(path)!r}])")
+    assert "numba" not in loaded and "jax" in loaded
+
+
+def test_each_kernel_is_compiled_for_one_type(tmp_path):
+    """Read-only inputs and counters that start at a literal 0 would compile kernels twice
+    (jaxmesh._numba): Lawson flips of a read-only mesh, on an empty numba cache, compile every
+    kernel once. The two ``with_tail`` flags of the exact 3D stages are specialised on purpose."""
+    code = """
+        import numpy as np, jaxmesh
+        from numba.core import event
+        seen = {}
+        class Listener(event.Listener):
+            def on_start(self, ev):
+                pass
+            def on_end(self, ev):
+                d = ev.data["dispatcher"]
+                name = d.py_func.__module__ + "." + d.py_func.__qualname__
+                seen.setdefault(name, set()).add(str(ev.data["args"]))
+        event.register("numba:compile", Listener())
+        rng = np.random.default_rng(0)
+        pts = rng.random((60, 2))
+        tri = jaxmesh.delaunay(pts)
+        flipped = tri[:, [0, 2, 1]][:, [0, 2, 1]]  # the same triangles
+        pts.flags.writeable = False
+        flipped.flags.writeable = False
+        jaxmesh.make_delaunay(pts, flipped)
+        jaxmesh.make_delaunay(np.ascontiguousarray(pts), np.ascontiguousarray(flipped))
+        twice = {k: sorted(v) for k, v in seen.items() if k.startswith("jaxmesh") and len(v) > 1}
+        print("TWICE", twice)
+        assert any(k.endswith("lawson.lawson") for k in seen), sorted(seen)
+    """
+    r = _python(code, {"NUMBA_CACHE_DIR": str(tmp_path / "numba")})
+    assert "TWICE {}" in r.stdout, r.stdout[-3000:]

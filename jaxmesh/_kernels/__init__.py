@@ -12,6 +12,7 @@
 - :mod:`.order`: Hilbert / BRIO insertion order and radix argsort;
 - :mod:`.topology`: edges, faces, vertex rings as CSR;
 - :mod:`.bvh`: Morton codes and the bounding-volume hierarchy for closest points.
+- :mod:`.lzf`: LZF decoding for compressed PCD point clouds (:func:`jaxmesh.io.lzf_decompress`).
 
 Layouts: most kernels hold a triangulation as ``tri``, ``nbr``, ``con`` ``(m, 3) int64`` (see
 :mod:`.lawson`). Two packed layouts were chosen on measurements and stay beside it, each

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
+from numba import types as nt
 
 from .. import _numba  # noqa: F401  (a fork-safe threading layer before closest_points can start numba's pool)
 
@@ -151,7 +152,7 @@ def _swap(cent, order, i, j):
         cent[j, a] = c
 
 
-@njit(cache=True)
+@njit((nt.float64[:, ::1], nt.int64[::1], nt.int64, nt.int64, nt.int64, nt.int64), cache=True)
 def _sift_down(cent, order, lo, root, end, axis):
     while True:
         child = 2 * root + 1
@@ -438,7 +439,7 @@ def morton_codes(points):
 def _answer(queries, perm, lo, hi, bounds, left, first, count, order, tri, stack_node, stack_d2, dist, face, point):
     """Answer queries ``perm[lo:hi]`` into dist / face / point; False if the stack overflowed."""
     ok_all = True
-    hint = -1
+    hint = np.int64(-1)  # not a literal: _query_one is compiled once (jaxmesh._numba)
     for k in range(lo, hi):
         q = perm[k]
         slot, x, y, z, d2, ok = _query_one(
@@ -490,6 +491,6 @@ def closest_points_serial(queries, perm, bounds, left, first, count, order, tri,
     dist = np.empty(nq)
     face = np.empty(nq, np.int64)
     point = np.empty((nq, 3))
-    ok = _answer(queries, perm, 0, nq, bounds, left, first, count, order, tri, np.empty(stack_cap, np.int64),
+    ok = _answer(queries, perm, np.int64(0), nq, bounds, left, first, count, order, tri, np.empty(stack_cap, np.int64),
                  np.empty(stack_cap), dist, face, point)
     return dist, face, point, not ok

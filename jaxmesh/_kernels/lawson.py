@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba import types as nt
 
 from .predicates import incircle, orient2d
 
@@ -135,7 +136,7 @@ def flip(tri, nbr, con, vt, t, j):
     return u
 
 
-@njit(cache=True)
+@njit((nt.int64[:, ::1], nt.int64, nt.int64, nt.int64), cache=True)
 def push(stack, size, t, j):
     """Push ``(t, j)`` on a growable ``(cap, 2)`` stack; returns ``(stack, size)``."""
     if size == stack.shape[0]:
@@ -147,7 +148,8 @@ def push(stack, size, t, j):
     return stack, size + 1
 
 
-@njit(cache=True)
+@njit((nt.float64[::1], nt.float64[::1], nt.int64[:, ::1], nt.int64[:, ::1], nt.int64[:, ::1], nt.int64[::1],
+       nt.int64[:, ::1], nt.int64, nt.int64), cache=True)
 def lawson(x, y, tri, nbr, con, vt, stack, size, max_flips):
     """Flip suspect edges until every unconstrained interior edge is locally Delaunay.
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba import types as nt
 
 from .._kernels.predicates import orient2d
 from .._kernels.lawson import legalize_star, set_neighbour
@@ -83,7 +84,7 @@ def _candidate_buckets(tri, t, sx, sy, sz, x0, y0, h, gx, gy, start, order):
 
 
 # -- a max-heap of (error, triangle, version) ------------------------------------
-@njit(cache=True)
+@njit((nt.float64[::1], nt.int64[::1], nt.int64[::1], nt.int64, nt.float64, nt.int64, nt.int64), cache=True)
 def _push(hk, ht, hv, size, key, t, ver):
     i = size
     hk[i] = key
@@ -100,7 +101,7 @@ def _push(hk, ht, hv, size, key, t, ver):
     return size + 1
 
 
-@njit(cache=True)
+@njit((nt.float64[::1], nt.int64[::1], nt.int64[::1], nt.int64), cache=True)
 def _pop(hk, ht, hv, size):
     size -= 1
     hk[0] = hk[size]
@@ -225,7 +226,7 @@ def greedy_insert(sx, sy, sz, tri0, nbr0, n_target, max_error, grid, sc, sr, of_
             on = 1
         elif orient2d(sx[a], sy[a], sx[b], sy[b], sx[p], sy[p]) == 0.0:
             on = 2
-        nc = 0
+        nc = np.int64(0)  # not a literal 0: legalize_star is compiled once (jaxmesh._numba)
         sp = 0
         if on < 0:
             n_a = nbr[t, 0]

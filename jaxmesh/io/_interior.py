@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..predicates import orient2d_array
 
 __all__ = ["point_in_ring", "interior_point", "ring_area2"]
 
@@ -32,6 +31,8 @@ def point_in_ring(q, ring) -> int:
     q = np.asarray(q, dtype=np.float64)
     p = np.asarray(ring, dtype=np.float64)
     r = np.roll(p, -1, axis=0)
+    from ..predicates import orient2d_array  # numba: loaded when a PSLG needs it, not on `import jaxmesh.io`
+
     s = np.sign(orient2d_array(p, r, q))
     lo, hi = np.minimum(p, r), np.maximum(p, r)
     on_edge = (s == 0) & np.all((lo <= q) & (q <= hi), axis=1)

@@ -57,7 +57,6 @@ import os
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from ..errors import MeshError
 from ._common import fail, reading
@@ -562,48 +561,6 @@ _LZF_ERRORS = {
 }
 
 
-@njit(cache=True)
-def _lzf_kernel(src, out):
-    """Decode LZF ``src (uint8)`` into ``out (uint8)``; returns ``(status, input offset)``, status 0 on success."""
-    ip, op, n_in, n_out = 0, 0, len(src), len(out)
-    while ip < n_in:
-        at = ip
-        ctrl = np.int64(src[ip])
-        ip += 1
-        if ctrl < 32:
-            run = ctrl + 1
-            if ip + run > n_in:
-                return 1, at
-            if op + run > n_out:
-                return 2, at
-            for k in range(run):
-                out[op + k] = src[ip + k]
-            ip += run
-            op += run
-        else:
-            length = ctrl >> 5
-            if length == 7:
-                if ip >= n_in:
-                    return 4, at
-                length += np.int64(src[ip])
-                ip += 1
-            if ip >= n_in:
-                return 4, at
-            ref = op - (((ctrl & 31) << 8) | np.int64(src[ip])) - 1
-            ip += 1
-            length += 2
-            if ref < 0:
-                return 3, at
-            if op + length > n_out:
-                return 2, at
-            for k in range(length):  # byte by byte: the source may overlap the bytes being written
-                out[op + k] = out[ref + k]
-            op += length
-    if op != n_out:
-        return 5, n_in
-    return 0, n_in
-
-
 def lzf_decompress(data: bytes, size: int) -> bytes:
     """Decompress an LZF block (liblzf's format, as PCD ``binary_compressed`` uses) to exactly ``size`` bytes.
 
@@ -619,7 +576,9 @@ def lzf_decompress(data: bytes, size: int) -> bytes:
     if size < 0:
         raise MeshError(f"LZF output size must be >= 0, got {size}")
     out = np.empty(int(size), np.uint8)
-    status, at = _lzf_kernel(src, out)
+    from .._kernels.lzf import lzf_decode  # numba: loaded only when a compressed PCD is read
+
+    status, at = lzf_decode(src, out)
     if status:
         raise MeshError(f"bad LZF data at compressed byte {at}: {_LZF_ERRORS[status]} ({size} bytes announced)")
     return out.tobytes()

@@ -32,6 +32,7 @@ import numpy as np
 from .._kernels import carving, segment_insertion, trilinks
 from ..errors import InternalError, MeshError
 from .._kernels import lawson as _lk
+from .._numba import kernel_array
 from ..mesh import TriMesh, check_tiny, trusted
 from . import _kernels as _k
 from .insertion import insertion_value
@@ -313,7 +314,7 @@ def refine(
     offcenter_factor = getattr(rule, "factor", None)
     if offcenter_factor is None:
         offcenter_factor = offcenter_factor_for(theta)
-    tri0 = np.ascontiguousarray(mesh.triangles, np.int64)
+    tri0 = kernel_array(mesh.triangles, np.int64)  # a Mesh's arrays are read-only (jaxmesh._numba)
     n, m = len(mesh.points), len(tri0)
     if m == 0:
         return (mesh, RefineInfo()) if return_info else mesh
@@ -324,7 +325,7 @@ def refine(
     if (_lk.orientations(x0, y0, tri0) <= 0).any():
         i = int(np.flatnonzero(_lk.orientations(x0, y0, tri0) <= 0)[0])
         raise MeshError(f"triangle {i} {tri0[i].tolist()} is not strictly counter-clockwise")
-    seg_rows = np.ascontiguousarray(np.asarray(mesh.segments, np.int64).reshape(-1, 2))
+    seg_rows = kernel_array(np.asarray(mesh.segments, np.int64).reshape(-1, 2))
     nbr0, con0, found, bad = trilinks.mesh_links(tri0, seg_rows, n)
     if bad >= 0:
         raise MeshError(f"edge opposite vertex {bad % 3} of triangle {bad // 3} is shared by more than two triangles")
@@ -465,8 +466,10 @@ def _output(mesh: TriMesh, st: _State, P, piece_src, vang, theta, status, rounds
     points = st.X[:nv].copy()
     tri = st.M[:k, 0:3].astype(np.int64)
     M = st.M[:k]
-    edges, owner = carving.constrained_edges(tri, M[:, _k.NB0:_k.NB0 + 3], M[:, _k.CN0:_k.CN0 + 3],
-                                         np.ones(k, np.bool_), points[:, 0], points[:, 1], points, P)
+    nbr = kernel_array(M[:, _k.NB0:_k.NB0 + 3], np.int64)  # the int64 layout the CDT compiled it for
+    con = kernel_array(M[:, _k.CN0:_k.CN0 + 3], np.int64)
+    x, y = kernel_array(points[:, 0]), kernel_array(points[:, 1])
+    edges, owner = carving.constrained_edges(tri, nbr, con, np.ones(k, np.bool_), x, y, points, P)
     keep = piece_src[owner] >= 0
     edges = edges[keep]
     seg_rows = piece_src[owner[keep]]

@@ -32,6 +32,7 @@ import numpy as np
 from ..errors import MeshError
 from ..mesh import TriMesh, as_given, as_index_array, as_points, trusted, unpack
 from .._kernels.bvh import morton_codes
+from .._numba import kernel_array
 from . import _collapse as collapse
 from . import _incidence as incidence
 from . import _state as state
@@ -220,7 +221,7 @@ def _working_copy(V0, F0, locked, *, check_duplicates: bool):
     # Work on a renumbered copy: vertices along a Morton curve and faces by their lowest
     # vertex, so that neighbours sit near each other in memory (the collapse loop and
     # the gathers are bound by memory latency). perm[new] = old.
-    perm = np.argsort(morton_codes(V0), kind="stable")
+    perm = np.argsort(morton_codes(kernel_array(V0)), kind="stable")
     inv = np.empty(n, np.int64)
     inv[perm] = np.arange(n)
     F = inv[F0]

@@ -13,6 +13,7 @@ import dataclasses
 import numpy as np
 
 from .. import _jit, predicates, topology
+from .._numba import kernel_array
 from ..errors import MeshError
 from ..mesh import TriMesh, as_index_array, as_points, check_distinct_vertices, unpack
 
@@ -100,7 +101,7 @@ def _triangles_2d(p: np.ndarray, c, constrained_edges, trusted: bool):
     if len(t) == 0:
         return t, np.zeros((0, 3), np.int64), np.zeros((0, 3), np.int64), _unique_edges(ce)
     t = counter_clockwise(p, t)
-    nbr, con, found, bad = _rk.mesh_links(t, np.ascontiguousarray(ce, np.int64), n)
+    nbr, con, found, bad = _rk.mesh_links(kernel_array(t), kernel_array(ce, np.int64), n)
     if bad >= 0:
         i, j = divmod(int(bad), 3)
         e = t[i, [(j + 1) % 3, (j + 2) % 3]].tolist()

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..errors import MeshError
 from .._kernels import lawson as _lk
+from .._numba import kernel_array
 from ..mesh import TetMesh, TriMesh, as_given, trusted
 from ..quality.tets import tet_measures_one
 from ..quality.triangles import triangle_measures_one
@@ -502,8 +503,8 @@ def _flip(st) -> int:
     """Exact Lawson flips on the current positions; rebuilds the tables when anything flipped."""
     if st.m == 0:
         return 0
-    x = np.ascontiguousarray(np.asarray(st.X[0])[: st.n])
-    y = np.ascontiguousarray(np.asarray(st.X[1])[: st.n])
+    x = kernel_array(np.asarray(st.X[0])[: st.n])  # JAX arrays are read-only: one compiled type (jaxmesh._numba)
+    y = kernel_array(np.asarray(st.X[1])[: st.n])
     vt = np.full(st.n, -1, np.int64)
     cap = 10 * st.m + 1000
     n_flips, status = _lk.make_delaunay_kernel(x, y, st.tri, st.nbr, st.con, vt, cap)

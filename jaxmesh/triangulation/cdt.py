@@ -49,6 +49,7 @@ import numpy as np
 
 from .._kernels.predicates import orient2d_batch
 from ..errors import InternalError, MeshError
+from .._numba import kernel_array
 from ..mesh import PSLG, TriMesh, check_tiny, trusted
 from .._kernels import carving, cleaning, crossing_search, exact_crossings, segment_insertion, splitting
 from .points import delaunay
@@ -264,7 +265,8 @@ def _carve(x, y, tri, nbr, con, pslg: PSLG, has_segments: bool):
 def _output_segments(x, y, tri, nbr, con, alive, pslg: PSLG):
     """Constrained edges of the live triangles, ``(s, 2)``, ordered by source segment and
     then along it, each directed like its source; plus their segment data."""
-    seg, src = carving.constrained_edges(tri, nbr, con, alive, x, y, pslg.vertices, pslg.segments)
+    seg, src = carving.constrained_edges(tri, nbr, con, alive, x, y, kernel_array(pslg.vertices),
+                                        kernel_array(pslg.segments))  # read-only in a PSLG
     data = {"source": src}
     for key, values in pslg.segment_data.items():
         data[key] = np.asarray(values)[src]
