@@ -262,9 +262,11 @@ _EXACT_RANGE = st.floats(-1e3, 1e3).filter(lambda x: x == 0 or abs(x) >= 2.0**-1
 def test_point_in_ring_asks_the_exact_predicates(monkeypatch):
     # one home for predicates: the ring test's orientations come from jaxmesh.predicates, not a copy of its own
     assert not hasattr(_interior, "orient2d_sign")
+    import jaxmesh.predicates
+
     calls = []
-    real = _interior.orient2d_array
-    monkeypatch.setattr(_interior, "orient2d_array", lambda *a: calls.append(1) or real(*a))
+    real = jaxmesh.predicates.orient2d_array  # imported where it is used: numba loads only for a PSLG
+    monkeypatch.setattr(jaxmesh.predicates, "orient2d_array", lambda *a: calls.append(1) or real(*a))
     square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
     assert point_in_ring(np.array([0.5, 0.5]), square) == 1 and calls
 
