@@ -84,8 +84,9 @@ def chunks(k: int, sizes, *, empty_chunk: bool = False):
 
 def shape_key(args) -> tuple:
     """Shapes, dtypes and tree structure of a pytree of arrays: what a compiled program is keyed by."""
-    leaves = jax.tree_util.tree_leaves(args)
-    return jax.tree_util.tree_structure(args), tuple((tuple(a.shape), str(a.dtype)) for a in leaves)
+    leaves, tree = jax.tree_util.tree_flatten(args)
+    # dtype objects, not their names: str(dtype) is slow enough to show in a 30 ms smooth call
+    return tree, tuple((a.shape, a.dtype) for a in leaves)
 
 
 class Compiled:
