@@ -26,6 +26,7 @@ Targets: import <= 1.0 s, first demo with empty caches <= 60 s, later demos <= 1
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import shutil
@@ -114,6 +115,7 @@ def _demo_child(out_dir: str, record_path: str) -> int:
     jax.monitoring.register_event_listener(on_event)
 
     def timed(step):
+        @functools.wraps(step)  # the demo's --help reads each step's docstring
         def run(*a, **k):
             state["step"] = step.__name__.removeprefix("_demo_")
             t = time.perf_counter()

@@ -67,17 +67,22 @@ parallel regions from several threads, should install tbb or set
 
 One compiled type per kernel. numba compiles a function once per tuple of
 argument types, and a first call pays for every compile (0.2-2 s each on the
-2-core machine, 290 s for the whole demo before this rule). Two things made
-needless copies, 47 of 389 compiles in ``jaxmesh demo``:
+2-core machine: 389 compiles, 279 s in the first ``jaxmesh demo`` before this rule,
+337 and 216 s after). Two things made needless copies:
 
-- read-only arrays (a :class:`jaxmesh.Mesh` field, a JAX result) are another type
-  than writable ones: call sites pass :func:`kernel_array`;
+- read-only arrays (a :class:`jaxmesh.Mesh` field, a JAX result, a PSLG) and
+  Fortran-ordered ones are other types than writable C-ordered ones: validated
+  inputs are C-ordered (:func:`jaxmesh.mesh.as_points`, ``as_index_array``) and
+  call sites pass :func:`kernel_array`;
 - a counter that starts at a literal ``0`` and grows in a loop is typed
-  ``Literal[int](0)`` on numba's first type-inference pass, and every kernel it is
-  passed to is compiled for that literal too, then again for ``int64``. Small
-  helpers called with constants (the expansion arithmetic, heap and stack pushes)
-  therefore carry one explicit signature, and the few call sites that start a
-  counter passed to a big kernel write ``np.int64(0)``.
+  ``Literal[int](0)`` on numba's first type-inference pass, and a kernel it is
+  passed to is compiled for that literal as well as for ``int64``: the counters
+  passed to the big kernels (Lawson's loop, the star legalisation, the BVH query)
+  start at ``np.int64(0)``. Small helpers called with constants (the expansion
+  arithmetic, stack pushes) still get one copy per constant: an explicit
+  signature would stop that, but numba compiles (or loads) such a function when
+  its module is imported, which cost 1.2 s on every warm start, more than the
+  copies cost once.
 """
 
 from __future__ import annotations

@@ -247,7 +247,7 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
     g.add_argument("--report", action="store_true", help="write OUT.scan2mesh.json with the errors, quality and GA history")
     g.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
-    d = sub.add_parser("demo", help="run the main job on a mesh shipped in the package", epilog=_epilog_demo(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    d = sub.add_parser("demo", help="run the main job on a mesh shipped in the package", epilog=_epilog_demo, formatter_class=argparse.RawDescriptionHelpFormatter)
     d.add_argument("--out", default="jaxmesh-demo", help="output folder (default ./jaxmesh-demo)")
     d.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return p

@@ -181,12 +181,13 @@ def test_quality_of_a_mesh_file_loads_no_numba(tmp_path):
 
 
 def test_each_kernel_is_compiled_for_one_type(tmp_path):
-    """Read-only inputs and counters that start at a literal 0 would compile kernels twice
-    (jaxmesh._numba): Lawson flips of a read-only mesh, on an empty numba cache, compile every
-    kernel once. The two ``with_tail`` flags of the exact 3D stages are specialised on purpose."""
+    """Read-only or Fortran-ordered inputs, and counters that start at a literal 0, would compile
+    kernels twice (jaxmesh._numba): Lawson flips of a read-only, F-ordered mesh and of a writable
+    copy compile every kernel for one tuple of non-literal types (helpers called with constants
+    get a copy per constant, on purpose)."""
     code = """
         import numpy as np, jaxmesh
-        from numba.core import event
+        from numba.core import event, types
         seen = {}
         class Listener(event.Listener):
             def on_start(self, ev):
@@ -194,7 +195,7 @@ def test_each_kernel_is_compiled_for_one_type(tmp_path):
             def on_end(self, ev):
                 d = ev.data["dispatcher"]
                 name = d.py_func.__module__ + "." + d.py_func.__qualname__
-                seen.setdefault(name, set()).add(str(ev.data["args"]))
+                seen.setdefault(name, set()).add(str(tuple(types.unliteral(a) for a in ev.data["args"])))
         event.register("numba:compile", Listener())
         rng = np.random.default_rng(0)
         pts = rng.random((60, 2))

@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
-from numba import types as nt
 
 from .. import _numba  # noqa: F401  (a fork-safe threading layer before closest_points can start numba's pool)
 
@@ -152,7 +151,7 @@ def _swap(cent, order, i, j):
         cent[j, a] = c
 
 
-@njit((nt.float64[:, ::1], nt.int64[::1], nt.int64, nt.int64, nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def _sift_down(cent, order, lo, root, end, axis):
     while True:
         child = 2 * root + 1

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numba import types as nt
 
 from .predicates import orient2d_inline as _orient
 
@@ -112,7 +111,7 @@ def locate(x, y, tri, nbr, px, py, start):
     return out
 
 
-@njit((nt.int64[:, ::1], nt.int64[:, ::1], nt.int64[::1], nt.boolean[::1], nt.int64[::1], nt.int64), cache=True)
+@njit(cache=True)
 def flood(nbr, con, seeds, allowed, stamp, label):
     """Set ``stamp[t] = label`` over the triangles reachable from ``seeds`` through
     unconstrained edges, staying within ``allowed``. Returns how many were stamped."""

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numba import types as nt
 
 
 @njit(cache=True)
@@ -64,7 +63,7 @@ def merge_vertices(x, y):
     return mapping
 
 
-@njit((nt.int64[::1], nt.int64[::1], nt.int64), cache=True)
+@njit(cache=True)
 def first_occurrences(sa, sb, n):
     """Mask of the segments ``(sa[s], sb[s])`` (vertices < n) that repeat no earlier
     segment in either direction. Segments are bucketed by their smaller vertex, so

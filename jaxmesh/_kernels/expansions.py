@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numba import types as nt
 
 
 #: Relative round-off of one binary64 operation under round-to-nearest ([S97]).
@@ -143,7 +142,7 @@ def expansion_sum_zeroelim(e, f):
     return h
 
 
-@njit((nt.float64[::1], nt.int64, nt.float64[::1], nt.int64), cache=True)
+@njit(cache=True)
 def _take_smaller(e, i, f, j):
     """The next component of the merge of ``e`` and ``f`` by magnitude, and the advanced cursors."""
     if j >= f.shape[0] or (i < e.shape[0] and abs(e[i]) <= abs(f[j])):
@@ -314,7 +313,7 @@ def _sign_safe4(x3, x2, x1, x0):
 # twin in the same order, so it yields the same components bit for bit.
 
 
-@njit((nt.float64[::1], nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def _pack_into(w, n, h):
     """Length of the expansion written at ``w[h:]``: ``n``, or 1 with ``w[h] = 0.0`` when ``n == 0``."""
     if n == 0:
@@ -323,7 +322,7 @@ def _pack_into(w, n, h):
     return n
 
 
-@njit((nt.float64[::1], nt.float64, nt.float64, nt.int64), cache=True)
+@njit(cache=True)
 def _two_product_into(w, a, b, h):
     """:func:`scale_expansion_zeroelim` of ``[a]`` by ``b``, written at ``w[h:]``; returns its length."""
     b_hi, b_lo = split(b)
@@ -338,7 +337,7 @@ def _two_product_into(w, a, b, h):
     return _pack_into(w, n, h)
 
 
-@njit((nt.float64[::1], nt.int64, nt.int64, nt.float64, nt.int64), cache=True)
+@njit(cache=True)
 def _scale_into(w, e, ne, b, h):
     """:func:`scale_expansion_zeroelim` of ``w[e:e + ne]`` by ``b``, written at ``w[h:]`` (<= 2 ne)."""
     b_hi, b_lo = split(b)
@@ -363,7 +362,7 @@ def _scale_into(w, e, ne, b, h):
     return _pack_into(w, n, h)
 
 
-@njit((nt.float64[::1], nt.int64, nt.int64, nt.int64, nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def _fast_sum_into(w, e, ne, f, nf, h):
     """:func:`fast_expansion_sum_zeroelim` of ``w[e:e + ne]`` and ``w[f:f + nf]``, at ``w[h:]``.
 
@@ -399,7 +398,7 @@ def _fast_sum_into(w, e, ne, f, nf, h):
     return _pack_into(w, n, h)
 
 
-@njit((nt.float64[::1], nt.int64, nt.int64, nt.int64, nt.int64, nt.int64, nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def _product_into(w, e, ne, f, nf, h, tmp, s):
     """:func:`expansion_product` of ``w[e:e + ne]`` and ``w[f:f + nf]``, written at ``w[h:]``.
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numba import types as nt
 
 from .predicates import incircle, orient2d
 
@@ -136,7 +135,7 @@ def flip(tri, nbr, con, vt, t, j):
     return u
 
 
-@njit((nt.int64[:, ::1], nt.int64, nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def push(stack, size, t, j):
     """Push ``(t, j)`` on a growable ``(cap, 2)`` stack; returns ``(stack, size)``."""
     if size == stack.shape[0]:
@@ -148,8 +147,7 @@ def push(stack, size, t, j):
     return stack, size + 1
 
 
-@njit((nt.float64[::1], nt.float64[::1], nt.int64[:, ::1], nt.int64[:, ::1], nt.int64[:, ::1], nt.int64[::1],
-       nt.int64[:, ::1], nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def lawson(x, y, tri, nbr, con, vt, stack, size, max_flips):
     """Flip suspect edges until every unconstrained interior edge is locally Delaunay.
 
@@ -231,7 +229,7 @@ def make_delaunay_kernel(x, y, tri, nbr, con, vt, max_flips):
     """Lawson's loop started from every interior unconstrained edge (each once)."""
     m = tri.shape[0]
     stack = np.empty((3 * m + 16, 2), np.int64)
-    size = 0
+    size = np.int64(0)  # not a literal 0: lawson is compiled once (jaxmesh._numba)
     for t in range(m):
         for j in range(3):
             u = nbr[t, j]

@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numba import types as nt
 from .expansions import (
     EPSILON,
     _difference,
@@ -201,7 +200,7 @@ def _cross_into(w, px, py, qx, qy, h):
     return _fast_sum_into(w, _IC_P0, nl, _IC_P1, nr, h)
 
 
-@njit((nt.float64[::1], nt.float64, nt.float64, nt.float64, nt.float64, nt.float64, nt.float64, nt.int64), cache=True)
+@njit(cache=True)
 def _lift_term_into(w, x, y, px, py, qx, qy, h):
     """Expansion of ``(x**2 + y**2)(px qy - py qx)`` at ``w[h:]``, as :func:`_incircle_exact` forms it."""
     nx = _two_product_into(w, x, x, _IC_P0)

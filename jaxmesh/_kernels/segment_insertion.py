@@ -289,7 +289,7 @@ def _insert_segment(x, y, tri, nbr, con, vt, a, b, owner, max_flips, eu, ev, nu,
             info[2] = e
             return WALK_FAILED, total_flips, nu, nv, stack
         mark_edge(nbr, con, t, j, owner)
-        size = 0
+        size = np.int64(0)  # not a literal 0: lawson is compiled once (jaxmesh._numba)
         for k in range(n_new):
             tk, jk = _edge_of(tri, nbr, vt, nu[k], nv[k])
             if tk >= 0:

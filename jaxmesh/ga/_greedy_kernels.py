@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numba import types as nt
 
 from .._kernels.predicates import orient2d
 from .._kernels.lawson import legalize_star, set_neighbour
@@ -84,7 +83,7 @@ def _candidate_buckets(tri, t, sx, sy, sz, x0, y0, h, gx, gy, start, order):
 
 
 # -- a max-heap of (error, triangle, version) ------------------------------------
-@njit((nt.float64[::1], nt.int64[::1], nt.int64[::1], nt.int64, nt.float64, nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def _push(hk, ht, hv, size, key, t, ver):
     i = size
     hk[i] = key
@@ -101,7 +100,7 @@ def _push(hk, ht, hv, size, key, t, ver):
     return size + 1
 
 
-@njit((nt.float64[::1], nt.int64[::1], nt.int64[::1], nt.int64), cache=True)
+@njit(cache=True)
 def _pop(hk, ht, hv, size):
     size -= 1
     hk[0] = hk[size]

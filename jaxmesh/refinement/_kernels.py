@@ -70,7 +70,6 @@ import math
 
 import numpy as np
 from numba import njit
-from numba import types as nt
 
 from .._kernels.predicates import incircle_inline, orient2d, orient2d_inline
 
@@ -260,7 +259,7 @@ def _nbr_index(M, u, t):
     return -1
 
 
-@njit((nt.int32[:, ::1], nt.int32[:, ::1], nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def _find_edge(M, V, u, v):
     """``(t, j)`` with edge uv opposite local j of t, walking around u from ``V[u, VT]``
     in both directions; ``(-1, -1)`` when not found (one fan only is seen).
@@ -291,7 +290,7 @@ def _find_edge(M, V, u, v):
     return -1, -1
 
 
-@njit((nt.int32[:, ::1], nt.int32[:, ::1], nt.int64, nt.int64, nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def _locate_edge(M, V, a, b, hint, ntri):
     """``(t, j)`` with edge ab opposite local j of t, or ``(-1, -1)``: the hint triangle,
     then walks around a and b; a walk sees one fan only where the domain pinches

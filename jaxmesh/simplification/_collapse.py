@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numba import types as nt
 
 from ._incidence import _edge_slot, _has
 from ._placement import place
@@ -317,7 +316,7 @@ def _merge_bits(F, fbits, u, v, bu, nu, bv, nv):
                 fbits[h] |= np.uint8(1 << _edge_slot(F, h, u, a))
 
 
-@njit((nt.int64, nt.int64[::1], nt.int64[::1], nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def _mark_dirty(w, dirty, dirty_list, rnd, nd):
     if dirty[w] != rnd:
         dirty[w] = rnd

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numba import types as nt
 
 
 @njit(cache=True)
@@ -37,7 +36,7 @@ def build_incidence(F, n, slack):
     return start, count, data, s
 
 
-@njit((nt.int64[:, ::1], nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def _has(F, f, a):
     return F[f, 0] == a or F[f, 1] == a or F[f, 2] == a
 
@@ -78,7 +77,7 @@ def edge_faces(F, vf_start, vf_count, vf_data):
     return count, other
 
 
-@njit((nt.int64[::1], nt.int64), cache=True)
+@njit(cache=True)
 def _find(parent, i):
     r = i
     while parent[r] != r:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numba import types as nt
 
 from ._state import C_HEAP, C_REST, C_SCANNED, C_STALE, F_T, _AT_U, _AT_V, _FORBID, _OPT
 
@@ -48,7 +47,7 @@ def _sift_up(hk, huv, htag, i, key, uv, tag):
     htag[i] = tag
 
 
-@njit((nt.float64[::1], nt.int64[::1], nt.int64[::1], nt.int64, nt.int64, nt.float64, nt.int64, nt.int64), cache=True)
+@njit(cache=True)
 def _sift_down(hk, huv, htag, i, size, key, uv, tag):
     while True:
         c = _D * i + 1
@@ -72,7 +71,7 @@ def _sift_down(hk, huv, htag, i, size, key, uv, tag):
     htag[i] = tag
 
 
-@njit((nt.float64[::1], nt.int64[::1], nt.int64[::1], nt.int64), cache=True)
+@njit(cache=True)
 def _heapify(hk, huv, htag, size):
     for i in range((size - 2) // _D, -1, -1):
         _sift_down(hk, huv, htag, i, size, hk[i], huv[i], htag[i])
