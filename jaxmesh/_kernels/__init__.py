@@ -4,7 +4,8 @@
 - :mod:`.predicates`: exact adaptive orient2d / incircle / orient3d / insphere on top of them;
 - :mod:`.trilinks`: triangle neighbours and constraint marks, vertex triangles, the walk that finds edge uv;
 - :mod:`.lawson`: the edge flip with its neighbour fix-up, Lawson's loop to (constrained) Delaunay,
-  and the flips around a newly inserted point;
+  and the flips around a newly inserted point; :mod:`.quality_flips`: the same loop flipping for a
+  quality objective (min angle, max angle, radius ratio);
 - the CDT, one algorithm a module: :mod:`.cleaning` (duplicates), :mod:`.crossing_search` (grid broad
   phase), :mod:`.exact_crossings` (crossing points rounded to doubles), :mod:`.splitting` (segments split
   at crossings), :mod:`.segment_insertion` (Sloan's flips), :mod:`.carving` (point location, holes,

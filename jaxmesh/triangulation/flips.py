@@ -9,20 +9,31 @@ convex (exact ``orient2d``), until none is left; a stack holds the suspect edges
 Constrained edges are never flipped, so the result is then the *constrained*
 Delaunay triangulation of the domain with those edges (Lee and Lin 1986).
 Kernels: :mod:`jaxmesh._kernels.lawson`.
+
+:func:`flip_for_quality` runs the same loop with a quality test in place of
+``incircle`` (:mod:`jaxmesh._kernels.quality_flips`): the first operation of mesh
+improvement.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
+import warnings
 
 import numpy as np
 
 from .. import topology
+from .._numba import kernel_array
 from ..errors import MeshError
 from ..mesh import TriMesh, as_given, as_index_array, as_points, check_distinct_vertices, trusted, unpack
 from .._kernels import lawson as _k
+from .._kernels import quality_flips as _qf
 
-__all__ = ["make_delaunay", "FlipInfo"]
+__all__ = ["make_delaunay", "flip_for_quality", "FlipInfo", "FLIP_OBJECTIVES"]
+
+#: The objectives of :func:`flip_for_quality`, each larger-is-better, and their kernel codes.
+FLIP_OBJECTIVES = {"min-angle": _qf.MIN_ANGLE, "max-angle": _qf.MAX_ANGLE, "radius-ratio": _qf.RADIUS_RATIO}
 
 
 def counter_clockwise(p: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -97,9 +108,11 @@ def _constraint_marks(t: np.ndarray, n: int, constrained_edges) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class FlipInfo:
-    """What :func:`make_delaunay` did: ``n_flips`` edge flips."""
+    """What :func:`make_delaunay` / :func:`flip_for_quality` did: ``n_flips`` edge flips; ``status``
+    "done", or "flip_cap" when :func:`flip_for_quality` stopped at its ``max_flips``."""
 
     n_flips: int = 0
+    status: str = "done"
 
 
 def make_delaunay(points, triangles=None, constrained_edges=None, *, return_info: bool = False):
@@ -151,11 +164,57 @@ def make_delaunay(points, triangles=None, constrained_edges=None, *, return_info
     return _result(mesh, p, tri, int(n_flips), return_info)
 
 
-def _result(mesh, points, tri, n_flips, return_info):
+def _result(mesh, points, tri, n_flips, return_info, status="done"):
     if mesh is None:
         out = trusted(TriMesh, points=points, triangles=tri)
     else:
         fields = {f.name: getattr(mesh, f.name) for f in dataclasses.fields(TriMesh)}
         cell_data = fields["cell_data"] if n_flips == 0 else {}
         out = trusted(TriMesh, **{**fields, "triangles": tri, "cell_data": cell_data})
-    return as_given(mesh is not None, out, FlipInfo(n_flips), return_info)
+    return as_given(mesh is not None, out, FlipInfo(n_flips, status), return_info)
+
+
+def flip_for_quality(points, triangles=None, constrained_edges=None, *, objective: str = "min-angle",
+                     tol: float = 1e-12, max_flips: int | None = None, return_info: bool = False):
+    """Flip edges of a valid triangulation while the worse triangle of a pair gets better.
+
+    Takes what :func:`make_delaunay` takes (a :class:`~jaxmesh.TriMesh`, or points (n, 2) and
+    triangles (m, 3), optional ``constrained_edges`` (k, 2), never flipped; a mesh's
+    ``segments`` when None) and returns the same way. An interior edge is flipped when
+    its quadrilateral is strictly convex (exact orient2d: no flip makes an inverted or
+    degenerate triangle) and the smaller ``objective`` value of its two triangles rises
+    by more than ``tol``: "min-angle" (radians), "max-angle" (minus the largest angle),
+    "radius-ratio" (2 r / R). The result is locally optimal (no single flip improves the
+    worse triangle of its pair), its smallest objective value never below the input's,
+    over the same vertices, area and boundary.
+
+    ``max_flips`` (default ``100 m + 1000``) caps the loop, which ends anyway (each flip
+    raises the sorted vector of triangle values); at the cap the mesh is valid, the info's
+    status is "flip_cap" and a warning says so.
+    """
+    if objective not in FLIP_OBJECTIVES:
+        raise MeshError(f"objective={objective!r}; expected one of {', '.join(map(repr, FLIP_OBJECTIVES))}")
+    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol >= 0):
+        raise MeshError(f"tol must be a finite number >= 0, got {tol!r}")
+    points, triangles, mesh = unpack(points, triangles, kinds=(TriMesh,), names=("points", "triangles"))
+    if mesh is not None and constrained_edges is None and len(mesh.segments):
+        constrained_edges = mesh.segments
+    p, t, nbr = _validated(points, triangles)
+    n = len(p)
+    con = _constraint_marks(t, n, constrained_edges)
+    if len(t) == 0:
+        return _result(mesh, p, t.copy(), 0, return_info)
+    cap = 100 * len(t) + 1000 if max_flips is None else int(max_flips)
+    if cap < 0:
+        raise MeshError(f"max_flips must be >= 0, got {max_flips!r}")
+    tri = np.ascontiguousarray(t)  # a private copy already
+    vt = np.full(n, -1, np.int64)
+    x = np.ascontiguousarray(p[:, 0])
+    y = np.ascontiguousarray(p[:, 1])
+    n_flips, status = _qf.quality_flips(x, y, tri, kernel_array(nbr, np.int64), con, vt,
+                                        FLIP_OBJECTIVES[objective], float(tol), cap)
+    status = "done" if status == _qf.OK else "flip_cap"
+    if status == "flip_cap":
+        warnings.warn(f"flip_for_quality stopped at max_flips={cap} flips (valid, maybe not locally optimal)",
+                      stacklevel=2)
+    return _result(mesh, p, tri, int(n_flips), return_info, status)
