@@ -162,8 +162,9 @@ def test_bad_arguments_and_the_flip_cap():
         flip_for_quality(p, fan, objective="min_angle")
     with pytest.raises(MeshError, match="tol"):
         flip_for_quality(p, fan, tol=float("nan"))
-    with pytest.raises(MeshError, match="max_flips"):
-        flip_for_quality(p, fan, max_flips=-1)
+    for bad in (-1, 2.5, "3"):
+        with pytest.raises(MeshError, match="max_flips"):
+            flip_for_quality(p, fan, max_flips=bad)
     with pytest.warns(UserWarning, match="max_flips=3"):
         _, t2, info = flip_for_quality(p, fan, max_flips=3, return_info=True)
     assert info.status == "flip_cap" and info.n_flips == 3

@@ -204,9 +204,10 @@ def flip_for_quality(points, triangles=None, constrained_edges=None, *, objectiv
     con = _constraint_marks(t, n, constrained_edges)
     if len(t) == 0:
         return _result(mesh, p, t.copy(), 0, return_info)
+    if max_flips is not None and (isinstance(max_flips, bool) or not isinstance(max_flips, (int, np.integer))
+                                  or max_flips < 0):
+        raise MeshError(f"max_flips must be an integer >= 0, got {max_flips!r}")
     cap = 100 * len(t) + 1000 if max_flips is None else int(max_flips)
-    if cap < 0:
-        raise MeshError(f"max_flips must be >= 0, got {max_flips!r}")
     tri = np.ascontiguousarray(t)  # a private copy already
     vt = np.full(n, -1, np.int64)
     x = np.ascontiguousarray(p[:, 0])
