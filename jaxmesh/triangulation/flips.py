@@ -144,24 +144,27 @@ def make_delaunay(points, triangles=None, constrained_edges=None, *, return_info
     O(n^2) flips) when ``n^2 + 1000`` flips did not finish. A triangulation
     that wraps around a vertex more than once is not detected.
     """
-    points, triangles, mesh = unpack(points, triangles, kinds=(TriMesh,), names=("points", "triangles"))
-    if mesh is not None and constrained_edges is None and len(mesh.segments):
-        constrained_edges = mesh.segments
-    p, t, nbr = _validated(points, triangles)
+    mesh, p, tri, nbr, con = _prepared(points, triangles, constrained_edges)
+    if len(tri) == 0:
+        return _result(mesh, p, tri, 0, return_info)
     n = len(p)
-    con = _constraint_marks(t, n, constrained_edges)
-    if len(t) == 0:
-        return _result(mesh, p, t.copy(), 0, return_info)
-    nbr = np.ascontiguousarray(nbr, np.int64)
-    tri = np.ascontiguousarray(t)  # a private copy already
-    vt = np.full(n, -1, np.int64)
     cap = n * n + 1000
-    x = np.ascontiguousarray(p[:, 0])
-    y = np.ascontiguousarray(p[:, 1])
+    x, y, vt = kernel_array(p[:, 0]), kernel_array(p[:, 1]), np.full(n, -1, np.int64)
     n_flips, status = _k.make_delaunay_kernel(x, y, tri, nbr, con, vt, cap)
     if status != 0:
         raise MeshError(f"Lawson flips did not finish within the cap of {cap} flips (is the triangulation overlapping?)")
     return _result(mesh, p, tri, int(n_flips), return_info)
+
+
+def _prepared(points, triangles, constrained_edges):
+    """``(mesh or None, points, tri, nbr, con)`` for the flip kernels: the input unpacked (a mesh's
+    segments are its constraints when none are given) and validated, ``tri`` a private copy."""
+    points, triangles, mesh = unpack(points, triangles, kinds=(TriMesh,), names=("points", "triangles"))
+    if mesh is not None and constrained_edges is None and len(mesh.segments):
+        constrained_edges = mesh.segments
+    p, t, nbr = _validated(points, triangles)
+    con = _constraint_marks(t, len(p), constrained_edges)
+    return mesh, p, np.ascontiguousarray(t), kernel_array(nbr, np.int64), con  # t is a private copy already
 
 
 def _result(mesh, points, tri, n_flips, return_info, status="done"):
@@ -196,24 +199,15 @@ def flip_for_quality(points, triangles=None, constrained_edges=None, *, objectiv
         raise MeshError(f"objective={objective!r}; expected one of {', '.join(map(repr, FLIP_OBJECTIVES))}")
     if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol >= 0):
         raise MeshError(f"tol must be a finite number >= 0, got {tol!r}")
-    points, triangles, mesh = unpack(points, triangles, kinds=(TriMesh,), names=("points", "triangles"))
-    if mesh is not None and constrained_edges is None and len(mesh.segments):
-        constrained_edges = mesh.segments
-    p, t, nbr = _validated(points, triangles)
-    n = len(p)
-    con = _constraint_marks(t, n, constrained_edges)
-    if len(t) == 0:
-        return _result(mesh, p, t.copy(), 0, return_info)
     if max_flips is not None and (isinstance(max_flips, bool) or not isinstance(max_flips, (int, np.integer))
                                   or max_flips < 0):
         raise MeshError(f"max_flips must be an integer >= 0, got {max_flips!r}")
-    cap = 100 * len(t) + 1000 if max_flips is None else int(max_flips)
-    tri = np.ascontiguousarray(t)  # a private copy already
-    vt = np.full(n, -1, np.int64)
-    x = np.ascontiguousarray(p[:, 0])
-    y = np.ascontiguousarray(p[:, 1])
-    n_flips, status = _qf.quality_flips(x, y, tri, kernel_array(nbr, np.int64), con, vt,
-                                        FLIP_OBJECTIVES[objective], float(tol), cap)
+    mesh, p, tri, nbr, con = _prepared(points, triangles, constrained_edges)
+    if len(tri) == 0:
+        return _result(mesh, p, tri, 0, return_info)
+    cap = 100 * len(tri) + 1000 if max_flips is None else int(max_flips)
+    x, y, vt = kernel_array(p[:, 0]), kernel_array(p[:, 1]), np.full(len(p), -1, np.int64)
+    n_flips, status = _qf.quality_flips(x, y, tri, nbr, con, vt, FLIP_OBJECTIVES[objective], float(tol), cap)
     status = "done" if status == _qf.OK else "flip_cap"
     if status == "flip_cap":
         warnings.warn(f"flip_for_quality stopped at max_flips={cap} flips (valid, maybe not locally optimal)",
