@@ -5,7 +5,7 @@ Usage: python benchmarks/bench_improve_tets.py [--quick] [--repeat 1] [--time-li
 
 The call under test is ``jaxmesh.improve(TetMesh, objective="min-dihedral-sine",
 time_limit=T, return_info=True)`` (topology: edge removal and 2-3 flips; worst-first
-vertex smoothing; no vertex insertion for tets; the boundary stays fixed). Inputs, all
+vertex smoothing; interior vertex insertion at the bad tets; the boundary stays fixed). Inputs, all
 from ../shared/data/volume:
 
 - every tet mesh ``jaxmesh.read`` reads there (the .mesh files), as it is;

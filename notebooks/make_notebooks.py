@@ -1658,7 +1658,8 @@ IMPROVE = [
         "A Delaunay tetrahedralisation (SciPy) of the blob's vertices and random points inside its bounding box: "
         "the slivers such meshes are known for. `jaxmesh.improve` on tets runs edge removal by dynamic programming "
         "over the ring of the edge (J. R. Shewchuk, *Two discrete optimization algorithms for the topological "
-        "improvement of tetrahedral meshes*, 2002), 2-3 flips and vertex optimisation, worst tet first; the boundary "
+        "improvement of tetrahedral meshes*, 2002), 2-3 flips, vertex optimisation and vertex insertion at the bad "
+        "tets (Klingner and Shewchuk, *Aggressive tetrahedral mesh improvement*, 2007), worst tet first; the boundary "
         "stays. The objective is the smallest sine of the six dihedral angles (Stellar's default)."
     ),
     new_code_cell(

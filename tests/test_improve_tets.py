@@ -107,16 +107,22 @@ def test_cell_source_holds_the_centroid():
 def test_rotation_by_90_degrees_gives_the_same_quality():
     """A 90-degree turn about z is exact and the objectives are computed equivariantly, so the
     topological pass makes the same choices (the same figures, to the last bit); the compass
-    search breaks ties between directions by their order, so with smoothing the result is
-    the same only up to the paths the ties took."""
+    search breaks ties between directions by their order (and rounding differs in the last
+    bit), so with smoothing the result is the same only up to the paths the ties took. With
+    vertex insertion too the paths diverge further, so it is off."""
     p, t = sliver_grid(4, 0.2, 3)
     rot = np.column_stack([-p[:, 1], p[:, 0], p[:, 2]])
-    for smoothing, tol in ((None, 1e-9), ("laplace", 0.05)):
-        _, _, a = jaxmesh.improve(p, t, max_passes=2, smoothing=smoothing, return_info=True)
-        _, _, b = jaxmesh.improve(rot, t, max_passes=2, smoothing=smoothing, return_info=True)
-        for key in ("min_dihedral", "max_dihedral"):
-            assert abs(a.history[-1][key] - b.history[-1][key]) < tol
-        assert abs(a.history[-1]["mean"] - b.history[-1]["mean"]) < tol / 10
+    for smoothing, tol, mean_tol in ((None, 1e-12, 1e-12), ("laplace", 1e-3, 1e-2)):
+        kw = dict(max_passes=2, smoothing=smoothing, insertion=False, return_info=True)
+        _, _, a = jaxmesh.improve(p, t, **kw)
+        _, _, b = jaxmesh.improve(rot, t, **kw)
+        # the objective's worst and mean (the max dihedral, which min-dihedral-sine does not
+        # limit here, can differ by degrees once the paths part)
+        assert abs(a.history[-1]["worst"] - b.history[-1]["worst"]) < tol
+        assert abs(a.history[-1]["mean"] - b.history[-1]["mean"]) < mean_tol
+        if smoothing is None:
+            assert a.history[-1]["max_dihedral"] == pytest.approx(b.history[-1]["max_dihedral"], abs=1e-9)
+        assert a.history[-1]["worst"] > a.history[0]["worst"] + 0.1
 
 
 def test_contract_tetmesh_in_tetmesh_out_with_data(grid):
@@ -126,12 +132,12 @@ def test_contract_tetmesh_in_tetmesh_out_with_data(grid):
     assert isinstance(out, TetMesh)
     np.testing.assert_array_equal(out.point_data["id"], np.arange(len(p)))
     assert out.cell_data["c"].shape == (len(out.tets),)
-    out2, info = jaxmesh.improve(mesh, max_passes=1, insertion=False, return_info=True)
+    out2, info = jaxmesh.improve(mesh, max_passes=1, removal=False, return_info=True)
     assert isinstance(out2, TetMesh) and isinstance(info, jaxmesh.ImproveInfo)
     np.testing.assert_array_equal(out2.cell_data["c"], 2.0 * info.cell_source)
-    assert not any("insertion" in n for n in info.notes)
+    assert not any("removal" in n for n in info.notes)
     _, _, info = jaxmesh.improve(p, t, max_passes=0, target_size=1.0, return_info=True)
-    assert any("insertion" in n for n in info.notes) and any("target_size" in n for n in info.notes)
+    assert any("removal" in n for n in info.notes) and any("target_size" in n for n in info.notes)
     res = jaxmesh.improve(p, t, max_passes=1, insertion=False)
     assert isinstance(res, tuple) and len(res) == 2 and isinstance(res[0], np.ndarray)
 
@@ -224,3 +230,38 @@ def test_kernel_stars_and_boundary():
 
     bnd = TS.boundary_vertices(t, neighbors(t, len(p)).astype(np.int64), len(p))
     np.testing.assert_array_equal(bnd, ((p == 0) | (p == 2)).any(axis=1))
+
+
+def test_insertion_adds_interior_vertices_only(grid, improved):
+    p, t = grid
+    p2, t2, info = improved
+    inserted = sum(row["ops"].get("insert", 0) for row in info.history[1:])
+    assert inserted > 0 and len(p2) == len(p) + inserted
+    new = p2[len(p):]
+    assert ((new > 0) & (new < 5)).all()
+    assert (info.vertex_source[len(p):] == -1).all()
+    p3, t3, info3 = jaxmesh.improve(p, t, max_passes=3, insertion=False, return_info=True)
+    assert len(p3) == len(p) and all("insert" not in row["ops"] for row in info3.history)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_insert_pass_kernel_keeps_a_conforming_tiling(seed):
+    from jaxmesh._kernels import tet_insert as TI
+    from jaxmesh.topology import neighbors
+
+    rng = np.random.default_rng(seed)
+    corners = np.stack(np.meshgrid(*[[0.0, 1.0]] * 3, indexing="ij"), -1).reshape(-1, 3)
+    p = np.concatenate([corners, rng.uniform(0.05, 0.95, (40, 3))])
+    t = positively_oriented(p, Delaunay(p).simplices)
+    nbr = neighbors(t, len(p)).astype(np.int64)
+    xyz = [np.ascontiguousarray(p[:, k]) for k in range(3)]
+    counts = np.zeros(3, np.int64)
+    # goal +inf: every tet is a candidate; tol -inf-ish: accept any valid star
+    qx, qy, qz, n, t2, n2, ok = TI.insert_pass(*xyz, np.int64(len(p)), t, nbr, np.int64(TQ.MIN_DIHEDRAL_SINE),
+                                               np.inf, -1.0, np.int64(4), np.int64(30), np.int64(200), counts)
+    assert ok and counts[TI.C_INSERTED] > 0 and n == len(p) + counts[TI.C_INSERTED]
+    p2 = np.stack([qx, qy, qz], axis=1)
+    np.testing.assert_array_equal(p2[: len(p)], p)
+    check_result(p, t, p2, t2)
+    np.testing.assert_array_equal(n2, neighbors(t2, len(p2)))
+    assert len(np.unique(np.sort(t2, axis=1), axis=0)) == len(t2)

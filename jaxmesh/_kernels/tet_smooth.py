@@ -237,12 +237,15 @@ def optimize_vertex(px, py, pz, tets, off, ids, v, kind, tol, rule, max_steps):
 
 
 @njit(cache=True)
-def smooth_pass(px, py, pz, tets, off, ids, locked, kind, goal, tol, rule, max_steps, max_visits, counts):
+def smooth_pass(px, py, pz, tets, off, ids, locked, dirty, kind, goal, tol, rule, max_steps, max_visits, counts):
     """Worst-first smoothing: every tet whose objective is below ``goal``, popped in increasing
-    objective, tries its unlocked vertices in turn (:func:`optimize_vertex`) until one moves;
-    the tets of a moved star that are still below the goal are pushed again. At most
-    ``max_visits`` tets are popped. Moves ``px, py, pz`` in place; ``counts[C_VISITED]``,
-    ``counts[C_MOVE]`` are incremented; returns the number of moves."""
+    objective, tries its unlocked, dirty vertices in turn (:func:`optimize_vertex`) until one
+    moves; the tets of a moved star that are still below the goal are pushed again. A vertex
+    that cannot move is marked clean (``dirty[v] = False``) and is not tried again until a
+    vertex of its star moves (which marks the star's vertices dirty): its star is unchanged,
+    so the search would find what it found. At most ``max_visits`` tets are popped. Moves
+    ``px, py, pz`` in place; ``counts[C_VISITED]``, ``counts[C_MOVE]`` are incremented;
+    returns the number of moves."""
     m = tets.shape[0]
     qual = np.empty(m, np.float64)
     stamp = np.zeros(m, np.int64)
@@ -264,12 +267,17 @@ def smooth_pass(px, py, pz, tets, off, ids, locked, kind, goal, tol, rule, max_s
         counts[C_VISITED] += 1
         for i in range(4):
             v = tets[t, i]
-            if locked[v] or not optimize_vertex(px, py, pz, tets, off, ids, v, kind, tol, rule, max_steps):
+            if locked[v] or not dirty[v]:
+                continue
+            if not optimize_vertex(px, py, pz, tets, off, ids, v, kind, tol, rule, max_steps):
+                dirty[v] = False
                 continue
             moves += 1
             counts[C_MOVE] += 1
             for r in range(off[v], off[v + 1]):
                 u = ids[r]
+                for k in range(4):
+                    dirty[tets[u, k]] = True
                 qual[u] = objective(px, py, pz, tets[u, 0], tets[u, 1], tets[u, 2], tets[u, 3], kind)
                 stamp[u] += 1
                 if qual[u] < goal:

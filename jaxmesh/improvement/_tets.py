@@ -9,9 +9,14 @@ Each pass runs, worst tet first:
    below the goal moves to the point of its star that maximises the star's worst value
    (a compass search).
 
-Klingner and Shewchuk's third family, vertex insertion, is not done yet (``insertion``
-is accepted and says so in the notes): no vertex is added or removed, so every output
-vertex is the input vertex of the same index.
+3. vertex insertion (:mod:`jaxmesh._kernels.tet_insert`, when ``insertion``): each tet
+   still below the goal, worst first, gets a new vertex at its centroid whose star-shaped
+   cavity is re-tetrahedralised from it, the vertex then optimised within that star; kept
+   only when the star's worst beats the cavity's.
+
+Inserted vertices are interior and come after the input's (vertex_source -1); input
+vertex i is output vertex i. Vertex removal is not done (``removal`` is accepted and
+unused for tets).
 
 Every operation is taken only when it raises the worst objective of the tets it replaces
 and every new tet is positive by the exact orient3d, so the mesh's worst value never
@@ -28,6 +33,7 @@ import time
 import numpy as np
 
 from .._kernels import tet_flips as _flips
+from .._kernels import tet_insert as _insert
 from .._kernels import tet_quality as _quality
 from .._kernels import tet_smooth as _smooth
 from .._numba import kernel_array
@@ -49,7 +55,7 @@ REGULAR = {
 #: -pi for "max-dihedral") to the regular tet's; each move must gain STEP times the regular
 #: value; at most VISITS pops per tet and pass; MAX_STEPS compass iterations per vertex.
 GOAL = 0.75
-STEP = 1e-5
+STEP = 3e-3
 VISITS = 3
 MAX_STEPS = 12
 #: Internal passes of the topological kernel per schedule pass, and its operation cap per tet.
@@ -57,6 +63,8 @@ TOPOLOGY_PASSES = 16
 TOPOLOGY_OPS = 10
 #: Operations of the topological pass must gain this (absolute, in the objective).
 TOPOLOGY_TOL = 1e-12
+#: At most INSERTS new vertices per input tet and pass.
+INSERTS = 0.25
 SMOOTHING_RULES = {"laplace": _smooth.START_CENTROID, "odt": _smooth.START_ODT}
 
 
@@ -67,8 +75,9 @@ def improve_tets(points, cell_arr, mesh, *, objective=None, boundary="fixed", fi
 
     points: (n, 3) float64; cell_arr: (m, 4) int, all positively oriented (exact orient3d
     > 0) or all negatively (then each is reversed); mesh: the TetMesh they came from, or
-    None. ``insertion``, ``removal`` and ``target_size`` are not used for tets (no vertex
-    is added or removed); ``boundary`` must be "fixed" (boundary vertices never move).
+    None. ``insertion`` adds interior vertices; ``removal`` and ``target_size`` are not
+    used for tets (no vertex is removed); ``boundary`` must be "fixed" (boundary vertices never
+    move).
     """
     t0 = time.perf_counter() if t0 is None else t0
     objective = "min-dihedral-sine" if objective is None else objective
@@ -83,13 +92,13 @@ def improve_tets(points, cell_arr, mesh, *, objective=None, boundary="fixed", fi
     kind = OBJECTIVES[objective]
     deadline = math.inf if time_limit is None else t0 + float(time_limit)
     notes = []
-    if insertion:
-        notes.append("vertex insertion is not implemented for tet meshes yet: topology and smoothing only")
+    if removal:
+        notes.append("vertex removal is not implemented for tet meshes: no input vertex is removed")
     if target_size is not None:
         notes.append("target_size is not used for tet meshes")
     rule = None if smoothing is None else SMOOTHING_RULES[smoothing]
     tol = 1e-3 * abs(REGULAR[kind]) if tol is None else float(tol)
-    xyz, out_t, history, reason = _schedule(p, tets, nbr, locked, kind, rule, int(max_passes),
+    xyz, out_t, history, reason = _schedule(p, tets, nbr, locked, kind, rule, bool(insertion), int(max_passes),
                                             deadline, tol, bool(progress))
     out_p = np.stack(xyz, axis=1)
     vsrc = np.full(len(out_p), -1, np.int64)
@@ -156,16 +165,47 @@ def topology_step(xyz, tets, nbr, kind, ops: dict):
     return out, out_n
 
 
-def smoothing_step(xyz, tets, locked, kind, rule, ops: dict) -> None:
-    """Worst-first vertex optimisation of the tets below the goal (moves ``xyz`` in place)."""
+def smoothing_step(xyz, tets, locked, dirty, kind, rule, ops: dict) -> None:
+    """Worst-first vertex optimisation of the tets below the goal (moves ``xyz`` in place;
+    ``dirty``: the vertices worth trying, updated in place, see ``tet_smooth.smooth_pass``)."""
     if len(tets) == 0:
         return
     off, ids = _smooth.vertex_stars(tets, len(xyz[0]))
     counts = np.zeros(2, np.int64)
-    _smooth.smooth_pass(*xyz, tets, off, ids, locked, np.int64(kind), _goal(kind), STEP * abs(REGULAR[kind]),
+    _smooth.smooth_pass(*xyz, tets, off, ids, locked, dirty, np.int64(kind), _goal(kind), STEP * abs(REGULAR[kind]),
                         np.int64(rule), np.int64(MAX_STEPS), np.int64(VISITS * len(tets)), counts)
     ops["smooth_visited"] = ops.get("smooth_visited", 0) + int(counts[_smooth.C_VISITED])
     ops["smooth_move"] = ops.get("smooth_move", 0) + int(counts[_smooth.C_MOVE])
+
+
+def insertion_step(xyz, tets, nbr, kind, ops: dict):
+    """Worst-first vertex insertion at the tets below the goal: ``(xyz, tets, nbr)``."""
+    n = len(xyz[0])
+    if len(tets) == 0:
+        return xyz, tets, nbr
+    counts = np.zeros(3, np.int64)
+    qx, qy, qz, _, out_t, out_n, ok = _insert.insert_pass(
+        *xyz, np.int64(n), tets, nbr, np.int64(kind), _goal(kind), STEP * abs(REGULAR[kind]), np.int64(MAX_STEPS),
+        np.int64(INSERTS * len(tets) + 16), np.int64(VISITS * len(tets)), counts)
+    if not ok:
+        raise InternalError("tet_insert.insert_pass", 2, "new tets did not match the cavity's outer faces")
+    ops["insert_tried"] = ops.get("insert_tried", 0) + int(counts[_insert.C_TRIED])
+    ops["insert"] = ops.get("insert", 0) + int(counts[_insert.C_INSERTED])
+    return (qx, qy, qz), out_t, out_n
+
+
+def mark_new_tets(dirty: np.ndarray, old: np.ndarray, new: np.ndarray) -> None:
+    """Mark the vertices of the tets of ``new`` that are not in ``old`` dirty (rows compared
+    as vertex sets by a 64-bit hash: a collision only leaves a vertex clean a pass longer)."""
+    if old is new or len(new) == 0:
+        return
+    mult = np.array([0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9, 0xD6E8FEB86659FD93], np.uint64)
+
+    def key(t):
+        return (np.sort(t, axis=1).astype(np.uint64) * mult).sum(axis=1)
+
+    fresh = ~np.isin(key(new), key(old))
+    dirty[new[fresh].ravel()] = True
 
 
 def _timed(times: dict, family: str, fn, *args):
@@ -175,9 +215,10 @@ def _timed(times: dict, family: str, fn, *args):
     return out
 
 
-def _schedule(p, tets, nbr, locked, kind, rule, max_passes, deadline, tol, progress):
+def _schedule(p, tets, nbr, locked, kind, rule, insertion, max_passes, deadline, tol, progress):
     """The passes: ``(xyz, tets, history, stop_reason)``."""
     xyz = _xyz(p)
+    dirty = np.ones(len(p), bool)
     history = [record(xyz, tets, kind, "input")]
     reason = "max_passes"
     from tqdm.auto import tqdm
@@ -188,10 +229,19 @@ def _schedule(p, tets, nbr, locked, kind, rule, max_passes, deadline, tol, progr
             reason = "time_limit"
             break
         ops, times = {}, {}
+        before = tets
         tets, nbr = _timed(times, "topology", topology_step, xyz, tets, nbr, kind, ops)
+        mark_new_tets(dirty, before, tets)
         late = time.perf_counter() >= deadline  # the smoothing step waits for the next pass, which will not come
         if rule is not None and not late:
-            _timed(times, "smoothing", smoothing_step, xyz, tets, locked, kind, rule, ops)
+            _timed(times, "smoothing", smoothing_step, xyz, tets, locked, dirty, kind, rule, ops)
+        if insertion and time.perf_counter() < deadline:
+            before = tets
+            xyz, tets, nbr = _timed(times, "insertion", insertion_step, xyz, tets, nbr, kind, ops)
+            n_new = len(xyz[0]) - len(locked)
+            locked = np.concatenate([locked, np.zeros(n_new, bool)])
+            dirty = np.concatenate([dirty, np.ones(n_new, bool)])
+            mark_new_tets(dirty, before, tets)
         row = record(xyz, tets, kind, f"improve {k + 1}", ops, times)
         history.append(row)
         bar.update(1)

@@ -96,8 +96,9 @@ def improve(mesh_or_points, cells=None, *, objective: str | None = None, boundar
     insertion / removal: allow vertex insertion (edge splits, frontal insertion) and
         removal (edge collapses). With both, the interior is first made again by frontal
         insertion and kept if it is at least as good in the worst element and in the 0.1% and
-        1% quantiles, with at most 10% more triangles. (Tets: insertion is not implemented yet;
-        the info's notes say so.)
+        1% quantiles, with at most 10% more triangles. Tets: insertion of interior vertices at
+        the bad tets (star-shaped cavities re-tetrahedralised from the new vertex, kept only when
+        better); vertex removal is not implemented for tets (the info's notes say so).
     smoothing: "laplace" (default), "odt" or None: the guarded smoothing of each pass (the
         worst-first pass always optimises the worst elements' vertices).
     target_size: None (the input's local size, so the element count stays about the
