@@ -205,6 +205,9 @@ def test_real_mesh(data):
     p, t = np.asarray(mesh.points), np.asarray(mesh.tets)
     check_result(p, t, np.asarray(out.points), np.asarray(out.tets), info)
     assert info.history[-1]["mean"] > info.history[0]["mean"]
+    from jaxmesh.improvement._tets import MAX_GROWTH
+
+    assert len(out.tets) <= MAX_GROWTH * len(t) + 8 + 66  # the cap, overshot by at most one cavity (66 faces)
 
 
 @settings(max_examples=20, deadline=None)
@@ -255,10 +258,11 @@ def test_insert_pass_kernel_keeps_a_conforming_tiling(seed):
     t = positively_oriented(p, Delaunay(p).simplices)
     nbr = neighbors(t, len(p)).astype(np.int64)
     xyz = [np.ascontiguousarray(p[:, k]) for k in range(3)]
-    counts = np.zeros(3, np.int64)
-    # goal +inf: every tet is a candidate; tol -inf-ish: accept any valid star
+    counts = np.zeros(4, np.int64)
+    # goal +inf: every tet is a candidate; tol -1: accept any valid star
     qx, qy, qz, n, t2, n2, ok = TI.insert_pass(*xyz, np.int64(len(p)), t, nbr, np.int64(TQ.MIN_DIHEDRAL_SINE),
-                                               np.inf, -1.0, np.int64(4), np.int64(30), np.int64(200), counts)
+                                               np.inf, -1.0, np.int64(4), np.int64(30), np.int64(200),
+                                               np.int64(10**6), counts)
     assert ok and counts[TI.C_INSERTED] > 0 and n == len(p) + counts[TI.C_INSERTED]
     p2 = np.stack([qx, qy, qz], axis=1)
     np.testing.assert_array_equal(p2[: len(p)], p)

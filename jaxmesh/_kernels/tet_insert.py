@@ -40,7 +40,7 @@ from .tet_smooth import STEP0, compass_search
 MAX_CAVITY = 32
 MAX_FACES = 2 * MAX_CAVITY + 2
 #: Slots of :func:`insert_pass`'s ``counts``.
-C_TRIED, C_INSERTED, C_REFUSED = 0, 1, 2
+C_TRIED, C_INSERTED, C_REFUSED, C_FULL = 0, 1, 2, 3
 
 
 @njit(cache=True)
@@ -210,12 +210,14 @@ def work_arrays():
 
 
 @njit(cache=True)
-def insert_pass(px, py, pz, n_points, tets, nbr, kind, goal, tol, max_steps, max_inserts, max_visits, counts):
+def insert_pass(px, py, pz, n_points, tets, nbr, kind, goal, tol, max_steps, max_inserts, max_visits, max_tets,
+                counts):
     """Worst-first vertex insertion at the tets below ``goal``.
 
     px, py, pz: (n,) float64 (the first ``n_points`` used); tets, nbr: (m, 4) int64,
     positive and conforming. At most ``max_inserts`` new vertices and ``max_visits`` tets
-    popped; ``counts[C_TRIED]``, ``counts[C_INSERTED]`` are incremented.
+    popped; no insertion once the mesh has ``max_tets`` tets (``counts[C_FULL]`` is then
+    1); ``counts[C_TRIED]``, ``counts[C_INSERTED]``, ``counts[C_REFUSED]`` are incremented.
 
     Returns ``(px, py, pz, n_points, tets, nbr, ok)``: the grown coordinates (trimmed to
     the points used), the compacted tets and ok False on a broken gluing invariant (a
@@ -235,6 +237,9 @@ def insert_pass(px, py, pz, n_points, tets, nbr, kind, goal, tol, max_steps, max
     visits = 0
     ok = True
     while size > 0 and visits < max_visits and n < cap_p:
+        if store[6][0] - store[6][1] >= max_tets:
+            counts[C_FULL] = 1
+            break
         _, t, s, size = minheap.pop(hq, ht, hs, size)
         if not store[4][t] or store[3][t] != s:
             continue

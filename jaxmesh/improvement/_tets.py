@@ -63,8 +63,11 @@ TOPOLOGY_PASSES = 16
 TOPOLOGY_OPS = 10
 #: Operations of the topological pass must gain this (absolute, in the objective).
 TOPOLOGY_TOL = 1e-12
-#: At most INSERTS new vertices per input tet and pass.
+#: At most INSERTS new vertices per tet and pass, and no insertion once the mesh has
+#: MAX_GROWTH times the input's tets (next to slivers that the fixed boundary holds,
+#: insertions that each help a little would otherwise multiply the mesh).
 INSERTS = 0.25
+MAX_GROWTH = 1.5
 SMOOTHING_RULES = {"laplace": _smooth.START_CENTROID, "odt": _smooth.START_ODT}
 
 
@@ -178,19 +181,22 @@ def smoothing_step(xyz, tets, locked, dirty, kind, rule, ops: dict) -> None:
     ops["smooth_move"] = ops.get("smooth_move", 0) + int(counts[_smooth.C_MOVE])
 
 
-def insertion_step(xyz, tets, nbr, kind, ops: dict):
-    """Worst-first vertex insertion at the tets below the goal: ``(xyz, tets, nbr)``."""
+def insertion_step(xyz, tets, nbr, kind, max_tets, ops: dict):
+    """Worst-first vertex insertion at the tets below the goal, until the mesh has
+    ``max_tets`` tets: ``(xyz, tets, nbr)``."""
     n = len(xyz[0])
     if len(tets) == 0:
         return xyz, tets, nbr
-    counts = np.zeros(3, np.int64)
+    counts = np.zeros(4, np.int64)
     qx, qy, qz, _, out_t, out_n, ok = _insert.insert_pass(
         *xyz, np.int64(n), tets, nbr, np.int64(kind), _goal(kind), STEP * abs(REGULAR[kind]), np.int64(MAX_STEPS),
-        np.int64(INSERTS * len(tets) + 16), np.int64(VISITS * len(tets)), counts)
+        np.int64(INSERTS * len(tets) + 16), np.int64(VISITS * len(tets)), np.int64(max_tets), counts)
     if not ok:
         raise InternalError("tet_insert.insert_pass", 2, "new tets did not match the cavity's outer faces")
     ops["insert_tried"] = ops.get("insert_tried", 0) + int(counts[_insert.C_TRIED])
     ops["insert"] = ops.get("insert", 0) + int(counts[_insert.C_INSERTED])
+    if counts[_insert.C_FULL]:
+        ops["insert_stopped_at_max_tets"] = 1
     return (qx, qy, qz), out_t, out_n
 
 
@@ -219,6 +225,7 @@ def _schedule(p, tets, nbr, locked, kind, rule, insertion, max_passes, deadline,
     """The passes: ``(xyz, tets, history, stop_reason)``."""
     xyz = _xyz(p)
     dirty = np.ones(len(p), bool)
+    max_tets = int(MAX_GROWTH * len(tets)) + 8
     history = [record(xyz, tets, kind, "input")]
     reason = "max_passes"
     from tqdm.auto import tqdm
@@ -237,7 +244,7 @@ def _schedule(p, tets, nbr, locked, kind, rule, insertion, max_passes, deadline,
             _timed(times, "smoothing", smoothing_step, xyz, tets, locked, dirty, kind, rule, ops)
         if insertion and time.perf_counter() < deadline:
             before = tets
-            xyz, tets, nbr = _timed(times, "insertion", insertion_step, xyz, tets, nbr, kind, ops)
+            xyz, tets, nbr = _timed(times, "insertion", insertion_step, xyz, tets, nbr, kind, max_tets, ops)
             n_new = len(xyz[0]) - len(locked)
             locked = np.concatenate([locked, np.zeros(n_new, bool)])
             dirty = np.concatenate([dirty, np.ones(n_new, bool)])
