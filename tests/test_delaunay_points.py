@@ -459,6 +459,24 @@ def test_hilbert_tables_match_the_recurrence():
     assert table == ref and sorted(table) == list(range(1024))
 
 
+@pytest.mark.parametrize("bits", [1, 2, 3, 4])
+def test_hilbert_3d_visits_every_cell_once_by_unit_steps(bits):
+    """The defining property of the curve: a bijection onto 0 .. 8**bits - 1 whose
+    consecutive cells are face neighbours."""
+    n = 1 << bits
+    cells = np.stack(np.meshgrid(*[np.arange(n)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    idx = np.array([_order.hilbert3_index_reference(int(x), int(y), int(z), bits) for x, y, z in cells])
+    assert sorted(idx.tolist()) == list(range(n**3))
+    walk = cells[np.argsort(idx)]
+    assert (np.abs(np.diff(walk, axis=0)).sum(axis=1) == 1).all()
+
+
+def test_insertion_order_3d_is_a_permutation():
+    p = np.random.default_rng(11).random((30000, 3))
+    for brio in (True, False):
+        np.testing.assert_array_equal(np.sort(_order.insertion_order_3d(p, brio=brio)), np.arange(len(p)))
+
+
 def test_radix_argsort_is_a_stable_sort():
     rng = np.random.default_rng(8)
     keys = rng.integers(0, 2**34, 10000) // 1000  # many ties
@@ -486,7 +504,8 @@ def test_insertion_order_is_a_permutation():
         (np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0], [1.0, 1.0], [5.0, 5.0]]), "all 4 distinct points are collinear"),
         (np.array([[0.0, 0.0], [np.nan, 1.0], [0.0, 1.0]]), r"points\[1, 0\] is nan"),
         (np.array([[0.0, 0.0], [1.0, 0.0], [0.0, -np.inf]]), r"points\[2, 1\] is -inf"),
-        (np.zeros((4, 3)), r"shape \(n, 2\)"),
+        (np.zeros((4, 4)), r"shape \(n, 2\)"),
+        (np.zeros((4, 3)), "at least 4 distinct points; got 1 distinct among 4"),
         (np.zeros(6), r"shape \(n, 2\)"),
         (np.array([["a", "b"]] * 3), "real numbers"),
     ],

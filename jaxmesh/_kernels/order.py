@@ -13,6 +13,8 @@ Proc. 19th ACM Symposium on Computational Geometry, 211-219, 2003.
 D. Hilbert, "Ueber die stetige Abbildung einer Linie auf ein Flaechenstueck",
 Math. Ann. 38:459-460, 1891 (the curve; the index below is the classic
 rotate-and-reflect recurrence, one quadrant per bit pair).
+J. Skilling, "Programming the Hilbert curve", AIP Conf. Proc. 707:381-387, 2004
+(the 3D index: the coordinates' "transpose" by Gray-code steps, then interleaved).
 
 Only the order depends on these floating-point computations: the triangulation
 is the same Delaunay triangulation whatever the order (up to the tie-break
@@ -158,6 +160,98 @@ def order_keys(points, bits, first, ratio, seed):
     return keys, key_bits
 
 
+#: Bits per coordinate of the 3D Hilbert grid (2**10 cells a side; 30-bit curve keys).
+HILBERT_BITS_3D = 10
+
+
+@njit(cache=True, inline="always")
+def _hilbert3_index(x0, x1, x2, bits):
+    """Position of cell (x0, x1, x2) of the ``2**bits`` grid along the 3D Hilbert curve
+    (Skilling 2004: axes to transpose, then the transpose's bits interleaved)."""
+    m = 1 << (bits - 1)
+    q = m
+    while q > 1:  # undo the excess work of the recursion, one level per bit
+        p = q - 1
+        if x0 & q:
+            x0 ^= p
+        if x1 & q:
+            x0 ^= p
+        else:
+            t = (x0 ^ x1) & p
+            x0 ^= t
+            x1 ^= t
+        if x2 & q:
+            x0 ^= p
+        else:
+            t = (x0 ^ x2) & p
+            x0 ^= t
+            x2 ^= t
+        q >>= 1
+    x1 ^= x0  # Gray encode
+    x2 ^= x1
+    t = 0
+    q = m
+    while q > 1:
+        if x2 & q:
+            t ^= q - 1
+        q >>= 1
+    x0 ^= t
+    x1 ^= t
+    x2 ^= t
+    h = 0
+    for b in range(bits - 1, -1, -1):
+        h = (h << 3) | (((x0 >> b) & 1) << 2) | (((x1 >> b) & 1) << 1) | ((x2 >> b) & 1)
+    return h
+
+
+@njit(cache=True)
+def hilbert3_index_reference(ix, iy, iz, bits):
+    """:func:`_hilbert3_index` as a callable kernel (for tests)."""
+    return _hilbert3_index(ix, iy, iz, bits)
+
+
+@njit(cache=True)
+def order_keys_3d(points, bits, first, ratio, seed):
+    """:func:`order_keys` for ``points (n, 3)``: keys ``(round << 3 bits) | hilbert3``."""
+    n = points.shape[0]
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    for i in range(n):
+        for k in range(3):
+            lo[k] = min(lo[k], points[i, k])
+            hi[k] = max(hi[k], points[i, k])
+    side = max(hi[0] - lo[0], max(hi[1] - lo[1], hi[2] - lo[2]))
+    top = (1 << bits) - 1
+    scale = top / side if side > 0.0 else 0.0
+    rounds = 1
+    if ratio > 1.0:
+        size = float(first)
+        while size < n and rounds < 60:
+            size *= ratio
+            rounds += 1
+    bounds = np.empty(rounds)
+    size = float(first)
+    for r in range(rounds):
+        bounds[r] = min(size / n, 1.0) * 18446744073709551616.0
+        size *= ratio
+    bounds[rounds - 1] = np.inf
+    keys = np.empty(n, np.int64)
+    for i in range(n):
+        ix = min(max(int((points[i, 0] - lo[0]) * scale), 0), top)
+        iy = min(max(int((points[i, 1] - lo[1]) * scale), 0), top)
+        iz = min(max(int((points[i, 2] - lo[2]) * scale), 0), top)
+        h = _hilbert3_index(ix, iy, iz, bits)
+        u = float(_mix64(np.uint64(i) ^ np.uint64(seed)))
+        r = 0
+        while u >= bounds[r]:
+            r += 1
+        keys[i] = (r << (3 * bits)) | h
+    key_bits = 3 * bits
+    while (1 << (key_bits - 3 * bits)) < rounds:
+        key_bits += 1
+    return keys, key_bits
+
+
 @njit(cache=True)
 def radix_argsort(keys, key_bits):
     """Stable argsort of non-negative int64 ``keys < 2**key_bits`` (LSD radix sort).
@@ -218,4 +312,10 @@ def insertion_order(points: np.ndarray, *, brio: bool = True, bits: int = HILBER
     stable: points with equal keys keep their index order.
     """
     keys, key_bits = order_keys(points, bits, BRIO_FIRST, BRIO_RATIO if brio else 0.0, 0x5EED)
+    return radix_argsort(keys, key_bits)
+
+
+def insertion_order_3d(points: np.ndarray, *, brio: bool = True, bits: int = HILBERT_BITS_3D) -> np.ndarray:
+    """:func:`insertion_order` for ``points (n, 3)``: BRIO rounds along the 3D Hilbert curve."""
+    keys, key_bits = order_keys_3d(points, bits, BRIO_FIRST, BRIO_RATIO if brio else 0.0, 0x5EED)
     return radix_argsort(keys, key_bits)

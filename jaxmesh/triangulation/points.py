@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import InternalError, MeshError
-from ..mesh import PSLG, TriMesh, as_points
+from ..mesh import PSLG, TetMesh, TriMesh, as_points
 from . import _insert_kernels as _k
 from .._kernels.order import gather_xy, insertion_order
 
@@ -65,10 +65,12 @@ def _degenerate_message(pts: np.ndarray, status: int) -> str:
 
 
 def delaunay(points, *, return_neighbors: bool = False, return_hull: bool = False, return_mapping: bool = False):
-    """Delaunay triangulation of 2D points.
+    """Delaunay triangulation of 2D points (and tetrahedralization of 3D points).
 
     points: (n, 2) real array (or a :class:`~jaxmesh.TriMesh` / :class:`~jaxmesh.PSLG`
-    with 2D points), finite; never modified.
+    with 2D points), finite; never modified. ``(n, 3)`` points (or a
+    :class:`~jaxmesh.TetMesh`) go to :func:`jaxmesh.tetrahedra.delaunay_3d`, the same
+    contract with tets (a :class:`~jaxmesh.tetrahedra.TetDelaunayResult` with ``return_*``).
 
     Returns ``triangles (m, 3) int64``: indices into ``points``, each triangle
     counter-clockwise with strictly positive area, every edge locally Delaunay
@@ -92,6 +94,11 @@ def delaunay(points, *, return_neighbors: bool = False, return_hull: bool = Fals
     cocircular inputs such as integer grids are several times slower, as the
     exact incircle stage then runs for many tests.
     """
+    if isinstance(points, TetMesh) or (np.ndim(points) == 2 and np.shape(points)[1] == 3):
+        from ..tetrahedra.delaunay import delaunay_3d
+
+        return delaunay_3d(points, return_neighbors=return_neighbors, return_hull=return_hull,
+                           return_mapping=return_mapping)
     pts = _input_points(points)
     if len(pts) < 3:
         raise MeshError(f"Delaunay triangulation needs at least 3 distinct points; got {len(pts)} points")
