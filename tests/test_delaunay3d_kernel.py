@@ -395,14 +395,16 @@ def test_coplanar_inputs(kind):
     assert status == BW.COPLANAR and t.shape == (0, 4)
 
 
-def test_huge_cavity_reports_cap():
-    """The centre of many points on a sphere conflicts with (nearly) every tet."""
+def test_huge_cavity_grows_its_buffers():
+    """The centre of many points on a sphere conflicts with (nearly) every tet: the cavity
+    outgrows the first buffers (4096 tets), which double, and the result is still exact."""
     rng = np.random.default_rng(0)
     v = rng.normal(size=(3000, 3))
     p = np.vstack([v / np.linalg.norm(v, axis=1)[:, None], np.zeros((1, 3))])
     order = np.concatenate([rng.permutation(3000), [3000]])
     t, nbr, status = run(p, order=order)
-    assert status == BW.CAP
+    assert status == BW.OK
+    assert (t == 3000).any(axis=1).sum() > BW.FIRST_CAVITY  # the centre's star is bigger than the first buffers
     q, _ = integer_coords(p)
     assert all(o > 0 for o in exact_orient(q, t))
     check_neighbours(t, nbr)

@@ -45,9 +45,9 @@ glued to each other through a small hash table keyed by the face's other edge.
 Storage: ``tets, nbr (cap, 4) int64`` (``nbr[t, j]`` the tet across the face opposite
 local vertex j), ``stamp (cap,) int64`` (``c`` in the cavity of insertion c, ``-c``
 tested and out: never cleared), ``alive (cap,) bool``, a free-slot stack ``free (cap,)``
-and ``cnt = [top, n_free]``. The cavity's slots are reused; arrays double when short, so
-storage never hits a cap (:data:`CAP` comes from the cavity size or a failed point
-location). The insertion order (BRIO / Hilbert; Amenta, Choi and Rote 2003) is the
+and ``cnt = [top, n_free]``. The cavity's slots are reused; the store and the cavity's
+scratch (:func:`_work`) double when short, so neither hits a cap (:data:`CAP` comes from a
+failed point location, or a cavity above :data:`MAX_CAVITY` tets). The insertion order (BRIO / Hilbert; Amenta, Choi and Rote 2003) is the
 caller's, and so is removing duplicate points (the perturbation needs distinct points).
 """
 
@@ -61,12 +61,11 @@ from .._kernels.predicates import insphere, orient2d, orient3d
 #: Status codes of :func:`delaunay3d`: done; fewer than 4 points or all coplanar (or
 #: collinear), empty output; an internal cap was hit; an invariant failed (a kernel bug).
 OK, COPLANAR, CAP, BROKEN = 0, 1, 2, 3
-#: Most tets one cavity may hold, and so the most outer faces (2 k + 2 for k tets grown
-#: face to face).
-MAX_CAVITY = 4096
-MAX_FACES = 2 * MAX_CAVITY + 2
-#: Size of the edge hash table (a power of two at least 3 MAX_FACES: load <= 1/2).
-HASH_SIZE = 1 << 15
+#: Tets a cavity may hold at first (its buffers double when a cavity outgrows them, up to
+#: MAX_CAVITY: a point at the centre of many cospherical points deletes nearly every tet),
+#: and so the outer faces (2 k + 2 for k tets grown face to face).
+FIRST_CAVITY = 4096
+MAX_CAVITY = 1 << 26
 #: Walk steps allowed beyond the number of live tets before the linear scan.
 WALK_SLACK = 100
 #: Faces opposite local vertex j, ordered so that their normal points out of the tet.
@@ -286,7 +285,7 @@ def _locate(px, py, pz, tets, nbr, alive, cnt, start, p, G, rng):
 @njit(cache=True)
 def _cavity(px, py, pz, tets, nbr, stamp, t0, p, G, cur, cav):
     """Breadth-first growth of the cavity from t0 over neighbours in conflict into
-    ``cav``; returns its size, -1 past ``cav``'s length (:data:`MAX_CAVITY`)."""
+    ``cav``; returns its size, -1 past ``cav``'s length."""
     cav[0] = t0
     stamp[t0] = cur
     k = 1
@@ -452,16 +451,16 @@ def _compact(tets, nbr, alive, top, G):
 @njit(cache=True)
 def _insert(px, py, pz, tets, nbr, stamp, alive, free, cnt, p, G, cur, start, rng, work):
     """Insert point p. ``work`` = (cav, nv, bu, bk, bj, ids, ha, hb, hv, used). Returns
-    ``(status, a new real tet, faces needed)``; status :data:`CAP` with 0 faces needed means
-    the cavity outgrew MAX_CAVITY, with faces > 0 that the store must grow first (nothing
-    changed: call again)."""
+    ``(status, a new real tet, faces needed)``; status :data:`CAP` with -1 faces needed means
+    the cavity outgrew the work arrays, with faces > 0 that the store must grow first
+    (nothing changed in either case: grow and call again)."""
     cav, nv, bu, bk, bj, ids, ha, hb, hv, used = work
     t0, st = _locate(px, py, pz, tets, nbr, alive, cnt, start, p, G, rng)
     if st != OK:
         return st, start, 0
     k = _cavity(px, py, pz, tets, nbr, stamp, t0, p, G, cur, cav)
     if k < 0:
-        return CAP, start, 0
+        return CAP, start, -1
     f = _outer_faces(px, py, pz, tets, nbr, stamp, cav, k, p, G, cur, nv, bu, bk, bj)
     if f < 0:
         return BROKEN, start, 0
@@ -477,6 +476,19 @@ def _insert(px, py, pz, tets, nbr, stamp, alive, free, cnt, p, G, cur, start, rn
     if last < 0:
         return BROKEN, start, 0
     return st, last, 0
+
+
+@njit(cache=True)
+def _work(size):
+    """Scratch for cavities of up to ``size`` tets: ``(cav, nv, bu, bk, bj, ids, ha, hb,
+    hv, used)``, the edge hash table a power of two >= 3 times the outer faces."""
+    faces = 2 * size + 2
+    h = 16
+    while h < 3 * faces:
+        h *= 2
+    return (np.empty(size, np.int64), np.empty((faces, 4), np.int64), np.empty(faces, np.int64),
+            np.empty(faces, np.int64), np.empty(faces, np.int64), np.empty(faces, np.int64),
+            np.full(h, -1, np.int64), np.full(h, -1, np.int64), np.full(h, -1, np.int64), np.empty(h, np.int64))
 
 
 @njit(cache=True)
@@ -503,22 +515,25 @@ def delaunay3d(px, py, pz, order):
     free = np.empty(cap, np.int64)
     cnt = np.zeros(2, np.int64)
     _first_tets(px, py, pz, seq, G, tets, nbr, alive, cnt)
-    work = (np.empty(MAX_CAVITY, np.int64), np.empty((MAX_FACES, 4), np.int64), np.empty(MAX_FACES, np.int64),
-            np.empty(MAX_FACES, np.int64), np.empty(MAX_FACES, np.int64), np.empty(MAX_FACES, np.int64),
-            np.full(HASH_SIZE, -1, np.int64), np.full(HASH_SIZE, -1, np.int64), np.full(HASH_SIZE, -1, np.int64),
-            np.empty(HASH_SIZE, np.int64))
+    size = FIRST_CAVITY
+    work = _work(size)
     rng = np.array([2463534242], np.int64)
     last = 0
     cur = 0  # stamp of the current attempt (a retry after growing takes a fresh one)
     for s in range(4, n):
-        cur += 1
-        st, last, need = _insert(px, py, pz, tets, nbr, stamp, alive, free, cnt, seq[s], G, cur, last, rng, work)
-        if st == CAP and need > 0:
-            cap = max(2 * cap, cnt[0] + need)
-            tets, nbr, stamp = _grown(tets, cap, -1), _grown(nbr, cap, -1), _grown(stamp, cap, 0)
-            alive, free = _grown(alive, cap, False), _grown(free, cap, 0)
+        for _ in range(64):  # each retry doubles a store or the cavity buffers
             cur += 1
-            st, last, need = _insert(px, py, pz, tets, nbr, stamp, alive, free, cnt, seq[s], G, cur, last, rng, work)
+            st, last, need = _insert(px, py, pz, tets, nbr, stamp, alive, free, cnt, seq[s], G, cur, last, rng,
+                                     work)
+            if st == CAP and need > 0:
+                cap = max(2 * cap, cnt[0] + need)
+                tets, nbr, stamp = _grown(tets, cap, -1), _grown(nbr, cap, -1), _grown(stamp, cap, 0)
+                alive, free = _grown(alive, cap, False), _grown(free, cap, 0)
+            elif st == CAP and need < 0 and size < MAX_CAVITY:
+                size *= 2
+                work = _work(size)
+            else:
+                break
         if st != OK:
             break
     T, N = _compact(tets, nbr, alive, cnt[0], G)
