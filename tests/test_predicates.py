@@ -617,6 +617,24 @@ def test_hypothesis_incircle_scaled_integer_grid(cells, spacing, offset):
 # --------------------------------------------------------------------------- hypothesis
 
 
+@pytest.mark.parametrize("m", [1, 3, 2**10, 2**17, 2**26, 2**40, 2**60])
+@pytest.mark.parametrize("offset", [0, 2**20, 2**62])
+def test_orient3d_insphere_integer_configurations(m, offset):
+    """Integer points (many exactly coplanar / cospherical, many equal coordinates, spans
+    from 1 to 2**60, offsets up to 2**62 where differences round) against Fraction: the
+    integer fast path (permanent below 2**52) must agree with the exact sign everywhere."""
+    rng = np.random.default_rng(RNG_SEED + m + offset % 97)
+    cube = [(x, y, z) for x in (0, m) for y in (0, m) for z in (0, m)]
+    sets = [list(c) for c in itertools.combinations(cube, 5)][:40]
+    for _ in range(60):
+        pts = rng.integers(0, m + 1, (5, 3)) * rng.integers(0, 2, (5, 3))  # zeros: equal coordinates
+        sets.append([tuple(int(v) for v in p) for p in pts])
+    for pts in sets:
+        fl = [tuple(float(v + offset) for v in p) for p in pts]
+        _check(K.orient3d, fl[:4])
+        _check(K.insphere, fl)
+
+
 bounded = st.floats(min_value=-1e4, max_value=1e4, allow_nan=False, allow_infinity=False, width=64).filter(
     lambda x: x == 0.0 or abs(x) >= 2.0**-100
 )

@@ -37,6 +37,8 @@ a non-finite result (never a finite number that could be read as a sign).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 from .expansions import (
@@ -346,6 +348,20 @@ def _orient3d_adapt(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, permanent):
     return expansion_value(_orient3d_exact(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, True))
 
 
+#: Integer inputs whose permanent (the sum of the absolute products) is below this bound
+#: have every intermediate of the floating-point determinant an integer below 2**52 (each
+#: partial sum is bounded by the permanent), so the fast evaluation is exact: the
+#: adaptive stages are skipped (integer lattices, where many tests are exactly 0).
+EXACT_INTEGER_BOUND = 2.0**52
+
+
+@njit(cache=True, inline="always")
+def _integers4(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
+    return (ax == math.floor(ax) and ay == math.floor(ay) and az == math.floor(az) and bx == math.floor(bx)
+            and by == math.floor(by) and bz == math.floor(bz) and cx == math.floor(cx) and cy == math.floor(cy)
+            and cz == math.floor(cz) and dx == math.floor(dx) and dy == math.floor(dy) and dz == math.floor(dz))
+
+
 @njit(cache=True)
 def _orient3d_s97(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
     """``det[a - d; b - d; c - d]`` with exact sign ([S97]'s orient3d)."""
@@ -376,6 +392,8 @@ def _orient3d_s97(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
         return np.nan
     if permanent == 0.0:
         return 0.0
+    if permanent < EXACT_INTEGER_BOUND and _integers4(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
+        return det  # every operation above was on integers below 2**52: det is exact
     return _orient3d_adapt(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, permanent)
 
 
@@ -729,6 +747,9 @@ def _insphere_s97(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
         return np.nan
     if permanent == 0.0:
         return 0.0
+    if (permanent < EXACT_INTEGER_BOUND and _integers4(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz)
+            and ex == math.floor(ex) and ey == math.floor(ey) and ez == math.floor(ez)):
+        return det  # every operation above was on integers below 2**52: det is exact
     return _insphere_adapt(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez, permanent)
 
 
