@@ -34,6 +34,8 @@ _EXPORTS = {
     ".smoothing": ("OptimalPosition", "SmoothInfo", "optimal_position", "smooth"),
     ".simplification": ("SimplifyInfo", "simplify"),
     ".improvement": ("ImproveInfo", "improve"),
+    ".plc": ("PLC",),
+    ".tetrahedra.meshing": ("TetrahedralizeInfo", "tetrahedralize"),
     ".distance": ("SurfaceDistance", "closest_points", "surface_distance"),
     # ``jaxmesh.ga`` holds the building blocks (samples, population, operators, fitness).
     ".ga.api": ("ScanInfo", "scan_to_mesh"),
@@ -80,7 +82,8 @@ _ORIGIN = {name: module for module, names in _EXPORTS.items() for name in names}
 
 #: Submodules that were attributes of the eager package and stay part of its documented surface.
 _SUBMODULES = ("topology", "triangulation", "refinement", "smoothing", "simplification", "improvement", "ga", "predicates",
-               "quality", "io", "datasets", "viz", "distance", "errors", "mesh", "meshing", "options")
+               "quality", "io", "datasets", "viz", "distance", "errors", "mesh", "meshing", "options", "plc",
+               "tetrahedra")
 
 __all__ = [
     "MeshError",
@@ -88,6 +91,7 @@ __all__ = [
     "TriMesh",
     "TetMesh",
     "PSLG",
+    "PLC",
     "CellCheck",
     "check_cells",
     "topology",
@@ -104,6 +108,9 @@ __all__ = [
     "improve",
     "ImproveInfo",
     "improvement",
+    "tetrahedralize",
+    "TetrahedralizeInfo",
+    "tetrahedra",
     "surface_distance",
     "scan_to_mesh",
     "ScanInfo",

@@ -11,8 +11,10 @@ obj        .obj                    TriMesh                jaxmesh (writes via me
 ply        .ply                    TriMesh                jaxmesh (writes via meshio)
 off        .off                    TriMesh                jaxmesh (writes via meshio)
 stl        .stl                    TriMesh                jaxmesh (:mod:`jaxmesh.io.stl`)
-triangle   .node + .ele            TriMesh                :mod:`jaxmesh.io.triangle_formats`
-poly       .poly                   PSLG                   :mod:`jaxmesh.io.triangle_formats`
+triangle   .node + .ele            TriMesh / TetMesh      :mod:`jaxmesh.io.triangle_formats` (2D) /
+                                                          :mod:`jaxmesh.io.tetgen_formats` (3D: TetGen)
+poly       .poly                   PSLG / PLC             Triangle's 2D ``.poly`` / TetGen's 3D one
+smesh      .smesh                  PLC                    :mod:`jaxmesh.io.tetgen_formats`
 earcut     .json                   PSLG                   :mod:`jaxmesh.io.pslg_formats`
 poly2tri   .dat                    PSLG                   :mod:`jaxmesh.io.pslg_formats`
 cdt        .txt                    PSLG                   :mod:`jaxmesh.io.pslg_formats`
@@ -65,12 +67,14 @@ EXTENSIONS = {
     ".node": "triangle",
     ".ele": "triangle",
     ".poly": "poly",
+    ".smesh": "smesh",
     ".json": "earcut",
     ".dat": "poly2tri",
     ".txt": "cdt",
 }
 _ALIASES = {"msh": "gmsh", "mesh": "medit", "node": "triangle", "ele": "triangle", "json": "earcut", "dat": "poly2tri", "txt": "cdt"}
-FORMATS = ("vtu", "vtk", "gmsh", "medit", "obj", "ply", "off", "stl", "triangle", "poly", "earcut", "poly2tri", "cdt")
+FORMATS = ("vtu", "vtk", "gmsh", "medit", "obj", "ply", "off", "stl", "triangle", "poly", "smesh", "earcut", "poly2tri",
+           "cdt")
 _PSLG_FORMATS = ("poly", "earcut", "poly2tri", "cdt")
 _MESHIO_READ = {"vtu": "vtu", "vtk": "vtk", "gmsh": "gmsh", "medit": "medit"}
 
@@ -111,10 +115,15 @@ def read(path, format: str | None = None, *, dim: int | None = None, cell_type: 
     a file with both.
 
     Returns a :class:`~jaxmesh.TriMesh`, :class:`~jaxmesh.TetMesh` or (for
-    ``poly``, ``earcut``, ``poly2tri``, ``cdt``) :class:`~jaxmesh.PSLG`.
+    ``poly``, ``earcut``, ``poly2tri``, ``cdt``) :class:`~jaxmesh.PSLG`; a 3D ``.poly``
+    (its header's dimension 3) and a ``.smesh`` read as a :class:`~jaxmesh.plc.PLC`, a 3D
+    ``.node`` + ``.ele`` pair (TetGen's output) as a ``TetMesh``.
     """
     fmt = format_of(path, format)
     spath = os.fspath(path)
+    tetgen = _read_tetgen(spath, fmt)
+    if tetgen is not None:
+        return tetgen
     if cell_type not in (None, "tetra", "triangle"):
         raise MeshError(f"cell_type must be None, 'tetra' or 'triangle', got {cell_type!r}")
     if fmt in _PSLG_FORMATS:
@@ -130,6 +139,21 @@ def read(path, format: str | None = None, *, dim: int | None = None, cell_type: 
             raise MeshError(f"{fmt} files hold triangles only, not tetrahedra", path=spath)
         mesh = _read_surface(spath, fmt)
     return apply_dim(mesh, dim, spath)
+
+
+def _read_tetgen(path: str, fmt: str):
+    """TetGen's files (a PLC or a TetMesh), or None when ``path`` is not one."""
+    from . import tetgen_formats as tg
+
+    if fmt == "smesh":
+        return tg.read_smesh(path)
+    if fmt == "poly" and tg.file_dimension(path) == 3:
+        return tg.read_tetgen_poly(path)
+    if fmt == "triangle":
+        node = _triangle_base(path) + ".node"
+        if os.path.exists(node) and tg.file_dimension(node) == 3:
+            return tg.read_tetgen(_triangle_base(path))
+    return None
 
 
 def _read_surface(path: str, fmt: str) -> TriMesh:
@@ -197,7 +221,9 @@ def read_pslg(path, format: str | None = None) -> PSLG:
 
 
 def write(path, mesh, format: str | None = None, **options) -> None:
-    """Write a :class:`~jaxmesh.TriMesh`, :class:`~jaxmesh.TetMesh` or :class:`~jaxmesh.PSLG`.
+    """Write a :class:`~jaxmesh.TriMesh`, :class:`~jaxmesh.TetMesh`, :class:`~jaxmesh.PSLG` or
+    :class:`~jaxmesh.plc.PLC` (``poly``: TetGen's 3D ``.poly``, or ``smesh``); a ``TetMesh``
+    to ``.node`` / ``.ele`` is written in TetGen's format.
 
     format: a name from :data:`FORMATS` (or an alias) to override the extension.
     options go to the format's writer: ``binary=`` and ``name=`` for STL,
@@ -209,6 +235,14 @@ def write(path, mesh, format: str | None = None, **options) -> None:
     """
     fmt = format_of(path, format)
     spath = os.fspath(path)
+    from ..plc import PLC
+
+    if isinstance(mesh, PLC):
+        from . import tetgen_formats as tg
+
+        if fmt not in ("poly", "smesh"):
+            raise MeshError(f"a PLC can be written as poly (TetGen's 3D .poly) or smesh, not {fmt}", path=spath)
+        return (tg.write_tetgen_poly if fmt == "poly" else tg.write_smesh)(spath, mesh, **options)
     if isinstance(mesh, PSLG):
         if fmt not in _PSLG_FORMATS:
             raise MeshError(f"a PSLG can be written as {', '.join(_PSLG_FORMATS)}, not {fmt}", path=spath)
@@ -232,7 +266,9 @@ def write(path, mesh, format: str | None = None, **options) -> None:
         return write_stl(spath, mesh, **options)
     if fmt == "triangle":
         if isinstance(mesh, TetMesh):
-            raise MeshError("Triangle's .node/.ele hold 2D triangle meshes, not tetrahedra", path=spath)
+            from .tetgen_formats import write_tetgen
+
+            return write_tetgen(_triangle_base(spath), mesh, **options)
         from .triangle_formats import write_triangle
 
         return write_triangle(_triangle_base(spath), mesh, **options)
