@@ -13,7 +13,7 @@ runs; the first call (numba compile or cache load) apart. Checks: jaxmesh's tet 
 against Qhull's (sorted rows; the same set is expected for points in general position),
 every tet positive by exact orient3d and every interior face locally Delaunay by exact
 insphere (<= 0 for the apex across it) on inputs up to 1e5 points. Peak memory of the
-1e6-point call: the rise of ru_maxrss in a fresh subprocess.
+1e6-point call: VmHWM's rise in a fresh subprocess.
 
 Writes ``benchmarks/out/delaunay3d.json`` and appends the table to ``benchmarks/RESULTS.md``.
 """
@@ -96,14 +96,21 @@ def same_tets(a, b) -> bool:
 
 
 def memory_child(n: int) -> float:
-    """MiB of ru_maxrss rise for one 1e6-point call in a fresh process (after a warm-up)."""
+    """MiB of peak resident memory added by one n-point call in a fresh process (after a
+    warm-up): VmHWM from /proc after resetting it through /proc/self/clear_refs (a forked
+    child's ru_maxrss starts at the parent's peak on Linux, so it cannot be used here)."""
     code = (
-        "import resource, numpy as np, jaxmesh\n"
+        "import numpy as np, jaxmesh\n"
+        "def hwm():\n"
+        "    for line in open('/proc/self/status'):\n"
+        "        if line.startswith(('VmHWM', 'VmRSS')):\n"
+        "            yield int(line.split()[1])\n"
         "jaxmesh.delaunay(np.random.default_rng(1).random((1000, 3)))\n"
         f"p = np.random.default_rng(0).random(({n}, 3))\n"
-        "r0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "open('/proc/self/clear_refs', 'w').write('5')\n"
+        "base = list(hwm())[1]\n"
         "jaxmesh.delaunay(p)\n"
-        "print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - r0) / 1024)\n"
+        "print((list(hwm())[0] - base) / 1024)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return float(out.stdout.strip().splitlines()[-1])
@@ -140,7 +147,7 @@ def markdown(rows, record) -> str:
         lines.append(f"| {r['input']} | {r['n']:,} | {r['tets']:,} | **{r['jaxmesh_s']:.3f} s** | "
                      f"{r['us_per_nlogn']:.3f} | {q} | {ratio} | {same} | {ex} |")
     lines += ["", f"First call (numba cache load or compile, in this process): {record['first_call_s']:.2f} s. "
-              + (f"Peak memory of the 1e6-point call: {record['memory_mib']:.0f} MiB (ru_maxrss rise, fresh process)."
+              + (f"Peak memory of the 1e6-point call: {record['memory_mib']:.0f} MiB (peak resident memory above the resident size before the call, fresh process)."
                  if record.get("memory_mib") is not None else ""), ""]
     return "\n".join(lines)
 

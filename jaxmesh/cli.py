@@ -230,6 +230,16 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
     i.add_argument("--report", action="store_true", help="write OUT.quality.json beside the mesh and print the quality table")
     i.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
+    z = sub.add_parser("tetrahedralize", help="tetrahedral mesh of the volume a closed triangle surface encloses")
+    z.add_argument("file", help="closed triangle surface (off, obj, ply, stl, smesh, poly, ...)")
+    z.add_argument("-o", "--output", required=True, help="tet mesh file to write (vtu, vtk, msh, mesh, node/ele)")
+    z.add_argument("-q", type=float, default=None, metavar="RATIO", help="radius-edge bound (not implemented yet)")
+    z.add_argument("-a", type=float, default=None, metavar="VOL", help="volume bound (not implemented yet)")
+    z.add_argument("--max-steiner", type=int, default=None, metavar="N", help="most points boundary recovery may add")
+    z.add_argument("--no-improve", action="store_true", help="skip jaxmesh.improve on the result")
+    z.add_argument("--report", action="store_true", help="write OUT.quality.json beside the mesh and print the quality table")
+    z.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
     s = sub.add_parser("smooth", help="move mesh vertices to improve element quality", epilog=EPILOG_SMOOTH, formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("file", help="2D triangle or tet mesh file (vtu, vtk, msh, mesh, node/ele, off, ...)")
     s.add_argument("-o", "--output", required=True, help="mesh file to write")
@@ -471,6 +481,21 @@ def _cmd_improve(args) -> int:
                         smoothing=None if args.smoothing == "none" else args.smoothing, target_size=args.target_size,
                         progress=not args.no_progress, return_info=True)
     return _write_mesh_and_report(args, out, _improvement_summary(info), "improvement", _improvement_block(info), t0)
+
+
+def _cmd_tetrahedralize(args) -> int:
+    from .tetrahedra.meshing import tetrahedralize
+
+    _check_extensions(args.file, args.output)
+    t0 = time.perf_counter()
+    out, info = tetrahedralize(args.file, max_radius_edge=args.q, max_volume=args.a, improve=not args.no_improve,
+                               max_steiner=args.max_steiner, progress=not args.no_progress, return_info=True)
+    summary = f"{info.steiner} boundary Steiner points in {info.rounds} rounds"
+    block = {"steiner": info.steiner, "rounds": info.rounds, "times": info.times, "notes": list(info.notes)}
+    if info.improve is not None:
+        summary += ", improved: " + _improvement_summary(info.improve)
+        block["improvement"] = _improvement_block(info.improve)
+    return _write_mesh_and_report(args, out, summary, "tetrahedralize", block, t0)
 
 
 def _write_mesh_and_report(args, out, summary: str, key: str, block: dict, t0: float) -> int:
@@ -941,7 +966,7 @@ def main(argv=None) -> int:
     try:
         return {"quality": _cmd_quality, "demo": _cmd_demo, "triangulate": _cmd_triangulate,
                 "smooth": _cmd_smooth, "simplify": _cmd_simplify, "scan2mesh": _cmd_scan2mesh,
-                "improve": _cmd_improve}[args.command](args)
+                "improve": _cmd_improve, "tetrahedralize": _cmd_tetrahedralize}[args.command](args)
     except (MeshError, FileNotFoundError) as e:
         print(f"jaxmesh {args.command}: error: {e}", file=sys.stderr)
         return 2

@@ -34,7 +34,8 @@ __all__ = ["TriMesh", "TetMesh", "PSLG", "CellCheck", "check_cells"]
 # --------------------------------------------------------------------------- validation
 
 
-def _readonly(a: np.ndarray) -> np.ndarray:
+def readonly_copy(a: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``a`` (the containers' fields never alias the caller's arrays)."""
     a = np.array(a, copy=True)
     a.flags.writeable = False
     return a
@@ -57,7 +58,7 @@ def as_points(points, name: str = "points", dims=(2, 3)) -> np.ndarray:
     if bad.any():
         i, j = np.argwhere(bad)[0]
         raise MeshError(f"{name}[{i}, {j}] is {a[i, j]} (coordinates must be finite)")
-    return _readonly(a)
+    return readonly_copy(a)
 
 
 def as_index_array(cells, name: str, width: int, n_points: int) -> np.ndarray:
@@ -74,7 +75,7 @@ def as_index_array(cells, name: str, width: int, n_points: int) -> np.ndarray:
     if bad.any():
         i, j = np.argwhere(bad)[0]
         raise MeshError(f"{name}[{i}, {j}] = {a[i, j]} is out of range for {n_points} points")
-    return _readonly(a)
+    return readonly_copy(a)
 
 
 def check_distinct_vertices(cells: np.ndarray, name: str) -> None:
@@ -103,7 +104,9 @@ def check_no_duplicate_cells(cells: np.ndarray, name: str) -> None:
         raise MeshError(f"{name}[{i}] and {name}[{j}] are the same cell {cells[i].tolist()}")
 
 
-def _as_data(data, name: str, length: int) -> Mapping[str, np.ndarray]:
+def as_data_mapping(data, name: str, length: int) -> Mapping[str, np.ndarray]:
+    """``data`` (name -> per-item arrays of ``length`` rows) as a read-only mapping of
+    read-only arrays; MeshError for a non-string key or a wrong length."""
     if data is None:
         return MappingProxyType({})
     out = {}
@@ -113,11 +116,12 @@ def _as_data(data, name: str, length: int) -> Mapping[str, np.ndarray]:
         a = np.asarray(value)
         if a.ndim == 0 or a.shape[0] != length:
             raise MeshError(f"{name}[{key!r}] must have length {length} along axis 0, got shape {a.shape}")
-        out[key] = _readonly(a)
+        out[key] = readonly_copy(a)
     return MappingProxyType(out)
 
 
-def _freeze(obj, **fields) -> None:
+def set_fields(obj, **fields) -> None:
+    """Set the fields of a frozen dataclass from its ``__post_init__``."""
     for k, v in fields.items():
         object.__setattr__(obj, k, v)
 
@@ -142,10 +146,10 @@ def _register(cls, array_fields: tuple[str, ...], data_fields: tuple[str, ...]):
         m = object.__new__(cls)
         children = list(children)
         na = len(array_fields)
-        _freeze(m, **dict(zip(array_fields, children[:na])))
+        set_fields(m, **dict(zip(array_fields, children[:na])))
         pos = na
         for f, ks in zip(data_fields, keys):
-            _freeze(m, **{f: MappingProxyType(dict(zip(ks, children[pos : pos + len(ks)])))})
+            set_fields(m, **{f: MappingProxyType(dict(zip(ks, children[pos : pos + len(ks)])))})
             pos += len(ks)
         return m
 
@@ -185,14 +189,14 @@ class TriMesh:
         check_no_duplicate_cells(t, "triangles")
         s = as_index_array(np.zeros((0, 2), np.int64) if self.segments is None else self.segments, "segments", 2, len(p))
         check_distinct_vertices(s, "segments")
-        _freeze(
+        set_fields(
             self,
             points=p,
             triangles=t,
             segments=s,
-            point_data=_as_data(self.point_data, "point_data", len(p)),
-            cell_data=_as_data(self.cell_data, "cell_data", len(t)),
-            segment_data=_as_data(self.segment_data, "segment_data", len(s)),
+            point_data=as_data_mapping(self.point_data, "point_data", len(p)),
+            cell_data=as_data_mapping(self.cell_data, "cell_data", len(t)),
+            segment_data=as_data_mapping(self.segment_data, "segment_data", len(s)),
         )
 
     @property
@@ -237,12 +241,12 @@ class TetMesh:
         t = as_index_array(self.tets, "tets", 4, len(p))
         check_distinct_vertices(t, "tets")
         check_no_duplicate_cells(t, "tets")
-        _freeze(
+        set_fields(
             self,
             points=p,
             tets=t,
-            point_data=_as_data(self.point_data, "point_data", len(p)),
-            cell_data=_as_data(self.cell_data, "cell_data", len(t)),
+            point_data=as_data_mapping(self.point_data, "point_data", len(p)),
+            cell_data=as_data_mapping(self.cell_data, "cell_data", len(t)),
         )
 
     @property
@@ -309,14 +313,14 @@ class PSLG:
         if np.isinf(r[:, 3]).any():
             i = int(np.flatnonzero(np.isinf(r[:, 3]))[0])
             raise MeshError(f"regions[{i}, 3] (max_area) is inf; use NaN for no bound")
-        _freeze(
+        set_fields(
             self,
             vertices=v,
             segments=s,
             holes=h,
-            regions=_readonly(r),
-            vertex_data=_as_data(self.vertex_data, "vertex_data", len(v)),
-            segment_data=_as_data(self.segment_data, "segment_data", len(s)),
+            regions=readonly_copy(r),
+            vertex_data=as_data_mapping(self.vertex_data, "vertex_data", len(v)),
+            segment_data=as_data_mapping(self.segment_data, "segment_data", len(s)),
         )
 
     def replace(self, **changes) -> "PSLG":
@@ -346,7 +350,7 @@ def trusted(cls, **fields):
         if name.endswith("_data"):
             value = MappingProxyType({k: _readonly_view(v) for k, v in (value or {}).items()})
         elif value is None:
-            value = _readonly(np.zeros((0, 2), np.int64))  # only optional array field: segments
+            value = readonly_copy(np.zeros((0, 2), np.int64))  # only optional array field: segments
         else:
             value = _readonly_view(value)
         object.__setattr__(obj, name, value)

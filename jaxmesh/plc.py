@@ -33,7 +33,7 @@ from typing import Mapping
 import numpy as np
 
 from .errors import MeshError
-from .mesh import _as_data, _freeze, _readonly, as_index_array, as_points
+from .mesh import as_data_mapping, as_index_array, as_points, readonly_copy, set_fields
 
 __all__ = ["PLC"]
 
@@ -113,7 +113,7 @@ def _as_facets(facets, n_points: int):
         k, v = divmod(int(key[same[0]]), max(n_points, 1))
         polygon = flat[starts[k] : starts[k] + lengths[k]].tolist()
         raise MeshError(f"{where(k)} = {polygon} repeats vertex {v}")
-    flat = _readonly(flat)
+    flat = readonly_copy(flat)
     if len(lengths) and (lengths == lengths[0]).all():
         views = list(flat.reshape(-1, int(lengths[0])))  # row views: much faster than np.split
     else:
@@ -126,7 +126,7 @@ def _as_facets(facets, n_points: int):
 
 
 def _as_facet_holes(facet_holes, n_facets: int) -> tuple:
-    empty = _readonly(np.zeros((0, 3)))
+    empty = readonly_copy(np.zeros((0, 3)))
     if facet_holes is None:
         return (empty,) * n_facets
     facet_holes = list(facet_holes)
@@ -143,7 +143,7 @@ def _as_facet_holes(facet_holes, n_facets: int) -> tuple:
 
 def _as_markers(markers, n_facets: int) -> np.ndarray:
     if markers is None:
-        return _readonly(np.zeros(n_facets, np.int64))
+        return readonly_copy(np.zeros(n_facets, np.int64))
     a = np.asarray(markers)
     if a.size == 0 and n_facets == 0:
         a = a.reshape(0).astype(np.int64)
@@ -151,7 +151,7 @@ def _as_markers(markers, n_facets: int) -> np.ndarray:
         raise MeshError(f"facet_markers must have an integer dtype, got {a.dtype}")
     if a.shape != (n_facets,):
         raise MeshError(f"facet_markers must have shape ({n_facets},), one per facet, got {a.shape}")
-    return _readonly(a.astype(np.int64))
+    return readonly_copy(a.astype(np.int64))
 
 
 def _as_regions(regions) -> np.ndarray:
@@ -171,7 +171,7 @@ def _as_regions(regions) -> np.ndarray:
     if np.isinf(r[:, 4]).any():
         i = int(np.flatnonzero(np.isinf(r[:, 4]))[0])
         raise MeshError(f"regions[{i}, 4] (max_volume) is inf; use NaN for no bound")
-    return _readonly(r)
+    return readonly_copy(r)
 
 
 @dataclasses.dataclass(frozen=True, eq=False, repr=False)
@@ -208,7 +208,7 @@ class PLC:
         facets, flat, lengths, npoly = _as_facets(self.facets, len(p))
         h = np.zeros((0, 3)) if self.holes is None else self.holes
         h = as_points(np.reshape(h, (-1, 3)) if np.size(h) == 0 else h, "holes", dims=(3,))
-        _freeze(
+        set_fields(
             self,
             points=p,
             facets=facets,
@@ -216,7 +216,7 @@ class PLC:
             facet_markers=_as_markers(self.facet_markers, len(facets)),
             holes=h,
             regions=_as_regions(self.regions),
-            point_data=_as_data(self.point_data, "point_data", len(p)),
+            point_data=as_data_mapping(self.point_data, "point_data", len(p)),
             _flat=flat,
             _lengths=lengths,
             _npoly=npoly,

@@ -1,8 +1,12 @@
-"""3D Delaunay tetrahedralization (boundary recovery and Delaunay refinement of PLCs: not yet).
-
-:func:`delaunay_3d` is what ``jaxmesh.delaunay`` runs on ``(n, 3)`` points.
+"""Tetrahedra: 3D Delaunay (:func:`delaunay_3d`, what ``jaxmesh.delaunay`` runs on
+``(n, 3)`` points), closed-surface checks (:func:`check_closed_surface`) and meshing of a
+closed surface (:func:`tetrahedralize`; boundary recovery by conforming Delaunay splitting,
+no interior refinement yet).
 """
 
 from .delaunay import TetDelaunayResult, delaunay_3d
+from .meshing import TetrahedralizeInfo, tetrahedralize
+from .surface_checks import SurfaceReport, check_closed_surface
 
-__all__ = ["TetDelaunayResult", "delaunay_3d"]
+__all__ = ["TetDelaunayResult", "delaunay_3d", "SurfaceReport", "check_closed_surface", "TetrahedralizeInfo",
+           "tetrahedralize"]

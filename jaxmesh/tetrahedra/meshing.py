@@ -1,0 +1,340 @@
+"""Tetrahedral meshing of a closed triangle surface: :func:`tetrahedralize`.
+
+The pipeline (each step a whole-mesh pass, repeated in rounds):
+
+1. The surface is checked (:func:`~jaxmesh.tetrahedra.surface_checks.check_closed_surface`:
+   closed, manifold, oriented outward, not self-intersecting; duplicates merged).
+2. Boundary recovery by conforming Delaunay splitting: the Delaunay tetrahedralization of
+   the surface's vertices (:func:`~jaxmesh.tetrahedra.delaunay_3d`) is computed; every
+   surface triangle that is not one of its faces has its longest edge split at the
+   midpoint (an independent set of edges per round, so each surface triangle splits in
+   at most two), and the tetrahedralization is made again, until every surface triangle
+   is a Delaunay face. A surface triangle with an empty diametral sphere is a Delaunay
+   face, and splitting shrinks the spheres, so this ends for surfaces without small
+   angles between their faces (Murphy, Mount and Gable 2000; Cohen-Steiner, Colin de
+   Verdiere and Yvinec 2002 protect small angles by balls; here ``max_steiner`` bounds the
+   work and the info says when it was reached). The new points lie on the input's edges
+   up to one rounding of the midpoint (exactly on axis-parallel edges): the domain is the
+   input's to rounding.
+3. The tets are classified by a flood fill across non-surface faces, starting outside
+   at the convex hull; crossing a surface face flips inside/outside. The inside tets are
+   the mesh; its boundary faces are exactly the (split) surface triangles.
+4. ``improve=True``: :func:`jaxmesh.improve` (boundary fixed; worst tet first: edge removal,
+   2-3 flips, smoothing and interior vertex insertion).
+
+Delaunay refinement of the interior (TetGen's ``-q``, ``max_radius_edge``, ``max_volume``)
+is not implemented yet: those arguments raise :class:`~jaxmesh.MeshError`.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import NamedTuple
+
+import numpy as np
+
+from ..errors import InternalError, MeshError
+from ..mesh import TetMesh, TriMesh, as_index_array, as_points
+from .delaunay import delaunay_3d
+
+__all__ = ["tetrahedralize", "TetrahedralizeInfo"]
+
+#: Faces opposite local vertex j of a positive tet, normal pointing out.
+_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]], np.int64)
+#: Recovery rounds at most (each splits an independent set of edges).
+MAX_ROUNDS = 200
+
+
+class TetrahedralizeInfo(NamedTuple):
+    """What :func:`tetrahedralize` did.
+
+    steiner: surface points added by boundary recovery; rounds: Delaunay rounds;
+    surface: (k, 3) int64, the output's boundary triangles (the input's, split);
+    vertex_source: (n,) int64, the input vertex of each output vertex (-1: added);
+    stop_reason: "recovered" or "max_steiner"; times: seconds per step; notes;
+    improve: the :class:`~jaxmesh.ImproveInfo` of the improvement step (None without it).
+    """
+
+    steiner: int
+    rounds: int
+    surface: np.ndarray
+    vertex_source: np.ndarray
+    stop_reason: str
+    times: dict
+    notes: tuple
+    improve: object
+
+
+def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None, holes=None, regions=None,
+                   boundary_steiner=True, improve=True, max_steiner=None, progress=False, return_info=False):
+    """Tetrahedralize the volume a closed triangle surface encloses.
+
+    surface: a :class:`~jaxmesh.TriMesh` with 3D points, a ``(points, triangles)`` pair,
+    or a path :func:`jaxmesh.read` reads. The surface must be closed and manifold and must
+    not intersect itself (a :class:`~jaxmesh.MeshError` says which edges / faces); its
+    orientation is made outward (with a warning when triangles were flipped) and
+    duplicate vertices are merged. Nested closed components are cavities.
+
+    boundary_steiner: True (the default): points may be added on the surface's edges
+        where the Delaunay tetrahedralization misses a surface triangle; False: not
+        implemented yet (MeshError).
+    improve: run :func:`jaxmesh.improve` on the result (boundary fixed); a dict gives its
+        keyword arguments (``{"time_limit": 30}``).
+    max_steiner: most surface points boundary recovery may add (default: 10 times the
+        input's vertices + 1000); reaching it is an error naming the missing triangles.
+    max_radius_edge, max_volume, size, holes, regions: interior refinement and region
+    handling are not implemented yet; any value other than None is a MeshError.
+
+    Returns a :class:`~jaxmesh.TetMesh` (and a :class:`TetrahedralizeInfo` with
+    ``return_info``): positively oriented tets whose boundary faces are the input's
+    triangles, split where recovery added points; volume the enclosed volume.
+    """
+    t0 = time.perf_counter()
+    for name, value in (("max_radius_edge", max_radius_edge), ("max_volume", max_volume), ("size", size),
+                        ("holes", holes), ("regions", regions)):
+        if value is not None:
+            raise MeshError(f"tetrahedralize: {name} is not implemented yet (interior Delaunay refinement and "
+                            "regions come next); use improve=True for quality")
+    if not boundary_steiner:
+        raise MeshError("tetrahedralize: boundary_steiner=False (keep the surface triangles exactly) is not "
+                        "implemented yet")
+    pts, tris = _surface_arrays(surface)
+    from .surface_checks import check_closed_surface
+
+    report = check_closed_surface(pts, tris)
+    p, f = report.points, report.triangles
+    times = {"checks": time.perf_counter() - t0}
+    cap = 10 * len(p) + 1000 if max_steiner is None else int(max_steiner)
+    t = time.perf_counter()
+    p_all, surf, tets, nbr, rounds, reason = recover(p, f, cap, progress)
+    times["recovery"] = time.perf_counter() - t
+    if reason != "recovered":
+        raise MeshError(f"tetrahedralize: boundary recovery used up max_steiner={cap} added points "
+                        f"after {rounds} rounds; the surface may have faces meeting at very small angles")
+    t = time.perf_counter()
+    inside = classify(tets, nbr, surf, len(p_all))
+    times["classify"] = time.perf_counter() - t
+    keep = tets[inside]
+    used = np.unique(keep)
+    vsrc_all = np.full(len(p_all), -1, np.int64)
+    first = np.full(len(pts), -1, np.int64)
+    kept_input = np.flatnonzero(report.vertex_map == np.arange(len(pts)))
+    vsrc_all[: len(p)] = kept_input
+    del first
+    new_id = np.full(len(p_all), -1, np.int64)
+    new_id[used] = np.arange(len(used))
+    mesh = TetMesh(p_all[used], new_id[keep])
+    vsrc = vsrc_all[used]
+    surf_out = new_id[surf]
+    info_improve = None
+    if improve:
+        t = time.perf_counter()
+        from ..improvement import improve as _improve
+
+        options = dict(improve) if isinstance(improve, dict) else {}
+        options.setdefault("progress", progress)
+        mesh, info_improve = _improve(mesh, return_info=True, **options)
+        src = info_improve.vertex_source
+        vsrc = np.where(src >= 0, vsrc[np.maximum(src, 0)], -1)
+        times["improve"] = time.perf_counter() - t
+    times["total"] = time.perf_counter() - t0
+    info = TetrahedralizeInfo(len(p_all) - len(p), rounds, surf_out, vsrc, reason, times, report.notes,
+                              info_improve)
+    return (mesh, info) if return_info else mesh
+
+
+def _surface_arrays(surface):
+    from ..plc import PLC
+
+    if isinstance(surface, (str, bytes)) or hasattr(surface, "__fspath__"):
+        from ..io import read
+
+        surface = read(surface)
+    if isinstance(surface, PLC):
+        return as_points(surface.points, "PLC points", dims=(3,)), facet_triangles(surface)
+    if isinstance(surface, TriMesh):
+        return as_points(surface.points, "surface points", dims=(3,)), np.asarray(surface.triangles)
+    if isinstance(surface, tuple) and len(surface) == 2:
+        p = as_points(surface[0], "surface points", dims=(3,))
+        return p, as_index_array(surface[1], "surface triangles", 3, len(p))
+    raise MeshError("tetrahedralize: surface must be a TriMesh, a (points, triangles) pair or a file path, "
+                    f"got {type(surface).__name__}")
+
+
+def facet_triangles(plc) -> np.ndarray:
+    """The PLC's facets as triangles: each facet one polygon (no facet holes, no embedded
+    points or segments yet), triangulated in its plane by :func:`jaxmesh.triangulate`
+    (a constrained Delaunay triangulation of the polygon projected along its normal's
+    largest component, which keeps a planar polygon simple)."""
+    from ..meshing import triangulate
+    from ..mesh import PSLG
+
+    p = np.asarray(plc.points)
+    out = []
+    for i, facet in enumerate(plc.facets):
+        if len(facet) != 1 or len(plc.facet_holes[i]):
+            raise MeshError(f"tetrahedralize: facet {i} has {len(facet)} polygons / "
+                            f"{len(plc.facet_holes[i])} holes; only single-polygon facets are implemented yet")
+        loop = np.asarray(facet[0], np.int64)
+        if len(loop) < 3:
+            raise MeshError(f"tetrahedralize: facet {i} has {len(loop)} vertices (embedded points and segments "
+                            "are not implemented yet)")
+        if len(loop) == 3:
+            out.append(loop[None])
+            continue
+        q = p[loop]
+        normal = np.cross(q - q.mean(0), np.roll(q, -1, 0) - q.mean(0)).sum(0)  # Newell's normal
+        drop = int(np.argmax(np.abs(normal)))
+        keep = [k for k in range(3) if k != drop]
+        seg = np.stack([np.arange(len(loop)), (np.arange(len(loop)) + 1) % len(loop)], 1)
+        tri = np.asarray(triangulate(PSLG(q[:, keep], seg)).triangles)
+        if len(np.unique(tri)) != len(loop):
+            raise MeshError(f"tetrahedralize: facet {i} could not be triangulated in its plane (not planar or "
+                            "not simple?)")
+        tri = loop[tri]
+        # orient as the polygon: counter-clockwise in the projection iff the normal's component is positive
+        if (normal[drop] < 0) != (drop == 1):
+            tri = tri[:, ::-1]
+        out.append(tri)
+    return np.vstack(out) if out else np.zeros((0, 3), np.int64)
+
+
+def _face_keys(faces: np.ndarray, n: int) -> np.ndarray:
+    s = np.sort(faces, axis=1).astype(np.int64)
+    return (s[:, 0] * n + s[:, 1]) * n + s[:, 2]
+
+
+def _tet_faces(tets: np.ndarray) -> np.ndarray:
+    return tets[:, _FACES].reshape(-1, 3)
+
+
+def recover(p, f, cap, progress=False):
+    """Split surface edges until every surface triangle is a Delaunay face:
+    ``(points, surface triangles, tets, nbr, rounds, "recovered" | "max_steiner")``."""
+    from tqdm.auto import tqdm
+
+    p = np.array(p, np.float64)
+    f = np.array(f, np.int64)
+    n0 = len(p)
+    bar = tqdm(desc="boundary recovery", unit="round", disable=not progress, leave=False)
+    for rounds in range(1, MAX_ROUNDS + 1):
+        r = delaunay_3d(p, return_neighbors=True)
+        tets, nbr = r.tets, r.neighbors
+        n = len(p)
+        if n**3 >= 2**62:  # pragma: no cover - over 1.6M points; face keys would overflow
+            raise MeshError("tetrahedralize: more than 1.6 million points is not supported yet")
+        missing = ~np.isin(_face_keys(f, n), _face_keys(_tet_faces(tets), n))
+        bar.update(1)
+        bar.set_postfix(missing=int(missing.sum()), points=n)
+        if not missing.any():
+            bar.close()
+            return p, f, tets, nbr, rounds, "recovered"
+        if n - n0 >= cap:
+            break
+        p, f = split_longest_edges(p, f, np.flatnonzero(missing), cap - (n - n0), n0)
+    bar.close()
+    return p, f, tets, nbr, rounds, "max_steiner"
+
+
+def split_longest_edges(p, f, bad, budget, n_input=0):
+    """Split the longest edge of each triangle in ``bad``, an independent set: no triangle
+    gets two split edges. Returns the new ``(points, triangles)``.
+
+    An edge with exactly one input vertex (index < ``n_input``) is split at the power of
+    two distance from it closest to half its length (Ruppert's and Shewchuk's concentric
+    shells: around an input vertex where edges meet at a small angle, the splits on every
+    edge fall on the same spheres, so they stop encroaching each other); other edges at
+    their midpoints."""
+    tri = f[bad]
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    ends = np.stack([np.stack([b, c], 1), np.stack([c, a], 1), np.stack([a, b], 1)], 1)  # edge opposite corner k
+    length = np.linalg.norm(p[ends[:, :, 0]] - p[ends[:, :, 1]], axis=2)
+    k = np.argmax(length, axis=1)
+    e = np.sort(ends[np.arange(len(bad)), k], axis=1)
+    n = len(p)
+    key = e[:, 0] * n + e[:, 1]
+    order = np.argsort(-length[np.arange(len(bad)), k], kind="stable")  # longest first
+    key, e = key[order], e[order]
+    key, first = np.unique(key, return_index=True)
+    e = e[first]
+    e = e[np.argsort(first)]
+    # each surface triangle at most one split edge: greedily take edges whose triangles are untouched
+    all_keys = _edge_keys(f, n)  # (m, 3): key of the edge opposite each corner
+    touched = np.zeros(len(f), bool)
+    lookup = {}
+    for t, row in enumerate(all_keys):
+        for j in range(3):
+            lookup.setdefault(int(row[j]), []).append((t, j))
+    chosen = []
+    for u, v in e:
+        if len(chosen) >= budget:
+            break
+        owners = lookup.get(int(u * n + v), [])
+        if len(owners) != 2:
+            raise InternalError("tetrahedra.meshing.split_longest_edges", len(owners), "surface edge not in 2 faces")
+        if touched[owners[0][0]] or touched[owners[1][0]]:
+            continue
+        touched[owners[0][0]] = touched[owners[1][0]] = True
+        chosen.append((u, v, owners))
+    mids = np.array([_split_point(p, u, v, n_input) for u, v, _ in chosen]).reshape(-1, 3)
+    new_f = [f[~touched]]
+    for s, (u, v, owners) in enumerate(chosen):
+        m = n + s
+        for t, j in owners:
+            x = f[t, j]
+            y, z = f[t, (j + 1) % 3], f[t, (j + 2) % 3]  # the split edge is (y, z), oriented as in t
+            new_f.append(np.array([[x, y, m], [x, m, z]], np.int64))
+    return np.vstack([p, mids]), np.vstack(new_f)
+
+
+def _split_point(p, u, v, n_input):
+    if (u < n_input) == (v < n_input):
+        return 0.5 * (p[u] + p[v])
+    if v < n_input:
+        u, v = v, u
+    d = p[v] - p[u]
+    length = float(np.sqrt(d @ d))
+    t = 2.0 ** np.round(np.log2(0.5 * length)) / length
+    return p[u] + t * d
+
+
+def _edge_keys(f, n):
+    out = np.empty((len(f), 3), np.int64)
+    for j in range(3):
+        u, v = f[:, (j + 1) % 3], f[:, (j + 2) % 3]
+        out[:, j] = np.minimum(u, v) * n + np.maximum(u, v)
+    return out
+
+
+def classify(tets, nbr, surf, n) -> np.ndarray:
+    """Inside tets: a flood fill from the convex hull (outside) across non-surface faces;
+    crossing a surface face flips the side. MeshError-free by construction when every
+    surface triangle is a face; an inconsistency is an InternalError."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(tets)
+    faces = _face_keys(_tet_faces(tets), n).reshape(m, 4)
+    on_surface = np.isin(faces, _face_keys(surf, n))
+    t_idx, j_idx = np.nonzero((nbr >= 0) & ~on_surface)
+    g = coo_matrix((np.ones(len(t_idx)), (t_idx, nbr[t_idx, j_idx])), shape=(m, m))
+    n_comp, comp = connected_components(g, directed=False)
+    side = np.full(n_comp, -1, np.int64)  # 0 outside, 1 inside
+    hull_t, hull_j = np.nonzero(nbr < 0)
+    seed = np.where(on_surface[hull_t, hull_j], 1, 0)
+    for c, s in zip(comp[hull_t], seed):
+        if side[c] >= 0 and side[c] != s:
+            raise InternalError("tetrahedra.meshing.classify", 1, "hull tets disagree on their side")
+        side[c] = s
+    # components across surface faces alternate
+    st, sj = np.nonzero(on_surface & (nbr >= 0))
+    pairs = np.stack([comp[st], comp[nbr[st, sj]]], 1)
+    for _ in range(n_comp + 1):
+        known = side[pairs[:, 0]] >= 0
+        todo = known & (side[pairs[:, 1]] < 0)
+        if not todo.any():
+            break
+        side[pairs[todo, 1]] = 1 - side[pairs[todo, 0]]
+    if (side < 0).any() or (side[pairs[:, 0]] == side[pairs[:, 1]]).any():
+        raise InternalError("tetrahedra.meshing.classify", 2, "inside/outside labels are inconsistent")
+    return side[comp] == 1
