@@ -105,6 +105,18 @@ def test_real_surfaces(data, name):
     assert len(added) == info.steiner
 
 
+def test_shipped_spot_needs_the_longest_edge_path():
+    """Keenan Crane's spot (shipped, CC0): recovery by splitting the missing triangles' own
+    longest edges ground a region into slivers (30k points, no end); the terminal edges of
+    their longest-edge paths recover it with a few hundred points."""
+    from jaxmesh.datasets import load_dataset
+
+    spot = load_dataset("spot")
+    mesh, info = jaxmesh.tetrahedralize(spot, improve=False, return_info=True)
+    assert info.stop_reason == "recovered" and 0 < info.steiner < 0.2 * len(spot.points)
+    check(mesh, np.asarray(spot.points), np.asarray(spot.triangles), exact=False)
+
+
 def test_improve_raises_the_worst_dihedral(data):
     surf = jaxmesh.read(data("volume/blob-closed.off"))
     raw = jaxmesh.tetrahedralize(surf, improve=False)

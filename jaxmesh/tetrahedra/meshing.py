@@ -237,54 +237,69 @@ def recover(p, f, cap, progress=False):
 
 
 def split_longest_edges(p, f, bad, budget, n_input=0):
-    """Split the longest edge of each triangle in ``bad``, an independent set: no triangle
-    gets two split edges. Returns the new ``(points, triangles)``.
+    """Split, for each triangle in ``bad``, the terminal edge of its longest-edge propagation
+    path (Rivara's LEPP: from the triangle across its longest edge while that edge is not
+    also the neighbour's longest; the edge where it is), an independent set: no triangle
+    gets two split edges. Splitting only terminal edges never halves an angle of a
+    neighbour (Rivara 1997), so repeated rounds cannot grind the surface into slivers;
+    a triangle whose path ended elsewhere is split in a later round. Returns the new
+    ``(points, triangles)``.
 
     An edge with exactly one input vertex (index < ``n_input``) is split at the power of
     two distance from it closest to half its length (Ruppert's and Shewchuk's concentric
     shells: around an input vertex where edges meet at a small angle, the splits on every
     edge fall on the same spheres, so they stop encroaching each other); other edges at
     their midpoints."""
-    tri = f[bad]
-    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
-    ends = np.stack([np.stack([b, c], 1), np.stack([c, a], 1), np.stack([a, b], 1)], 1)  # edge opposite corner k
-    length = np.linalg.norm(p[ends[:, :, 0]] - p[ends[:, :, 1]], axis=2)
-    k = np.argmax(length, axis=1)
-    e = np.sort(ends[np.arange(len(bad)), k], axis=1)
     n = len(p)
-    key = e[:, 0] * n + e[:, 1]
-    order = np.argsort(-length[np.arange(len(bad)), k], kind="stable")  # longest first
-    key, e = key[order], e[order]
-    key, first = np.unique(key, return_index=True)
-    e = e[first]
-    e = e[np.argsort(first)]
-    # each surface triangle at most one split edge: greedily take edges whose triangles are untouched
-    all_keys = _edge_keys(f, n)  # (m, 3): key of the edge opposite each corner
+    keys = _edge_keys(f, n)  # (m, 3): key of the edge opposite each corner
+    length = np.stack([np.linalg.norm(p[f[:, (j + 1) % 3]] - p[f[:, (j + 2) % 3]], axis=1) for j in range(3)], 1)
+    longest = np.argmax(length, axis=1)
+    owners = _edge_owners(keys)
     touched = np.zeros(len(f), bool)
-    lookup = {}
-    for t, row in enumerate(all_keys):
-        for j in range(3):
-            lookup.setdefault(int(row[j]), []).append((t, j))
     chosen = []
-    for u, v in e:
+    for t0 in bad[np.argsort(-length[bad, longest[bad]], kind="stable")]:  # longest first
         if len(chosen) >= budget:
             break
-        owners = lookup.get(int(u * n + v), [])
-        if len(owners) != 2:
-            raise InternalError("tetrahedra.meshing.split_longest_edges", len(owners), "surface edge not in 2 faces")
-        if touched[owners[0][0]] or touched[owners[1][0]]:
+        e = _terminal_edge(int(t0), keys, longest, owners, len(f))
+        pair = owners[e]
+        if touched[pair[0][0]] or touched[pair[1][0]]:
             continue
-        touched[owners[0][0]] = touched[owners[1][0]] = True
-        chosen.append((u, v, owners))
+        touched[pair[0][0]] = touched[pair[1][0]] = True
+        t, j = pair[0]
+        chosen.append((int(f[t, (j + 1) % 3]), int(f[t, (j + 2) % 3]), pair))
     mids = np.array([_split_point(p, u, v, n_input) for u, v, _ in chosen]).reshape(-1, 3)
     new_f = [f[~touched]]
-    for s, (u, v, owners) in enumerate(chosen):
-        m = n + s
-        for t, j in owners:
+    for s_, (_, _, pair) in enumerate(chosen):
+        m = n + s_
+        for t, j in pair:
             x = f[t, j]
             y, z = f[t, (j + 1) % 3], f[t, (j + 2) % 3]  # the split edge is (y, z), oriented as in t
             new_f.append(np.array([[x, y, m], [x, m, z]], np.int64))
     return np.vstack([p, mids]), np.vstack(new_f)
+
+
+def _edge_owners(keys) -> dict:
+    """Edge key -> its two (triangle, opposite corner) pairs; InternalError otherwise."""
+    owners: dict = {}
+    for t, row in enumerate(keys.tolist()):
+        for j in range(3):
+            owners.setdefault(row[j], []).append((t, j))
+    for k, v in owners.items():
+        if len(v) != 2:
+            raise InternalError("tetrahedra.meshing.split_longest_edges", len(v), "surface edge not in 2 faces")
+    return owners
+
+
+def _terminal_edge(t, keys, longest, owners, cap) -> int:
+    """The key of the terminal edge of t's longest-edge propagation path."""
+    for _ in range(cap):
+        e = int(keys[t, longest[t]])
+        (a, _), (b, _) = owners[e]
+        u = b if a == t else a
+        if int(keys[u, longest[u]]) == e:
+            return e
+        t = u
+    return int(keys[t, longest[t]])  # pragma: no cover - paths strictly lengthen, so they end
 
 
 def _split_point(p, u, v, n_input):
