@@ -1725,6 +1725,131 @@ IMPROVE = [
 ]
 
 
+TETS = [
+    new_markdown_cell(
+        "# Tetrahedra: exact 3D Delaunay and meshing a closed surface\n\n"
+        "`jaxmesh.delaunay` on `(n, 3)` points is Bowyer-Watson insertion (A. Bowyer, *Computing Dirichlet "
+        "tessellations*; D. F. Watson, *Computing the n-dimensional Delaunay tessellation*, both 1981) with ghost "
+        "tets for the hull, exact `orient3d` / `insphere`, and a symbolic perturbation of the lifted points "
+        "(Edelsbrunner and Muecke's *simulation of simplicity*): cospherical points, such as a lattice's, get one "
+        "answer whatever the insertion order. `jaxmesh.tetrahedralize(surface)` checks a closed surface, recovers "
+        "it inside a Delaunay tetrahedralization by splitting surface edges (the terminal edges of Rivara's "
+        "longest-edge paths, at power-of-two distances from input vertices), keeps the tets inside and improves "
+        "them (`jaxmesh.improve`). Interior Delaunay refinement (TetGen's `-q`) is not there yet.\n\n"
+        "The surfaces ship with the package (`jaxmesh/data/SOURCES.md`): CGAL's blob (CC0) and Keenan Crane's "
+        "spot (CC0)."
+    ),
+    new_code_cell(
+        "import json\n"
+        "import os\n"
+        "import time\n"
+        "from pathlib import Path\n"
+        "import numpy as np\n"
+        "import matplotlib.pyplot as plt\n"
+        "from mpl_toolkits.mplot3d.art3d import Poly3DCollection\n"
+        "import jaxmesh\n"
+        "from jaxmesh.datasets import load_dataset\n"
+        "from jaxmesh.tetrahedra import delaunay_3d\n\n"
+        "SMALL = os.environ.get('JAXMESH_NOTEBOOK_SMALL') == '1'   # the test suite runs this notebook small"
+    ),
+    new_markdown_cell(
+        "## 3D Delaunay: random points and a lattice in any order\n\n"
+        "Every cube of the lattice has eight cospherical corners; the perturbation picks one tetrahedralization, "
+        "the same for every insertion order."
+    ),
+    new_code_cell(
+        "rng = np.random.default_rng(0)\n"
+        "pts = rng.random((2000 if SMALL else 200_000, 3))\n"
+        "jaxmesh.delaunay(pts[:100])   # compile / load the kernels\n"
+        "t = time.perf_counter(); tets = jaxmesh.delaunay(pts); dt = time.perf_counter() - t\n"
+        "print(f'{len(pts):,} uniform points -> {len(tets):,} tets in {dt:.2f} s')\n"
+        "k = 5 if SMALL else 12\n"
+        "grid = np.stack(np.meshgrid(*[np.arange(float(k))] * 3, indexing='ij'), -1).reshape(-1, 3)\n"
+        "rows = lambda t: {tuple(sorted(r)) for r in t.tolist()}\n"
+        "a = delaunay_3d(grid)\n"
+        "b = delaunay_3d(grid, order=rng.permutation(len(grid)))\n"
+        "vol = float(np.asarray(jaxmesh.tet_volume(grid, a)).sum())\n"
+        "print(f'{len(grid):,} lattice points -> {len(a):,} tets, volume {vol} (cube {(k - 1) ** 3}), '\n"
+        "      f'same tets in a random order: {rows(a) == rows(b)}')"
+    ),
+    new_markdown_cell(
+        "## A closed surface meshed, then improved\n\n"
+        "`info` says how many points boundary recovery added and how long each step took; the improvement's "
+        "history is `info.improve.history`."
+    ),
+    new_code_cell(
+        "surface = load_dataset('blob' if SMALL else 'spot')\n"
+        "raw, rinfo = jaxmesh.tetrahedralize(surface, improve=False, return_info=True)\n"
+        "mesh, info = jaxmesh.tetrahedralize(surface, improve={'time_limit': 10 if SMALL else 60}, return_info=True)\n"
+        "print(f'surface: {len(surface.points):,} vertices, {len(surface.triangles):,} triangles')\n"
+        "print(f'recovery: {info.steiner} points added in {info.rounds} rounds ({info.stop_reason})')\n"
+        "print(f'tets: {len(raw.tets):,} before improvement, {len(mesh.tets):,} after')\n"
+        "print('seconds:', {k: round(v, 2) for k, v in info.times.items()})\n"
+        "for row in info.improve.history:\n"
+        "    print(f\"{row['pass']:>10s} min dihedral {row['min_dihedral']:6.2f}  max {row['max_dihedral']:6.2f}  tets {row['tets']:6,d}\")"
+    ),
+    new_markdown_cell(
+        "## Cut open\n\n"
+        "The tets whose centroid lies below the median x, drawn by their outer faces and coloured by each tet's "
+        "smallest dihedral angle: the recovered surface on the outside, the interior on the cut."
+    ),
+    new_code_cell(
+        "def cut_faces(m):\n"
+        "    p, t = np.asarray(m.points), np.asarray(m.tets)\n"
+        "    keep = t[p[t].mean(axis=1)[:, 0] < np.median(p[:, 0])]\n"
+        "    lo = np.degrees(np.asarray(jaxmesh.tet_min_dihedral_angle(p, keep)))\n"
+        "    faces = keep[:, [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]]].reshape(-1, 3)\n"
+        "    key = np.sort(faces, axis=1)\n"
+        "    _, inv, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)\n"
+        "    outer = count[inv.ravel()] == 1\n"
+        "    return p, faces[outer], np.repeat(lo, 4)[outer]\n\n"
+        "fig = plt.figure(figsize=(11, 5))\n"
+        "for i, (m, title) in enumerate(((raw, 'recovered (no improvement)'), (mesh, 'improved'))):\n"
+        "    p, faces, lo = cut_faces(m)\n"
+        "    ax = fig.add_subplot(1, 2, i + 1, projection='3d')\n"
+        "    coll = Poly3DCollection(p[faces], cmap='viridis', edgecolor='k', linewidth=0.1)\n"
+        "    coll.set_array(lo); coll.set_clim(0, 70)\n"
+        "    ax.add_collection3d(coll)\n"
+        "    lo_, hi_ = p.min(axis=0), p.max(axis=0)\n"
+        "    ax.set_xlim(lo_[0], hi_[0]); ax.set_ylim(lo_[1], hi_[1]); ax.set_zlim(lo_[2], hi_[2])\n"
+        "    ax.view_init(elev=15, azim=-20); ax.set_axis_off(); ax.set_title(title)\n"
+        "fig.colorbar(coll, ax=fig.axes, shrink=0.6, label='smallest dihedral angle of the tet, degrees')"
+    ),
+    new_markdown_cell("## Dihedral angles before and after improvement"),
+    new_code_cell(
+        "fig, ax = plt.subplots(figsize=(7, 3.6))\n"
+        "for m, label in ((raw, 'recovered'), (mesh, 'improved')):\n"
+        "    d = np.degrees(np.asarray(jaxmesh.tet_dihedral_angles(m.points, m.tets))).ravel()\n"
+        "    ax.hist(d, bins=np.arange(0, 181, 3), alpha=0.6, label=f'{label}: [{d.min():.1f}, {d.max():.1f}]')\n"
+        "ax.set_xlabel('dihedral angle, degrees'); ax.set_ylabel('count'); ax.set_yscale('log'); ax.legend()\n"
+        "fig.tight_layout()"
+    ),
+    new_markdown_cell(
+        "## Side by side with TetGen, when the benchmark has been run\n\n"
+        "`python benchmarks/bench_tetrahedralize.py` meshes every closed surface of the shared data with jaxmesh "
+        "and TetGen (`p`, and `pq1.414`, which refines the interior) in one process and writes "
+        "`benchmarks/out/tetrahedralize.json`; this cell reads it, and steps aside when it is not there."
+    ),
+    new_code_cell(
+        "repo = Path(jaxmesh.__file__).resolve().parents[1]\n"
+        "found = [q for q in (repo / 'benchmarks/out/tetrahedralize.json', Path('../benchmarks/out/tetrahedralize.json')) if q.exists()]\n"
+        "if not found:\n"
+        "    print('benchmarks/out/tetrahedralize.json not found: run python benchmarks/bench_tetrahedralize.py (TetGen needs the bench extra)')\n"
+        "else:\n"
+        "    data = json.loads(found[0].read_text())\n"
+        "    print(f\"{'input':>22s} {'program':>20s} {'tets':>8s} {'min':>6s} {'max':>6s} {'ms':>9s}\")\n"
+        "    for r in data['rows']:\n"
+        "        for key, label in (('jaxmesh', 'jaxmesh'), ('jaxmesh_improved', 'jaxmesh + improve'),\n"
+        "                           ('tetgen_p', 'TetGen p'), ('tetgen_pq', 'TetGen pq1.414')):\n"
+        "            c = r.get(key) or {}\n"
+        "            if 'tets' in c:\n"
+        "                print(f\"{r['input'][:22]:>22s} {label:>20s} {c['tets']:8,d} {c['min_dihedral']:6.2f} {c['max_dihedral']:6.2f} {1e3 * c['seconds']:9.1f}\")\n"
+        "            elif c:\n"
+        "                print(f\"{r['input'][:22]:>22s} {label:>20s} {(c.get('error') or c.get('note', ''))[:60]}\")"
+    ),
+]
+
+
 def _with_ids(name, cells):
     # stable cell ids, so that regenerating a notebook writes the same file
     for i, cell in enumerate(cells):
@@ -1741,6 +1866,7 @@ NOTEBOOKS = {
     "06_simplify": _with_ids("06_simplify", SIMPLIFY),
     "07_ga": _with_ids("07_ga", SCAN_TO_MESH),
     "08_improve": _with_ids("08_improve", IMPROVE),
+    "09_tets": _with_ids("09_tets", TETS),
 }
 
 
