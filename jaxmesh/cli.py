@@ -237,6 +237,8 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
     z.add_argument("-a", type=float, default=None, metavar="VOL", help="volume bound (not implemented yet)")
     z.add_argument("--max-steiner", type=int, default=None, metavar="N", help="most points boundary recovery may add")
     z.add_argument("--no-improve", action="store_true", help="skip jaxmesh.improve on the result")
+    z.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="stop the improvement after the pass that ends past S seconds")
     z.add_argument("--report", action="store_true", help="write OUT.quality.json beside the mesh and print the quality table")
     z.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
@@ -488,7 +490,8 @@ def _cmd_tetrahedralize(args) -> int:
 
     _check_extensions(args.file, args.output)
     t0 = time.perf_counter()
-    out, info = tetrahedralize(args.file, max_radius_edge=args.q, max_volume=args.a, improve=not args.no_improve,
+    improve = False if args.no_improve else ({"time_limit": args.time_limit} if args.time_limit else True)
+    out, info = tetrahedralize(args.file, max_radius_edge=args.q, max_volume=args.a, improve=improve,
                                max_steiner=args.max_steiner, progress=not args.no_progress, return_info=True)
     summary = f"{info.steiner} boundary Steiner points in {info.rounds} rounds"
     block = {"steiner": info.steiner, "rounds": info.rounds, "times": info.times, "notes": list(info.notes)}

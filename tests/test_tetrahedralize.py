@@ -165,7 +165,7 @@ def test_cli(tmp_path, data):
 
     out = tmp_path / "blob.vtu"
     assert cli.main(["tetrahedralize", str(data("volume/blob-closed.off")), "-o", str(out), "--no-progress",
-                     "--report"]) == 0
+                     "--report", "--time-limit", "20"]) == 0
     mesh = jaxmesh.read(out)
     assert isinstance(mesh, TetMesh) and len(mesh.tets) > 100
     assert (tmp_path / "blob.quality.json").exists()
