@@ -81,7 +81,8 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
     improve: run :func:`jaxmesh.improve` on the result (boundary fixed); a dict gives its
         keyword arguments (``{"time_limit": 30}``).
     max_steiner: most surface points boundary recovery may add (default: 10 times the
-        input's vertices + 1000); reaching it is an error naming the missing triangles.
+        input's vertices + 1000); reaching it is an error saying how many surface triangles
+        are still missing and where one is.
     max_radius_edge, max_volume, size, holes, regions: interior refinement and region
     handling are not implemented yet; any value other than None is a MeshError.
 
@@ -109,18 +110,19 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
     p_all, surf, tets, nbr, rounds, reason = recover(p, f, cap, progress)
     times["recovery"] = time.perf_counter() - t
     if reason != "recovered":
-        raise MeshError(f"tetrahedralize: boundary recovery used up max_steiner={cap} added points "
-                        f"after {rounds} rounds; the surface may have faces meeting at very small angles")
+        missing = np.flatnonzero(~np.isin(_face_keys(surf, len(p_all)), _face_keys(_tet_faces(tets), len(p_all))))
+        where = p_all[surf[missing[0]]].mean(axis=0) if len(missing) else np.full(3, np.nan)
+        raise MeshError(f"tetrahedralize: boundary recovery used up max_steiner={cap} added points after {rounds} "
+                        f"rounds with {len(missing)} surface triangles still missing (one near "
+                        f"({where[0]:.6g}, {where[1]:.6g}, {where[2]:.6g})); the surface may have faces meeting at "
+                        "very small angles, where recovery by edge splitting does not end")
     t = time.perf_counter()
     inside = classify(tets, nbr, surf, len(p_all))
     times["classify"] = time.perf_counter() - t
     keep = tets[inside]
     used = np.unique(keep)
     vsrc_all = np.full(len(p_all), -1, np.int64)
-    first = np.full(len(pts), -1, np.int64)
-    kept_input = np.flatnonzero(report.vertex_map == np.arange(len(pts)))
-    vsrc_all[: len(p)] = kept_input
-    del first
+    vsrc_all[: len(p)] = np.flatnonzero(report.vertex_map == np.arange(len(pts)))  # the kept input vertices
     new_id = np.full(len(p_all), -1, np.int64)
     new_id[used] = np.arange(len(used))
     mesh = TetMesh(p_all[used], new_id[keep])
