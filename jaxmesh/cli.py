@@ -235,6 +235,8 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
     z.add_argument("-o", "--output", required=True, help="tet mesh file to write (vtu, vtk, msh, mesh, node/ele)")
     z.add_argument("-q", type=float, default=None, metavar="RATIO", help="radius-edge bound (not implemented yet)")
     z.add_argument("-a", type=float, default=None, metavar="VOL", help="volume bound (not implemented yet)")
+    z.add_argument("--size", default=None, metavar="H",
+                   help="seed interior points at spacing H (a number, or auto: twice the median surface edge)")
     z.add_argument("--max-steiner", type=int, default=None, metavar="N", help="most points boundary recovery may add")
     z.add_argument("--no-improve", action="store_true", help="skip jaxmesh.improve on the result")
     z.add_argument("--time-limit", type=float, default=None, metavar="S",
@@ -485,15 +487,25 @@ def _cmd_improve(args) -> int:
     return _write_mesh_and_report(args, out, _improvement_summary(info), "improvement", _improvement_block(info), t0)
 
 
+def _float_or_error(flag: str, text: str) -> float:
+    from .errors import MeshError
+
+    try:
+        return float(text)
+    except ValueError:
+        raise MeshError(f"{flag} must be a number or 'auto', got {text!r}") from None
+
+
 def _cmd_tetrahedralize(args) -> int:
     from .tetrahedra.meshing import tetrahedralize
 
     _check_extensions(args.file, args.output)
     t0 = time.perf_counter()
     improve = False if args.no_improve else ({"time_limit": args.time_limit} if args.time_limit else True)
-    out, info = tetrahedralize(args.file, max_radius_edge=args.q, max_volume=args.a, improve=improve,
+    size = args.size if args.size in (None, "auto") else _float_or_error("--size", args.size)
+    out, info = tetrahedralize(args.file, max_radius_edge=args.q, max_volume=args.a, improve=improve, size=size,
                                max_steiner=args.max_steiner, progress=not args.no_progress, return_info=True)
-    summary = f"{info.steiner} boundary Steiner points in {info.rounds} rounds"
+    summary = f"{info.steiner} boundary Steiner points in {info.rounds} rounds, {info.interior} interior seeds"
     block = {"steiner": info.steiner, "rounds": info.rounds, "times": info.times, "notes": list(info.notes)}
     if info.improve is not None:
         summary += ", improved: " + _improvement_summary(info.improve)

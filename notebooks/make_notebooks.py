@@ -1774,16 +1774,18 @@ TETS = [
     ),
     new_markdown_cell(
         "## A closed surface meshed, then improved\n\n"
-        "`info` says how many points boundary recovery added and how long each step took; the improvement's "
-        "history is `info.improve.history`."
+        "First without interior points (the tets join surface vertices: flat ones lie on the surface), then with "
+        "`size='auto'`: interior points seeded on a body-centred cubic lattice, so that `jaxmesh.improve` can move a "
+        "vertex of the tets next to the surface. `info` says how many points were seeded and added by boundary "
+        "recovery and how long each step took; the improvement's history is `info.improve.history`."
     ),
     new_code_cell(
         "surface = load_dataset('blob' if SMALL else 'spot')\n"
         "raw, rinfo = jaxmesh.tetrahedralize(surface, improve=False, return_info=True)\n"
-        "mesh, info = jaxmesh.tetrahedralize(surface, improve={'time_limit': 10 if SMALL else 60}, return_info=True)\n"
+        "mesh, info = jaxmesh.tetrahedralize(surface, size='auto', improve={'time_limit': 10 if SMALL else 60}, return_info=True)\n"
         "print(f'surface: {len(surface.points):,} vertices, {len(surface.triangles):,} triangles')\n"
-        "print(f'recovery: {info.steiner} points added in {info.rounds} rounds ({info.stop_reason})')\n"
-        "print(f'tets: {len(raw.tets):,} before improvement, {len(mesh.tets):,} after')\n"
+        "print(f'interior seeds: {info.interior}; recovery: {info.steiner} surface points added in {info.rounds} rounds ({info.stop_reason})')\n"
+        "print(f'tets: {len(raw.tets):,} without seeds or improvement, {len(mesh.tets):,} seeded and improved')\n"
         "print('seconds:', {k: round(v, 2) for k, v in info.times.items()})\n"
         "for row in info.improve.history:\n"
         "    print(f\"{row['pass']:>10s} min dihedral {row['min_dihedral']:6.2f}  max {row['max_dihedral']:6.2f}  tets {row['tets']:6,d}\")"
@@ -1804,7 +1806,7 @@ TETS = [
         "    outer = count[inv.ravel()] == 1\n"
         "    return p, faces[outer], np.repeat(lo, 4)[outer]\n\n"
         "fig = plt.figure(figsize=(11, 5))\n"
-        "for i, (m, title) in enumerate(((raw, 'recovered (no improvement)'), (mesh, 'improved'))):\n"
+        "for i, (m, title) in enumerate(((raw, 'surface vertices only, not improved'), (mesh, 'seeded and improved'))):\n"
         "    p, faces, lo = cut_faces(m)\n"
         "    ax = fig.add_subplot(1, 2, i + 1, projection='3d')\n"
         "    coll = Poly3DCollection(p[faces], cmap='viridis', edgecolor='k', linewidth=0.1)\n"
@@ -1818,7 +1820,7 @@ TETS = [
     new_markdown_cell("## Dihedral angles before and after improvement"),
     new_code_cell(
         "fig, ax = plt.subplots(figsize=(7, 3.6))\n"
-        "for m, label in ((raw, 'recovered'), (mesh, 'improved')):\n"
+        "for m, label in ((raw, 'surface vertices only'), (mesh, 'seeded and improved')):\n"
         "    d = np.degrees(np.asarray(jaxmesh.tet_dihedral_angles(m.points, m.tets))).ravel()\n"
         "    ax.hist(d, bins=np.arange(0, 181, 3), alpha=0.6, label=f'{label}: [{d.min():.1f}, {d.max():.1f}]')\n"
         "ax.set_xlabel('dihedral angle, degrees'); ax.set_ylabel('count'); ax.set_yscale('log'); ax.legend()\n"

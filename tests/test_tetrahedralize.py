@@ -127,6 +127,32 @@ def test_improve_raises_the_worst_dihedral(data):
     check(better, *(np.asarray(a) for a in (surf.points, surf.triangles)), exact=False)
 
 
+def test_interior_seeds_give_improve_something_to_move(data):
+    """size="auto": body-centred cubic seeds inside, at least h / 2 from the surface; the
+    improved mesh is far better than without them (blob: over 25 degrees)."""
+    from jaxmesh.distance import closest_points
+    from jaxmesh.tetrahedra.meshing import _spacing
+
+    surf = jaxmesh.read(data("volume/blob-closed.off"))
+    p_in, f_in = np.asarray(surf.points), np.asarray(surf.triangles)
+    mesh, info = jaxmesh.tetrahedralize(surf, size="auto", improve=False, return_info=True)
+    assert info.interior > 0
+    p, t = check(mesh, p_in, f_in, exact=False)
+    seeds = p[info.vertex_source < 0]
+    d, _, _ = closest_points(seeds, p_in, f_in)
+    h = _spacing("auto", p_in, f_in)
+    assert (d >= 0.5 * h).sum() == info.interior  # the seeds; the others are recovery's, on the surface
+    assert (d < 1e-12).sum() == info.steiner
+    better = jaxmesh.tetrahedralize(surf, size="auto")
+    lo = float(np.degrees(np.min(jaxmesh.tet_dihedral_angles(better.points, better.tets))))
+    assert lo > 25
+    for bad in (0, -1.0, "big", float("nan")):
+        with pytest.raises(MeshError, match="size must be"):
+            jaxmesh.tetrahedralize(surf, size=bad)
+    with pytest.raises(MeshError, match="use a larger size"):
+        jaxmesh.tetrahedralize(surf, size=1e-4)
+
+
 def test_polygon_facets_of_a_plc():
     """A unit cube as 6 quadrilateral facets."""
     v = np.array([[x, y, z] for x in (0.0, 1.0) for y in (0.0, 1.0) for z in (0.0, 1.0)])
@@ -170,3 +196,6 @@ def test_cli(tmp_path, data):
     assert isinstance(mesh, TetMesh) and len(mesh.tets) > 100
     assert (tmp_path / "blob.quality.json").exists()
     assert cli.main(["tetrahedralize", str(data("volume/blob-closed.off")), "-o", str(out), "-q", "1.4"]) == 2
+    assert cli.main(["tetrahedralize", str(data("volume/blob-closed.off")), "-o", str(out), "--size", "x"]) == 2
+    assert cli.main(["tetrahedralize", str(data("volume/blob-closed.off")), "-o", str(out), "--size", "auto",
+                     "--no-progress"]) == 0

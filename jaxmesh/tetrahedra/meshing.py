@@ -48,7 +48,8 @@ MAX_ROUNDS = 200
 class TetrahedralizeInfo(NamedTuple):
     """What :func:`tetrahedralize` did.
 
-    steiner: surface points added by boundary recovery; rounds: Delaunay rounds;
+    steiner: surface points added by boundary recovery; interior: interior points seeded
+    (``size``); rounds: Delaunay rounds;
     surface: (k, 3) int64, the output's boundary triangles (the input's, split);
     vertex_source: (n,) int64, the input vertex of each output vertex (-1: added);
     stop_reason: "recovered" or "max_steiner"; times: seconds per step; notes;
@@ -63,6 +64,7 @@ class TetrahedralizeInfo(NamedTuple):
     times: dict
     notes: tuple
     improve: object
+    interior: int = 0
 
 
 def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None, holes=None, regions=None,
@@ -83,7 +85,13 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
     max_steiner: most surface points boundary recovery may add (default: 10 times the
         input's vertices + 1000); reaching it is an error saying how many surface triangles
         are still missing and where one is.
-    max_radius_edge, max_volume, size, holes, regions: interior refinement and region
+    size: None (the default: the tets join surface vertices only), a number h, or "auto"
+        (twice the surface's median edge length): interior points are seeded on a body-centred
+        cubic lattice of spacing h, those at least h / 2 from the surface and inside it,
+        before recovery, so that the tets near the surface get an interior vertex that
+        :func:`jaxmesh.improve` can move (a stand-in for Delaunay refinement, not its
+        guarantee).
+    max_radius_edge, max_volume, holes, regions: interior Delaunay refinement and region
     handling are not implemented yet; any value other than None is a MeshError.
 
     Returns a :class:`~jaxmesh.TetMesh` (and a :class:`TetrahedralizeInfo` with
@@ -91,8 +99,8 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
     triangles, split where recovery added points; volume the enclosed volume.
     """
     t0 = time.perf_counter()
-    for name, value in (("max_radius_edge", max_radius_edge), ("max_volume", max_volume), ("size", size),
-                        ("holes", holes), ("regions", regions)):
+    for name, value in (("max_radius_edge", max_radius_edge), ("max_volume", max_volume), ("holes", holes),
+                        ("regions", regions)):
         if value is not None:
             raise MeshError(f"tetrahedralize: {name} is not implemented yet (interior Delaunay refinement and "
                             "regions come next); use improve=True for quality")
@@ -107,7 +115,18 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
     times = {"checks": time.perf_counter() - t0}
     cap = 10 * len(p) + 1000 if max_steiner is None else int(max_steiner)
     t = time.perf_counter()
-    p_all, surf, tets, nbr, rounds, reason = recover(p, f, cap, progress)
+    seeds = np.zeros((0, 3))
+    if size is not None:
+        seeds = interior_seeds(p, f, _spacing(size, p, f))
+        times["seeding"] = time.perf_counter() - t
+        t = time.perf_counter()
+        if len(seeds):  # a first pass tells the seeds inside from those outside
+            q, surf, tets, nbr, _, reason = recover(np.vstack([p, seeds]), f, cap + len(seeds), False, len(p))
+            if reason == "recovered":
+                inside = classify(tets, nbr, surf, len(q))
+                used = np.unique(tets[inside])
+                seeds = q[used[(used >= len(p)) & (used < len(p) + len(seeds))]]
+    p_all, surf, tets, nbr, rounds, reason = recover(np.vstack([p, seeds]), f, cap + len(seeds), progress, len(p))
     times["recovery"] = time.perf_counter() - t
     if reason != "recovered":
         missing = np.flatnonzero(~np.isin(_face_keys(surf, len(p_all)), _face_keys(_tet_faces(tets), len(p_all))))
@@ -140,9 +159,42 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
         vsrc = np.where(src >= 0, vsrc[np.maximum(src, 0)], -1)
         times["improve"] = time.perf_counter() - t
     times["total"] = time.perf_counter() - t0
-    info = TetrahedralizeInfo(len(p_all) - len(p), rounds, surf_out, vsrc, reason, times, report.notes,
-                              info_improve)
+    info = TetrahedralizeInfo(len(p_all) - len(p) - len(seeds), rounds, surf_out, vsrc, reason, times, report.notes,
+                              info_improve, len(seeds))
     return (mesh, info) if return_info else mesh
+
+
+#: Most interior seed points (a size far below the surface's spacing is refused).
+MAX_SEEDS = 5_000_000
+
+
+def _spacing(size, p, f) -> float:
+    if isinstance(size, str):
+        if size != "auto":
+            raise MeshError(f"tetrahedralize: size must be a positive number or 'auto', got {size!r}")
+        e = np.linalg.norm(p[f[:, [1, 2, 0]]] - p[f], axis=2)
+        return 2.0 * float(np.median(e))
+    h = float(size)
+    if not (h > 0 and np.isfinite(h)):
+        raise MeshError(f"tetrahedralize: size must be a positive number or 'auto', got {size!r}")
+    return h
+
+
+def interior_seeds(p, f, h) -> np.ndarray:
+    """Body-centred cubic lattice points of spacing h over the surface's bounding box that
+    are at least h / 2 from the surface (inside and outside; the caller keeps the inside)."""
+    from ..distance import closest_points
+
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    counts = np.floor((hi - lo) / h).astype(np.int64) + 1
+    if 2 * np.prod(counts.astype(float)) > MAX_SEEDS:
+        raise MeshError(f"tetrahedralize: size={h:.6g} would seed about {2 * np.prod(counts.astype(float)):.3g} "
+                        f"points (more than {MAX_SEEDS:,}); use a larger size")
+    axes = [lo[k] + h * np.arange(counts[k]) for k in range(3)]
+    g = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    g = np.vstack([g, g + 0.5 * h])
+    d, _, _ = closest_points(g, p, f)
+    return g[d >= 0.5 * h]
 
 
 def _surface_arrays(surface):
@@ -210,7 +262,7 @@ def _tet_faces(tets: np.ndarray) -> np.ndarray:
     return tets[:, _FACES].reshape(-1, 3)
 
 
-def recover(p, f, cap, progress=False):
+def recover(p, f, cap, progress=False, n_input=None):
     """Split surface edges until every surface triangle is a Delaunay face:
     ``(points, surface triangles, tets, nbr, rounds, "recovered" | "max_steiner")``."""
     from tqdm.auto import tqdm
@@ -218,6 +270,7 @@ def recover(p, f, cap, progress=False):
     p = np.array(p, np.float64)
     f = np.array(f, np.int64)
     n0 = len(p)
+    n_input = n0 if n_input is None else n_input  # the input's surface vertices (concentric shells)
     bar = tqdm(desc="boundary recovery", unit="round", disable=not progress, leave=False)
     for rounds in range(1, MAX_ROUNDS + 1):
         r = delaunay_3d(p, return_neighbors=True)
@@ -233,7 +286,7 @@ def recover(p, f, cap, progress=False):
             return p, f, tets, nbr, rounds, "recovered"
         if n - n0 >= cap:
             break
-        p, f = split_longest_edges(p, f, np.flatnonzero(missing), cap - (n - n0), n0)
+        p, f = split_longest_edges(p, f, np.flatnonzero(missing), cap - (n - n0), n_input)
     bar.close()
     return p, f, tets, nbr, rounds, "max_steiner"
 
