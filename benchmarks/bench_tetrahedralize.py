@@ -5,7 +5,7 @@ Usage: python benchmarks/bench_tetrahedralize.py [--quick] [--repeat 3] [--time-
 For every closed triangle surface in ../shared/data/volume (.off, .obj, .smesh), in one
 process: jaxmesh.tetrahedralize(surface, improve=False) (surface checks, boundary recovery
 by edge splitting, inside/outside; a first call apart, then warm medians), the same with
-improve={"time_limit": T}, TetGen "pQ" (its constrained Delaunay tetrahedralization of the
+improve={"time_limit": T}, and with size="auto" (interior points seeded) and that improve, TetGen "pQ" (its constrained Delaunay tetrahedralization of the
 surface, no quality refinement: the comparable generation step) and "pq1.414Q" (quality
 refinement, which jaxmesh does not do yet), through the ``tetgen`` package (optional: the
 columns are left out without it). Figures: tets, added points, min / max dihedral angle
@@ -54,17 +54,17 @@ def stats(points, tets, volume) -> dict:
             "max_dihedral": float(a.max()), "volume_rel_error": abs(v - volume) / volume}
 
 
-def jaxmesh_run(path, improve, repeat, volume) -> dict:
+def jaxmesh_run(path, improve, repeat, volume, size=None) -> dict:
     try:
         t0 = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
-            mesh, info = jaxmesh.tetrahedralize(path, improve=improve, return_info=True)
+            mesh, info = jaxmesh.tetrahedralize(path, improve=improve, size=size, return_info=True)
             first = time.perf_counter() - t0
             times = []
             for _ in range(repeat):
                 t0 = time.perf_counter()
-                mesh, info = jaxmesh.tetrahedralize(path, improve=improve, return_info=True)
+                mesh, info = jaxmesh.tetrahedralize(path, improve=improve, size=size, return_info=True)
                 times.append(time.perf_counter() - t0)
     except Exception as err:
         return {"error": f"{type(err).__name__}: {str(err)[:160]}"}
@@ -124,6 +124,8 @@ def main(argv=None) -> int:
         r["jaxmesh"] = jaxmesh_run(path, False, args.repeat, vol)
         r["jaxmesh_improved"] = (jaxmesh_run(path, {"time_limit": args.time_limit}, 1, vol)
                                  if "error" not in r["jaxmesh"] else {"note": "-"})
+        r["jaxmesh_seeded"] = (jaxmesh_run(path, {"time_limit": args.time_limit}, 1, vol, size="auto")
+                               if "error" not in r["jaxmesh"] else {"note": "-"})
         r["tetgen_p"] = tetgen_run(p, f, "pQ", args.repeat, vol)
         r["tetgen_pq"] = tetgen_run(p, f, "pq1.414QS200000", args.repeat, vol)
         print(path.name, {k: cell(v) for k, v in r.items() if isinstance(v, dict)}, flush=True)
@@ -132,11 +134,12 @@ def main(argv=None) -> int:
                f"{args.repeat} warm runs (improve: one run, time_limit {args.time_limit} s); TetGen through the "
                "tetgen package, same process; dihedral angles in degrees from jaxmesh.quality.")
     lines = heading("Tetrahedralize closed surfaces: jaxmesh vs TetGen", details)
-    lines += ["| input | surface (v / f) | jaxmesh (no improve) | jaxmesh + improve | TetGen p | TetGen pq1.414 |",
-              "|---|---|---|---|---|---|"]
+    lines += ["| input | surface (v / f) | jaxmesh (no improve) | jaxmesh + improve | jaxmesh size=auto + improve | "
+              "TetGen p | TetGen pq1.414 |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['input']} | {r['surface_vertices']:,} / {r['surface_triangles']:,} | {cell(r['jaxmesh'])} | "
-                     f"{cell(r['jaxmesh_improved'])} | {cell(r['tetgen_p'])} | {cell(r['tetgen_pq'])} |")
+                     f"{cell(r['jaxmesh_improved'])} | {cell(r['jaxmesh_seeded'])} | {cell(r['tetgen_p'])} | "
+                     f"{cell(r['tetgen_pq'])} |")
     lines += ["", "Cells: tets (+ points added to the surface's), min / max dihedral, time. jaxmesh's volume equals "
               "the enclosed volume to rounding on every input it meshes (relative error in the JSON).", ""]
     record = {"date": now(), "machine": machine_info(), "rows": rows}
