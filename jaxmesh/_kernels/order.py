@@ -110,6 +110,34 @@ def _mix64(z):
 
 
 @njit(cache=True)
+def _round_bounds(n, first, ratio):
+    """The BRIO rounds' upper bounds as 64-bit hash thresholds: round r holds hash
+    fractions in [first ratio**(r-1) / n, first ratio**r / n); the last round is open."""
+    rounds = 1
+    if ratio > 1.0:
+        size = float(first)
+        while size < n and rounds < 60:
+            size *= ratio
+            rounds += 1
+    bounds = np.empty(rounds)
+    size = float(first)
+    for r in range(rounds):
+        bounds[r] = min(size / n, 1.0) * 18446744073709551616.0
+        size *= ratio
+    bounds[rounds - 1] = np.inf
+    return bounds
+
+
+@njit(cache=True)
+def _key_bits(curve_bits, rounds):
+    """Bits of a key ``(round << curve_bits) | curve index``."""
+    key_bits = curve_bits
+    while (1 << (key_bits - curve_bits)) < rounds:
+        key_bits += 1
+    return key_bits
+
+
+@njit(cache=True)
 def order_keys(points, bits, first, ratio, seed):
     """Sort keys ``(round << 2 bits) | hilbert`` for the rows of ``points``.
 
@@ -131,19 +159,7 @@ def order_keys(points, bits, first, ratio, seed):
     side = max(xmax - xmin, ymax - ymin)
     top = (1 << bits) - 1
     scale = top / side if side > 0.0 else 0.0
-    # Round r holds hash fractions in [first ratio**(r-1) / n, first ratio**r / n).
-    rounds = 1
-    if ratio > 1.0:
-        size = float(first)
-        while size < n and rounds < 60:
-            size *= ratio
-            rounds += 1
-    bounds = np.empty(rounds)
-    size = float(first)
-    for r in range(rounds):
-        bounds[r] = min(size / n, 1.0) * 18446744073709551616.0  # as a 64-bit hash threshold
-        size *= ratio
-    bounds[rounds - 1] = np.inf
+    bounds = _round_bounds(n, first, ratio)
     keys = np.empty(n, np.int64)
     for i in range(n):  # serial: two threads measured no faster (see jaxmesh._numba)
         ix = min(max(int((points[i, 0] - xmin) * scale), 0), top)
@@ -154,10 +170,7 @@ def order_keys(points, bits, first, ratio, seed):
         while u >= bounds[r]:
             r += 1
         keys[i] = (r << (2 * bits)) | h
-    key_bits = 2 * bits
-    while (1 << (key_bits - 2 * bits)) < rounds:
-        key_bits += 1
-    return keys, key_bits
+    return keys, _key_bits(2 * bits, len(bounds))
 
 
 #: Bits per coordinate of the 3D Hilbert grid (2**10 cells a side; 30-bit curve keys).
@@ -223,18 +236,7 @@ def order_keys_3d(points, bits, first, ratio, seed):
     side = max(hi[0] - lo[0], max(hi[1] - lo[1], hi[2] - lo[2]))
     top = (1 << bits) - 1
     scale = top / side if side > 0.0 else 0.0
-    rounds = 1
-    if ratio > 1.0:
-        size = float(first)
-        while size < n and rounds < 60:
-            size *= ratio
-            rounds += 1
-    bounds = np.empty(rounds)
-    size = float(first)
-    for r in range(rounds):
-        bounds[r] = min(size / n, 1.0) * 18446744073709551616.0
-        size *= ratio
-    bounds[rounds - 1] = np.inf
+    bounds = _round_bounds(n, first, ratio)
     keys = np.empty(n, np.int64)
     for i in range(n):
         ix = min(max(int((points[i, 0] - lo[0]) * scale), 0), top)
@@ -246,10 +248,7 @@ def order_keys_3d(points, bits, first, ratio, seed):
         while u >= bounds[r]:
             r += 1
         keys[i] = (r << (3 * bits)) | h
-    key_bits = 3 * bits
-    while (1 << (key_bits - 3 * bits)) < rounds:
-        key_bits += 1
-    return keys, key_bits
+    return keys, _key_bits(3 * bits, len(bounds))
 
 
 @njit(cache=True)

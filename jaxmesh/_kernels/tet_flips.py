@@ -170,22 +170,23 @@ def new_store(tets, nbr, px, py, pz, kind, extra):
 
 
 @njit(cache=True)
-def _grown(a, cap, fill):
+def grown(a, cap, fill):
+    """``a`` copied into a new array of ``cap`` rows, the new rows ``fill``."""
     out = np.full((cap,) + a.shape[1:], fill, a.dtype)
     out[: a.shape[0]] = a
     return out
 
 
 @njit(cache=True)
-def reserve(tets, nbr, qual, stamp, alive, free, cnt):
-    """The store with room for :data:`MAX_NEW` more tets (doubled when short)."""
+def reserve(tets, nbr, qual, stamp, alive, free, cnt, need=MAX_NEW):
+    """The store's arrays with room for ``need`` more tets (doubled when short)."""
     cap = tets.shape[0]
-    if cnt[1] + cap - cnt[0] >= MAX_NEW:
+    if cnt[1] + cap - cnt[0] >= need:
         return tets, nbr, qual, stamp, alive, free
-    cap = 2 * cap + MAX_NEW
+    cap = 2 * cap + need
     return (
-        _grown(tets, cap, -1), _grown(nbr, cap, -1), _grown(qual, cap, INVALID),
-        _grown(stamp, cap, 0), _grown(alive, cap, False), _grown(free, cap, 0),
+        grown(tets, cap, -1), grown(nbr, cap, -1), grown(qual, cap, INVALID),
+        grown(stamp, cap, 0), grown(alive, cap, False), grown(free, cap, 0),
     )
 
 

@@ -32,8 +32,8 @@ from numba import njit
 
 from . import minheap
 from .predicates import insphere, orient3d
-from .tet_flips import TET_FACES, _grown, compact, new_store, replace_tets
-from .tet_quality import INVALID, objective
+from .tet_flips import TET_FACES, compact, new_store, replace_tets, reserve
+from .tet_quality import objective
 from .tet_smooth import STEP0, compass_search
 
 #: The most tets one cavity may hold, and so the most outer faces (2 k + 2 for k tets).
@@ -188,18 +188,6 @@ def try_insert(px, py, pz, store, t, v, kind, tol, max_steps, work):
 
 
 @njit(cache=True)
-def _reserve(store, need):
-    """The store with room for ``need`` more tets (doubled when short)."""
-    tets, nbr, qual, stamp, alive, free, cnt = store
-    cap = tets.shape[0]
-    if cnt[1] + cap - cnt[0] >= need:
-        return store
-    cap = 2 * cap + need
-    return (_grown(tets, cap, -1), _grown(nbr, cap, -1), _grown(qual, cap, INVALID), _grown(stamp, cap, 0),
-            _grown(alive, cap, False), _grown(free, cap, 0), cnt)
-
-
-@njit(cache=True)
 def work_arrays():
     """Scratch for one insertion ``(cav, faces, new, ids, outside)`` and for gluing."""
     f = MAX_FACES
@@ -245,7 +233,8 @@ def insert_pass(px, py, pz, n_points, tets, nbr, kind, goal, tol, max_steps, max
             continue
         visits += 1
         counts[C_TRIED] += 1
-        store = _reserve(store, MAX_FACES)
+        T, N, Q, S, A, F = reserve(*store, MAX_FACES)
+        store = (T, N, Q, S, A, F, store[6])
         n_cav, n_new = try_insert(qx, qy, qz, store, t, n, kind, tol, max_steps, work)
         if n_new == 0:
             counts[C_REFUSED] += 1

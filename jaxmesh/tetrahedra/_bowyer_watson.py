@@ -57,6 +57,7 @@ import numpy as np
 from numba import njit
 
 from .._kernels.predicates import insphere, orient2d, orient3d
+from .._kernels.tet_flips import TET_FACES, compact, grown
 
 #: Status codes of :func:`delaunay3d`: done; fewer than 4 points or all coplanar (or
 #: collinear), empty output; an internal cap was hit; an invariant failed (a kernel bug).
@@ -68,8 +69,6 @@ FIRST_CAVITY = 4096
 MAX_CAVITY = 1 << 26
 #: Walk steps allowed beyond the number of live tets before the linear scan.
 WALK_SLACK = 100
-#: Faces opposite local vertex j, ordered so that their normal points out of the tet.
-TET_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]], np.int64)
 #: ``OTHER2[4 i + j]``: the two local slots other than i and j, ascending (-1s when i == j).
 OTHER2 = np.array([sorted({0, 1, 2, 3} - {i, j}) if i != j else [-1, -1] for i in range(4) for j in range(4)],
                   np.int64)
@@ -417,34 +416,6 @@ def _glue(tets, nbr, ids, bj, f, ha, hb, hv, used):
     return st
 
 
-@njit(cache=True)
-def _grown(a, cap, fill):
-    out = np.full((cap,) + a.shape[1:], fill, a.dtype)
-    out[: a.shape[0]] = a
-    return out
-
-
-@njit(cache=True)
-def _compact(tets, nbr, alive, top, G):
-    """The live real tets in slot order, neighbours renumbered, ghosts as -1."""
-    new_id = np.full(top, -1, np.int64)
-    m = 0
-    for t in range(top):
-        if alive[t] and tets[t, 3] != G:
-            new_id[t] = m
-            m += 1
-    T = np.empty((m, 4), np.int64)
-    N = np.empty((m, 4), np.int64)
-    for t in range(top):
-        s = new_id[t]
-        if s < 0:
-            continue
-        for j in range(4):
-            T[s, j] = tets[t, j]
-            N[s, j] = new_id[nbr[t, j]]
-    return T, N
-
-
 # --------------------------------------------------------------------------- driver
 
 
@@ -527,8 +498,8 @@ def delaunay3d(px, py, pz, order):
                                      work)
             if st == CAP and need > 0:
                 cap = max(2 * cap, cnt[0] + need)
-                tets, nbr, stamp = _grown(tets, cap, -1), _grown(nbr, cap, -1), _grown(stamp, cap, 0)
-                alive, free = _grown(alive, cap, False), _grown(free, cap, 0)
+                tets, nbr, stamp = grown(tets, cap, -1), grown(nbr, cap, -1), grown(stamp, cap, 0)
+                alive, free = grown(alive, cap, False), grown(free, cap, 0)
             elif st == CAP and need < 0 and size < MAX_CAVITY:
                 size *= 2
                 work = _work(size)
@@ -536,5 +507,8 @@ def delaunay3d(px, py, pz, order):
                 break
         if st != OK:
             break
-    T, N = _compact(tets, nbr, alive, cnt[0], G)
+    real = alive.copy()
+    for t in range(cnt[0]):
+        real[t] = real[t] and tets[t, 3] != G
+    T, N = compact(tets, nbr, real, cnt[0])  # ghosts' slots are not kept: their neighbours become -1
     return T, N, st

@@ -18,14 +18,13 @@ from typing import NamedTuple
 import numpy as np
 
 from .._kernels.order import insertion_order_3d
+from .._kernels.tet_flips import TET_FACES
 from ..errors import InternalError, MeshError
 from ..mesh import TetMesh, as_points
 from . import _bowyer_watson as _bw
 
 __all__ = ["delaunay_3d", "TetDelaunayResult"]
 
-#: Faces opposite local vertex j of a positive tet, ordered with the normal pointing out.
-_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]], np.int64)
 
 
 class TetDelaunayResult(NamedTuple):
@@ -90,7 +89,7 @@ def delaunay_3d(points, *, return_neighbors: bool = False, return_hull: bool = F
     hull = None
     if return_hull:
         t, j = np.nonzero(nbr < 0)
-        hull = tets[t[:, None], _FACES[j]]
+        hull = tets[t[:, None], TET_FACES[j]]
     return TetDelaunayResult(tets, nbr if return_neighbors else None, hull, mapping if return_mapping else None)
 
 

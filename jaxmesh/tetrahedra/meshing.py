@@ -33,14 +33,13 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._kernels.tet_flips import TET_FACES
 from ..errors import InternalError, MeshError
 from ..mesh import TetMesh, TriMesh, as_index_array, as_points
 from .delaunay import delaunay_3d
 
 __all__ = ["tetrahedralize", "TetrahedralizeInfo"]
 
-#: Faces opposite local vertex j of a positive tet, normal pointing out.
-_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]], np.int64)
 #: Recovery rounds at most (each splits an independent set of edges).
 MAX_ROUNDS = 200
 
@@ -259,7 +258,7 @@ def _face_keys(faces: np.ndarray, n: int) -> np.ndarray:
 
 
 def _tet_faces(tets: np.ndarray) -> np.ndarray:
-    return tets[:, _FACES].reshape(-1, 3)
+    return tets[:, TET_FACES].reshape(-1, 3)
 
 
 def recover(p, f, cap, progress=False, n_input=None):
