@@ -233,8 +233,11 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
     z = sub.add_parser("tetrahedralize", help="tetrahedral mesh of the volume a closed triangle surface encloses")
     z.add_argument("file", help="closed triangle surface (off, obj, ply, stl, smesh, poly, ...)")
     z.add_argument("-o", "--output", required=True, help="tet mesh file to write (vtu, vtk, msh, mesh, node/ele)")
-    z.add_argument("-q", type=float, default=None, metavar="RATIO", help="radius-edge bound (not implemented yet)")
-    z.add_argument("-a", type=float, default=None, metavar="VOL", help="volume bound (not implemented yet)")
+    z.add_argument("-q", type=float, default=None, metavar="RATIO",
+                   help="refine: circumradius-to-shortest-edge bound (TetGen's q, e.g. 1.414)")
+    z.add_argument("-a", type=float, default=None, metavar="VOL", help="refine: volume bound (TetGen's a)")
+    z.add_argument("--tetgen-switches", default=None, metavar="SWITCHES",
+                   help="TetGen's switch string, e.g. pq1.414a0.1 (q and a are read; output letters ignored)")
     z.add_argument("--size", default=None, metavar="H",
                    help="seed interior points at spacing H (a number, or auto: twice the median surface edge)")
     z.add_argument("--max-steiner", type=int, default=None, metavar="N", help="most points boundary recovery may add")
@@ -504,9 +507,15 @@ def _cmd_tetrahedralize(args) -> int:
     improve = False if args.no_improve else ({"time_limit": args.time_limit} if args.time_limit else True)
     size = args.size if args.size in (None, "auto") else _float_or_error("--size", args.size)
     out, info = tetrahedralize(args.file, max_radius_edge=args.q, max_volume=args.a, improve=improve, size=size,
-                               max_steiner=args.max_steiner, progress=not args.no_progress, return_info=True)
+                               max_steiner=args.max_steiner, tetgen_switches=args.tetgen_switches,
+                               progress=not args.no_progress, return_info=True)
     summary = f"{info.steiner} boundary Steiner points in {info.rounds} rounds, {info.interior} interior seeds"
-    block = {"steiner": info.steiner, "rounds": info.rounds, "times": info.times, "notes": list(info.notes)}
+    if info.refine_rounds:
+        summary += (f", refinement: {info.refine_points} points in {info.refine_rounds} rounds "
+                    f"({info.stop_reason}, {info.exempt} exempt tets)")
+    block = {"steiner": info.steiner, "rounds": info.rounds, "times": info.times, "notes": list(info.notes),
+             "refine_rounds": info.refine_rounds, "refine_points": info.refine_points, "exempt": info.exempt,
+             "stop_reason": info.stop_reason}
     if info.improve is not None:
         summary += ", improved: " + _improvement_summary(info.improve)
         block["improvement"] = _improvement_block(info.improve)

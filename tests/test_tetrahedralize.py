@@ -174,8 +174,12 @@ def test_split_longest_edges_is_an_independent_set_and_keeps_a_closed_surface():
 
 def test_errors(data):
     box = trimesh.creation.box()
-    with pytest.raises(MeshError, match="max_radius_edge is not implemented"):
-        jaxmesh.tetrahedralize((box.vertices, box.faces), max_radius_edge=1.414)
+    with pytest.raises(MeshError, match="max_radius_edge=0.9 is below 1"):
+        jaxmesh.tetrahedralize((box.vertices, box.faces), max_radius_edge=0.9)
+    with pytest.raises(MeshError, match="max_volume must be a positive number"):
+        jaxmesh.tetrahedralize((box.vertices, box.faces), max_volume=-1)
+    with pytest.raises(MeshError, match="holes is not implemented"):
+        jaxmesh.tetrahedralize((box.vertices, box.faces), holes=[[0, 0, 0]])
     with pytest.raises(MeshError, match="boundary_steiner=False"):
         jaxmesh.tetrahedralize((box.vertices, box.faces), boundary_steiner=False)
     with pytest.raises(MeshError, match="open edge"):
@@ -195,7 +199,11 @@ def test_cli(tmp_path, data):
     mesh = jaxmesh.read(out)
     assert isinstance(mesh, TetMesh) and len(mesh.tets) > 100
     assert (tmp_path / "blob.quality.json").exists()
-    assert cli.main(["tetrahedralize", str(data("volume/blob-closed.off")), "-o", str(out), "-q", "1.4"]) == 2
+    assert cli.main(["tetrahedralize", str(data("volume/blob-closed.off")), "-o", str(out), "-q", "0.5"]) == 2
+    assert cli.main(["tetrahedralize", str(data("volume/blob-closed.off")), "-o", str(out), "--tetgen-switches",
+                     "pq1.5Y"]) == 2
+    assert cli.main(["tetrahedralize", str(data("volume/blob-closed.off")), "-o", str(out), "--tetgen-switches",
+                     "pq1.5", "--no-improve", "--no-progress"]) == 0
     assert cli.main(["tetrahedralize", str(data("volume/blob-closed.off")), "-o", str(out), "--size", "x"]) == 2
     assert cli.main(["tetrahedralize", str(data("volume/blob-closed.off")), "-o", str(out), "--size", "auto",
                      "--no-progress"]) == 0

@@ -62,6 +62,8 @@ from .._kernels.tet_flips import TET_FACES, compact, grown
 #: Status codes of :func:`delaunay3d`: done; fewer than 4 points or all coplanar (or
 #: collinear), empty output; an internal cap was hit; an invariant failed (a kernel bug).
 OK, COPLANAR, CAP, BROKEN = 0, 1, 2, 3
+#: Status of one insertion in :func:`extend`: the point is already a vertex (nothing changed).
+DUPLICATE = 4
 #: Tets a cavity may hold at first (its buffers double when a cavity outgrows them, up to
 #: MAX_CAVITY: a point at the centre of many cospherical points deletes nearly every tet),
 #: and so the outer faces (2 k + 2 for k tets grown face to face).
@@ -429,6 +431,10 @@ def _insert(px, py, pz, tets, nbr, stamp, alive, free, cnt, p, G, cur, start, rn
     t0, st = _locate(px, py, pz, tets, nbr, alive, cnt, start, p, G, rng)
     if st != OK:
         return st, start, 0
+    for i in range(4):  # a point at a vertex lies in the closed region of the walk's last tet
+        v = tets[t0, i]
+        if v != G and px[v] == px[p] and py[v] == py[p] and pz[v] == pz[p]:
+            return DUPLICATE, start, 0
     k = _cavity(px, py, pz, tets, nbr, stamp, t0, p, G, cur, cav)
     if k < 0:
         return CAP, start, -1
@@ -463,6 +469,74 @@ def _work(size):
 
 
 @njit(cache=True)
+def extend(px, py, pz, ids, G, tets, nbr, stamp, alive, free, cnt, meta):
+    """Insert the points ``ids`` (in that order) into the triangulation held by ``tets,
+    nbr, stamp, alive, free, cnt`` (see the module's storage notes) with ghost vertex G
+    (any index above every point's) and ``meta = [attempt stamp, last tet, rng state,
+    cavity scratch size]``, updated in place. Points that are already vertices are skipped.
+    Returns ``(tets, nbr, stamp, alive, free, status, inserted (len(ids),) bool)``: the
+    store's arrays (new ones when they had to grow) and :data:`OK` or the first failure
+    (:data:`CAP`, :data:`BROKEN`; the points before it are in)."""
+    inserted = np.zeros(ids.shape[0], np.bool_)
+    cur, last, size = meta[0], meta[1], meta[3]
+    rng = meta[2:3].copy()
+    work = _work(size)
+    st = OK
+    for s in range(ids.shape[0]):
+        for _ in range(64):  # each retry doubles a store or the cavity buffers
+            cur += 1
+            st, last, need = _insert(px, py, pz, tets, nbr, stamp, alive, free, cnt, ids[s], G, cur, last, rng,
+                                     work)
+            if st == CAP and need > 0:
+                cap = max(2 * tets.shape[0], cnt[0] + need)
+                tets, nbr, stamp = grown(tets, cap, -1), grown(nbr, cap, -1), grown(stamp, cap, 0)
+                alive, free = grown(alive, cap, False), grown(free, cap, 0)
+            elif st == CAP and need < 0 and size < MAX_CAVITY:
+                size *= 2
+                work = _work(size)
+            else:
+                break
+        if st == DUPLICATE:
+            st = OK
+            continue
+        if st != OK:
+            break
+        inserted[s] = True
+    meta[0], meta[1], meta[2], meta[3] = cur, last, rng[0], size
+    return tets, nbr, stamp, alive, free, st, inserted
+
+
+@njit(cache=True)
+def start(px, py, pz, order, G):
+    """A triangulation of the points in ``order`` (distinct), ghost vertex G, kept open
+    for :func:`extend`: ``(tets, nbr, stamp, alive, free, cnt, meta, status)``."""
+    n = order.shape[0]
+    seq, st = _sequence(px, py, pz, order)
+    cap = 7 * n + 64
+    tets = np.full((cap, 4), -1, np.int64)
+    nbr = np.full((cap, 4), -1, np.int64)
+    stamp = np.zeros(cap, np.int64)
+    alive = np.zeros(cap, np.bool_)
+    free = np.empty(cap, np.int64)
+    cnt = np.zeros(2, np.int64)
+    meta = np.array([0, 0, 2463534242, FIRST_CAVITY], np.int64)
+    if st != OK:
+        return tets, nbr, stamp, alive, free, cnt, meta, st
+    _first_tets(px, py, pz, seq, G, tets, nbr, alive, cnt)
+    tets, nbr, stamp, alive, free, st, _ = extend(px, py, pz, seq[4:], G, tets, nbr, stamp, alive, free, cnt, meta)
+    return tets, nbr, stamp, alive, free, cnt, meta, st
+
+
+@njit(cache=True)
+def real_tets(tets, nbr, alive, cnt, G):
+    """The live real tets, compacted: ``(tets, nbr)``, -1 across hull faces."""
+    real = alive.copy()
+    for t in range(cnt[0]):
+        real[t] = real[t] and tets[t, 3] != G
+    return compact(tets, nbr, real, cnt[0])  # ghosts' slots are not kept: their neighbours become -1
+
+
+@njit(cache=True)
 def delaunay3d(px, py, pz, order):
     """Delaunay tetrahedralization of distinct points ``px, py, pz (n,) float64``, inserted
     in ``order (n,) int64`` (a permutation, e.g. BRIO / Hilbert), ties broken by the
@@ -473,42 +547,9 @@ def delaunay3d(px, py, pz, order):
     :data:`BROKEN` (then the real tets made so far: after CAP, the Delaunay tets of the
     points inserted before it; after BROKEN, no guarantee). Coordinates must be finite and within the exact range
     of :mod:`~jaxmesh._kernels.predicates`."""
-    n = px.shape[0]
-    G = n
-    seq, st = _sequence(px, py, pz, order)
-    if st != OK:
+    G = px.shape[0]
+    tets, nbr, stamp, alive, free, cnt, meta, st = start(px, py, pz, order, G)
+    if st == COPLANAR:
         return np.empty((0, 4), np.int64), np.empty((0, 4), np.int64), st
-    cap = 7 * n + 64
-    tets = np.full((cap, 4), -1, np.int64)
-    nbr = np.full((cap, 4), -1, np.int64)
-    stamp = np.zeros(cap, np.int64)
-    alive = np.zeros(cap, np.bool_)
-    free = np.empty(cap, np.int64)
-    cnt = np.zeros(2, np.int64)
-    _first_tets(px, py, pz, seq, G, tets, nbr, alive, cnt)
-    size = FIRST_CAVITY
-    work = _work(size)
-    rng = np.array([2463534242], np.int64)
-    last = 0
-    cur = 0  # stamp of the current attempt (a retry after growing takes a fresh one)
-    for s in range(4, n):
-        for _ in range(64):  # each retry doubles a store or the cavity buffers
-            cur += 1
-            st, last, need = _insert(px, py, pz, tets, nbr, stamp, alive, free, cnt, seq[s], G, cur, last, rng,
-                                     work)
-            if st == CAP and need > 0:
-                cap = max(2 * cap, cnt[0] + need)
-                tets, nbr, stamp = grown(tets, cap, -1), grown(nbr, cap, -1), grown(stamp, cap, 0)
-                alive, free = grown(alive, cap, False), grown(free, cap, 0)
-            elif st == CAP and need < 0 and size < MAX_CAVITY:
-                size *= 2
-                work = _work(size)
-            else:
-                break
-        if st != OK:
-            break
-    real = alive.copy()
-    for t in range(cnt[0]):
-        real[t] = real[t] and tets[t, 3] != G
-    T, N = compact(tets, nbr, real, cnt[0])  # ghosts' slots are not kept: their neighbours become -1
+    T, N = real_tets(tets, nbr, alive, cnt, G)
     return T, N, st

@@ -5,10 +5,10 @@ The pipeline (each step a whole-mesh pass, repeated in rounds):
 1. The surface is checked (:func:`~jaxmesh.tetrahedra.surface_checks.check_closed_surface`:
    closed, manifold, oriented outward, not self-intersecting; duplicates merged).
 2. Boundary recovery by conforming Delaunay splitting: the Delaunay tetrahedralization of
-   the surface's vertices (:func:`~jaxmesh.tetrahedra.delaunay_3d`) is computed; every
+   the surface's vertices (:mod:`~jaxmesh.tetrahedra._incremental`) is computed; every
    surface triangle that is not one of its faces has its longest edge split at the
    midpoint (an independent set of edges per round, so each surface triangle splits in
-   at most two), and the tetrahedralization is made again, until every surface triangle
+   at most two), and the split points are inserted, until every surface triangle
    is a Delaunay face. A surface triangle with an empty diametral sphere is a Delaunay
    face, and splitting shrinks the spheres, so this ends for surfaces without small
    angles between their faces (Murphy, Mount and Gable 2000; Cohen-Steiner, Colin de
@@ -22,13 +22,15 @@ The pipeline (each step a whole-mesh pass, repeated in rounds):
 4. ``improve=True``: :func:`jaxmesh.improve` (boundary fixed; worst tet first: edge removal,
    2-3 flips, smoothing and interior vertex insertion).
 
-Delaunay refinement of the interior (TetGen's ``-q``, ``max_radius_edge``, ``max_volume``)
-is not implemented yet: those arguments raise :class:`~jaxmesh.MeshError`.
+3b. ``max_radius_edge`` / ``max_volume``: Delaunay refinement of the interior
+   (:mod:`~jaxmesh.tetrahedra.refinement`, Shewchuk 1998), the triangulation kept open
+   (:mod:`~jaxmesh.tetrahedra._incremental`) so each round inserts only its new points.
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 from typing import NamedTuple
 
 import numpy as np
@@ -36,7 +38,6 @@ import numpy as np
 from .._kernels.tet_flips import TET_FACES
 from ..errors import InternalError, MeshError
 from ..mesh import TetMesh, TriMesh, as_index_array, as_points
-from .delaunay import delaunay_3d
 
 __all__ = ["tetrahedralize", "TetrahedralizeInfo"]
 
@@ -51,8 +52,12 @@ class TetrahedralizeInfo(NamedTuple):
     (``size``); rounds: Delaunay rounds;
     surface: (k, 3) int64, the output's boundary triangles (the input's, split);
     vertex_source: (n,) int64, the input vertex of each output vertex (-1: added);
-    stop_reason: "recovered" or "max_steiner"; times: seconds per step; notes;
-    improve: the :class:`~jaxmesh.ImproveInfo` of the improvement step (None without it).
+    stop_reason: "recovered" (no refinement asked), or refinement's: "refined" (no tet
+    above the bounds), "exempt" (only exempt ones), "max_points", "max_rounds";
+    times: seconds per step; notes;
+    improve: the :class:`~jaxmesh.ImproveInfo` of the improvement step (None without it);
+    refine_rounds, refine_points: refinement's rounds and inserted circumcentres;
+    exempt: tets still above the bounds after refinement (their centres encroach the surface).
     """
 
     steiner: int
@@ -64,10 +69,14 @@ class TetrahedralizeInfo(NamedTuple):
     notes: tuple
     improve: object
     interior: int = 0
+    refine_rounds: int = 0
+    refine_points: int = 0
+    exempt: int = 0
 
 
 def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None, holes=None, regions=None,
-                   boundary_steiner=True, improve=True, max_steiner=None, progress=False, return_info=False):
+                   boundary_steiner=True, improve=True, max_steiner=None, max_points=None, tetgen_switches=None,
+                   progress=False, return_info=False):
     """Tetrahedralize the volume a closed triangle surface encloses.
 
     surface: a :class:`~jaxmesh.TriMesh` with 3D points, a ``(points, triangles)`` pair,
@@ -90,22 +99,45 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
         before recovery, so that the tets near the surface get an interior vertex that
         :func:`jaxmesh.improve` can move (a stand-in for Delaunay refinement, not its
         guarantee).
-    max_radius_edge, max_volume, holes, regions: interior Delaunay refinement and region
-    handling are not implemented yet; any value other than None is a MeshError.
+    max_radius_edge: Delaunay refinement (TetGen's ``-q``): circumcentres of the inside tets
+        whose circumradius-to-shortest-edge ratio is above it are inserted
+        (:mod:`~jaxmesh.tetrahedra.refinement`), except where the centre encroaches the
+        surface, which is kept as recovered: those tets are *exempt* (``info.exempt``), so
+        the bound holds on every other tet. At least 1.
+    max_volume: tets above this volume are refined the same way (TetGen's ``-a``).
+    max_points: most points refinement may reach (default 2,000,000); reaching it warns.
+    tetgen_switches: TetGen's switch string (``"pq1.414a0.1"``,
+        :func:`~jaxmesh.tetrahedra.switches.parse_tetgen_switches`); its ``q`` / ``a`` set
+        ``max_radius_edge`` / ``max_volume`` (a keyword given too must agree).
+    holes, regions: region handling is not implemented yet; any value other than None
+        is a MeshError.
 
     Returns a :class:`~jaxmesh.TetMesh` (and a :class:`TetrahedralizeInfo` with
     ``return_info``): positively oriented tets whose boundary faces are the input's
     triangles, split where recovery added points; volume the enclosed volume.
     """
     t0 = time.perf_counter()
-    for name, value in (("max_radius_edge", max_radius_edge), ("max_volume", max_volume), ("holes", holes),
-                        ("regions", regions)):
+    if tetgen_switches is not None:
+        from .switches import parse_tetgen_switches
+
+        given = {"max_radius_edge": max_radius_edge, "max_volume": max_volume}
+        for key, value in parse_tetgen_switches(tetgen_switches).items():
+            if given[key] is not None and float(given[key]) != value:
+                raise MeshError(f"tetrahedralize: tetgen_switches {tetgen_switches!r} set {key}={value:g}, but "
+                                f"{key}={given[key]!r} was given too")
+            given[key] = value
+        max_radius_edge, max_volume = given["max_radius_edge"], given["max_volume"]
+    for name, value in (("holes", holes), ("regions", regions)):
         if value is not None:
-            raise MeshError(f"tetrahedralize: {name} is not implemented yet (interior Delaunay refinement and "
-                            "regions come next); use improve=True for quality")
+            raise MeshError(f"tetrahedralize: {name} is not implemented yet (regions come next)")
     if not boundary_steiner:
         raise MeshError("tetrahedralize: boundary_steiner=False (keep the surface triangles exactly) is not "
                         "implemented yet")
+    B = _positive(max_radius_edge, "max_radius_edge")
+    if B is not None and B < 1.0:
+        raise MeshError(f"tetrahedralize: max_radius_edge={B:g} is below 1, which no tet beats "
+                        "(the regular tet has 0.612; TetGen's default bound is 2, its tightest usable ~1.1)")
+    V = _positive(max_volume, "max_volume")
     pts, tris = _surface_arrays(surface)
     from .surface_checks import check_closed_surface
 
@@ -120,22 +152,38 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
         times["seeding"] = time.perf_counter() - t
         t = time.perf_counter()
         if len(seeds):  # a first pass tells the seeds inside from those outside
-            q, surf, tets, nbr, _, reason = recover(np.vstack([p, seeds]), f, cap + len(seeds), False, len(p))
+            state, _, reason = recover(np.vstack([p, seeds]), f, cap, False, len(p))
             if reason == "recovered":
-                inside = classify(tets, nbr, surf, len(q))
-                used = np.unique(tets[inside])
-                seeds = q[used[(used >= len(p)) & (used < len(p) + len(seeds))]]
-    p_all, surf, tets, nbr, rounds, reason = recover(np.vstack([p, seeds]), f, cap + len(seeds), progress, len(p))
+                inside = classify(state.tets, state.nbr, state.f, state.dt.n)
+                used = np.unique(state.tets[inside])
+                seeds = state.dt.points[used[(used >= len(p)) & (used < len(p) + len(seeds))]]
+    state, rounds, reason = recover(np.vstack([p, seeds]), f, cap, progress, len(p))
     times["recovery"] = time.perf_counter() - t
     if reason != "recovered":
-        missing = np.flatnonzero(~np.isin(_face_keys(surf, len(p_all)), _face_keys(_tet_faces(tets), len(p_all))))
-        where = p_all[surf[missing[0]]].mean(axis=0) if len(missing) else np.full(3, np.nan)
+        missing = state.missing()
+        q = state.dt.points
+        where = q[state.f[missing[0]]].mean(axis=0) if len(missing) else np.full(3, np.nan)
         raise MeshError(f"tetrahedralize: boundary recovery used up max_steiner={cap} added points after {rounds} "
                         f"rounds with {len(missing)} surface triangles still missing (one near "
                         f"({where[0]:.6g}, {where[1]:.6g}, {where[2]:.6g})); the surface may have faces meeting at "
                         "very small angles, where recovery by edge splitting does not end")
+    n_recovered = state.dt.n
+    refine_rounds, exempt = 0, 0
+    if B is not None or V is not None:
+        t = time.perf_counter()
+        from .refinement import refine
+
+        limit = MAX_POINTS if max_points is None else int(max_points)
+        reason, refine_rounds, exempt, rtimes = refine(state, max_radius_edge=B, max_volume=V, max_points=limit,
+                                                       progress=progress)
+        times["refinement"] = time.perf_counter() - t
+        times.update({f"refinement.{k}": v for k, v in rtimes.items()})
+        if reason not in ("refined", "exempt"):
+            warnings.warn(f"tetrahedralize: refinement stopped ({reason}) after {refine_rounds} rounds with "
+                          f"{exempt} tets above the bounds (reported as exempt in the info)", stacklevel=2)
     t = time.perf_counter()
-    inside = classify(tets, nbr, surf, len(p_all))
+    p_all, surf, tets = state.dt.points, state.f, state.tets
+    inside = classify(tets, state.nbr, surf, len(p_all))
     times["classify"] = time.perf_counter() - t
     keep = tets[inside]
     used = np.unique(keep)
@@ -158,9 +206,26 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
         vsrc = np.where(src >= 0, vsrc[np.maximum(src, 0)], -1)
         times["improve"] = time.perf_counter() - t
     times["total"] = time.perf_counter() - t0
-    info = TetrahedralizeInfo(len(p_all) - len(p) - len(seeds), rounds, surf_out, vsrc, reason, times, report.notes,
-                              info_improve, len(seeds))
+    info = TetrahedralizeInfo(n_recovered - len(p) - len(seeds), rounds, surf_out, vsrc, reason, times,
+                              report.notes, info_improve, len(seeds), refine_rounds, state.dt.n - n_recovered,
+                              exempt)
     return (mesh, info) if return_info else mesh
+
+
+#: Most points refinement makes by default (``max_points``).
+MAX_POINTS = 2_000_000
+
+
+def _positive(value, name):
+    if value is None:
+        return None
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise MeshError(f"tetrahedralize: {name} must be a positive number, got {value!r}") from None
+    if not (x > 0 and np.isfinite(x)):
+        raise MeshError(f"tetrahedralize: {name} must be a positive number, got {value!r}")
+    return x
 
 
 #: Most interior seed points (a size far below the surface's spacing is refused).
@@ -261,33 +326,73 @@ def _tet_faces(tets: np.ndarray) -> np.ndarray:
     return tets[:, TET_FACES].reshape(-1, 3)
 
 
-def recover(p, f, cap, progress=False, n_input=None):
-    """Split surface edges until every surface triangle is a Delaunay face:
-    ``(points, surface triangles, tets, nbr, rounds, "recovered" | "max_steiner")``."""
-    from tqdm.auto import tqdm
+class Conforming:
+    """A conforming tetrahedralization being built: the open Delaunay tetrahedralization
+    ``dt`` of all points, the surface triangles ``f`` (split as points are added), the
+    real tets and neighbours of ``dt``, which points lie on the surface, and how many
+    input surface vertices there are (the first ``n_input`` points)."""
 
-    p = np.array(p, np.float64)
-    f = np.array(f, np.int64)
-    n0 = len(p)
-    n_input = n0 if n_input is None else n_input  # the input's surface vertices (concentric shells)
-    bar = tqdm(desc="boundary recovery", unit="round", disable=not progress, leave=False)
-    for rounds in range(1, MAX_ROUNDS + 1):
-        r = delaunay_3d(p, return_neighbors=True)
-        tets, nbr = r.tets, r.neighbors
-        n = len(p)
+    def __init__(self, p, f, n_input, n_surface=None):
+        from ._incremental import IncrementalDelaunay
+
+        self.dt = IncrementalDelaunay(p)
+        self.f = np.array(f, np.int64)
+        self.n_input = n_input
+        self.on_surface = np.zeros(len(p), bool)
+        self.on_surface[: n_input if n_surface is None else n_surface] = True
+        self.tets, self.nbr = self.dt.tets()
+
+    def add(self, points, surface):
+        """Insert points; a surface point that repeats a vertex is replaced in ``f`` by it."""
+        n = self.dt.n
+        ids = self.dt.add(points)
+        self.on_surface = np.concatenate([self.on_surface, np.full(len(ids), bool(surface))])
+        dups = n + np.flatnonzero(ids < 0)  # rare: a rounded split point on a vertex
+        for m in dups:
+            p = self.dt.points
+            same = np.flatnonzero((p == p[m]).all(axis=1))
+            same = same[~np.isin(same, dups)]  # the vertex (in a batch, a later index may come first)
+            self.f[self.f == m] = same[0]
+            self.on_surface[same[0]] = True
+        self.tets, self.nbr = self.dt.tets()
+
+    def missing(self) -> np.ndarray:
+        n = self.dt.n
         if n**3 >= 2**62:  # pragma: no cover - over 1.6M points; face keys would overflow
             raise MeshError("tetrahedralize: more than 1.6 million points is not supported yet")
-        missing = ~np.isin(_face_keys(f, n), _face_keys(_tet_faces(tets), n))
+        return np.flatnonzero(~np.isin(_face_keys(self.f, n), _face_keys(_tet_faces(self.tets), n)))
+
+
+def recover(p, f, cap, progress=False, n_input=None):
+    """Split surface edges until every surface triangle is a Delaunay face:
+    ``(state, rounds, "recovered" | "max_steiner")`` with a :class:`Conforming` state."""
+    n_input = len(p) if n_input is None else n_input  # the input's surface vertices (concentric shells)
+    state = Conforming(np.asarray(p, np.float64), f, n_input)
+    reason, rounds = recover_into(state, len(p) + cap, progress)
+    return state, rounds, reason
+
+
+def recover_into(state, max_points, progress=False):
+    """Boundary recovery on ``state`` in place (at most ``max_points`` points in all):
+    ``("recovered" | "max_steiner", rounds)``."""
+    from tqdm.auto import tqdm
+
+    bar = tqdm(desc="boundary recovery", unit="round", disable=not progress, leave=False)
+    reason = "max_steiner"
+    for rounds in range(1, MAX_ROUNDS + 1):
+        missing = state.missing()
         bar.update(1)
-        bar.set_postfix(missing=int(missing.sum()), points=n)
-        if not missing.any():
-            bar.close()
-            return p, f, tets, nbr, rounds, "recovered"
-        if n - n0 >= cap:
+        bar.set_postfix(missing=len(missing), points=state.dt.n)
+        if not len(missing):
+            reason = "recovered"
             break
-        p, f = split_longest_edges(p, f, np.flatnonzero(missing), cap - (n - n0), n_input)
+        n = state.dt.n
+        if n >= max_points:
+            break
+        q, state.f = split_longest_edges(state.dt.points, state.f, missing, max_points - n, state.n_input)
+        state.add(q[n:], surface=True)
     bar.close()
-    return p, f, tets, nbr, rounds, "max_steiner"
+    return reason, rounds
 
 
 def split_longest_edges(p, f, bad, budget, n_input=0):
