@@ -2,16 +2,20 @@
 
 Usage: python benchmarks/bench_tetrahedralize.py [--quick] [--repeat 3] [--time-limit 30] [--no-append]
 
-For every closed triangle surface in ../shared/data/volume (.off, .obj, .smesh), in one
-process: jaxmesh.tetrahedralize(surface, improve=False) (surface checks, boundary recovery
-by edge splitting, inside/outside; a first call apart, then warm medians), the same with
-improve={"time_limit": T}, and with size="auto" (interior points seeded) and that improve, TetGen "pQ" (its constrained Delaunay tetrahedralization of the
-surface, no quality refinement: the comparable generation step) and "pq1.414Q" (quality
-refinement, which jaxmesh does not do yet), through the ``tetgen`` package (optional: the
-columns are left out without it). Figures: tets, added points, min / max dihedral angle
-(jaxmesh.quality), the volume against the surface's enclosed volume (divergence theorem,
-float64), and whether jaxmesh's boundary recovery ended (surfaces with very small angles
-between faces make it stop at max_steiner with a MeshError, recorded).
+For every closed triangle surface in ../shared/data/volume (.off, .obj, .smesh) and in
+../shared/data/surface (those that are closed and manifold; the others are listed with
+jaxmesh's error), in one process: jaxmesh.tetrahedralize(surface, improve=False) (surface
+checks, boundary recovery by edge splitting, inside/outside; a first call apart, then warm
+medians) against TetGen "pQ" (its constrained Delaunay tetrahedralization, no refinement:
+the comparable generation step); jaxmesh with max_radius_edge=1.414, improve=False against
+TetGen "pq1.414Q" (Delaunay refinement; both leave some tets above the bound near the
+surface: counted); and, for the volume folder, jaxmesh with max_radius_edge=1.414 and with
+size="auto", each followed by improve={"time_limit": T}. TetGen through the ``tetgen``
+package (optional: the columns are left out without it). Figures: tets, added points, tets
+above 1.414 (and jaxmesh's exempt count), min / max dihedral angle (jaxmesh.quality), the
+volume against the surface's enclosed volume (divergence theorem, float64), and whether
+jaxmesh's boundary recovery ended (surfaces with very small angles between faces make it
+stop at max_steiner with a MeshError, recorded).
 
 Writes ``benchmarks/out/tetrahedralize.json`` and appends the table to ``benchmarks/RESULTS.md``.
 """
@@ -33,7 +37,9 @@ import jaxmesh  # noqa: E402
 from _common import arg_parser, heading, machine_info, now, save  # noqa: E402
 
 VOLUME_DIR = HERE.parent.parent / "shared" / "data" / "volume"
+SURFACE_DIR = HERE.parent.parent / "shared" / "data" / "surface"
 QUICK = ("blob-closed.off", "spike-5-10.smesh", "wedge-5.smesh", "joint.off")
+BOUND = 1.414
 
 
 def surface_of(path):
@@ -50,26 +56,29 @@ def surface_of(path):
 def stats(points, tets, volume) -> dict:
     a = np.degrees(np.asarray(jaxmesh.tet_dihedral_angles(points, tets)))
     v = float(np.asarray(jaxmesh.tet_volume(points, tets)).sum())
+    ratio = np.asarray(jaxmesh.tet_quality(points, tets)["radius_edge_ratio"])
     return {"tets": int(len(tets)), "points": int(len(points)), "min_dihedral": float(a.min()),
-            "max_dihedral": float(a.max()), "volume_rel_error": abs(v - volume) / volume}
+            "max_dihedral": float(a.max()), "volume_rel_error": abs(v - volume) / volume,
+            "above_bound": int((ratio > BOUND).sum()), "max_radius_edge": float(ratio.max())}
 
 
-def jaxmesh_run(path, improve, repeat, volume, size=None) -> dict:
+def jaxmesh_run(path, improve, repeat, volume, **kw) -> dict:
     try:
         t0 = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
-            mesh, info = jaxmesh.tetrahedralize(path, improve=improve, size=size, return_info=True)
+            mesh, info = jaxmesh.tetrahedralize(path, improve=improve, return_info=True, **kw)
             first = time.perf_counter() - t0
             times = []
             for _ in range(repeat):
                 t0 = time.perf_counter()
-                mesh, info = jaxmesh.tetrahedralize(path, improve=improve, size=size, return_info=True)
+                mesh, info = jaxmesh.tetrahedralize(path, improve=improve, return_info=True, **kw)
                 times.append(time.perf_counter() - t0)
     except Exception as err:
         return {"error": f"{type(err).__name__}: {str(err)[:160]}"}
     out = {"seconds": float(np.median(times)), "first_s": first, "steiner": int(info.steiner),
-           "rounds": int(info.rounds), "times": {k: float(v) for k, v in info.times.items()}}
+           "rounds": int(info.rounds), "times": {k: float(v) for k, v in info.times.items()},
+           "exempt": int(info.exempt), "refine_points": int(info.refine_points), "stop_reason": info.stop_reason}
     out.update(stats(np.asarray(mesh.points), np.asarray(mesh.tets), volume))
     return out
 
@@ -98,13 +107,31 @@ def enclosed_volume(p, f) -> float:
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
 
 
-def cell(r) -> str:
+def cell(r, above=False) -> str:
     if "error" in r:
         return f"error: {r['error'][:90]}"
     if "note" in r:
         return r["note"]
-    return (f"{r['tets']:,} tets (+{r['steiner']:,} pts), {r['min_dihedral']:.2f} / {r['max_dihedral']:.2f}, "
+    extra = ""
+    if above:
+        extra = f", {r['above_bound']:,} > {BOUND}" + (f" ({r['exempt']:,} exempt)" if "exempt" in r else "")
+    return (f"{r['tets']:,} tets (+{r['steiner']:,} pts){extra}, {r['min_dihedral']:.2f} / {r['max_dihedral']:.2f}, "
             f"**{r['seconds'] * 1e3:.1f} ms**")
+
+
+def ratio(r, a, b, key) -> str:
+    x, y = r.get(a, {}), r.get(b, {})
+    if key not in x or key not in y:
+        return "-"
+    return f"{x[key] / y[key]:.2f}"
+
+
+def inputs(quick):
+    for folder in (VOLUME_DIR, SURFACE_DIR):
+        for path in sorted(folder.iterdir()):
+            if path.suffix.lower() not in (".off", ".obj", ".smesh", ".ply", ".stl") or (quick and path.name not in QUICK):
+                continue
+            yield folder.name, path
 
 
 def main(argv=None) -> int:
@@ -115,33 +142,48 @@ def main(argv=None) -> int:
     if args.quick:
         args.repeat = 1
     rows = []
-    for path in sorted(VOLUME_DIR.iterdir()):
-        if path.suffix.lower() not in (".off", ".obj", ".smesh") or (args.quick and path.name not in QUICK):
+    for folder, path in inputs(args.quick):
+        try:
+            p, f = surface_of(path)
+        except Exception as err:  # open or non-manifold: jaxmesh says why
+            rows.append({"input": f"{folder}/{path.name}", "error": f"{type(err).__name__}: {str(err)[:120]}"})
+            print(path.name, rows[-1]["error"], flush=True)
             continue
-        p, f = surface_of(path)
         vol = enclosed_volume(p, f)
-        r = {"input": path.name, "surface_vertices": int(len(p)), "surface_triangles": int(len(f)), "volume": vol}
+        r = {"input": f"{folder}/{path.name}", "surface_vertices": int(len(p)), "surface_triangles": int(len(f)),
+             "volume": vol}
         r["jaxmesh"] = jaxmesh_run(path, False, args.repeat, vol)
-        r["jaxmesh_improved"] = (jaxmesh_run(path, {"time_limit": args.time_limit}, 1, vol)
-                                 if "error" not in r["jaxmesh"] else {"note": "-"})
-        r["jaxmesh_seeded"] = (jaxmesh_run(path, {"time_limit": args.time_limit}, 1, vol, size="auto")
-                               if "error" not in r["jaxmesh"] else {"note": "-"})
+        ok = "error" not in r["jaxmesh"]
+        r["jaxmesh_q"] = jaxmesh_run(path, False, args.repeat, vol, max_radius_edge=BOUND) if ok else {"note": "-"}
+        improve = {"time_limit": args.time_limit}
+        big = folder == "surface" or len(p) > 20000
+        r["jaxmesh_q_improved"] = (jaxmesh_run(path, improve, 1, vol, max_radius_edge=BOUND) if ok and not big
+                                   else {"note": "-"})
+        r["jaxmesh_seeded"] = jaxmesh_run(path, improve, 1, vol, size="auto") if ok and not big else {"note": "-"}
         r["tetgen_p"] = tetgen_run(p, f, "pQ", args.repeat, vol)
-        r["tetgen_pq"] = tetgen_run(p, f, "pq1.414QS200000", args.repeat, vol)
-        print(path.name, {k: cell(v) for k, v in r.items() if isinstance(v, dict)}, flush=True)
+        r["tetgen_pq"] = tetgen_run(p, f, "pq1.414QS2000000", args.repeat, vol)
+        print(path.name, {k: cell(v, True) for k, v in r.items() if isinstance(v, dict)}, flush=True)
         rows.append(r)
-    details = (f"jaxmesh whole calls (checks, recovery, classification; then with improve), medians of "
-               f"{args.repeat} warm runs (improve: one run, time_limit {args.time_limit} s); TetGen through the "
-               "tetgen package, same process; dihedral angles in degrees from jaxmesh.quality.")
+    details = (f"jaxmesh whole calls (checks, recovery, classification, refinement; then with improve), medians "
+               f"of {args.repeat} warm runs (improve: one run, time_limit {args.time_limit} s; left out on the "
+               "surface folder and above 20k surface vertices); TetGen through the tetgen package, same process; "
+               "dihedral angles in degrees from jaxmesh.quality; radius-edge from jaxmesh.tet_quality.")
     lines = heading("Tetrahedralize closed surfaces: jaxmesh vs TetGen", details)
-    lines += ["| input | surface (v / f) | jaxmesh (no improve) | jaxmesh + improve | jaxmesh size=auto + improve | "
-              "TetGen p | TetGen pq1.414 |", "|---|---|---|---|---|---|---|"]
+    lines += ["| input | surface (v / f) | jaxmesh (no improve) | TetGen p | time x | jaxmesh q1.414 (no improve) | "
+              "TetGen pq1.414 | tets x | time x | jaxmesh q1.414 + improve | jaxmesh size=auto + improve |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['input']} | not a closed manifold surface: {r['error'][:100]} |" + " |" * 9)
+            continue
         lines.append(f"| {r['input']} | {r['surface_vertices']:,} / {r['surface_triangles']:,} | {cell(r['jaxmesh'])} | "
-                     f"{cell(r['jaxmesh_improved'])} | {cell(r['jaxmesh_seeded'])} | {cell(r['tetgen_p'])} | "
-                     f"{cell(r['tetgen_pq'])} |")
-    lines += ["", "Cells: tets (+ points added to the surface's), min / max dihedral, time. jaxmesh's volume equals "
-              "the enclosed volume to rounding on every input it meshes (relative error in the JSON).", ""]
+                     f"{cell(r['tetgen_p'])} | {ratio(r, 'jaxmesh', 'tetgen_p', 'seconds')} | "
+                     f"{cell(r['jaxmesh_q'], True)} | {cell(r['tetgen_pq'], True)} | "
+                     f"{ratio(r, 'jaxmesh_q', 'tetgen_pq', 'tets')} | {ratio(r, 'jaxmesh_q', 'tetgen_pq', 'seconds')} | "
+                     f"{cell(r['jaxmesh_q_improved'], True)} | {cell(r['jaxmesh_seeded'])} |")
+    lines += ["", "Cells: tets (+ points added to the surface's), tets above the radius-edge bound (jaxmesh: those "
+              "exempt because their circumcentres encroach the surface), min / max dihedral, time. jaxmesh's volume "
+              "equals the enclosed volume to rounding on every input it meshes (relative error in the JSON).", ""]
     record = {"date": now(), "machine": machine_info(), "rows": rows}
     save("tetrahedralize", record, "\n".join(lines), append=not (args.quick or args.no_append))
     return 0

@@ -142,6 +142,17 @@ def test_inputs_are_not_modified(data):
     assert np.array_equal(v, v0) and np.array_equal(f, f0)
 
 
+def test_a_surface_split_on_a_vertex_is_an_error():
+    from jaxmesh.tetrahedra.meshing import Conforming
+
+    p = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    f = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
+    state = Conforming(p, f, 4)
+    state.add(np.array([[0.0, 0.0, 0.0]]), surface=False)  # an interior repeat is dropped
+    with pytest.raises(MeshError, match="resolution of float64 near"):
+        state.add(np.array([[0.25, 0.25, 0.25], [1.0, 0.0, 0.0]]), surface=True)
+
+
 def test_tetgen_switches():
     assert parse_tetgen_switches("pq1.414a0.1") == {"max_radius_edge": 1.414, "max_volume": 0.1}
     assert parse_tetgen_switches("-pqQ") == {"max_radius_edge": 2.0}

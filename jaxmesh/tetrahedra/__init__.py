@@ -1,7 +1,7 @@
 """Tetrahedra: 3D Delaunay (:func:`delaunay_3d`, what ``jaxmesh.delaunay`` runs on
 ``(n, 3)`` points), closed-surface checks (:func:`check_closed_surface`) and meshing of a
 closed surface (:func:`tetrahedralize`; boundary recovery by conforming Delaunay splitting,
-no interior refinement yet).
+Delaunay refinement in :mod:`.refinement`, TetGen's switches in :mod:`.switches`).
 """
 
 from .delaunay import TetDelaunayResult, delaunay_3d

@@ -343,17 +343,16 @@ class Conforming:
         self.tets, self.nbr = self.dt.tets()
 
     def add(self, points, surface):
-        """Insert points; a surface point that repeats a vertex is replaced in ``f`` by it."""
+        """Insert points; a surface point that repeats a vertex is a MeshError (an interior
+        one is dropped: its row stays, used by no tet)."""
         n = self.dt.n
         ids = self.dt.add(points)
         self.on_surface = np.concatenate([self.on_surface, np.full(len(ids), bool(surface))])
-        dups = n + np.flatnonzero(ids < 0)  # rare: a rounded split point on a vertex
-        for m in dups:
-            p = self.dt.points
-            same = np.flatnonzero((p == p[m]).all(axis=1))
-            same = same[~np.isin(same, dups)]  # the vertex (in a batch, a later index may come first)
-            self.f[self.f == m] = same[0]
-            self.on_surface[same[0]] = True
+        if surface and (ids < 0).any():  # splitting went down to the spacing of doubles
+            x = self.dt.points[n + np.flatnonzero(ids < 0)[0]]
+            raise MeshError("tetrahedralize: boundary recovery split a surface edge down to the resolution of float64 "
+                            f"near ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}) (the split point is an existing vertex); the "
+                            "surface may have faces meeting at very small angles there")
         self.tets, self.nbr = self.dt.tets()
 
     def missing(self) -> np.ndarray:
