@@ -13,7 +13,7 @@ Here the mesh is conforming (every surface triangle is a face of the Delaunay
 tetrahedralization of all the points, :func:`~jaxmesh.tetrahedra.meshing.recover`) and the
 surface is kept as recovery left it: a centre that encroaches a surface triangle, lies
 beyond the surface (a walk towards it meets a surface face) or would delete a surface
-triangle (it lies in the circumspheres of both tets on the triangle's sides) is not
+triangle (its cavity holds the tets on both of the triangle's sides) is not
 inserted, and its tet is reported *exempt*. Shewchuk splits the encroached surface
 triangle instead; splitting surface edges for that (the Steiner points on the surface
 stay on its edges here) made 1.2-2.8 times TetGen's tets with more skinny ones left
@@ -156,38 +156,51 @@ def _target_faces(fc, fr, cb):
     return target
 
 
-def _breaking(p, state, wall, cb):
-    """For each centre a surface triangle it would remove from the tetrahedralization, -1
-    where none: a face survives an insertion unless the point lies in the circumspheres
-    of both tets on its sides (both are then in the cavity); floating-point spheres, a
-    filter in front of exact recovery."""
-    from scipy.spatial import cKDTree
-
-    out = np.full(len(cb), -1, np.int64)
-    t, j = np.nonzero(wall >= 0)
-    u = state.nbr[t, j]
-    ok = u >= 0  # a surface face on the convex hull survives any point inside the hull
-    t, j, u = t[ok], j[ok], u[ok]
-    if not len(t) or not len(cb):
-        return out
-    first = t < u  # each face once
-    t, u, k = t[first], u[first], wall[t[first], j[first]]
-    c1, r1, _, _ = tet_circumspheres(p, state.tets[t])
-    c2, r2, _, _ = tet_circumspheres(p, state.tets[u])
-    good = np.isfinite(r1) & np.isfinite(r2)
-    small = np.where(r1 <= r2, 1, 2)
-    cs = np.where((small == 1)[:, None], c1, c2)
-    rs = np.where(small == 1, r1, r2)
-    tree = cKDTree(cb)
-    for f in np.flatnonzero(good):
-        hits = tree.query_ball_point(cs[f], rs[f] * (1.0 + 1e-9))
-        if not hits:
-            continue
-        h = np.asarray(hits, np.int64)
-        other_c, other_r = (c2[f], r2[f]) if small[f] == 1 else (c1[f], r1[f])
-        inside = np.linalg.norm(cb[h] - other_c, axis=1) <= other_r * (1.0 + 1e-9)
-        out[h[inside]] = k[f]
+@njit(cache=True)
+def _cavity_walls(tets, nbr, wall, cc, rr, starts, targets, cap):
+    """For each target: grow its cavity from tet ``starts[i]`` over neighbours whose
+    circumsphere holds it (floating point); the first surface face with the cavity on both
+    sides (the insertion would delete it), -1 where none, and -2 past ``cap`` tets."""
+    k = starts.shape[0]
+    out = np.full(k, -1, np.int64)
+    mark = np.full(tets.shape[0], -1, np.int64)
+    stack = np.empty(cap, np.int64)
+    for i in range(k):
+        mark[starts[i]] = i
+        stack[0] = starts[i]
+        top = 1
+        size = 1
+        while top > 0 and out[i] == -1:
+            top -= 1
+            t = stack[top]
+            for j in range(4):
+                u = nbr[t, j]
+                if u < 0:
+                    continue
+                if mark[u] != i:
+                    d = 0.0
+                    for a in range(3):
+                        d += (cc[u, a] - targets[i, a]) ** 2
+                    if not d < (rr[u] * (1.0 + 1e-9)) ** 2:
+                        continue
+                    if size == cap:
+                        out[i] = -2
+                        break
+                    mark[u] = i
+                    stack[top] = u
+                    top += 1
+                    size += 1
+                if wall[t, j] >= 0:  # t and u both in the cavity across a surface face
+                    out[i] = wall[t, j]
+                    break
     return out
+
+
+def _breaking(p, state, wall, bad_t, cb):
+    """For each centre a surface triangle its insertion would delete (its cavity holds the
+    tets on both sides), -1 where none, -2 for a cavity above 100,000 tets."""
+    cc, rr, _, _ = tet_circumspheres(p, state.tets)
+    return _cavity_walls(state.tets, state.nbr, wall, cc, rr, bad_t, cb, 100_000)
 
 
 def _round_actions(state, p, bad_t, cb, rb, lb, split_above):
@@ -204,14 +217,15 @@ def _round_actions(state, p, bad_t, cb, rb, lb, split_above):
     fc, fr = triangle_circumcircles(p, state.f)
     wall = _walls(state, p)
     target = _target_faces(fc, fr, cb)
-    target = np.where(target < 0, _breaking(p, state, wall, cb), target)
+    breaks = _breaking(p, state, wall, bad_t, cb)
+    target = np.where(target < 0, np.where(breaks == -2, len(fc), breaks), target)
     where, stop = _walk_to(p, state.tets, state.nbr, wall, bad_t, cb)
     target = np.where(stop >= 0, stop, target)
     blocked = (target >= 0) | (where < 0)
     none = np.zeros(0, np.int64)
     if np.isfinite(split_above):
         longest = np.linalg.norm(p[state.f[:, [1, 2, 0]]] - p[state.f], axis=2).max(axis=1)
-        split = np.unique(target[target >= 0])
+        split = np.unique(target[(target >= 0) & (target < len(fc))])  # len(fc): a cavity past the cap
         split = split[longest[split] > split_above]
         if len(split):
             return split, none
