@@ -138,6 +138,8 @@ def main(argv=None) -> int:
     ap = arg_parser(__doc__, quick=f"only {', '.join(QUICK)}; one warm run")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--time-limit", type=float, default=30.0)
+    ap.add_argument("--max-vertices", type=int, default=1_000_000,
+                    help="list surfaces with more vertices as skipped (default 1,000,000)")
     args = ap.parse_args(argv)
     if args.quick:
         args.repeat = 1
@@ -148,6 +150,9 @@ def main(argv=None) -> int:
         except Exception as err:  # open or non-manifold: jaxmesh says why
             rows.append({"input": f"{folder}/{path.name}", "error": f"{type(err).__name__}: {str(err)[:120]}"})
             print(path.name, rows[-1]["error"], flush=True)
+            continue
+        if len(p) > args.max_vertices:
+            rows.append({"input": f"{folder}/{path.name}", "error": f"skipped: {len(p):,} vertices > --max-vertices"})
             continue
         vol = enclosed_volume(p, f)
         r = {"input": f"{folder}/{path.name}", "surface_vertices": int(len(p)), "surface_triangles": int(len(f)),
@@ -174,7 +179,8 @@ def main(argv=None) -> int:
               "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "error" in r:
-            lines.append(f"| {r['input']} | not a closed manifold surface: {r['error'][:100]} |" + " |" * 9)
+            what = r["error"] if r["error"].startswith("skipped") else f"not a closed manifold surface: {r['error'][:100]}"
+            lines.append(f"| {r['input']} | {what} |" + " |" * 9)
             continue
         lines.append(f"| {r['input']} | {r['surface_vertices']:,} / {r['surface_triangles']:,} | {cell(r['jaxmesh'])} | "
                      f"{cell(r['tetgen_p'])} | {ratio(r, 'jaxmesh', 'tetgen_p', 'seconds')} | "
