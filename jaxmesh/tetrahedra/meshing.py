@@ -104,7 +104,9 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
         (:mod:`~jaxmesh.tetrahedra.refinement`), except where the centre encroaches the
         surface, which is kept as recovered: those tets are *exempt* (``info.exempt``), so
         the bound holds on every other tet. At least 1.
-    max_volume: tets above this volume are refined the same way (TetGen's ``-a``).
+    max_volume: tets above this volume are refined the same way (TetGen's ``-a``); the
+        surface triangles that block a centre are split while their longest edge is above
+        the regular tet's edge of that volume, so the bound is met.
     max_points: most points refinement may reach (default 2,000,000); reaching it warns.
     tetgen_switches: TetGen's switch string (``"pq1.414a0.1"``,
         :func:`~jaxmesh.tetrahedra.switches.parse_tetgen_switches`); its ``q`` / ``a`` set

@@ -14,11 +14,13 @@ tetrahedralization of all the points, :func:`~jaxmesh.tetrahedra.meshing.recover
 surface is kept as recovery left it: a centre that encroaches a surface triangle, lies
 beyond the surface (a walk towards it meets a surface face) or would delete a surface
 triangle (its cavity holds the tets on both of the triangle's sides) is not
-inserted, and its tet is reported *exempt*. Shewchuk splits the encroached surface
+inserted, and its tet is reported *exempt* (under a volume bound the blocking surface
+triangle is split while its longest edge is above the regular tet's edge of that volume,
+so that bound is met). Shewchuk splits the encroached surface
 triangle instead; splitting surface edges for that (the Steiner points on the surface
 stay on its edges here) made 1.2-2.8 times TetGen's tets with more skinny ones left
 (measured on the blob, Spot and the Stanford bunny: the new surface points make slivers
-at the surface), so it is not done; TetGen leaves 3-7% of its tets above the bound near
+at the surface), so it is not done; TetGen leaves 1.5-8% of its tets above the bound near
 the surface too (measured: 51 of 735 on the blob at 1.414). The work goes in rounds: the
 bad tets' centres, an independent set (worst first, none inside another chosen tet's
 circumsphere), inserted together into the open triangulation of
