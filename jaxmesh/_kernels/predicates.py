@@ -776,7 +776,8 @@ def insphere(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
 
 
 @njit(cache=True)
-def _sign(x):
+def sign(x):
+    """1, -1 or 0 as the float x is positive, negative or zero (the kernels' shared sign)."""
     if x > 0.0:
         return 1
     if x < 0.0:
@@ -787,25 +788,25 @@ def _sign(x):
 @njit(cache=True)
 def orient2d_sign(ax, ay, bx, by, cx, cy):
     """``sign(orient2d(...))`` as an int: 1, -1 or 0 (meaningless for non-finite input)."""
-    return _sign(orient2d(ax, ay, bx, by, cx, cy))
+    return sign(orient2d(ax, ay, bx, by, cx, cy))
 
 
 @njit(cache=True)
 def orient3d_sign(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
     """``sign(orient3d(...))`` as an int: 1, -1 or 0 (meaningless for non-finite input)."""
-    return _sign(orient3d(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz))
+    return sign(orient3d(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz))
 
 
 @njit(cache=True)
 def incircle_sign(ax, ay, bx, by, cx, cy, dx, dy):
     """``sign(incircle(...))`` as an int: 1, -1 or 0 (meaningless for non-finite input)."""
-    return _sign(incircle(ax, ay, bx, by, cx, cy, dx, dy))
+    return sign(incircle(ax, ay, bx, by, cx, cy, dx, dy))
 
 
 @njit(cache=True)
 def insphere_sign(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
     """``sign(insphere(...))`` as an int: 1, -1 or 0 (meaningless for non-finite input)."""
-    return _sign(insphere(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez))
+    return sign(insphere(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez))
 
 
 @njit(cache=True)

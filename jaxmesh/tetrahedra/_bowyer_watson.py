@@ -56,7 +56,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._kernels.predicates import insphere, orient2d, orient3d
+from .._kernels.predicates import insphere, orient2d, orient3d, sign
 from .._kernels.tet_flips import TET_FACES, compact, grown
 
 #: Status codes of :func:`delaunay3d`: done; fewer than 4 points or all coplanar (or
@@ -86,11 +86,6 @@ def _o3(px, py, pz, a, b, c, d):
 
 
 @njit(cache=True)
-def _sign(x):
-    return 1 if x > 0.0 else (-1 if x < 0.0 else 0)
-
-
-@njit(cache=True)
 def _next_above(i, j, k, l, m, prev):
     """The smallest of the five (distinct) indices that is larger than ``prev``."""
     best = -1
@@ -115,20 +110,20 @@ def insphere_sos(px, py, pz, i, j, k, l, m):
     s = insphere(px[i], py[i], pz[i], px[j], py[j], pz[j], px[k], py[k], pz[k],
                  px[l], py[l], pz[l], px[m], py[m], pz[m])
     if s != 0.0:
-        return _sign(s)
+        return sign(s)
     q = -1
     for _ in range(5):
         q = _next_above(i, j, k, l, m, q)
         if q == m:
-            o = -_sign(_o3(px, py, pz, i, j, k, l))
+            o = -sign(_o3(px, py, pz, i, j, k, l))
         elif q == i:
-            o = _sign(_o3(px, py, pz, m, j, k, l))
+            o = sign(_o3(px, py, pz, m, j, k, l))
         elif q == j:
-            o = _sign(_o3(px, py, pz, i, m, k, l))
+            o = sign(_o3(px, py, pz, i, m, k, l))
         elif q == k:
-            o = _sign(_o3(px, py, pz, i, j, m, l))
+            o = sign(_o3(px, py, pz, i, j, m, l))
         else:
-            o = _sign(_o3(px, py, pz, i, j, k, m))
+            o = sign(_o3(px, py, pz, i, j, k, m))
         if o != 0:
             return o
     return 0

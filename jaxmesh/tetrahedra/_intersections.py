@@ -56,7 +56,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .._kernels.predicates import orient2d, orient3d
+from .._kernels.predicates import orient2d, orient3d, sign
 
 #: Budget of (cell, triangle) entries of the grid: ``ENTRY_BUDGET_PER_TRIANGLE m + 1024``.
 ENTRY_BUDGET_PER_TRIANGLE = 16
@@ -65,15 +65,6 @@ MAX_CELLS_PER_AXIS = 2**20
 
 
 # --------------------------------------------------------------------------- predicates
-
-
-@njit(cache=True)
-def _sgn(x):
-    if x > 0.0:
-        return 1
-    if x < 0.0:
-        return -1
-    return 0
 
 
 @njit(cache=True)
@@ -111,7 +102,7 @@ def proj_axis(px, py, pz, a, b, c):
         v = abs(_o2(px, py, pz, k, a, b, c))
         if v > best:
             best, k_best = v, k
-    return k_best, _sgn(_o2(px, py, pz, k_best, a, b, c))
+    return k_best, sign(_o2(px, py, pz, k_best, a, b, c))
 
 
 @njit(cache=True)
@@ -141,7 +132,7 @@ def _seg_seg_2d(px, py, pz, k, a, b, c, d, out):
     d2 = _o2(px, py, pz, k, a, b, d)
     d3 = _o2(px, py, pz, k, c, d, a)
     d4 = _o2(px, py, pz, k, c, d, b)
-    if _sgn(d1) * _sgn(d2) < 0 and _sgn(d3) * _sgn(d4) < 0:
+    if sign(d1) * sign(d2) < 0 and sign(d3) * sign(d4) < 0:
         _set_point(out, px, py, pz, a, b, d3 / (d3 - d4))
         return True
     for x, s, e, w in ((c, a, b, d1), (d, a, b, d2), (a, c, d, d3), (b, c, d, d4)):
@@ -154,8 +145,8 @@ def _seg_seg_2d(px, py, pz, k, a, b, c, d, out):
 @njit(cache=True)
 def _in_triangle_2d(px, py, pz, k, o, x, p, q, r):
     """Whether x lies in the closed triangle pqr (coplanar; ``o`` its orientation sign in projection k)."""
-    return (o * _sgn(_o2(px, py, pz, k, p, q, x)) >= 0 and o * _sgn(_o2(px, py, pz, k, q, r, x)) >= 0
-            and o * _sgn(_o2(px, py, pz, k, r, p, x)) >= 0)
+    return (o * sign(_o2(px, py, pz, k, p, q, x)) >= 0 and o * sign(_o2(px, py, pz, k, q, r, x)) >= 0
+            and o * sign(_o2(px, py, pz, k, r, p, x)) >= 0)
 
 
 @njit(cache=True)
@@ -207,8 +198,8 @@ def _side(g, t, d):
     a = tris[t, 0]
     if flat[t]:
         x = px if kax[t] == 0 else (py if kax[t] == 1 else pz)
-        return _sgn(x[d] - x[a]) * ksg[t]
-    return _sgn(_o3(px, py, pz, a, tris[t, 1], tris[t, 2], d))
+        return sign(x[d] - x[a]) * ksg[t]
+    return sign(_o3(px, py, pz, a, tris[t, 1], tris[t, 2], d))
 
 
 @njit(cache=True)
@@ -217,7 +208,7 @@ def _axis_sign(g, t, k):
     px, py, pz, tris, kax, ksg, flat, patch = g
     if kax[t] == k:
         return ksg[t]
-    return _sgn(_o2(px, py, pz, k, tris[t, 0], tris[t, 1], tris[t, 2]))
+    return sign(_o2(px, py, pz, k, tris[t, 0], tris[t, 1], tris[t, 2]))
 
 
 @njit(cache=True)
@@ -266,9 +257,9 @@ def _cross_tri(g, a, b, sa, sb, t, out):
     p, q, r = tris[t, 0], tris[t, 1], tris[t, 2]
     if sa == 0 and sb == 0:
         return _seg_tri_2d(px, py, pz, kax[t], ksg[t], a, b, p, q, r, out)
-    s1 = _sgn(_o3(px, py, pz, a, b, p, q))
-    s2 = _sgn(_o3(px, py, pz, a, b, q, r))
-    s3 = _sgn(_o3(px, py, pz, a, b, r, p))
+    s1 = sign(_o3(px, py, pz, a, b, p, q))
+    s2 = sign(_o3(px, py, pz, a, b, q, r))
+    s3 = sign(_o3(px, py, pz, a, b, r, p))
     if not ((s1 >= 0 and s2 >= 0 and s3 >= 0) or (s1 <= 0 and s2 <= 0 and s3 <= 0)):
         return False
     va = _o3(px, py, pz, p, q, r, a)
@@ -368,7 +359,7 @@ def _edge_pair(g, i, j, u, w, p, q, out):
     if patch[i] != patch[j] and _side(g, i, q) != 0:
         return False
     k = kax[i]
-    if _sgn(_o2(px, py, pz, k, u, w, p)) != _sgn(_o2(px, py, pz, k, u, w, q)):
+    if sign(_o2(px, py, pz, k, u, w, p)) != sign(_o2(px, py, pz, k, u, w, q)):
         return False
     _set_point(out, px, py, pz, u, w, 0.5)
     return True

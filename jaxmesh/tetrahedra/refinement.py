@@ -34,6 +34,8 @@ import time
 import numpy as np
 from numba import njit
 
+from .._kernels.tet_flips import TET_FACES
+
 #: Under a volume bound V, surface triangles that block a centre are split while their
 #: longest edge is above SPLIT_FACTOR times the regular tet's edge of volume V.
 SPLIT_FACTOR = 1.0
@@ -98,13 +100,12 @@ def _walk_to(p, tets, nbr, wall, starts, targets):
     k = starts.shape[0]
     where = np.full(k, -1, np.int64)
     stop = np.full(k, -1, np.int64)
-    faces = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
     for i in range(k):
         t = starts[i]
         for _ in range(tets.shape[0] + 4):
             nxt = -1
             for j in range(4):
-                a, b, c = tets[t, faces[j, 0]], tets[t, faces[j, 1]], tets[t, faces[j, 2]]
+                a, b, c = tets[t, TET_FACES[j, 0]], tets[t, TET_FACES[j, 1]], tets[t, TET_FACES[j, 2]]
                 # target beyond face j: on the other side from the tet's vertex j
                 ax, ay, az = p[a, 0] - targets[i, 0], p[a, 1] - targets[i, 1], p[a, 2] - targets[i, 2]
                 bx, by, bz = p[b, 0] - targets[i, 0], p[b, 1] - targets[i, 1], p[b, 2] - targets[i, 2]

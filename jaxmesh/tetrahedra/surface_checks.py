@@ -50,11 +50,11 @@ import numpy as np
 from numba import njit
 
 from .. import topology
-from .._kernels.predicates import orient2d, orient3d
+from .._kernels.predicates import orient2d, orient3d, sign
 from ..errors import MeshError
 from ..mesh import as_index_array, as_points
 from . import _intersections as _ix
-from ._intersections import _in_triangle_2d, _o3, _sgn, proj_axis
+from ._intersections import _in_triangle_2d, _o3, proj_axis
 
 __all__ = ["SurfaceReport", "check_closed_surface"]
 
@@ -187,16 +187,16 @@ def ray_crossings(px, py, pz, tris, members, p, qx, qy, qz):
         if (max(px[a], px[b], px[c]) < lo0 or min(px[a], px[b], px[c]) > hi0 or max(py[a], py[b], py[c]) < lo1
                 or min(py[a], py[b], py[c]) > hi1 or max(pz[a], pz[b], pz[c]) < lo2 or min(pz[a], pz[b], pz[c]) > hi2):
             continue
-        sp = _sgn(_o3(px, py, pz, a, b, c, p))
-        sq = _sgn(orient3d(px[a], py[a], pz[a], px[b], py[b], pz[b], px[c], py[c], pz[c], qx, qy, qz))
+        sp = sign(_o3(px, py, pz, a, b, c, p))
+        sq = sign(orient3d(px[a], py[a], pz[a], px[b], py[b], pz[b], px[c], py[c], pz[c], qx, qy, qz))
         if sp * sq > 0:
             continue
         if sp == 0 and sq == 0:
             k2, o = proj_axis(px, py, pz, a, b, c)
             return RAY_ON_SURFACE if _in_triangle_2d(px, py, pz, k2, o, p, a, b, c) else RAY_DEGENERATE
-        s1 = _sgn(orient3d(px[p], py[p], pz[p], qx, qy, qz, px[a], py[a], pz[a], px[b], py[b], pz[b]))
-        s2 = _sgn(orient3d(px[p], py[p], pz[p], qx, qy, qz, px[b], py[b], pz[b], px[c], py[c], pz[c]))
-        s3 = _sgn(orient3d(px[p], py[p], pz[p], qx, qy, qz, px[c], py[c], pz[c], px[a], py[a], pz[a]))
+        s1 = sign(orient3d(px[p], py[p], pz[p], qx, qy, qz, px[a], py[a], pz[a], px[b], py[b], pz[b]))
+        s2 = sign(orient3d(px[p], py[p], pz[p], qx, qy, qz, px[b], py[b], pz[b], px[c], py[c], pz[c]))
+        s3 = sign(orient3d(px[p], py[p], pz[p], qx, qy, qz, px[c], py[c], pz[c], px[a], py[a], pz[a]))
         closed = (s1 >= 0 and s2 >= 0 and s3 >= 0) or (s1 <= 0 and s2 <= 0 and s3 <= 0)
         if sp == 0:
             if closed:
