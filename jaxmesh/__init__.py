@@ -77,13 +77,16 @@ _EXPORTS = {
         "tet_classify",
     ),
     ".io": ("read", "read_pslg", "write"),
+    ".batch": ("MeshBatch",),
+    ".optimization": ("OptimizeInfo", "optimize"),
+    ".sweeps": ("sweep",),
 }
 _ORIGIN = {name: module for module, names in _EXPORTS.items() for name in names}
 
 #: Submodules that were attributes of the eager package and stay part of its documented surface.
 _SUBMODULES = ("topology", "triangulation", "refinement", "smoothing", "simplification", "improvement", "ga", "predicates",
                "quality", "io", "datasets", "viz", "distance", "errors", "mesh", "meshing", "options", "plc",
-               "tetrahedra")
+               "tetrahedra", "batch", "optimization", "sweeps")
 
 __all__ = [
     "MeshError",
@@ -134,6 +137,13 @@ __all__ = [
     "read",
     "read_pslg",
     "write",
+    "MeshBatch",
+    "batch",
+    "optimize",
+    "OptimizeInfo",
+    "optimization",
+    "sweep",
+    "sweeps",
 ]
 
 

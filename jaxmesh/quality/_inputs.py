@@ -68,3 +68,40 @@ def gather_vertices(points, cells):
     """
     coords = tuple(points[:, k] for k in range(points.shape[1]))
     return tuple(tuple(c[cells[:, j]] for c in coords) for j in range(cells.shape[1]))
+
+
+def batch_inputs(batch, cells, width: int, dims: tuple[int, ...]):
+    """Check that a :class:`~jaxmesh.MeshBatch` holds the kind of cells a measure is for."""
+    kind = "triangles" if width == 3 else "tets"
+    if cells is not None:
+        raise MeshError(f"a MeshBatch carries its own cells: call with the batch alone, not with {kind}")
+    if batch.cell_width != width or batch.dim not in dims:
+        want = " or ".join(f"{d}D" for d in dims)
+        raise MeshError(f"this measure is for {kind} in {want}; the batch holds {batch.cell_width}-vertex cells "
+                        f"in {batch.dim}D")
+    return batch
+
+
+def per_cell_batched(fn):
+    """``fn(points, cells, *args) -> per-cell array(s)`` as one jitted program ``run(batch, *args)`` over a
+    MeshBatch.
+
+    The batch runs as one mesh (:meth:`~jaxmesh.MeshBatch.flat`); the result is reshaped to
+    ``(size, m_cap, ...)``, with NaN (float) or -1 (int) in the empty cell slots, so padding can
+    never pass for a value. Gradients with respect to the batch's points are zero on padding.
+    """
+
+    def run(batch, *args):
+        points, cells, _ = batch.flat()
+        out = fn(points, cells, *args)
+        B, m = batch.cells.shape[:2]
+
+        def unflat(v):
+            v = v.reshape((B, m) + v.shape[1:])
+            mask = batch.cell_mask.reshape((B, m) + (1,) * (v.ndim - 2))
+            fill = jnp.nan if jnp.issubdtype(v.dtype, jnp.floating) else -1
+            return jnp.where(mask, v, jnp.asarray(fill, v.dtype))[: batch.size]
+
+        return jax.tree_util.tree_map(unflat, out)
+
+    return jax.jit(run)

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ..batch import MeshBatch
 from ..mesh import check_cells, points_cells
 from ..errors import MeshError
 from .tets import TET_CLASSES, TET_MEASURES, classify_from_angles, tet_quality
@@ -75,12 +76,38 @@ def quality_report(mesh_or_points, cells=None, *, bins: int = 20, percentiles=(1
     (negative for inverted cells, see the measure functions). Bank–Smith quality
     equals ``mean_ratio`` for triangles and is not repeated.
 
+    A :class:`~jaxmesh.MeshBatch` gives a list of reports, one per mesh, with the measures of
+    every mesh computed in one jitted call.
+
     A mesh with no cells raises :class:`~jaxmesh.MeshError`: there is no quality to
     report (and a table of empty statistics would read as a result).
     """
+    if isinstance(mesh_or_points, MeshBatch):
+        return _batch_reports(mesh_or_points, cells, bins, percentiles)
     points, cells = points_cells(mesh_or_points, cells)
     if len(cells) == 0:
         raise MeshError(f"the mesh has no cells ({len(points)} points): there is no quality to report")
+    tetra = cells.shape[1] == 4
+    q = tet_quality(points, cells) if tetra else triangle_quality(points, cells)
+    return _report(points, cells, q, bins, percentiles)
+
+
+def _batch_reports(batch, cells, bins, percentiles) -> list:
+    """One report per mesh of a batch; the measures of all meshes come from one jitted call."""
+    if cells is not None:
+        raise MeshError("a MeshBatch carries its own cells: call quality_report(batch) alone")
+    for b, m in enumerate(np.asarray(batch.n_cells)[: batch.size]):
+        if m == 0:
+            raise MeshError(f"mesh {b} of the batch has no cells: there is no quality to report")
+    q = tet_quality(batch) if batch.cell_width == 4 else triangle_quality(batch)
+    q = {name: np.asarray(v) for name, v in q.items()}
+    out = []
+    for b, (points, cells) in enumerate(batch.arrays()):
+        out.append(_report(points, cells, {name: v[b, : len(cells)] for name, v in q.items()}, bins, percentiles))
+    return out
+
+
+def _report(points, cells, q, bins, percentiles) -> dict:
     tetra = cells.shape[1] == 4
     check = check_cells(points, cells)
     report = {
@@ -92,7 +119,6 @@ def quality_report(mesh_or_points, cells=None, *, bins: int = 20, percentiles=(1
         "n_degenerate": int(len(check.degenerate)),
     }
     table = TET_REPORT_MEASURES if tetra else TRIANGLE_REPORT_MEASURES
-    q = tet_quality(points, cells) if tetra else triangle_quality(points, cells)
     q = {name: np.asarray(q[name]) for name in table}
     measures = {}
     for name, unit in table.items():

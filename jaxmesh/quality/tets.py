@@ -40,7 +40,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import topology as _topology
-from ._inputs import element_inputs, gather_vertices
+from ..batch import MeshBatch
+from ._inputs import batch_inputs, element_inputs, gather_vertices, per_cell_batched
 from .._jaxops import blowup_div, cross, dot, max_of, min_of, neg, safe_atan2, safe_div, safe_pow, safe_sqrt, sub
 
 __all__ = [
@@ -189,8 +190,19 @@ _quality = jax.jit(_all_measures)
 _measure = {name: _jit_measure(name) for name in ("signed_volume", *_TUPLE_FIELDS, *TET_MEASURES)}
 
 
+_batched_quality = per_cell_batched(_all_measures)
+_batched = {name: per_cell_batched(lambda points, cells, name=name: _all_measures(points, cells)[name]) for name in _measure}
+
+
 def _inputs(points, tets):
     return element_inputs(points, tets, 4, (3,))
+
+
+def _run(name: str, points, tets):
+    """One measure of a mesh, or (``points`` a MeshBatch) of every mesh of a batch: ``(size, m_cap, ...)``."""
+    if isinstance(points, MeshBatch):
+        return _batched[name](batch_inputs(points, tets, 4, (3,)))
+    return _measure[name](*_inputs(points, tets))
 
 
 def tet_quality(points, tets=None) -> dict:
@@ -201,22 +213,24 @@ def tet_quality(points, tets=None) -> dict:
     ``solid_angles`` (m, 4), and (m,) arrays ``signed_volume`` and the measures named
     in :data:`TET_MEASURES`. Compiles once per (n, m).
     """
+    if isinstance(points, MeshBatch):
+        return _batched_quality(batch_inputs(points, tets, 4, (3,)))
     return _quality(*_inputs(points, tets))
 
 
 def tet_signed_volume(points, tets=None):
     """Signed volume dot(b - a, cross(c - a, d - a)) / 6, (m,)."""
-    return _measure["signed_volume"](*_inputs(points, tets))
+    return _run("signed_volume", points, tets)
 
 
 def tet_volume(points, tets=None):
     """Volume (unsigned), (m,)."""
-    return _measure["volume"](*_inputs(points, tets))
+    return _run("volume", points, tets)
 
 
 def tet_edge_lengths(points, tets=None):
     """Edge lengths, (m, 6), in :data:`TET_EDGES` order."""
-    return _measure["edge_lengths"](*_inputs(points, tets))
+    return _run("edge_lengths", points, tets)
 
 
 def tet_dihedral_angles(points, tets=None):
@@ -226,17 +240,17 @@ def tet_dihedral_angles(points, tets=None):
     faces meeting at edge (i, j), using sin = 3 V l_ij / (2 A_k A_l): accurate near 0
     and pi. Regular tet: arccos(1/3) (about 70.53 degrees) at every edge.
     """
-    return _measure["dihedral_angles"](*_inputs(points, tets))
+    return _run("dihedral_angles", points, tets)
 
 
 def tet_min_dihedral_angle(points, tets=None):
     """Smallest dihedral angle in radians, (m,)."""
-    return _measure["min_dihedral_angle"](*_inputs(points, tets))
+    return _run("min_dihedral_angle", points, tets)
 
 
 def tet_max_dihedral_angle(points, tets=None):
     """Largest dihedral angle in radians, (m,)."""
-    return _measure["max_dihedral_angle"](*_inputs(points, tets))
+    return _run("max_dihedral_angle", points, tets)
 
 
 def tet_solid_angles(points, tets=None):
@@ -246,17 +260,17 @@ def tet_solid_angles(points, tets=None):
     non-degenerate tet, solid angle at j = (sum of the three dihedral angles at the
     edges through j) - pi. Regular tet: 3 arccos(1/3) - pi (about 0.5513 sr).
     """
-    return _measure["solid_angles"](*_inputs(points, tets))
+    return _run("solid_angles", points, tets)
 
 
 def tet_circumradius(points, tets=None):
     """Circumradius, (m,); ``+inf`` for flat tets."""
-    return _measure["circumradius"](*_inputs(points, tets))
+    return _run("circumradius", points, tets)
 
 
 def tet_inradius(points, tets=None):
     """Inradius r = 3V / (surface area), (m,); 0 for flat tets."""
-    return _measure["inradius"](*_inputs(points, tets))
+    return _run("inradius", points, tets)
 
 
 def tet_radius_edge_ratio(points, tets=None):
@@ -266,12 +280,12 @@ def tet_radius_edge_ratio(points, tets=None):
     have a good (small) radius-edge ratio; use the radius ratio or the dihedral
     angles to find them. ``+inf`` for flat tets.
     """
-    return _measure["radius_edge_ratio"](*_inputs(points, tets))
+    return _run("radius_edge_ratio", points, tets)
 
 
 def tet_radius_ratio(points, tets=None):
     """Radius ratio 3r / R, (m,): 1 for the regular tet, 0 for flat tets."""
-    return _measure["radius_ratio"](*_inputs(points, tets))
+    return _run("radius_ratio", points, tets)
 
 
 def tet_mean_ratio(points, tets=None):
@@ -281,7 +295,7 @@ def tet_mean_ratio(points, tets=None):
     reference tet (Liu & Joe 1994, "Relationship between tetrahedron shape
     measures", BIT 34; Knupp 2001). Signed: negative for inverted tets, 0 for flat.
     """
-    return _measure["mean_ratio"](*_inputs(points, tets))
+    return _run("mean_ratio", points, tets)
 
 
 def tet_min_dihedral_sine(points, tets=None):
@@ -292,7 +306,7 @@ def tet_min_dihedral_sine(points, tets=None):
     Ollivier-Gooch 1997, "Tetrahedral mesh improvement using swapping and
     smoothing", IJNME 40. Signed: negative for inverted tets.
     """
-    return _measure["min_dihedral_sine"](*_inputs(points, tets))
+    return _run("min_dihedral_sine", points, tets)
 
 
 # --------------------------------------------------------------------------- classes
@@ -327,15 +341,13 @@ def classify_from_angles(
 
 
 _EXTREME_ANGLES = ("min_dihedral_angle", "max_dihedral_angle", "min_solid_angle", "max_solid_angle")
-_classify = jax.jit(
-    lambda points, tets, sd, ld, ss, ls: classify_from_angles(
-        *(_all_measures(points, tets)[k] for k in _EXTREME_ANGLES),
-        small_dihedral=sd,
-        large_dihedral=ld,
-        small_solid=ss,
-        large_solid=ls,
-    )
-)
+def _classify_cells(points, tets, sd, ld, ss, ls):
+    return classify_from_angles(*(_all_measures(points, tets)[k] for k in _EXTREME_ANGLES),
+                                small_dihedral=sd, large_dihedral=ld, small_solid=ss, large_solid=ls)
+
+
+_classify = jax.jit(_classify_cells)
+_batched_classify = per_cell_batched(_classify_cells)
 
 
 def tet_classify(
@@ -374,6 +386,8 @@ def tet_classify(
     undefined dihedral is 0, so a tet with a zero-area face may be a wedge). The
     thresholds are traced arguments, so changing them does not recompile.
     """
+    th = tuple(jnp.float64(x) for x in (small_dihedral, large_dihedral, small_solid, large_solid))
+    if isinstance(points, MeshBatch):
+        return _batched_classify(batch_inputs(points, tets, 4, (3,)), *th)
     p, t = _inputs(points, tets)
-    th = (small_dihedral, large_dihedral, small_solid, large_solid)
-    return _classify(p, t, *(jnp.float64(x) for x in th))
+    return _classify(p, t, *th)

@@ -50,7 +50,8 @@ import jax
 import jax.numpy as jnp
 
 from ..errors import MeshError
-from ._inputs import element_inputs, gather_vertices
+from ..batch import MeshBatch
+from ._inputs import batch_inputs, element_inputs, gather_vertices, per_cell_batched
 from .._jaxops import blowup_div, cross, cross2, dot, max_of, min_of, neg, safe_atan2, safe_div, safe_sqrt, sub
 
 __all__ = [
@@ -211,8 +212,19 @@ _quality = jax.jit(_all_measures)
 _measure = {name: _jit_measure(name) for name in ("angles", "edge_lengths", "signed_area", *TRIANGLE_MEASURES)}
 
 
+_batched_quality = per_cell_batched(_all_measures)
+_batched = {name: per_cell_batched(lambda points, cells, name=name: _all_measures(points, cells)[name]) for name in _measure}
+
+
 def _inputs(points, triangles):
     return element_inputs(points, triangles, 3, (2, 3))
+
+
+def _run(name: str, points, triangles):
+    """One measure of a mesh, or (``points`` a MeshBatch) of every mesh of a batch: ``(size, m_cap, ...)``."""
+    if isinstance(points, MeshBatch):
+        return _batched[name](batch_inputs(points, triangles, 3, (2, 3)))
+    return _measure[name](*_inputs(points, triangles))
 
 
 def triangle_quality(points, triangles=None) -> dict:
@@ -225,6 +237,8 @@ def triangle_quality(points, triangles=None) -> dict:
     2D points, ``signed_area`` (m,). Each is the value of the function of the same
     name below. Compiles once per (n, m, d).
     """
+    if isinstance(points, MeshBatch):
+        return _batched_quality(batch_inputs(points, triangles, 3, (2, 3)))
     return _quality(*_inputs(points, triangles))
 
 
@@ -236,26 +250,28 @@ def triangle_angles(points, triangles=None):
     triangle sum to pi (to rounding), degenerate ones included (see the module
     docstring).
     """
-    return _measure["angles"](*_inputs(points, triangles))
+    return _run("angles", points, triangles)
 
 
 def triangle_edge_lengths(points, triangles=None):
     """Edge lengths, (m, 3): column j is the edge opposite vertex j."""
-    return _measure["edge_lengths"](*_inputs(points, triangles))
+    return _run("edge_lengths", points, triangles)
 
 
 def triangle_min_angle(points, triangles=None):
     """Smallest interior angle in radians, (m,); pi/3 for equilateral, 0 for a needle."""
-    return _measure["min_angle"](*_inputs(points, triangles))
+    return _run("min_angle", points, triangles)
 
 
 def triangle_max_angle(points, triangles=None):
     """Largest interior angle in radians, (m,); tends to pi for a flat cap."""
-    return _measure["max_angle"](*_inputs(points, triangles))
+    return _run("max_angle", points, triangles)
 
 
 def triangle_signed_area(points, triangles=None):
     """Signed area, (m,), 2D points only: positive for counter-clockwise triangles."""
+    if isinstance(points, MeshBatch):
+        return _run("signed_area", batch_inputs(points, triangles, 3, (2,)), None)
     p, t = _inputs(points, triangles)
     if p.shape[1] != 2:
         raise MeshError(f"triangle_signed_area needs 2D points, got points of shape {p.shape}; use triangle_area")
@@ -264,17 +280,17 @@ def triangle_signed_area(points, triangles=None):
 
 def triangle_area(points, triangles=None):
     """Area (unsigned, 2D or 3D), (m,)."""
-    return _measure["area"](*_inputs(points, triangles))
+    return _run("area", points, triangles)
 
 
 def triangle_circumradius(points, triangles=None):
     """Circumradius R = abc / (4A), (m,); ``+inf`` for zero-area triangles (or R > 1e60 l_max)."""
-    return _measure["circumradius"](*_inputs(points, triangles))
+    return _run("circumradius", points, triangles)
 
 
 def triangle_inradius(points, triangles=None):
     """Inradius r = 2A / perimeter, (m,); 0 for zero-area triangles."""
-    return _measure["inradius"](*_inputs(points, triangles))
+    return _run("inradius", points, triangles)
 
 
 def triangle_radius_edge_ratio(points, triangles=None):
@@ -284,12 +300,12 @@ def triangle_radius_edge_ratio(points, triangles=None):
     algorithms for triangular mesh generation"; R/l_min = 1 / (2 sin(min angle))).
     ``+inf`` for zero-area triangles.
     """
-    return _measure["radius_edge_ratio"](*_inputs(points, triangles))
+    return _run("radius_edge_ratio", points, triangles)
 
 
 def triangle_radius_ratio(points, triangles=None):
     """Radius ratio 2r / R, (m,): 1 for equilateral, 0 for degenerate."""
-    return _measure["radius_ratio"](*_inputs(points, triangles))
+    return _run("radius_ratio", points, triangles)
 
 
 def triangle_aspect_ratio(points, triangles=None):
@@ -297,7 +313,7 @@ def triangle_aspect_ratio(points, triangles=None):
 
     ``+inf`` for zero-area triangles.
     """
-    return _measure["aspect_ratio"](*_inputs(points, triangles))
+    return _run("aspect_ratio", points, triangles)
 
 
 def triangle_mean_ratio(points, triangles=None):
@@ -312,7 +328,7 @@ def triangle_mean_ratio(points, triangles=None):
     Signed for 2D points (negative for clockwise triangles, in [-1, 1]); in [0, 1]
     for 3D points.
     """
-    return _measure["mean_ratio"](*_inputs(points, triangles))
+    return _run("mean_ratio", points, triangles)
 
 
 def triangle_bank_smith(points, triangles=None):
@@ -322,7 +338,7 @@ def triangle_bank_smith(points, triangles=None):
     Numer. Anal. 34. Identical to :func:`triangle_mean_ratio` (same signs: signed
     in 2D).
     """
-    return _measure["mean_ratio"](*_inputs(points, triangles))
+    return _run("mean_ratio", points, triangles)
 
 
 def triangle_equiangularity(points, triangles=None):
@@ -333,4 +349,4 @@ def triangle_equiangularity(points, triangles=None):
     Larger is worse; the supremum, for a triangle with angles (0, 0, pi), is
     2 pi^2 / 3.
     """
-    return _measure["equiangularity"](*_inputs(points, triangles))
+    return _run("equiangularity", points, triangles)

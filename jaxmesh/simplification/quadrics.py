@@ -25,6 +25,7 @@ All three are pure and differentiable; the simplifier calls them through
 
 from __future__ import annotations
 
+import functools
 import time
 
 import jax
@@ -32,6 +33,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _jit
+from ..batch import MeshBatch
+from ..errors import MeshError
 
 __all__ = [
     "QUADRIC_SIZE",
@@ -206,16 +209,36 @@ def _cols(a):
     return [a[..., i] for i in range(a.shape[-1])]
 
 
-def face_quadrics(vertices, faces, *, area_weighted: bool = True):
+def face_quadrics(vertices, faces=None, *, area_weighted: bool = True):
     """Plane quadric of every face, ``(11, m)``: column f is face f's quadric.
 
     vertices (n, 3) float64, faces (m, 3) int. Area-weighted (w = area) by default,
     else w = 1; a zero-area face gives the zero quadric. Differentiable in vertices.
+
+    A :class:`~jaxmesh.MeshBatch` of 3D triangle meshes in place of ``vertices``
+    (``faces=None``) gives ``(size, 11, m_cap)`` in one jitted program, the zero quadric
+    (the neutral element of the sums QEM takes) in the empty face slots.
     """
+    if isinstance(vertices, MeshBatch):
+        if faces is not None or vertices.cell_width != 3 or vertices.dim != 3:
+            raise MeshError("face_quadrics(batch) takes a MeshBatch of 3D triangle meshes alone")
+        return _batched_face_quadrics(vertices, bool(area_weighted))
+    if faces is None:
+        raise MeshError("face_quadrics(vertices, faces) needs faces")
     v = jnp.asarray(vertices, dtype=jnp.float64)
     f = np.asarray(faces)
     p = [v[f[:, k]] for k in range(3)]
     return jnp.stack(_face_quadrics_v(*[c for pk in p for c in _cols(pk)], bool(area_weighted)))
+
+
+@functools.partial(jax.jit, static_argnums=1)
+def _batched_face_quadrics(batch, area_weighted):
+    points, faces, mask = batch.flat()
+    p = [points[faces[:, k]] for k in range(3)]
+    q = jnp.stack(_face_quadrics_v(*[pk[:, i] for pk in p for i in range(3)], area_weighted))
+    B, m = batch.cell_mask.shape
+    q = jnp.where(mask[None, :], q, 0.0).reshape(QUADRIC_SIZE, B, m)
+    return jnp.transpose(q, (1, 0, 2))[: batch.size]
 
 
 def edge_quadrics(a, b, normals, weight, *, length_weighted: bool = True):

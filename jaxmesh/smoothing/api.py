@@ -19,6 +19,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..batch import MeshBatch
 from ..errors import MeshError
 from .._kernels import lawson as _lk
 from .._numba import kernel_array
@@ -562,7 +563,7 @@ def _output(prob, st):
     return trusted(TetMesh, points=pts, tets=cells)
 
 
-def sweep(points, cells, movable, method: str = "odt", weights=None):
+def sweep(points, cells=None, movable=None, method: str = "odt", weights=None):
     """One Jacobi sweep as a pure JAX function (no guard, no flips): jit-, vmap- and grad-able.
 
     points: (n, d) float64 (d = 2 or 3); cells: (m, d+1) int, positively
@@ -570,9 +571,18 @@ def sweep(points, cells, movable, method: str = "odt", weights=None):
     clipping at the boundary here); weights: (m,) per-cell weights or None.
     Returns the new points (n, d); vertices that are not movable, or touch no
     cell, keep their coordinates exactly.
+
+    A :class:`~jaxmesh.MeshBatch` in place of ``points`` (``cells=None``) sweeps every mesh
+    in one jitted program and returns the batch with new points; ``movable`` is then
+    ``(B_cap, n_cap)`` bool (default: the interior points, ``point_mask & ~boundary_mask()``)
+    and ``weights`` ``(B_cap, m_cap)``. Padding points never move.
     """
     if method not in ("odt", "laplace", "cvt"):
         raise MeshError(f"sweep method={method!r}; expected 'odt', 'laplace' or 'cvt'")
+    if isinstance(points, MeshBatch):
+        return _sweep_batch(points, cells, movable, method, weights)
+    if cells is None or movable is None:
+        raise MeshError("sweep(points, cells, movable, ...) needs cells and movable (or a MeshBatch alone)")
     points = jnp.asarray(points)
     cells = jnp.asarray(cells)
     d = points.shape[-1]
@@ -587,3 +597,35 @@ def sweep(points, cells, movable, method: str = "odt", weights=None):
     new = _sw.apply(X, sums, mass, jnp.asarray(movable, bool), None)
     return jnp.stack(new, axis=1)
 
+
+
+def _sweep_batch(batch, cells, movable, method, weights):
+    if cells is not None:
+        raise MeshError("a MeshBatch carries its own cells: call sweep(batch, movable=...)")
+    B, n, d = batch.points.shape
+    if method == "cvt" and d != 2:
+        raise MeshError("method='cvt' is for 2D meshes")
+    if movable is None:
+        movable = batch.point_mask & ~batch.boundary_mask()
+    movable = jnp.asarray(movable, bool)
+    if movable.shape != (B, n):
+        raise MeshError(f"movable must have shape {(B, n)} (B_cap, n_cap), got {tuple(movable.shape)}")
+    m = batch.cells.shape[1]
+    w = batch.cell_mask.astype(jnp.float64) if weights is None else jnp.asarray(weights, jnp.float64)
+    if w.shape != (B, m):
+        raise MeshError(f"weights must have shape {(B, m)} (B_cap, m_cap), got {tuple(w.shape)}")
+    return batch.replace_points(_batched_sweep(batch, movable & batch.point_mask, w * batch.cell_mask, method))
+
+
+@functools.partial(jax.jit, static_argnames="method")
+def _batched_sweep(batch, movable, weights, method):
+    """The batch as one mesh (:meth:`MeshBatch.flat`): scatters drop the out-of-range empty slots."""
+    points, cells, _ = batch.flat()
+    B, n, d = batch.points.shape
+    X = tuple(points[:, a] for a in range(d))
+    C = tuple(cells[:, j] for j in range(cells.shape[1]))
+    hard = tuple(jnp.zeros(cells.shape[0], bool) for _ in range(3))
+    acc = functools.partial(_sw.accumulate_scatter, points.shape[0], C)
+    sums, mass, _ = _sw.proposal(method, X, C, weights.reshape(-1), hard, acc)
+    new = _sw.apply(X, sums, mass, movable.reshape(-1), None)
+    return jnp.stack(new, axis=1).reshape(B, n, d)

@@ -55,6 +55,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _jit
+from ..batch import MeshBatch
 from ..errors import MeshError
 from ..mesh import unpack
 from .._jaxops import cross, cross2, dot, safe_div, safe_pow, sub
@@ -69,6 +70,7 @@ __all__ = [
     "shape_barrier",
     "inverse_mean_ratio",
     "simplex_terms",
+    "measure_coefficients",
     "minimize_energy",
 ]
 
@@ -222,7 +224,11 @@ def odt_energy(points, cells=None, weights=None):
     interpolant of ``|x|^2`` minus ``|x|^2``. Differentiable in points; compiles once
     per shape. The one ODT energy of jaxmesh: also ``jaxmesh.smoothing.odt_energy``,
     and the ``history["odt_energy"]`` that :func:`jaxmesh.smooth` records per sweep.
+    A :class:`~jaxmesh.MeshBatch` in place of ``points`` gives the ``(size,)`` energies of its meshes
+    (one jitted program; ``weights`` then ``(B_cap, m_cap)``).
     """
+    if isinstance(points, MeshBatch):
+        return _batch_energy("odt", points, cells, weights)
     points, cells, _ = _mesh_arrays(points, cells)
     return _odt_energy(points, cells, _weights_array(weights, cells.shape[0]))
 
@@ -233,7 +239,11 @@ def mean_ratio_energy(points, cells=None, weights=None):
     Shapes as :func:`odt_energy`. ``q`` is :func:`jaxmesh.triangle_mean_ratio` /
     :func:`jaxmesh.tet_mean_ratio`; below :data:`QUALITY_FLOOR` (flat and inverted
     elements) ``1/q`` continues along its tangent, so value and gradient stay finite.
+    A :class:`~jaxmesh.MeshBatch` in place of ``points`` gives the ``(size,)`` energies of its meshes
+    (one jitted program; ``weights`` then ``(B_cap, m_cap)``).
     """
+    if isinstance(points, MeshBatch):
+        return _batch_energy("mean-ratio", points, cells, weights)
     points, cells, _ = _mesh_arrays(points, cells)
     return _mean_ratio_energy(points, cells, _weights_array(weights, cells.shape[0]))
 
@@ -242,9 +252,46 @@ def inversion_barrier(points, cells=None, weights=None, *, tau=1e-2):
     """``sum_T w_T phi(q_T)`` with :func:`shape_barrier` phi and q the signed mean ratio.
 
     Shapes as :func:`odt_energy`. Zero when every element has mean ratio >= tau.
+    A :class:`~jaxmesh.MeshBatch` in place of ``points`` gives the ``(size,)`` energies of its meshes
+    (one jitted program; ``weights`` then ``(B_cap, m_cap)``).
     """
+    if isinstance(points, MeshBatch):
+        return _batch_energy("barrier", points, cells, weights, jnp.float64(tau))
     points, cells, _ = _mesh_arrays(points, cells)
     return _inversion_barrier(points, cells, _weights_array(weights, cells.shape[0]), tau)
+
+
+#: Per-cell terms of the energies, for the batched path: (measure, sum_sq, q, d, *extra) -> (m,).
+_CELL_TERMS = {
+    "odt": lambda measure, sum_sq, q, d: odt_cell_energy(measure, sum_sq, d),
+    "mean-ratio": lambda measure, sum_sq, q, d: inverse_mean_ratio(q),
+    "barrier": lambda measure, sum_sq, q, d, tau: shape_barrier(q, tau),
+}
+
+
+def _batch_energy(kind: str, batch, cells, weights, *extra):
+    """Per-mesh energies ``(size,)`` of a MeshBatch, one jitted program (padding cells weigh 0)."""
+    if cells is not None:
+        raise MeshError("a MeshBatch carries its own cells: call the energy with the batch alone")
+    if batch.cell_width != batch.dim + 1:
+        raise MeshError(f"the energies are for triangles in 2D and tets in 3D; the batch holds "
+                        f"{batch.cell_width}-vertex cells in {batch.dim}D")
+    shape = tuple(batch.cell_mask.shape)
+    if weights is not None and np.shape(weights) != shape:
+        raise MeshError(f"weights must have shape {shape} (B_cap, m_cap) for this batch, got {np.shape(weights)}")
+    w = jnp.ones(shape) if weights is None else jnp.asarray(weights, jnp.float64)
+    return _batched_energies(kind, batch, w, *extra)
+
+
+@functools.partial(jax.jit, static_argnums=0)
+def _batched_energies(kind, batch, weights, *extra):
+    """The batch as one mesh (:meth:`~jaxmesh.MeshBatch.flat`), its cell terms summed per mesh."""
+    points, cells, mask = batch.flat()
+    B, m = batch.cell_mask.shape
+    measure, sum_sq, q = _terms_of(points, cells)
+    terms = _CELL_TERMS[kind](measure, sum_sq, q, points.shape[1], *extra)
+    w = jnp.where(mask, weights.reshape(-1), 0.0)
+    return jnp.sum((w * terms).reshape(B, m), axis=1)[: batch.size]
 
 
 # --------------------------------------------------------------------------- minimisation
@@ -431,7 +478,7 @@ MIN_STEP_SCALE = 1e-6
 _BISECTIONS = 30
 
 
-def _measure_coefficients(edges, d_edges):
+def measure_coefficients(edges, d_edges):
     """Coefficients of ``m(a) = c_0 + c_1 a + ... + c_d a^d``, d! times the signed measure
     of the cell with edge vectors ``edges + a * d_edges`` (the determinant is multilinear)."""
     if len(edges) == 2:
@@ -466,7 +513,7 @@ def _step_limit(u, direction, data, pre):
     disp = tuple(tuple(e[:, slot] for e in ext) for slot in data["slot"])
     edges = _cell_edges(tuple(tuple(x[0] for x in corner) for corner in disp), data)
     d_edges = tuple(tuple(disp[j + 1][k][1] - disp[0][k][1] for k in range(d)) for j in range(d))
-    c = _measure_coefficients(edges, d_edges)
+    c = measure_coefficients(edges, d_edges)
     considered = (data["moving"] > 0) & (c[0] > 0)
 
     def admissible(a):
