@@ -256,11 +256,14 @@ class MeshBatch:
         tet). Computed on the host; ``point_mask & ~boundary_mask()`` are the interior points."""
         from .topology import boundary_edges, boundary_faces
 
+        pk = self.packed()
+        mesh_of = np.repeat(np.arange(self.size), np.diff(pk.point_offsets))
+        cells = pk.cells + pk.point_offsets[np.repeat(np.arange(self.size), np.diff(pk.cell_offsets))][:, None]
         out = np.zeros(self.point_mask.shape, bool)
-        for b, (p, c) in enumerate(self.arrays()):
-            if len(c):
-                on = boundary_faces(c, len(p)) if self.cell_width == 4 else boundary_edges(c, len(p))
-                out[b, np.unique(on)] = True
+        if len(cells):  # the meshes as one (disjoint) mesh: one topology pass for the whole batch
+            find = boundary_faces if self.cell_width == 4 else boundary_edges
+            on = np.unique(find(cells, len(pk.points)))
+            out[mesh_of[on], on - pk.point_offsets[mesh_of[on]]] = True
         return jnp.asarray(out)
 
     def split_cells(self, values) -> list[np.ndarray]:
