@@ -20,6 +20,7 @@ optimisers must accept tangled meshes; :func:`check_cells` reports them.
 from __future__ import annotations
 
 import dataclasses
+import sys
 from types import MappingProxyType
 from typing import Mapping
 
@@ -427,6 +428,13 @@ def check_cells(mesh_or_points, cells=None, *, rtol: float = 1e-12) -> CellCheck
     degenerate = np.abs(m) <= rtol * scale
     inverted = (m < 0) & ~degenerate if signed else np.zeros(len(m), bool)
     return CellCheck(np.flatnonzero(degenerate), np.flatnonzero(inverted), len(cells))
+
+
+def is_batch(x) -> bool:
+    """Whether ``x`` is a :class:`~jaxmesh.MeshBatch`, without importing :mod:`jaxmesh.batch` (and JAX): if that
+    module was never imported, no batch exists."""
+    module = sys.modules.get("jaxmesh.batch")
+    return module is not None and isinstance(x, module.MeshBatch)
 
 
 def unpack(mesh_or_points, cells, *, kinds=None, names=("points", "cells")):

@@ -303,3 +303,48 @@ def test_rotation_invariance_of_batched_min_angle(planar):
     a = np.asarray(jaxmesh.triangle_min_angle(MeshBatch.from_meshes(planar)))
     r = np.asarray(jaxmesh.triangle_min_angle(MeshBatch.from_meshes([(p @ R.T, t) for p, t in planar])))
     np.testing.assert_allclose(r, a, rtol=1e-12, atol=1e-13)
+
+
+# --------------------------------------------------------------------------- numba: flips over a batch
+
+
+def _shuffled_grid(k, seed):
+    """A valid, non-Delaunay triangulation: a jittered k x k grid, each square split along a random diagonal."""
+    r = np.random.default_rng(seed)
+    x, y = np.meshgrid(np.arange(k), np.arange(k))
+    p = np.column_stack([x.ravel(), y.ravel()]).astype(float) + r.uniform(-0.2, 0.2, (k * k, 2))
+    t = []
+    for j in range(k - 1):
+        for i in range(k - 1):
+            v = j * k + i
+            t += [[v, v + 1, v + k + 1], [v, v + k + 1, v + k]] if r.random() < 0.5 else [[v, v + 1, v + k],
+                                                                                       [v + 1, v + k + 1, v + k]]
+    return p, np.array(t)
+
+
+def _canon(t):
+    return sorted(tuple(int(x) for x in np.roll(r, -int(np.argmin(r)))) for r in t)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.lists(st.integers(3, 12), min_size=1, max_size=4), st.integers(0, 2**16))
+def test_make_delaunay_batch_equals_each_mesh(sizes, seed):
+    meshes = [_shuffled_grid(k, seed + i) for i, k in enumerate(sizes)]
+    out, info = jaxmesh.make_delaunay(MeshBatch.from_meshes(meshes), return_info=True)
+    flips = 0
+    for (p, t), m in zip(meshes, out.unbatch()):
+        _, want, one = jaxmesh.make_delaunay(p, t, return_info=True)
+        assert _canon(m.triangles) == _canon(want)  # jittered grids: no four cocircular points
+        np.testing.assert_array_equal(m.points, p)
+        flips += one.n_flips
+    assert info.n_flips == flips
+
+
+def test_make_delaunay_batch_names_the_bad_mesh():
+    good, (p, t) = _shuffled_grid(4, 0), _shuffled_grid(6, 1)
+    t = t.copy()
+    t[3] = t[3][::-1]
+    with pytest.raises(MeshError, match=r"mesh 1 of the batch: triangles\[3\]"):
+        jaxmesh.make_delaunay(MeshBatch.from_meshes([good, (p, t)]))
+    with pytest.raises(MeshError, match="2D triangle"):
+        jaxmesh.make_delaunay(MeshBatch.from_meshes([_solid(10, 0)]))

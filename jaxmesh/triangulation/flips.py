@@ -25,8 +25,8 @@ import numpy as np
 
 from .. import topology
 from .._numba import kernel_array
-from ..errors import MeshError
-from ..mesh import TriMesh, as_given, as_index_array, as_points, check_distinct_vertices, trusted, unpack
+from ..errors import InternalError, MeshError
+from ..mesh import TriMesh, as_given, as_index_array, as_points, check_distinct_vertices, is_batch, trusted, unpack
 from .._kernels import lawson as _k
 from .._kernels import quality_flips as _qf
 
@@ -144,7 +144,15 @@ def make_delaunay(points, triangles=None, constrained_edges=None, *, return_info
     edge that is not in the mesh, or (never seen; Lawson's loop terminates after
     O(n^2) flips) when ``n^2 + 1000`` flips did not finish. A triangulation
     that wraps around a vertex more than once is not detected.
+
+    A :class:`~jaxmesh.MeshBatch` of 2D triangle meshes in place of ``points`` (no
+    ``triangles``, no ``constrained_edges``: each mesh's boundary stays) is flipped in one
+    kernel call over the meshes as one disjoint triangulation (Lawson's flips are local, so
+    no flip crosses from one mesh to another), and a MeshBatch of the same capacities comes
+    back; ``FlipInfo.n_flips`` is then the total.
     """
+    if is_batch(points):
+        return _make_delaunay_batch(points, triangles, constrained_edges, return_info)
     mesh, p, tri, nbr, con = prepare(points, triangles, constrained_edges)
     if len(tri) == 0:
         return _result(mesh, p, tri, 0, return_info)
@@ -155,6 +163,37 @@ def make_delaunay(points, triangles=None, constrained_edges=None, *, return_info
     if status != 0:
         raise MeshError(f"Lawson flips did not finish within the cap of {cap} flips (is the triangulation overlapping?)")
     return _result(mesh, p, tri, int(n_flips), return_info)
+
+
+def _make_delaunay_batch(batch, triangles, constrained_edges, return_info):
+    if triangles is not None or constrained_edges is not None:
+        raise MeshError("make_delaunay(batch) takes the MeshBatch alone (its cells; no constrained edges)")
+    if batch.cell_width != 3 or batch.dim != 2:
+        raise MeshError(f"make_delaunay needs 2D triangle meshes; the batch holds {batch.cell_width}-vertex cells "
+                        f"in {batch.dim}D")
+    pk = batch.packed()
+    mesh_of_cell = np.repeat(np.arange(batch.size), np.diff(pk.cell_offsets))
+    union = pk.cells + pk.point_offsets[mesh_of_cell][:, None]
+    try:
+        _, flipped, info = make_delaunay(pk.points, union, return_info=True)
+    except MeshError as e:  # find the mesh at fault and report its own error
+        for b in range(batch.size):
+            try:
+                prepare(*pk.mesh(b))
+            except MeshError as own:
+                raise MeshError(f"mesh {b} of the batch: {own}") from None
+        raise
+    # every flip keeps a triangle's vertices in one mesh, and the kernel rewrites rows in place,
+    # so row r of the output still belongs to mesh_of_cell[r]
+    tri = np.asarray(flipped) - pk.point_offsets[mesh_of_cell][:, None]
+    if len(tri) and (tri.min() < 0 or (tri >= np.diff(pk.point_offsets)[mesh_of_cell][:, None]).any()):
+        raise InternalError("make_delaunay(batch): a flipped triangle left its mesh's rows")
+    from ..batch import MeshBatch, Packed
+
+    B, n_cap, m_cap = batch.capacities
+    result = MeshBatch.from_packed(Packed(pk.points, tri, pk.point_offsets, pk.cell_offsets), n_cap=n_cap,
+                                   m_cap=m_cap, b_cap=B)
+    return (result, info) if return_info else result
 
 
 def prepare(points, triangles=None, constrained_edges=None):
