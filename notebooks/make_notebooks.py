@@ -8,6 +8,8 @@ from pathlib import Path
 import nbformat
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 
+from nb_experiments import EXPERIMENTS
+
 ROOT = Path(__file__).resolve().parents[1]  # the repository
 
 QUALITY = [
@@ -1869,6 +1871,7 @@ NOTEBOOKS = {
     "07_ga": _with_ids("07_ga", SCAN_TO_MESH),
     "08_improve": _with_ids("08_improve", IMPROVE),
     "09_tets": _with_ids("09_tets", TETS),
+    "10_experiments": _with_ids("10_experiments", EXPERIMENTS),
 }
 
 
