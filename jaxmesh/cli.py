@@ -170,7 +170,7 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
     """The command line. ``light``: enough for ``jaxmesh --help`` / ``--version`` only (no JAX, no numba:
     the commands' option choices and the quality measure names are left out). ``command``: only that
     command's choices and help are complete (the others' cost imports: smoothing's methods, numba)."""
-    from . import __version__
+    from . import __version__, bench
 
     smooth_methods = epilog_quality = None
     if not light and command in (None, "smooth", "triangulate"):
@@ -305,7 +305,7 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
     d = sub.add_parser("demo", help="run the main job on a mesh shipped in the package", epilog=_epilog_demo, formatter_class=argparse.RawDescriptionHelpFormatter)
     d.add_argument("--out", default="jaxmesh-demo", help="output folder (default ./jaxmesh-demo)")
     d.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    return p
+    return bench.add_parser(p, sub)
 
 
 def _check_extensions(*paths) -> None:
@@ -990,7 +990,7 @@ def main(argv=None) -> int:
     try:
         return {"quality": _cmd_quality, "demo": _cmd_demo, "triangulate": _cmd_triangulate,
                 "smooth": _cmd_smooth, "simplify": _cmd_simplify, "scan2mesh": _cmd_scan2mesh,
-                "improve": _cmd_improve, "tetrahedralize": _cmd_tetrahedralize}[args.command](args)
+                "improve": _cmd_improve, "tetrahedralize": _cmd_tetrahedralize}.get(args.command, args.run)(args)
     except (MeshError, FileNotFoundError) as e:
         print(f"jaxmesh {args.command}: error: {e}", file=sys.stderr)
         return 2
