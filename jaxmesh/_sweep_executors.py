@@ -124,11 +124,16 @@ def _run_with_alarm(task, params, timeout) -> dict:
 # --- a pool of spawned worker processes ----------------------------------------------------------------------
 
 
-def _worker_main(conn, task_bytes: bytes, env: dict) -> None:
-    """A worker's life: set the one-thread environment, load the task, then run what the parent sends until it
-    sends None (or goes away)."""
+def _worker_main(conn, task_bytes: bytes, env: dict, core=None) -> None:
+    """A worker's life: set the one-thread environment (and pin itself to ``core``), load the task, then run what
+    the parent sends until it sends None (or goes away)."""
     for k, v in env.items():
         os.environ.setdefault(k, v)
+    if core is not None:
+        try:
+            os.sched_setaffinity(0, {core})
+        except OSError:  # a core taken away since the parent looked: run unpinned
+            pass
     try:
         task = pickle.loads(task_bytes)
     except BaseException as e:  # noqa: BLE001 - the parent reports it and stops the sweep
@@ -149,9 +154,10 @@ def _worker_main(conn, task_bytes: bytes, env: dict) -> None:
 class _Worker:
     """One spawned worker process, its end of the pipe, and the run it holds (key, params, deadline)."""
 
-    def __init__(self, ctx, task_bytes: bytes):
+    def __init__(self, ctx, task_bytes: bytes, core=None):
         self.conn, child = ctx.Pipe(duplex=True)
-        self.process = ctx.Process(target=_worker_main, args=(child, task_bytes, WORKER_ENV), daemon=True,
+        self.core = core
+        self.process = ctx.Process(target=_worker_main, args=(child, task_bytes, WORKER_ENV, core), daemon=True,
                                    name="jaxmesh-sweep-worker")
         self.process.start()
         child.close()
@@ -181,7 +187,8 @@ def run_local(task_bytes: bytes, todo, n_workers: int, timeout, ledger) -> None:
 
     ctx = multiprocessing.get_context("spawn")
     queue = collections.deque(todo)
-    workers = [_Worker(ctx, task_bytes) for _ in range(min(n_workers, len(todo)))]
+    cores = _cores_for(min(n_workers, len(todo)))
+    workers = [_Worker(ctx, task_bytes, core) for core in cores]
     start_failures = 0
     # every pass of the loop handles at least one message, death or deadline, except the few woken early
     cap = 10 * (len(todo) * (ledger.retries + 1) + len(workers)) + 1000
@@ -199,11 +206,22 @@ def run_local(task_bytes: bytes, todo, n_workers: int, timeout, ledger) -> None:
                 replace, start_failures = _attend(w, queue, timeout, ledger, start_failures)
                 if replace:
                     w.stop(kill=True)
-                    workers[i] = _Worker(ctx, task_bytes)
+                    workers[i] = _Worker(ctx, task_bytes, w.core)
         raise RuntimeError(f"jaxmesh.sweep: the local pool's loop ran {cap} passes without finishing (a bug)")
     finally:
         for w in workers:
             w.stop()
+
+
+def _cores_for(n: int) -> list:
+    """The core each of ``n`` workers is pinned to: one core each while there are enough (XLA keeps a thread
+    pool of its own whatever its flags say, so an unpinned worker spreads over several cores and n workers do
+    not scale n-fold), else None (no pinning) for all."""
+    try:
+        available = sorted(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # no affinity on this platform
+        return [None] * n
+    return available[:n] if n <= len(available) else [None] * n
 
 
 def _attend(w: _Worker, queue, timeout, ledger, start_failures: int) -> tuple[bool, int]:

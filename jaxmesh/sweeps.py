@@ -12,7 +12,9 @@ Where the runs go (``executor``):
   parent ran JAX deadlocks in its first JAX computation, see :mod:`jaxmesh._config`), so the pool works whatever
   this process did before. Each worker runs one task at a time on one thread: XLA's and numba's thread pools
   are set to one thread (:data:`WORKER_ENV`, left alone where the variable is already set), so ``n`` workers
-  share ``n`` cores without oversubscribing them. Each worker pays JAX's and numba's start-up and its first
+  share ``n`` cores without oversubscribing them; while there are no more workers than cores, each is also pinned
+  to a core of its own (``os.sched_setaffinity``; XLA keeps a few threads of its own whatever its flags say, and
+  unpinned they let one worker use more than a core, two workers less). Each worker pays JAX's and numba's start-up and its first
   compiles once (JAX's persistent compilation cache and numba's ``cache=True`` make that a load from disk after
   the first process ever compiled a program).
 - ``"serial"``: in this process, one run after the other (for debugging: breakpoints and tracebacks work).

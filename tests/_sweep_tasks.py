@@ -75,3 +75,8 @@ def _first_time(path: str) -> bool:
 
 def touch(path: str) -> None:
     Path(path).touch()
+
+
+def affinity(x):
+    """The cores this worker process may run on (sorted, as a string) and its pid."""
+    return {"cores": ",".join(str(c) for c in sorted(os.sched_getaffinity(0))), "worker_pid": os.getpid()}

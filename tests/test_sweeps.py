@@ -231,3 +231,16 @@ def test_missing_pandas_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now raises ImportError
     with pytest.raises(ImportError, match=r"pip install jaxmesh\[sweep\]"):
         jaxmesh.sweep(tasks.square, {"x": [1]}, executor="serial", progress=False)
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2,
+                    reason="needs two cores and os.sched_getaffinity")
+def test_workers_are_pinned_one_per_core():
+    df = jaxmesh.sweep(tasks.affinity, {"x": list(range(8))}, executor=2, progress=False)
+    assert (df["status"] == "ok").all()
+    mine = sorted(os.sched_getaffinity(0))
+    by_worker = df.groupby("worker_pid")["cores"].unique()
+    for cores in by_worker:  # each worker sat on one core of its own, the first two this process may use
+        assert len(cores) == 1 and len(cores[0].split(",")) == 1
+    used = [int(c[0]) for c in by_worker]
+    assert len(set(used)) == len(used) and set(used) <= set(mine[:2])
