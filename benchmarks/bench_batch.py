@@ -10,7 +10,8 @@ through the single-mesh public calls. Both sides run ``jaxmesh.triangle_quality`
 
 Reported: per-triangle throughput of the batched call against the single mesh (warm medians, first call
 minus warm median as compile time), the time to build the batch (``MeshBatch.from_meshes`` and its
-interior-vertex mask, paid once per batch), the ratio with that set-up included, and how many programs a
+interior-vertex mask, paid once per batch) and the single mesh's (its interior-vertex mask), the ratio with
+each side's set-up included, and how many programs a
 second batch of other meshes of similar sizes compiled (the bucket rule's promise: none). Writes
 ``benchmarks/out/batch.json`` and appends a table to ``benchmarks/RESULTS.md``.
 """
@@ -103,7 +104,12 @@ def run(count: int, triangles: int, repeat: int) -> dict:
         return jaxmesh.triangle_quality(batch), sweep(batch, movable=movable).points
 
     P, T = union(ms)
-    mov = interior(P, T)
+    setups1 = []
+    for _ in range(3):  # the single mesh's set-up: its interior-vertex mask (the sweep's movable)
+        t = time.perf_counter()
+        mov = interior(P, T)
+        setups1.append(time.perf_counter() - t)
+    single_setup = float(np.median(setups1))
 
     def single():
         return jaxmesh.triangle_quality(P, T), sweep(P, T, mov)
@@ -129,8 +135,8 @@ def run(count: int, triangles: int, repeat: int) -> dict:
         "meshes": count, "triangles_per_mesh": [int(len(t)) for _, t in ms], "triangles": int(m_total),
         "capacities": {"B": B, "n": n_cap, "m": m_cap}, "padding": float(B * m_cap / m_total - 1.0),
         "batch_s": b_warm, "batch_compile_s": b_compile, "single_s": s_warm, "single_compile_s": s_compile,
-        "setup_s": setup, "throughput_ratio": s_warm / b_warm,
-        "throughput_ratio_with_setup": s_warm / (b_warm + setup),
+        "setup_s": setup, "single_setup_s": single_setup, "throughput_ratio": s_warm / b_warm,
+        "throughput_ratio_with_setup": (s_warm + single_setup) / (b_warm + setup),
         "second_batch_compiles": int(sum(after) - sum(before)), "same_values": same,
         "second_batch_caps_default": list(MeshBatch.from_meshes(meshes(4, triangles, seed=2)).capacities[1:]),
     }
@@ -151,9 +157,10 @@ def table(r: dict, machine: dict, date: str) -> str:
         f"| one mesh: triangle_quality + sweep | {r['single_s']:.3f} | {r['triangles'] / r['single_s'] / 1e6:.2f} | "
         f"{r['single_compile_s']:.2f} |",
         f"| batch set-up (from_meshes + interior mask) | {r['setup_s']:.3f} | | |",
+        f"| one mesh set-up (interior mask) | {r['single_setup_s']:.3f} | | |",
         "",
         f"Per-triangle throughput, batch / one mesh: **{r['throughput_ratio']:.2f}x** (target >= 0.8x); "
-        f"with the batch set-up included: {r['throughput_ratio_with_setup']:.2f}x. A second batch of other "
+        f"with each side's set-up included (paid once per batch / mesh): {r['throughput_ratio_with_setup']:.2f}x. A second batch of other "
         f"meshes of similar sizes compiled {r['second_batch_compiles']} new programs. Values equal the "
         f"single mesh's: {r['same_values']}.",
         "",

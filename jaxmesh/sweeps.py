@@ -130,7 +130,10 @@ def sweep(task, grid, *, executor=None, timeout=None, retries=0, results=None, p
 
     done = store.load({key for key, _ in points}) if store else {}
     todo = [(key, params) for key, params in points if key not in done]
-    from tqdm.auto import tqdm
+    if progress:  # tqdm.auto picks the notebook bar (and warns when ipywidgets is missing): only when asked
+        from tqdm.auto import tqdm
+    else:
+        from tqdm import tqdm
 
     bar = tqdm(total=len(points), initial=len(points) - len(todo), desc="sweep", unit="run", disable=not progress,
                file=sys.stderr, dynamic_ncols=True)
