@@ -168,6 +168,16 @@ class MeshBatch:
         return cls._from_padded(P, C, n, m, len(arrays))
 
     @classmethod
+    def from_points(cls, point_sets, *, n_cap: int | None = None, b_cap: int | None = None) -> "MeshBatch":
+        """A batch of point sets with no cells yet (cell width 3 for 2D points, 4 for 3D), for
+        :func:`jaxmesh.delaunay` of many sets in one call."""
+        sets = list(point_sets)
+        if not sets:
+            raise MeshError("MeshBatch.from_points needs at least one point set")
+        d = np.shape(sets[0])[-1] if np.ndim(sets[0]) == 2 else 2
+        return cls.from_meshes([(p, np.zeros((0, d + 1), np.int64)) for p in sets], n_cap=n_cap, b_cap=b_cap)
+
+    @classmethod
     def _from_padded(cls, P, C, n, m, size):
         pm = np.arange(P.shape[1])[None, :] < n[:, None]
         cm = np.arange(C.shape[1])[None, :] < m[:, None]

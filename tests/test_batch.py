@@ -10,6 +10,7 @@ the jitted programs' caches.
 from __future__ import annotations
 
 import math
+import warnings
 
 import jax
 import jax.numpy as jnp
@@ -348,3 +349,49 @@ def test_make_delaunay_batch_names_the_bad_mesh():
         jaxmesh.make_delaunay(MeshBatch.from_meshes([good, (p, t)]))
     with pytest.raises(MeshError, match="2D triangle"):
         jaxmesh.make_delaunay(MeshBatch.from_meshes([_solid(10, 0)]))
+
+
+# --------------------------------------------------------------------------- numba: Delaunay of many point sets
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.lists(st.tuples(st.integers(3, 80), st.booleans(), st.booleans()), min_size=1, max_size=5),
+       st.integers(0, 2**16))
+def test_delaunay_of_a_batch_is_each_sets_bit_for_bit(specs, seed):
+    """Random sets, integer grids (cocircular everywhere) and sets with repeated points."""
+    rng = np.random.default_rng(seed)
+    sets = []
+    for n, grid, repeats in specs:
+        if grid:
+            k = max(int(math.sqrt(n)), 2)
+            p = np.array([(i, j) for i in range(k) for j in range(k + 1)], float)
+        else:
+            p = rng.random((n, 2))
+        if repeats:
+            p = np.concatenate([p, p[rng.integers(0, len(p), 3)]])
+        sets.append(p)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        out = jaxmesh.delaunay(MeshBatch.from_points(sets))
+    assert any("merged" in str(w.message) for w in caught) == any(r for _, _, r in specs)
+    for p, m in zip(sets, out.unbatch()):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            want = jaxmesh.delaunay(p)
+        np.testing.assert_array_equal(m.triangles, want)
+        np.testing.assert_array_equal(m.points, p)
+
+
+def test_delaunay_of_a_batch_names_the_bad_set_and_does_3d():
+    ok = np.random.default_rng(1).random((20, 2))
+    with pytest.raises(MeshError, match="point set 1 of the batch: .*collinear"):
+        jaxmesh.delaunay(MeshBatch.from_points([ok, np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])]))
+    with pytest.raises(MeshError, match="point set 0 of the batch: .*at least 3"):
+        jaxmesh.delaunay(MeshBatch.from_points([ok[:2], ok]))
+    with pytest.raises(MeshError, match="returns a MeshBatch"):
+        jaxmesh.delaunay(MeshBatch.from_points([ok]), return_hull=True)
+    solids = [np.random.default_rng(s).random((n, 3)) for s, n in enumerate((12, 30))]
+    out = jaxmesh.delaunay(MeshBatch.from_points(solids))
+    for p, m in zip(solids, out.unbatch()):
+        assert isinstance(m, TetMesh)
+        np.testing.assert_array_equal(m.tets, jaxmesh.delaunay(p))

@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import InternalError, MeshError
-from ..mesh import PSLG, TetMesh, TriMesh, as_points
+from ..mesh import PSLG, TetMesh, TriMesh, as_points, is_batch
 from . import _insert_kernels as _k
 from .._kernels.order import gather_xy, insertion_order
 
@@ -93,7 +93,18 @@ def delaunay(points, *, return_neighbors: bool = False, return_hull: bool = Fals
     points on a 2-core machine (Triangle: 1.1 s; Qhull: 12 s); exactly
     cocircular inputs such as integer grids are several times slower, as the
     exact incircle stage then runs for many tests.
+
+    A :class:`~jaxmesh.MeshBatch` (e.g. ``MeshBatch.from_points(point_sets)``; any cells it
+    holds are ignored) gives a MeshBatch of the Delaunay triangulations of its point sets:
+    2D sets in one numba kernel call, in parallel over the sets (each set's triangles are
+    those of ``delaunay`` of it alone, bit for bit); 3D sets one after the other. A set
+    with fewer than 3 distinct points, or all on a line, raises a MeshError naming it.
     """
+    if is_batch(points):
+        if return_neighbors or return_hull or return_mapping:
+            raise MeshError("delaunay(batch) returns a MeshBatch; return_neighbors / return_hull / return_mapping "
+                            "are for one point set")
+        return _delaunay_batch(points)
     if isinstance(points, TetMesh) or (np.ndim(points) == 2 and np.shape(points)[1] == 3):
         from ..tetrahedra.delaunay import delaunay_3d
 
@@ -103,6 +114,75 @@ def delaunay(points, *, return_neighbors: bool = False, return_hull: bool = Fals
     if len(pts) < 3:
         raise MeshError(f"Delaunay triangulation needs at least 3 distinct points; got {len(pts)} points")
     return _delaunay_in_order(pts, insertion_order(pts), return_neighbors, return_hull, return_mapping)
+
+
+def _delaunay_batch(batch):
+    from ..batch import MeshBatch
+
+    sets = [p for p, _ in batch.arrays()]
+    for b, p in enumerate(sets):
+        if len(p) < 3:
+            raise MeshError(f"point set {b} of the batch: Delaunay triangulation needs at least 3 distinct points; "
+                            f"got {len(p)} points")
+    if batch.dim == 3:
+        from ..tetrahedra.delaunay import delaunay_3d
+
+        cells = []
+        for b, p in enumerate(sets):
+            try:
+                cells.append(delaunay_3d(p))
+            except MeshError as e:
+                raise MeshError(f"point set {b} of the batch: {e}") from None
+    else:
+        cells = _triangulate_sets(sets)
+    B, n_cap, _ = batch.capacities
+    return MeshBatch.from_meshes(list(zip(sets, cells)), n_cap=n_cap, b_cap=B)
+
+
+def _triangulate_sets(sets):
+    """The 2D Delaunay triangles of every point set, from one parallel kernel call."""
+    from .. import _numba
+    from . import _batch_kernels
+
+    perms = [insertion_order(p) for p in sets]
+    offsets = np.concatenate([[0], np.cumsum([len(p) for p in sets])]).astype(np.int64)
+    xs = np.concatenate([p[perm, 0] for p, perm in zip(sets, perms)])
+    ys = np.concatenate([p[perm, 1] for p, perm in zip(sets, perms)])
+    out = np.empty(6 * offsets[-1], np.int64)
+    counts = np.zeros(len(sets), np.int64)
+    same = np.empty(offsets[-1], np.int64)
+    status = np.zeros(len(sets), np.int64)
+    _numba.use_forksafe_layer()  # before numba's pool can start: children forked later must survive it
+    with _numba.PARALLEL_LOCK:  # one parallel region at a time (workqueue aborts on two)
+        _batch_kernels.triangulate_many(xs, ys, offsets, out, counts, same, status)
+    cells, merged = [], 0
+    for b, (p, perm) in enumerate(zip(sets, perms)):
+        if status[b] in (_k.ALL_EQUAL, _k.ALL_COLLINEAR):
+            raise MeshError(f"point set {b} of the batch: {_degenerate_message(p, status[b])}")
+        if status[b] != _k.OK:  # pragma: no cover - an invariant of exact insertion failed
+            raise InternalError("triangulation._batch_kernels.triangulate_many", int(status[b]))
+        lo, hi = offsets[b], offsets[b + 1]
+        table, _, n_merged = _labels(perm, same[lo:hi], False)
+        merged += n_merged
+        cells.append(table[out[6 * lo: 6 * lo + 3 * counts[b]].reshape(-1, 3)])
+    if merged:
+        warnings.warn(f"delaunay: merged {merged} duplicate point(s) into the points they repeat", stacklevel=4)
+    return cells
+
+
+def _labels(perm, same, want_mapping: bool):
+    """``(table, mapping, merged)``: insertion label -> input index (each duplicate group named by its smallest
+    input index), input index -> the index it was merged into (None unless asked or merged), how many merged."""
+    n = len(perm)
+    merged = same != np.arange(n)
+    n_merged = int(np.count_nonzero(merged))
+    if not n_merged:
+        return perm, (np.arange(n) if want_mapping else None), 0
+    mapping = np.empty(n, np.int64)
+    mapping[perm] = perm[same]
+    smallest = np.full(n, n, np.int64)
+    np.minimum.at(smallest, mapping, np.arange(n))
+    return smallest[perm], smallest[mapping], n_merged
 
 
 def _delaunay_in_order(pts, perm, return_neighbors=False, return_hull=False, return_mapping=False):
@@ -121,20 +201,9 @@ def _delaunay_in_order(pts, perm, return_neighbors=False, return_hull=False, ret
         raise InternalError("triangulation._insert_kernels.triangulate", status)
     m, hull_next = _k.compact(tri, nbr, ntri, n, return_neighbors)
 
-    merged = same != np.arange(n)
-    n_merged = int(np.count_nonzero(merged))
+    table, mapping, n_merged = _labels(perm, same, return_mapping)
     if n_merged:
         warnings.warn(f"delaunay: merged {n_merged} duplicate point(s) into the points they repeat", stacklevel=3)
-        # Name each group by its smallest original index.
-        mapping = np.empty(n, np.int64)
-        mapping[perm] = perm[same]
-        smallest = np.full(n, n, np.int64)
-        np.minimum.at(smallest, mapping, np.arange(n))
-        table = smallest[perm]
-        mapping = smallest[mapping]
-    else:
-        table = perm
-        mapping = np.arange(n) if return_mapping else None
     _k.relabel(tri, 3 * m, table)
     triangles = tri[: 3 * m].reshape(m, 3)
 
