@@ -130,8 +130,23 @@ def run(count: int, triangles: int, repeat: int) -> dict:
     jax.block_until_ready(jaxmesh.triangle_quality(other))
     jax.block_until_ready(sweep(other).points)
     after = (_tq._batched_quality._cache_size(), _sa._batched_sweep._cache_size())
+    # numba side: Delaunay of every mesh's points, one parallel kernel call vs a loop of single calls
+    sets = [p for p, _ in ms]
+    jaxmesh.delaunay(MeshBatch.from_points(sets[:2]))  # compile (or load) the kernels first
+    jaxmesh.delaunay(sets[0])
+    loop_s, many_s = [], []
+    for _ in range(3):
+        t = time.perf_counter()
+        loop = [jaxmesh.delaunay(p) for p in sets]
+        loop_s.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        many = jaxmesh.delaunay(MeshBatch.from_points(sets))
+        many_s.append(time.perf_counter() - t)
+    same_delaunay = all(np.array_equal(a, m.triangles) for a, m in zip(loop, many.unbatch()))
     B, n_cap, m_cap = batch.capacities
     return {
+        "delaunay_loop_s": float(np.median(loop_s)), "delaunay_batch_s": float(np.median(many_s)),
+        "delaunay_same": bool(same_delaunay), "points": int(sum(len(p) for p in sets)),
         "meshes": count, "triangles_per_mesh": [int(len(t)) for _, t in ms], "triangles": int(m_total),
         "capacities": {"B": B, "n": n_cap, "m": m_cap}, "padding": float(B * m_cap / m_total - 1.0),
         "batch_s": b_warm, "batch_compile_s": b_compile, "single_s": s_warm, "single_compile_s": s_compile,
@@ -160,9 +175,14 @@ def table(r: dict, machine: dict, date: str) -> str:
         f"| one mesh set-up (interior mask) | {r['single_setup_s']:.3f} | | |",
         "",
         f"Per-triangle throughput, batch / one mesh: **{r['throughput_ratio']:.2f}x** (target >= 0.8x); "
-        f"with each side's set-up included (paid once per batch / mesh): {r['throughput_ratio_with_setup']:.2f}x. A second batch of other "
-        f"meshes of similar sizes compiled {r['second_batch_compiles']} new programs. Values equal the "
+        f"with each side's set-up included (paid once per batch / mesh): {r['throughput_ratio_with_setup']:.2f}x. "
+        f"A second batch of other meshes of similar sizes compiled {r['second_batch_compiles']} new programs. Values equal the "
         f"single mesh's: {r['same_values']}.",
+        "",
+        f"Delaunay of the {r['meshes']} meshes' points ({r['points']:,} in all): "
+        f"`jaxmesh.delaunay(MeshBatch.from_points(sets))` (one parallel kernel call) {r['delaunay_batch_s']:.3f} s vs a loop of `jaxmesh.delaunay(points)` "
+        f"{r['delaunay_loop_s']:.3f} s: {r['delaunay_loop_s'] / r['delaunay_batch_s']:.2f}x; the same triangles: "
+        f"{r['delaunay_same']}.",
         "",
     ]
     return "\n".join(lines)

@@ -11,6 +11,12 @@ given to degenerate elements and the sign conventions are documented in
 compile once per input shape: calling with a new ``m`` compiles again (pad cells
 to a few size buckets, e.g. repeating a cell, if shapes vary).
 
+*Batches.* Every measure (and :func:`triangle_quality`, :func:`tet_quality`,
+:func:`tet_classify`, :func:`quality_report`) also takes a :class:`~jaxmesh.MeshBatch` in
+place of ``points`` (and no cells): one jitted program over the whole batch, returning
+``(size, m_cap, ...)`` arrays with NaN (-1 for integer codes) in the empty cell slots
+(``batch.split_cells`` gives the per-mesh arrays; :func:`quality_report` a list of reports).
+
 *Range.* The formulas use products of up to four edge lengths (eight inside the tet
 circumradius), so the no-NaN guarantees hold for elements whose longest edge lies
 within about 1e-30..1e30 (rescale the coordinates otherwise). Shape has no such
