@@ -49,7 +49,10 @@ Errors are vertical, over every sample. --report writes OUT.scan2mesh.json: meth
 n_vertices, n_triangles (of the file written), rms, max_error, mean_f (Deb's
 equiangularity per triangle), min_angle (degrees), deb_error (Deb's eq. 3.1-3.3),
 reason, times, history; dropped (triangles --max-perimeter and NODATA removed) and
-measured_on (the counts before them, of the mesh the errors were measured on)."""
+measured_on (the counts before them, of the mesh the errors were measured on).
+The GA stops at its time budget (--time-limit, default 30 s; its bar counts those
+seconds), at --generations (default 500) or when its best fitness gains less than
+0.01% in 20 generations (stagnation); the line printed and the report say which."""
 
 EPILOG_DEMO = """examples:
   jaxmesh demo                      # writes ./jaxmesh-demo/
@@ -295,7 +298,8 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
     g.add_argument("--spacing", type=float, default=None, help="grid spacing of a height field (default: the file's, or 1)")
     g.add_argument("--generations", type=int, default=None, metavar="G", help="GA generation cap (default 500)")
     g.add_argument("--population", type=int, default=None, metavar="P", help="GA population (default 24)")
-    g.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop the GA after S seconds")
+    g.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="the GA's time budget in seconds (default 30; 0 for none)")
     g.add_argument("--max-perimeter", type=float, default=None, metavar="L",
                    help="Deb's filter: drop triangles with an (x, y) perimeter above L")
     g.add_argument("--ascii", action="store_true", help="write ASCII STL")
@@ -706,6 +710,8 @@ def _cmd_scan2mesh(args) -> int:
     options = GAOptions(seed=args.seed)
     changes = {k: v for k, v in (("generations", args.generations), ("population", args.population),
                                  ("time_limit", args.time_limit)) if v is not None}
+    if args.time_limit is not None and args.time_limit <= 0:
+        changes["time_limit"] = None  # --time-limit 0: no budget, the generation cap or stagnation stops the GA
     if changes:
         options = dataclasses.replace(options, **changes)
     t0 = time.perf_counter()

@@ -414,12 +414,96 @@ def test_scan2mesh_progress_bars_have_the_caps_as_totals(monkeypatch):
         return made[-1]
 
     monkeypatch.setattr(tqdm.auto, "tqdm", bar)
-    jaxmesh.scan_to_mesh(bumpy(rows=12, cols=15), 30, method="ga", options=GAOptions(generations=3, population=4),
+    h = bumpy(rows=12, cols=15)
+    # no time budget: the GA's total is the generation cap
+    jaxmesh.scan_to_mesh(h, 30, method="ga", options=GAOptions(generations=3, population=4, time_limit=None),
                          progress=True)
     ga = [b for b in made if b.desc.endswith("GA")]
     assert len(ga) == 1 and ga[0].total == 3 and 1 <= ga[0].n <= 3  # the generation cap
     assert [b.desc for b in made] == ["scan2mesh ga: error-driven", "scan2mesh ga: GA"]
     assert all(b.total is not None and b.n <= b.total for b in made)
+    # with a budget (the default) the GA's total is the budget in seconds
+    made.clear()
+    jaxmesh.scan_to_mesh(h, 30, method="ga", options=GAOptions(generations=3, population=4, time_limit=7.0),
+                         progress=True)
+    ga = [b for b in made if b.desc.endswith("GA")]
+    assert len(ga) == 1 and ga[0].total == 7.0 and 0 < ga[0].n <= 7.0
+
+
+# -- time budget and stagnation ------------------------------------------------------------
+def test_the_ga_has_a_default_time_budget_and_scan_to_mesh_passes_it(monkeypatch):
+    import dataclasses
+    import inspect
+
+    from jaxmesh.ga import api, population
+
+    assert GAOptions().time_limit == population.TIME_LIMIT == 30.0
+    assert "30 s" in inspect.getdoc(jaxmesh.scan_to_mesh) and "30 s" in inspect.getdoc(GAOptions)
+    seen = []
+    real = api.run_ga
+
+    def spy(samples, seeds, options, weights, progress=None):
+        seen.append(options)
+        return real(samples, seeds, dataclasses.replace(options, generations=2), weights, progress)
+
+    monkeypatch.setattr(api, "run_ga", spy)
+    jaxmesh.scan_to_mesh(bumpy(rows=12, cols=15), 30, method="ga")  # a user's call: no options
+    assert len(seen) == 1 and seen[0].time_limit == 30.0
+
+
+def test_the_ga_stops_at_its_time_budget(field):
+    seed_v, _ = M.greedy(field, len(field.hull) + 40)
+    # a budget the initial population already spends: no generation may start
+    res = run_ga(field, [seed_v], GAOptions(population=6, generations=10_000, patience=10_000, time_limit=0.0))
+    assert res.reason == "time limit" and res.generations == 0 and res.history == []
+    assert len(res.vertices) == len(seed_v)
+    # a small budget: some generations, stopped by the budget, not the cap or stagnation
+    res = run_ga(field, [seed_v], GAOptions(population=6, generations=10_000, patience=10_000, time_limit=0.5))
+    assert res.reason == "time limit" and res.generations == len(res.history) < 10_000
+    _, info = jaxmesh.scan_to_mesh(field, len(field.hull) + 40, method="ga", return_info=True,
+                                   options=GAOptions(population=6, generations=10_000, patience=10_000,
+                                                     time_limit=0.0))
+    assert info.reason == "time limit"
+    with pytest.raises(MeshError, match="time_limit"):
+        run_ga(field, [seed_v], GAOptions(time_limit=-1.0))
+
+
+def test_the_ga_stops_on_stagnation(field):
+    seed_v, _ = M.greedy(field, len(field.hull) + 40)
+    # tol=0.99: no generation can gain 99%, so the run stagnates after exactly `patience` generations
+    res = run_ga(field, [seed_v], GAOptions(population=6, generations=1000, patience=3, tol=0.99, time_limit=None))
+    assert res.reason == "stagnation" and res.generations == len(res.history) == 3
+    assert GAOptions().patience <= 20  # the default stops sooner than the old 40
+
+
+def test_progress_bars_print_their_totals_to_stderr(capsys):
+    from jaxmesh.ga import error_curve
+
+    h = bumpy(rows=12, cols=15)
+    jaxmesh.scan_to_mesh(h, 30, method="ga", options=GAOptions(generations=2, population=4, time_limit=9.0),
+                         progress=True)
+    err = capsys.readouterr().err
+    assert "scan2mesh ga: GA" in err and "/9 s" in err
+    assert jaxmesh.scan_to_mesh(h, 30, method="greedy") is not None
+    assert capsys.readouterr().err == ""  # off by default in library calls
+    curve = error_curve(h, [20, 30], methods=("uniform", "greedy"), progress=True)
+    err = capsys.readouterr().err
+    assert "error curve" in err and "4/4" in err
+    assert [r["reason"] for r in curve["greedy"]] == ["n_vertices reached"] * 2
+
+
+def test_cli_scan2mesh_time_limit(tmp_path):
+    from jaxmesh.cli import main
+
+    src = tmp_path / "dem.npy"
+    np.save(src, bumpy(rows=12, cols=15, nodata=False))
+    out = tmp_path / "dem.stl"
+    assert main(["scan2mesh", str(src), "-o", str(out), "--vertices", "30", "--time-limit", "0.0001",
+                 "--generations", "100000", "--report", "--no-progress"]) == 0
+    assert json.loads((tmp_path / "dem.scan2mesh.json").read_text())["reason"] == "time limit"
+    assert main(["scan2mesh", str(src), "-o", str(out), "--vertices", "30", "--time-limit", "0",
+                 "--generations", "2", "--report", "--no-progress"]) == 0  # 0: no budget
+    assert json.loads((tmp_path / "dem.scan2mesh.json").read_text())["reason"] == "generation cap"
 
 
 def test_error_curve_matches_single_runs_and_plots():

@@ -100,8 +100,16 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
     max_perimeter: Deb's filter of over-long triangles: drop triangles whose (x, y)
         perimeter exceeds it (after the errors are measured). drop_nodata: drop the
         triangles whose centroid lies in a NODATA cell of a height field.
-    progress: a tqdm bar per stage, each with the stage's cap as its total (the GA's:
-        ``options.generations``).
+    progress: a tqdm bar per stage (off by default; the ``jaxmesh scan2mesh`` command shows
+        them), each with the stage's cap as its total. The GA's total is its time budget
+        in seconds (``options.time_limit``, by default :data:`~jaxmesh.ga.population.TIME_LIMIT`,
+        30 s), or its generation cap (``options.generations``) when the budget is None.
+
+    Time: the GA stops at its time budget (30 s by default, counted from its start;
+    ``GAOptions(time_limit=None)`` for none), at ``options.generations`` or when the best
+    fitness stagnates (``options.patience`` generations gaining less than ``options.tol``);
+    ``info.reason`` says which. The stages before it (greedy insertion, phase 2) are not
+    counted; on a 512 x 512 tile they take about 2 s at 27,000 vertices.
 
     Returns a :class:`~jaxmesh.TriMesh` with 3D points (``point_data["sample"]``: the
     sample each vertex is; for a height field also ``"cell"``, its flat index
@@ -161,7 +169,7 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
                 if max_error is not None:
                     w = w._replace(max_limit=float(max_error) if max_error > 0 else 1e-12)
                 o = options or GAOptions(seed=seed)
-                res = run_ga(samples, [v, greedy_v], o, w, progress=bars.ga_tick(o.generations))
+                res = run_ga(samples, [v, greedy_v], o, w, progress=bars.ga_tick(o))
                 v, history, reason, ratio = res.vertices, res.history, res.reason, res.angle_ratio
                 times["ga"] = time.perf_counter() - t
                 times.update({f"ga_{k}": val for k, val in res.times.items()})
@@ -241,15 +249,25 @@ class _Bars:
 
         return f
 
-    def ga_tick(self, generations: int):
-        """The GA's bar: its total is the generation cap (``GAOptions.generations``)."""
+    def ga_tick(self, options: GAOptions):
+        """The GA's bar: its total is the time budget in seconds (``options.time_limit``), or the
+        generation cap (``options.generations``) when there is no budget."""
         if not self.enabled:
             return None
-        bar = self._new("GA", generations, "generation")
+        budget = options.time_limit
+        if budget is None:
+            bar = self._new("GA", options.generations, "generation")
+        else:
+            bar = self._new("GA", budget, "s")
+            bar.bar_format = "{l_bar}{bar}| {n:.1f}/{total:.0f} s [{elapsed}{postfix}]"
 
         def f(gen, h):
-            bar.update(1)
-            bar.set_postfix(rms=f"{h['rms']:.4g}", max=f"{h['max_error']:.4g}", F=f"{h['mean_f']:.3f}")
+            if budget is None:
+                bar.update(1)
+            else:
+                bar.update(min(h["seconds"], budget) - bar.n)
+            bar.set_postfix({"gen": gen, "rms": f"{h['rms']:.4g}", "max": f"{h['max_error']:.4g}",
+                             "F": f"{h['mean_f']:.3f}"})
 
         return f
 
@@ -260,22 +278,39 @@ class _Bars:
 
 
 def error_curve(data, counts, methods=("uniform", "greedy", "error-driven", "deb", "ga"), *, seed: int = 0,
-                spacing: float | None = None, options: GAOptions | None = None) -> dict:
+                spacing: float | None = None, options: GAOptions | None = None, progress: bool = False) -> dict:
     """Deb's figure 4.9 as a table: the errors of each method at each vertex count.
 
-    Returns ``{method: [{"n_vertices", "rms", "max_error", "mean_f", "min_angle", "seconds"}, ...]}``
+    Returns ``{method: [{"n_vertices", "rms", "max_error", "mean_f", "min_angle", "seconds", "reason"}, ...]}``
     in the order of ``counts``; :func:`jaxmesh.viz.plot_error_curve` draws it. The
-    samples are built once and shared by every run.
+    samples are built once and shared by every run. Each ``"ga"`` point is bounded by
+    the GA's time budget (``options.time_limit``, 30 s by default), so the GA's
+    column takes at most about ``len(counts)`` times that. ``progress``: one tqdm bar over
+    the ``len(methods) * len(counts)`` points (off by default).
     """
     samples = samples_of(data, spacing)
+    counts = [int(n) for n in counts]
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(methods) * len(counts), desc="error curve", unit="point")
     out = {}
-    for method in methods:
-        rows = []
-        for n in counts:
-            t = time.perf_counter()
-            _, info = scan_to_mesh(samples, int(n), method=method, seed=seed, options=options, return_info=True)
-            rows.append({"n_vertices": info.n_vertices, "rms": info.rms, "max_error": info.max_error,
-                         "mean_f": info.mean_f, "min_angle": info.min_angle,
-                         "seconds": time.perf_counter() - t})
-        out[method] = rows
+    try:
+        for method in methods:
+            rows = []
+            for n in counts:
+                if bar is not None:
+                    bar.set_postfix(method=method, n=n)
+                t = time.perf_counter()
+                _, info = scan_to_mesh(samples, n, method=method, seed=seed, options=options, return_info=True)
+                rows.append({"n_vertices": info.n_vertices, "rms": info.rms, "max_error": info.max_error,
+                             "mean_f": info.mean_f, "min_angle": info.min_angle,
+                             "seconds": time.perf_counter() - t, "reason": info.reason})
+                if bar is not None:
+                    bar.update(1)
+            out[method] = rows
+    finally:
+        if bar is not None:
+            bar.close()
     return out

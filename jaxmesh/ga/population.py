@@ -39,7 +39,10 @@ from ..errors import MeshError
 from .fitness import FitnessWeights, evaluate_population
 from .samples import Evaluation, Samples
 
-__all__ = ["GAOptions", "GAResult", "crossover", "mutate", "tournament", "run_ga"]
+__all__ = ["GAOptions", "GAResult", "crossover", "mutate", "tournament", "run_ga", "TIME_LIMIT"]
+
+#: The GA's default time budget in seconds (:attr:`GAOptions.time_limit`).
+TIME_LIMIT = 30.0
 
 
 @dataclass(frozen=True)
@@ -48,7 +51,11 @@ class GAOptions:
 
     population: candidates per generation; elite: best ones copied unchanged;
     generations: cap; patience: stop when the best fitness improved by less than
-    ``tol`` (relative) for this many generations; time_limit: seconds (None: none);
+    ``tol`` (relative) for this many generations (stagnation); time_limit: the GA's
+    time budget in seconds, counted from the start of :func:`run_ga` (initial
+    population and fitness compile included; default :data:`TIME_LIMIT`, 30 s;
+    None: no budget): no generation starts that the last one's duration says would
+    end past it;
     crossover_rate: probability that a child comes from two parents; mutations:
     the largest number of mutations per child (each child draws 1..that many:
     few, so that a good change is not drowned by bad ones); min_angle_ratio: the
@@ -61,9 +68,9 @@ class GAOptions:
     population: int = 24
     elite: int = 2
     generations: int = 500
-    patience: int = 40
-    tol: float = 1e-6
-    time_limit: float | None = None
+    patience: int = 20
+    tol: float = 1e-4
+    time_limit: float | None = TIME_LIMIT
     crossover_rate: float = 0.7
     mutations: int = 4
     min_angle_ratio: float = 0.95
@@ -183,8 +190,10 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     one parent's, moved with probability ``flip_rate``), and evaluates all the new ones
     in one JAX call. ``weights.error_scale`` defaults to
     the first seed's RMS. ``progress(generation, entry)`` is called after each
-    generation with its ``history`` entry: at most ``options.generations`` times (the
-    cap, a progress bar's total; stagnation or the time limit can end the run sooner).
+    generation with its ``history`` entry (``entry["seconds"]``: the time since the
+    start): at most ``options.generations`` times (the cap); the time budget
+    (``options.time_limit``) or stagnation can end the run sooner, and ``reason``
+    says which ("generation cap", "time limit", "stagnation").
     """
     if not seeds:
         raise MeshError("run_ga needs at least one seed genome")
@@ -194,6 +203,8 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     o = options
     if o.population < 2 or not 0 <= o.elite < o.population:
         raise MeshError(f"need population >= 2 and 0 <= elite < population; got {o.population}, {o.elite}")
+    if o.time_limit is not None and not (isinstance(o.time_limit, (int, float)) and o.time_limit >= 0):
+        raise MeshError(f"time_limit={o.time_limit!r}; expected None or a number of seconds >= 0")
     rng = np.random.default_rng(o.seed)
     fixed = np.zeros(samples.n, bool)
     fixed[samples.hull] = True
@@ -235,8 +246,13 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     best_at = 0
     reason = "generation cap"
     gen = 0
-    for gen in range(1, o.generations + 1):
+    last = 0.0  # the last generation's duration: no generation starts that would end past the budget
+    for g in range(1, o.generations + 1):
         t = time.perf_counter()
+        if o.time_limit is not None and t - t_start + last > o.time_limit:
+            reason = "time limit"
+            break
+        gen = g
         order = np.argsort(fit, kind="stable")
         new_g = [genomes[i] for i in order[: o.elite]]
         new_r = [ratios[i] for i in order[: o.elite]]
@@ -269,7 +285,7 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
         i_best = int(np.argmin(fit))
         history.append({"generation": gen, "best": float(fit[i_best]), "mean": float(fit.mean()),
                         **{k: float(getattr(meas, k)[i_best]) for k in meas._fields},
-                        "angle_ratio": ratios[i_best]})
+                        "angle_ratio": ratios[i_best], "seconds": time.perf_counter() - t_start})
         if progress is not None:
             progress(gen, history[-1])
         if fit[i_best] < best * (1.0 - o.tol) if best > 0 else fit[i_best] < best - o.tol:
@@ -278,9 +294,7 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
         elif gen - best_at >= o.patience:
             reason = "stagnation"
             break
-        if o.time_limit is not None and time.perf_counter() - t_start > o.time_limit:
-            reason = "time limit"
-            break
+        last = time.perf_counter() - t
     i_best = int(np.argmin(fit))
     times["total"] = time.perf_counter() - t_start
     return GAResult(genomes[i_best], evs[i_best], float(fit[i_best]),
