@@ -91,3 +91,86 @@ def incidence_table(cells, n, width, stride):
                 r += 1
             fill[v] += 1
     return table, over_v, over_e
+
+
+@njit(cache=True)
+def run_tables(tri, nbr, con, n_pad, width, m_pad):
+    """Everything :meth:`jaxmesh.smoothing.api._State.rebuild` derives from the cells, in one pass.
+
+    tri: (m, k) cells; nbr, con: (m, 3) neighbours / constraint marks (2D) or (0, 3) arrays (3D).
+    Returns ``(cols (k, m_pad) int32, hard (3, m_pad) bool, table,
+    cell_table (width, n_pad) int32, over_v, over_e, over_c (r,) int32, count (n_pad,) float64)``:
+    padding cells are ``(n_pad - 1, ...)``; ``table`` is :func:`incidence_table` with stride
+    ``m_pad``, ``cell_table`` the same incidences as cell ids (filler ``m_pad``), ``over_c`` the
+    cells of the overflow entries, ``count`` the corners per vertex; ``hard[j, c]``: the edge
+    opposite corner j of cell c is a boundary or constrained edge (2D).
+    """
+    m, k = tri.shape
+    dummy = n_pad - 1
+    cols = np.empty((k, m_pad), np.int32)
+    hard = np.empty((3, m_pad), np.bool_)
+    count = np.zeros(n_pad, np.float64)
+    links = nbr.shape[0] == m
+    for c in range(m):
+        for j in range(k):
+            v = tri[c, j]
+            cols[j, c] = v
+            count[v] += 1.0
+        if links:
+            for j in range(3):
+                hard[j, c] = con[c, j] >= 0 or nbr[c, j] < 0
+    for c in range(m, m_pad):
+        for j in range(k):
+            cols[j, c] = dummy
+    if not links:
+        m = 0
+    for c in range(m, m_pad):
+        for j in range(3):
+            hard[j, c] = False
+    # incidence_table, with the cell ids beside the entries (no integer division per entry)
+    m = tri.shape[0]
+    table = np.full((width, n_pad), k * m_pad, np.int32)
+    cell_table = np.full((width, n_pad), m_pad, np.int32)
+    fill = np.zeros(n_pad, np.int64)
+    n_over = 0
+    for c in range(m):
+        for j in range(k):
+            v = tri[c, j]
+            f = fill[v]
+            if f < width:
+                table[f, v] = j * m_pad + c
+                cell_table[f, v] = c
+            else:
+                n_over += 1
+            fill[v] = f + 1
+    over_v = np.empty(n_over, np.int32)
+    over_e = np.empty(n_over, np.int32)
+    over_c = np.empty(n_over, np.int32)
+    if n_over:
+        fill[:] = 0
+        r = 0
+        for c in range(m):
+            for j in range(k):
+                v = tri[c, j]
+                if fill[v] >= width:
+                    over_v[r] = v
+                    over_e[r] = j * m_pad + c
+                    over_c[r] = c
+                    r += 1
+                fill[v] += 1
+    return cols, hard, table, cell_table, over_v, over_e, over_c, count
+
+
+@njit(cache=True)
+def changed_rows(tri, before):
+    """The rows of ``tri`` that differ from ``before`` (same shape), ``(r,) int64`` ascending."""
+    m, k = tri.shape
+    out = np.empty(m, np.int64)
+    r = 0
+    for c in range(m):
+        for j in range(k):
+            if tri[c, j] != before[c, j]:
+                out[r] = c
+                r += 1
+                break
+    return out[:r].copy()

@@ -228,16 +228,14 @@ def problem(mesh_or_points, cells, *, fixed, boundary: str, constrained_edges) -
 
 
 def locality_order(points: np.ndarray) -> np.ndarray:
-    """A permutation of the vertices along a Morton (Z-order) curve, for cache locality."""
+    """A permutation of the vertices along a Morton (Z-order) curve, for cache locality.
+
+    Coordinates scaled by the largest extent to 21 (2D) / 16 (3D) bits, interleaved, stably
+    sorted (:func:`._prep_kernels.morton_order`, one numba pass and a radix sort).
+    """
+    from . import _prep_kernels
+
     n, d = points.shape
     if n == 0:
         return np.zeros(0, np.int64)
-    lo = points.min(axis=0)
-    span = float((points.max(axis=0) - lo).max()) or 1.0
-    bits = 21 if d == 2 else 16
-    q = np.minimum(((points - lo) / span * ((1 << bits) - 1)).astype(np.uint64), (1 << bits) - 1)
-    key = np.zeros(n, np.uint64)
-    for b in range(bits):
-        for k in range(d):
-            key |= ((q[:, k] >> np.uint64(b)) & np.uint64(1)) << np.uint64(d * b + k)
-    return np.argsort(key, kind="stable")
+    return _prep_kernels.morton_order(np.ascontiguousarray(points, np.float64), 21 if d == 2 else 16)

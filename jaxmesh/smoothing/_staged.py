@@ -28,7 +28,6 @@ import numpy as np
 
 from .. import _jit
 from ..quality.tets import tet_measures_one
-from ..quality.triangles import triangle_measures_one
 from . import _sweeps as _sw
 
 #: The quality floor with keep_worst: an element above it may fall to it, one below it may not get worse.
@@ -137,22 +136,51 @@ def _max_move(X, X_old):
     return jnp.max(jnp.sqrt(sum((a - b) ** 2 for a, b in zip(X, X_old))))
 
 
-def _stats(P, real):
+def _angles_2d(P):
+    """Per triangle: (smallest angle, largest angle, radius ratio), two atan2 each.
+
+    The formulas of :func:`jaxmesh.quality.triangles.triangle_measures_one` (atan2(2A, d_j) of the
+    scaled edge dot products, 2A from the two shortest edges), but atan2(y, .) falls as its
+    second argument grows, so the smallest angle is the atan2 of the largest dot product and the
+    largest of the smallest: two atan2 per cell instead of three, the same values for every
+    triangle with edges of non-zero length (the guard keeps every cell's quality > 0).
+    """
+    (x0, y0), (x1, y1), (x2, y2) = P
+    e0, e1, e2 = (x2 - x1, y2 - y1), (x0 - x2, y0 - y2), (x1 - x0, y1 - y0)
+    sq = tuple(u * u + v * v for u, v in (e0, e1, e2))
+    dots = (-(e2[0] * e1[0] + e2[1] * e1[1]), -(e0[0] * e2[0] + e0[1] * e2[1]), -(e1[0] * e0[0] + e1[1] * e0[1]))
+    first = (sq[0] >= sq[1]) & (sq[0] >= sq[2])
+    second = ~first & (sq[1] >= sq[2])
+    signed2 = jnp.where(first, e1[0] * e2[1] - e1[1] * e2[0],
+                        jnp.where(second, e2[0] * e0[1] - e2[1] * e0[0], e0[0] * e1[1] - e0[1] * e1[0]))
+    sum_sq = sq[0] + sq[1] + sq[2]
+    inv = jnp.where(sum_sq > 0, 1.0 / jnp.where(sum_sq > 0, sum_sq, 1.0), 0.0)
+    y = jnp.abs(signed2) * inv
+    lo = jnp.arctan2(y, jnp.maximum(jnp.maximum(dots[0], dots[1]), dots[2]) * inv)
+    hi = jnp.arctan2(y, jnp.minimum(jnp.minimum(dots[0], dots[1]), dots[2]) * inv)
+    lengths = [jnp.sqrt(s) for s in sq]
+    den = (lengths[0] + lengths[1] + lengths[2]) * (lengths[0] * lengths[1] * lengths[2])
+    rr = jnp.where(den > 0, 4.0 * (signed2 * signed2) / jnp.where(den > 0, den, 1.0), 0.0)
+    return lo, hi, rr
+
+
+def _history(P, real, e):
+    """The quality history entry at corners P, one (5,) array: min angle, max angle, mean min
+    angle (degrees), mean radius ratio, ODT energy (one program, read once by the caller)."""
     if len(P) == 3:
-        out = triangle_measures_one(*P)
-        lo, hi = out["min_angle"], out["max_angle"]
+        lo, hi, rr = _angles_2d(P)
     else:
         out = tet_measures_one(*P)
-        lo, hi = out["min_dihedral_angle"], out["max_dihedral_angle"]
-    rr = out["radius_ratio"]
+        lo, hi, rr = out["min_dihedral_angle"], out["max_dihedral_angle"], out["radius_ratio"]
     cnt = jnp.maximum(jnp.sum(real), 1)
     deg = 180.0 / math.pi
-    return (
+    return jnp.stack([
         jnp.min(jnp.where(real, lo, jnp.inf)) * deg,
         jnp.max(jnp.where(real, hi, -jnp.inf)) * deg,
         jnp.sum(jnp.where(real, lo, 0.0)) / cnt * deg,
         jnp.sum(jnp.where(real, rr, 0.0)) / cnt,
-    )
+        jnp.sum(e),
+    ])
 
 
 # --------------------------------------------------------------------------- the sweep
@@ -196,6 +224,20 @@ def check_at(X, C, real):
     zero = jnp.zeros_like(real, jnp.float64)
     _, q, fq, e = call(_check, P, touched, zero, zero, jnp.float64(-jnp.inf), real)
     return Checked(X, P, q, fq, e)
+
+
+def recheck(checked: Checked, X, C, real, rows, dummy_cell) -> Checked:
+    """``checked`` with the cells ``rows`` (whose corners flips replaced) checked again at X
+    against the new cells C; the other cells keep their values."""
+    pad = np.full(_bucket(max(len(rows), 1)), dummy_cell, np.int32)
+    pad[: len(rows)] = rows
+    Rj = jax.device_put(pad)
+    CR = tuple(call(_take, c, Rj) for c in C)
+    zero = jnp.zeros(len(pad), jnp.float64)
+    _, q_R, fq_R, e_R = call(_check, corners(X, CR), jnp.zeros(len(pad), bool), zero, zero, jnp.float64(-jnp.inf),
+                             call(_take, real, Rj))
+    q, fq, e = (call(_put, v, Rj, vr) for v, vr in ((checked.q, q_R), (checked.fq, fq_R), (checked.e, e_R)))
+    return Checked(X, None, q, fq, e, C=C)
 
 
 def _take(v, idx):
@@ -298,9 +340,14 @@ def propose(method, base: Checked, C, w, hard, tables, movable, slide, relax):
     return call(_apply, base.X, tuple(sums), mass, measure, tables[5], movable, slide, relax)
 
 
+def history(checked: Checked, real):
+    """The history entry of :func:`_history` at ``checked`` as a (5,) device array (not read back)."""
+    return call(_history, checked.P, real, checked.e)
+
+
 def stats(checked: Checked, real) -> tuple:
-    vals = call(_stats, checked.P, real)
-    return tuple(float(v) for v in vals) + (checked.energy,)
+    """The history entry as five floats (one read)."""
+    return tuple(np.asarray(history(checked, real)).tolist())
 
 
 def max_move(X, X_old) -> float:
@@ -315,5 +362,5 @@ def scaled(base: Checked, X_new, alpha: float):
     return call(_position, base.X, X_new, a)
 
 
-__all__ = ["call", "corners", "check_at", "guard", "propose", "stats", "max_move", "scaled", "Checked"]
+__all__ = ["call", "corners", "check_at", "recheck", "guard", "propose", "history", "stats", "max_move", "scaled", "Checked"]
 

@@ -28,6 +28,7 @@ from ..quality.tets import tet_measures_one
 from ..quality.triangles import triangle_measures_one
 from . import _color_kernels as _ck
 from . import _prep
+from . import _prep_kernels as _pk
 from . import _staged
 from . import _sweeps as _sw
 from .energy import odt_energy  # re-exported: jaxmesh.smoothing's one ODT energy (Chen & Xu 2004)
@@ -123,23 +124,27 @@ class _State:
         self.n, self.d = p.shape
         self.k = self.d + 1
         self.perm = _prep.locality_order(p)
-        inv = np.empty(self.n, np.int64)
-        inv[self.perm] = np.arange(self.n)
+        links = (prob.nbr, prob.con) if self.d == 2 else (np.zeros((0, 3), np.int64),) * 2
+        inv, tri, self.row_order, nbr, con = _pk.renumber(self.perm, np.ascontiguousarray(t, np.int64), *links)
         self.inv = inv
-        cells = inv[t]
-        self.row_order = np.argsort(cells.min(axis=1), kind="stable")
-        self.tri = np.ascontiguousarray(cells[self.row_order])
-        self.m = len(self.tri)
+        self.m = len(tri)
+        # the host cell table the guard reads: the cells (flipped in place) and one padding row,
+        # whose index m is a padding cell on the device too; allocated once per run
+        self.cells_host = np.empty((self.m + 1, self.k), np.int64)
+        self.tri = self.cells_host[: self.m]
+        self.tri[:] = tri
+        self._before = np.empty_like(tri)  # the cells before a round of flips
         self.n_pad = _prep.bucket(self.n + 1)
         self.m_pad = _prep.bucket(self.m + 1)  # at least one padding cell (the guard pads with it)
         self.dummy = self.n_pad - 1
-        pts = np.zeros((self.n_pad, self.d))
-        pts[: self.n] = p[self.perm]
-        self.X0 = tuple(jnp.asarray(pts[:, a]) for a in range(self.d))
+        self.cells_host[self.m] = self.dummy
+        pts = np.zeros((self.d, self.n_pad))
+        pts[:, : self.n] = p[self.perm].T
+        self.X0 = tuple(jax.device_put(pts[a]) for a in range(self.d))
         self.X = self.X0
         mov = np.zeros(self.n_pad, bool)
         mov[: self.n] = prob.movable[self.perm]
-        self.movable = jnp.asarray(mov)
+        self.movable = jax.device_put(mov)
         self.size = size
         self.slide = None
         if self.d == 2 and (prob.slide_ends[:, 0] >= 0).any():
@@ -157,49 +162,46 @@ class _State:
             )
         self.nbr = self.con = None
         if self.d == 2:
-            rank = np.empty(self.m, np.int64)
-            rank[self.row_order] = np.arange(self.m)
-            nbr = prob.nbr[self.row_order]
-            self.nbr = np.ascontiguousarray(np.where(nbr >= 0, rank[np.maximum(nbr, 0)], -1))
-            self.con = np.ascontiguousarray(prob.con[self.row_order])
+            self.nbr, self.con = nbr, con
         self.colors = None
         self.checked = None
         self.rebuild()
 
-    def rebuild(self):
-        """Cells, weights, hard-edge flags and incidence tables from ``self.tri``."""
+    def rebuild(self, changed=None):
+        """Cells, weights, hard-edge flags and incidence tables from ``self.tri``.
+
+        changed: None, or the rows of ``self.tri`` that flips replaced: then only those
+        cells are checked again (the others keep what the last check found).
+        """
         m, m_pad, k = self.m, self.m_pad, self.k
-        cells = np.full((m_pad, k), self.dummy, np.int64)
-        cells[:m] = self.tri
-        self.C = tuple(jnp.asarray(cells[:, j].astype(np.int32)) for j in range(k))
-        real = np.zeros(m_pad, bool)
-        real[:m] = True
-        self.real = jnp.asarray(real)
-        self.w = jnp.asarray(real.astype(np.float64))
-        if self.d == 2:
-            hard = np.zeros((m_pad, 3), bool)
-            hard[:m] = (self.con >= 0) | (self.nbr < 0)
-            self.hard = tuple(jnp.asarray(hard[:, j]) for j in range(3))
-        else:
-            self.hard = None
-        # corner incidences e = j * m_pad + c; the filler e = k * m_pad reads a zero
+        # corner incidences e = j * m_pad + c; the filler e = k * m_pad reads a zero (one numba pass)
         width = _prep.TABLE_WIDTH[self.d]
-        table, over_v, over_e = _ck.incidence_table(self.tri, self.n_pad, width, m_pad)
+        links = (self.nbr, self.con) if self.d == 2 else (np.zeros((0, 3), np.int64),) * 2
+        cols, hard, table, cell_table, over_v, over_e, over_c, count = _ck.run_tables(
+            self.tri, *links, self.n_pad, width, m_pad)
+        put = jax.device_put  # not jnp.asarray: a dispatched conversion per array (measured ~0.3 ms each)
+        self.C = tuple(put(cols[j]) for j in range(k))
+        if getattr(self, "real", None) is None:  # m and m_pad do not change within a run
+            real = np.zeros(m_pad, bool)
+            real[:m] = True
+            self.real = put(real)
+            self.w = put(real.astype(np.float64))
+        self.hard = tuple(put(hard[j]) for j in range(3)) if self.d == 2 else None
         # the overflow list only grows within a run, so flips do not trigger recompiles
         r_pad = max(_prep.bucket(2 * len(over_v)), getattr(self, "r_pad", 0))
         self.r_pad = r_pad
         ov = np.full(r_pad, self.dummy, np.int32)
         oe = np.full(r_pad, k * m_pad, np.int32)
+        oc = np.full(r_pad, m_pad, np.int32)  # the same incidences by cell (filler m_pad)
         ov[: len(over_v)] = over_v
         oe[: len(over_v)] = over_e
-        # the same incidences by cell (c, filler m_pad) for values shared by a cell's corners
-        cell_table = np.where(table == k * m_pad, m_pad, table % m_pad).astype(np.int32)
-        oc = np.where(oe == k * m_pad, m_pad, oe % m_pad).astype(np.int32)
-        count = np.bincount(self.tri.reshape(-1), minlength=self.n_pad).astype(np.float64)
-        self.tables = tuple(jnp.asarray(a) for a in (table, cell_table, ov, oe, oc, count))
-        self.host = (cells, cell_table, over_v, np.where(oe[: len(over_v)] == k * m_pad, m_pad, oe[: len(over_v)] % m_pad),
-                     m, m_pad - 1)
-        self.checked = _staged.check_at(self.X, self.C, self.real)
+        oc[: len(over_v)] = over_c
+        self.tables = tuple(put(a) for a in (table, cell_table, ov, oe, oc, count))
+        self.host = (self.cells_host, cell_table, over_v, over_c, m, m)
+        if changed is None or self.checked is None:
+            self.checked = _staged.check_at(self.X, self.C, self.real)
+        else:
+            self.checked = _staged.recheck(self.checked, self.X, self.C, self.real, changed, m)
 
     def ensure_colors(self):
         # greedy in the caller's vertex order, so the colouring (the Gauss-Seidel order of
@@ -325,6 +327,7 @@ def smooth(
     put back, repeatedly, so no output element is inverted or degenerate when no
     input element was. ``info.guard`` says when this fired.
     """
+    t_phase = time.perf_counter()
     prob = _prep.problem(mesh_or_points, cells, fixed=fixed, boundary=boundary, constrained_edges=constrained_edges)
     spec = method_value(method, criterion=criterion, placement_tol=placement_tol, dim=prob.dim)
     method = spec.name
@@ -343,12 +346,19 @@ def smooth(
     hist = {key: [] for key in ("min_angle", "max_angle", "mean_min_angle", "mean_radius_ratio", "odt_energy")}
     per = {key: [] for key in ("max_move", "reverted", "flips")}
 
-    def record():
-        for key, v in zip(hist, _staged.stats(st.checked, st.real)):
-            hist[key].append(v)
+    entries = []  # (5,) device arrays, read back together at the end (no host round trip per sweep)
 
-    record()
+    def record():
+        t = time.perf_counter()
+        entries.append(_staged.history(st.checked, st.real))
+        if progress:
+            for key, v in zip(hist, np.asarray(entries[-1]).tolist()):
+                hist[key].append(v)
+        _phase("history", t, entries[-1])
+
     edge = _mean_edge(st)
+    t_phase = _phase("setup", t_phase, st.checked.e)
+    record()
     guard_notes = []
     solver_info = None
     if method == "odt-energy":
@@ -358,6 +368,12 @@ def smooth(
     else:
         done, converged, reason = _sweeps(st, method, iterations, tol, flips, size, progress, edge, hist, per,
                                           guard_notes, record)
+    t_phase = time.perf_counter()
+    if not progress:
+        table = np.asarray(jnp.stack(entries))
+        for j, key in enumerate(hist):
+            hist[key] = table[:, j].tolist()
+    t_phase = _phase("history", t_phase)
     back = np.asarray(per["reverted"])
     if back.sum():
         guard_notes.insert(0, (
@@ -376,7 +392,26 @@ def smooth(
         run_time=run_time,
         solver=solver_info,
     )
-    return as_given(prob.mesh is not None, _output(prob, st), info, return_info)
+    out = _output(prob, st)
+    _phase("output", t_phase)
+    return as_given(prob.mesh is not None, out, info, return_info)
+
+
+#: When a dict, :func:`smooth` adds each phase's wall time to it ("setup", "sweep", "guard", "flips",
+#: "history", "output"; seconds), waiting for the device after each phase so that the time is
+#: the phase's own (JAX dispatch is asynchronous). For benchmarks: the waiting costs time; None
+#: (nothing measured, nothing waited for) in normal use.
+PHASES: dict | None = None
+
+
+def _phase(name: str, t0: float, *arrays) -> float:
+    """Add the time since ``t0`` to ``PHASES[name]`` (after ``arrays`` are ready); the new start."""
+    if PHASES is None:
+        return t0
+    jax.block_until_ready(arrays)
+    t = time.perf_counter()
+    PHASES[name] = PHASES.get(name, 0.0) + (t - t0)
+    return t
 
 
 def _energy_rounds(st, spec, iterations, tol, flips, per, guard_notes, record):
@@ -416,6 +451,7 @@ def _sweeps(st, method, iterations, tol, flips, size, progress, edge, hist, per,
         st.ensure_colors()
     line_search = method == "odt" and size is None
     for it in range(iterations):
+        t = time.perf_counter()
         st.update_weights()
         base = st.checked
         if method == "smart-laplace":
@@ -424,6 +460,7 @@ def _sweeps(st, method, iterations, tol, flips, size, progress, edge, hist, per,
         else:
             X_new = _staged.propose(method, base, st.C, st.w, st.hard, st.tables, st.movable, st.slide,
                                     jnp.float64(st.relax))
+        t = _phase("sweep", t, X_new)
         acc, n_back, hit = _staged.guard(base, X_new, st.C, st.real, st.tables, st.keep, st.host)
         if line_search and not hit and acc.energy > base.energy:
             acc = _staged_backtrack(st, base, acc)
@@ -433,10 +470,12 @@ def _sweeps(st, method, iterations, tol, flips, size, progress, edge, hist, per,
         per["reverted"].append(int(n_back))
         if hit:
             guard_notes.append(f"sweep {it + 1}: the guard's cap of {_sw.GUARD_ROUNDS} rounds was hit, the sweep undone")
+        t = _phase("guard", t, acc.e)
         nf = _flip(st) if (flips and st.d == 2) else 0
         per["flips"].append(nf)
         if nf and method == "smart-laplace":
             st.ensure_colors()
+        _phase("flips", t, st.checked.e)
         record()
         done = it + 1
         if bar is not None:
@@ -508,11 +547,13 @@ def _flip(st) -> int:
     y = kernel_array(np.asarray(st.X[1])[: st.n])
     vt = np.full(st.n, -1, np.int64)
     cap = 10 * st.m + 1000
+    before = st._before
+    np.copyto(before, st.tri)
     n_flips, status = _lk.make_delaunay_kernel(x, y, st.tri, st.nbr, st.con, vt, cap)
     if status != 0:
         raise MeshError(f"Lawson flips did not finish within {cap} flips (overlapping triangulation?)")
     if n_flips:
-        st.rebuild()
+        st.rebuild(changed=_ck.changed_rows(st.tri, before))
     return int(n_flips)
 
 
