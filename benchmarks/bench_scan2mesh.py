@@ -1,6 +1,7 @@
 """Scan to mesh: jaxmesh.scan_to_mesh's methods vs pydelatin on every height field, side by side.
 
 Usage: python benchmarks/bench_scan2mesh.py [--inputs fuji,hugo] [--ga-time 45] [--quick] [--no-append]
+       python benchmarks/bench_scan2mesh.py --rate-only [--rate-time 30] [--rate-vertices 27000]
 
 Inputs: every height field in ../shared/data/terrain (read with
 :func:`jaxmesh.io.read_heightfield`; the organised PCD is a depth image). For each
@@ -38,8 +39,15 @@ jitted call over the padded population; compile apart, best of 5; and its
 ``vmap`` form) against a loop of ``jaxmesh.ga.fitness_numpy`` over the candidates on
 the same arrays, given the same per-triangle counts (best of 3).
 
-Writes ``benchmarks/out/scan2mesh.json`` and appends the table to
-``benchmarks/RESULTS.md`` (not with ``--quick`` or ``--no-append``).
+GA rate (issue 20): fuji at 27,000 vertices, ``scan_to_mesh(method="ga")`` for
+``--rate-time`` seconds (no stagnation stop, no generation cap) with the candidates
+evaluated in the calling thread (``GAOptions(workers=1)``, the GA before issue 20)
+and on a thread pool of one thread per core (``workers=None``, the default): generations
+per second (steady state: from the first generation's end to the last's) and the RMS
+reached at equal time. ``--rate-only`` runs just this and appends its own table.
+
+Writes ``benchmarks/out/scan2mesh.json`` (``scan2mesh_rate.json`` with ``--rate-only``) and
+appends the table to ``benchmarks/RESULTS.md`` (not with ``--quick`` or ``--no-append``).
 """
 
 from __future__ import annotations
@@ -53,7 +61,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from _common import arg_parser, machine_info, save  # noqa: E402
+from _common import arg_parser, heading, machine_info, now, save  # noqa: E402
 
 import jaxmesh  # noqa: E402
 from jaxmesh.ga import GAOptions, fitness as FZ  # noqa: E402
@@ -253,6 +261,53 @@ def throughput(args) -> dict:
     return out
 
 
+def ga_rate(args) -> dict:
+    """Generations per second of the GA on fuji at ``args.rate_vertices``, serial vs one thread per core."""
+    import os
+
+    hf = read_heightfield(DATA / INPUTS["fuji"])
+    samples = Samples.from_heightfield(hf.heights, hf.spacing)
+    n = 5_000 if args.quick else args.rate_vertices
+    out = {"n_vertices": n, "samples": samples.n, "seconds": args.rate_time, "cpu_count": os.cpu_count(), "runs": {}}
+    for label, workers in (("serial (workers=1)", 1), ("one thread per core (workers=None)", None)):
+        opts = GAOptions(time_limit=args.rate_time, generations=1_000_000, patience=1_000_000, workers=workers)
+        t = time.perf_counter()
+        _, info = jaxmesh.scan_to_mesh(samples, n, method="ga", options=opts, return_info=True)
+        wall = time.perf_counter() - t
+        h = info.history
+        steady = (len(h) - 1) / (h[-1]["seconds"] - h[0]["seconds"]) if len(h) > 1 else float("nan")
+        out["runs"][label] = {"workers": workers, "generations": len(h), "ga_s": info.times["ga"],
+                              "generations_per_s": steady, "rms": info.rms, "max_error": info.max_error,
+                              "mean_f": info.mean_f, "seed_rms": h[0]["rms"] if h else info.rms,
+                              "numba_s": info.times["ga_numba"], "fitness_s": info.times["ga_fitness"],
+                              "operators_s": info.times["ga_operators"], "wall_s": wall, "reason": info.reason}
+        r = out["runs"][label]
+        print(f"--- GA rate, fuji {n:,d} vertices, {label}: {r['generations']} generations in {r['ga_s']:.1f} s, "
+              f"{steady:.3f} gen/s; RMS {info.rms:.4f} ({info.reason})")
+    return out
+
+
+def rate_markdown(rate, args) -> str:
+    import jax
+
+    lines = heading(f"GA generations per second at {rate['n_vertices']:,d} vertices (issue 20)",
+                    f"jax {jax.__version__}; `python benchmarks/bench_scan2mesh.py --rate-only --rate-time "
+                    f"{args.rate_time:g}`; fuji ({rate['samples']:,d} samples), `scan_to_mesh(method=\"ga\")` "
+                    f"for {rate['seconds']:g} s each (no stagnation stop), population 24; gen/s from the first "
+                    "generation's end to the last's.")
+    lines += ["| candidates evaluated | generations | gen/s | RMS at equal time | max | mean F | numba s | fitness s "
+              "| operators s |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for label, r in rate["runs"].items():
+        lines.append(f"| {label} | {r['generations']} | {r['generations_per_s']:.3f} | {r['rms']:.4f} | "
+                     f"{r['max_error']:.4g} | {r['mean_f']:.4f} | {r['numba_s']:.1f} | {r['fitness_s']:.1f} | "
+                     f"{r['operators_s']:.1f} |")
+    a, b = rate["runs"].values()
+    lines += ["", f"One thread per core / serial: **{b['generations_per_s'] / a['generations_per_s']:.2f}x** "
+              f"generations per second ({rate['cpu_count']} CPUs, shared with other work; target >= 10x, which needs "
+              "the incremental O(k log n) child evaluation, not done)."]
+    return "\n".join(lines) + "\n"
+
+
 def markdown(results, thr, args, seconds) -> str:
     import pydelatin  # noqa: F401
 
@@ -306,7 +361,17 @@ def main(argv=None) -> int:
                     help="GA generation cap (default 1000: the time limit, or stagnation, ends the run)")
     ap.add_argument("--population", type=int, default=64, help="candidates in the throughput test (default 64)")
     ap.add_argument("--no-throughput", action="store_true")
+    ap.add_argument("--rate-only", action="store_true", help="only the GA rate at --rate-vertices")
+    ap.add_argument("--rate-time", type=float, default=30.0, help="seconds of each GA rate run (default 30)")
+    ap.add_argument("--rate-vertices", type=int, default=27_000, help="vertex count of the GA rate (default 27000)")
     args = ap.parse_args(argv)
+    if args.rate_only:
+        jaxmesh.scan_to_mesh(np.add.outer(np.arange(20.0), np.arange(20.0) ** 1.5), 30, method="ga",
+                             options=GAOptions(generations=2))
+        rate = ga_rate(args)
+        save("scan2mesh_rate", {"machine": machine_info(), "date": now(), "args": vars(args), "rate": rate},
+             rate_markdown(rate, args), append=not (args.quick or args.no_append))
+        return 0
     names = [n for n in args.inputs.split(",") if n] or list(INPUTS)
     if args.quick:
         names = [n for n in names if n in ("fuji", "hugo")] or names[:1]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from fractions import Fraction
 
@@ -269,6 +270,20 @@ def test_ga_never_worse_than_its_seed_and_reproducible(field):
     w = FitnessWeights(error_scale=field.evaluate(seed_v).rms)
     assert r1.fitness <= float(FZ.weighted_fitness(m0, w, field.n)[0]) + 1e-12
     assert [h["best"] for h in r1.history] == sorted((h["best"] for h in r1.history), reverse=True)
+
+
+def test_ga_with_parallel_evaluation_equals_the_serial_run(field):
+    seed_v, _ = M.greedy(field, len(field.hull) + 60)
+    opts = GAOptions(population=8, generations=5, seed=2, time_limit=None, min_angle_ratio=0.9)
+    serial = run_ga(field, [seed_v], dataclasses.replace(opts, workers=1))
+    for workers in (2, 3, None):
+        par = run_ga(field, [seed_v], dataclasses.replace(opts, workers=workers))
+        np.testing.assert_array_equal(par.vertices, serial.vertices)
+        np.testing.assert_array_equal(par.evaluation.triangles, serial.evaluation.triangles)
+        assert [h["best"] for h in par.history] == [h["best"] for h in serial.history]
+        assert par.angle_ratio == serial.angle_ratio
+    with pytest.raises(MeshError, match="workers"):
+        run_ga(field, [seed_v], dataclasses.replace(opts, workers=0))
 
 
 def test_error_driven_keeps_the_count_and_never_raises_the_error(field):

@@ -85,7 +85,7 @@ def build_buckets(sx, sy, x0, y0, h, gx, gy):
     return start, order
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def assign(tri, sx, sy, x0, y0, h, gx, gy, start, order, tid):
     """For every sample the first triangle of ``tri`` that contains it (boundary included).
 
@@ -143,7 +143,7 @@ def row_span(vc, vr, r, lo, hi):
     return lo, hi
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def assign_grid(tri, sc, sr, sample_of_cell, cols, tid):
     """:func:`assign` for height-field samples, by exact integer rasterisation.
 
@@ -214,7 +214,7 @@ def _planes(tri, sx, sy, sz):
     return pa, pb, pc
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def triangle_stats(tri, tid, sx, sy, sz):
     """Vertical errors of the samples against the triangulation, gathered per triangle.
 
@@ -385,7 +385,7 @@ def _plane_err(i, j, k, sx, sy, sz, s):
     return _fan_cost(sx[i], sy[i], sz[i], sx[j], sy[j], sz[j], sx[k], sy[k], sz[k], sx[s], sy[s], sz[s])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def flip_pass(tri, nbr, tid, sx, sy, sz, angle_ratio, max_passes):
     """Error-reducing edge flips; ``tri``, ``nbr`` and ``tid`` are updated in place.
 

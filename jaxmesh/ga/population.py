@@ -30,7 +30,10 @@ the padded population.
 from __future__ import annotations
 
 import math
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -62,7 +65,10 @@ class GAOptions:
     lowest flip gene (1 turns data-dependent flips off); flip_rate, flip_step: the
     chance that a child's flip gene moves, and by how much at most; move_rate: share of ``move`` among mutations
     (the rest are ``swap``); tournament: tournament size; neighbours: how many
-    nearest scan points a ``move`` chooses from; seed.
+    nearest scan points a ``move`` chooses from; seed; workers: threads that
+    evaluate a generation's candidates side by side, each child as soon as it is made
+    (the numba kernels release the GIL; None: one per core, 1: in the calling thread;
+    the result is the same for any count).
     """
 
     population: int = 24
@@ -80,6 +86,7 @@ class GAOptions:
     tournament: int = 3
     neighbours: int = 8
     seed: int = 0
+    workers: int | None = None
 
 
 @dataclass
@@ -214,9 +221,22 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     if not 0.0 < o.min_angle_ratio <= 1.0:
         raise MeshError(f"min_angle_ratio must lie in (0, 1], got {o.min_angle_ratio}")
 
+    workers = (os.cpu_count() or 1) if o.workers is None else int(o.workers)
+    if workers < 1:
+        raise MeshError(f"workers must be None or >= 1, got {o.workers!r}")
+    with ThreadPoolExecutor(min(workers, o.population)) if workers > 1 else nullcontext() as pool:
+        return _evolve(samples, seeds, o, weights, progress, pool, fixed, rng, t_start, times)
+
+
+def _evolve(samples, seeds, o, weights, progress, pool, fixed, rng, t_start, times) -> GAResult:
+    """:func:`run_ga`'s generations, its candidates evaluated on ``pool`` (a thread pool, or None: in this thread)."""
+
     def evaluate(genomes, ratios):
         t = time.perf_counter()
-        evs = [samples.evaluate(g, angle_ratio=r) for g, r in zip(genomes, ratios)]
+        if pool is None or len(genomes) < 2:
+            evs = [samples.evaluate(g, angle_ratio=r) for g, r in zip(genomes, ratios)]
+        else:
+            evs = list(pool.map(lambda gr: samples.evaluate(gr[0], angle_ratio=gr[1]), zip(genomes, ratios)))
         times["numba"] += time.perf_counter() - t
         return evs
 
@@ -259,6 +279,7 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
         new_e = [evs[i] for i in order[: o.elite]]
         children = []
         child_r = []
+        pending = []
         while len(new_g) + len(children) < o.population:
             a = tournament(fit, o.tournament, rng)
             r = ratios[a]
@@ -272,8 +293,15 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
                            o.neighbours, fixed)
             children.append(child)
             child_r.append(new_ratio(r))
+            if pool is not None:  # evaluated while the next children are made
+                pending.append(pool.submit(samples.evaluate, child, angle_ratio=child_r[-1]))
         times["operators"] += time.perf_counter() - t
-        child_evs = evaluate(children, child_r)
+        if pool is None:
+            child_evs = evaluate(children, child_r)
+        else:
+            t = time.perf_counter()
+            child_evs = [f.result() for f in pending]
+            times["numba"] += time.perf_counter() - t
         f_c, m_c, dt = evaluate_population(samples, child_evs, weights)
         times["fitness"] += dt
         keep = order[: o.elite]
