@@ -94,23 +94,23 @@ def incidence_table(cells, n, width, stride):
 
 
 @njit(cache=True)
-def run_tables(tri, nbr, con, n_pad, width, m_pad):
-    """Everything :meth:`jaxmesh.smoothing.api._State.rebuild` derives from the cells, in one pass.
+def run_tables(tri, nbr, con, cols, hard, table, cell_table, count):
+    """Everything :meth:`jaxmesh.smoothing.api._State.rebuild` derives from the cells, in one pass,
+    written into the given arrays (kept for the whole run, so a rebuild touches no fresh memory).
 
     tri: (m, k) cells; nbr, con: (m, 3) neighbours / constraint marks (2D) or (0, 3) arrays (3D).
-    Returns ``(cols (k, m_pad) int32, hard (3, m_pad) bool, table,
-    cell_table (width, n_pad) int32, over_v, over_e, over_c (r,) int32, count (n_pad,) float64)``:
-    padding cells are ``(n_pad - 1, ...)``; ``table`` is :func:`incidence_table` with stride
-    ``m_pad``, ``cell_table`` the same incidences as cell ids (filler ``m_pad``), ``over_c`` the
-    cells of the overflow entries, ``count`` the corners per vertex; ``hard[j, c]``: the edge
-    opposite corner j of cell c is a boundary or constrained edge (2D).
+    Fills ``cols (k, m_pad) int32`` (the cells by corner, padding cells ``n_pad - 1``),
+    ``hard (3, m_pad) bool`` (the edge opposite corner j of cell c is a boundary or constrained
+    edge, 2D), ``table, cell_table (width, n_pad) int32`` (:func:`incidence_table` with stride
+    ``m_pad``, and the same incidences as cell ids, filler ``m_pad``) and ``count (n_pad,)
+    float64`` (corners per vertex). Returns the overflow ``(over_v, over_e, over_c) (r,) int32``.
     """
     m, k = tri.shape
+    m_pad = cols.shape[1]
+    width, n_pad = table.shape
     dummy = n_pad - 1
-    cols = np.empty((k, m_pad), np.int32)
-    hard = np.empty((3, m_pad), np.bool_)
-    count = np.zeros(n_pad, np.float64)
     links = nbr.shape[0] == m
+    count[:] = 0.0
     for c in range(m):
         for j in range(k):
             v = tri[c, j]
@@ -122,15 +122,12 @@ def run_tables(tri, nbr, con, n_pad, width, m_pad):
     for c in range(m, m_pad):
         for j in range(k):
             cols[j, c] = dummy
-    if not links:
-        m = 0
-    for c in range(m, m_pad):
+    for c in range(m if links else 0, m_pad):
         for j in range(3):
             hard[j, c] = False
     # incidence_table, with the cell ids beside the entries (no integer division per entry)
-    m = tri.shape[0]
-    table = np.full((width, n_pad), k * m_pad, np.int32)
-    cell_table = np.full((width, n_pad), m_pad, np.int32)
+    table[:] = k * m_pad
+    cell_table[:] = m_pad
     fill = np.zeros(n_pad, np.int64)
     n_over = 0
     for c in range(m):
@@ -158,7 +155,7 @@ def run_tables(tri, nbr, con, n_pad, width, m_pad):
                     over_c[r] = c
                     r += 1
                 fill[v] += 1
-    return cols, hard, table, cell_table, over_v, over_e, over_c, count
+    return over_v, over_e, over_c
 
 
 @njit(cache=True)

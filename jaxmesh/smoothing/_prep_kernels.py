@@ -100,3 +100,49 @@ def renumber(perm, cells, nbr, con):
                 out[r, j] = rank[u] if u >= 0 else -1
                 con_out[r, j] = con[c, j]
     return inv, tri, row_order, out, con_out
+
+
+@njit(cache=True)
+def edge_lengths(X, tri):
+    """``(m,)`` length of the edge from corner 0 to corner 1 of each cell; X: (d, n) coordinates."""
+    m = tri.shape[0]
+    d = X.shape[0]
+    out = np.empty(m)
+    for c in range(m):
+        a = tri[c, 0]
+        b = tri[c, 1]
+        s = 0.0
+        for k in range(d):
+            e = X[k, b] - X[k, a]
+            s += e * e
+        out[c] = np.sqrt(s)
+    return out
+
+
+@njit(cache=True)
+def caller_cells(tri, perm, row_order):
+    """The cells in the caller's numbering and row order: ``out[row_order[r]] = perm[tri[r]]``."""
+    m, k = tri.shape
+    out = np.empty((m, k), np.int64)
+    for r in range(m):
+        c = row_order[r]
+        for j in range(k):
+            out[c, j] = perm[tri[r, j]]
+    return out
+
+
+@njit(cache=True)
+def caller_points(X, perm, movable, original):
+    """``(n, d)`` points in the caller's numbering: ``out[perm[i]] = X[:, i]`` where the vertex is
+    movable, ``original`` (bit-identical) where it is not. X: (d, n_pad) run coordinates."""
+    n, d = original.shape
+    out = np.empty((n, d))
+    for i in range(n):
+        v = perm[i]
+        if movable[v]:
+            for k in range(d):
+                out[v, k] = X[k, i]
+        else:
+            for k in range(d):
+                out[v, k] = original[v, k]
+    return out

@@ -273,10 +273,10 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
     cells_np, cell_table, over_v, over_c, n_real, dummy_cell = host
     d = len(X_new)
     # host copies: the rounds after the first touch few vertices, so they run on small arrays
-    Xo = np.stack([np.asarray(x) for x in X_old])
-    Xn = np.stack([np.asarray(x) for x in X_new])
-    X_np = Xn.copy()
-    alpha = np.ones(Xo.shape[1])
+    Xo = [np.asarray(x) for x in X_old]  # read-only views of the device arrays
+    Xn = [np.asarray(x) for x in X_new]
+    X_np = [x.copy() for x in Xn]
+    alpha = np.ones(len(Xo[0]))
     still = np.asarray(moved).copy()  # vertices whose current position differs from X_old
     B = np.flatnonzero(np.asarray(bad))
     X = X_new
@@ -287,9 +287,9 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
         a = alpha[V]
         a = np.where(a > 0.5 ** (_sw.HALVINGS - 1), 0.5 * a, 0.0)
         alpha[V] = a
-        xo, xn = Xo[:, V], Xn[:, V]
-        pos = np.where(a == 0.0, xo, xo + a * (xn - xo))
-        X_np[:, V] = pos
+        for ax in range(d):
+            xo, xn = Xo[ax][V], Xn[ax][V]
+            X_np[ax][V] = np.where(a == 0.0, xo, xo + a * (xn - xo))
         still[V[a == 0.0]] = False
         # cells to check again: those around a changed vertex (no other cell changed)
         around = cell_table[:, V].reshape(-1)
@@ -300,20 +300,20 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
         rechecked.append(R)
         pad = np.full(_bucket(len(R)), dummy_cell, np.int32)
         pad[: len(R)] = R
-        Rj = jnp.asarray(pad)
+        Rj = jax.device_put(pad)
         corner_ids = cells_np[pad]  # (len(pad), k); padding rows are the padding cell (real False)
         touched_np = still[corner_ids].any(axis=1)
-        PR = tuple(tuple(jnp.asarray(X_np[a][corner_ids[:, j]]) for a in range(d)) for j in range(corner_ids.shape[1]))
-        bad_R, _, _, _ = call(_check, PR, jnp.asarray(touched_np), call(_take, base.q, Rj),
+        PR = tuple(tuple(jax.device_put(X_np[a][corner_ids[:, j]]) for a in range(d)) for j in range(corner_ids.shape[1]))
+        bad_R, _, _, _ = call(_check, PR, jax.device_put(touched_np), call(_take, base.q, Rj),
                               call(_take, base.fq, Rj), floor, call(_take, real, Rj))
         B = pad[np.flatnonzero(np.asarray(bad_R))]
         if len(B) == 0:
-            X = tuple(jnp.asarray(X_np[a]) for a in range(d))
+            X = tuple(jax.device_put(x) for x in X_np)
             # the cells checked after the first round, at the accepted position
             U = np.unique(np.concatenate(rechecked))
             pad = np.full(_bucket(len(U)), dummy_cell, np.int32)
             pad[: len(U)] = U
-            Uj = jnp.asarray(pad)
+            Uj = jax.device_put(pad)
             CU = tuple(call(_take, c, Uj) for c in C)
             _, q_U, fq_U, e_U = call(_check, corners(X, CU), jnp.zeros_like(Uj, bool), call(_take, base.q, Uj),
                                      call(_take, base.fq, Uj), floor, call(_take, real, Uj))

@@ -174,12 +174,17 @@ class _State:
         cells are checked again (the others keep what the last check found).
         """
         m, m_pad, k = self.m, self.m_pad, self.k
-        # corner incidences e = j * m_pad + c; the filler e = k * m_pad reads a zero (one numba pass)
+        # corner incidences e = j * m_pad + c; the filler e = k * m_pad reads a zero (one numba pass
+        # into host arrays kept for the run; the device gets copies, may_alias=False)
         width = _prep.TABLE_WIDTH[self.d]
+        if getattr(self, "_bufs", None) is None:
+            self._bufs = (np.empty((k, m_pad), np.int32), np.empty((3, m_pad), bool),
+                          np.empty((width, self.n_pad), np.int32), np.empty((width, self.n_pad), np.int32),
+                          np.empty(self.n_pad, np.float64))
+        cols, hard, table, cell_table, count = self._bufs
         links = (self.nbr, self.con) if self.d == 2 else (np.zeros((0, 3), np.int64),) * 2
-        cols, hard, table, cell_table, over_v, over_e, over_c, count = _ck.run_tables(
-            self.tri, *links, self.n_pad, width, m_pad)
-        put = jax.device_put  # not jnp.asarray: a dispatched conversion per array (measured ~0.3 ms each)
+        over_v, over_e, over_c = _ck.run_tables(self.tri, *links, *self._bufs)
+        put = functools.partial(jax.device_put, may_alias=False)  # copies: the host arrays are reused
         self.C = tuple(put(cols[j]) for j in range(k))
         if getattr(self, "real", None) is None:  # m and m_pad do not change within a run
             real = np.zeros(m_pad, bool)
@@ -197,7 +202,7 @@ class _State:
         oe[: len(over_v)] = over_e
         oc[: len(over_v)] = over_c
         self.tables = tuple(put(a) for a in (table, cell_table, ov, oe, oc, count))
-        self.host = (self.cells_host, cell_table, over_v, over_c, m, m)
+        self.host = (self.cells_host, cell_table, over_v, over_c, m, m)  # valid until the next rebuild
         if changed is None or self.checked is None:
             self.checked = _staged.check_at(self.X, self.C, self.real)
         else:
@@ -227,16 +232,16 @@ class _State:
         w[: self.m] = (h / np.median(h)) ** (-(self.d + 2))
         self.w = jnp.asarray(w)
 
-    def points(self) -> np.ndarray:
-        pts = np.stack([np.asarray(x)[: self.n] for x in self.X], axis=1)
-        out = np.empty_like(pts)
-        out[self.perm] = pts
-        return out
+    def points(self, movable=None, original=None) -> np.ndarray:
+        """(n, d) in the caller's numbering; with ``movable`` / ``original``, the vertices that may
+        not move are copied from ``original`` (bit-identical)."""
+        X = np.stack([np.asarray(x) for x in self.X])
+        if movable is None:
+            movable, original = np.ones(self.n, bool), np.zeros((self.n, self.d))
+        return _pk.caller_points(X, self.perm, movable, np.ascontiguousarray(original, np.float64))
 
     def cells(self) -> np.ndarray:
-        out = np.empty_like(self.tri)
-        out[self.row_order] = self.perm[self.tri]
-        return out
+        return _pk.caller_cells(self.tri, self.perm, self.row_order)
 
 
 
@@ -534,9 +539,8 @@ def _staged_backtrack(st, base, acc):
 def _mean_edge(st) -> float:
     if st.m == 0:
         return 0.0
-    pts = np.stack([np.asarray(x)[: st.n] for x in st.X0], axis=1)
-    e = pts[st.tri[:, 1]] - pts[st.tri[:, 0]]
-    return float(np.sqrt((e * e).sum(axis=1)).mean())
+    # lengths in one numba pass, their mean by NumPy (pairwise, as before)
+    return float(_pk.edge_lengths(np.stack([np.asarray(x) for x in st.X0]), st.tri).mean())
 
 
 def _flip(st) -> int:
@@ -589,8 +593,9 @@ def _energy_round(st, energy, solver, steps, tol, per, guard_notes):
 
 
 def _output(prob, st):
-    pts = st.points()
-    pts[~prob.movable] = prob.points[~prob.movable]  # bit-identical, whatever happened
+    pts = st.points(prob.movable, prob.points) if isinstance(st, _State) else st.points()
+    if not isinstance(st, _State):
+        pts[~prob.movable] = prob.points[~prob.movable]  # bit-identical, whatever happened
     cells = st.cells()
     mesh = prob.mesh
     if isinstance(mesh, TriMesh):
