@@ -21,10 +21,11 @@ Operators (all seeded from one ``numpy.random.Generator``):
   mutation) and ``move`` (a vertex of a badly fitted triangle moves to one of its
   nearest scan points), guided by the parent's evaluation;
 - tournament selection, elitism, termination on a generation cap, on stagnation of
-  the best fitness, or on a time limit.
+  the best fitness, or on a time budget (:data:`TIME_LIMIT`, 30 s, by default).
 
 Fitness: :mod:`jaxmesh.ga.fitness`, one jitted JAX call per generation over
-the padded population.
+the padded population; the children's triangulations and sample statistics (numba,
+GIL released) are computed on a thread pool, one thread per core by default.
 """
 
 from __future__ import annotations
