@@ -137,13 +137,14 @@ def _max_move(X, X_old):
 
 
 def _angles_2d(P):
-    """Per triangle: (smallest angle, largest angle, radius ratio), two atan2 each.
+    """Per triangle: (smallest angle, cotangent of the largest angle, radius ratio), one atan2 each.
 
     The formulas of :func:`jaxmesh.quality.triangles.triangle_measures_one` (atan2(2A, d_j) of the
     scaled edge dot products, 2A from the two shortest edges), but atan2(y, .) falls as its
-    second argument grows, so the smallest angle is the atan2 of the largest dot product and the
-    largest of the smallest: two atan2 per cell instead of three, the same values for every
-    triangle with edges of non-zero length (the guard keeps every cell's quality > 0).
+    second argument grows, so the smallest angle is the atan2 of the largest dot product (the
+    same value for every triangle with edges of non-zero length; the guard keeps every cell's
+    quality > 0), and the mesh's largest angle is atan2(1, .) of the smallest cotangent, so it
+    needs no atan2 per cell (the same to rounding).
     """
     (x0, y0), (x1, y1), (x2, y2) = P
     e0, e1, e2 = (x2 - x1, y2 - y1), (x0 - x2, y0 - y2), (x1 - x0, y1 - y0)
@@ -157,26 +158,29 @@ def _angles_2d(P):
     inv = jnp.where(sum_sq > 0, 1.0 / jnp.where(sum_sq > 0, sum_sq, 1.0), 0.0)
     y = jnp.abs(signed2) * inv
     lo = jnp.arctan2(y, jnp.maximum(jnp.maximum(dots[0], dots[1]), dots[2]) * inv)
-    hi = jnp.arctan2(y, jnp.minimum(jnp.minimum(dots[0], dots[1]), dots[2]) * inv)
+    x_lo = jnp.minimum(jnp.minimum(dots[0], dots[1]), dots[2]) * inv
+    cot_hi = jnp.where(y > 0, x_lo / jnp.where(y > 0, y, 1.0), jnp.where(x_lo < 0, -jnp.inf, jnp.inf))
     lengths = [jnp.sqrt(s) for s in sq]
     den = (lengths[0] + lengths[1] + lengths[2]) * (lengths[0] * lengths[1] * lengths[2])
     rr = jnp.where(den > 0, 4.0 * (signed2 * signed2) / jnp.where(den > 0, den, 1.0), 0.0)
-    return lo, hi, rr
+    return lo, cot_hi, rr
 
 
 def _history(P, real, e):
     """The quality history entry at corners P, one (5,) array: min angle, max angle, mean min
     angle (degrees), mean radius ratio, ODT energy (one program, read once by the caller)."""
     if len(P) == 3:
-        lo, hi, rr = _angles_2d(P)
+        lo, cot_hi, rr = _angles_2d(P)
+        hi = jnp.where(jnp.any(real), jnp.arctan2(1.0, jnp.min(jnp.where(real, cot_hi, jnp.inf))), -jnp.inf)
     else:
         out = tet_measures_one(*P)
-        lo, hi, rr = out["min_dihedral_angle"], out["max_dihedral_angle"], out["radius_ratio"]
+        lo, rr = out["min_dihedral_angle"], out["radius_ratio"]
+        hi = jnp.max(jnp.where(real, out["max_dihedral_angle"], -jnp.inf))
     cnt = jnp.maximum(jnp.sum(real), 1)
     deg = 180.0 / math.pi
     return jnp.stack([
         jnp.min(jnp.where(real, lo, jnp.inf)) * deg,
-        jnp.max(jnp.where(real, hi, -jnp.inf)) * deg,
+        hi * deg,
         jnp.sum(jnp.where(real, lo, 0.0)) / cnt * deg,
         jnp.sum(jnp.where(real, rr, 0.0)) / cnt,
         jnp.sum(e),
