@@ -1,6 +1,6 @@
 """Mesh smoothing: jaxmesh.smooth vs gmsh, Triangle and TetGen, side by side.
 
-Usage: python benchmarks/bench_smooth.py [--cases a,b,c,d] [--quick] [--repeat 3] [--iterations N]
+Usage: python benchmarks/bench_smooth.py [--cases a,b,c,d,e] [--quick] [--repeat 3] [--iterations N]
        [--pslg-triangles 20000] [--no-append]
 
 Cases (every quality figure, for every program, comes from the same
@@ -46,6 +46,12 @@ d. tets: the .mesh files of ../shared/data/volume as they are, and TetGen's
    mindihedral=10)``) for the closed surfaces there (.off, .obj, .smesh; polygon
    facets split into fans); min / max / mean-min dihedral angle before and after
    ``jaxmesh.smooth`` with ``odt`` and ``smart-laplace``, tet counts, times.
+e. the whole call as a user makes it, ``jaxmesh.smooth(points, triangles,
+   method="odt", iterations=10)`` (flips on), on case a's 1.5M-triangle annulus:
+   warm median wall time, and its phases (``jaxmesh.smoothing.api.PHASES``:
+   set-up, sweep update, guard with the energy line search, flips with the table
+   rebuild, quality history, output), measured in separate warm runs that wait
+   for the device after every phase; compile time apart (the first call's).
 
 Peers (gmsh, triangle, tetgen) are optional: a case whose peer is missing
 skips that peer with a note. While ``jaxmesh.smooth`` does not exist the
@@ -730,6 +736,54 @@ def case_a(args) -> list[dict]:
     return rows
 
 
+def whole_call(points, triangles, repeat: int, iterations: int = 10) -> dict:
+    """jaxmesh.smooth(points, triangles, method="odt", iterations=...) as a user calls it: the first
+    call (compile), warm medians of the wall time, and the phase times (api.PHASES) of ``repeat``
+    more warm runs that wait for the device after every phase."""
+    api = importlib.import_module("jaxmesh.smoothing.api")
+    kw = dict(method="odt", iterations=iterations, return_info=True)
+    t0 = time.perf_counter()
+    *_, info = jaxmesh.smooth(points, triangles, **kw)
+    fig = dict(first_s=time.perf_counter() - t0, compile_s=float(info.compile_time))
+    walls = []
+    for _ in range(max(repeat, 1)):
+        t0 = time.perf_counter()
+        *_, info = jaxmesh.smooth(points, triangles, **kw)
+        walls.append(time.perf_counter() - t0)
+    phases = []
+    for _ in range(max(repeat, 1)):
+        api.PHASES = {}
+        try:
+            t0 = time.perf_counter()
+            jaxmesh.smooth(points, triangles, **kw)
+            api.PHASES["blocked_total"] = time.perf_counter() - t0
+            phases.append(api.PHASES)
+        finally:
+            api.PHASES = None
+    keys = sorted({k for p in phases for k in p})
+    fig.update(seconds=float(np.median(walls)), walls=walls, warm_compile_s=float(info.compile_time),
+               sweeps=int(info.iterations), flips=int(np.sum(info.history["flips"])),
+               reverted=int(np.sum(info.history["reverted"])),
+               min_angle=float(info.history["min_angle"][-1]), mean_min_angle=float(info.history["mean_min_angle"][-1]),
+               phases={k: float(np.median([p.get(k, 0.0) for p in phases])) for k in keys})
+    return fig
+
+
+def case_e(args) -> list[dict]:
+    area = QUICK_ANNULUS_AREA if args.quick else BIG_ANNULUS_AREA
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mesh = jaxmesh.triangulate(annulus(), min_angle=30, max_area=area)
+    pts, tri = np.asarray(mesh.points), np.asarray(mesh.triangles)
+    r = dict(name="annulus q30", cells=int(len(tri)), points=int(len(pts)), iterations=10)
+    try:
+        r["jaxmesh"] = whole_call(pts, tri, args.repeat) if has_smooth() else None
+    except Exception as err:
+        r["jaxmesh"] = errored(err)
+    print_e(r)
+    return [r]
+
+
 def case_b(args) -> list[dict]:
     rows = []
     annulus_area = QUICK_ANNULUS_AREA_B if args.quick else ANNULUS_AREA
@@ -891,6 +945,13 @@ def print_d(r: dict) -> None:
     for method, m in (r["methods"] or {}).items():
         print(f"  {method:14s} " + (why(m) or f"dihedral {m['min_dihedral']:.2f}..{m['max_dihedral']:.2f} "
                                     f"{fmt_s(m['seconds'])}"))
+
+
+def print_e(r: dict) -> None:
+    j = r["jaxmesh"]
+    jj = why(j) or (f"whole call {fmt_s(j['seconds'])} ({fmt_rate(r['cells'] * r['iterations'], j['seconds'])} Mtri/s "
+                    "over the sweeps), phases " + ", ".join(f"{k} {fmt_s(v)}" for k, v in j["phases"].items()))
+    print(f"{r['name']:28s} {r['cells']:>10,} cells  {jj}")
 
 
 def header(title: str, args) -> list[str]:
@@ -1067,12 +1128,52 @@ def markdown_d(rows, args) -> list[str]:
     return lines
 
 
-MARKDOWN = {"a": markdown_a, "b": markdown_b, "c": markdown_c, "d": markdown_d}
-CASES = {"a": case_a, "b": case_b, "c": case_c, "d": case_d}
+#: the issue's figures for the whole call (issue 20 part 4)
+TARGET_WHOLE_S = 1.0
+TARGET_OVERHEAD_S = 0.3
+TARGET_GUARDED_MTRI = 20.0
+PHASE_ORDER = ("setup", "sweep", "guard", "flips", "history", "output")
+
+
+def markdown_e(rows, args) -> list[str]:
+    lines = header("Smoothing, the whole call: jaxmesh.smooth(points, triangles, method=\"odt\", iterations=10)", args)
+    lines += ["| mesh | triangles | sweeps (flips) | first call (compile) | whole call | Mtri/s | "
+              + " | ".join(PHASE_ORDER) + " | set-up + history + output | guarded sweep | Mtri/s |",
+              "|---|---:|---:|---:|---:|---:|" + "---:|" * len(PHASE_ORDER) + "---:|---:|---:|"]
+    notes = []
+    for r in rows:
+        j, m = r["jaxmesh"], r["cells"]
+        if why(j):
+            lines.append(f"| {r['name']} | {m:,} | {why(j)} |" + " |" * (9 + len(PHASE_ORDER)))
+            continue
+        ph, n = j["phases"], j["sweeps"]
+        over = ph.get("setup", 0.0) + ph.get("history", 0.0) + ph.get("output", 0.0)
+        per_sweep = (ph.get("sweep", 0.0) + ph.get("guard", 0.0)) / max(n, 1)
+        lines.append(f"| {r['name']} | {m:,} | {n} ({j['flips']:,}) | {fmt_s(j['first_s'])} ({fmt_s(j['compile_s'])}) | "
+                     f"**{fmt_s(j['seconds'])}** | {fmt_rate(m * n, j['seconds'])} | "
+                     + " | ".join(fmt_s(ph.get(k)) for k in PHASE_ORDER)
+                     + f" | {fmt_s(over)} | {fmt_s(per_sweep)} | {fmt_rate(m, per_sweep)} |")
+        checks = [(f"whole call {fmt_s(j['seconds'])} <= {TARGET_WHOLE_S:g} s", j["seconds"] <= TARGET_WHOLE_S),
+                  (f"set-up + history + output {fmt_s(over)} <= {TARGET_OVERHEAD_S:g} s", over <= TARGET_OVERHEAD_S),
+                  (f"guarded sweep {fmt_rate(m, per_sweep)} >= {TARGET_GUARDED_MTRI:g} Mtri/s",
+                   per_sweep > 0 and m / per_sweep / 1e6 >= TARGET_GUARDED_MTRI)]
+        notes.append("Targets: " + "; ".join(f"{text} **{'met' if ok else 'missed'}**" for text, ok in checks))
+    lines += [""] + notes + ["", "whole call: warm median wall time of the public call (flips on; Mtri/s: triangles x "
+              "sweeps / whole call). Phases: medians of separate warm runs that wait for the device after every phase "
+              "(jaxmesh.smoothing.api.PHASES), so they add up to a little more than the whole call. setup: validation, "
+              "mesh links, Morton renumbering, tables, first check; sweep: the update; guard: the guard rounds and the "
+              "ODT energy line search; flips: exact Lawson flips and the table rebuild; history: the quality entries "
+              "(one program each, read back once at the end); output: back to the caller's numbering. guarded sweep: "
+              "(sweep + guard) / sweeps.", ""]
+    return lines
+
+
+MARKDOWN = {"a": markdown_a, "b": markdown_b, "c": markdown_c, "d": markdown_d, "e": markdown_e}
+CASES = {"a": case_a, "b": case_b, "c": case_c, "d": case_d, "e": case_e}
 
 
 def main(argv=None) -> int:
-    ap = arg_parser(__doc__, cases="a,b,c,d", quick="small inputs, one warm run each (a smoke test)")
+    ap = arg_parser(__doc__, cases="a,b,c,d,e", quick="small inputs, one warm run each (a smoke test)")
     ap.add_argument("--repeat", type=int, default=3, help="warm runs per timing (median reported)")
     ap.add_argument("--repeat-tets", type=int, default=1, help="warm runs per jaxmesh timing in case d")
     ap.add_argument("--iterations", type=int, default=None, help="ODT sweeps in case b (default: jaxmesh.smooth's)")
