@@ -58,42 +58,6 @@ def greedy_colors(cells, n):
 
 
 @njit(cache=True)
-def incidence_table(cells, n, width, stride):
-    """A padded vertex -> corner table for gather-based accumulation.
-
-    Corner ``j`` of cell ``c`` is the entry ``j * stride + c`` (``stride >= m``), and
-    ``k * stride`` is the filler where a vertex has fewer than ``width`` corners.
-    Returns ``(table (width, n) int32, over_v (r,) int32, over_e (r,) int32)``: the
-    corners beyond ``width`` are listed as (vertex, entry) pairs.
-    """
-    m, k = cells.shape
-    table = np.full((width, n), k * stride, np.int32)
-    fill = np.zeros(n, np.int64)
-    n_over = 0
-    for c in range(m):
-        for j in range(k):
-            v = cells[c, j]
-            if fill[v] < width:
-                table[fill[v], v] = j * stride + c
-            else:
-                n_over += 1
-            fill[v] += 1
-    over_v = np.empty(n_over, np.int32)
-    over_e = np.empty(n_over, np.int32)
-    fill[:] = 0
-    r = 0
-    for c in range(m):
-        for j in range(k):
-            v = cells[c, j]
-            if fill[v] >= width:
-                over_v[r] = v
-                over_e[r] = j * stride + c
-                r += 1
-            fill[v] += 1
-    return table, over_v, over_e
-
-
-@njit(cache=True)
 def run_tables(tri, nbr, con, cols, hard, table, cell_table, count):
     """Everything :meth:`jaxmesh.smoothing.api._State.rebuild` derives from the cells, in one pass,
     written into the given arrays (kept for the whole run, so a rebuild touches no fresh memory).
@@ -101,9 +65,11 @@ def run_tables(tri, nbr, con, cols, hard, table, cell_table, count):
     tri: (m, k) cells; nbr, con: (m, 3) neighbours / constraint marks (2D) or (0, 3) arrays (3D).
     Fills ``cols (k, m_pad) int32`` (the cells by corner, padding cells ``n_pad - 1``),
     ``hard (3, m_pad) bool`` (the edge opposite corner j of cell c is a boundary or constrained
-    edge, 2D), ``table, cell_table (width, n_pad) int32`` (:func:`incidence_table` with stride
-    ``m_pad``, and the same incidences as cell ids, filler ``m_pad``) and ``count (n_pad,)
-    float64`` (corners per vertex). Returns the overflow ``(over_v, over_e, over_c) (r,) int32``.
+    edge, 2D), ``table (width, n_pad) int32`` (a padded vertex -> corner table for gather-based
+    accumulation: corner j of cell c is the entry ``j * m_pad + c``, ``k * m_pad`` the filler
+    where a vertex has fewer than ``width`` corners), ``cell_table`` (the same incidences as cell
+    ids, filler ``m_pad``) and ``count (n_pad,) float64`` (corners per vertex). Returns the
+    corners beyond ``width`` as ``(over_v, over_e, over_c) (r,) int32``: vertex, entry, cell.
     """
     m, k = tri.shape
     m_pad = cols.shape[1]
@@ -125,7 +91,7 @@ def run_tables(tri, nbr, con, cols, hard, table, cell_table, count):
     for c in range(m if links else 0, m_pad):
         for j in range(3):
             hard[j, c] = False
-    # incidence_table, with the cell ids beside the entries (no integer division per entry)
+    # the incidences in cell order, the cell ids beside the entries (no integer division per entry)
     table[:] = k * m_pad
     cell_table[:] = m_pad
     fill = np.zeros(n_pad, np.int64)
