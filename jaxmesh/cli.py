@@ -49,10 +49,9 @@ Errors are vertical, over every sample. --report writes OUT.scan2mesh.json: meth
 n_vertices, n_triangles (of the file written), rms, max_error, mean_f (Deb's
 equiangularity per triangle), min_angle (degrees), deb_error (Deb's eq. 3.1-3.3),
 reason, times, history; dropped (triangles --max-perimeter and NODATA removed) and
-measured_on (the counts before them, of the mesh the errors were measured on).
-The GA stops at its time budget (--time-limit, default 30 s; its bar counts those
-seconds), at --generations (default 500) or when its best fitness gains less than
-0.01% in 20 generations (stagnation); the line printed and the report say which."""
+measured_on (the counts before them, of the mesh the errors were measured on). The GA stops at its
+time budget (--time-limit, default 30 s; its bar counts those seconds), at --generations (default
+500) or when its best fitness gains less than 0.01% in 20 generations; the report says which."""
 
 EPILOG_DEMO = """examples:
   jaxmesh demo                      # writes ./jaxmesh-demo/
@@ -63,10 +62,7 @@ Every input is shipped in the package. The steps, in order:"""
 
 def _epilog_demo() -> str:
     """The demo's help: its examples, then one line per step from :data:`DEMO_STEPS`."""
-    lines = [EPILOG_DEMO]
-    for k, step in enumerate(DEMO_STEPS, 1):
-        lines.append(f"  {k}. {step.__doc__.strip()}")
-    return "\n".join(lines)
+    return "\n".join([EPILOG_DEMO] + [f"  {k}. {step.__doc__.strip()}" for k, step in enumerate(DEMO_STEPS, 1)])
 
 
 EPILOG_TRIANGULATE = """examples:
@@ -298,8 +294,7 @@ def _parser(light: bool = False, command: str | None = None) -> argparse.Argumen
     g.add_argument("--spacing", type=float, default=None, help="grid spacing of a height field (default: the file's, or 1)")
     g.add_argument("--generations", type=int, default=None, metavar="G", help="GA generation cap (default 500)")
     g.add_argument("--population", type=int, default=None, metavar="P", help="GA population (default 24)")
-    g.add_argument("--time-limit", type=float, default=None, metavar="S",
-                   help="the GA's time budget in seconds (default 30; 0 for none)")
+    g.add_argument("--time-limit", type=float, default=None, metavar="S", help="the GA's time budget in seconds (default 30; 0 for none)")
     g.add_argument("--max-perimeter", type=float, default=None, metavar="L",
                    help="Deb's filter: drop triangles with an (x, y) perimeter above L")
     g.add_argument("--ascii", action="store_true", help="write ASCII STL")
@@ -710,10 +705,9 @@ def _cmd_scan2mesh(args) -> int:
     options = GAOptions(seed=args.seed)
     changes = {k: v for k, v in (("generations", args.generations), ("population", args.population),
                                  ("time_limit", args.time_limit)) if v is not None}
-    if args.time_limit is not None and args.time_limit <= 0:
+    if changes.get("time_limit", 1) <= 0:
         changes["time_limit"] = None  # --time-limit 0: no budget, the generation cap or stagnation stops the GA
-    if changes:
-        options = dataclasses.replace(options, **changes)
+    options = dataclasses.replace(options, **changes)
     t0 = time.perf_counter()
     mesh, info = scan_to_mesh(data, n_vertices=args.vertices, max_error=args.max_error, method=args.method,
                               seed=args.seed, options=options, max_perimeter=args.max_perimeter,
