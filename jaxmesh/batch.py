@@ -45,7 +45,7 @@ import numpy as np
 
 from . import _jit
 from .errors import MeshError
-from .mesh import TetMesh, TriMesh, unpack
+from .mesh import TetMesh, TriMesh, as_index_array, as_points, unpack
 
 __all__ = ["MeshBatch", "Packed", "capacity"]
 
@@ -93,25 +93,12 @@ def _as_arrays(item, index: int):
             points, cells = item
     except (TypeError, ValueError):
         raise MeshError(f"meshes[{index}] is not a TriMesh, TetMesh or (points, cells) pair: {type(item).__name__}") from None
-    p = np.asarray(points, dtype=np.float64)
+    p = as_points(points, f"meshes[{index}]: points")
     c = np.asarray(cells)
-    if p.ndim != 2 or p.shape[1] not in (2, 3):
-        raise MeshError(f"meshes[{index}]: points must have shape (n, 2) or (n, 3), got {p.shape}")
-    if c.size == 0:
-        c = np.zeros((0, c.shape[1] if c.ndim == 2 else 3), np.int64)
-    if c.ndim != 2 or c.shape[1] not in (3, 4):
+    width = c.shape[1] if c.ndim == 2 and c.shape[1] in (3, 4) else 3 if c.size == 0 else None
+    if width is None:
         raise MeshError(f"meshes[{index}]: cells must have shape (m, 3) or (m, 4), got {c.shape}")
-    if c.dtype == np.bool_ or not np.issubdtype(c.dtype, np.integer):
-        raise MeshError(f"meshes[{index}]: cells must have an integer dtype, got {c.dtype}")
-    bad = ~np.isfinite(p)
-    if bad.any():
-        i, j = np.argwhere(bad)[0]
-        raise MeshError(f"meshes[{index}]: points[{i}, {j}] is {p[i, j]} (coordinates must be finite)")
-    out = (c < 0) | (c >= len(p))
-    if out.any():
-        i, j = np.argwhere(out)[0]
-        raise MeshError(f"meshes[{index}]: cells[{i}, {j}] = {c[i, j]} is out of range for {len(p)} points")
-    return p, c.astype(np.int64)
+    return p, as_index_array(c, f"meshes[{index}]: cells", width, len(p))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -52,7 +52,7 @@ import numpy as np
 from . import _jit
 from .batch import MeshBatch, capacity
 from .errors import MeshError
-from .mesh import TetMesh, TriMesh
+from .mesh import TetMesh, TriMesh, as_index_array, as_points
 from .smoothing.energy import inverse_mean_ratio, odt_cell_energy, shape_barrier, simplex_terms
 from .topology import boundary_edges, boundary_faces
 
@@ -405,25 +405,13 @@ def _mesh_arrays(points, cells, where: str):
     """Validated float64 points (n, d) and int64 cells (m, d + 1)."""
     if isinstance(points, jax.core.Tracer) or isinstance(cells, jax.core.Tracer):
         raise MeshError(f"{where}points and cells must be concrete arrays (differentiate through `args`)")
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] not in (2, 3):
-        raise MeshError(f"{where}points must have shape (n, 2) or (n, 3), got {p.shape}")
+    p = as_points(points, f"{where}points")
     d = p.shape[1]
     c = np.asarray(cells)
     if c.ndim != 2 or c.shape[1] != d + 1:
         kind = "triangles (m, 3)" if d == 2 else "tets (m, 4)"
         raise MeshError(f"{where}{d}D points need {kind} cells, got cells of shape {c.shape}")
-    if c.dtype == np.bool_ or not np.issubdtype(c.dtype, np.integer):
-        raise MeshError(f"{where}cells must have an integer dtype, got {c.dtype}")
-    bad = ~np.isfinite(p)
-    if bad.any():
-        i, j = np.argwhere(bad)[0]
-        raise MeshError(f"{where}points[{i}, {j}] is {p[i, j]} (coordinates must be finite)")
-    out = (c < 0) | (c >= len(p))
-    if out.any():
-        i, j = np.argwhere(out)[0]
-        raise MeshError(f"{where}cells[{i}, {j}] = {c[i, j]} is out of range for {len(p)} points")
-    return p, c.astype(np.int64)
+    return p, as_index_array(c, f"{where}cells", d + 1, len(p))
 
 
 def _signed_measures(p, c):
