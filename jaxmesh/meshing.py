@@ -16,7 +16,9 @@ from .errors import MeshError
 from .mesh import TriMesh
 from .refinement import RefineInfo, refine
 from .refinement.switches import parse_triangle_switches
+from .refinement.refiner import refine_cdt
 from .triangulation import constrained_delaunay
+from .triangulation.cdt import cdt_arrays, cdt_mesh
 
 __all__ = ["triangulate", "REFINE_DEFAULTS"]
 
@@ -103,8 +105,14 @@ def triangulate(
             holes = None
             if hasattr(pslg_or_vertices, "holes"):
                 pslg_or_vertices = dataclasses.replace(pslg_or_vertices, holes=np.zeros((0, 2)))
-        mesh, cdt_info = constrained_delaunay(pslg_or_vertices, segments, holes, regions,
-                                              split_intersections=split_intersections, return_info=True)
+        cdt = cdt_arrays(pslg_or_vertices, segments, holes, regions, split_intersections=split_intersections)
+        cdt_info = cdt.info
+        keys = {k: kwargs.get(k, d) for k, d in REFINE_DEFAULTS.items()}
+        if wants_refinement(kwargs) and cdt.tri is not None and cdt.alive.any():
+            # the CDT's arrays go to the refinement as they are (no TriMesh of the CDT in between)
+            out, info = refine_cdt(cdt, progress=progress, **keys)
+            return (out, dataclasses.replace(info, cdt=cdt_info)) if return_info else out
+        mesh = cdt_mesh(cdt)
     if not wants_refinement(kwargs):
         return (mesh, RefineInfo(cdt=cdt_info)) if return_info else mesh
     keys = {k: kwargs.get(k, d) for k, d in REFINE_DEFAULTS.items()}

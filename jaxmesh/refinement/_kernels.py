@@ -58,11 +58,14 @@ with fifteen separate arrays):
   ``DROP_*`` code), deferrals, cavity mark;
 - ``F (cap, 3) float64``: region attribute, region area bound, area bound in
   force, inherited by the triangles that replace a cavity;
-- ``V (vcap, 6) int32``: one triangle per vertex, kind (``INPUT``, ``SEGMENT``,
+- ``V (vcap, 7) int32``: one triangle per vertex, kind (``INPUT``, ``SEGMENT``,
   ``FREE``), piece (of a segment vertex; ``PINCH`` marks an input vertex where
-  the domain pinches), and a stamped start / end map used to link a new fan;
-- ``P (pieces, 2) int64``: the endpoints (input vertices) of each piece (an input
-  segment between two input vertices, or a boundary edge).
+  the domain pinches), a stamped start / end map used to link a new fan, and
+  (of a segment vertex) the next vertex along its piece;
+- ``P (pieces, 3) int64``: the endpoints (input vertices) of each piece (an edge
+  of the input mesh on a segment, or a boundary edge), and the first vertex after
+  ``P[k, 0]`` along it: with ``V[:, VNEXT]`` each piece is a linked list of its
+  subsegments, so the output lists them without searching the triangles.
 """
 from __future__ import annotations
 
@@ -112,7 +115,8 @@ VPIECE = 2
 VSTAMP = 3
 VSTART = 4
 VEND = 5
-V_COLS = 6
+VNEXT = 6  # of a segment vertex: the next vertex along its piece (from P[k, 0] toward P[k, 1])
+V_COLS = 7
 
 #: Buckets of the triangle queue, plus one for size only.
 N_BUCKETS = 1024
@@ -770,6 +774,19 @@ def _sink(X, M, S, stamp, t, cx, cy):
     return u, cx, cy
 
 
+@njit(cache=True, inline="always")
+def _link_split(P, V, k, a, b, p):
+    """Put p, which splits subsegment ab of piece k, between a and b in the piece's list."""
+    nxt_a = P[k, 2] if a == P[k, 0] else (V[a, VNEXT] if V[a, VKIND] == SEGMENT else -1)
+    if nxt_a != b:  # b comes first
+        a, b = b, a
+    if a == P[k, 0]:
+        P[k, 2] = p
+    else:
+        V[a, VNEXT] = p
+    V[p, VNEXT] = b
+
+
 # --------------------------------------------------------------------------- the loop
 
 
@@ -887,6 +904,7 @@ def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
             nv += 1
             V[p, VKIND] = SEGMENT
             V[p, VPIECE] = k
+            _link_split(P, V, k, a, b, p)
             state[S_STEINER] += 1
             done += 1
             for i in range(k_new):
@@ -1127,3 +1145,134 @@ def final_flags(X, M, F, ntri, sin2):
         area = 0.5 * ((X[b, 0] - X[a, 0]) * (X[c, 1] - X[a, 1]) - (X[b, 1] - X[a, 1]) * (X[c, 0] - X[a, 0]))
         big[t] = area > F[t, FMAX] * (1.0 + 1e-12)
     return below, big
+
+
+# --------------------------------------------------------------------------- hand-off from the CDT and output
+
+
+@njit(cache=True)
+def cdt_summary(x, y, tri, alive, fixed):
+    """``(live triangles, domain area, sum of area / bound over bounded triangles, any bounded)``
+    of the live triangles of a CDT; ``fixed``: the bound of each live triangle, in order (inf: none)."""
+    m = 0
+    area = 0.0
+    ratio = 0.0
+    bounded = False
+    for t in range(tri.shape[0]):
+        if not alive[t]:
+            continue
+        a = tri[t, 0]
+        b = tri[t, 1]
+        c = tri[t, 2]
+        at = 0.5 * ((x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a]))
+        area += at
+        if fixed[m] < np.inf:
+            ratio += at / fixed[m]
+            bounded = True
+        m += 1
+    return m, area, ratio, bounded
+
+
+@njit(cache=True)
+def pack_cdt(tri, nbr, con, alive, region, fixed, X, M, F, V, n):
+    """Fill the packed arrays from the live triangles of a CDT (in order) and number the pieces.
+
+    ``tri, nbr, con (m, 3) int64``: the CDT's triangles, neighbours and input segment rows
+    (-1), ``alive (m,)`` those kept; ``region, fixed``: per live triangle. ``M``, ``V`` are
+    zeros, ``X[:n]`` the points. Pieces are the constrained edges and the boundary edges,
+    each once, numbered by (triangle, local edge) in the order of the live triangles;
+    ``con`` of M becomes the piece index on both sides. Input vertices on more than two
+    boundary edges are marked ``PINCH``. Returns ``(P (pieces, 3), source (pieces,)`` the
+    segment row or -1, ``hint (pieces,)`` a triangle holding each).
+    """
+    m0 = tri.shape[0]
+    new = np.empty(m0, np.int64)
+    k = 0
+    for t in range(m0):
+        new[t] = k
+        k += np.int64(alive[t])
+    m = k
+    seg = np.empty((m, 3), np.int64)
+    for t in range(m0):
+        if not alive[t]:
+            continue
+        s = new[t]
+        for j in range(3):
+            M[s, j] = tri[t, j]
+            u = nbr[t, j]
+            M[s, NB0 + j] = new[u] if (u >= 0 and alive[u]) else -1
+            M[s, CN0 + j] = -1
+            seg[s, j] = con[t, j]
+        M[s, TDROP] = DROP_NONE
+        F[s, FREG] = region[s]
+        F[s, FFIX] = fixed[s]
+        F[s, FMAX] = fixed[s]
+    for v in range(n):
+        V[v, VT] = -1
+        V[v, VKIND] = INPUT
+        V[v, VPIECE] = -1
+    ends = np.zeros(n, np.int64)
+    P = np.empty((3 * m, 3), np.int64)
+    source = np.empty(3 * m, np.int64)
+    hint = np.empty(3 * m, np.int64)
+    npc = 0
+    for s in range(m):
+        for j in range(3):
+            V[M[s, j], VT] = s
+            u = M[s, NB0 + j]
+            if u < 0:
+                ends[M[s, (j + 1) % 3]] += 1
+                ends[M[s, (j + 2) % 3]] += 1
+            if (seg[s, j] >= 0 or u < 0) and (u < 0 or u > s):
+                P[npc, 0] = M[s, (j + 1) % 3]
+                P[npc, 1] = M[s, (j + 2) % 3]
+                P[npc, 2] = P[npc, 1]
+                source[npc] = seg[s, j]
+                hint[npc] = s
+                M[s, CN0 + j] = npc
+                if u >= 0:
+                    M[u, CN0 + _nbr_index(M, u, s)] = npc
+                npc += 1
+    for v in range(n):
+        if ends[v] > 2:
+            V[v, VPIECE] = PINCH
+    return P[:npc].copy(), source[:npc].copy(), hint[:npc].copy()
+
+
+@njit(cache=True)
+def output_arrays(X, M, F, V, P, source, ntri, nv, n, sin2):
+    """The result of a refinement: ``(triangles (k, 3) int64, segments (s, 2) int64, rows (s,)``
+    the source row of each, ``below, too_big`` (see :func:`final_flags`), ``drop (k,) int64,
+    segment Steiner points)``. Segments are the subsegments of the pieces with a source
+    (``source >= 0``), by piece and then along it from ``P[k, 0]`` (the pieces' lists)."""
+    tri = np.empty((ntri, 3), np.int64)
+    drop = np.empty(ntri, np.int64)
+    for t in range(ntri):
+        tri[t, 0] = M[t, 0]
+        tri[t, 1] = M[t, 1]
+        tri[t, 2] = M[t, 2]
+        drop[t] = M[t, TDROP]
+    below, big = final_flags(X, M, F, ntri, sin2)
+    n_seg = 0
+    for v in range(n, nv):
+        if V[v, VKIND] == SEGMENT:
+            n_seg += 1
+    npc = P.shape[0]
+    edges = np.empty((npc + n_seg, 2), np.int64)
+    rows = np.empty(npc + n_seg, np.int64)
+    e = 0
+    for k in range(npc):
+        if source[k] < 0:
+            continue
+        u = P[k, 0]
+        w = P[k, 2]
+        for _ in range(nv + 1):
+            edges[e, 0] = u
+            edges[e, 1] = w
+            rows[e] = source[k]
+            e += 1
+            if w == P[k, 1] or e == edges.shape[0]:
+                break
+            u = w
+            w = V[w, VNEXT]
+    return tri, edges[:e].copy(), rows[:e].copy(), below, big, drop, n_seg

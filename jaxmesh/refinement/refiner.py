@@ -121,27 +121,31 @@ class _State:
     drop, deferral and mark columns and the vertex stamps, which start at zero.
     """
 
-    def __init__(self, X, tri, nbr, con, vt, F, vcap: int, cap: int):
-        n, m = len(X), len(tri)
+    def __init__(self, points, m: int, vcap: int, cap: int):
+        n = len(points)
         self.X = np.empty((vcap, 2))
-        self.X[:n] = X
+        self.X[:n] = points
         self.M = np.zeros((cap, _k.M_COLS), np.int32)
-        self.M[:m, 0:3] = tri
-        self.M[:m, _k.NB0:_k.NB0 + 3] = nbr
-        self.M[:m, _k.CN0:_k.CN0 + 3] = con
-        self.M[:m, _k.TDROP] = _k.DROP_NONE
         self.F = np.empty((cap, 3))
-        self.F[:m] = F
         self.V = np.zeros((vcap, _k.V_COLS), np.int32)
-        self.V[:n, _k.VT] = vt
-        self.V[:n, _k.VKIND] = _k.INPUT
-        self.V[:n, _k.VPIECE] = -1
         self.state = np.zeros(16, np.int64)
         self.state[_k.S_NV] = n
         self.state[_k.S_NTRI] = m
         self.Q = np.empty((2 * cap + 1024, 3), np.int32)  # untouched rows cost nothing (lazy pages)
         self.QH = np.empty(_k.QH_SIZE, np.int64)
         self.E = np.empty((cap + 1024, 3), np.int32)
+
+    def fill(self, tri, nbr, con, vt, F) -> None:
+        """The mesh of the ``-r`` path (``con``: piece indices)."""
+        n, m = len(vt), len(tri)
+        self.M[:m, 0:3] = tri
+        self.M[:m, _k.NB0:_k.NB0 + 3] = nbr
+        self.M[:m, _k.CN0:_k.CN0 + 3] = con
+        self.M[:m, _k.TDROP] = _k.DROP_NONE
+        self.F[:m] = F
+        self.V[:n, _k.VT] = vt
+        self.V[:n, _k.VKIND] = _k.INPUT
+        self.V[:n, _k.VPIECE] = -1
 
     def grow(self, vcap: int, cap: int) -> None:
         if cap >= 2**31 - 1:
@@ -298,22 +302,8 @@ def refine(
     """
     if not isinstance(mesh, TriMesh) or mesh.points.shape[1] != 2:
         raise MeshError("refine needs a 2D TriMesh (the output of jaxmesh.triangulate)")
-    if order not in ("edge", "angle"):
-        raise MeshError(f"unknown order {order!r}; choose 'edge' or 'angle'")
-    rule = insertion_value(insertion)
-    insertion = rule.name
-    theta = 0.0 if min_angle is None else float(min_angle)
-    if not (0.0 <= theta < 60.0):
-        raise MeshError(f"min_angle must be in [0, 60) degrees, got {min_angle}")
-    if max_area is not None and not (float(max_area) > 0):
-        raise MeshError(f"max_area must be positive, got {max_area}")
-    if size is not None and not callable(size):
-        raise MeshError("size must be a callable f(points (k, 2)) -> (k,)")
-    if not (0.0 < shell_angle <= 90.0):
-        raise MeshError(f"shell_angle must be in (0, 90] degrees, got {shell_angle}")
-    offcenter_factor = getattr(rule, "factor", None)
-    if offcenter_factor is None:
-        offcenter_factor = offcenter_factor_for(theta)
+    opts = _Options.check(min_angle, max_area, size, size_is_area, max_steiner, boundary_steiner, conforming,
+                          insertion, progress, shell_angle, order)
     tri0 = kernel_array(mesh.triangles, np.int64)  # a Mesh's arrays are read-only (jaxmesh._numba)
     n, m = len(mesh.points), len(tri0)
     if m == 0:
@@ -336,25 +326,17 @@ def refine(
     if "max_area" in mesh.cell_data:
         ma = np.asarray(mesh.cell_data["max_area"], np.float64)
         fixed = np.where(np.isfinite(ma) & (ma > 0), ma, np.inf)
-    if max_area is not None:
-        fixed = np.minimum(fixed, float(max_area))
+    if opts.max_area is not None:
+        fixed = np.minimum(fixed, float(opts.max_area))
     area0 = _triangle_areas(x0, y0, tri0)
-    domain_area = float(area0.sum())
-    if max_steiner is None:
-        smallest = float(fixed.min())
-        if size is not None:
-            c = mesh.points[tri0].mean(axis=1)
-            smallest = min(smallest, float(_size_bound(size, size_is_area, c[:, 0], c[:, 1]).min()))
-        max_steiner = default_max_steiner(n, domain_area, smallest)
-    max_steiner = int(max_steiner)
-
-    finite = fixed[np.isfinite(fixed)]
-    estimate = 2 * n + 2 * m + 1024  # vertices; the arrays double when full
-    if len(finite):  # an area bound a needs about A / a vertices (measured: 0.8 A / a on a disc)
-        estimate += int(min(1.1 * float((area0 / np.where(np.isfinite(fixed), fixed, np.inf)).sum()),
-                            max_steiner + 16))
-    vcap = estimate
-    cap = 2 * vcap + m
+    finite = np.isfinite(fixed)
+    ratio = float((area0[finite] / fixed[finite]).sum())
+    size_smallest = np.inf
+    if opts.size is not None and opts.max_steiner is None:
+        c = mesh.points[tri0].mean(axis=1)
+        size_smallest = float(_size_bound(opts.size, opts.size_is_area, c[:, 0], c[:, 1]).min())
+    max_steiner, vcap, cap = _capacities(opts, n, m, float(area0.sum()), ratio, bool(finite.any()),
+                                         float(fixed.min()), size_smallest)
     tri = tri0.copy()
     nbr = np.ascontiguousarray(nbr0)
     con = np.ascontiguousarray(con0)
@@ -364,54 +346,162 @@ def refine(
     # constrained Delaunay first (a -r input may not be)
     _lk.make_delaunay_kernel(x0, y0, tri, nbr, con, vt, 64 * m * m + 1000)
     pa, pb, piece_src, piece_tri = _pieces(tri, nbr, con)
-    st = _State(np.ascontiguousarray(mesh.points, np.float64), tri, nbr, con, vt,
-                np.stack([region, fixed, fixed], axis=1), vcap, cap)
+    st = _State(np.ascontiguousarray(mesh.points, np.float64), m, vcap, cap)
+    st.fill(tri, nbr, con, vt, np.stack([region, fixed, fixed], axis=1))
     # a vertex on more than two boundary edges is where the domain pinches: walks around it see one fan
     bt, bj = np.nonzero(nbr < 0)
     ends = np.concatenate([tri[bt, (bj + 1) % 3], tri[bt, (bj + 2) % 3]])
     st.V[:n, _k.VPIECE][np.bincount(ends, minlength=n)[:n] > 2] = _k.PINCH
-    P = np.ascontiguousarray(np.stack([pa, pb], axis=1))
-    pang, vang = _k.piece_angles(st.X, st.M[:m], st.V, P, piece_tri, max(shell_angle, SMALL_INPUT_ANGLE), n)
-    lens = 45.0 if conforming else min(max(theta, 0.0), 45.0)
+    P = np.ascontiguousarray(np.stack([pa, pb, pb], axis=1))
+    table = dict(mesh.segment_data)
+    if "source" not in table:
+        table["source"] = np.arange(len(seg_rows), dtype=np.int64)
+    out, info = _refine_packed(opts, st, P, piece_src, piece_tri, mesh.points, mesh.point_data, table,
+                               "max_area" in mesh.cell_data, max_steiner)
+    return (out, info) if return_info else out
+
+
+def refine_cdt(cdt, *, min_angle=None, max_area=None, size=None, size_is_area=False, max_steiner=None,
+               boundary_steiner=True, conforming=False, insertion="offcenter", progress=False,
+               shell_angle=90.0, order="edge"):
+    """:func:`refine` of the CDT held in a :class:`jaxmesh.triangulation.cdt.CDTArrays`, without
+    its TriMesh: the kernels' arrays go straight into the packed layout (one pass), and
+    the result is the one ``refine(cdt_mesh(cdt))`` gives. Returns ``(mesh, info)``. The CDT
+    must have live triangles."""
+    opts = _Options.check(min_angle, max_area, size, size_is_area, max_steiner, boundary_steiner, conforming,
+                          insertion, progress, shell_angle, order)
+    points = cdt.points
+    n = len(points)
+    region = cdt.cell_data["region"]
+    if "max_area" in cdt.cell_data:
+        ma = cdt.cell_data["max_area"]
+        fixed = np.where(np.isfinite(ma) & (ma > 0), ma, np.inf)
+    else:
+        fixed = np.full(len(region), np.inf)
+    if opts.max_area is not None:
+        fixed = np.minimum(fixed, float(opts.max_area))
+    m, domain_area, ratio, bounded = _k.cdt_summary(cdt.x, cdt.y, cdt.tri, cdt.alive, fixed)
+    seg_src = cdt.pslg.segments
+    table = {"source": np.arange(len(seg_src), dtype=np.int64)}
+    table.update(cdt.pslg.segment_data)
+    if m == 0:
+        raise ValueError("refine_cdt needs a CDT with live triangles")  # the caller refines cdt_mesh(cdt) then
+    size_smallest = np.inf
+    if opts.size is not None and opts.max_steiner is None:
+        tri = carving.live_triangles(cdt.tri, cdt.alive)
+        c = points[tri].mean(axis=1)
+        size_smallest = float(_size_bound(opts.size, opts.size_is_area, c[:, 0], c[:, 1]).min())
+    max_steiner, vcap, cap = _capacities(opts, n, m, domain_area, ratio, bounded,
+                                         float(fixed.min()) if len(fixed) else np.inf, size_smallest)
+    st = _State(points, m, vcap, cap)
+    P, piece_src, piece_tri = _k.pack_cdt(cdt.tri, cdt.nbr, cdt.con, cdt.alive, region, fixed, st.X, st.M, st.F,
+                                          st.V, n)
+    return _refine_packed(opts, st, P, piece_src, piece_tri, points, cdt.point_data, table,
+                          "max_area" in cdt.cell_data, max_steiner)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Options:
+    """The checked options of one refinement."""
+
+    theta: float
+    max_area: float | None
+    size: object
+    size_is_area: bool
+    max_steiner: int | None
+    boundary_steiner: bool
+    conforming: bool
+    insertion: str
+    offcenter_factor: float
+    progress: bool
+    shell_angle: float
+    order: str
+
+    @staticmethod
+    def check(min_angle, max_area, size, size_is_area, max_steiner, boundary_steiner, conforming, insertion,
+              progress, shell_angle, order) -> "_Options":
+        if order not in ("edge", "angle"):
+            raise MeshError(f"unknown order {order!r}; choose 'edge' or 'angle'")
+        rule = insertion_value(insertion)
+        theta = 0.0 if min_angle is None else float(min_angle)
+        if not (0.0 <= theta < 60.0):
+            raise MeshError(f"min_angle must be in [0, 60) degrees, got {min_angle}")
+        if max_area is not None and not (float(max_area) > 0):
+            raise MeshError(f"max_area must be positive, got {max_area}")
+        if size is not None and not callable(size):
+            raise MeshError("size must be a callable f(points (k, 2)) -> (k,)")
+        if not (0.0 < shell_angle <= 90.0):
+            raise MeshError(f"shell_angle must be in (0, 90] degrees, got {shell_angle}")
+        factor = getattr(rule, "factor", None)
+        if factor is None:
+            factor = offcenter_factor_for(theta)
+        return _Options(theta, max_area, size, size_is_area, max_steiner, boundary_steiner, conforming, rule.name,
+                        factor, progress, shell_angle, order)
+
+
+def _capacities(opts: _Options, n: int, m: int, domain_area: float, ratio: float, bounded: bool,
+                smallest_fixed: float, size_smallest: float):
+    """``(max_steiner, vertex capacity, triangle capacity)``. ``ratio``: the sum of area / bound
+    over the bounded triangles (an area bound a needs about A / a vertices; measured: 0.8 A / a
+    on a disc); the arrays double when full."""
+    max_steiner = opts.max_steiner
+    if max_steiner is None:
+        max_steiner = default_max_steiner(n, domain_area, min(smallest_fixed, size_smallest))
+    max_steiner = int(max_steiner)
+    estimate = 2 * n + 2 * m + 1024
+    if bounded:
+        estimate += int(min(1.1 * ratio, max_steiner + 16))
+    return max_steiner, estimate, 2 * estimate + m
+
+
+def _refine_packed(opts: _Options, st: _State, P, piece_src, piece_tri, points, point_data, table, has_max_area,
+                   max_steiner):
+    """The refinement of the packed arrays ``st`` (pieces ``P``), then its output."""
+    n = len(points)
+    m = int(st.state[_k.S_NTRI])
+    theta = opts.theta
+    pang, vang = _k.piece_angles(st.X, st.M[:m], st.V, P, piece_tri, max(opts.shell_angle, SMALL_INPUT_ANGLE), n)
+    lens = 45.0 if opts.conforming else min(max(theta, 0.0), 45.0)
     par = np.array([
         math.sin(math.radians(theta)) ** 2,
         math.cos(math.radians(2.0 * lens)) ** 2 if lens < 45.0 else 0.0,
-        offcenter_factor / math.tan(math.radians(theta) / 2.0) if (insertion == "offcenter" and theta > 0) else 0.0,
+        opts.offcenter_factor / math.tan(math.radians(theta) / 2.0)
+        if (opts.insertion == "offcenter" and theta > 0) else 0.0,
         math.cos(math.radians(SMALL_INPUT_ANGLE)),
-        shell_angle,
-        math.log2(max(float(np.ptp(mesh.points[:, 0]) ** 2 + np.ptp(mesh.points[:, 1]) ** 2), 1e-300))
-        if order == "edge" else math.nan,
-        1.0 if insertion == "sink" else 0.0,
+        opts.shell_angle,
+        math.log2(max(float(np.ptp(points[:, 0]) ** 2 + np.ptp(points[:, 1]) ** 2), 1e-300))
+        if opts.order == "edge" else math.nan,
+        1.0 if opts.insertion == "sink" else 0.0,
     ])
     st.state[_k.S_STEINER] = 0
     st.state[_k.S_MAX_STEINER] = max_steiner
-    st.state[_k.S_CHUNK] = CHUNK if progress else 2**40  # each call rebuilds its queues: pause only for the bar
-    st.state[_k.S_BOUNDARY_STEINER] = 1 if boundary_steiner else 0
+    st.state[_k.S_CHUNK] = CHUNK if opts.progress else 2**40  # each call rebuilds its queues: pause only for the bar
+    st.state[_k.S_BOUNDARY_STEINER] = 1 if opts.boundary_steiner else 0
 
     bar = None
-    if progress:
+    if opts.progress:
         from tqdm.auto import tqdm
 
         bar = tqdm(desc="refine", unit=" vertices", leave=False)
     status = _k.DONE
     rounds = 0
+    size = opts.size
     try:
         while True:
             status = _run(st, P, pang, vang, par, bar)
             if status != _k.DONE or size is None:
                 break
             rounds += 1
-            if not _apply_size(st, size, size_is_area):
+            if not _apply_size(st, size, opts.size_is_area):
                 break
             if rounds >= MAX_SIZE_ROUNDS:
                 warnings.warn(f"refine: the sizing function still asks for smaller triangles after "
-                              f"{MAX_SIZE_ROUNDS} rounds", stacklevel=2)
+                              f"{MAX_SIZE_ROUNDS} rounds", stacklevel=3)
                 break
     finally:
         if bar is not None:
             bar.close()
-    out, info = _output(mesh, st, P, piece_src, vang, theta, status, rounds, max_steiner)
-    return (out, info) if return_info else out
+    return _output(n, point_data, table, has_max_area, st, P, piece_src, vang, theta, status, rounds, max_steiner)
 
 
 def _run(st: _State, P, pang, vang, par, bar) -> int:
@@ -459,25 +549,19 @@ def _status(status: int, why: np.ndarray, size_capped: bool) -> str:
     return "failed"  # DROP_FAILED, or a triangle left at an apex that is too large for its (new) size bound
 
 
-def _output(mesh: TriMesh, st: _State, P, piece_src, vang, theta, status, rounds, max_steiner):
+def _output(n, point_data_in, table, has_max_area, st: _State, P, piece_src, vang, theta, status, rounds,
+            max_steiner):
+    """The refined TriMesh and its RefineInfo. ``table``: per source row of the pieces, the
+    segment data (``"source"`` among them)."""
     nv = int(st.state[_k.S_NV])
     k = int(st.state[_k.S_NTRI])
-    n = len(mesh.points)
     points = st.X[:nv].copy()
-    tri = st.M[:k, 0:3].astype(np.int64)
-    M = st.M[:k]
-    nbr = kernel_array(M[:, _k.NB0:_k.NB0 + 3], np.int64)  # the int64 layout the CDT compiled it for
-    con = kernel_array(M[:, _k.CN0:_k.CN0 + 3], np.int64)
-    x, y = kernel_array(points[:, 0]), kernel_array(points[:, 1])
-    edges, owner = carving.constrained_edges(tri, nbr, con, np.ones(k, np.bool_), x, y, points, P)
-    keep = piece_src[owner] >= 0
-    edges = edges[keep]
-    seg_rows = piece_src[owner[keep]]
-    segment_data = {key: np.asarray(val)[seg_rows] for key, val in mesh.segment_data.items()}
-    if "source" not in segment_data:
-        segment_data["source"] = seg_rows
+    sin2 = math.sin(math.radians(theta)) ** 2
+    tri, edges, seg_rows, below, too_big, drop, n_seg = _k.output_arrays(st.X, st.M, st.F, st.V, P, piece_src, k,
+                                                                          nv, n, sin2)
+    segment_data = {key: np.asarray(val)[seg_rows] for key, val in table.items()}
     point_data = {}
-    for key, val in mesh.point_data.items():
+    for key, val in point_data_in.items():
         val = np.asarray(val)
         out = np.zeros((nv,) + val.shape[1:], val.dtype)
         out[:n] = val
@@ -487,15 +571,12 @@ def _output(mesh: TriMesh, st: _State, P, piece_src, vang, theta, status, rounds
     if "source" not in point_data:
         point_data["source"] = np.concatenate([np.arange(n), np.full(nv - n, -1)]).astype(np.int64)
     cell_data = {"region": st.F[:k, _k.FREG].copy()}
-    if "max_area" in mesh.cell_data:
+    if has_max_area:
         fixed = st.F[:k, _k.FFIX].copy()
         cell_data["max_area"] = np.where(np.isfinite(fixed), fixed, np.nan)
-    out = trusted(TriMesh, points=points, triangles=tri, segments=np.ascontiguousarray(edges),
+    out = trusted(TriMesh, points=points, triangles=tri, segments=edges,
                   point_data=point_data, cell_data=cell_data, segment_data=segment_data)
 
-    sin2 = math.sin(math.radians(theta)) ** 2
-    below, too_big = _k.final_flags(st.X, st.M, st.F, k, sin2)
-    drop = st.M[:k, _k.TDROP].astype(np.int64)
     is_exempt = below & (drop >= 0) & ~too_big
     exempt = np.flatnonzero(is_exempt)
     unresolved = np.flatnonzero((below | too_big) & ~is_exempt)
@@ -504,7 +585,7 @@ def _output(mesh: TriMesh, st: _State, P, piece_src, vang, theta, status, rounds
     vertex_angle[: len(vang)] = vang
     info = RefineInfo(
         n_steiner=nv - n,
-        n_segment_steiner=int((st.V[n:nv, _k.VKIND] == _k.SEGMENT).sum()),
+        n_segment_steiner=int(n_seg),
         exempt=exempt,
         exempt_angle=vertex_angle[apex],
         exempt_apex=apex,
@@ -515,5 +596,5 @@ def _output(mesh: TriMesh, st: _State, P, piece_src, vang, theta, status, rounds
     if status == _k.STEINER_CAP:
         warnings.warn(f"refine: stopped at the Steiner cap ({max_steiner} vertices) with {len(unresolved)} "
                       f"triangle(s) below min_angle={theta} or above their area bound; the requested angle may "
-                      "be out of reach (above ~34 degrees) or the cap too low (max_steiner)", stacklevel=3)
+                      "be out of reach (above ~34 degrees) or the cap too low (max_steiner)", stacklevel=4)
     return out, info

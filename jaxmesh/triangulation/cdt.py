@@ -103,14 +103,14 @@ def _merge_vertices(v: np.ndarray) -> np.ndarray:
     return cleaning.merge_vertices(np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1]))
 
 
-def _clean_segments(mapping: np.ndarray, segments: np.ndarray):
+def _clean_segments(mapping: np.ndarray, segments: np.ndarray, depth: int = 0):
     """Compact the merged vertices, drop zero-length segments (with a warning) and repeated
     ones. Returns ``(keep, remap, sa, sb, src, counts)`` (see :func:`cleaning.clean_segments`)."""
     keep, remap, sa, sb, src, zero, n_dup = cleaning.clean_segments(mapping, segments)
     if len(zero):
         head = ", ".join(map(str, zero[:10].tolist())) + (", ..." if len(zero) > 10 else "")
         warnings.warn(f"dropped {len(zero)} segment(s) whose endpoints are duplicate vertices (segment {head})",
-                      stacklevel=3)
+                      stacklevel=3 + depth)
     return keep, remap, sa, sb, src, {"n_zero_length_segments": len(zero), "n_duplicate_segments": int(n_dup)}
 
 
@@ -229,15 +229,15 @@ def _insertion_error(status, info, pslg: PSLG, seg_src) -> Exception:
 # --------------------------------------------------------------------------- holes and regions
 
 
-def _warn_ambiguous(name: str, ambiguous: np.ndarray) -> None:
+def _warn_ambiguous(name: str, ambiguous: np.ndarray, depth: int = 0) -> None:
     idx = np.flatnonzero(ambiguous)
     if len(idx):
         head = ", ".join(map(str, idx[:10].tolist())) + (", ..." if len(idx) > 10 else "")
         warnings.warn(f"ignored {len(idx)} {name} seed(s) lying exactly on a segment or a segment's vertex "
-                      f"({name} {head})", stacklevel=4)
+                      f"({name} {head})", stacklevel=4 + depth)
 
 
-def _carve(x, y, tri, nbr, con, pslg: PSLG, has_segments: bool):
+def _carve(x, y, tri, nbr, con, pslg: PSLG, has_segments: bool, depth: int = 0):
     """Remove the exterior and the holes; give regions their attributes.
 
     Returns ``(alive (m,) bool, cell_data, exterior_removed, ignored_holes,
@@ -246,8 +246,8 @@ def _carve(x, y, tri, nbr, con, pslg: PSLG, has_segments: bool):
     """
     holes, regions = pslg.holes, pslg.regions
     alive, label, hole_status, region_status, exterior_removed = carving.carve(x, y, tri, nbr, con, holes, regions, has_segments)
-    _warn_ambiguous("hole", hole_status == carving.SEED_AMBIGUOUS)
-    _warn_ambiguous("region", region_status == carving.SEED_AMBIGUOUS)
+    _warn_ambiguous("hole", hole_status == carving.SEED_AMBIGUOUS, depth)
+    _warn_ambiguous("region", region_status == carving.SEED_AMBIGUOUS, depth)
     if len(regions):
         cell_data = {"region": carving.live_values(label, alive, regions[:, 2].copy(), 0.0)}
         if np.isfinite(regions[:, 3]).any():
@@ -343,6 +343,40 @@ def constrained_delaunay(
 
     Fewer than three distinct vertices, or all on one line, give no triangles.
     """
+    cdt = cdt_arrays(pslg_or_vertices, segments, holes, regions, split_intersections=split_intersections, depth=1)
+    mesh = cdt_mesh(cdt)
+    return (mesh, cdt.info) if return_info else mesh
+
+
+@dataclasses.dataclass(frozen=True)
+class CDTArrays:
+    """The CDT as the kernels hold it, before its TriMesh (internal: :func:`jaxmesh.triangulate`
+    hands it to refinement without building the mesh of the unrefined CDT).
+
+    points (n, 2), x, y: the vertices (as in the output); tri, nbr, con (m, 3) int64: every
+    triangle of the point Delaunay after segment insertion (``con``: the input segment row
+    on each edge, -1), ``alive`` (m,) the triangles kept; cell_data: per live triangle, in
+    order; point_data: the output's; pslg: the input; info: the :class:`CDTInfo`.
+    ``tri`` is None when there is no triangle.
+    """
+
+    points: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    tri: np.ndarray | None
+    nbr: np.ndarray | None
+    con: np.ndarray | None
+    alive: np.ndarray | None
+    cell_data: dict
+    point_data: dict
+    pslg: PSLG
+    info: CDTInfo
+
+
+def cdt_arrays(pslg_or_vertices, segments=None, holes=None, regions=None, *, split_intersections: bool = False,
+               depth: int = 0) -> CDTArrays:
+    """The work of :func:`constrained_delaunay` up to its output: see :class:`CDTArrays`.
+    ``depth``: frames between the caller and the user, for the warnings' stack level."""
     pslg = _as_pslg(pslg_or_vertices, segments, holes, regions)
     v = pslg.vertices
     check_tiny(v, "vertices", "the constrained Delaunay triangulation")
@@ -353,7 +387,7 @@ def constrained_delaunay(
     else:  # the Delaunay kernel merges duplicates anyway: reuse its mapping
         built = _point_delaunay(v, with_mapping=True)
         mapping = _merge_vertices(v) if built is None else built[2]
-    keep, remap, sa, sb, seg_src, counts = _clean_segments(mapping, pslg.segments)
+    keep, remap, sa, sb, seg_src, counts = _clean_segments(mapping, pslg.segments, depth)
     merged = len(keep) < len(v)
     if merged:
         p, x, y = carving.take_points(v, keep)
@@ -369,9 +403,7 @@ def constrained_delaunay(
     counts["n_duplicate_vertices"] = len(v) - len(keep)
     point_data = _output_point_data(pslg, point_src)
     if built is None:
-        mesh = _trusted_mesh(p, np.zeros((0, 3), np.int64), np.zeros((0, 2), np.int64), point_data,
-                             {"region": np.zeros(0)}, {"source": np.zeros(0, np.int64)})
-        return (mesh, CDTInfo(**counts)) if return_info else mesh
+        return CDTArrays(p, x, y, None, None, None, None, {"region": np.zeros(0)}, point_data, pslg, CDTInfo(**counts))
     tri, nbr = built[0], built[1]
     if merged and not split:
         tri = remap[tri]
@@ -386,13 +418,20 @@ def constrained_delaunay(
     if bad >= 0:
         raise InternalError("_kernels.segment_insertion.start_insertion", bad, f"triangle {bad} of the point Delaunay is not counter-clockwise")
 
-    alive, cell_data, exterior_removed, ignored_holes, ignored_regions = _carve(x, y, tri, nbr, con, pslg, len(sa) > 0)
-    out_seg, seg_data = _output_segments(x, y, tri, nbr, con, alive, pslg)
-    mesh = _trusted_mesh(p, carving.live_triangles(tri, alive), out_seg, point_data, cell_data, seg_data)
-    if not return_info:
-        return mesh
-    return mesh, CDTInfo(**counts, n_flips=int(n_flips), exterior_removed=exterior_removed,
-                         ignored_holes=ignored_holes, ignored_regions=ignored_regions)
+    alive, cell_data, exterior_removed, ignored_holes, ignored_regions = _carve(x, y, tri, nbr, con, pslg, len(sa) > 0, depth)
+    info = CDTInfo(**counts, n_flips=int(n_flips), exterior_removed=exterior_removed,
+                   ignored_holes=ignored_holes, ignored_regions=ignored_regions)
+    return CDTArrays(p, x, y, tri, nbr, con, alive, cell_data, point_data, pslg, info)
+
+
+def cdt_mesh(cdt: CDTArrays) -> TriMesh:
+    """The TriMesh of :func:`constrained_delaunay` from its arrays."""
+    if cdt.tri is None:
+        return _trusted_mesh(cdt.points, np.zeros((0, 3), np.int64), np.zeros((0, 2), np.int64), cdt.point_data,
+                             cdt.cell_data, {"source": np.zeros(0, np.int64)})
+    out_seg, seg_data = _output_segments(cdt.x, cdt.y, cdt.tri, cdt.nbr, cdt.con, cdt.alive, cdt.pslg)
+    return _trusted_mesh(cdt.points, carving.live_triangles(cdt.tri, cdt.alive), out_seg, cdt.point_data,
+                         cdt.cell_data, seg_data)
 
 
 def _trusted_mesh(points, triangles, segments, point_data, cell_data, segment_data) -> TriMesh:
