@@ -14,6 +14,8 @@ import jaxmesh
 from conftest import smooth_as_mesh as _smooth
 from jaxmesh import MeshError, TetMesh, TriMesh, predicates
 from jaxmesh.smoothing import _color_kernels as _ck
+from jaxmesh.smoothing import _qc_minangle as _qm
+from jaxmesh.smoothing import _qc_run
 
 
 
@@ -131,9 +133,18 @@ def test_batched_sweep_matches_one_star_at_a_time(grid):
     for i, lp in enumerate(loops):
         stars[i, : len(lp)] = p[lp]
     r = jaxmesh.optimal_position(stars, "min-angle", x0=p[movers], tol=tol)
+    # the sweep's min-angle path is the exact numba solver, certified within EXACT_VTOL * tol radians:
+    # never worse than the JAX reference's answer beyond that, and equal to the same solver run star by star
+    slack = np.degrees(_qc_run.EXACT_VTOL * tol)
+    off, ids = _ck.vertex_cells_csr(tris, len(p))
+    pts = np.ascontiguousarray(p, dtype=np.float64)
     for i, v in enumerate(movers):
         want = max(r.quality[i], r.start[i])
-        assert _star_worst(out.points, tris, v) == pytest.approx(want, abs=1e-6)
+        got = _star_worst(out.points, tris, v)
+        assert got >= want - slack
+        x, q, q0, _, _ = _qm.place_min_angle(pts, tris.astype(np.int64), off, ids, np.array([v], np.int64),
+                                             _qc_run.EXACT_VTOL * tol, _qc_run.EXACT_PTOL * tol, _qc_run.EXACT_MAX_ITER)
+        assert got == pytest.approx(np.degrees(max(q[0], q0[0])), abs=1e-9)
         assert r.quality[i] >= r.start[i] - 1e-12
 
 

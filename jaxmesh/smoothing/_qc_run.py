@@ -8,6 +8,15 @@ moves only if its star's worst quality strictly improves in floating point *and*
 every element of its star is positively oriented at the new point by the exact
 predicates. Between sweeps, exact Lawson flips (2D) make the mesh (constrained)
 Delaunay again, which also never lowers the smallest angle.
+
+Criterion "min-angle" in 2D (the default) takes a faster exact path for the free
+(not sliding) vertices: :func:`._qc_minangle.place_min_angle`, a numba solver that
+keeps the polygon of better points exactly and certifies each star's value within
+``placement_tol / 100`` radians, gathering each star itself, one colour per call.
+On that path the sweeps keep a queue (as Stellar does): a vertex is solved again
+only when its star changed since its last solve (a neighbour moved, or a flip
+touched one of its triangles), since its certified optimum is otherwise still
+its optimum. The sliding vertices and every other criterion use the JAX solver.
 """
 
 from __future__ import annotations
@@ -25,6 +34,7 @@ from . import _color_kernels as _ck
 from . import _criteria
 from . import _prep
 from . import _qc_kernels as _qk
+from . import _qc_minangle as _qm
 from . import _staged
 from . import quasiconvex as _qc
 
@@ -105,6 +115,28 @@ def criterion_worst(spec, points, cells):
     return float(v.min() if _criteria.CRITERIA[d][name][1] == "min" else v.max())
 
 
+#: the exact min-angle path: value tolerance (radians) and localisation diameter (times the star radius) per
+#: unit of placement_tol, and its cap on centroid steps per star
+EXACT_VTOL = 1e-2
+EXACT_PTOL = 1e-3
+EXACT_MAX_ITER = 200
+
+
+def exact_path(spec, d) -> bool:
+    """Does this criterion take the numba exact min-angle path?"""
+    return d == 2 and len(spec) == 1 and spec[0][0] == "min-angle"
+
+
+def _mark_neighbours(off, ids, cells, verts, dirty):
+    """dirty[every vertex of a cell around verts] = True."""
+    if len(verts) == 0:
+        return
+    cnt = off[verts + 1] - off[verts]
+    start = np.repeat(off[verts], cnt)
+    rank = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    dirty[cells[ids[start + rank]].ravel()] = True
+
+
 def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
     """The quasiconvex smoothing loop on a validated problem. Returns (points, cells, history, info)."""
     d = prob.dim
@@ -118,6 +150,9 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
     slide_ends = np.ascontiguousarray(prob.slide_ends)
     front = np.array([[0, 1, 2], [1, 2, 0], [2, 0, 1]], np.int64) if d == 2 else _qk._TET_FRONT
     solver = _Compiled(spec, d, float(placement_tol), None)
+    exact = exact_path(spec, d)
+    dirty = np.ones(n, bool)  # the queue of the exact path: stars changed since their last solve
+    vtol, ptol = EXACT_VTOL * float(placement_tol), EXACT_PTOL * float(placement_tol)
     hist = {k: [] for k in ("min_angle", "max_angle", "mean_min_angle", "mean_radius_ratio", "odt_energy", "criterion")}
     per = {k: [] for k in ("max_move", "reverted", "flips", "moved", "placements")}
     notes = []
@@ -148,10 +183,38 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
         off, ids = _ck.vertex_cells_csr(tri, n)
         moved = rejected = placed = 0
         max_move = 0.0
+        tri_before = tri.copy() if exact and flips and d == 2 else None
         for c in range(int(colors.max()) + 1 if n else 0):
-            verts = np.flatnonzero((colors == c) & prob.movable)
+            verts = np.flatnonzero((colors == c) & prob.movable & (dirty if exact else True))
             if len(verts) == 0:
                 continue
+            if exact:
+                free = verts[slide_ends[verts, 0] < 0].astype(np.int64)
+                verts = verts[slide_ends[verts, 0] >= 0]
+                dirty[free] = False
+                if len(free):
+                    t0 = time.perf_counter()
+                    x, q, q0, _, status = _qm.place_min_angle(pts, tri, off, ids, free, vtol, ptol, EXACT_MAX_ITER)
+                    solve_time += time.perf_counter() - t0
+                    n_unconverged += int((status == _qm.BUDGET).sum())
+                    placed += len(free)
+                    take = q > q0
+                    if take.any():
+                        cand = free[take]
+                        xc = np.ascontiguousarray(x[take])
+                        ok = _qm.exact_star_ok(pts, tri, off, ids, cand, xc)
+                        rejected += int((~ok).sum())
+                        if ok.any():
+                            mv = cand[ok]
+                            step = np.sqrt(((xc[ok] - pts[mv]) ** 2).sum(axis=1))
+                            max_move = max(max_move, float(step.max()))
+                            pts[mv] = xc[ok]
+                            moved += len(mv)
+                            _mark_neighbours(off, ids, tri, mv, dirty)
+                            dirty[mv] = False
+                if len(verts) == 0:
+                    continue
+                dirty[verts] = True  # sliding vertices are solved every sweep (JAX, not certified)
             val = _qk.valence(off, verts)
             slide = slide_ends[verts, 0] >= 0
             kb = np.array([_k_bucket(int(v)) for v in np.unique(val)])[np.unique(val, return_inverse=True)[1]]
@@ -187,6 +250,8 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
                             max_move = max(max_move, float(step.max()))
                             pts[group[idx]] = x[idx]
                             moved += len(idx)
+                            if exact:
+                                _mark_neighbours(off, ids, tri, group[idx], dirty)
         n_place += placed
         nf = 0
         if flips and d == 2 and len(tri):
@@ -196,6 +261,9 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
                                                   tri, nbr, con, vt, cap)
             if status != 0:
                 raise MeshError(f"Lawson flips did not finish within {cap} flips (overlapping triangulation?)")
+            if tri_before is not None and nf:
+                dirty[tri[(tri != tri_before).any(axis=1)].ravel()] = True
+                dirty[tri_before[(tri != tri_before).any(axis=1)].ravel()] = True
         per["max_move"].append(max_move)
         per["reverted"].append(rejected)
         per["flips"].append(int(nf))
@@ -227,6 +295,7 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
         "placements_per_second": n_place / solve_time if solve_time > 0 else float("nan"),
         "placement_tol": placement_tol,
         "unconverged": n_unconverged,
+        "kernel": "numba exact min-angle (sliding vertices: JAX)" if exact else "JAX cutting planes",
     }
     history = {**{k: np.asarray(v) for k, v in hist.items()}, **{k: np.asarray(v) for k, v in per.items()}}
     return pts, tri, history, info, done, converged, reason, "; ".join(notes), solver.compile_time
