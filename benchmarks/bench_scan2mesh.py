@@ -43,8 +43,9 @@ GA rate (issue 20): fuji at 27,000 vertices, ``scan_to_mesh(method="ga")`` for
 ``--rate-time`` seconds (no stagnation stop, no generation cap) with the candidates
 evaluated in the calling thread (``GAOptions(workers=1)``, the GA before issue 20)
 and on a thread pool of one thread per core (``workers=None``, the default): generations
-per second (steady state: from the first generation's end to the last's) and the RMS
-reached at equal time. ``--rate-only`` runs just this and appends its own table.
+per second (steady state: from the first generation's end to the last's), the RMS
+reached at equal time, and how many children were edited from a parent's triangulation
+(issue 20 part 5) or built from scratch. ``--rate-only`` runs just this and appends its own table.
 
 Writes ``benchmarks/out/scan2mesh.json`` (``scan2mesh_rate.json`` with ``--rate-only``) and
 appends the table to ``benchmarks/RESULTS.md`` (not with ``--quick`` or ``--no-append``).
@@ -280,10 +281,13 @@ def ga_rate(args) -> dict:
                               "generations_per_s": steady, "rms": info.rms, "max_error": info.max_error,
                               "mean_f": info.mean_f, "seed_rms": h[0]["rms"] if h else info.rms,
                               "numba_s": info.times["ga_numba"], "fitness_s": info.times["ga_fitness"],
-                              "operators_s": info.times["ga_operators"], "wall_s": wall, "reason": info.reason}
+                              "operators_s": info.times["ga_operators"], "wall_s": wall, "reason": info.reason,
+                              "children_edited": info.times.get("ga_children_edited"),
+                              "children_built": info.times.get("ga_children_built")}
         r = out["runs"][label]
         print(f"--- GA rate, fuji {n:,d} vertices, {label}: {r['generations']} generations in {r['ga_s']:.1f} s, "
-              f"{steady:.3f} gen/s; RMS {info.rms:.4f} ({info.reason})")
+              f"{steady:.3f} gen/s; RMS {info.rms:.4f} ({info.reason}); children edited/built "
+              f"{r['children_edited']}/{r['children_built']}")
     return out
 
 
@@ -303,8 +307,9 @@ def rate_markdown(rate, args) -> str:
                      f"{r['operators_s']:.1f} |")
     a, b = rate["runs"].values()
     lines += ["", f"One thread per core / serial: **{b['generations_per_s'] / a['generations_per_s']:.2f}x** "
-              f"generations per second ({rate['cpu_count']} CPUs, shared with other work; target >= 10x, which needs "
-              "the incremental O(k log n) child evaluation, not done)."]
+              f"generations per second ({rate['cpu_count']} CPUs, shared with other work). Children edited from a "
+              f"parent's triangulation / built from scratch: {a.get('children_edited')}/{a.get('children_built')} "
+              f"(serial), {b.get('children_edited')}/{b.get('children_built')} (thread pool)."]
     return "\n".join(lines) + "\n"
 
 

@@ -9,6 +9,8 @@ Building blocks, for users who want their own objective:
   :class:`FitnessWeights`, :func:`evaluate_population`) and its NumPy twin;
 - :mod:`jaxmesh.ga.population`: the population GA (:func:`run_ga`, :class:`GAOptions`)
   and its operators (:func:`crossover`, :func:`mutate`, :func:`tournament`);
+- :mod:`jaxmesh.ga.tin`: :class:`Tin`, the GA's candidate (a triangulation with per-triangle
+  sample statistics), whose children are edited from it in O(change);
 - :mod:`jaxmesh.ga.methods`: uniform, greedy insertion, Deb's phase 2
   (:func:`error_driven`) and phase 3 (:func:`deb`);
 - :mod:`jaxmesh.ga.prepare`: Deb's phase 1 (merge scans, ICP, crop, duplicates, outliers);
@@ -28,11 +30,13 @@ from .methods import deb, error_driven, greedy, uniform
 from .population import GAOptions, GAResult, crossover, mutate, run_ga, tournament
 from .prepare import crop, merge_scans, remove_duplicates, remove_outliers, transform_points
 from .samples import Evaluation, Samples
+from .tin import Tin
 from .api import error_curve, samples_of
 
 __all__ = [
     "Samples",
     "Evaluation",
+    "Tin",
     "FitnessWeights",
     "Measures",
     "population_measures",

@@ -171,6 +171,7 @@ def scan_to_mesh(data, n_vertices: int | None = None, max_error: float | None = 
                 o = options or GAOptions(seed=seed)
                 res = run_ga(samples, [v, greedy_v], o, w, progress=bars.ga_tick(o))
                 v, history, reason, ratio = res.vertices, res.history, res.reason, res.angle_ratio
+                own = res.evaluation.triangles  # the GA's own triangulation (children edit their parent's)
                 times["ga"] = time.perf_counter() - t
                 times.update({f"ga_{k}": val for k, val in res.times.items()})
     finally:

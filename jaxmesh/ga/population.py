@@ -2,13 +2,14 @@
 
 Genome: the set of sample ids that are vertices (a sorted int64 array), always holding
 the convex hull's corners, plus one *flip gene* ``angle_ratio`` in
-``[GAOptions.min_angle_ratio, 1]``. The phenotype is the exact Delaunay triangulation
+``[GAOptions.min_angle_ratio, 1]``. A seed's phenotype is the exact Delaunay triangulation
 of the vertices in (x, y), its ties broken by the data, then the error-reducing edge
 flips the flip gene allows (a flip must keep ``angle_ratio`` of the quad's smallest
 angle: 1 keeps the triangulation Delaunay, lower trades angles for vertical error;
 :meth:`~jaxmesh.ga.samples.Samples.evaluate`). Every candidate is therefore a valid
 triangulation covering the domain; the GA searches where the vertices are and how far
-the triangulation may bend to the data, and the fitness weighs the two.
+the triangulation may bend to the data, and the fitness weighs the two (children
+inherit their parent's triangulation: below).
 
 Operators (all seeded from one ``numpy.random.Generator``):
 
@@ -23,9 +24,19 @@ Operators (all seeded from one ``numpy.random.Generator``):
 - tournament selection, elitism, termination on a generation cap, on stagnation of
   the best fitness, or on a time budget (:data:`TIME_LIMIT`, 30 s, by default).
 
-Fitness: :mod:`jaxmesh.ga.fitness`, one jitted JAX call per generation over
-the padded population; the children's triangulations and sample statistics (numba,
-GIL released) are computed on a thread pool, one thread per core by default.
+Candidates are :class:`~jaxmesh.ga.tin.Tin` states: a triangulation with per-triangle
+sample statistics. A child is the state of its parent (of two, the one nearer to it)
+edited where its vertices differ (removals, insertions and the flip gene's flips, each
+local to the stars that change: O(k) numba work for k changed vertices, plus copying
+the parent's arrays, instead of a new triangulation and assignment of everything; a
+child that differs in more than ``max_edits`` vertices, or whose edit meets a cap, is
+built from scratch), so the phenotype is the parent's triangulation, edited: with the
+flip gene at 1 it is a Delaunay triangulation of the vertices whose cocircular ties the
+data and the history chose, below 1 the parent's data-dependent triangulation, edited.
+Fitness: the measures of :mod:`jaxmesh.ga.fitness`
+(:func:`~jaxmesh.ga.fitness.weighted_fitness`) from the per-triangle statistics
+(:func:`jaxmesh.ga.tin.population_measures`), so no candidate touches every sample; the
+children (numba, GIL released) are made on a thread pool, one thread per core by default.
 """
 
 from __future__ import annotations
@@ -40,8 +51,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import MeshError
-from .fitness import FitnessWeights, evaluate_population
+from .fitness import FitnessWeights, weighted_fitness
 from .samples import Evaluation, Samples
+from .tin import Tin, population_measures
 
 __all__ = ["GAOptions", "GAResult", "crossover", "mutate", "tournament", "run_ga", "TIME_LIMIT"]
 
@@ -69,7 +81,9 @@ class GAOptions:
     nearest scan points a ``move`` chooses from; seed; workers: threads that
     evaluate a generation's candidates side by side, each child as soon as it is made
     (the numba kernels release the GIL; None: one per core, 1: in the calling thread;
-    the result is the same for any count).
+    the result is the same for any count); max_edits: a child that differs from the parent
+    whose triangulation it edits in more than this many vertices is built from scratch
+    instead (None: an eighth of the vertices; :meth:`jaxmesh.ga.tin.Tin.child`).
     """
 
     population: int = 24
@@ -88,6 +102,7 @@ class GAOptions:
     neighbours: int = 8
     seed: int = 0
     workers: int | None = None
+    max_edits: int | None = None
 
 
 @dataclass
@@ -113,19 +128,23 @@ def tournament(fitness: np.ndarray, size: int, rng) -> int:
 
 
 def _repair(samples: Samples, child: np.ndarray, pool: np.ndarray, n: int, fixed: np.ndarray, rng) -> np.ndarray:
-    """Bring ``child`` to exactly n vertices: drop random non-fixed ones, or add random ones from ``pool``."""
+    """Bring ``child`` (sorted unique ids) to exactly n vertices: drop random non-fixed ones, or add random ones
+    from ``pool`` (then from all samples). Set operations on (S,) masks, not sorts."""
+    if len(child) == n:
+        return child
+    mask = np.zeros(samples.n, bool)
+    mask[child] = True
     if len(child) > n:
         free = child[~fixed[child]]
-        drop = rng.choice(free, len(child) - n, replace=False)
-        child = np.setdiff1d(child, drop, assume_unique=True)
-    elif len(child) < n:
-        extra = np.setdiff1d(pool, child, assume_unique=True)
+        mask[rng.choice(free, len(child) - n, replace=False)] = False
+    else:
+        in_pool = np.zeros(samples.n, bool)
+        in_pool[pool] = True
+        extra = np.flatnonzero(in_pool & ~mask)
         if len(extra) < n - len(child):
-            is_v = np.zeros(samples.n, bool)
-            is_v[child] = True
-            extra = np.flatnonzero(~is_v)
-        child = np.union1d(child, rng.choice(extra, n - len(child), replace=False))
-    return child
+            extra = np.flatnonzero(~mask)
+        mask[rng.choice(extra, n - len(child), replace=False)] = True
+    return np.flatnonzero(mask)
 
 
 def crossover(samples: Samples, a: np.ndarray, b: np.ndarray, rng, fixed: np.ndarray | None = None) -> np.ndarray:
@@ -140,13 +159,17 @@ def crossover(samples: Samples, a: np.ndarray, b: np.ndarray, rng, fixed: np.nda
     def side(v):
         return (samples.x[v] - c[0]) * nx + (samples.y[v] - c[1]) * ny >= 0.0
 
-    child = np.union1d(np.union1d(a[side(a)], b[~side(b)]), samples.hull)
-    return _repair(samples, child, np.union1d(a, b), len(a), fixed, rng)
+    mask = np.zeros(samples.n, bool)
+    mask[a[side(a)]] = True
+    mask[b[~side(b)]] = True
+    mask[samples.hull] = True
+    return _repair(samples, np.flatnonzero(mask), np.concatenate([a, b]), len(a), fixed, rng)
 
 
 def mutate(samples: Samples, genome: np.ndarray, ev: Evaluation, count: int, rng, move_rate: float = 0.3,
            neighbours: int = 8, fixed: np.ndarray | None = None) -> np.ndarray:
-    """``count`` guided mutations of ``genome`` (vertex count kept), using ``ev``, an evaluation of a close relative.
+    """``count`` guided mutations of ``genome`` (vertex count kept), using ``ev``, an evaluation of a close relative
+    (an :class:`~jaxmesh.ga.samples.Evaluation` or a :class:`~jaxmesh.ga.tin.Tin`: its ``mutation_view``).
 
     swap: delete one of the quarter of vertices with the smallest local error (the
     summed squared errors of their triangles), insert the worst-fitted sample of one
@@ -158,18 +181,22 @@ def mutate(samples: Samples, genome: np.ndarray, ev: Evaluation, count: int, rng
         fixed[samples.hull] = True
     is_v = np.zeros(samples.n, bool)
     is_v[genome] = True
-    m = len(ev.triangles)
-    bad = ev.worst_triangles[: max(1, m // 4)]
-    local = ev.vertex_cost  # both cached on the evaluation: a parent's children share them
+    tri, arg, bad, local = ev.mutation_view  # cached on the evaluation: a parent's children share it
     free = genome[~fixed[genome]]
     if len(free) == 0:
         return genome
-    calm = free[np.argsort(local[free], kind="stable")[: max(1, len(free) // 4)]]
+    k = max(1, len(free) // 4)
+    cost = local[free]
+    if k < len(free):  # the quarter of lowest cost, by cost then sample id (a partition, not a sort: O(n))
+        part = np.argpartition(cost, k - 1)[:k]
+        calm = free[part[np.lexsort((part, cost[part]))]]
+    else:
+        calm = free[np.argsort(cost, kind="stable")]
     nbr = samples.neighbours(neighbours)
     for _ in range(count):
         if rng.random() < move_rate:
             t = bad[rng.integers(len(bad))]
-            v = ev.triangles[t, rng.integers(3)]
+            v = tri[t, rng.integers(3)]
             if fixed[v] or not is_v[v]:
                 continue
             w = nbr[v, rng.integers(nbr.shape[1])]
@@ -179,7 +206,7 @@ def mutate(samples: Samples, genome: np.ndarray, ev: Evaluation, count: int, rng
             is_v[w] = True
         else:
             v = calm[rng.integers(len(calm))]
-            w = ev.arg[bad[rng.integers(len(bad))]]
+            w = arg[bad[rng.integers(len(bad))]]
             if w < 0 or is_v[w] or not is_v[v]:
                 continue
             is_v[v] = False
@@ -217,7 +244,7 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     fixed = np.zeros(samples.n, bool)
     fixed[samples.hull] = True
     t_start = time.perf_counter()
-    times = {"numba": 0.0, "fitness": 0.0, "compile": 0.0, "operators": 0.0}
+    times = {"numba": 0.0, "fitness": 0.0, "operators": 0.0, "children_edited": 0, "children_built": 0}
 
     if not 0.0 < o.min_angle_ratio <= 1.0:
         raise MeshError(f"min_angle_ratio must lie in (0, 1], got {o.min_angle_ratio}")
@@ -232,36 +259,57 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
 def _evolve(samples, seeds, o, weights, progress, pool, fixed, rng, t_start, times) -> GAResult:
     """:func:`run_ga`'s generations, its candidates evaluated on ``pool`` (a thread pool, or None: in this thread)."""
 
-    def evaluate(genomes, ratios):
+    def make(job):
+        parents, genome, r = job
+        if not parents:
+            return Tin.build(samples, genome, r)
+        # edit the parent whose vertices are closer to the child's
+        best = min(((p, p.edits(genome)) for p in parents), key=lambda pe: len(pe[1][0]) + len(pe[1][1]))
+        return best[0].child(genome, r, o.max_edits, edits=best[1])
+
+    def evaluate(jobs):
         t = time.perf_counter()
-        if pool is None or len(genomes) < 2:
-            evs = [samples.evaluate(g, angle_ratio=r) for g, r in zip(genomes, ratios)]
+        if pool is None or len(jobs) < 2:
+            evs = [make(j) for j in jobs]
         else:
-            evs = list(pool.map(lambda gr: samples.evaluate(gr[0], angle_ratio=gr[1]), zip(genomes, ratios)))
+            evs = list(pool.map(make, jobs))
         times["numba"] += time.perf_counter() - t
+        count(evs)
         return evs
+
+    def count(evs):
+        for e in evs:
+            times["children_edited" if e.incremental else "children_built"] += 1
+
+    def fitness_of(tins):
+        t = time.perf_counter()
+        m = population_measures(tins)
+        f = weighted_fitness(m, weights, samples.n)
+        return f, m, time.perf_counter() - t
 
     def new_ratio(r):
         if o.min_angle_ratio < 1.0 and rng.random() < o.flip_rate:
             r = r + rng.uniform(-o.flip_step, o.flip_step)
         return float(min(1.0, max(o.min_angle_ratio, r)))
 
-    genomes = [np.asarray(s, np.int64) for s in seeds]
+    genomes = [np.unique(np.asarray(s, np.int64)) for s in seeds]
     ratios = [1.0] * len(genomes)
-    evs = evaluate(genomes, ratios)
+    evs = evaluate([((), g, 1.0) for g in genomes])
     if weights is None:
         weights = FitnessWeights()
     if weights.error_scale == 1.0:
         weights = weights._replace(error_scale=max(evs[0].rms, 1e-12))
     max_mut = max(1, int(o.mutations))
+    jobs = []
     while len(genomes) < o.population:
         i = len(genomes) % len(seeds)
         genomes.append(mutate(samples, genomes[i], evs[i], int(rng.integers(1, max_mut + 1)), rng, o.move_rate,
                               o.neighbours, fixed))
         ratios.append(float(rng.uniform(o.min_angle_ratio, 1.0)))
-    evs += evaluate(genomes[len(evs):], ratios[len(evs):])
-    fit, meas, dt = evaluate_population(samples, evs, weights)
-    times["compile"] += dt  # the first call compiles
+        jobs.append(((evs[i],), genomes[-1], ratios[-1]))
+    evs += evaluate(jobs)
+    fit, meas, dt = fitness_of(evs)
+    times["fitness"] += dt
     history = []
     best = float(fit.min())
     best_at = 0
@@ -281,29 +329,35 @@ def _evolve(samples, seeds, o, weights, progress, pool, fixed, rng, t_start, tim
         children = []
         child_r = []
         pending = []
+        jobs = []
         while len(new_g) + len(children) < o.population:
             a = tournament(fit, o.tournament, rng)
             r = ratios[a]
+            parents = (evs[a],)
             if rng.random() < o.crossover_rate:
                 b = tournament(fit, o.tournament, rng)
                 child = crossover(samples, genomes[a], genomes[b], rng, fixed) if b != a else genomes[a]
                 r = ratios[a] if rng.random() < 0.5 else ratios[b]
+                if b != a:
+                    parents = (evs[a], evs[b])
             else:
                 child = genomes[a]
             child = mutate(samples, child, evs[a], int(rng.integers(1, max_mut + 1)), rng, o.move_rate,
                            o.neighbours, fixed)
             children.append(child)
             child_r.append(new_ratio(r))
+            jobs.append((parents, child, child_r[-1]))  # a child is a parent's triangulation, edited
             if pool is not None:  # evaluated while the next children are made
-                pending.append(pool.submit(samples.evaluate, child, angle_ratio=child_r[-1]))
+                pending.append(pool.submit(make, jobs[-1]))
         times["operators"] += time.perf_counter() - t
         if pool is None:
-            child_evs = evaluate(children, child_r)
+            child_evs = evaluate(jobs)
         else:
             t = time.perf_counter()
             child_evs = [f.result() for f in pending]
             times["numba"] += time.perf_counter() - t
-        f_c, m_c, dt = evaluate_population(samples, child_evs, weights)
+            count(child_evs)
+        f_c, m_c, dt = fitness_of(child_evs)
         times["fitness"] += dt
         keep = order[: o.elite]
         genomes = new_g + children
@@ -326,6 +380,6 @@ def _evolve(samples, seeds, o, weights, progress, pool, fixed, rng, t_start, tim
         last = time.perf_counter() - t
     i_best = int(np.argmin(fit))
     times["total"] = time.perf_counter() - t_start
-    return GAResult(genomes[i_best], evs[i_best], float(fit[i_best]),
+    return GAResult(genomes[i_best], evs[i_best].evaluation(), float(fit[i_best]),
                     {k: float(getattr(meas, k)[i_best]) for k in meas._fields}, history, gen, reason, times,
                     ratios[i_best])

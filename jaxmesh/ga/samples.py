@@ -72,6 +72,13 @@ class Evaluation:
         """(S,) per sample the summed squared error of the triangles around it (0 off the mesh), computed once."""
         return _k.vertex_errors(self.triangles, self.sse, len(self.tid))
 
+    @cached_property
+    def mutation_view(self) -> tuple:
+        """``(triangles, arg, bad, vertex_cost)`` for :func:`jaxmesh.ga.population.mutate`: the quarter of the
+        triangles with the largest error (``worst_triangles[: m // 4]``, at least one) as ``bad``."""
+        m = len(self.triangles)
+        return self.triangles, self.arg, self.worst_triangles[: max(1, m // 4)], self.vertex_cost
+
     @property
     def max_error(self) -> float:
         return float(self.emax.max()) if len(self.emax) else 0.0
