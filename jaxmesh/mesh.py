@@ -83,8 +83,11 @@ def check_distinct_vertices(cells: np.ndarray, name: str) -> None:
     """Raise if a cell (or segment) names the same vertex twice."""
     if len(cells) == 0:
         return
-    s = np.sort(cells, axis=1)
-    rep = (s[:, 1:] == s[:, :-1]).any(axis=1)
+    k = cells.shape[1]
+    rep = np.zeros(len(cells), bool)
+    for a in range(k):  # pairwise compares: no sort (a sort of a 1.5M-row table took 70 ms)
+        for b in range(a + 1, k):
+            rep |= cells[:, a] == cells[:, b]
     if rep.any():
         i = int(np.flatnonzero(rep)[0])
         what = "has equal endpoints" if cells.shape[1] == 2 else "repeats a vertex"

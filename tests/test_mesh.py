@@ -177,3 +177,19 @@ def test_trusted_builds_read_only_containers_without_validation():
     assert SQUARE.flags.writeable  # the caller's array is untouched
     with pytest.raises(TypeError, match="no field"):
         trusted(TriMesh, points=SQUARE, triangles=TWO_TRIS, tets=TETS)
+
+
+@pytest.mark.parametrize("k", [2, 3, 4])
+def test_check_distinct_vertices_names_the_first_repeat(k):
+    """The first row that repeats a vertex, against a set-based brute force."""
+    from jaxmesh.mesh import check_distinct_vertices
+
+    rng = np.random.default_rng(k)
+    for _ in range(50):
+        cells = rng.integers(0, 6, size=(8, k))
+        bad = [i for i, row in enumerate(cells.tolist()) if len(set(row)) < k]
+        if not bad:
+            check_distinct_vertices(cells, "cells")
+            continue
+        with pytest.raises(MeshError, match=rf"cells\[{bad[0]}\] = "):
+            check_distinct_vertices(cells, "cells")
