@@ -16,7 +16,7 @@ State lives in flat arrays owned by :mod:`.api` and passed to every call:
 - vertex -> face incidence as lists ``vf_data[vf_start[v] : vf_start[v] + vf_count[v]]``
   (a merged list is appended at ``cnt[C_VFEND]``; dead faces are skipped on read and
   the buffer is compacted when full);
-- a two-level priority queue (see below) of candidate collapses: (cost, u and v,
+- a priority queue (:mod:`._queue`) of candidate collapses: (cost, u and v,
   the versions of u and v when it was costed). Deletion is lazy: an entry whose versions
   no longer match is dropped when popped.
 
@@ -38,17 +38,15 @@ from numba import njit
 
 from ._incidence import _edge_slot, _has
 from ._placement import place
-from ._queue import _LOW, _PEN, _fresh, _mode, _queue_pop, _queue_push, _queue_push_raw
+from ._queue import _LOW, _PEN, _fresh, _mode, _queue_pop, _queue_push, _queue_push_raw, has_room
 from ._state import (
     C_COLLAPSES,
     C_FACES,
-    C_HEAP,
     C_NDIRTY,
     C_PENALISED,
     C_PENDING,
     C_REJ_GEOM,
     C_REJ_LINK,
-    C_REST,
     C_ROUND,
     C_STALE,
     C_STAMP,
@@ -67,7 +65,7 @@ from ._state import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _live_faces(falive, vf_start, vf_count, vf_data, w, buf):
     """Copy w's live faces into buf; returns their number (buf must hold vf_count[w])."""
     k = 0
@@ -79,7 +77,7 @@ def _live_faces(falive, vf_start, vf_count, vf_data, w, buf):
     return k
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _link_ok(F, vbound, marks, cnt, u, v, bu, nu, bv, nv):
     """Link condition for collapsing edge (u, v) with live faces bu[:nu], bv[:nv]."""
     stamp = cnt[C_STAMP] + 2
@@ -147,7 +145,7 @@ def _link_ok(F, vbound, marks, cnt, u, v, bu, nu, bv, nv):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _face_ok(V, F, N0, f, moving, x0, x1, x2, min_cos):
     """The square of face f's shape quality when vertex ``moving`` goes to x, or -1 if
     it flips (its normal turns by more than acos(min_cos) in this collapse, or against
@@ -204,7 +202,7 @@ def _face_ok(V, F, N0, f, moving, x0, x1, x2, min_cos):
     return 12.0 * new2 / (lnew * lnew)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _quality(V, F, f):
     """Shape quality 4 sqrt(3) area / sum(l^2) of face f (0 when degenerate)."""
     i0 = F[f, 0]
@@ -226,7 +224,7 @@ def _quality(V, F, f):
     return 2.0 * np.sqrt(3.0) * np.sqrt(n0 * n0 + n1 * n1 + n2 * n2) / l2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _geometry_ok(V, F, N0, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
     """The worst shape quality of the surviving faces after the collapse, or -1 if it is
     refused: a face flips, or one falls below min(min_quality, the worst shape quality
@@ -316,7 +314,7 @@ def _merge_bits(F, fbits, u, v, bu, nu, bv, nv):
                 fbits[h] |= np.uint8(1 << _edge_slot(F, h, u, a))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _mark_dirty(w, dirty, dirty_list, rnd, nd):
     if dirty[w] != rnd:
         dirty[w] = rnd
@@ -337,7 +335,6 @@ def collapse_round(mesh, verts, inc, queue, scratch, cnt, fst, lim, budget, memo
     V, F, N0, falive, fbits = mesh
     Q, alive, ver, vclass, vbound, parent, moved = verts
     vf_start, vf_count, vf_data = inc
-    hk, huv, htag, rk, ruv, rtag = queue
     marks, held, flag, dirty, blocked, dirty_list = scratch
     target_faces, max_err2, min_cos, min_quality, shape_threshold, endpoints_only, plain = lim
     rnd = cnt[C_ROUND] + 1
@@ -356,7 +353,7 @@ def collapse_round(mesh, verts, inc, queue, scratch, cnt, fst, lim, budget, memo
         if done >= budget:
             status = S_BUDGET
             break
-        key, uv, tag = _queue_pop(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst)
+        key, uv, tag = _queue_pop(queue, ver, cnt, fst)
         if uv < 0:
             status = S_EMPTY
             break
@@ -371,7 +368,7 @@ def collapse_round(mesh, verts, inc, queue, scratch, cnt, fst, lim, budget, memo
             # candidates at this round's dirty vertices wait to be re-costed, and may
             # be cheaper than this one (they cost at least what made them dirty):
             # end the round, and put this one back
-            _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, key, u, v)
+            _queue_push(queue, ver, cnt, fst, key, u, v)
             status = S_BUDGET
             break
         if vf_count[u] > bu.shape[0]:
@@ -421,7 +418,7 @@ def collapse_round(mesh, verts, inc, queue, scratch, cnt, fst, lim, budget, memo
         if worst < shape_threshold and (tag & _PEN) == 0 and key > 0.0:
             # poorly shaped result: queue again at cost * threshold / quality (vcglib's
             # quality threshold), once
-            _queue_push_raw(hk, huv, htag, rk, ruv, rtag, cnt, fst, key * shape_threshold / max(worst, 1e-3),
+            _queue_push_raw(queue, cnt, fst, key * shape_threshold / max(worst, 1e-3),
                             uv, tag | _PEN)
             cnt[C_PENALISED] += 1
             continue
@@ -542,7 +539,7 @@ def resolve_parents(parent, alive):
 
 
 @njit(cache=True, inline="always")
-def _cost_and_queue(Q, V, qq, a, b, md, endpoints_only, hk, huv, htag, rk, ruv, rtag, ver, cnt, fst):
+def _cost_and_queue(Q, V, qq, a, b, md, endpoints_only, queue, ver, cnt, fst):
     """Cost the collapse (a, b) under Q[a] + Q[b] with :func:`place` (mode md) and queue
     it; returns 1 if queued (a forbidden collapse has an infinite cost and is not)."""
     if endpoints_only and md == _OPT:
@@ -552,7 +549,7 @@ def _cost_and_queue(Q, V, qq, a, b, md, endpoints_only, hk, huv, htag, rk, ruv, 
     cost = place(qq, V[a, 0], V[a, 1], V[a, 2], V[b, 0], V[b, 1], V[b, 2], md)[3]
     if not np.isfinite(cost):
         return 0
-    _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, cost, a, b)
+    _queue_push(queue, ver, cnt, fst, cost, a, b)
     return 1
 
 
@@ -570,7 +567,6 @@ def recost(mesh, verts, inc, queue, scratch, cnt, fst, lim):
     V, F, N0, falive, fbits = mesh
     Q, alive, ver, vclass, vbound, parent, moved = verts
     vf_start, vf_count, vf_data = inc
-    hk, huv, htag, rk, ruv, rtag = queue
     marks, held, flag, dirty, blocked, dirty_list = scratch
     target_faces, max_err2, min_cos, min_quality, shape_threshold, endpoints_only, plain = lim
     rnd = cnt[C_ROUND]
@@ -621,8 +617,7 @@ def recost(mesh, verts, inc, queue, scratch, cnt, fst, lim):
                     continue  # queued from x
                 md = _mode(vclass[w], vclass[x], (not plain) and (flag[x] != 0 or held[x] == 1))
                 if md != _FORBID:
-                    pushed += _cost_and_queue(Q, V, qq, w, x, md, endpoints_only, hk, huv, htag, rk, ruv, rtag,
-                                              ver, cnt, fst)
+                    pushed += _cost_and_queue(Q, V, qq, w, x, md, endpoints_only, queue, ver, cnt, fst)
     cnt[C_STAMP] = stamp
     return pushed
 
@@ -644,7 +639,6 @@ def initial_push(mesh, verts, queue, cnt, fst, count, other, endpoints_only):
     lowest-numbered face holding it). Returns the number queued."""
     V, F, N0, falive, fbits = mesh
     Q, alive, ver, vclass, vbound, parent, moved = verts
-    hk, huv, htag, rk, ruv, rtag = queue
     m = F.shape[0]
     qq = np.empty(11)
     pushed = 0
@@ -657,8 +651,7 @@ def initial_push(mesh, verts, queue, cnt, fst, count, other, endpoints_only):
             b = F[f, (j + 1) % 3]
             md = _mode(vclass[a], vclass[b], c == 1 or ((fbits[f] >> j) & 1) == 1)
             if md != _FORBID:
-                pushed += _cost_and_queue(Q, V, qq, a, b, md, endpoints_only, hk, huv, htag, rk, ruv, rtag,
-                                          ver, cnt, fst)
+                pushed += _cost_and_queue(Q, V, qq, a, b, md, endpoints_only, queue, ver, cnt, fst)
     return pushed
 
 
@@ -671,11 +664,9 @@ def run_rounds(mesh, verts, inc, queue, scratch, cnt, fst, lim, round_min, round
     vertices still wait for :func:`recost`), S_CHECK once the face count is at most
     ``stop_faces`` (progress), S_CAP after ``max_rounds``.
     """
-    hk = queue[0]
     alive = verts[1]
     vf_count = inc[1]
     dirty_list = scratch[5]
-    cap = hk.shape[0]
     r = 0
     while True:
         if r >= max_rounds:
@@ -683,13 +674,13 @@ def run_rounds(mesh, verts, inc, queue, scratch, cnt, fst, lim, round_min, round
         if r > 0 and cnt[C_FACES] <= stop_faces:
             return S_CHECK, r
         budget = max(round_min, cnt[C_FACES] // round_div)
-        if cap - cnt[C_HEAP] - cnt[C_REST] < 8 * budget + 1024:
+        if not has_room(queue, cnt, 8 * budget + 1024):
             return S_ROOM, r
         status, done = collapse_round(mesh, verts, inc, queue, scratch, cnt, fst, lim, budget, False)
         r += 1
         nd = cnt[C_NDIRTY]
         if nd > 0:
-            if cap - cnt[C_HEAP] - cnt[C_REST] < dirty_room(vf_count, alive, dirty_list, nd):
+            if not has_room(queue, cnt, dirty_room(vf_count, alive, dirty_list, nd)):
                 cnt[C_PENDING] = 1
                 return S_ROOM, r
             recost(mesh, verts, inc, queue, scratch, cnt, fst, lim)

@@ -1,157 +1,325 @@
-"""The collapse candidates' priority queue: a two-level exact queue with lazy deletion (see below)."""
+"""The collapse candidates' priority queue: an exact queue with lazy deletion, built from cost
+buckets, a sorted run and a small heap (see below)."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
 
-from ._state import C_HEAP, C_REST, C_SCANNED, C_STALE, F_T, _AT_U, _AT_V, _FORBID, _OPT
+from ._state import (
+    C_BUCKET,
+    C_FREE,
+    C_HEAP,
+    C_NFREE,
+    C_REST,
+    C_SCANNED,
+    C_SLEN,
+    C_SPOS,
+    C_STALE,
+    _AT_U,
+    _AT_V,
+    _FORBID,
+    _OPT,
+)
 
 
 #
-# A two-level exact priority queue with lazy deletion: a 4-ary min-heap ``h*``
-# holding every queued entry with cost <= T, and an unsorted array ``r*`` holding
-# those with cost > T. Pushes go to one or the other; when the heap runs empty it is
-# refilled with the k smallest entries of the rest (a selection, then a bottom-up
-# heapify) and T moves up. So pops come out in exact cost order, while the heap
-# stays small enough to live in cache (a 2M-entry binary heap cost ~0.6 us a pop
-# here, mostly cache misses).
+# An exact priority queue with lazy deletion (``queue`` is a :class:`._state.Queue`).
+# Costs (finite, >= 0) fall into NBUCKETS buckets by their binary exponent and two more
+# bits (:func:`bucket`, monotone: a lower bucket holds only lower costs); one bucket at a
+# time is *current*:
+#
+# - an entry for a later bucket is appended to that bucket, a chain of BLOCK-entry blocks
+#   from a pool (a free list);
+# - the current bucket's entries were sorted (LSD radix sort of the cost bits, stale
+#   entries dropped) into the run ``s*[C_SPOS:C_SLEN]``, popped from its front;
+# - an entry for the current bucket or an earlier one goes into a 4-ary min-heap ``h*``.
+#
+# A pop takes the smaller of the heap's top and the run's front; when both are empty the
+# next non-empty bucket becomes current. So an entry is written once into its bucket,
+# sorted once and read once; only the pushes at or below the current bucket pass through
+# the heap, which stays small. (Measured on the 1.3M-face sphere: ~440 ns a pop with the
+# former 4-ary heap over an unsorted rest, most of it the rest's partition at every
+# refill and the cache misses of a heap of a quarter million entries.)
 #
 # An entry is (cost, uv = u << 32 | v, tag = ver[u] << 32 | ver[v]): it is stale once
-# either version moved on (a dead vertex has version -1). Stale entries are dropped
-# when popped, and from the rest at every refill. Nothing else is stored: the
-# placement is recomputed when an entry is popped valid (same quadrics and
-# positions, so the same point and cost), which keeps an entry at 24 bytes.
+# either version moved on (a dead vertex has version -1). Stale entries are dropped when
+# popped and when their bucket is sorted. Nothing else is stored: the placement is
+# recomputed when an entry is popped valid (same quadrics and positions, so the same
+# point and cost), which keeps an entry at 24 bytes.
 
-#: a refill moves max(REFILL_MIN, rest // REFILL_DIV) entries into the heap
-REFILL_MIN = 65536
-REFILL_DIV = 8
+#: entries per bucket block
+BLOCK = 128
+#: buckets: 4 per binade over every finite double
+NBUCKETS = 8704
 _D = 4  # heap arity
 _LOW = 0xFFFFFFFF
 _VER = 0x7FFFFFFF  # versions fit in 31 bits; bit 31 of a tag marks a shape-penalised entry
 _PEN = 0x80000000
+_RADIX_BITS = 11
+_RADIX = 1 << _RADIX_BITS
+_PASSES = 6  # 6 x 11 bits cover the 64 bits of a cost
+
+
+@njit(cache=True, inline="always")
+def bucket(c):
+    """The bucket of cost c >= 0: 4 per binade, nondecreasing in c."""
+    if c <= 0.0:
+        return 0
+    m, e = math.frexp(c)  # c = m 2^e, m in [0.5, 1)
+    b = 4 * (e + 1080) + int((2.0 * m - 1.0) * 4.0)
+    return min(max(b, 1), NBUCKETS - 1)
 
 
 @njit(cache=True)
-def _sift_up(hk, huv, htag, i, key, uv, tag):
+def blocks_for(extra):
+    """Free blocks that ``extra`` more pushes may take at most (full blocks, and a new one per
+    bucket at most)."""
+    return min(extra, (extra + BLOCK - 1) // BLOCK + NBUCKETS) + 1
+
+
+@njit(cache=True, inline="always")
+def _sift_up(h, hf, i, key, uv, tag):
     while i > 0:
         p = (i - 1) // _D
-        if hk[p] <= key:
+        if hf[p, 0] <= key:
             break
-        hk[i] = hk[p]
-        huv[i] = huv[p]
-        htag[i] = htag[p]
+        h[i, 0] = h[p, 0]
+        h[i, 1] = h[p, 1]
+        h[i, 2] = h[p, 2]
         i = p
-    hk[i] = key
-    huv[i] = uv
-    htag[i] = tag
+    hf[i, 0] = key
+    h[i, 1] = uv
+    h[i, 2] = tag
 
 
 @njit(cache=True)
-def _sift_down(hk, huv, htag, i, size, key, uv, tag):
+def _sift_down(h, hf, size):
+    """Move the heap's last row h[size] into slot 0 and sift it down (the heap is h[:size])."""
+    key = hf[size, 0]
+    e0 = h[size, 0]
+    e1 = h[size, 1]
+    e2 = h[size, 2]
+    i = 0
     while True:
         c = _D * i + 1
         if c >= size:
             break
         best = c
-        bk = hk[c]
+        bk = hf[c, 0]
         end = min(c + _D, size)
         for j in range(c + 1, end):
-            if hk[j] < bk:
-                bk = hk[j]
+            if hf[j, 0] < bk:
+                bk = hf[j, 0]
                 best = j
         if bk >= key:
             break
-        hk[i] = bk
-        huv[i] = huv[best]
-        htag[i] = htag[best]
+        h[i, 0] = h[best, 0]
+        h[i, 1] = h[best, 1]
+        h[i, 2] = h[best, 2]
         i = best
-    hk[i] = key
-    huv[i] = uv
-    htag[i] = tag
+    h[i, 0] = e0
+    h[i, 1] = e1
+    h[i, 2] = e2
 
 
-@njit(cache=True)
-def _heapify(hk, huv, htag, size):
-    for i in range((size - 2) // _D, -1, -1):
-        _sift_down(hk, huv, htag, i, size, hk[i], huv[i], htag[i])
-
-
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _fresh(uv, tag, ver):
     return ver[uv >> 32] == (tag >> 32) and ver[uv & _LOW] == (tag & _VER)
 
 
 @njit(cache=True)
-def _refill(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst):
-    """Move the smallest entries of the rest into the (empty) heap, dropping stale ones."""
-    while cnt[C_HEAP] == 0 and cnt[C_REST] > 0:
-        nr = cnt[C_REST]
-        k = max(REFILL_MIN, nr // REFILL_DIV)
-        if k >= nr:
-            T = np.inf
-        else:
-            T = np.partition(rk[:nr].copy(), k)[k]
-        c = 0
-        r = 0
-        for j in range(nr):
-            if not _fresh(ruv[j], rtag[j], ver):
-                continue
-            if rk[j] <= T:
-                hk[c] = rk[j]
-                huv[c] = ruv[j]
-                htag[c] = rtag[j]
-                c += 1
-            else:
-                rk[r] = rk[j]
-                ruv[r] = ruv[j]
-                rtag[r] = rtag[j]
-                r += 1
-        cnt[C_STALE] += nr - c - r
-        cnt[C_SCANNED] += nr
-        _heapify(hk, huv, htag, c)
-        cnt[C_HEAP] = c
-        cnt[C_REST] = r
-        fst[F_T] = T
+def radix_sort(e, nb, e2):
+    """Sort the rows e[:nb] (int64 triples, the first the bits of a finite float >= 0, so
+    ordered as the float) by their first column ascending, stably; e2 (as long) is scratch."""
+    if nb <= 1:
+        return
+    hist = np.zeros((_PASSES, _RADIX), np.int64)
+    mask = _RADIX - 1
+    for i in range(nb):
+        x = e[i, 0]
+        for p in range(_PASSES):
+            hist[p, (x >> (_RADIX_BITS * p)) & mask] += 1
+    src, dst = e, e2
+    moved = False
+    pos = np.empty(_RADIX, np.int64)
+    for p in range(_PASSES):
+        # a digit that every row shares moves nothing
+        trivial = False
+        for d in range(_RADIX):
+            if hist[p, d] == nb:
+                trivial = True
+                break
+            if hist[p, d] != 0:
+                break
+        if trivial:
+            continue
+        s = 0
+        for d in range(_RADIX):
+            pos[d] = s
+            s += hist[p, d]
+        shift = _RADIX_BITS * p
+        for i in range(nb):
+            x = src[i, 0]
+            d = (x >> shift) & mask
+            j = pos[d]
+            pos[d] = j + 1
+            dst[j, 0] = x
+            dst[j, 1] = src[i, 1]
+            dst[j, 2] = src[i, 2]
+        src, dst = dst, src
+        moved = not moved
+    if moved:
+        e[:nb] = e2[:nb]
 
 
 @njit(cache=True)
-def _queue_pop(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst):
-    """Remove a minimum entry; returns (cost, uv, tag), uv = -1 if the queue is empty."""
-    if cnt[C_HEAP] == 0:
-        _refill(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst)
-        if cnt[C_HEAP] == 0:
-            return 0.0, -1, -1
+def _next_bucket(queue, ver, cnt):
+    """Make the next non-empty bucket current: its fresh entries, sorted, become the run (the
+    heap and the run are empty). Returns False when no bucket holds an entry."""
+    s = queue.s
+    p = queue.p
+    blkinfo = queue.blk
+    bkt = queue.bkt
+    while cnt[C_REST] > 0:
+        b = cnt[C_BUCKET] + 1
+        while bkt[b, 0] < 0:
+            b += 1
+        cnt[C_BUCKET] = b
+        blk = bkt[b, 0]
+        c = 0
+        total = 0
+        while blk >= 0:
+            base = blk * BLOCK
+            nf = blkinfo[blk, 1]
+            for j in range(base, base + nf):
+                if _fresh(p[j, 1], p[j, 2], ver):
+                    s[c, 0] = p[j, 0]
+                    s[c, 1] = p[j, 1]
+                    s[c, 2] = p[j, 2]
+                    c += 1
+            total += nf
+            nxt = blkinfo[blk, 0]
+            blkinfo[blk, 0] = cnt[C_FREE]  # back to the free list
+            cnt[C_FREE] = blk
+            cnt[C_NFREE] += 1
+            blk = nxt
+        bkt[b, 0] = -1
+        bkt[b, 1] = -1
+        cnt[C_REST] -= total
+        cnt[C_STALE] += total - c
+        cnt[C_SCANNED] += total
+        radix_sort(s, c, queue.h)
+        cnt[C_SPOS] = 0
+        cnt[C_SLEN] = c
+        if c > 0:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _heap_pop(h, hf, cnt):
     size = cnt[C_HEAP] - 1
-    key = hk[0]
-    uv = huv[0]
-    tag = htag[0]
+    key = hf[0, 0]
+    uv = h[0, 1]
+    tag = h[0, 2]
     if size > 0:
-        _sift_down(hk, huv, htag, 0, size, hk[size], huv[size], htag[size])
+        _sift_down(h, hf, size)
     cnt[C_HEAP] = size
     return key, uv, tag
 
 
 @njit(cache=True)
-def _queue_push(hk, huv, htag, rk, ruv, rtag, ver, cnt, fst, c, u, v):
-    _queue_push_raw(hk, huv, htag, rk, ruv, rtag, cnt, fst, c, (u << 32) | v, (ver[u] << 32) | ver[v])
+def _start_bucket(queue, ver, cnt):
+    """:func:`_queue_pop` when the run is used up and nothing is heaped: the next bucket."""
+    if not _next_bucket(queue, ver, cnt):
+        return 0.0, -1, -1
+    cnt[C_SPOS] = 1
+    return queue.sf[0, 0], queue.s[0, 1], queue.s[0, 2]
+
+
+@njit(cache=True, inline="always")
+def _queue_pop(queue, ver, cnt, fst):
+    """Remove a minimum entry; returns (cost, uv, tag), uv = -1 if the queue is empty.
+
+    Inlined, with the calls down to the two arrays of the heap but at a bucket's start (a call
+    that passes the queue's arrays costs more than the pop: numba counts references to each,
+    ~0.3 us a pop with 13 arrays as measured)."""
+    sp = cnt[C_SPOS]
+    if cnt[C_HEAP] == 0:
+        if sp < cnt[C_SLEN]:
+            cnt[C_SPOS] = sp + 1
+            return queue.sf[sp, 0], queue.s[sp, 1], queue.s[sp, 2]
+        return _start_bucket(queue, ver, cnt)
+    if sp < cnt[C_SLEN] and queue.sf[sp, 0] < queue.hf[0, 0]:
+        cnt[C_SPOS] = sp + 1
+        return queue.sf[sp, 0], queue.s[sp, 1], queue.s[sp, 2]
+    return _heap_pop(queue.h, queue.hf, cnt)
+
+
+@njit(cache=True, inline="always")
+def _queue_push(queue, ver, cnt, fst, c, u, v):
+    _queue_push_raw(queue, cnt, fst, c, (u << 32) | v, (ver[u] << 32) | ver[v])
 
 
 @njit(cache=True)
-def _queue_push_raw(hk, huv, htag, rk, ruv, rtag, cnt, fst, c, uv, tag):
-    if c <= fst[F_T]:
-        hs = cnt[C_HEAP]
-        _sift_up(hk, huv, htag, hs, c, uv, tag)
-        cnt[C_HEAP] = hs + 1
+def _new_block(blkinfo, bkt, cnt, b):
+    """Chain a free block to bucket b's tail; returns it."""
+    nb = cnt[C_FREE]
+    cnt[C_FREE] = blkinfo[nb, 0]
+    cnt[C_NFREE] -= 1
+    blkinfo[nb, 0] = -1
+    blkinfo[nb, 1] = 0
+    blk = bkt[b, 1]
+    if blk < 0:
+        bkt[b, 0] = nb
     else:
-        rs = cnt[C_REST]
-        rk[rs] = c
-        ruv[rs] = uv
-        rtag[rs] = tag
-        cnt[C_REST] = rs + 1
+        blkinfo[blk, 0] = nb
+    bkt[b, 1] = nb
+    return nb
 
 
 @njit(cache=True)
+def _heap_push(h, hf, cnt, c, uv, tag):
+    hs = cnt[C_HEAP]
+    _sift_up(h, hf, hs, c, uv, tag)
+    cnt[C_HEAP] = hs + 1
+
+
+@njit(cache=True, inline="always")
+def _queue_push_raw(queue, cnt, fst, c, uv, tag):
+    """Queue (c, uv, tag); the pool must have a free block for a new one (:func:`blocks_for`)."""
+    b = bucket(c)
+    if b <= cnt[C_BUCKET]:
+        _heap_push(queue.h, queue.hf, cnt, c + 0.0, uv, tag)
+        return
+    blk = queue.bkt[b, 1]
+    if blk < 0 or queue.blk[blk, 1] == BLOCK:
+        blk = _new_block(queue.blk, queue.bkt, cnt, b)
+    f = queue.blk[blk, 1]
+    j = blk * BLOCK + f
+    queue.pf[j, 0] = c + 0.0  # no -0.0: its bits would sort last
+    queue.p[j, 1] = uv
+    queue.p[j, 2] = tag
+    queue.blk[blk, 1] = f + 1
+    cnt[C_REST] += 1
+
+
+@njit(cache=True)
+def has_room(queue, cnt, extra):
+    """Whether ``extra`` more pushes fit (the heap and run arrays, and the free blocks)."""
+    return queue.h.shape[0] - queued(cnt) >= extra and cnt[C_NFREE] >= blocks_for(extra)
+
+
+@njit(cache=True)
+def queued(cnt):
+    """Entries held now (stale ones included): heap, buckets and the run's rest."""
+    return cnt[C_HEAP] + cnt[C_REST] + cnt[C_SLEN] - cnt[C_SPOS]
+
+
+@njit(cache=True, inline="always")
 def _mode(cw, cx, special):
     """Placement mode of edge (w, x) from the vertex classes and whether it is a constraint edge."""
     if cw == 2 and cx == 2:

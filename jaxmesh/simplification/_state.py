@@ -21,14 +21,19 @@ C_REJ_GEOM = 8
 C_STALE = 9
 C_NDIRTY = 10
 C_VFCOMPACT = 11
-C_REST = 12
+C_REST = 12  # entries in the queue's buckets
 C_PENALISED = 13
 C_PENDING = 14  # run_rounds stopped with a re-cost pending
-N_COUNTERS = 15
+C_SPOS = 15  # the queue's sorted run: next entry
+C_SLEN = 16  # the queue's sorted run: its end
+C_FREE = 17  # the queue's first free block (-1: none)
+C_NFREE = 18  # the queue's free blocks
+C_BUCKET = 19  # the queue's current bucket
+N_COUNTERS = 20
 # float state (fst, float64)
 F_MAXERR2 = 0  # largest cost / W of a performed collapse (normalised units squared)
 F_MAXCOST = 1
-F_T = 2  # the queue's threshold between heap and rest
+F_T = 2  # (unused)
 N_FSTATE = 3
 
 # round status
@@ -84,14 +89,19 @@ class Incidence(NamedTuple):
 
 
 class Queue(NamedTuple):
-    """The two-level queue (see :mod:`._queue`): heap keys / edges / tags and the rest's."""
+    """The queue (see :mod:`._queue`), rows (cost, uv, tag) as int64 triples (the cost's bits;
+    each ``*f`` is the float64 view of the array before it, the same memory): the heap ``h`` and
+    the sorted run ``s`` (one length), the bucket blocks' pool ``p`` (``BLOCK`` rows a block),
+    ``blk`` (each block's successor and fill) and ``bkt`` (each bucket's first and last block)."""
 
-    hk: np.ndarray
-    huv: np.ndarray
-    htag: np.ndarray
-    rk: np.ndarray
-    ruv: np.ndarray
-    rtag: np.ndarray
+    h: np.ndarray
+    hf: np.ndarray
+    s: np.ndarray
+    sf: np.ndarray
+    p: np.ndarray
+    pf: np.ndarray
+    blk: np.ndarray
+    bkt: np.ndarray
 
 
 class Scratch(NamedTuple):

@@ -2,7 +2,7 @@
 
 The work is split by kind (STYLE.md): the face quadrics are a batched JAX program
 (:mod:`.quadrics`); the collapses run in numba (:mod:`._collapse`, :mod:`._incidence`, :mod:`._queue`) with an exact
-priority queue (a small 4-ary heap over an unsorted rest, lazy deletion) and the
+priority queue (a sorted run, a small 4-ary heap and an unsorted buffer, lazy deletion) and the
 link-condition / flip / shape checks on every collapse. A run alternates rounds:
 
 1. numba pops candidates cheapest first and applies every one that passes the checks,
@@ -35,6 +35,7 @@ from .._kernels.bvh import morton_codes
 from .._numba import kernel_array
 from . import _collapse as collapse
 from . import _incidence as incidence
+from . import _queue
 from . import _state as state
 from . import quadrics as _q
 
@@ -263,30 +264,51 @@ def _initial_quadrics(V, F, fbits, progs, bw, fw, vf_start, vf_count, vf_data):
 
 
 class _GrowingQueue:
-    """The collapse queue's arrays (heap and rest), grown on demand; calling it gives the
-    :class:`._state.Queue` the kernels take."""
-
-    names = ("hk", "huv", "htag", "rk", "ruv", "rtag")
+    """The collapse queue's arrays (heap, sorted run, bucket blocks), grown on demand; calling
+    it gives the :class:`._state.Queue` the kernels take."""
 
     def __init__(self, cnt):
         self.cnt = cnt
-        self.st = {}
+        cnt[state.C_BUCKET] = -1
+        cnt[state.C_FREE] = -1
+        cnt[state.C_NFREE] = 0
+        self.h = np.empty((0, 3), np.int64)
+        self.s = np.empty((0, 3), np.int64)
+        self.p = np.empty((0, 3), np.int64)
+        self.blk = np.empty((0, 2), np.int64)
+        self.bkt = np.full((_queue.NBUCKETS, 2), -1, np.int64)
+
+    @staticmethod
+    def _grown(a, rows):
+        new = np.empty((rows, a.shape[1]), a.dtype)
+        new[: a.shape[0]] = a
+        return new
 
     def grow(self, extra):
         """Room for ``extra`` more entries (grown by at least half)."""
-        need = int(self.cnt[state.C_HEAP] + self.cnt[state.C_REST]) + int(extra)
-        old = self.st["hk"].shape[0] if self.st else 0
-        if need <= old:
-            return
-        cap = max(need, int(1.5 * old), 1024)
-        for key in self.names:
-            new = np.empty(cap, np.float64 if key.endswith("k") else np.int64)
-            if key in self.st:
-                new[:old] = self.st[key]
-            self.st[key] = new
+        cnt = self.cnt
+        need = int(_queue.queued(cnt)) + int(extra)
+        old = self.h.shape[0]
+        if need > old:
+            cap = max(need, int(1.5 * old), 1024)
+            self.h = self._grown(self.h, cap)
+            self.s = self._grown(self.s, cap)
+        want = int(_queue.blocks_for(int(extra)))
+        nfree = int(cnt[state.C_NFREE])
+        if nfree < want:
+            oldb = self.blk.shape[0]
+            nb = max(oldb + want - nfree, int(1.5 * oldb))
+            self.p = self._grown(self.p, nb * _queue.BLOCK)
+            self.blk = self._grown(self.blk, nb)
+            # the new blocks, chained in front of the free list
+            self.blk[oldb:nb - 1, 0] = np.arange(oldb + 1, nb)
+            self.blk[nb - 1, 0] = cnt[state.C_FREE]
+            cnt[state.C_FREE] = oldb
+            cnt[state.C_NFREE] = nfree + nb - oldb
 
     def __call__(self):
-        return state.Queue(*(self.st[k] for k in self.names))
+        return state.Queue(self.h, self.h.view(np.float64), self.s, self.s.view(np.float64), self.p,
+                           self.p.view(np.float64), self.blk, self.bkt)
 
 
 def simplify(
@@ -407,7 +429,6 @@ def simplify(
     cnt[state.C_FACES] = m
     cnt[state.C_VFEND] = vf_end
     fst = np.zeros(state.N_FSTATE)
-    fst[state.F_T] = -np.inf
 
     queue = _GrowingQueue(cnt)
     grow = queue.grow
@@ -421,7 +442,9 @@ def simplify(
     inc = state.Incidence(vf_start, vf_count, vf_data)
     scratch = state.Scratch(marks, held, flag, dirty, blocked, dirty_list)
 
-    grow(4 * m)  # the ~1.5 m edges, and room for the pushes of the first rounds
+    ones = int(np.count_nonzero(count == 1))
+    # the edges (boundary ones once per face, the others twice), and room for the first rounds' pushes
+    grow(ones + (3 * m - ones) // 2 + 8 * max(ROUND_MIN, m // ROUND_DIV) + 4096)
     collapse.initial_push(mesh, verts, queue(), cnt, fst, count, other, placement == "endpoints")
     t_setup = time.perf_counter() - t_start - progs.compile_time
 
