@@ -10,7 +10,9 @@ A candidate's state (:class:`jaxmesh.ga.tin.Tin`) is flat arrays:
   vertex the triangle that owns it (below);
 - per triangle ``sse, emax, arg, count, zsum`` (the vertical errors of the samples it
   owns, as :func:`jaxmesh.ga._kernels.triangle_stats`) and ``fterm, amin`` (Deb's
-  equation 3.10 term and the smallest angle, radians, in the (x, y) plane).
+  equation 3.10 term and the smallest angle, radians, in the (x, y) plane), and per edge
+  ``fmin (cap, 3)``: the smallest angle of the two triangles its flip would make (-1 when
+  the edge is on the hull or its quad is not strictly convex).
 
 Ownership is geometric, so a triangle's statistics are a function of the triangle alone
 and a child recomputes them only for the triangles it changed: a sample that is not a
@@ -40,10 +42,12 @@ from .._kernels.lawson import flip_links
 from .._kernels.predicates import incircle, orient2d
 from ._kernels import _angles, _cell, _min_angle, _plane_through
 
-__all__ = ["build", "apply_edits", "diff", "vertex_cost", "measures", "raster", "OK", "FAILED"]
+__all__ = ["build", "apply_edits", "child", "diff", "diff_size", "vertex_cost", "measures", "raster", "OK", "FAILED",
+           "TOO_MANY"]
 
 OK = 0
 FAILED = 1
+TOO_MANY = 2
 
 _THIRD_PI = math.pi / 3.0
 _FAN = 512  # the largest star a removal handles (a larger one fails: rebuilt from scratch)
@@ -157,7 +161,7 @@ def raster(a, b, c, hab, hbc, hca, sx, sy, sz, vt, bk, tid, t, write):
 
 
 @njit(cache=True)
-def _set(t, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, sx, sy, sz, bk):
+def _set(t, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin, sx, sy, sz, bk):
     """Recompute triangle t's statistics and geometry terms, claiming its samples in ``tid``."""
     a = tri[t, 0]
     b = tri[t, 1]
@@ -172,13 +176,29 @@ def _set(t, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, sx, sy,
     a0, a1, a2 = _angles(sx[a], sy[a], sx[b], sy[b], sx[c], sy[c])
     fterm[t] = (a0 - _THIRD_PI) ** 2 + (a1 - _THIRD_PI) ** 2 + (a2 - _THIRD_PI) ** 2
     amin[t] = min(a0, a1, a2)
+    for j in range(3):
+        u, k = _across(tri, nbr, t, j)
+        if u < 0:
+            fmin[t, j] = -1.0
+            continue
+        c0 = tri[t, j]
+        c1 = tri[t, (j + 1) % 3]
+        c2 = tri[t, (j + 2) % 3]
+        d = tri[u, k]
+        f = -1.0  # the flip of this edge would not be valid
+        if (orient2d(sx[c0], sy[c0], sx[c1], sy[c1], sx[d], sy[d]) > 0.0
+                and orient2d(sx[c0], sy[c0], sx[d], sy[d], sx[c2], sy[c2]) > 0.0):
+            f = min(_min_angle(sx[c0], sy[c0], sx[c1], sy[c1], sx[d], sy[d]),
+                    _min_angle(sx[c0], sy[c0], sx[d], sy[d], sx[c2], sy[c2]))
+        fmin[t, j] = f
+        fmin[u, k] = f
 
 
 @njit(cache=True, nogil=True)
 def build(tri0, nbr0, cap, sx, sy, sz, bk):
     """A state from a whole triangulation ``tri0, nbr0`` (m, 3): every triangle rasterised once.
 
-    Returns ``(tri, nbr, alive, free, meta, vt, tid, sse, emax, arg, count, zsum, fterm, amin)``
+    Returns ``(tri, nbr, alive, free, meta, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin)``
     with room for ``cap >= m`` triangles.
     """
     m = tri0.shape[0]
@@ -205,10 +225,11 @@ def build(tri0, nbr0, cap, sx, sy, sz, bk):
     count = np.zeros(cap, np.int64)
     zsum = np.zeros(cap)
     fterm = np.zeros(cap)
+    fmin = np.full((cap, 3), -1.0)
     amin = np.zeros(cap)
     for t in range(m):
-        _set(t, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, sx, sy, sz, bk)
-    return tri, nbr, alive, free, meta, vt, tid, sse, emax, arg, count, zsum, fterm, amin
+        _set(t, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin, sx, sy, sz, bk)
+    return tri, nbr, alive, free, meta, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin
 
 
 @njit(cache=True)
@@ -582,9 +603,10 @@ def _remove(v, tri, nbr, alive, free, meta, vt, sx, sy, stack, chg, nc, fan, pol
 
 @njit(cache=True, nogil=True)
 def apply_edits(remove, insert, tri, nbr, alive, free, meta, vt, tid, sse, emax, arg, count, zsum, fterm, amin,
-                sx, sy, sz, bk, angle_ratio, max_passes, everywhere):
+                fmin, sx, sy, sz, bk, angle_ratio, max_passes, old_ratio):
     """Remove the vertices ``remove``, insert the samples ``insert`` (in that order), then the data flips
-    over the triangles that changed (``everywhere``: over all triangles, for a lower flip gene).
+    over the triangles that changed; with a flip gene ``angle_ratio`` below the parent's ``old_ratio``,
+    also over every edge whose flip the lower gene newly allows (:func:`_data_flips`).
 
     All arrays but the samples' are updated in place. Returns OK or FAILED (the state is
     then inconsistent: the caller drops it).
@@ -612,19 +634,19 @@ def apply_edits(remove, insert, tri, nbr, alive, free, meta, vt, tid, sse, emax,
                              nc)
         if not ok or na + nc > allc.shape[0]:
             return FAILED
-        na = _settle_all(chg, nc, i, seen, done, allc, na, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum, fterm,
-                         amin, sx, sy, sz, bk)
-    if everywhere:
+        na = _settle_all(chg, nc, i, seen, done, allc, na, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum,
+                         fterm, amin, fmin, sx, sy, sz, bk)
+    if angle_ratio < old_ratio:
         allc = np.flatnonzero(alive)
         na = allc.shape[0]
-    _data_flips(allc, na, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum, fterm, amin, sx, sy, sz, bk,
-                angle_ratio, max_passes)
+    _data_flips(allc, na, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin, sx, sy, sz, bk,
+                angle_ratio, max_passes, seen, old_ratio)
     return OK
 
 
 @njit(cache=True)
 def _settle_all(chg, nc, edit, seen, done, allc, na, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum, fterm, amin,
-                sx, sy, sz, bk):
+                fmin, sx, sy, sz, bk):
     """After one edit: the live triangles of ``chg[:nc]`` give their vertices ``vt``, get their statistics
     and their samples (each once), and join ``allc`` (each once over all edits). Returns the new length of allc."""
     for i in range(nc):
@@ -640,15 +662,22 @@ def _settle_all(chg, nc, edit, seen, done, allc, na, tri, nbr, alive, vt, tid, s
                 na += 1
                 seen[t] = True
             done[t] = edit
-            _set(t, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, sx, sy, sz, bk)
+            _set(t, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin, sx, sy, sz, bk)
     return na
 
 
 @njit(cache=True)
-def _data_flips(cur, ncur, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum, fterm, amin, sx, sy, sz, bk,
-                angle_ratio, max_passes):
+def _data_flips(cur, ncur, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin, sx, sy, sz, bk,
+                angle_ratio, max_passes, fresh, old_ratio):
     """:func:`jaxmesh.ga._kernels.flip_pass`'s error-reducing flips, over the triangles ``cur[:ncur]`` and then
-    only over those each pass flipped (at most ``max_passes`` passes)."""
+    only over those each pass flipped (at most ``max_passes`` passes).
+
+    In the first pass an edge between two triangles that are not ``fresh`` (not changed
+    by this child's edits: the parent weighed its flip already, at flip gene
+    ``old_ratio``) is weighed only when the flip is newly allowed: not a tie, and the
+    smallest angle after it (``fmin``) in ``[angle_ratio, old_ratio)`` times the smallest
+    before.
+    """
     cap = tri.shape[0]
     stamp = np.full(cap, -1, np.int64)
     cur = cur[:ncur].copy()
@@ -664,6 +693,11 @@ def _data_flips(cur, ncur, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum
                 u, k = _across(tri, nbr, t, j)
                 if u < 0 or stamp[u] == ps:
                     continue
+                old = ps == 0 and not fresh[t] and not fresh[u]
+                if old:
+                    low = min(amin[t], amin[u])
+                    if not (angle_ratio * low <= fmin[t, j] < old_ratio * low):
+                        continue
                 c = tri[t, j]
                 a = tri[t, (j + 1) % 3]
                 b = tri[t, (j + 2) % 3]
@@ -673,6 +707,8 @@ def _data_flips(cur, ncur, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum
                 if orient2d(sx[c], sy[c], sx[d], sy[d], sx[b], sy[b]) <= 0.0:
                     continue
                 tie = incircle(sx[c], sy[c], sx[a], sy[a], sx[b], sy[b], sx[d], sy[d]) == 0.0
+                if tie and old:
+                    continue
                 if not tie:
                     if angle_ratio >= 1.0:
                         continue
@@ -695,8 +731,8 @@ def _data_flips(cur, ncur, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum
                 vt[a] = t
                 vt[d] = t
                 vt[b] = u
-                _set(t, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, sx, sy, sz, bk)
-                _set(u, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, sx, sy, sz, bk)
+                _set(t, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin, sx, sy, sz, bk)
+                _set(u, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin, sx, sy, sz, bk)
                 stamp[t] = ps
                 stamp[u] = ps
                 nxt_l[nn] = t
@@ -732,6 +768,46 @@ def diff(have, want):
             i += 1
             j += 1
     return rem[:n_rem].copy(), add[:n_add].copy()
+
+
+@njit(cache=True, nogil=True)
+def diff_size(have, want):
+    """``len(remove) + len(insert)`` of :func:`diff` (a merge, nothing allocated)."""
+    i = 0
+    j = 0
+    same = 0
+    while i < have.shape[0] and j < want.shape[0]:
+        if have[i] < want[j]:
+            i += 1
+        elif want[j] < have[i]:
+            j += 1
+        else:
+            same += 1
+            i += 1
+            j += 1
+    return have.shape[0] + want.shape[0] - 2 * same
+
+
+@njit(cache=True, nogil=True)
+def child(have, want, limit, tri, nbr, alive, free, meta, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin,
+          sx, sy, sz, bk, angle_ratio, max_passes, old_ratio):
+    """A child state in one call (the GIL released throughout): :func:`diff` of the parent's vertices ``have``
+    and the child's ``want``, copies of the parent's arrays, :func:`apply_edits`, :func:`measures`.
+
+    Returns ``(status, arrays, measures)``: status OK, FAILED, or TOO_MANY when more
+    than ``limit`` vertices differ or the free slots would not do (arrays and measures
+    are then the parent's, unused).
+    """
+    rem, add = diff(have, want)
+    if rem.shape[0] + add.shape[0] > limit or meta[0] < 2 * add.shape[0] + 8:
+        arrays = (tri, nbr, alive, free, meta, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin)
+        return TOO_MANY, arrays, measures(tri, alive, sse, emax, count, zsum, fterm, amin, sz)
+    arrays = (tri.copy(), nbr.copy(), alive.copy(), free.copy(), meta.copy(), vt.copy(), tid.copy(), sse.copy(),
+              emax.copy(), arg.copy(), count.copy(), zsum.copy(), fterm.copy(), amin.copy(), fmin.copy())
+    t2, n2, al2, fr2, me2, vt2, ti2, ss2, em2, ar2, co2, zs2, ft2, am2, fm2 = arrays
+    status = apply_edits(rem, add, t2, n2, al2, fr2, me2, vt2, ti2, ss2, em2, ar2, co2, zs2, ft2, am2, fm2,
+                         sx, sy, sz, bk, angle_ratio, max_passes, old_ratio)
+    return status, arrays, measures(t2, al2, ss2, em2, co2, zs2, ft2, am2, sz)
 
 
 @njit(cache=True, nogil=True)

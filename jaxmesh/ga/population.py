@@ -51,6 +51,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import MeshError
+from . import _operator_kernels as _ok
 from .fitness import FitnessWeights, weighted_fitness
 from .samples import Evaluation, Samples
 from .tin import Tin, population_measures
@@ -127,24 +128,31 @@ def tournament(fitness: np.ndarray, size: int, rng) -> int:
     return int(pick[np.argmin(fitness[pick])])
 
 
+def _sorted_ids(v) -> np.ndarray:
+    """``v`` as a sorted unique int64 array (as is, when it is one already)."""
+    v = np.asarray(v, np.int64)
+    return v if _ok.is_sorted_unique(v) else np.unique(v)
+
+
 def _repair(samples: Samples, child: np.ndarray, pool: np.ndarray, n: int, fixed: np.ndarray, rng) -> np.ndarray:
     """Bring ``child`` (sorted unique ids) to exactly n vertices: drop random non-fixed ones, or add random ones
-    from ``pool`` (then from all samples). Set operations on (S,) masks, not sorts."""
-    if len(child) == n:
-        return child
-    mask = np.zeros(samples.n, bool)
-    mask[child] = True
+    from ``pool`` (sorted unique; then from all samples). Merges of sorted arrays, not sorts."""
     if len(child) > n:
         free = child[~fixed[child]]
-        mask[rng.choice(free, len(child) - n, replace=False)] = False
-    else:
-        in_pool = np.zeros(samples.n, bool)
-        in_pool[pool] = True
-        extra = np.flatnonzero(in_pool & ~mask)
+        return _ok.minus(child, np.sort(rng.choice(free, len(child) - n, replace=False)))
+    if len(child) < n:
+        extra = _ok.minus(pool, child)
         if len(extra) < n - len(child):
-            extra = np.flatnonzero(~mask)
-        mask[rng.choice(extra, n - len(child), replace=False)] = True
-    return np.flatnonzero(mask)
+            extra = _ok.minus(np.arange(samples.n, dtype=np.int64), child)
+        return _ok.union(child, np.sort(rng.choice(extra, n - len(child), replace=False)))
+    return child
+
+
+def _box(samples: Samples) -> tuple:
+    if "box" not in samples._cache:
+        samples._cache["box"] = (float(samples.x.min()), float(samples.x.max()), float(samples.y.min()),
+                                 float(samples.y.max()))
+    return samples._cache["box"]
 
 
 def crossover(samples: Samples, a: np.ndarray, b: np.ndarray, rng, fixed: np.ndarray | None = None) -> np.ndarray:
@@ -152,18 +160,33 @@ def crossover(samples: Samples, a: np.ndarray, b: np.ndarray, rng, fixed: np.nda
     if fixed is None:
         fixed = np.zeros(samples.n, bool)
         fixed[samples.hull] = True
+    a = _sorted_ids(a)
+    b = _sorted_ids(b)
+    x0, x1, y0, y1 = _box(samples)
     theta = rng.uniform(0.0, math.pi)
-    c = (rng.uniform(samples.x.min(), samples.x.max()), rng.uniform(samples.y.min(), samples.y.max()))
-    nx, ny = math.cos(theta), math.sin(theta)
+    c = (rng.uniform(x0, x1), rng.uniform(y0, y1))
+    child = _ok.half_planes(a, b, samples.x, samples.y, c[0], c[1], math.cos(theta), math.sin(theta),
+                            _sorted_ids(samples.hull))
+    return _repair(samples, child, _ok.union(a, b), len(a), fixed, rng)
 
-    def side(v):
-        return (samples.x[v] - c[0]) * nx + (samples.y[v] - c[1]) * ny >= 0.0
 
-    mask = np.zeros(samples.n, bool)
-    mask[a[side(a)]] = True
-    mask[b[~side(b)]] = True
-    mask[samples.hull] = True
-    return _repair(samples, np.flatnonzero(mask), np.concatenate([a, b]), len(a), fixed, rng)
+def _calm(samples: Samples, ev, fixed: np.ndarray) -> np.ndarray:
+    """The quarter of ``ev``'s free vertices with the smallest local error, by error then id (cached on ev for
+    this ``fixed``)."""
+    cached = ev.__dict__.get("_calm")
+    if cached is not None and cached[0] is fixed:
+        return cached[1]
+    local = ev.mutation_view[3]
+    free = ev.vertices[~fixed[ev.vertices]]
+    k = max(1, len(free) // 4)
+    cost = local[free]
+    if k < len(free):  # a partition, not a sort: O(n)
+        part = np.argpartition(cost, k - 1)[:k]
+        calm = free[part[np.lexsort((part, cost[part]))]]
+    else:
+        calm = free[np.argsort(cost, kind="stable")]
+    ev.__dict__["_calm"] = (fixed, calm)
+    return calm
 
 
 def mutate(samples: Samples, genome: np.ndarray, ev: Evaluation, count: int, rng, move_rate: float = 0.3,
@@ -171,47 +194,62 @@ def mutate(samples: Samples, genome: np.ndarray, ev: Evaluation, count: int, rng
     """``count`` guided mutations of ``genome`` (vertex count kept), using ``ev``, an evaluation of a close relative
     (an :class:`~jaxmesh.ga.samples.Evaluation` or a :class:`~jaxmesh.ga.tin.Tin`: its ``mutation_view``).
 
-    swap: delete one of the quarter of vertices with the smallest local error (the
-    summed squared errors of their triangles), insert the worst-fitted sample of one
-    of the quarter of triangles with the largest error. move: a vertex of one of those
-    triangles jumps to one of its ``neighbours`` nearest scan points.
+    swap: delete one of the quarter of ``ev``'s vertices with the smallest local error
+    (the summed squared errors of their triangles; skipped when the genome lacks it),
+    insert the worst-fitted sample of one of the quarter of triangles with the largest
+    error. move: a vertex of one of those triangles jumps to one of its ``neighbours``
+    nearest scan points. Returns sorted unique ids.
     """
     if fixed is None:
         fixed = np.zeros(samples.n, bool)
         fixed[samples.hull] = True
-    is_v = np.zeros(samples.n, bool)
-    is_v[genome] = True
-    tri, arg, bad, local = ev.mutation_view  # cached on the evaluation: a parent's children share it
-    free = genome[~fixed[genome]]
-    if len(free) == 0:
+    genome = _sorted_ids(genome)
+    tri, arg, bad, _ = ev.mutation_view  # cached on the evaluation: a parent's children share it
+    calm = _calm(samples, ev, fixed)
+    if len(genome) == 0 or len(calm) == 0:
         return genome
-    k = max(1, len(free) // 4)
-    cost = local[free]
-    if k < len(free):  # the quarter of lowest cost, by cost then sample id (a partition, not a sort: O(n))
-        part = np.argpartition(cost, k - 1)[:k]
-        calm = free[part[np.lexsort((part, cost[part]))]]
-    else:
-        calm = free[np.argsort(cost, kind="stable")]
     nbr = samples.neighbours(neighbours)
+    removed: set = set()
+    added: set = set()
+
+    def has(x) -> bool:
+        if x in added:
+            return True
+        if x in removed:
+            return False
+        i = int(np.searchsorted(genome, x))
+        return i < len(genome) and genome[i] == x
+
+    def swap(v, w):
+        if v in added:
+            added.discard(v)
+        else:
+            removed.add(v)
+        if w in removed:
+            removed.discard(w)
+        else:
+            added.add(w)
+
     for _ in range(count):
         if rng.random() < move_rate:
             t = bad[rng.integers(len(bad))]
-            v = tri[t, rng.integers(3)]
-            if fixed[v] or not is_v[v]:
+            v = int(tri[t, rng.integers(3)])
+            if fixed[v] or not has(v):
                 continue
-            w = nbr[v, rng.integers(nbr.shape[1])]
-            if is_v[w]:
+            w = int(nbr[v, rng.integers(nbr.shape[1])])
+            if has(w):
                 continue
-            is_v[v] = False
-            is_v[w] = True
+            swap(v, w)
         else:
-            v = calm[rng.integers(len(calm))]
-            w = arg[bad[rng.integers(len(bad))]]
-            if w < 0 or is_v[w] or not is_v[v]:
+            v = int(calm[rng.integers(len(calm))])
+            w = int(arg[bad[rng.integers(len(bad))]])
+            if w < 0 or has(w) or not has(v) or fixed[v]:
                 continue
-            is_v[v] = False
-            is_v[w] = True
-    return np.flatnonzero(is_v)
+            swap(v, w)
+    if not removed and not added:
+        return genome
+    out = _ok.minus(genome, np.array(sorted(removed), np.int64))
+    return _ok.union(out, np.array(sorted(added), np.int64))
 
 
 def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weights: FitnessWeights | None = None,
@@ -264,8 +302,8 @@ def _evolve(samples, seeds, o, weights, progress, pool, fixed, rng, t_start, tim
         if not parents:
             return Tin.build(samples, genome, r)
         # edit the parent whose vertices are closer to the child's
-        best = min(((p, p.edits(genome)) for p in parents), key=lambda pe: len(pe[1][0]) + len(pe[1][1]))
-        return best[0].child(genome, r, o.max_edits, edits=best[1])
+        best = parents[0] if len(parents) == 1 else min(parents, key=lambda p: p.distance(genome))
+        return best.child(genome, r, o.max_edits)
 
     def evaluate(jobs):
         t = time.perf_counter()

@@ -35,7 +35,7 @@ from .samples import Evaluation, Samples
 __all__ = ["Tin", "population_measures"]
 
 _FIELDS = ("tri", "nbr", "alive", "free", "meta", "vt", "tid", "sse", "emax", "arg", "count", "zsum", "fterm",
-           "amin")
+           "amin", "fmin")
 
 
 class Tin:
@@ -61,15 +61,17 @@ class Tin:
         return cls._made(samples, v, dict(zip(_FIELDS, arrays)), angle_ratio, False)
 
     @classmethod
-    def _made(cls, samples, v, st, angle_ratio, incremental) -> "Tin":
+    def _made(cls, samples, v, st, angle_ratio, incremental, meas=None) -> "Tin":
         out = cls.__new__(cls)
         out.samples = samples
         out.vertices = v
         out.st = st
         out.angle_ratio = float(angle_ratio)
         out.incremental = incremental
-        s2, mx, deb, mf, am, _ = _tk.measures(st["tri"], st["alive"], st["sse"], st["emax"], st["count"], st["zsum"],
-                                             st["fterm"], st["amin"], samples.z)
+        if meas is None:
+            meas = _tk.measures(st["tri"], st["alive"], st["sse"], st["emax"], st["count"], st["zsum"], st["fterm"],
+                                st["amin"], samples.z)
+        s2, mx, deb, mf, am, _ = meas
         out._measures = (math.sqrt(s2 / samples.n), mx, deb, mf, math.degrees(am), float(len(v)))
         return out
 
@@ -77,31 +79,31 @@ class Tin:
         """``(remove, insert)``: this state's vertices not in ``vertices`` (sorted unique ids), and the reverse."""
         return _tk.diff(self.vertices, np.asarray(vertices, np.int64))
 
+    def distance(self, vertices) -> int:
+        """How many vertices this state and ``vertices`` (sorted unique ids) do not share."""
+        return int(_tk.diff_size(self.vertices, np.asarray(vertices, np.int64)))
+
     def child(self, vertices, angle_ratio: float | None = None, max_edits: int | None = None,
-              max_passes: int = 6, edits: tuple | None = None) -> "Tin":
+              max_passes: int = 6) -> "Tin":
         """The candidate with vertex set ``vertices`` (sorted unique sample ids) and flip gene ``angle_ratio``.
 
-        This state edited: removals, insertions, then the data flips over the triangles
-        that changed (over all of them when the flip gene is lower than this state's: the
-        flips it newly allows may be anywhere). Built from scratch instead when they
-        differ in more than ``max_edits`` vertices (default: an eighth of them) or an
-        edit fails. ``edits``: :meth:`edits` of ``vertices``, if known.
+        This state edited (one numba call, the GIL released): removals, insertions, then
+        the data flips over the triangles that changed, and, when the flip gene is lower
+        than this state's, over every edge whose flip it newly allows. Built from scratch
+        instead when they differ in more than ``max_edits`` vertices (removals plus
+        insertions; default: an eighth of the vertex count) or an edit fails.
         """
         s = self.samples
         r = self.angle_ratio if angle_ratio is None else float(angle_ratio)
         v = np.asarray(vertices, np.int64)
         if len(v) > 1 and not (v[1:] > v[:-1]).all():
             v = np.unique(v)
-        rem, add = self.edits(v) if edits is None else edits
         limit = max(8, len(v) // 8) if max_edits is None else int(max_edits)
-        if len(add) + len(rem) > limit or self.st["meta"][0] < 2 * len(add) + 8:
-            return Tin.build(s, v, r, max_passes)
-        st = {name: a.copy() for name, a in self.st.items()}
-        status = _tk.apply_edits(rem, add, *(st[n] for n in _FIELDS), s.x, s.y, s.z, _raster_args(s), r,
-                                 int(max_passes), r < self.angle_ratio)
+        status, arrays, meas = _tk.child(self.vertices, v, limit, *(self.st[n] for n in _FIELDS), s.x, s.y, s.z,
+                                         _raster_args(s), r, int(max_passes), self.angle_ratio)
         if status != _tk.OK:
             return Tin.build(s, v, r, max_passes)
-        return Tin._made(s, v.copy(), st, r, True)
+        return Tin._made(s, v.copy(), dict(zip(_FIELDS, arrays)), r, True, meas)
 
     # -- what the operators and the fitness read -------------------------------
     def measures(self) -> tuple:
