@@ -93,3 +93,28 @@ def test_radix_sort_matches_numpy(n):
     got = rows.copy()
     Q.radix_sort(got, n, np.empty_like(got))
     np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("area_weighted", [True, False])
+def test_numba_face_quadrics_match_the_jax_program(area_weighted):
+    from jaxmesh.simplification import _incidence, quadrics
+
+    rng = np.random.default_rng(7)
+    P = rng.normal(size=(60, 3))
+    F = np.array([rng.choice(60, 3, replace=False) for _ in range(200)], np.int64)
+    F[0] = [0, 1, 2]
+    P[2] = P[0]  # a zero-area face (collinear by rounding only would be ill-posed)
+    q = np.asarray(quadrics.face_quadrics(P, F, area_weighted=area_weighted))  # (11, m)
+    want = np.zeros((60, 11))
+    for k in range(3):
+        np.add.at(want, F[:, k], q.T)
+    got = np.zeros((60, 11))
+    dirty = np.zeros(60, np.int64)
+    _incidence.add_face_quadrics(got, P, F, np.arange(len(F)), area_weighted, False, dirty, 0)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14)
+    # only the corners marked dirty in this round
+    dirty[::3] = 5
+    part = np.zeros((60, 11))
+    _incidence.add_face_quadrics(part, P, F, np.arange(len(F)), area_weighted, True, dirty, 5)
+    np.testing.assert_allclose(part[::3], want[::3], rtol=1e-12, atol=1e-14)
+    assert not part[1::3].any() and not part[2::3].any()

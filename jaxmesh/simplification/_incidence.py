@@ -206,6 +206,71 @@ def accumulate_face_quadrics(Q, F, faces, fq, only_round, dirty, rnd):
 
 
 @njit(cache=True)
+def add_face_quadrics(Q, V, F, faces, area_weighted, only_round, dirty, rnd):
+    """Q[v] += the plane quadric of face faces[i] for each corner v (only dirty corners if
+    only_round): the numba twin of :func:`..quadrics.face_quadrics` (same formulas, in the same
+    order; held equal by the tests), fused with the accumulation (measured on the 1.3M-face
+    sphere: ~0.4 s for the rows, the padded JAX program and the scatter, ~0.05 s here)."""
+    for i in range(faces.shape[0]):
+        f = faces[i]
+        i0 = F[f, 0]
+        i1 = F[f, 1]
+        i2 = F[f, 2]
+        x0 = V[i0, 0]
+        y0 = V[i0, 1]
+        z0 = V[i0, 2]
+        e10 = V[i1, 0] - x0
+        e11 = V[i1, 1] - y0
+        e12 = V[i1, 2] - z0
+        e20 = V[i2, 0] - x0
+        e21 = V[i2, 1] - y0
+        e22 = V[i2, 2] - z0
+        n0 = e11 * e22 - e12 * e21
+        n1 = e12 * e20 - e10 * e22
+        n2 = e10 * e21 - e11 * e20
+        nn = n0 * n0 + n1 * n1 + n2 * n2
+        if nn > 0.0:
+            r = np.sqrt(nn)
+            inv = 1.0 / r
+        else:
+            r = 0.0
+            inv = 0.0
+        a = n0 * inv
+        b = n1 * inv
+        c = n2 * inv
+        if area_weighted:
+            w = 0.5 * r
+        else:
+            w = 1.0 if r > 0.0 else 0.0
+        d = -(a * x0 + b * y0 + c * z0)
+        q0 = w * a * a
+        q1 = w * a * b
+        q2 = w * a * c
+        q3 = w * a * d
+        q4 = w * b * b
+        q5 = w * b * c
+        q6 = w * b * d
+        q7 = w * c * c
+        q8 = w * c * d
+        q9 = w * d * d
+        for k in range(3):
+            v = F[f, k]
+            if only_round and dirty[v] != rnd:
+                continue
+            Q[v, 0] += q0
+            Q[v, 1] += q1
+            Q[v, 2] += q2
+            Q[v, 3] += q3
+            Q[v, 4] += q4
+            Q[v, 5] += q5
+            Q[v, 6] += q6
+            Q[v, 7] += q7
+            Q[v, 8] += q8
+            Q[v, 9] += q9
+            Q[v, 10] += w
+
+
+@njit(cache=True)
 def accumulate_edge_quadrics(Q, F, fo, ko, eq, only_round, dirty, rnd):
     """Q[a] += eq, Q[b] += eq for each flagged face edge (fo[i], ko[i]) = (a, b)."""
     for i in range(fo.shape[0]):

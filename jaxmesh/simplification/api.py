@@ -1,9 +1,13 @@
 """``jaxmesh.simplify``: quadric-error edge collapse (Garland & Heckbert 1997).
 
-The work is split by kind (STYLE.md): the face quadrics are a batched JAX program
-(:mod:`.quadrics`); the collapses run in numba (:mod:`._collapse`, :mod:`._incidence`, :mod:`._queue`) with an exact
-priority queue (a sorted run, a small 4-ary heap and an unsorted buffer, lazy deletion) and the
-link-condition / flip / shape checks on every collapse. A run alternates rounds:
+The work is split by kind (STYLE.md): the quadrics are batched, differentiable JAX programs
+(:mod:`.quadrics`); the collapses run in numba (:mod:`._collapse`, :mod:`._incidence`,
+:mod:`._queue`) with an exact priority queue (cost buckets, a sorted run and a small heap, lazy
+deletion) and the link-condition / flip / shape checks on every collapse. The face quadrics the
+simplifier sums are their numba twin :func:`._incidence.add_face_quadrics` (held equal to
+:func:`.quadrics.face_quadrics` by the tests; the JAX program, its padding and the scatter cost
+~0.4 s on the 1.3M-face sphere, the twin ~0.05 s); the constraint-edge quadrics are the JAX
+program's. A run alternates rounds:
 
 1. numba pops candidates cheapest first and applies every one that passes the checks,
    until the face target, the round's budget (1/64 of the live faces, at least 16
@@ -12,7 +16,7 @@ link-condition / flip / shape checks on every collapse. A run alternates rounds:
 2. the edges at the dirty vertices are re-costed and queued.
 
 With accumulated quadrics every round runs inside one numba call; with memoryless
-ones, the dirty vertices' quadrics are re-derived by the JAX program between rounds.
+ones, the dirty vertices' quadrics are re-derived between rounds.
 The placements and costs run in numba (:func:`._placement.place`), the twin of the
 batched, differentiable JAX program :func:`.quadrics.placements` (held equal by the
 tests): measured on the 1.3M-face sphere, handing each candidate's 17 numbers to XLA
@@ -251,9 +255,8 @@ def _initial_quadrics(V, F, fbits, progs, bw, fw, vf_start, vf_count, vf_data):
     n, m = len(vf_count), len(F)
     Q = np.zeros((n, 11))
     allf = np.arange(m, dtype=np.int64)
-    fq = progs.face_quadrics(incidence.face_rows(V, F, allf))
     dummy = np.zeros(n, np.int64)
-    incidence.accumulate_face_quadrics(Q, F, allf, fq, False, dummy, 0)
+    incidence.add_face_quadrics(Q, V, F, allf, progs.area_weighted, False, dummy, 0)
     flagged = np.flatnonzero(fbits).astype(np.int64)
     falive0 = np.ones(m, np.uint8)
     if flagged.size:
@@ -511,8 +514,7 @@ def simplify(
             rnd = int(cnt[state.C_ROUND])
             collapse.reset_quadrics(Q, dirty_list, nd)
             faces_r = collapse.round_faces(F, falive, vf_start, vf_count, vf_data, fmark, dirty_list, nd, rnd)
-            fq = progs.face_quadrics(incidence.face_rows(V, F, faces_r))
-            incidence.accumulate_face_quadrics(Q, F, faces_r, fq, True, dirty, rnd)
+            incidence.add_face_quadrics(Q, V, F, faces_r, progs.area_weighted, True, dirty, rnd)
             fl = faces_r[fbits[faces_r] != 0]
             if fl.size:
                 rows, w, fo, ko = incidence.constraint_rows(V, F, falive, fbits, fl, bw, fw, vf_start, vf_count, vf_data)
