@@ -47,6 +47,8 @@ from .._kernels import predicates as _pk
 
 #: status codes of :func:`place_min_angle`
 CERTIFIED, SMALL, EMPTY, BUDGET, INFEASIBLE = 0, 1, 2, 3, 4
+#: Newton steps per concurrency guess (quadratic convergence from the centroid; the guess is a query)
+NEWTON_STEPS = 4
 
 
 @njit(cache=True, inline="always")
@@ -117,7 +119,7 @@ def _outside(px, py, n, nx, ny, h):
 
 @njit(cache=True)
 def _clip_level(px, py, pl, n, qx, qy, ql, ax, ay, bx, by, k, c, s):
-    """Clip P by the 2k corner halfplanes at the level whose cosine / sine are (c, s) (labels 2i, 2i + 1)."""
+    """Clip P by the 2k corner halfplanes at the level whose cosine / sine are (c, s) (labels 3i + 1, 3i + 2)."""
     if n == 0:
         return 0
     # P's bounding box: a halfplane that holds the whole box needs no per-vertex test
@@ -134,9 +136,29 @@ def _clip_level(px, py, pl, n, qx, qy, ql, ax, ay, bx, by, k, c, s):
         for corner in range(2):
             nx, ny, h = _corner_line(ax, ay, bx, by, i, corner, c, s)
             if nx * mx + ny * my + abs(nx) * wx2 + abs(ny) * wy2 > h and _outside(px, py, n, nx, ny, h):
-                n = _cut(px, py, pl, n, qx, qy, ql, nx, ny, h, 2 * i + corner)
+                n = _cut(px, py, pl, n, qx, qy, ql, nx, ny, h, 3 * i + corner + 1)
         if n == 0:
             return 0
+    return n
+
+
+@njit(cache=True)
+def _clip_own(px, py, pl, n, qx, qy, ql, rl, ax, ay, bx, by, c, s):
+    """Clip P by the corner halfplanes at level (c, s) of the constraints its own edges lie on.
+
+    Enough for the queries (P still holds every better point); the certificate clips by all 2k."""
+    m = 0
+    for j in range(n):
+        if pl[j] >= 0 and pl[j] % 3 != 0:
+            rl[m] = pl[j]
+            m += 1
+    for u in range(m):
+        lab = rl[u]
+        nx, ny, h = _corner_line(ax, ay, bx, by, lab // 3, lab % 3 - 1, c, s)
+        if _outside(px, py, n, nx, ny, h):
+            n = _cut(px, py, pl, n, qx, qy, ql, nx, ny, h, lab)
+            if n == 0:
+                return 0
     return n
 
 
@@ -223,41 +245,52 @@ def _certified(px, py, pl, n, qx, qy, ql, rx, ry, rl, ax, ay, bx, by, k, level):
     return False
 
 
-@njit(cache=True)
-def _det3(ax, ay, bx, by, l0, l1, l2, t):
-    """det [n_e | h_e] of three corner lines at level t: zero where they pass through one point."""
-    c, s = math.cos(t), math.sin(t)
-    n0x, n0y, h0 = _corner_line(ax, ay, bx, by, l0 >> 1, l0 & 1, c, s)
-    n1x, n1y, h1 = _corner_line(ax, ay, bx, by, l1 >> 1, l1 & 1, c, s)
-    n2x, n2y, h2 = _corner_line(ax, ay, bx, by, l2 >> 1, l2 & 1, c, s)
-    return (n0x * (n1y * h2 - h1 * n2y) - n0y * (n1x * h2 - h1 * n2x) + h0 * (n1x * n2y - n1y * n2x))
+@njit(cache=True, inline="always")
+def _angle(ax, ay, bx, by, lab, x, y):
+    """(angle, d/dx, d/dy) of constraint ``lab`` at (x, y): triangle lab // 3's angle at x (lab % 3 == 0),
+    at its corner a (1) or at its corner b (2)."""
+    i = lab // 3
+    c = lab % 3
+    ux, uy = x - ax[i], y - ay[i]  # z - a
+    vx, vy = x - bx[i], y - by[i]  # z - b
+    ex, ey = bx[i] - ax[i], by[i] - ay[i]
+    uu = ux * ux + uy * uy
+    vv = vx * vx + vy * vy
+    # angle at a: from (b - a) to (z - a), ccw; gradient perp(z - a) / |z - a|^2
+    gax, gay = -uy / uu, ux / uu
+    # angle at b: from (a - b) to (z - b), cw; gradient -perp(z - b) / |z - b|^2
+    gbx, gby = vy / vv, -vx / vv
+    if c == 1:
+        return math.atan2(ex * uy - ey * ux, ex * ux + ey * uy), gax, gay
+    if c == 2:
+        return math.atan2(ex * vy - ey * vx, -(ex * vx + ey * vy)), gbx, gby
+    return math.atan2(ux * vy - uy * vx, ux * vx + uy * vy), -gax - gbx, -gay - gby
 
 
 @njit(cache=True)
-def _concurrent(ax, ay, bx, by, l0, l1, l2, q, span):
-    """The level t > q where the corner lines l0, l1, l2 meet in one point, by the secant method from q and
-    q + span, and that point: (t, x, y, ok). The optimum when P is the triangle of these three lines."""
-    t0, t1 = q, q + span
-    d0 = _det3(ax, ay, bx, by, l0, l1, l2, t0)
-    d1 = _det3(ax, ay, bx, by, l0, l1, l2, t1)
-    for _ in range(8):
-        if d1 == d0:
-            break
-        t2 = t1 - d1 * (t1 - t0) / (d1 - d0)
-        if not (t2 > q and t2 < math.pi):
-            return 0.0, 0.0, 0.0, False
-        t0, d0 = t1, d1
-        t1 = t2
-        d1 = _det3(ax, ay, bx, by, l0, l1, l2, t1)
-        if abs(t1 - t0) <= 1e-14 * (1.0 + t1):
-            break
-    c, s = math.cos(t1), math.sin(t1)
-    n0x, n0y, h0 = _corner_line(ax, ay, bx, by, l0 >> 1, l0 & 1, c, s)
-    n1x, n1y, h1 = _corner_line(ax, ay, bx, by, l1 >> 1, l1 & 1, c, s)
-    det = n0x * n1y - n0y * n1x
-    if det == 0.0:
-        return 0.0, 0.0, 0.0, False
-    return t1, (h0 * n1y - n0y * h1) / det, (n0x * h1 - h0 * n1x) / det, True
+def _newton3(ax, ay, bx, by, l0, l1, l2, x, y, t):
+    """The point where the angles l0, l1, l2 are equal (their common level t): Newton on
+    (f_j(z) - t = 0, j = 0, 1, 2) from (x, y, t). Returns (x, y, ok). The optimum when these three are the
+    active constraints there (the caller evaluates F at it like any query)."""
+    for _ in range(NEWTON_STEPS):
+        f0, g0x, g0y = _angle(ax, ay, bx, by, l0, x, y)
+        f1, g1x, g1y = _angle(ax, ay, bx, by, l1, x, y)
+        f2, g2x, g2y = _angle(ax, ay, bx, by, l2, x, y)
+        r0, r1, r2 = f0 - t, f1 - t, f2 - t
+        # rows (g_jx, g_jy, -1) . (dx, dy, dt) = -r_j, by differences: (g_j - g_0) . d = r_0 - r_j
+        a11, a12, b1 = g1x - g0x, g1y - g0y, r0 - r1
+        a21, a22, b2 = g2x - g0x, g2y - g0y, r0 - r2
+        det = a11 * a22 - a12 * a21
+        if det == 0.0 or not math.isfinite(det):
+            return x, y, False
+        dx = (b1 * a22 - a12 * b2) / det
+        dy = (a11 * b2 - b1 * a21) / det
+        x += dx
+        y += dy
+        t = f0 + g0x * dx + g0y * dy
+        if abs(dx) + abs(dy) <= 1e-15 * (abs(x) + abs(y) + 1e-300) or abs(r0 - r1) + abs(r0 - r2) <= 1e-15:
+            return x, y, True
+    return x, y, math.isfinite(x) and math.isfinite(y)
 
 
 @njit(cache=True)
@@ -275,6 +308,22 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
         loy = min(loy, ay[i], by[i])
         hiy = max(hiy, ay[i], by[i])
     radius = 0.5 * math.sqrt((hix - lox) ** 2 + (hiy - loy) ** 2)
+    if q0 > 0.0:
+        # every better point is in each triangle's disk of angles at x >= q0: start from the common box
+        s0, c0 = math.sin(q0), math.cos(q0)
+        cot = c0 / s0
+        for i in range(k):
+            ex, ey = bx[i] - ax[i], by[i] - ay[i]
+            r = 0.5 * math.sqrt(ex * ex + ey * ey) / s0
+            ox = 0.5 * (ax[i] + bx[i]) - 0.5 * ey * cot
+            oy = 0.5 * (ay[i] + by[i]) + 0.5 * ex * cot
+            lox = max(lox, ox - r)
+            hix = min(hix, ox + r)
+            loy = max(loy, oy - r)
+            hiy = min(hiy, oy + r)
+        # x0 is in every disk (on the boundary of the active one): keep it inside against rounding
+        lox, hix = min(lox, 0.0), max(hix, 0.0)
+        loy, hiy = min(loy, 0.0), max(hiy, 0.0)
     px[0], py[0] = lox, loy
     px[1], py[1] = hix, loy
     px[2], py[2] = hix, hiy
@@ -325,12 +374,28 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
             cx, cy = 0.5 * (blx + bhx), 0.5 * (bly + bhy)
         else:
             cx, cy = x0 + sx / (3.0 * area2), y0 + sy / (3.0 * area2)
-        if newton and n == 3 and q > 0.0 and pl[0] >= 0 and pl[1] >= 0 and pl[2] >= 0:
-            # P is the triangle of three corner levels: its lines meet at the optimum if nothing else binds
-            # there; the point's value is evaluated like any query, so a wrong guess only costs a step
-            t, nx_, ny_, ok = _concurrent(ax, ay, bx, by, pl[0], pl[1], pl[2], q, max(gain, 4.0 * vtol))
-            if ok:
-                cx, cy = nx_, ny_
+        if newton and q > 0.0:
+            # when P's edges lie on exactly three constraints, they meet at the optimum if nothing else binds
+            # there: Newton on "three angles equal" from the centroid (a wrong guess costs one step)
+            l0 = l1 = l2 = -1
+            m3 = 0
+            for j in range(n):
+                lab = pl[j]
+                if lab < 0:
+                    m3 = 4
+                    break
+                if lab != l0 and lab != l1 and lab != l2:
+                    if m3 == 0:
+                        l0 = lab
+                    elif m3 == 1:
+                        l1 = lab
+                    elif m3 == 2:
+                        l2 = lab
+                    m3 += 1
+            if m3 == 3:
+                nx_, ny_, ok = _newton3(ax, ay, bx, by, l0, l1, l2, cx, cy, q)
+                if ok:
+                    cx, cy = nx_, ny_
             newton = False
         else:
             newton = True
@@ -341,7 +406,7 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
             q = f
             best_x, best_y = cx, cy
             s, c = math.sin(q), math.cos(q)
-            n = _clip_level(px, py, pl, n, qx, qy, ql, ax, ay, bx, by, k, c, s)
+            n = _clip_own(px, py, pl, n, qx, qy, ql, rl, ax, ay, bx, by, c, s)
             if at_x == 0 and q > 0.0:
                 # the angle at x is active: the query is on its disk at level q; cut by the tangent there
                 # (a central cut, so P shrinks by 5/9 in area whatever the query's value)
@@ -351,7 +416,7 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
                 ox = 0.5 * (ax[i] + bx[i]) - 0.5 * ey * cot
                 oy = 0.5 * (ay[i] + by[i]) + 0.5 * ex * cot
                 nx, ny = cx - ox, cy - oy
-                n = _cut(px, py, pl, n, qx, qy, ql, nx, ny, nx * cx + ny * cy, -2)
+                n = _cut(px, py, pl, n, qx, qy, ql, nx, ny, nx * cx + ny * cy, 3 * i)
             # certify once the gain is small (a centroid step gains at least a third of the gap when the
             # optimum is a vertex of three corner levels; the test is exact either way)
             if q > 0.0 and gain <= 2.0 * vtol and _certified(px, py, pl, n, qx, qy, ql, rx, ry, rl,
@@ -365,6 +430,7 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
             ex, ey = bx[i] - ax[i], by[i] - ay[i]
             nx, ny = ey, -ex
             h = nx * ax[i] + ny * ay[i]
+            lab = -2
         elif at_x == 0 and q > 0.0:
             # the angle at x of triangle arg is active: cut by the tangent of its disk at level q
             i = arg
@@ -381,6 +447,7 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
                 break
             nx, ny = ux / du, uy / du
             h = min(nx * ox + ny * oy + L / (2.0 * s), nx * cx + ny * cy)
+            lab = 3 * i
         else:
             # a corner angle is active at the query (rounding, or q <= 0): cut by its level line through
             # the query (the better points are on its far side)
@@ -390,15 +457,17 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
                 ux, uy = cx - ax[i], cy - ay[i]
                 nx, ny = uy, -ux
                 h = nx * ax[i] + ny * ay[i]
+                lab = 3 * i + 1
             elif at_x == 2:
                 # angle at b grows away from (a - b): keep cross(c - b, z - b) <= 0
                 ux, uy = cx - bx[i], cy - by[i]
                 nx, ny = -uy, ux
                 h = nx * bx[i] + ny * by[i]
+                lab = 3 * i + 2
             else:
                 # F = 0 at the query with no positive level yet: a degenerate star, nothing to cut by
                 break
-        n = _cut(px, py, pl, n, qx, qy, ql, nx, ny, h, -2)
+        n = _cut(px, py, pl, n, qx, qy, ql, nx, ny, h, lab)
         if q > 0.0 and (it & 3) == 0 and _certified(px, py, pl, n, qx, qy, ql, rx, ry, rl,
                                                      ax, ay, bx, by, k, q + vtol):
             status = CERTIFIED

@@ -14,9 +14,11 @@ Criterion "min-angle" in 2D (the default) takes a faster exact path for the free
 keeps the polygon of better points exactly and certifies each star's value within
 ``placement_tol / 100`` radians, gathering each star itself, one colour per call.
 On that path the sweeps keep a queue (as Stellar does): a vertex is solved again
-only when its star changed since its last solve (a neighbour moved, or a flip
-touched one of its triangles), since its certified optimum is otherwise still
-its optimum. The sliding vertices and every other criterion use the JAX solver.
+only when its star changed since its last solve (a neighbour moved by more than
+``QUEUE_FACTOR * placement_tol`` times the mean edge length, or a flip touched one
+of its triangles), since its certified optimum is otherwise still its optimum (up
+to about that much). The sliding vertices and every other criterion use the JAX
+solver (``USE_EXACT = False`` sends min-angle there too, for reference runs).
 """
 
 from __future__ import annotations
@@ -120,11 +122,17 @@ def criterion_worst(spec, points, cells):
 EXACT_VTOL = 1e-2
 EXACT_PTOL = 1e-3
 EXACT_MAX_ITER = 200
+#: the queue re-solves the neighbours of a vertex that moved more than this x placement_tol x the mean edge
+QUEUE_FACTOR = 10.0
+
+
+#: False sends min-angle back to the JAX solver too (the benchmark's and the tests' reference runs)
+USE_EXACT = True
 
 
 def exact_path(spec, d) -> bool:
     """Does this criterion take the numba exact min-angle path?"""
-    return d == 2 and len(spec) == 1 and spec[0][0] == "min-angle"
+    return USE_EXACT and d == 2 and len(spec) == 1 and spec[0][0] == "min-angle"
 
 
 def _mark_neighbours(off, ids, cells, verts, dirty):
@@ -167,6 +175,7 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
     if len(tri):
         e = pts[tri[:, 1]] - pts[tri[:, 0]]
         edge = float(np.sqrt((e * e).sum(axis=1)).mean())
+    queue_move = QUEUE_FACTOR * float(placement_tol) * edge
     solve_time = 0.0
     n_place = 0
     n_unconverged = 0
@@ -210,7 +219,9 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
                             max_move = max(max_move, float(step.max()))
                             pts[mv] = xc[ok]
                             moved += len(mv)
-                            _mark_neighbours(off, ids, tri, mv, dirty)
+                            # a move below placement_tol x the mean edge length changes the neighbours'
+                            # optima by about that much: within the solver's own tolerance, not re-queued
+                            _mark_neighbours(off, ids, tri, mv[step > queue_move], dirty)
                             dirty[mv] = False
                 if len(verts) == 0:
                     continue
