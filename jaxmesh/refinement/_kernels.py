@@ -75,6 +75,7 @@ import numpy as np
 from numba import njit
 
 from .._kernels.predicates import incircle_inline, orient2d, orient2d_inline
+from ._borrow import borrowed
 
 #: Status codes of :func:`refine`.
 DONE = 0
@@ -791,7 +792,7 @@ def _link_split(P, V, k, a, b, p):
 
 
 @njit(cache=True)
-def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
+def refine(X_, M_, F_, V_, P_, pang_, vang_, par, state, Q_, QH_, E_, S_, SF_):
     """Refine until no subsegment is encroached and no triangle is skinny or too large.
 
     Arrays as in the module docstring, with room for ``cap = M.shape[0]``
@@ -803,15 +804,19 @@ def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
     ``Q (size, 3) int32``, ``QH (QH_SIZE,) int64``, ``E (size, 3) int32``: the
     triangle queue and the encroached-subsegment stack, kept across calls (built
     from scratch when ``state[S_QUEUED]`` is 0), so pausing for a progress bar
-    changes nothing in the result.
+    changes nothing in the result. ``S (CAVITY_CAP, S_COLS) int32``, ``SF
+    (CAVITY_CAP, 3) float64``: scratch.
+
+    The loop works on borrowed views of the arrays (:mod:`._borrow`: no reference
+    counting in the helpers; the caller's arrays own the data).
 
     Returns a status: ``DONE``; ``NEED_ROOM`` (grow the mesh arrays and call
     again); ``QUEUE_FULL`` (grow Q and E and call again: the queues are rebuilt);
     ``PAUSED`` (``state[S_CHUNK]`` insertions done); ``STEINER_CAP``;
     ``ITERATION_CAP`` (a bug guard, never expected).
     """
-    cap = M.shape[0]
-    vcap = X.shape[0]
+    cap = M_.shape[0]
+    vcap = X_.shape[0]
     nv = state[S_NV]
     ntri = state[S_NTRI]
     sin2 = par[P_SIN2]
@@ -825,8 +830,18 @@ def refine(X, M, F, V, P, pang, vang, par, state, Q, QH, E):
     boundary_steiner = state[S_BOUNDARY_STEINER] != 0
     chunk = min(state[S_CHUNK], MAX_CHUNK)
 
-    S = np.empty((CAVITY_CAP, S_COLS), np.int32)
-    SF = np.empty((CAVITY_CAP, 3), np.float64)
+    X = borrowed(X_)
+    M = borrowed(M_)
+    F = borrowed(F_)
+    V = borrowed(V_)
+    P = borrowed(P_)
+    pang = borrowed(pang_)
+    vang = borrowed(vang_)
+    Q = borrowed(Q_)
+    QH = borrowed(QH_)
+    E = borrowed(E_)
+    S = borrowed(S_)
+    SF = borrowed(SF_)
 
     full = False
     if state[S_QUEUED] == 0:  # (re)build the queues from every triangle and subsegment

@@ -134,6 +134,8 @@ class _State:
         self.Q = np.empty((2 * cap + 1024, 3), np.int32)  # untouched rows cost nothing (lazy pages)
         self.QH = np.empty(_k.QH_SIZE, np.int64)
         self.E = np.empty((cap + 1024, 3), np.int32)
+        self.S = np.empty((_k.CAVITY_CAP, _k.S_COLS), np.int32)  # scratch of the kernel
+        self.SF = np.empty((_k.CAVITY_CAP, 3))
 
     def fill(self, tri, nbr, con, vt, F) -> None:
         """The mesh of the ``-r`` path (``con``: piece indices)."""
@@ -507,7 +509,7 @@ def _refine_packed(opts: _Options, st: _State, P, piece_src, piece_tri, points, 
 def _run(st: _State, P, pang, vang, par, bar) -> int:
     for _ in range(10_000):
         before = int(st.state[_k.S_STEINER])
-        status = _k.refine(st.X, st.M, st.F, st.V, P, pang, vang, par, st.state, st.Q, st.QH, st.E)
+        status = _k.refine(st.X, st.M, st.F, st.V, P, pang, vang, par, st.state, st.Q, st.QH, st.E, st.S, st.SF)
         if bar is not None:
             bar.update(int(st.state[_k.S_STEINER]) - before)
         if status == _k.NEED_ROOM:
