@@ -11,8 +11,9 @@ A candidate's state (:class:`jaxmesh.ga.tin.Tin`) is flat arrays:
 - per triangle ``sse, emax, arg, count, zsum`` (the vertical errors of the samples it
   owns, as :func:`jaxmesh.ga._kernels.triangle_stats`) and ``fterm, amin`` (Deb's
   equation 3.10 term and the smallest angle, radians, in the (x, y) plane), and per edge
-  ``fmin (cap, 3)``: the smallest angle of the two triangles its flip would make (-1 when
-  the edge is on the hull or its quad is not strictly convex).
+  ``fmin (cap, 3)``: the smallest angle of the two triangles its flip would make over the
+  smallest angle of the two it has (-1 when the edge is on the hull or its quad is not
+  strictly convex).
 
 Ownership is geometric, so a triangle's statistics are a function of the triangle alone
 and a child recomputes them only for the triangles it changed: a sample that is not a
@@ -186,10 +187,11 @@ def _set(t, tri, nbr, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin, s
         c2 = tri[t, (j + 2) % 3]
         d = tri[u, k]
         f = -1.0  # the flip of this edge would not be valid
-        if (orient2d(sx[c0], sy[c0], sx[c1], sy[c1], sx[d], sy[d]) > 0.0
+        low = min(amin[t], amin[u])
+        if (low > 0.0 and orient2d(sx[c0], sy[c0], sx[c1], sy[c1], sx[d], sy[d]) > 0.0
                 and orient2d(sx[c0], sy[c0], sx[d], sy[d], sx[c2], sy[c2]) > 0.0):
             f = min(_min_angle(sx[c0], sy[c0], sx[c1], sy[c1], sx[d], sy[d]),
-                    _min_angle(sx[c0], sy[c0], sx[d], sy[d], sx[c2], sy[c2]))
+                    _min_angle(sx[c0], sy[c0], sx[d], sy[d], sx[c2], sy[c2])) / low
         fmin[t, j] = f
         fmin[u, k] = f
 
@@ -672,11 +674,11 @@ def _data_flips(cur, ncur, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum
     """:func:`jaxmesh.ga._kernels.flip_pass`'s error-reducing flips, over the triangles ``cur[:ncur]`` and then
     only over those each pass flipped (at most ``max_passes`` passes).
 
-    In the first pass an edge between two triangles that are not ``fresh`` (not changed
-    by this child's edits: the parent weighed its flip already, at flip gene
-    ``old_ratio``) is weighed only when the flip is newly allowed: not a tie, and the
-    smallest angle after it (``fmin``) in ``[angle_ratio, old_ratio)`` times the smallest
-    before.
+    In the first pass an edge seen from a triangle that is not ``fresh`` (not changed by
+    this child's edits: the parent weighed its flip already, at flip gene ``old_ratio``;
+    an edge to a fresh triangle is weighed in full from that side) is weighed only when
+    the flip is newly allowed: not a tie, and the smallest angle after it in
+    ``[angle_ratio, old_ratio)`` times the smallest before (``fmin``, kept per edge).
     """
     cap = tri.shape[0]
     stamp = np.full(cap, -1, np.int64)
@@ -689,15 +691,13 @@ def _data_flips(cur, ncur, tri, nbr, alive, vt, tid, sse, emax, arg, count, zsum
             t = cur[idx]
             if not alive[t] or stamp[t] == ps:
                 continue
+            old = ps == 0 and not fresh[t]  # (an edge to a fresh triangle is weighed in full from there)
             for j in range(3):
+                if old and not angle_ratio <= fmin[t, j] < old_ratio:
+                    continue
                 u, k = _across(tri, nbr, t, j)
                 if u < 0 or stamp[u] == ps:
                     continue
-                old = ps == 0 and not fresh[t] and not fresh[u]
-                if old:
-                    low = min(amin[t], amin[u])
-                    if not (angle_ratio * low <= fmin[t, j] < old_ratio * low):
-                        continue
                 c = tri[t, j]
                 a = tri[t, (j + 1) % 3]
                 b = tri[t, (j + 2) % 3]
