@@ -297,6 +297,90 @@ def case_a(args) -> list[dict]:
 # --- case b: placements per second ----------------------------------------------------------------
 
 
+SOLVERS_B = ("jax", "exact")
+
+
+def use_solver(name: str) -> None:
+    """Route criterion "min-angle" to today's JAX solver ("jax") or the numba exact one ("exact")."""
+    from jaxmesh.smoothing import _qc_run
+
+    _qc_run.USE_EXACT = name == "exact"
+
+
+def alternating_runs(mesh, rounds: int, configs: dict) -> dict:
+    """name -> smooth_runs figures for each of ``configs`` (name -> (solver, smooth kwargs)): a first call
+    each, then ``rounds`` rounds of one warm call per config in turn (one process, alternating); the
+    warm medians come from those rounds."""
+    figs, outs, samples = {}, {}, {}
+    for name, (solver, kw) in configs.items():
+        use_solver(solver)
+        figs[name], outs[name] = smooth_runs(mesh, 0, **kw)
+        figs[name]["warm_samples"] = []
+    for _ in range(rounds):
+        for name, (solver, kw) in configs.items():
+            use_solver(solver)
+            t0 = time.perf_counter()
+            out, info = jaxmesh.smooth(mesh, **kw, return_info=True)
+            figs[name]["warm_samples"].append(dict(seconds=time.perf_counter() - t0, run_s=float(info.run_time),
+                                                   solve_s=float(info.solver["solve_time"])))
+            outs[name] = out
+    use_solver("exact")
+    for name, f in figs.items():
+        w = f["warm_samples"]
+        if w:
+            f["seconds"] = float(np.median([x["seconds"] for x in w]))
+            f["run_s"] = float(np.median([x["run_s"] for x in w]))
+            f["solver"]["solve_time_median"] = float(np.median([x["solve_s"] for x in w]))
+            f["solver"]["placements_per_second_median"] = f["solver"]["placements"] / f["solver"]["solve_time_median"]
+            f["warm_runs"] = len(w)
+            f["from_first_call"] = False
+        samples[name] = outs[name]
+    return figs, samples
+
+
+def star_check(mesh, tol: float) -> dict:
+    """Every free interior star of ``mesh`` solved once on the input (no moves) by both solvers: the
+    exact one's min angle minus the JAX one's (both never below the start), per star, in degrees."""
+    from jaxmesh.smoothing import _prep, _qc_minangle as qm, _qc_run, _color_kernels as ck, _qc_kernels as qk
+    from jaxmesh.smoothing import quasiconvex as qc
+
+    prob = _prep.problem(mesh, None, fixed=None, boundary="fixed", constrained_edges=None)
+    pts, tri = np.ascontiguousarray(prob.points), np.ascontiguousarray(prob.cells)
+    n = len(pts)
+    off, ids = ck.vertex_cells_csr(tri, n)
+    verts = np.flatnonzero(prob.movable).astype(np.int64)
+    vtol = _qc_run.EXACT_VTOL * tol
+    x, q, q0, it, st = qm.place_min_angle(pts, tri, off, ids, verts, vtol, _qc_run.EXACT_PTOL * tol,
+                                          _qc_run.EXACT_MAX_ITER)
+    new = np.degrees(np.maximum(q, q0))
+    spec = qc.criterion_spec("min-angle", 2)
+    solver = _qc_run._Compiled(spec, 2, float(tol), None)
+    val = qk.valence(off, verts)
+    kb = np.array([_qc_run._k_bucket(int(v)) for v in val])
+    old = np.empty(len(verts))
+    front = np.array([[0, 1, 2], [1, 2, 0], [2, 0, 1]], np.int64)
+    for K in np.unique(kb):
+        sel = np.flatnonzero(kb == K)
+        fixed, mask, x0, center, radius, direction = qk.gather_stars(
+            pts, tri, off, ids, verts[sel], int(K), np.zeros((n, 2)), np.full((n, 2), -1, np.int64), front)
+        for lo, hi, B in _qc_run._chunks(len(sel)):
+            def padded(a, lo=lo, hi=hi, B=B):
+                part = a[lo:hi]
+                pad = B - len(part)
+                return np.concatenate([part, np.repeat(part[:1], pad, axis=0)]) if pad else part
+            out = solver(False, *(padded(a) for a in (fixed, mask, x0, center, radius, direction)))
+            xj = np.asarray(out["x"])[: hi - lo]
+            qj = qc._raw_star_worst(spec, 2, fixed[lo:hi], mask[lo:hi], xj)
+            q0j = qc._raw_star_worst(spec, 2, fixed[lo:hi], mask[lo:hi], x0[lo:hi])
+            old[sel[lo:hi]] = np.maximum(qj, q0j)
+    d = new - old
+    slack = float(np.degrees(vtol))
+    return dict(stars=int(len(verts)), slack_deg=slack, worse_beyond_slack=int((d < -slack).sum()),
+                min_diff=float(d.min()), mean_diff=float(d.mean()), max_diff=float(d.max()),
+                better=int((d > 1e-9).sum()), exact_iterations_mean=float(it.mean()),
+                exact_budget=int((st == qm.BUDGET).sum()))
+
+
 def case_b(args) -> list[dict]:
     area = QUICK_ANNULUS_AREA if args.quick else BIG_ANNULUS_AREA
     with warnings.catch_warnings():
@@ -310,25 +394,46 @@ def case_b(args) -> list[dict]:
     print(f"  {name}: {len(tri):,} triangles, {movable:,} movable vertices, built in {fmt_s(built)}")
     rows = []
     for tol in TOLERANCES_B:
-        r = dict(name=name, triangles=int(len(tri)), points=int(len(pts)), movable=movable, build_s=built,
-                 placement_tol=tol)
+        kw = dict(method="quasiconvex", criterion="min-angle", iterations=1, flips=False, placement_tol=tol)
         try:
-            fig, out = smooth_runs(mesh, args.repeat_qc, method="quasiconvex", criterion="min-angle", iterations=1,
-                                   flips=False, placement_tol=tol)
-            r.update(fig, after=tri_stats(out.points, out.triangles))
+            figs, outs = alternating_runs(mesh, args.repeat_qc_b, {s: (s, kw) for s in SOLVERS_B})
         except Exception as err:
-            r.update(errored(err))
-        if "solver" in r:
+            rows.append(dict(name=name, placement_tol=tol, **errored(err)))
+            continue
+        check = star_check(mesh, tol)
+        print(f"  placement_tol {tol:g} per-star check: {check}")
+        for solver in SOLVERS_B:
+            r = dict(name=name, which=solver, triangles=int(len(tri)), points=int(len(pts)), movable=movable,
+                     build_s=built, placement_tol=tol, check=check)
+            out = outs[solver]
+            r.update(figs[solver], after=tri_stats(out.points, out.triangles))
             s = r["solver"]
             r["rate_solve"] = s.get("placements_per_second_median")
             r["rate_run"] = s["placements"] / r["run_s"] if r["run_s"] else None
             r["rate_call"] = s["placements"] / r["seconds"] if r["seconds"] else None
-            print(f"  placement_tol {tol:g}: {s['placements']:,} placements, solve {fmt_s(s.get('solve_time_median'))} "
-                  f"({fmt_rate(r['rate_solve'])}/s), whole call {fmt_s(r['seconds'])} ({fmt_rate(r['rate_call'])}/s), "
-                  f"first call {fmt_s(r['first_s'])} (compile {fmt_s(r['compile_s'])}), "
+            print(f"  placement_tol {tol:g} {solver}: {s['placements']:,} placements, solve "
+                  f"{fmt_s(s.get('solve_time_median'))} ({fmt_rate(r['rate_solve'])}/s), whole call {fmt_s(r['seconds'])} "
+                  f"({fmt_rate(r['rate_call'])}/s), first call {fmt_s(r['first_s'])} (compile {fmt_s(r['compile_s'])}), "
                   f"min angle {r['history']['min_angle'][0]:.2f} -> {r['history']['min_angle'][-1]:.2f}")
-        else:
-            print(f"  placement_tol {tol:g}: {why(r) or r.get('error')}")
+            rows.append(r)
+    return rows
+
+
+# --- case d: a whole 10-sweep smoothing of the 66k annulus ---------------------------------------
+
+
+def case_d(args) -> list[dict]:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mesh = jaxmesh.triangulate(annulus(), min_angle=30, max_area=QUICK_ANNULUS_AREA_B if args.quick else ANNULUS_AREA)
+    kw = qc_2d(args)
+    figs, outs = alternating_runs(mesh, args.repeat_qc_b, {s: (s, kw) for s in SOLVERS_B})
+    rows = []
+    for solver in SOLVERS_B:
+        out = outs[solver]
+        r = dict(which=solver, triangles=int(len(mesh.triangles)), kwargs=kw, **figs[solver])
+        r.update(tri_stats(out.points, out.triangles))
+        print(f"  {solver}: {describe(r)}, placements {r['solver']['placements']:,}")
         rows.append(r)
     return rows
 
@@ -553,14 +658,15 @@ def markdown_a(rows, args) -> list[str]:
 
 def markdown_b(rows, args) -> list[str]:
     lines = header("Quasiconvex smoothing throughput: optimal vertex placements per second (one sweep, "
-                   "criterion min-angle, flips=False)", args)
-    lines += ["| mesh | triangles (movable vertices) | placement_tol | first call (compile) | placements | unconverged | "
-              "solve time | placements/s (solve) | run_time | placements/s (run_time) | whole call | "
+                   "criterion min-angle, flips=False), today's JAX solver vs the numba exact one", args)
+    lines += ["| mesh | triangles (movable vertices) | placement_tol | solver | first call (compile) | placements | "
+              "unconverged | solve time | placements/s (solve) | run_time | placements/s (run_time) | whole call | "
               "placements/s (whole call) | vs target 250,000/s | min angle before / after |",
-              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+              "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    checks = []
     for r in rows:
-        head = f"| {r['name']} | {r['triangles']:,} ({r['movable']:,}) | {r['placement_tol']:g} |"
-        if "solver" not in r:
+        head = f"| {r['name']} | {r.get('triangles', 0):,} ({r.get('movable', 0):,}) | {r['placement_tol']:g} | {r.get('which', '')} |"
+        if "history" not in r:
             lines.append(head + f" {why(r) or 'n/a'} | | | | | | | | | | |")
             continue
         s, h = r["solver"], r["history"]["min_angle"]
@@ -569,12 +675,37 @@ def markdown_b(rows, args) -> list[str]:
                      f"{s.get('unconverged', 0):,} | {fmt_s(s.get('solve_time_median'))} | {fmt_rate(r['rate_solve'])} | "
                      f"{fmt_s(r['run_s'])} | {fmt_rate(r['rate_run'])} | {fmt_s(r['seconds'])} | {fmt_rate(r['rate_call'])} | "
                      f"{frac:.2f}x ({'met' if frac >= 1 else 'missed'}) | {h[0]:.2f} / {h[-1]:.2f} |")
-    lines += ["", "One jaxmesh.smooth(method='quasiconvex', iterations=1, flips=False) call per row: 'first call' "
+        c = r.get("check")
+        if c and r.get("which") == "exact":
+            checks.append(f"- placement_tol {r['placement_tol']:g}, every one of the {c['stars']:,} interior stars solved once "
+                          f"on the input by both: exact - JAX min angle {c['min_diff']:+.5f} .. {c['max_diff']:+.5f} deg "
+                          f"(mean {c['mean_diff']:+.5f}); {c['worse_beyond_slack']:,} stars worse by more than the exact "
+                          f"solver's certified tolerance {c['slack_deg']:.2g} deg; {c['better']:,} better; exact solver "
+                          f"{c['exact_iterations_mean']:.2f} steps per star on average, {c['exact_budget']:,} at its budget.")
+    lines += [""] + checks + ["", "One jaxmesh.smooth(method='quasiconvex', iterations=1, flips=False) call per row, the two "
+              f"solvers alternating in one process ({args.repeat_qc_b} warm rounds after a first call each): 'first call' "
               "with its info.compile_time in brackets, then warm medians. 'solve time': info.solver['solve_time'] "
-              "(the batched solves and their transfers); 'run_time': info.run_time (the whole call less compiles: "
-              "colouring, star gathering, exact orientation checks, quality history); 'unconverged': placements "
-              "that hit the solver's iteration budget before placement_tol. The issue's target is 250,000 "
-              "placements per second ('vs target' uses the solve rate).", ""]
+              "(jax: the batched solves and their transfers; exact: the numba kernel, which also gathers its stars); "
+              "'run_time': info.run_time (the whole call less compiles: colouring, star gathering, exact orientation "
+              "checks, quality history); 'unconverged': placements that hit the solver's iteration budget before "
+              "its tolerance. The issue's target is 250,000 placements per second ('vs target' uses the solve rate).", ""]
+    return lines
+
+
+def markdown_d(rows, args) -> list[str]:
+    lines = header(f"Quasiconvex smoothing, the whole call: {args.iterations} sweeps with flips on the 66k-triangle "
+                   "annulus, today's JAX solver vs the numba exact one (with its re-solve queue)", args)
+    lines += ["| solver | triangles | sweeps | placements | min angle | max angle | mean min angle | whole call (warm) | "
+              "run_time | solve time | first call (compile) | target 1 s |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for m in rows:
+        s = m["solver"]
+        lines.append(f"| {m['which']} | {m['triangles']:,} | {m['sweeps']} | {s['placements']:,} | {_q(m, KEYS_2D)} | "
+                     f"{fmt_s(m['seconds'])} | {fmt_s(m['run_s'])} | {fmt_s(s.get('solve_time_median'))} | "
+                     f"{fmt_s(m['first_s'])} ({fmt_s(m['compile_s'])}) | {'met' if m['seconds'] <= 1.0 else 'missed'} |")
+    lines += ["", f"jaxmesh.smooth(method='quasiconvex', criterion='min-angle', iterations={args.iterations}, flips=True, "
+              f"placement_tol={args.placement_tol:g}, boundary='{args.boundary}'), the two solvers alternating in one "
+              f"process ({args.repeat_qc_b} warm rounds after a first call each); 'whole call': the call's wall time "
+              "(median of the warm rounds).", ""]
     return lines
 
 
@@ -638,14 +769,16 @@ def markdown_c(rows, args) -> list[str]:
     return lines
 
 
-MARKDOWN = {"a": markdown_a, "b": markdown_b, "c": markdown_c}
-CASES = {"a": case_a, "b": case_b, "c": case_c}
+MARKDOWN = {"a": markdown_a, "b": markdown_b, "c": markdown_c, "d": markdown_d}
+CASES = {"a": case_a, "b": case_b, "c": case_c, "d": case_d}
 
 
 def main(argv=None) -> int:
-    ap = arg_parser(__doc__, cases="a,b,c", quick="small inputs, one warm run each (a smoke test)")
+    ap = arg_parser(__doc__, cases="a,b,c,d", quick="small inputs, one warm run each (a smoke test)")
     ap.add_argument("--repeat", type=int, default=3, help="warm runs per ODT / smart Laplacian / gmsh timing (median)")
     ap.add_argument("--repeat-qc", type=int, default=1, help="warm runs per quasiconvex timing (median)")
+    ap.add_argument("--repeat-qc-b", type=int, default=3,
+                    help="warm rounds (both solvers alternating) in cases b and d (median)")
     ap.add_argument("--repeat-tets", type=int, default=1, help="warm runs per ODT / smart Laplacian timing in case c")
     ap.add_argument("--iterations", type=int, default=10, help="quasiconvex sweeps in case a")
     ap.add_argument("--boundary", default="slide", choices=("fixed", "slide"),

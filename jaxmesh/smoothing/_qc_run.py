@@ -123,7 +123,7 @@ EXACT_VTOL = 1e-2
 EXACT_PTOL = 1e-3
 EXACT_MAX_ITER = 200
 #: the queue re-solves the neighbours of a vertex that moved more than this x placement_tol x the mean edge
-QUEUE_FACTOR = 10.0
+QUEUE_FACTOR = 1.0
 
 
 #: False sends min-angle back to the JAX solver too (the benchmark's and the tests' reference runs)
