@@ -110,8 +110,8 @@ def triangulate(
         keys = {k: kwargs.get(k, d) for k, d in REFINE_DEFAULTS.items()}
         if wants_refinement(kwargs) and cdt.tri is not None and cdt.alive.any():
             # the CDT's arrays go to the refinement as they are (no TriMesh of the CDT in between)
-            out, info = refine_cdt(cdt, progress=progress, **keys)
-            return (out, dataclasses.replace(info, cdt=cdt_info)) if return_info else out
+            out, info = refine_cdt(cdt, progress=progress, **keys)  # info.cdt is cdt.info
+            return (out, info) if return_info else out
         mesh = cdt_mesh(cdt)
     if not wants_refinement(kwargs):
         return (mesh, RefineInfo(cdt=cdt_info)) if return_info else mesh

@@ -1112,11 +1112,15 @@ def _sector(X, M, t, w, ccw, limit):
 
 
 @njit(cache=True)
-def piece_angles(X, M, V, P, hint, limit_deg, n):
+def piece_angles(X_, M_, V_, P_, hint, limit_deg, n):
     """``(pang (pieces, 2), vang (n,))``: the smallest angle (degrees) between each
     piece and the next constrained edge around ``P[:, 0]`` / ``P[:, 1]``, measured
     inside the domain, and the smallest of them at each vertex; angles above
     ``limit_deg`` (at most 90, the largest threshold that matters) read 360."""
+    X = borrowed(X_)  # no reference counts in the walks (see refine)
+    M = borrowed(M_)
+    V = borrowed(V_)
+    P = borrowed(P_)
     k = P.shape[0]
     out = np.full((k, 2), 360.0)
     vang = np.full(n, 360.0)
@@ -1167,8 +1171,18 @@ def final_flags(X, M, F, ntri, sin2):
 
 @njit(cache=True)
 def cdt_summary(x, y, tri, alive, fixed):
-    """``(live triangles, domain area, sum of area / bound over bounded triangles, any bounded)``
-    of the live triangles of a CDT; ``fixed``: the bound of each live triangle, in order (inf: none)."""
+    """``(live triangles, domain area, sum of area / bound over bounded triangles, any bounded,
+    squared diagonal of the bounding box of all the points)`` of a CDT; ``fixed``: the bound of
+    each live triangle, in order (inf: none)."""
+    x0 = np.inf
+    x1 = -np.inf
+    y0 = np.inf
+    y1 = -np.inf
+    for i in range(x.shape[0]):
+        x0 = min(x0, x[i])
+        x1 = max(x1, x[i])
+        y0 = min(y0, y[i])
+        y1 = max(y1, y[i])
     m = 0
     area = 0.0
     ratio = 0.0
@@ -1185,7 +1199,7 @@ def cdt_summary(x, y, tri, alive, fixed):
             ratio += at / fixed[m]
             bounded = True
         m += 1
-    return m, area, ratio, bounded
+    return m, area, ratio, bounded, (x1 - x0) ** 2 + (y1 - y0) ** 2
 
 
 @njit(cache=True)
@@ -1257,17 +1271,39 @@ def pack_cdt(tri, nbr, con, alive, region, fixed, X, M, F, V, n):
 @njit(cache=True)
 def output_arrays(X, M, F, V, P, source, ntri, nv, n, sin2):
     """The result of a refinement: ``(triangles (k, 3) int64, segments (s, 2) int64, rows (s,)``
-    the source row of each, ``below, too_big`` (see :func:`final_flags`), ``drop (k,) int64,
-    segment Steiner points)``. Segments are the subsegments of the pieces with a source
-    (``source >= 0``), by piece and then along it from ``P[k, 0]`` (the pieces' lists)."""
+    the source row of each, ``exempt, unresolved`` (triangle indices, see :func:`final_flags`
+    for the tests), ``apex`` (the drop code of each exempt triangle: an input vertex), ``why``
+    (the drop code of each unresolved one), ``segment Steiner points)``. Segments are the
+    subsegments of the pieces with a source (``source >= 0``), by piece and then along it
+    from ``P[k, 0]`` (the pieces' lists)."""
     tri = np.empty((ntri, 3), np.int64)
-    drop = np.empty(ntri, np.int64)
     for t in range(ntri):
         tri[t, 0] = M[t, 0]
         tri[t, 1] = M[t, 1]
         tri[t, 2] = M[t, 2]
-        drop[t] = M[t, TDROP]
     below, big = final_flags(X, M, F, ntri, sin2)
+    n_ex = 0
+    n_un = 0
+    for t in range(ntri):
+        if below[t] and M[t, TDROP] >= 0 and not big[t]:
+            n_ex += 1
+        elif below[t] or big[t]:
+            n_un += 1
+    exempt = np.empty(n_ex, np.int64)
+    apex = np.empty(n_ex, np.int64)
+    unresolved = np.empty(n_un, np.int64)
+    why = np.empty(n_un, np.int64)
+    n_ex = 0
+    n_un = 0
+    for t in range(ntri):
+        if below[t] and M[t, TDROP] >= 0 and not big[t]:
+            exempt[n_ex] = t
+            apex[n_ex] = M[t, TDROP]
+            n_ex += 1
+        elif below[t] or big[t]:
+            unresolved[n_un] = t
+            why[n_un] = M[t, TDROP]
+            n_un += 1
     n_seg = 0
     for v in range(n, nv):
         if V[v, VKIND] == SEGMENT:
@@ -1290,4 +1326,4 @@ def output_arrays(X, M, F, V, P, source, ntri, nv, n, sin2):
                 break
             u = w
             w = V[w, VNEXT]
-    return tri, edges[:e].copy(), rows[:e].copy(), below, big, drop, n_seg
+    return tri, edges[:e].copy(), rows[:e].copy(), exempt, unresolved, apex, why, n_seg

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 import warnings
 
 import numpy as np
@@ -113,6 +114,19 @@ def default_max_steiner(n_vertices: int, domain_area: float, smallest_area_bound
     return cap
 
 
+_SCRATCH = threading.local()
+
+
+def _scratch():
+    """The kernel's cavity scratch ``(S, SF)``, one pair per thread, kept between calls: 2 MB
+    allocated (and its pages faulted in) afresh each call was a tenth of a small refinement."""
+    pair = getattr(_SCRATCH, "pair", None)
+    if pair is None:
+        pair = (np.empty((_k.CAVITY_CAP, _k.S_COLS), np.int32), np.empty((_k.CAVITY_CAP, 3)))
+        _SCRATCH.pair = pair
+    return pair
+
+
 class _State:
     """The growable packed arrays of one refinement (layout: :mod:`jaxmesh.refinement._kernels`).
 
@@ -134,8 +148,7 @@ class _State:
         self.Q = np.empty((2 * cap + 1024, 3), np.int32)  # untouched rows cost nothing (lazy pages)
         self.QH = np.empty(_k.QH_SIZE, np.int64)
         self.E = np.empty((cap + 1024, 3), np.int32)
-        self.S = np.empty((_k.CAVITY_CAP, _k.S_COLS), np.int32)  # scratch of the kernel
-        self.SF = np.empty((_k.CAVITY_CAP, 3))
+        self.S, self.SF = _scratch()
 
     def fill(self, tri, nbr, con, vt, F) -> None:
         """The mesh of the ``-r`` path (``con``: piece indices)."""
@@ -358,8 +371,9 @@ def refine(
     table = dict(mesh.segment_data)
     if "source" not in table:
         table["source"] = np.arange(len(seg_rows), dtype=np.int64)
+    diag2 = float(np.ptp(mesh.points[:, 0]) ** 2 + np.ptp(mesh.points[:, 1]) ** 2)
     out, info = _refine_packed(opts, st, P, piece_src, piece_tri, mesh.points, mesh.point_data, table,
-                               "max_area" in mesh.cell_data, max_steiner)
+                               "max_area" in mesh.cell_data, max_steiner, diag2, None)
     return (out, info) if return_info else out
 
 
@@ -368,8 +382,8 @@ def refine_cdt(cdt, *, min_angle=None, max_area=None, size=None, size_is_area=Fa
                shell_angle=90.0, order="edge"):
     """:func:`refine` of the CDT held in a :class:`jaxmesh.triangulation.cdt.CDTArrays`, without
     its TriMesh: the kernels' arrays go straight into the packed layout (one pass), and
-    the result is the one ``refine(cdt_mesh(cdt))`` gives. Returns ``(mesh, info)``. The CDT
-    must have live triangles."""
+    the result is the one ``refine(cdt_mesh(cdt))`` gives. Returns ``(mesh, info)``, the info
+    holding ``cdt.info``. The CDT must have live triangles."""
     opts = _Options.check(min_angle, max_area, size, size_is_area, max_steiner, boundary_steiner, conforming,
                           insertion, progress, shell_angle, order)
     points = cdt.points
@@ -382,7 +396,7 @@ def refine_cdt(cdt, *, min_angle=None, max_area=None, size=None, size_is_area=Fa
         fixed = np.full(len(region), np.inf)
     if opts.max_area is not None:
         fixed = np.minimum(fixed, float(opts.max_area))
-    m, domain_area, ratio, bounded = _k.cdt_summary(cdt.x, cdt.y, cdt.tri, cdt.alive, fixed)
+    m, domain_area, ratio, bounded, diag2 = _k.cdt_summary(cdt.x, cdt.y, cdt.tri, cdt.alive, fixed)
     seg_src = cdt.pslg.segments
     table = {"source": np.arange(len(seg_src), dtype=np.int64)}
     table.update(cdt.pslg.segment_data)
@@ -399,7 +413,7 @@ def refine_cdt(cdt, *, min_angle=None, max_area=None, size=None, size_is_area=Fa
     P, piece_src, piece_tri = _k.pack_cdt(cdt.tri, cdt.nbr, cdt.con, cdt.alive, region, fixed, st.X, st.M, st.F,
                                           st.V, n)
     return _refine_packed(opts, st, P, piece_src, piece_tri, points, cdt.point_data, table,
-                          "max_area" in cdt.cell_data, max_steiner)
+                          "max_area" in cdt.cell_data, max_steiner, diag2, cdt.info)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -457,8 +471,9 @@ def _capacities(opts: _Options, n: int, m: int, domain_area: float, ratio: float
 
 
 def _refine_packed(opts: _Options, st: _State, P, piece_src, piece_tri, points, point_data, table, has_max_area,
-                   max_steiner):
-    """The refinement of the packed arrays ``st`` (pieces ``P``), then its output."""
+                   max_steiner, diag2, cdt_info):
+    """The refinement of the packed arrays ``st`` (pieces ``P``), then its output. ``diag2``: the
+    squared diagonal of the points' bounding box; ``cdt_info``: for the RefineInfo."""
     n = len(points)
     m = int(st.state[_k.S_NTRI])
     theta = opts.theta
@@ -471,7 +486,7 @@ def _refine_packed(opts: _Options, st: _State, P, piece_src, piece_tri, points, 
         if (opts.insertion == "offcenter" and theta > 0) else 0.0,
         math.cos(math.radians(SMALL_INPUT_ANGLE)),
         opts.shell_angle,
-        math.log2(max(float(np.ptp(points[:, 0]) ** 2 + np.ptp(points[:, 1]) ** 2), 1e-300))
+        math.log2(max(diag2, 1e-300))
         if opts.order == "edge" else math.nan,
         1.0 if opts.insertion == "sink" else 0.0,
     ])
@@ -503,7 +518,8 @@ def _refine_packed(opts: _Options, st: _State, P, piece_src, piece_tri, points, 
     finally:
         if bar is not None:
             bar.close()
-    return _output(n, point_data, table, has_max_area, st, P, piece_src, vang, theta, status, rounds, max_steiner)
+    return _output(n, point_data, table, has_max_area, st, P, piece_src, vang, theta, status, rounds, max_steiner,
+                   cdt_info)
 
 
 def _run(st: _State, P, pang, vang, par, bar) -> int:
@@ -552,15 +568,15 @@ def _status(status: int, why: np.ndarray, size_capped: bool) -> str:
 
 
 def _output(n, point_data_in, table, has_max_area, st: _State, P, piece_src, vang, theta, status, rounds,
-            max_steiner):
+            max_steiner, cdt_info):
     """The refined TriMesh and its RefineInfo. ``table``: per source row of the pieces, the
     segment data (``"source"`` among them)."""
     nv = int(st.state[_k.S_NV])
     k = int(st.state[_k.S_NTRI])
     points = st.X[:nv].copy()
     sin2 = math.sin(math.radians(theta)) ** 2
-    tri, edges, seg_rows, below, too_big, drop, n_seg = _k.output_arrays(st.X, st.M, st.F, st.V, P, piece_src, k,
-                                                                          nv, n, sin2)
+    tri, edges, seg_rows, exempt, unresolved, apex, why, n_seg = _k.output_arrays(st.X, st.M, st.F, st.V, P,
+                                                                                  piece_src, k, nv, n, sin2)
     segment_data = {key: np.asarray(val)[seg_rows] for key, val in table.items()}
     point_data = {}
     for key, val in point_data_in.items():
@@ -578,22 +594,16 @@ def _output(n, point_data_in, table, has_max_area, st: _State, P, piece_src, van
         cell_data["max_area"] = np.where(np.isfinite(fixed), fixed, np.nan)
     out = trusted(TriMesh, points=points, triangles=tri, segments=edges,
                   point_data=point_data, cell_data=cell_data, segment_data=segment_data)
-
-    is_exempt = below & (drop >= 0) & ~too_big
-    exempt = np.flatnonzero(is_exempt)
-    unresolved = np.flatnonzero((below | too_big) & ~is_exempt)
-    apex = drop[exempt]
-    vertex_angle = np.full(nv, 360.0)
-    vertex_angle[: len(vang)] = vang
     info = RefineInfo(
         n_steiner=nv - n,
         n_segment_steiner=int(n_seg),
         exempt=exempt,
-        exempt_angle=vertex_angle[apex],
+        exempt_angle=np.where(apex < len(vang), vang[np.minimum(apex, len(vang) - 1)], 360.0),  # an input vertex
         exempt_apex=apex,
         unresolved=unresolved,
-        status=_status(status, drop[unresolved], rounds >= MAX_SIZE_ROUNDS),
+        status=_status(status, why, rounds >= MAX_SIZE_ROUNDS),
         size_rounds=rounds,
+        cdt=cdt_info,
     )
     if status == _k.STEINER_CAP:
         warnings.warn(f"refine: stopped at the Steiner cap ({max_steiner} vertices) with {len(unresolved)} "
