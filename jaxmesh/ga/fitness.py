@@ -1,4 +1,4 @@
-"""The GA's fitness: one jitted JAX call over a whole padded population.
+"""The GA's fitness measures: one jitted JAX call over a whole padded population.
 
 A candidate is a triangulation of a subset of the scan samples. The numba side
 (:mod:`jaxmesh.ga.samples`) triangulates it and assigns every sample to the triangle
@@ -22,6 +22,13 @@ candidate on 1D arrays and mapped over the population inside one ``jit``-ted cal
 the samples are shared, not copied per candidate. Inputs are padded to size buckets
 (:func:`pad_population`) so that a run compiles once per bucket; padded triangles and
 samples carry a mask. :func:`fitness_numpy` is the plain NumPy twin the tests hold it to.
+
+The population GA (:func:`jaxmesh.ga.run_ga`) takes the same measures and the same
+:func:`weighted_fitness` from its candidates' per-triangle statistics instead
+(:func:`jaxmesh.ga.tin.population_measures`: O(triangles), no pass over the samples;
+Deb's error there over the samples each triangle owns, vertices excluded); this program
+measures any list of :class:`~jaxmesh.ga.samples.Evaluation` (``scan_to_mesh``'s result,
+:func:`jaxmesh.ga.error_curve`).
 """
 
 from __future__ import annotations

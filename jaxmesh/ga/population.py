@@ -109,7 +109,12 @@ class GAOptions:
 @dataclass
 class GAResult:
     """What :func:`run_ga` found: the best genome (vertices and flip gene), its evaluation and measures, and the
-    history per generation."""
+    history per generation.
+
+    ``evaluation`` is the best candidate's own triangulation (:meth:`jaxmesh.ga.tin.Tin.evaluation`: its
+    per-triangle counts and sums cover the samples each triangle owns, vertices excluded); ``times``: seconds
+    per part, and ``children_edited`` / ``children_built``, how many children were edited from a parent's
+    triangulation or built from scratch."""
 
     vertices: np.ndarray
     evaluation: Evaluation
@@ -282,7 +287,10 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     fixed = np.zeros(samples.n, bool)
     fixed[samples.hull] = True
     t_start = time.perf_counter()
-    times = {"numba": 0.0, "fitness": 0.0, "operators": 0.0, "children_edited": 0, "children_built": 0}
+    # seconds per part ("compile" stays 0: the fitness is no JAX call now), and how many children were edited
+    # from a parent's triangulation or built from scratch
+    times = {"numba": 0.0, "fitness": 0.0, "compile": 0.0, "operators": 0.0, "children_edited": 0,
+             "children_built": 0}
 
     if not 0.0 < o.min_angle_ratio <= 1.0:
         raise MeshError(f"min_angle_ratio must lie in (0, 1], got {o.min_angle_ratio}")
