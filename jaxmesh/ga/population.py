@@ -176,8 +176,8 @@ def crossover(samples: Samples, a: np.ndarray, b: np.ndarray, rng, fixed: np.nda
 
 
 def _calm(samples: Samples, ev, fixed: np.ndarray) -> np.ndarray:
-    """The quarter of ``ev``'s free vertices with the smallest local error, by error then id (cached on ev for
-    this ``fixed``)."""
+    """The quarter of ``ev``'s free vertices with the smallest local error, by id (a partition, not a sort;
+    cached on ev for this ``fixed``)."""
     cached = ev.__dict__.get("_calm")
     if cached is not None and cached[0] is fixed:
         return cached[1]
@@ -185,11 +185,7 @@ def _calm(samples: Samples, ev, fixed: np.ndarray) -> np.ndarray:
     free = ev.vertices[~fixed[ev.vertices]]
     k = max(1, len(free) // 4)
     cost = local[free]
-    if k < len(free):  # a partition, not a sort: O(n)
-        part = np.argpartition(cost, k - 1)[:k]
-        calm = free[part[np.lexsort((part, cost[part]))]]
-    else:
-        calm = free[np.argsort(cost, kind="stable")]
+    calm = free[np.sort(np.argpartition(cost, k - 1)[:k])] if k < len(free) else free
     ev.__dict__["_calm"] = (fixed, calm)
     return calm
 
