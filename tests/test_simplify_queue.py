@@ -78,6 +78,7 @@ def test_bucket_is_monotone():
     assert (np.diff(b) >= 0).all()
     assert b.min() >= 0 and b.max() < Q.NBUCKETS
     assert Q.bucket(0.0) == 0 < Q.bucket(1e-300)
+    assert Q.bucket(np.finfo(np.float64).max) < Q.NBUCKETS
 
 
 @pytest.mark.parametrize("n", [0, 1, 2, 1000, 70000])

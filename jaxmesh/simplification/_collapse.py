@@ -38,7 +38,7 @@ from numba import njit
 
 from ._incidence import _edge_slot, _has
 from ._placement import place
-from ._queue import _LOW, _PEN, _fresh, _mode, _queue_pop, _queue_push, _queue_push_raw, has_room
+from ._queue import _LOW, _PEN, _fresh, _mode, _pop_fast, _queue_push, _queue_push_raw, _start_bucket, has_room
 from ._state import (
     C_COLLAPSES,
     C_FACES,
@@ -65,7 +65,7 @@ from ._state import (
 )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _live_faces(falive, vf_start, vf_count, vf_data, w, buf):
     """Copy w's live faces into buf; returns their number (buf must hold vf_count[w])."""
     k = 0
@@ -77,7 +77,7 @@ def _live_faces(falive, vf_start, vf_count, vf_data, w, buf):
     return k
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _link_ok(F, vbound, marks, cnt, u, v, bu, nu, bv, nv):
     """Link condition for collapsing edge (u, v) with live faces bu[:nu], bv[:nv]."""
     stamp = cnt[C_STAMP] + 2
@@ -145,7 +145,7 @@ def _link_ok(F, vbound, marks, cnt, u, v, bu, nu, bv, nv):
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _face_ok(V, F, N0, f, moving, x0, x1, x2, min_cos):
     """The square of face f's shape quality when vertex ``moving`` goes to x, or -1 if
     it flips (its normal turns by more than acos(min_cos) in this collapse, or against
@@ -202,7 +202,7 @@ def _face_ok(V, F, N0, f, moving, x0, x1, x2, min_cos):
     return 12.0 * new2 / (lnew * lnew)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _quality(V, F, f):
     """Shape quality 4 sqrt(3) area / sum(l^2) of face f (0 when degenerate)."""
     i0 = F[f, 0]
@@ -224,7 +224,7 @@ def _quality(V, F, f):
     return 2.0 * np.sqrt(3.0) * np.sqrt(n0 * n0 + n1 * n1 + n2 * n2) / l2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _geometry_ok(V, F, N0, u, v, x0, x1, x2, min_cos, min_quality, bu, nu, bv, nv):
     """The worst shape quality of the surviving faces after the collapse, or -1 if it is
     refused: a face flips, or one falls below min(min_quality, the worst shape quality
@@ -280,7 +280,7 @@ def _compact_incidence(falive, alive, vf_start, vf_count, vf_data, cnt):
     cnt[C_VFCOMPACT] += 1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _merge_bits(F, fbits, u, v, bu, nu, bv, nv):
     """Before removing the faces (u, v, a): carry constraint flags of edges (v, a) and (u, a).
 
@@ -314,7 +314,7 @@ def _merge_bits(F, fbits, u, v, bu, nu, bv, nv):
                 fbits[h] |= np.uint8(1 << _edge_slot(F, h, u, a))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _mark_dirty(w, dirty, dirty_list, rnd, nd):
     if dirty[w] != rnd:
         dirty[w] = rnd
@@ -353,7 +353,9 @@ def collapse_round(mesh, verts, inc, queue, scratch, cnt, fst, lim, budget, memo
         if done >= budget:
             status = S_BUDGET
             break
-        key, uv, tag = _queue_pop(queue, ver, cnt, fst)
+        key, uv, tag = _pop_fast(queue, cnt)
+        if uv == -2:
+            key, uv, tag = _start_bucket(queue, ver, cnt)
         if uv < 0:
             status = S_EMPTY
             break
@@ -538,7 +540,7 @@ def resolve_parents(parent, alive):
     return root
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _cost_and_queue(Q, V, qq, a, b, md, endpoints_only, queue, ver, cnt, fst):
     """Cost the collapse (a, b) under Q[a] + Q[b] with :func:`place` (mode md) and queue
     it; returns 1 if queued (a forbidden collapse has an infinite cost and is not)."""

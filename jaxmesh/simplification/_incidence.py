@@ -36,12 +36,12 @@ def build_incidence(F, n, slack):
     return start, count, data, s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _has(F, f, a):
     return F[f, 0] == a or F[f, 1] == a or F[f, 2] == a
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _edge_slot(F, f, a, b):
     """k with {F[f,k], F[f,k+1]} == {a, b}, or -1."""
     for k in range(3):

@@ -16,14 +16,14 @@ SINGULAR_RTOL = 1e-10  # same as quadrics.SINGULAR_RTOL
 MAX_REACH = 2.0  # same as quadrics.MAX_REACH
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _qform(q, x, y, z):
     return (q[0] * x * x + 2.0 * q[1] * x * y + 2.0 * q[2] * x * z + 2.0 * q[3] * x
             + q[4] * y * y + 2.0 * q[5] * y * z + 2.0 * q[6] * y
             + q[7] * z * z + 2.0 * q[8] * z + q[9])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def place(q, ux, uy, uz, vx, vy, vz, mode):
     """The numba twin of :func:`jaxmesh.simplification.quadrics._placement` (same formulas,
     same fallbacks; the tests hold them equal). Returns (x, y, z, cost)."""

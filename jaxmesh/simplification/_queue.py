@@ -3,8 +3,6 @@ buckets, a sorted run and a small heap (see below)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -53,7 +51,7 @@ from ._state import (
 #: entries per bucket block
 BLOCK = 128
 #: buckets: 4 per binade over every finite double
-NBUCKETS = 8704
+NBUCKETS = 8192
 _D = 4  # heap arity
 _LOW = 0xFFFFFFFF
 _VER = 0x7FFFFFFF  # versions fit in 31 bits; bit 31 of a tag marks a shape-penalised entry
@@ -63,69 +61,22 @@ _RADIX = 1 << _RADIX_BITS
 _PASSES = 6  # 6 x 11 bits cover the 64 bits of a cost
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def bucket(c):
-    """The bucket of cost c >= 0: 4 per binade, nondecreasing in c."""
-    if c <= 0.0:
-        return 0
-    m, e = math.frexp(c)  # c = m 2^e, m in [0.5, 1)
-    b = 4 * (e + 1080) + int((2.0 * m - 1.0) * 4.0)
-    return min(max(b, 1), NBUCKETS - 1)
+    """The bucket of cost c >= 0 (not -0.0): its bits' top 14 (the exponent and two mantissa
+    bits), nondecreasing in c. (A bit cast, not ``math.frexp``: that is a call, see
+    :func:`_pop_fast`.)"""
+    return np.float64(c).view(np.int64) >> 50
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def blocks_for(extra):
     """Free blocks that ``extra`` more pushes may take at most (full blocks, and a new one per
     bucket at most)."""
     return min(extra, (extra + BLOCK - 1) // BLOCK + NBUCKETS) + 1
 
 
-@njit(cache=True, inline="always")
-def _sift_up(h, hf, i, key, uv, tag):
-    while i > 0:
-        p = (i - 1) // _D
-        if hf[p, 0] <= key:
-            break
-        h[i, 0] = h[p, 0]
-        h[i, 1] = h[p, 1]
-        h[i, 2] = h[p, 2]
-        i = p
-    hf[i, 0] = key
-    h[i, 1] = uv
-    h[i, 2] = tag
-
-
-@njit(cache=True)
-def _sift_down(h, hf, size):
-    """Move the heap's last row h[size] into slot 0 and sift it down (the heap is h[:size])."""
-    key = hf[size, 0]
-    e0 = h[size, 0]
-    e1 = h[size, 1]
-    e2 = h[size, 2]
-    i = 0
-    while True:
-        c = _D * i + 1
-        if c >= size:
-            break
-        best = c
-        bk = hf[c, 0]
-        end = min(c + _D, size)
-        for j in range(c + 1, end):
-            if hf[j, 0] < bk:
-                bk = hf[j, 0]
-                best = j
-        if bk >= key:
-            break
-        h[i, 0] = h[best, 0]
-        h[i, 1] = h[best, 1]
-        h[i, 2] = h[best, 2]
-        i = best
-    h[i, 0] = e0
-    h[i, 1] = e1
-    h[i, 2] = e2
-
-
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _fresh(uv, tag, ver):
     return ver[uv >> 32] == (tag >> 32) and ver[uv & _LOW] == (tag & _VER)
 
@@ -220,106 +171,141 @@ def _next_bucket(queue, ver, cnt):
 
 
 @njit(cache=True)
-def _heap_pop(h, hf, cnt):
-    size = cnt[C_HEAP] - 1
-    key = hf[0, 0]
-    uv = h[0, 1]
-    tag = h[0, 2]
-    if size > 0:
-        _sift_down(h, hf, size)
-    cnt[C_HEAP] = size
-    return key, uv, tag
-
-
-@njit(cache=True)
 def _start_bucket(queue, ver, cnt):
-    """:func:`_queue_pop` when the run is used up and nothing is heaped: the next bucket."""
+    """The run is used up and nothing is heaped: make the next bucket current and pop its
+    first entry (uv = -1: the queue is empty)."""
     if not _next_bucket(queue, ver, cnt):
         return 0.0, -1, -1
     cnt[C_SPOS] = 1
     return queue.sf[0, 0], queue.s[0, 1], queue.s[0, 2]
 
 
-@njit(cache=True, inline="always")
-def _queue_pop(queue, ver, cnt, fst):
-    """Remove a minimum entry; returns (cost, uv, tag), uv = -1 if the queue is empty.
-
-    Inlined, with the calls down to the two arrays of the heap but at a bucket's start (a call
-    that passes the queue's arrays costs more than the pop: numba counts references to each,
-    ~0.3 us a pop with 13 arrays as measured)."""
+@njit(cache=True, _nrt=False)
+def _pop_fast(queue, cnt):
+    """Remove a minimum entry, or return uv = -2 when the next bucket must be started first
+    (:func:`_start_bucket`). Calls nothing, so that numba drops its reference counting of
+    the arrays (a function that calls another counts references to every array it is passed
+    at every call: ~0.3 us a pop with the queue's arrays, as measured)."""
     sp = cnt[C_SPOS]
-    if cnt[C_HEAP] == 0:
-        if sp < cnt[C_SLEN]:
-            cnt[C_SPOS] = sp + 1
-            return queue.sf[sp, 0], queue.s[sp, 1], queue.s[sp, 2]
-        return _start_bucket(queue, ver, cnt)
-    if sp < cnt[C_SLEN] and queue.sf[sp, 0] < queue.hf[0, 0]:
+    hs = cnt[C_HEAP]
+    if hs == 0 or (sp < cnt[C_SLEN] and queue.sf[sp, 0] < queue.hf[0, 0]):
+        if sp >= cnt[C_SLEN]:
+            return 0.0, -2, -2
         cnt[C_SPOS] = sp + 1
         return queue.sf[sp, 0], queue.s[sp, 1], queue.s[sp, 2]
-    return _heap_pop(queue.h, queue.hf, cnt)
+    h = queue.h
+    hf = queue.hf
+    size = hs - 1
+    key = hf[0, 0]
+    uv = h[0, 1]
+    tag = h[0, 2]
+    if size > 0:
+        # the last row into slot 0, sifted down
+        lk = hf[size, 0]
+        e0 = h[size, 0]
+        e1 = h[size, 1]
+        e2 = h[size, 2]
+        i = 0
+        while True:
+            c = _D * i + 1
+            if c >= size:
+                break
+            best = c
+            bk = hf[c, 0]
+            end = min(c + _D, size)
+            for j in range(c + 1, end):
+                if hf[j, 0] < bk:
+                    bk = hf[j, 0]
+                    best = j
+            if bk >= lk:
+                break
+            h[i, 0] = h[best, 0]
+            h[i, 1] = h[best, 1]
+            h[i, 2] = h[best, 2]
+            i = best
+        h[i, 0] = e0
+        h[i, 1] = e1
+        h[i, 2] = e2
+    cnt[C_HEAP] = size
+    return key, uv, tag
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
+def _queue_pop(queue, ver, cnt, fst):
+    """Remove a minimum entry; returns (cost, uv, tag), uv = -1 if the queue is empty.
+    (The hot kernels call :func:`_pop_fast` and :func:`_start_bucket` themselves.)"""
+    key, uv, tag = _pop_fast(queue, cnt)
+    if uv == -2:
+        key, uv, tag = _start_bucket(queue, ver, cnt)
+    return key, uv, tag
+
+
+@njit(cache=True, _nrt=False)
 def _queue_push(queue, ver, cnt, fst, c, u, v):
     _queue_push_raw(queue, cnt, fst, c, (u << 32) | v, (ver[u] << 32) | ver[v])
 
 
-@njit(cache=True)
-def _new_block(blkinfo, bkt, cnt, b):
-    """Chain a free block to bucket b's tail; returns it."""
-    nb = cnt[C_FREE]
-    cnt[C_FREE] = blkinfo[nb, 0]
-    cnt[C_NFREE] -= 1
-    blkinfo[nb, 0] = -1
-    blkinfo[nb, 1] = 0
-    blk = bkt[b, 1]
-    if blk < 0:
-        bkt[b, 0] = nb
-    else:
-        blkinfo[blk, 0] = nb
-    bkt[b, 1] = nb
-    return nb
-
-
-@njit(cache=True)
-def _heap_push(h, hf, cnt, c, uv, tag):
-    hs = cnt[C_HEAP]
-    _sift_up(h, hf, hs, c, uv, tag)
-    cnt[C_HEAP] = hs + 1
-
-
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _queue_push_raw(queue, cnt, fst, c, uv, tag):
-    """Queue (c, uv, tag); the pool must have a free block for a new one (:func:`blocks_for`)."""
-    b = bucket(c)
+    """Queue (c, uv, tag); the pool must have a free block for a new one (:func:`blocks_for`).
+    Calls nothing (see :func:`_pop_fast`)."""
+    c = c + 0.0  # no -0.0: its bits would sort last
+    b = np.float64(c).view(np.int64) >> 50  # bucket(c), inline
     if b <= cnt[C_BUCKET]:
-        _heap_push(queue.h, queue.hf, cnt, c + 0.0, uv, tag)
+        h = queue.h
+        hf = queue.hf
+        i = cnt[C_HEAP]
+        while i > 0:
+            p = (i - 1) // _D
+            if hf[p, 0] <= c:
+                break
+            h[i, 0] = h[p, 0]
+            h[i, 1] = h[p, 1]
+            h[i, 2] = h[p, 2]
+            i = p
+        hf[i, 0] = c
+        h[i, 1] = uv
+        h[i, 2] = tag
+        cnt[C_HEAP] += 1
         return
-    blk = queue.bkt[b, 1]
-    if blk < 0 or queue.blk[blk, 1] == BLOCK:
-        blk = _new_block(queue.blk, queue.bkt, cnt, b)
-    f = queue.blk[blk, 1]
+    blkinfo = queue.blk
+    bkt = queue.bkt
+    blk = bkt[b, 1]
+    if blk < 0 or blkinfo[blk, 1] == BLOCK:
+        # chain a free block to the bucket's tail
+        nb = cnt[C_FREE]
+        cnt[C_FREE] = blkinfo[nb, 0]
+        cnt[C_NFREE] -= 1
+        blkinfo[nb, 0] = -1
+        blkinfo[nb, 1] = 0
+        if blk < 0:
+            bkt[b, 0] = nb
+        else:
+            blkinfo[blk, 0] = nb
+        bkt[b, 1] = nb
+        blk = nb
+    f = blkinfo[blk, 1]
     j = blk * BLOCK + f
-    queue.pf[j, 0] = c + 0.0  # no -0.0: its bits would sort last
+    queue.pf[j, 0] = c
     queue.p[j, 1] = uv
     queue.p[j, 2] = tag
-    queue.blk[blk, 1] = f + 1
+    blkinfo[blk, 1] = f + 1
     cnt[C_REST] += 1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def has_room(queue, cnt, extra):
     """Whether ``extra`` more pushes fit (the heap and run arrays, and the free blocks)."""
     return queue.h.shape[0] - queued(cnt) >= extra and cnt[C_NFREE] >= blocks_for(extra)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def queued(cnt):
     """Entries held now (stale ones included): heap, buckets and the run's rest."""
     return cnt[C_HEAP] + cnt[C_REST] + cnt[C_SLEN] - cnt[C_SPOS]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _mode(cw, cx, special):
     """Placement mode of edge (w, x) from the vertex classes and whether it is a constraint edge."""
     if cw == 2 and cx == 2:
