@@ -36,3 +36,20 @@ def test_borrowed_view_shares_the_data_and_leaves_the_owner_alone():
     c = np.zeros((5, 6))[:, ::2]
     _fill_through_view(c, b)
     np.testing.assert_array_equal(c, np.arange(5)[:, None] * 10 + np.arange(3)[None, :])
+
+
+def test_prefetch_row_is_only_a_hint():
+    from jaxmesh.refinement._borrow import prefetch_row
+
+    @njit
+    def touch(a, rows):
+        s = 0.0
+        for i in rows:
+            prefetch_row(a, i)  # any index, even out of range: no fault, no effect
+            if 0 <= i < a.shape[0]:
+                s += a[i, 0]
+        return s
+
+    a = np.arange(12.0).reshape(4, 3)
+    assert touch(a, np.array([0, 3, -1, 10**9, 2], np.int64)) == 0.0 + 9.0 + 6.0
+    np.testing.assert_array_equal(a, np.arange(12.0).reshape(4, 3))

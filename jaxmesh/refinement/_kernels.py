@@ -75,7 +75,7 @@ import numpy as np
 from numba import njit
 
 from .._kernels.predicates import incircle_inline, orient2d, orient2d_inline
-from ._borrow import borrowed
+from ._borrow import borrowed, prefetch_row
 
 #: Status codes of :func:`refine`.
 DONE = 0
@@ -362,13 +362,14 @@ def _queue_push(Q, QH, t, ver, bucket):
 
 @njit(cache=True, inline="always")
 def _queue_pop(Q, QH):
-    """``(t, ver)`` from the lowest non-empty bucket (FIFO within it), or ``(-1, -1)``."""
+    """``(t, ver, next)`` from the lowest non-empty bucket (FIFO within it), or ``(-1, -1, -1)``;
+    ``next``: the entry now at the head of that bucket (-1 for none)."""
     w = QH[QH_META + 1]
     while w < N_WORDS and QH[QH_BITS + w] == 0:
         w += 1
     QH[QH_META + 1] = w
     if w == N_WORDS:
-        return -1, -1
+        return -1, -1, -1
     bits = QH[QH_BITS + w]
     low = bits & -bits
     b = 32 * w + int(math.log2(float(low)))  # exact: low is a power of two below 2^32
@@ -381,7 +382,7 @@ def _queue_pop(Q, QH):
     v = Q[e, 2]
     Q[e, 0] = QH[QH_META]
     QH[QH_META] = e
-    return t, v
+    return t, v, QH[b]
 
 
 @njit(cache=True)
@@ -933,11 +934,23 @@ def refine(X_, M_, F_, V_, P_, pang_, vang_, par, state, Q_, QH_, E_, S_, SF_):
             continue
 
         # -------------------------------------------------------- attack a triangle
-        t, ver = _queue_pop(Q, QH)
+        t, ver, e_next = _queue_pop(Q, QH)
         if t < 0:
             break
+        if e_next >= 0:
+            # the coming pops: the next entry (its Q row was asked for one pop ago) and the one after
+            t_next = Q[e_next, 1]
+            prefetch_row(M, t_next)
+            prefetch_row(F, t_next)
+            e_after = Q[e_next, 0]
+            if e_after >= 0:
+                prefetch_row(Q, e_after)
         if M[t, TVER] != ver or M[t, TDROP] != DROP_NONE:
             continue
+        for j in range(3):  # the cavity grows through the neighbours
+            u = M[t, NB0 + j]
+            if u >= 0:
+                prefetch_row(M, u)
         a0 = M[t, 0]
         a1 = M[t, 1]
         a2 = M[t, 2]
