@@ -247,3 +247,14 @@ def test_the_ga_result_is_its_own_triangulation(field):
     assert abs(m["mean_f"] - res.measures["mean_f"]) <= 1e-9
     again = run_ga(field, [seed_v], dataclasses.replace(opts, workers=2))
     np.testing.assert_array_equal(again.evaluation.triangles, ev.triangles)
+
+
+def test_max_edits_is_validated_and_zero_builds_every_child(field):
+    from jaxmesh import MeshError
+
+    seed_v, _ = M.greedy(field, len(field.hull) + 40)
+    with pytest.raises(MeshError, match="max_edits"):
+        run_ga(field, [seed_v], GAOptions(population=4, generations=1, max_edits=-1))
+    res = run_ga(field, [seed_v], GAOptions(population=6, generations=3, time_limit=None, max_edits=0, workers=1))
+    assert res.times["children_built"] > 2  # more than the seed (a child equal to its parent is still a copy)
+    assert_valid_cover(field, res.evaluation)

@@ -261,8 +261,9 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     genes drawn uniformly in ``[min_angle_ratio, 1]``). Each generation keeps the
     ``elite`` best, fills the rest with children (tournament parents, :func:`crossover`
     with probability ``crossover_rate``, then :func:`mutate`; the child's flip gene is
-    one parent's, moved with probability ``flip_rate``), and evaluates all the new ones
-    in one JAX call. ``weights.error_scale`` defaults to
+    one parent's, moved with probability ``flip_rate``; the child itself is the nearer
+    parent's triangulation edited, :meth:`jaxmesh.ga.tin.Tin.child`), and weighs them all
+    with :func:`~jaxmesh.ga.fitness.weighted_fitness`. ``weights.error_scale`` defaults to
     the first seed's RMS. ``progress(generation, entry)`` is called after each
     generation with its ``history`` entry (``entry["seconds"]``: the time since the
     start): at most ``options.generations`` times (the cap); the time budget
@@ -291,6 +292,8 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     if not 0.0 < o.min_angle_ratio <= 1.0:
         raise MeshError(f"min_angle_ratio must lie in (0, 1], got {o.min_angle_ratio}")
 
+    if o.max_edits is not None and not (isinstance(o.max_edits, (int, np.integer)) and o.max_edits >= 0):
+        raise MeshError(f"max_edits={o.max_edits!r}; expected None or an integer >= 0")
     workers = (os.cpu_count() or 1) if o.workers is None else int(o.workers)
     if workers < 1:
         raise MeshError(f"workers must be None or >= 1, got {o.workers!r}")
