@@ -947,10 +947,12 @@ def refine(X_, M_, F_, V_, P_, pang_, vang_, par, state, Q_, QH_, E_, S_, SF_):
                 prefetch_row(Q, e_after)
         if M[t, TVER] != ver or M[t, TDROP] != DROP_NONE:
             continue
-        for j in range(3):  # the cavity grows through the neighbours
+        for j in range(3):  # the cavity grows through the neighbours, and links the fan at the vertices
             u = M[t, NB0 + j]
             if u >= 0:
                 prefetch_row(M, u)
+                prefetch_row(F, u)
+            prefetch_row(V, M[t, j])
         a0 = M[t, 0]
         a1 = M[t, 1]
         a2 = M[t, 2]
