@@ -41,13 +41,21 @@ def cloud():
     return samples_of(np.column_stack([xy, np.sin(xy[:, 0]) + 0.3 * xy[:, 1] * np.cos(xy[:, 1])]))
 
 
-def _xy(s, ids):
-    return np.column_stack([s.x[ids], s.y[ids]])
+def _xy(s, ids, xy=None):
+    x, y = (s.x, s.y) if xy is None else xy
+    return np.column_stack([x[ids], y[ids]])
 
 
-def owners(s, tin):
+def lattice(s):
+    """A height field's (column, row) as float64: the coordinates the kernels decide with."""
+    sc, sr, _ = s._lattice()
+    return sc.astype(float), sr.astype(float)
+
+
+def owners(s, tin, xy=None):
     """Brute force: for every sample the live triangles that own it under the rule of
     :mod:`jaxmesh.ga._tin_kernels` (exact predicates), as a list of slot lists."""
+    x, y = (s.x, s.y) if xy is None else xy
     stt = tin.st
     slots = np.flatnonzero(stt["alive"])
     tri = stt["tri"][slots]
@@ -61,16 +69,16 @@ def owners(s, tin):
         for e in range(3):
             a, b = abc[e], abc[(e + 1) % 3]
             hull = nb[(e + 2) % 3] < 0
-            o = orient2d_array(_xy(s, [a]), _xy(s, [b]), _xy(s, p))
-            inclusive = hull or s.y[b] < s.y[a] or (s.y[b] == s.y[a] and s.x[b] > s.x[a])
+            o = orient2d_array(_xy(s, [a], xy), _xy(s, [b], xy), _xy(s, p, xy))
+            inclusive = hull or y[b] < y[a] or (y[b] == y[a] and x[b] > x[a])
             inside &= (o > 0) | ((o == 0) & inclusive)
         for q in np.flatnonzero(inside):
             out[q].append(t)
     return out
 
 
-def check_state(s, tin, delaunay: bool):
-    """Everything a state claims, against brute force."""
+def check_state(s, tin, delaunay: bool, xy=None):
+    """Everything a state claims, against brute force (predicates on ``xy``, the samples' (x, y) by default)."""
     stt = tin.st
     alive = stt["alive"]
     slots = np.flatnonzero(alive)
@@ -94,9 +102,17 @@ def check_state(s, tin, delaunay: bool):
             assert len(k) == 1 and tri[u, (k[0] + 1) % 3] == b and tri[u, (k[0] + 2) % 3] == a
     # a cover of the hull with positive triangles (exact areas), every sample assigned inside its triangle
     ev = tin.evaluation()
-    assert_valid_cover(s, ev)
+    if xy is None:
+        assert_valid_cover(s, ev)
+    else:  # positive triangles whose areas add up to the hull's, in the lattice
+        from scipy.spatial import ConvexHull
+
+        p = np.column_stack(xy)
+        t = ev.triangles
+        area = orient2d_array(p[t[:, 0]], p[t[:, 1]], p[t[:, 2]])
+        assert (area > 0).all() and abs(area.sum() - 2 * ConvexHull(p).volume) < 1e-9
     # the ownership partition and the statistics
-    own = owners(s, tin)
+    own = owners(s, tin, xy)
     is_v = np.zeros(s.n, bool)
     is_v[tin.vertices] = True
     assert all(len(o) == 1 for q, o in enumerate(own) if not is_v[q])
@@ -135,7 +151,7 @@ def check_state(s, tin, delaunay: bool):
         u = nbr[t, j]
         far = np.array([[x for x in tri[uu] if x not in (tri[tt, (jj + 1) % 3], tri[tt, (jj + 2) % 3])][0]
                         for tt, jj, uu in zip(t, j, u)])
-        inc = incircle_array(_xy(s, tri[t, 0]), _xy(s, tri[t, 1]), _xy(s, tri[t, 2]), _xy(s, far))
+        inc = incircle_array(_xy(s, tri[t, 0], xy), _xy(s, tri[t, 1], xy), _xy(s, tri[t, 2], xy), _xy(s, far, xy))
         assert (inc <= 0).all()
 
 
@@ -258,3 +274,22 @@ def test_max_edits_is_validated_and_zero_builds_every_child(field):
     res = run_ga(field, [seed_v], GAOptions(population=6, generations=3, time_limit=None, max_edits=0, workers=1))
     assert res.times["children_built"] > 2  # more than the seed (a child equal to its parent is still a copy)
     assert_valid_cover(field, res.evaluation)
+
+
+def test_a_spacing_that_is_not_a_power_of_two_keeps_children_incremental():
+    """c * 0.1 is rounded: the kernels decide in the lattice, so no edit fails on a point the rounded
+    coordinates put a hair outside its triangle."""
+    s = samples_of(bumpy(nodata=False), spacing=0.1)
+    xy = lattice(s)
+    rng = np.random.default_rng(5)
+    tin = Tin.build(s, M.uniform(s, len(s.hull) + 70, seed=2))
+    check_state(s, tin, True, xy)
+    delaunay = True
+    for r in (1.0, 1.0, 0.9, 1.0, 0.8, 1.0):
+        tin = tin.child(random_edit(s, tin, rng, 6), r, max_edits=1000)
+        assert tin.incremental
+        delaunay &= r == 1.0  # (a data-dependent flip stays until an edit near it)
+        check_state(s, tin, delaunay, xy)
+    ev = s.evaluate(tin.vertices, tin.triangles)
+    m = fitness_numpy(s.x, s.y, s.z, ev.triangles, ev.tid, len(tin.vertices))
+    assert abs(tin.measures()[0] - m["rms"]) <= 1e-9 * m["rms"]

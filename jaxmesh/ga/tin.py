@@ -51,13 +51,14 @@ class Tin:
         """From scratch: the exact Delaunay triangulation of ``vertices``, its ties broken by the data and the
         flips the flip gene allows (:meth:`jaxmesh.ga.samples.Samples.evaluate`), every triangle rasterised."""
         v = np.unique(np.asarray(vertices, np.int64))
-        res = delaunay(np.column_stack([samples.x[v], samples.y[v]]), return_neighbors=True)
+        x, y = _plane_xy(samples)
+        res = delaunay(np.column_stack([x[v], y[v]]), return_neighbors=True)
         tri = np.ascontiguousarray(v[res.triangles])
         nbr = np.ascontiguousarray(res.neighbors, np.int64)
         tid = samples.assign(tri)
-        _k.flip_pass(tri, nbr, tid, samples.x, samples.y, samples.z, float(angle_ratio), int(max_passes))
+        _k.flip_pass(tri, nbr, tid, x, y, samples.z, float(angle_ratio), int(max_passes))
         cap = 2 * len(v) + 64
-        arrays = _tk.build(tri, nbr, cap, samples.x, samples.y, samples.z, _raster_args(samples))
+        arrays = _tk.build(tri, nbr, cap, x, y, samples.z, _raster_args(samples))
         return cls._made(samples, v, dict(zip(_FIELDS, arrays)), angle_ratio, False)
 
     @classmethod
@@ -99,7 +100,8 @@ class Tin:
         if len(v) > 1 and not (v[1:] > v[:-1]).all():
             v = np.unique(v)
         limit = max(8, len(v) // 8) if max_edits is None else int(max_edits)
-        status, arrays, meas = _tk.child(self.vertices, v, limit, *(self.st[n] for n in _FIELDS), s.x, s.y, s.z,
+        x, y = _plane_xy(s)
+        status, arrays, meas = _tk.child(self.vertices, v, limit, *(self.st[n] for n in _FIELDS), x, y, s.z,
                                          _raster_args(s), r, int(max_passes), self.angle_ratio)
         if status != _tk.OK:
             return Tin.build(s, v, r, max_passes)
@@ -150,6 +152,21 @@ class Tin:
         tri = self.triangles
         return Evaluation(self.vertices.copy(), tri, tid, self._stat("sse"), self._stat("emax"), self._stat("arg"),
                           self._stat("count"), self._stat("zsum"), self.samples.z[tri])
+
+
+def _plane_xy(samples: Samples) -> tuple:
+    """The (x, y) the kernels decide with: on a height field the lattice's (column, row) as float64 (exact
+    small integers, so that the exact predicates and the integer rasterisation agree for any spacing: the
+    samples' own ``c * spacing`` are rounded when the spacing is not a power of 2), else the samples' (x, y).
+    Angles, planes and vertical errors do not change under the uniform scaling."""
+    key = "tin_xy"
+    if key not in samples._cache:
+        if samples.grid is not None:
+            sc, sr, _ = samples._lattice()
+            samples._cache[key] = (sc.astype(np.float64), sr.astype(np.float64))
+        else:
+            samples._cache[key] = (samples.x, samples.y)
+    return samples._cache[key]
 
 
 def _raster_args(samples: Samples) -> tuple:
