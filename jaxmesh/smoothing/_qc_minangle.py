@@ -49,6 +49,8 @@ from .._kernels import predicates as _pk
 CERTIFIED, SMALL, EMPTY, BUDGET, INFEASIBLE = 0, 1, 2, 3, 4
 #: Newton steps per concurrency guess (quadratic convergence from the centroid; the guess is a query)
 NEWTON_STEPS = 4
+#: end at the centroid of the final localisation polygon when it is not worse (the middle of a segment optimum)
+CENTRE = True
 
 
 @njit(cache=True, inline="always")
@@ -268,9 +270,9 @@ def _angle(ax, ay, bx, by, lab, x, y):
 
 
 @njit(cache=True)
-def _newton3(ax, ay, bx, by, l0, l1, l2, x, y, t):
+def _newton3(ax, ay, bx, by, l0, l1, l2, x, y, t, scale):
     """The point where the angles l0, l1, l2 are equal (their common level t): Newton on
-    (f_j(z) - t = 0, j = 0, 1, 2) from (x, y, t). Returns (x, y, ok). The optimum when these three are the
+    (f_j(z) - t = 0, j = 0, 1, 2) from (x, y, t), until a step is below ``scale``. Returns (x, y, ok). The optimum when these three are the
     active constraints there (the caller evaluates F at it like any query)."""
     for _ in range(NEWTON_STEPS):
         f0, g0x, g0y = _angle(ax, ay, bx, by, l0, x, y)
@@ -288,7 +290,7 @@ def _newton3(ax, ay, bx, by, l0, l1, l2, x, y, t):
         x += dx
         y += dy
         t = f0 + g0x * dx + g0y * dy
-        if abs(dx) + abs(dy) <= 1e-15 * (abs(x) + abs(y) + 1e-300) or abs(r0 - r1) + abs(r0 - r2) <= 1e-15:
+        if abs(dx) + abs(dy) <= scale or abs(r0 - r1) + abs(r0 - r2) <= 1e-15:
             return x, y, True
     return x, y, math.isfinite(x) and math.isfinite(y)
 
@@ -393,7 +395,7 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
                         l2 = lab
                     m3 += 1
             if m3 == 3:
-                nx_, ny_, ok = _newton3(ax, ay, bx, by, l0, l1, l2, cx, cy, q)
+                nx_, ny_, ok = _newton3(ax, ay, bx, by, l0, l1, l2, cx, cy, q, 1e-3 * thresh)
                 if ok:
                     cx, cy = nx_, ny_
             newton = False
@@ -472,6 +474,27 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
                                                      ax, ay, bx, by, k, q + vtol):
             status = CERTIFIED
             break
+    if CENTRE and n >= 3 and q > 0.0:
+        # the centre of what is left: where the optimum is a segment (or flat), P at the final level is a
+        # sliver along it, and its centroid is the middle of the optimal set, with the most room left to
+        # the other constraints (the neighbours solved next get more room); taken only if not worse
+        area2 = 0.0
+        sx = 0.0
+        sy = 0.0
+        x0, y0 = px[0], py[0]
+        for i in range(1, n - 1):
+            x1, y1 = px[i] - x0, py[i] - y0
+            x2, y2 = px[i + 1] - x0, py[i + 1] - y0
+            cr = x1 * y2 - x2 * y1
+            area2 += cr
+            sx += cr * (x1 + x2)
+            sy += cr * (y1 + y2)
+        if area2 != 0.0:
+            cx, cy = x0 + sx / (3.0 * area2), y0 + sy / (3.0 * area2)
+            f, _, _ = _value(cx, cy, ax, ay, bx, by, k)
+            if f >= q:
+                q = f
+                best_x, best_y = cx, cy
     if q0 <= 0.0 and q <= 0.0:
         status = INFEASIBLE
     return best_x, best_y, q, q0, it, status
@@ -540,6 +563,17 @@ def place_min_angle(points, cells, off, ids, verts, vtol, ptol, max_iter):
         out_it[s] = it
         out_st[s] = st
     return out_x, out_q, out_q0, out_it, out_st
+
+
+@njit(cache=True)
+def mark_neighbours(off, ids, cells, verts, dirty):
+    """dirty[every vertex of a cell around each of verts] = True."""
+    for s in range(len(verts)):
+        v = verts[s]
+        for p in range(off[v], off[v + 1]):
+            c = ids[p]
+            for j in range(cells.shape[1]):
+                dirty[cells[c, j]] = True
 
 
 @njit(cache=True)

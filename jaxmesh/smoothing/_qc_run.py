@@ -137,12 +137,8 @@ def exact_path(spec, d) -> bool:
 
 def _mark_neighbours(off, ids, cells, verts, dirty):
     """dirty[every vertex of a cell around verts] = True."""
-    if len(verts) == 0:
-        return
-    cnt = off[verts + 1] - off[verts]
-    start = np.repeat(off[verts], cnt)
-    rank = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-    dirty[cells[ids[start + rank]].ravel()] = True
+    if len(verts):
+        _qm.mark_neighbours(off, ids, cells, np.ascontiguousarray(verts, dtype=np.int64), dirty)
 
 
 def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
@@ -168,7 +164,8 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
     def record():
         for key, v in zip(hist, _padded_stats(pts, tri)):
             hist[key].append(v)
-        hist["criterion"].append(criterion_worst(spec, pts, tri))
+        # min-angle's worst value is the history's min angle (the same atan2(2A, largest dot) in degrees)
+        hist["criterion"].append(float(hist["min_angle"][-1]) if exact else criterion_worst(spec, pts, tri))
 
     record()
     edge = 0.0
