@@ -73,6 +73,7 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.cpython.unsafe.numbers import trailing_zeros
 
 from .._kernels.predicates import incircle_inline, orient2d, orient2d_inline
 from ._borrow import borrowed, prefetch_row
@@ -372,7 +373,7 @@ def _queue_pop(Q, QH):
         return -1, -1, -1
     bits = QH[QH_BITS + w]
     low = bits & -bits
-    b = 32 * w + int(math.log2(float(low)))  # exact: low is a power of two below 2^32
+    b = 32 * w + int(trailing_zeros(low))  # low is a power of two below 2^32
     e = QH[b]
     QH[b] = Q[e, 0]
     if QH[b] < 0:

@@ -573,7 +573,7 @@ def _output(n, point_data_in, table, has_max_area, st: _State, P, piece_src, van
     segment data (``"source"`` among them)."""
     nv = int(st.state[_k.S_NV])
     k = int(st.state[_k.S_NTRI])
-    points = st.X[:nv].copy()
+    points = st.X[:nv]  # a view (C-contiguous rows): the refinement is done with X
     sin2 = math.sin(math.radians(theta)) ** 2
     tri, edges, seg_rows, exempt, unresolved, apex, why, n_seg = _k.output_arrays(st.X, st.M, st.F, st.V, P,
                                                                                   piece_src, k, nv, n, sin2)
