@@ -32,8 +32,8 @@ from ._state import (
 # - an entry for a later bucket is appended to that bucket, a chain of BLOCK-entry blocks
 #   from a pool (a free list);
 # - the current bucket's entries were sorted (LSD radix sort of the cost bits, stale
-#   entries dropped) into the run ``s*[C_SPOS:C_SLEN]``, popped from its front;
-# - an entry for the current bucket or an earlier one goes into a 4-ary min-heap ``h*``.
+#   entries dropped) into the run ``s[C_SPOS:C_SLEN]``, popped from its front;
+# - an entry for the current bucket or an earlier one goes into a 4-ary min-heap ``h``.
 #
 # A pop takes the smaller of the heap's top and the run's front; when both are empty the
 # next non-empty bucket becomes current. So an entry is written once into its bucket,
@@ -46,7 +46,15 @@ from ._state import (
 # either version moved on (a dead vertex has version -1). Stale entries are dropped when
 # popped and when their bucket is sorted. Nothing else is stored: the placement is
 # recomputed when an entry is popped valid (same quadrics and positions, so the same
-# point and cost), which keeps an entry at 24 bytes.
+# point and cost), which keeps an entry at 24 bytes: one int64 row (the cost as its bits,
+# read through the float64 view ``*f`` of the same array).
+#
+# The hot functions (:func:`_pop_fast`, :func:`_queue_push_raw`, and the collapse kernels'
+# helpers) are compiled without NRT (``_nrt=False``: they allocate nothing): numba otherwise
+# increments and decrements the reference count of every array argument at each call of a
+# function that has branches, loops or calls, and with the queue's eight arrays that cost
+# more than the push or pop itself (measured: 2M pushes 0.86 s -> 0.03 s, 2M pops 0.69 s ->
+# 0.14 s).
 
 #: entries per bucket block
 BLOCK = 128
@@ -136,8 +144,10 @@ def _next_bucket(queue, ver, cnt):
     bkt = queue.bkt
     while cnt[C_REST] > 0:
         b = cnt[C_BUCKET] + 1
-        while bkt[b, 0] < 0:
+        while b < NBUCKETS and bkt[b, 0] < 0:
             b += 1
+        if b >= NBUCKETS:
+            return False  # not reached: a bucket entry lies above the current bucket
         cnt[C_BUCKET] = b
         blk = bkt[b, 0]
         c = 0

@@ -70,7 +70,7 @@ class SimplifyInfo:
         left" (every remaining edge fails a check or is held).
     rejected: candidates refused by the link condition ("link") and by the flip /
         shape checks ("geometry"), queue entries dropped as out of date ("stale"; and
-        "scanned": entries the queue's refills looked at), and candidates queued again
+        "scanned": entries the queue sorted in from its buckets), and candidates queued again
         for their shape ("delayed", see ``shape_threshold``).
     times: seconds for "setup", "collapse" (the numba rounds with their
         re-costing), "jax" (run) and "compile" (JAX compile, apart from the rest),
