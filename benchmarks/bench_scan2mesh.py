@@ -2,6 +2,7 @@
 
 Usage: python benchmarks/bench_scan2mesh.py [--inputs fuji,hugo] [--ga-time 45] [--quick] [--no-append]
        python benchmarks/bench_scan2mesh.py --rate-only [--rate-time 30] [--rate-vertices 27000]
+       python benchmarks/bench_scan2mesh.py --child-cost [--rate-vertices 27000]
 
 Inputs: every height field in ../shared/data/terrain (read with
 :func:`jaxmesh.io.read_heightfield`; the organised PCD is a depth image). For each
@@ -46,6 +47,10 @@ and on a thread pool of one thread per core (``workers=None``, the default): gen
 per second (steady state: from the first generation's end to the last's), the RMS
 reached at equal time, and how many children were edited from a parent's triangulation
 (issue 20 part 5) or built from scratch. ``--rate-only`` runs just this and appends its own table.
+
+Child cost (issue 20 part 5): ``--child-cost`` times one GA child at ``--rate-vertices``
+against the number k of vertices it changes: edited from its parent's state
+(:meth:`jaxmesh.ga.tin.Tin.child`) and built from scratch (:meth:`~jaxmesh.ga.tin.Tin.build`).
 
 Writes ``benchmarks/out/scan2mesh.json`` (``scan2mesh_rate.json`` with ``--rate-only``) and
 appends the table to ``benchmarks/RESULTS.md`` (not with ``--quick`` or ``--no-append``).
@@ -291,6 +296,54 @@ def ga_rate(args) -> dict:
     return out
 
 
+def child_cost(args) -> dict:
+    """Seconds to make one GA child at ``args.rate_vertices`` on fuji: edited from its parent (k vertices
+    swapped, k/2 out and k/2 in, at random; the flip gene kept) against built from scratch, medians of 7."""
+    from jaxmesh.ga.tin import Tin
+
+    hf = read_heightfield(DATA / INPUTS["fuji"])
+    samples = Samples.from_heightfield(hf.heights, hf.spacing)
+    n = 5_000 if args.quick else args.rate_vertices
+    base, _ = M.greedy(samples, n)
+    parent = Tin.build(samples, base)
+    rng = np.random.default_rng(0)
+    fixed = np.zeros(samples.n, bool)
+    fixed[samples.hull] = True
+    free_v = base[~fixed[base]]
+    others = np.setdiff1d(np.arange(samples.n), base)
+    rows = []
+    for k in (2, 8, 32, 128, 512, 2048):
+        edited, built = [], []
+        for _ in range(7):
+            out = rng.choice(free_v, k // 2, replace=False)
+            new = rng.choice(others, k // 2, replace=False)
+            genome = np.union1d(np.setdiff1d(base, out), new)
+            t = time.perf_counter()
+            c = parent.child(genome, max_edits=10**9)
+            edited.append(time.perf_counter() - t)
+            assert c.incremental
+            t = time.perf_counter()
+            Tin.build(samples, genome)
+            built.append(time.perf_counter() - t)
+        rows.append({"k": k, "edited_s": float(np.median(edited)), "built_s": float(np.median(built))})
+        print(f"--- GA child at {n:,d} vertices, {k} vertices changed: edited {rows[-1]['edited_s'] * 1e3:.2f} ms, "
+              f"built from scratch {rows[-1]['built_s'] * 1e3:.1f} ms")
+    return {"n_vertices": n, "samples": samples.n, "rows": rows}
+
+
+def child_markdown(cost) -> str:
+    lines = heading(f"GA child cost at {cost['n_vertices']:,d} vertices (issue 20 part 5)",
+                    "`python benchmarks/bench_scan2mesh.py --child-cost`; fuji "
+                    f"({cost['samples']:,d} samples), greedy vertices; a child with k vertices changed (k/2 out, "
+                    "k/2 in, at random), `Tin.child` (edited from the parent's state) against `Tin.build` (Delaunay, "
+                    "assignment, tie flips, statistics over every sample); medians of 7, both in this process.")
+    lines += ["| k changed | edited (ms) | built from scratch (ms) | ratio |", "|---:|---:|---:|---:|"]
+    for r in cost["rows"]:
+        lines.append(f"| {r['k']} | {r['edited_s'] * 1e3:.2f} | {r['built_s'] * 1e3:.1f} | "
+                     f"{r['built_s'] / r['edited_s']:.1f}x |")
+    return "\n".join(lines) + "\n"
+
+
 def rate_markdown(rate, args) -> str:
     import jax
 
@@ -369,7 +422,13 @@ def main(argv=None) -> int:
     ap.add_argument("--rate-only", action="store_true", help="only the GA rate at --rate-vertices")
     ap.add_argument("--rate-time", type=float, default=30.0, help="seconds of each GA rate run (default 30)")
     ap.add_argument("--rate-vertices", type=int, default=27_000, help="vertex count of the GA rate (default 27000)")
+    ap.add_argument("--child-cost", action="store_true", help="only the cost of one GA child against k changed")
     args = ap.parse_args(argv)
+    if args.child_cost:
+        cost = child_cost(args)
+        save("scan2mesh_child", {"machine": machine_info(), "date": now(), "args": vars(args), "cost": cost},
+             child_markdown(cost), append=not (args.quick or args.no_append))
+        return 0
     if args.rate_only:
         jaxmesh.scan_to_mesh(np.add.outer(np.arange(20.0), np.arange(20.0) ** 1.5), 30, method="ga",
                              options=GAOptions(generations=2))

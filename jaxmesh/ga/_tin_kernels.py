@@ -795,11 +795,12 @@ def child(have, want, limit, tri, nbr, alive, free, meta, vt, tid, sse, emax, ar
     and the child's ``want``, copies of the parent's arrays, :func:`apply_edits`, :func:`measures`.
 
     Returns ``(status, arrays, measures)``: status OK, FAILED, or TOO_MANY when more
-    than ``limit`` vertices differ or the free slots would not do (arrays and measures
-    are then the parent's, unused).
+    than ``limit`` vertices differ (arrays and measures are then the parent's, unused).
     """
     rem, add = diff(have, want)
-    if rem.shape[0] + add.shape[0] > limit or meta[0] < 2 * add.shape[0] + 8:
+    # (the free slots are not checked here: removals run first and free two slots each, one on the hull; an
+    # insertion that finds none fails, and the child is built from scratch)
+    if rem.shape[0] + add.shape[0] > limit:
         arrays = (tri, nbr, alive, free, meta, vt, tid, sse, emax, arg, count, zsum, fterm, amin, fmin)
         return TOO_MANY, arrays, measures(tri, alive, sse, emax, count, zsum, fterm, amin, sz)
     arrays = (tri.copy(), nbr.copy(), alive.copy(), free.copy(), meta.copy(), vt.copy(), tid.copy(), sse.copy(),
