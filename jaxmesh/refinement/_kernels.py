@@ -47,7 +47,11 @@ untouched, so every triangle stays strictly counter-clockwise.
 
 Layout: few packed arrays, because every array handed to a helper costs two
 atomic reference-count operations in numba (measured: a quarter of the run time
-with fifteen separate arrays):
+with fifteen separate arrays); the loop itself works on borrowed views without a
+reference count (:mod:`jaxmesh.refinement._borrow`: perf still found a third of
+the kernel in ``NRT_incref`` / ``NRT_decref`` with the packed arrays), and asks
+for the rows of the next queued triangle one pop ahead (a popped triangle's row
+was the largest single cost: it was queued long before and is cold):
 
 - ``X (vcap, 2) float64``: vertex coordinates;
 - ``M (cap, 13) int32``, one row per triangle slot: vertices ``0:3``

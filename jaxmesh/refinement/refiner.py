@@ -15,6 +15,10 @@ concentric shells and the Miller-Pav-Walkington rule for small angles, attacking
 triangles shortest edge first) is described in :mod:`jaxmesh.refinement._kernels`. Boundary edges of the mesh that are not
 segments (the convex hull of a point set) are constrained too, as in Triangle.
 
+:func:`jaxmesh.triangulate` hands its CDT to :func:`refine_cdt` as the kernels hold it
+(no TriMesh of the unrefined CDT, no edge matching): one numba pass packs it, and the
+result is the one :func:`refine` gives for the CDT's TriMesh.
+
 Termination: every loop in the kernel is capped; the number of Steiner points is
 capped by ``max_steiner`` (default: see :func:`default_max_steiner`), and reaching
 the cap gives a warning and the mesh reached so far, with the triangles still
