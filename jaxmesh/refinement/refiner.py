@@ -602,7 +602,8 @@ def _output(n, point_data_in, table, has_max_area, st: _State, P, piece_src, van
         n_steiner=nv - n,
         n_segment_steiner=int(n_seg),
         exempt=exempt,
-        exempt_angle=np.where(apex < len(vang), vang[np.minimum(apex, len(vang) - 1)], 360.0),  # an input vertex
+        exempt_angle=np.where(apex < len(vang), vang[np.minimum(apex, len(vang) - 1)], 360.0)  # an input vertex
+        if len(apex) else np.zeros(0),
         exempt_apex=apex,
         unresolved=unresolved,
         status=_status(status, why, rounds >= MAX_SIZE_ROUNDS),

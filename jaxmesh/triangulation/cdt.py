@@ -246,16 +246,18 @@ def _carve(x, y, tri, nbr, con, pslg: PSLG, has_segments: bool, depth: int = 0):
     """
     holes, regions = pslg.holes, pslg.regions
     alive, label, hole_status, region_status, exterior_removed = carving.carve(x, y, tri, nbr, con, holes, regions, has_segments)
-    _warn_ambiguous("hole", hole_status == carving.SEED_AMBIGUOUS, depth)
-    _warn_ambiguous("region", region_status == carving.SEED_AMBIGUOUS, depth)
+    if len(hole_status):
+        _warn_ambiguous("hole", hole_status == carving.SEED_AMBIGUOUS, depth)
+    if len(region_status):
+        _warn_ambiguous("region", region_status == carving.SEED_AMBIGUOUS, depth)
     if len(regions):
         cell_data = {"region": carving.live_values(label, alive, regions[:, 2].copy(), 0.0)}
         if np.isfinite(regions[:, 3]).any():
             cell_data["max_area"] = carving.live_values(label, alive, regions[:, 3].copy(), np.nan)
     else:
         cell_data = {"region": np.zeros(int(np.count_nonzero(alive)))}
-    ignored_holes = tuple(np.flatnonzero(hole_status != carving.SEED_USED).tolist())
-    ignored_regions = tuple(np.flatnonzero(region_status != carving.SEED_USED).tolist())
+    ignored_holes = tuple(np.flatnonzero(hole_status != carving.SEED_USED).tolist()) if len(hole_status) else ()
+    ignored_regions = tuple(np.flatnonzero(region_status != carving.SEED_USED).tolist()) if len(region_status) else ()
     return alive, cell_data, exterior_removed, ignored_holes, ignored_regions
 
 
