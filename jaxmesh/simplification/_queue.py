@@ -198,7 +198,7 @@ def _pop_fast(queue, cnt):
     at every call: ~0.3 us a pop with the queue's arrays, as measured)."""
     sp = cnt[C_SPOS]
     hs = cnt[C_HEAP]
-    if hs == 0 or (sp < cnt[C_SLEN] and queue.sf[sp, 0] < queue.hf[0, 0]):
+    if hs == 0 or (sp < cnt[C_SLEN] and queue.sf[sp, 0] <= queue.hf[0, 0]):
         if sp >= cnt[C_SLEN]:
             return 0.0, -2, -2
         cnt[C_SPOS] = sp + 1
