@@ -892,6 +892,8 @@ def refine(X_, M_, F_, V_, P_, pang_, vang_, par, state, Q_, QH_, E_, S_, SF_):
             QH[QH_META + 3] = n_enc - 1
             a = E[n_enc - 1, 0]
             b = E[n_enc - 1, 1]
+            if n_enc > 1:
+                prefetch_row(M, E[n_enc - 2, 2])  # the next subsegment's hint triangle
             t, j = _locate_edge(M, V, a, b, E[n_enc - 1, 2], ntri)
             if t < 0 or M[t, CN0 + j] < 0:
                 state[S_DBG] += 1
