@@ -248,25 +248,29 @@ def _certified(px, py, pl, n, qx, qy, ql, rx, ry, rl, ax, ay, bx, by, k, level):
 
 
 @njit(cache=True, inline="always")
-def _angle(ax, ay, bx, by, lab, x, y):
-    """(angle, d/dx, d/dy) of constraint ``lab`` at (x, y): triangle lab // 3's angle at x (lab % 3 == 0),
-    at its corner a (1) or at its corner b (2)."""
+def _cot(ax, ay, bx, by, lab, x, y):
+    """(cotangent, d/dx, d/dy) of constraint ``lab``'s angle at (x, y): triangle lab // 3's angle at x
+    (lab % 3 == 0), at its corner a (1) or at its corner b (2). Equal angles are equal cotangents
+    d / (2A), which need no arctangent."""
     i = lab // 3
     c = lab % 3
     ux, uy = x - ax[i], y - ay[i]  # z - a
     vx, vy = x - bx[i], y - by[i]  # z - b
     ex, ey = bx[i] - ax[i], by[i] - ay[i]
-    uu = ux * ux + uy * uy
-    vv = vx * vx + vy * vy
-    # angle at a: from (b - a) to (z - a), ccw; gradient perp(z - a) / |z - a|^2
-    gax, gay = -uy / uu, ux / uu
-    # angle at b: from (a - b) to (z - b), cw; gradient -perp(z - b) / |z - b|^2
-    gbx, gby = vy / vv, -vx / vv
+    two_a = ex * uy - ey * ux
     if c == 1:
-        return math.atan2(ex * uy - ey * ux, ex * ux + ey * uy), gax, gay
-    if c == 2:
-        return math.atan2(ex * vy - ey * vx, -(ex * vx + ey * vy)), gbx, gby
-    return math.atan2(ux * vy - uy * vx, ux * vx + uy * vy), -gax - gbx, -gay - gby
+        d = ux * ex + uy * ey
+        gx, gy = ex, ey
+    elif c == 2:
+        d = -(vx * ex + vy * ey)
+        gx, gy = -ex, -ey
+    else:
+        d = ux * vx + uy * vy
+        gx, gy = ux + vx, uy + vy
+    inv = 1.0 / two_a
+    cot = d * inv
+    # grad (d / 2A) = (grad d - cot grad 2A) / 2A, grad 2A = (-e_y, e_x)
+    return cot, (gx + cot * ey) * inv, (gy - cot * ex) * inv
 
 
 @njit(cache=True)
@@ -275,9 +279,11 @@ def _newton3(ax, ay, bx, by, l0, l1, l2, x, y, t, scale):
     (f_j(z) - t = 0, j = 0, 1, 2) from (x, y, t), until a step is below ``scale``. Returns (x, y, ok). The optimum when these three are the
     active constraints there (the caller evaluates F at it like any query)."""
     for _ in range(NEWTON_STEPS):
-        f0, g0x, g0y = _angle(ax, ay, bx, by, l0, x, y)
-        f1, g1x, g1y = _angle(ax, ay, bx, by, l1, x, y)
-        f2, g2x, g2y = _angle(ax, ay, bx, by, l2, x, y)
+        # in cotangents (the same point: equal angles), so no arctangent per step; t drops out of the
+        # differences below
+        f0, g0x, g0y = _cot(ax, ay, bx, by, l0, x, y)
+        f1, g1x, g1y = _cot(ax, ay, bx, by, l1, x, y)
+        f2, g2x, g2y = _cot(ax, ay, bx, by, l2, x, y)
         r0, r1, r2 = f0 - t, f1 - t, f2 - t
         # rows (g_jx, g_jy, -1) . (dx, dy, dt) = -r_j, by differences: (g_j - g_0) . d = r_0 - r_j
         a11, a12, b1 = g1x - g0x, g1y - g0y, r0 - r1
