@@ -193,9 +193,8 @@ def _start_bucket(queue, ver, cnt):
 @njit(cache=True, _nrt=False)
 def _pop_fast(queue, cnt):
     """Remove a minimum entry, or return uv = -2 when the next bucket must be started first
-    (:func:`_start_bucket`). Calls nothing, so that numba drops its reference counting of
-    the arrays (a function that calls another counts references to every array it is passed
-    at every call: ~0.3 us a pop with the queue's arrays, as measured)."""
+    (:func:`_start_bucket`, which allocates: this one is compiled without NRT, see above).
+    Ties between the run and the heap go to the run (the older entries)."""
     sp = cnt[C_SPOS]
     hs = cnt[C_HEAP]
     if hs == 0 or (sp < cnt[C_SLEN] and queue.sf[sp, 0] <= queue.hf[0, 0]):
@@ -257,8 +256,7 @@ def _queue_push(queue, ver, cnt, fst, c, u, v):
 
 @njit(cache=True, _nrt=False)
 def _queue_push_raw(queue, cnt, fst, c, uv, tag):
-    """Queue (c, uv, tag); the pool must have a free block for a new one (:func:`blocks_for`).
-    Calls nothing (see :func:`_pop_fast`)."""
+    """Queue (c, uv, tag); the pool must have a free block for a new one (:func:`blocks_for`)."""
     c = c + 0.0  # no -0.0: its bits would sort last
     b = np.float64(c).view(np.int64) >> 50  # bucket(c), inline
     if b <= cnt[C_BUCKET]:
