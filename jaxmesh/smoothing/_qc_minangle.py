@@ -119,12 +119,9 @@ def _outside(px, py, n, nx, ny, h):
     return False
 
 
-@njit(cache=True)
-def _clip_level(px, py, pl, n, qx, qy, ql, ax, ay, bx, by, k, c, s):
-    """Clip P by the 2k corner halfplanes at the level whose cosine / sine are (c, s) (labels 3i + 1, 3i + 2)."""
-    if n == 0:
-        return 0
-    # P's bounding box: a halfplane that holds the whole box needs no per-vertex test
+@njit(cache=True, inline="always")
+def _box(px, py, n):
+    """(min x, max x, min y, max y) of the polygon (px, py)[:n], n >= 1."""
     lx = hx = px[0]
     ly = hy = py[0]
     for j in range(1, n):
@@ -132,6 +129,16 @@ def _clip_level(px, py, pl, n, qx, qy, ql, ax, ay, bx, by, k, c, s):
         hx = max(hx, px[j])
         ly = min(ly, py[j])
         hy = max(hy, py[j])
+    return lx, hx, ly, hy
+
+
+@njit(cache=True)
+def _clip_level(px, py, pl, n, qx, qy, ql, ax, ay, bx, by, k, c, s):
+    """Clip P by the 2k corner halfplanes at the level whose cosine / sine are (c, s) (labels 3i + 1, 3i + 2)."""
+    if n == 0:
+        return 0
+    # P's bounding box: a halfplane that holds the whole box needs no per-vertex test
+    lx, hx, ly, hy = _box(px, py, n)
     mx, my = 0.5 * (lx + hx), 0.5 * (ly + hy)
     wx2, wy2 = 0.5 * (hx - lx), 0.5 * (hy - ly)
     for i in range(k):
@@ -196,6 +203,15 @@ def _value(x, y, ax, ay, bx, by, k):
     return math.atan2(best_two_a, best_d), arg, at_x
 
 
+@njit(cache=True, inline="always")
+def _disk(ax, ay, bx, by, i, c, s):
+    """(centre x, centre y, radius) of triangle i's disk of angles at x >= the level (cos c, sin s)."""
+    ex, ey = bx[i] - ax[i], by[i] - ay[i]
+    cot = c / s
+    return (0.5 * (ax[i] + bx[i]) - 0.5 * ey * cot, 0.5 * (ay[i] + by[i]) + 0.5 * ex * cot,
+            0.5 * math.sqrt(ex * ex + ey * ey) / s)
+
+
 @njit(cache=True)
 def _disk_misses(px, py, n, ox, oy, r):
     """Does the disk (o, r) miss the convex polygon (ccw or cw) (px, py)[:n] entirely?"""
@@ -236,13 +252,9 @@ def _certified(px, py, pl, n, qx, qy, ql, rx, ry, rl, ax, ay, bx, by, k, level):
     m = _clip_level(rx, ry, rl, n, qx, qy, ql, ax, ay, bx, by, k, c, s)
     if m < 3:
         return True
-    cot = c / s
     for i in range(k):
-        ex, ey = bx[i] - ax[i], by[i] - ay[i]
-        L = math.sqrt(ex * ex + ey * ey)
-        ox = 0.5 * (ax[i] + bx[i]) - 0.5 * ey * cot
-        oy = 0.5 * (ay[i] + by[i]) + 0.5 * ex * cot
-        if _disk_misses(rx, ry, m, ox, oy, L / (2.0 * s)):
+        ox, oy, r = _disk(ax, ay, bx, by, i, c, s)
+        if _disk_misses(rx, ry, m, ox, oy, r):
             return True
     return False
 
@@ -301,13 +313,53 @@ def _newton3(ax, ay, bx, by, l0, l1, l2, x, y, t, scale):
     return x, y, math.isfinite(x) and math.isfinite(y)
 
 
-@njit(cache=True)
-def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, ptol, max_iter):
-    """Maximise F over the star (coordinates relative to the start point, which is the origin).
+@njit(cache=True, inline="always")
+def _centroid(px, py, n):
+    """(twice the signed area, centroid x, centroid y) of the polygon (px, py)[:n] (centroid 0 if flat)."""
+    area2 = 0.0
+    sx = 0.0
+    sy = 0.0
+    x0, y0 = px[0], py[0]
+    for i in range(1, n - 1):
+        x1, y1 = px[i] - x0, py[i] - y0
+        x2, y2 = px[i + 1] - x0, py[i + 1] - y0
+        cr = x1 * y2 - x2 * y1
+        area2 += cr
+        sx += cr * (x1 + x2)
+        sy += cr * (y1 + y2)
+    if area2 == 0.0:
+        return 0.0, 0.0, 0.0
+    return area2, x0 + sx / (3.0 * area2), y0 + sy / (3.0 * area2)
 
-    Returns (x, y, F there, F at the origin, iterations, status)."""
-    q0, _, _ = _value(0.0, 0.0, ax, ay, bx, by, k)
-    # the star's bounding box and radius
+
+@njit(cache=True, inline="always")
+def _three_labels(pl, n):
+    """The constraints P's edges lie on when they are exactly three (else -1s)."""
+    l0 = l1 = l2 = -1
+    m3 = 0
+    for j in range(n):
+        lab = pl[j]
+        if lab < 0:
+            return -1, -1, -1
+        if lab != l0 and lab != l1 and lab != l2:
+            if m3 == 0:
+                l0 = lab
+            elif m3 == 1:
+                l1 = lab
+            elif m3 == 2:
+                l2 = lab
+            else:
+                return -1, -1, -1
+            m3 += 1
+    if m3 != 3:
+        return -1, -1, -1
+    return l0, l1, l2
+
+
+@njit(cache=True)
+def _start(ax, ay, bx, by, k, q0, px, py, pl):
+    """The first box of P (the star's box, cut to the common box of the k disks at level q0 > 0: every
+    better point is in each of them); returns the star's radius."""
     lox = hix = ax[0]
     loy = hiy = ay[0]
     for i in range(k):
@@ -317,14 +369,9 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
         hiy = max(hiy, ay[i], by[i])
     radius = 0.5 * math.sqrt((hix - lox) ** 2 + (hiy - loy) ** 2)
     if q0 > 0.0:
-        # every better point is in each triangle's disk of angles at x >= q0: start from the common box
         s0, c0 = math.sin(q0), math.cos(q0)
-        cot = c0 / s0
         for i in range(k):
-            ex, ey = bx[i] - ax[i], by[i] - ay[i]
-            r = 0.5 * math.sqrt(ex * ex + ey * ey) / s0
-            ox = 0.5 * (ax[i] + bx[i]) - 0.5 * ey * cot
-            oy = 0.5 * (ay[i] + by[i]) + 0.5 * ex * cot
+            ox, oy, r = _disk(ax, ay, bx, by, i, c0, s0)
             lox = max(lox, ox - r)
             hix = min(hix, ox + r)
             loy = max(loy, oy - r)
@@ -338,15 +385,53 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
     px[3], py[3] = lox, hiy
     for j in range(4):
         pl[j] = -1
-    n = 4
+    return radius
+
+
+@njit(cache=True)
+def _miss_cut(ax, ay, bx, by, cx, cy, q, f, arg, at_x):
+    """The cut after a query (cx, cy) that is no better than q (F = f there, active angle ``at_x`` of
+    triangle ``arg``): (nx, ny, h, label, ok) for {n . z <= h}; ok False where there is nothing to cut by."""
+    i = arg
+    if f < 0.0:
+        # outside the kernel (rounding at P's boundary): the violated orientation
+        ex, ey = bx[i] - ax[i], by[i] - ay[i]
+        return ey, -ex, ey * ax[i] - ex * ay[i], -2, True
+    if at_x == 0 and q > 0.0:
+        # the angle at x is active: the tangent of its disk at level q (deep: the query is outside)
+        ox, oy, r = _disk(ax, ay, bx, by, i, math.cos(q), math.sin(q))
+        ux, uy = cx - ox, cy - oy
+        du = math.sqrt(ux * ux + uy * uy)
+        if du == 0.0:
+            return 0.0, 0.0, 0.0, -2, False
+        nx, ny = ux / du, uy / du
+        return nx, ny, min(nx * ox + ny * oy + r, nx * cx + ny * cy), 3 * i, True
+    # a corner angle is active at the query (rounding, or q <= 0): its level line through the query
+    if at_x == 1:
+        # angle at a grows away from (b - a): keep cross(c - a, z - a) >= 0
+        ux, uy = cx - ax[i], cy - ay[i]
+        return uy, -ux, uy * ax[i] - ux * ay[i], 3 * i + 1, True
+    if at_x == 2:
+        # angle at b grows away from (a - b): keep cross(c - b, z - b) <= 0
+        ux, uy = cx - bx[i], cy - by[i]
+        return -uy, ux, -uy * bx[i] + ux * by[i], 3 * i + 2, True
+    # F = 0 at the query with no positive level yet: a degenerate star
+    return 0.0, 0.0, 0.0, -2, False
+
+
+@njit(cache=True)
+def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, ptol, max_iter):
+    """Maximise F over the star (coordinates relative to the start point, which is the origin).
+
+    Returns (x, y, F there, F at the origin, iterations, status)."""
+    q0, _, _ = _value(0.0, 0.0, ax, ay, bx, by, k)
+    radius = _start(ax, ay, bx, by, k, q0, px, py, pl)
     best_x, best_y = 0.0, 0.0
     q = q0
-    if q0 > 0.0:
-        # the corner halfplanes at a positive level imply the kernel (each pair bounds a cone beyond the edge)
-        n = _clip_level(px, py, pl, n, qx, qy, ql, ax, ay, bx, by, k, math.cos(q), math.sin(q))
-    else:
-        # the kernel: positive orientation of every triangle (the level-0 corner halfplanes)
-        n = _clip_level(px, py, pl, n, qx, qy, ql, ax, ay, bx, by, k, 1.0, 0.0)
+    # the corner halfplanes at a positive level imply the kernel (each pair bounds a cone beyond the edge);
+    # at level 0 they are the kernel (positive orientation of every triangle)
+    c, s = (math.cos(q), math.sin(q)) if q0 > 0.0 else (1.0, 0.0)
+    n = _clip_level(px, py, pl, 4, qx, qy, ql, ax, ay, bx, by, k, c, s)
     thresh = ptol * radius
     it = 0
     status = BUDGET
@@ -356,51 +441,18 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
         if n < 3:
             status = EMPTY
             break
-        # centroid and diameter (bounding box diagonal) of P
-        area2 = 0.0
-        sx = 0.0
-        sy = 0.0
-        x0, y0 = px[0], py[0]
-        blx = bhx = x0
-        bly = bhy = y0
-        for i in range(1, n - 1):
-            x1, y1 = px[i] - x0, py[i] - y0
-            x2, y2 = px[i + 1] - x0, py[i + 1] - y0
-            cr = x1 * y2 - x2 * y1
-            area2 += cr
-            sx += cr * (x1 + x2)
-            sy += cr * (y1 + y2)
-        for i in range(1, n):
-            blx = min(blx, px[i])
-            bhx = max(bhx, px[i])
-            bly = min(bly, py[i])
-            bhy = max(bhy, py[i])
+        blx, bhx, bly, bhy = _box(px, py, n)
         if (bhx - blx) ** 2 + (bhy - bly) ** 2 <= thresh * thresh:
             status = SMALL
             break
+        area2, cx, cy = _centroid(px, py, n)
         if area2 == 0.0:
             cx, cy = 0.5 * (blx + bhx), 0.5 * (bly + bhy)
-        else:
-            cx, cy = x0 + sx / (3.0 * area2), y0 + sy / (3.0 * area2)
         if newton and q > 0.0:
             # when P's edges lie on exactly three constraints, they meet at the optimum if nothing else binds
             # there: Newton on "three angles equal" from the centroid (a wrong guess costs one step)
-            l0 = l1 = l2 = -1
-            m3 = 0
-            for j in range(n):
-                lab = pl[j]
-                if lab < 0:
-                    m3 = 4
-                    break
-                if lab != l0 and lab != l1 and lab != l2:
-                    if m3 == 0:
-                        l0 = lab
-                    elif m3 == 1:
-                        l1 = lab
-                    elif m3 == 2:
-                        l2 = lab
-                    m3 += 1
-            if m3 == 3:
+            l0, l1, l2 = _three_labels(pl, n)
+            if l2 >= 0:
                 nx_, ny_, ok = _newton3(ax, ay, bx, by, l0, l1, l2, cx, cy, q, 1e-3 * thresh)
                 if ok:
                     cx, cy = nx_, ny_
@@ -418,13 +470,9 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
             if at_x == 0 and q > 0.0:
                 # the angle at x is active: the query is on its disk at level q; cut by the tangent there
                 # (a central cut, so P shrinks by 5/9 in area whatever the query's value)
-                i = arg
-                ex, ey = bx[i] - ax[i], by[i] - ay[i]
-                cot = c / s
-                ox = 0.5 * (ax[i] + bx[i]) - 0.5 * ey * cot
-                oy = 0.5 * (ay[i] + by[i]) + 0.5 * ex * cot
+                ox, oy, _ = _disk(ax, ay, bx, by, arg, c, s)
                 nx, ny = cx - ox, cy - oy
-                n = _cut(px, py, pl, n, qx, qy, ql, nx, ny, nx * cx + ny * cy, 3 * i)
+                n = _cut(px, py, pl, n, qx, qy, ql, nx, ny, nx * cx + ny * cy, 3 * arg)
             # certify once the gain is small (a centroid step gains at least a third of the gap when the
             # optimum is a vertex of three corner levels; the test is exact either way)
             if q > 0.0 and gain <= 2.0 * vtol and _certified(px, py, pl, n, qx, qy, ql, rx, ry, rl,
@@ -432,49 +480,9 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
                 status = CERTIFIED
                 break
             continue
-        if f < 0.0:
-            # outside the kernel (rounding at P's boundary): cut by the violated orientation
-            i = arg
-            ex, ey = bx[i] - ax[i], by[i] - ay[i]
-            nx, ny = ey, -ex
-            h = nx * ax[i] + ny * ay[i]
-            lab = -2
-        elif at_x == 0 and q > 0.0:
-            # the angle at x of triangle arg is active: cut by the tangent of its disk at level q
-            i = arg
-            ex, ey = bx[i] - ax[i], by[i] - ay[i]
-            L = math.sqrt(ex * ex + ey * ey)
-            s = math.sin(q)
-            cot = math.cos(q) / s
-            ox = 0.5 * (ax[i] + bx[i]) - 0.5 * ey * cot
-            oy = 0.5 * (ay[i] + by[i]) + 0.5 * ex * cot
-            ux, uy = cx - ox, cy - oy
-            du = math.sqrt(ux * ux + uy * uy)
-            if du == 0.0:
-                status = BUDGET
-                break
-            nx, ny = ux / du, uy / du
-            h = min(nx * ox + ny * oy + L / (2.0 * s), nx * cx + ny * cy)
-            lab = 3 * i
-        else:
-            # a corner angle is active at the query (rounding, or q <= 0): cut by its level line through
-            # the query (the better points are on its far side)
-            i = arg
-            if at_x == 1:
-                # angle at a grows away from (b - a): keep cross(c - a, z - a) >= 0
-                ux, uy = cx - ax[i], cy - ay[i]
-                nx, ny = uy, -ux
-                h = nx * ax[i] + ny * ay[i]
-                lab = 3 * i + 1
-            elif at_x == 2:
-                # angle at b grows away from (a - b): keep cross(c - b, z - b) <= 0
-                ux, uy = cx - bx[i], cy - by[i]
-                nx, ny = -uy, ux
-                h = nx * bx[i] + ny * by[i]
-                lab = 3 * i + 2
-            else:
-                # F = 0 at the query with no positive level yet: a degenerate star, nothing to cut by
-                break
+        nx, ny, h, lab, ok = _miss_cut(ax, ay, bx, by, cx, cy, q, f, arg, at_x)
+        if not ok:
+            break
         n = _cut(px, py, pl, n, qx, qy, ql, nx, ny, h, lab)
         if q > 0.0 and (it & 3) == 0 and _certified(px, py, pl, n, qx, qy, ql, rx, ry, rl,
                                                      ax, ay, bx, by, k, q + vtol):
@@ -484,19 +492,8 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
         # the centre of what is left: where the optimum is a segment (or flat), P at the final level is a
         # sliver along it, and its centroid is the middle of the optimal set, with the most room left to
         # the other constraints (the neighbours solved next get more room); taken only if not worse
-        area2 = 0.0
-        sx = 0.0
-        sy = 0.0
-        x0, y0 = px[0], py[0]
-        for i in range(1, n - 1):
-            x1, y1 = px[i] - x0, py[i] - y0
-            x2, y2 = px[i + 1] - x0, py[i + 1] - y0
-            cr = x1 * y2 - x2 * y1
-            area2 += cr
-            sx += cr * (x1 + x2)
-            sy += cr * (y1 + y2)
+        area2, cx, cy = _centroid(px, py, n)
         if area2 != 0.0:
-            cx, cy = x0 + sx / (3.0 * area2), y0 + sy / (3.0 * area2)
             f, _, _ = _value(cx, cy, ax, ay, bx, by, k)
             if f >= q:
                 q = f
