@@ -270,8 +270,9 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
             if status != 0:
                 raise MeshError(f"Lawson flips did not finish within {cap} flips (overlapping triangulation?)")
             if tri_before is not None and nf:
-                dirty[tri[(tri != tri_before).any(axis=1)].ravel()] = True
-                dirty[tri_before[(tri != tri_before).any(axis=1)].ravel()] = True
+                changed = (tri != tri_before).any(axis=1)  # flipped triangles: their stars changed
+                dirty[tri[changed].ravel()] = True
+                dirty[tri_before[changed].ravel()] = True
         per["max_move"].append(max_move)
         per["reverted"].append(rejected)
         per["flips"].append(int(nf))
