@@ -40,6 +40,7 @@ from .._kernels import lawson as _lk
 from .._numba import kernel_array
 from ..mesh import TriMesh, check_tiny, trusted
 from . import _kernels as _k
+from . import _pack_kernels as _pk
 from .insertion import insertion_value
 
 __all__ = ["refine", "RefineInfo", "default_max_steiner"]
@@ -400,7 +401,7 @@ def refine_cdt(cdt, *, min_angle=None, max_area=None, size=None, size_is_area=Fa
         fixed = np.full(len(region), np.inf)
     if opts.max_area is not None:
         fixed = np.minimum(fixed, float(opts.max_area))
-    m, domain_area, ratio, bounded, diag2 = _k.cdt_summary(cdt.x, cdt.y, cdt.tri, cdt.alive, fixed)
+    m, domain_area, ratio, bounded, diag2 = _pk.cdt_summary(cdt.x, cdt.y, cdt.tri, cdt.alive, fixed)
     seg_src = cdt.pslg.segments
     table = {"source": np.arange(len(seg_src), dtype=np.int64)}
     table.update(cdt.pslg.segment_data)
@@ -414,7 +415,7 @@ def refine_cdt(cdt, *, min_angle=None, max_area=None, size=None, size_is_area=Fa
     max_steiner, vcap, cap = _capacities(opts, n, m, domain_area, ratio, bounded,
                                          float(fixed.min()) if len(fixed) else np.inf, size_smallest)
     st = _State(points, m, vcap, cap)
-    P, piece_src, piece_tri = _k.pack_cdt(cdt.tri, cdt.nbr, cdt.con, cdt.alive, region, fixed, st.X, st.M, st.F,
+    P, piece_src, piece_tri = _pk.pack_cdt(cdt.tri, cdt.nbr, cdt.con, cdt.alive, region, fixed, st.X, st.M, st.F,
                                           st.V, n)
     return _refine_packed(opts, st, P, piece_src, piece_tri, points, cdt.point_data, table,
                           "max_area" in cdt.cell_data, max_steiner, diag2, cdt.info)
@@ -481,7 +482,7 @@ def _refine_packed(opts: _Options, st: _State, P, piece_src, piece_tri, points, 
     n = len(points)
     m = int(st.state[_k.S_NTRI])
     theta = opts.theta
-    pang, vang = _k.piece_angles(st.X, st.M[:m], st.V, P, piece_tri, max(opts.shell_angle, SMALL_INPUT_ANGLE), n)
+    pang, vang = _pk.piece_angles(st.X, st.M[:m], st.V, P, piece_tri, max(opts.shell_angle, SMALL_INPUT_ANGLE), n)
     lens = 45.0 if opts.conforming else min(max(theta, 0.0), 45.0)
     par = np.array([
         math.sin(math.radians(theta)) ** 2,
@@ -579,7 +580,7 @@ def _output(n, point_data_in, table, has_max_area, st: _State, P, piece_src, van
     k = int(st.state[_k.S_NTRI])
     points = st.X[:nv]  # a view (C-contiguous rows): the refinement is done with X
     sin2 = math.sin(math.radians(theta)) ** 2
-    tri, edges, seg_rows, exempt, unresolved, apex, why, n_seg = _k.output_arrays(st.X, st.M, st.F, st.V, P,
+    tri, edges, seg_rows, exempt, unresolved, apex, why, n_seg = _pk.output_arrays(st.X, st.M, st.F, st.V, P,
                                                                                   piece_src, k, nv, n, sin2)
     segment_data = {key: np.asarray(val)[seg_rows] for key, val in table.items()}
     point_data = {}
