@@ -169,3 +169,119 @@ def test_mesh_stars_vs_jax_solver():
         ang = min_angle(np.r_[p, [x[i]]], np.array(rows), x[i])[0]
         assert ang == pytest.approx(np.degrees(max(q[i], q0[i])), abs=1e-9)
         assert ang >= max(ref.quality[i], ref.start[i]) - slack
+
+
+#: 2 rings around a boundary vertex (index 8, on a straight boundary line, 5 triangles: all five angles at it
+#: 36 = 180 / 5 degrees) of the cdt_kidney mesh at which 10 exact sweeps stalled before the flip-seeking end
+#: (coordinates relative to it); vertex 11's optimum is a segment along the ray from it that reaches past
+#: the point where the edge 11-8 stops being Delaunay
+STALL_POINTS = np.array([
+    [0.021805035860473332, 0.008555787613414578],
+    [-0.019464805197106028, -0.007637535671510154],
+    [0.022055428790486165, -0.012518479210412048],
+    [0.01781144233305998, -0.024390151976914742],
+    [0.0010784922540127972, -0.01802594838896132],
+    [0.00773896822295983, -0.02436798018596531],
+    [-0.003047644072161404, -0.030337131943919626],
+    [0.02687185029354655, -0.003894979797273379],
+    [0.0, 0.0],
+    [0.01065503586047356, 0.0041807876134145605],
+    [0.016056476629572103, -0.004175244818397594],
+    [0.011304253659047525, -0.013750317338859563],
+    [-0.013080299856684352, -0.01992025240405848],
+    [-0.01164496413952687, -0.004569212386585475],
+    [-0.00764085122879532, -0.011958655434801013],
+])
+STALL_TRIS = np.array([
+    [11, 10, 8], [10, 2, 7], [12, 6, 4], [6, 5, 4], [11, 4, 5], [11, 8, 4],
+    [11, 2, 10], [10, 9, 8], [10, 7, 0], [10, 0, 9], [11, 3, 2], [11, 5, 3],
+    [14, 1, 12], [14, 13, 1], [14, 12, 4], [14, 4, 8], [14, 8, 13],
+], np.int64)
+
+
+def test_flip_seeking_end_on_a_capped_segment_optimum():
+    """Vertex 11 of the stalled patch: its value is capped by the 36-degree angles at vertex 8 (their sum is
+    constant along the ray from 8), the exact answer is an equal-value point further out on that ray where
+    the edge to 8 is not Delaunay, never below the JAX solver's value."""
+    pts, tris = STALL_POINTS, STALL_TRIS
+    off, ids = _ck.vertex_cells_csr(tris, len(pts))
+    tol = 1e-3
+    x, q, q0, it, st = _qm.place_min_angle(pts, tris, off, ids, np.array([11], np.int64), _qc_run.EXACT_VTOL * tol,
+                                           _qc_run.EXACT_PTOL * tol, _qc_run.EXACT_MAX_ITER)
+    assert np.degrees(q0[0]) == pytest.approx(36.0, abs=1e-3)
+    assert q[0] >= q0[0] and not np.array_equal(x[0], pts[11])  # moved, no worse
+    # the two triangles on the edge 11-8 and the angles opposite it (at 10 and at 4) at the new point
+    p = pts.copy()
+    p[11] = x[0]
+
+    def ang(a, b, c):
+        u, w = p[b] - p[a], p[c] - p[a]
+        return np.arctan2(abs(u[0] * w[1] - u[1] * w[0]), u @ w)
+
+    assert ang(10, 11, 8) + ang(4, 8, 11) > np.pi  # not Delaunay: the Lawson flips remove the edge
+    rows = [[len(p), int(c[(j + 1) % 3]), int(c[(j + 2) % 3])]
+            for c in tris[ids[off[11]:off[11 + 1]]] for j in [int(np.flatnonzero(c == 11)[0])]]
+    got = min_angle(np.r_[pts, [x[0]]], np.array(rows), x[0])[0]
+    fixed = np.array([[pts[r[1]], pts[r[2]]] for r in rows])
+    ref = jaxmesh.optimal_position(fixed.reshape(-1, 2), "min-angle", faces=np.arange(2 * len(rows)).reshape(-1, 2),
+                                   x0=pts[11], tol=tol)
+    assert got >= max(float(ref.quality), float(ref.start)) - np.degrees(_qc_run.EXACT_VTOL * tol)
+
+
+@pytest.mark.parametrize("boundary", ["fixed", "slide"])
+def test_stalled_patch_smoothing_not_below_jax(monkeypatch, boundary):
+    """Smoothing the stalled patch: the exact path gets past 36 degrees (vertex 8 loses an edge) and is not
+    below the JAX path (the exact path stayed at 36.0 here before the flip-seeking end)."""
+    got = {}
+    for exact in (False, True):
+        monkeypatch.setattr(_qc_run, "USE_EXACT", exact)
+        p, t, info = jaxmesh.smooth(STALL_POINTS, STALL_TRIS, method="quasiconvex", iterations=4, boundary=boundary,
+                                    return_info=True)
+        got[exact] = float(info.history["min_angle"][-1])
+        assert got[exact] >= float(info.history["min_angle"][0]) - 1e-9
+    assert got[True] > 36.5
+    assert got[True] >= got[False] - 0.1
+
+
+def test_lookahead_never_worse_than_the_start():
+    """place_min_angle(lookahead=True) on every interior star of a jittered grid: the reported value is the
+    point's value in the current mesh and never below the start; a look-ahead answer (differs from the plain
+    one) is strictly better than the start and leaves an edge of the star non-Delaunay."""
+    rng = np.random.default_rng(11)
+    k = 10
+    g = np.linspace(0.0, 1.0, k)
+    X, Y = np.meshgrid(g, g)
+    p = np.c_[X.ravel(), Y.ravel()]
+    inner = (p[:, 0] > 0) & (p[:, 0] < 1) & (p[:, 1] > 0) & (p[:, 1] < 1)
+    p[inner] += rng.uniform(-0.35, 0.35, (inner.sum(), 2)) / (k - 1)
+    t = np.asarray(jaxmesh.delaunay(p), np.int64)
+    e1, e2 = p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]]
+    neg = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
+    t[neg] = t[neg][:, [0, 2, 1]]
+    pts = np.ascontiguousarray(p)
+    off, ids = _ck.vertex_cells_csr(t, len(p))
+    verts = np.flatnonzero(inner).astype(np.int64)
+    tol = 1e-3
+    args = (pts, t, off, ids, verts, _qc_run.EXACT_VTOL * tol, _qc_run.EXACT_PTOL * tol, _qc_run.EXACT_MAX_ITER)
+    x0, q0_, _, _, _ = _qm.place_min_angle(*args)
+    x, q, q0, it, st = _qm.place_min_angle(*args, True)
+    n_ahead = 0
+    for i, v in enumerate(verts):
+        rows = [[len(p), int(c[(j + 1) % 3]), int(c[(j + 2) % 3])]
+                for c in t[ids[off[v]:off[v + 1]]] for j in [int(np.flatnonzero(c == v)[0])]]
+        ang = min_angle(np.r_[p, [x[i]]], np.array(rows), x[i])[0]
+        assert ang == pytest.approx(np.degrees(max(q[i], q0[i])), abs=1e-9)
+        assert q[i] >= q0[i]
+        if not np.array_equal(x[i], x0[i]):
+            n_ahead += 1
+            assert q[i] > q0[i]
+            z = x[i]
+
+            def ang(a, b, c):
+                u, w = b - a, c - a
+                return np.arctan2(abs(u[0] * w[1] - u[1] * w[0]), u @ w)
+
+            # some edge z-B (triangles (z, a, B), (z, B, b)) has opposite angles adding up to more than pi
+            assert any(ang(p[r1[1]], z, p[r1[2]]) + ang(p[r2[2]], p[r2[1]], z) > np.pi
+                       for r1 in rows for r2 in rows if r1[2] == r2[1])
+    assert n_ahead > 0

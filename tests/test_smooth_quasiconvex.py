@@ -115,13 +115,14 @@ def _one_colour(grid):
     return tris, movers, fixed
 
 
-def test_batched_sweep_matches_one_star_at_a_time(grid):
+def test_batched_sweep_matches_one_star_at_a_time(grid, monkeypatch):
     """The vertices of one colour (an independent set) solved in one batch == star by star.
 
     The optimum of a max-min-angle star can be a segment (two angles at one fixed
     vertex that add up to a constant are equal all along its bisector), so the
     stars' worst angles are compared, not the positions.
     """
+    monkeypatch.setattr(_qc_run, "USE_EXACT", True)  # the exact path is off by default
     tris, movers, fixed = _one_colour(grid)
     tol = 1e-3
     out, info = _smooth(grid, method="quasiconvex", iterations=1, flips=False, placement_tol=tol, fixed=fixed, return_info=True)

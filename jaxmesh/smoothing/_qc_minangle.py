@@ -51,6 +51,13 @@ CERTIFIED, SMALL, EMPTY, BUDGET, INFEASIBLE = 0, 1, 2, 3, 4
 NEWTON_STEPS = 4
 #: end at the centroid of the final localisation polygon when it is not worse (the middle of a segment optimum)
 CENTRE = True
+#: where the optimum is a segment along a ray from a fixed vertex B (the two angles at B beside the edge x-B are
+#: the tied minimum: their sum is constant, so B's angle sum / valence caps the value, e.g. 180 / 5 = 36 degrees
+#: at a boundary vertex of 5 triangles), end on the ray where the edge x-B is no longer Delaunay, if the optimal
+#: segment reaches that far: the Lawson flips then remove it and lower B's valence, the only way past the cap
+FLIP_SEEK = True
+#: how far past the Delaunay threshold (radians of the opposite angles' sum) the flip-seeking end must be
+FLIP_MARGIN = 1e-6
 
 
 @njit(cache=True, inline="always")
@@ -419,11 +426,87 @@ def _miss_cut(ax, ay, bx, by, cx, cy, q, f, arg, at_x):
     return 0.0, 0.0, 0.0, -2, False
 
 
+@njit(cache=True, inline="always")
+def _angle(px, py, qx, qy, rx, ry):
+    """The angle at p of the triangle (p, q, r), in [0, pi]."""
+    ux, uy = qx - px, qy - py
+    vx, vy = rx - px, ry - py
+    return math.atan2(abs(ux * vy - uy * vx), ux * vx + uy * vy)
+
+
+@njit(cache=True, inline="always")
+def _opp(ax, ay, bx, by, i, j, cx, cy, ux, uy, t):
+    """At z = c + t u: the angles opposite the edge z-c (at a_i in triangle i, at b_j in triangle j, both
+    with c = b_i = a_j) minus pi; positive where that edge is not Delaunay."""
+    zx, zy = cx + t * ux, cy + t * uy
+    return _angle(ax[i], ay[i], zx, zy, cx, cy) + _angle(bx[j], by[j], cx, cy, zx, zy) - math.pi
+
+
 @njit(cache=True)
-def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, ptol, max_iter):
+def _flip_end(ax, ay, bx, by, k, x, y, q, vtol):
+    """The flip-seeking end (see FLIP_SEEK) from the optimal point (x, y) of value q: (x', y', found).
+
+    Looks for triangles i, j with b_i = a_j = B whose angles at B are both within a few vtol of q (then F
+    is constant along the ray from B through x while the other angles allow it), finds the far end of
+    {t : F(B + t u) >= q} on that ray by bisection and, when the edge x-B is not Delaunay there (the angles
+    opposite it, at a_i and at b_j, add up to more than pi), returns the middle between the Delaunay threshold
+    and that far end."""
+    for i in range(k):
+        if _angle(bx[i], by[i], x, y, ax[i], ay[i]) > q + 4.0 * vtol:
+            continue
+        for j in range(k):
+            if j == i or ax[j] != bx[i] or ay[j] != by[i]:
+                continue
+            if _angle(ax[j], ay[j], bx[j], by[j], x, y) > q + 4.0 * vtol:
+                continue
+            cx, cy = bx[i], by[i]
+            ux, uy = x - cx, y - cy
+            t0 = math.sqrt(ux * ux + uy * uy)
+            if t0 == 0.0:
+                return x, y, False
+            ux, uy = ux / t0, uy / t0
+            # the far end: F >= q on [t0, lo], F < q (or outside the kernel) at hi
+            lo, hi = t0, 2.0 * t0
+            for _ in range(60):
+                f, _, _ = _value(cx + hi * ux, cy + hi * uy, ax, ay, bx, by, k)
+                if f < q:
+                    break
+                lo, hi = hi, 2.0 * hi
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                f, _, _ = _value(cx + mid * ux, cy + mid * uy, ax, ay, bx, by, k)
+                if f >= q:
+                    lo = mid
+                else:
+                    hi = mid
+            far = lo
+
+            if far <= t0 or _opp(ax, ay, bx, by, i, j, cx, cy, ux, uy, far) <= FLIP_MARGIN:
+                return x, y, False
+            # the Delaunay threshold (the opposite angles grow along the ray): bisection in [t0, far]
+            a, b = t0, far
+            if _opp(ax, ay, bx, by, i, j, cx, cy, ux, uy, a) > FLIP_MARGIN:
+                b = a
+            for _ in range(60):
+                mid = 0.5 * (a + b)
+                if _opp(ax, ay, bx, by, i, j, cx, cy, ux, uy, mid) > FLIP_MARGIN:
+                    b = mid
+                else:
+                    a = mid
+            t = 0.5 * (b + far)
+            zx, zy = cx + t * ux, cy + t * uy
+            f, _, _ = _value(zx, zy, ax, ay, bx, by, k)
+            if f >= q and _opp(ax, ay, bx, by, i, j, cx, cy, ux, uy, t) > FLIP_MARGIN:
+                return zx, zy, True
+            return x, y, False
+    return x, y, False
+
+
+@njit(cache=True)
+def _solve_core(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, ptol, max_iter):
     """Maximise F over the star (coordinates relative to the start point, which is the origin).
 
-    Returns (x, y, F there, F at the origin, iterations, status)."""
+    Returns (x, y, F there, F at the origin, iterations, status, flip: (x, y) is the flip-seeking end)."""
     q0, _, _ = _value(0.0, 0.0, ax, ay, bx, by, k)
     radius = _start(ax, ay, bx, by, k, q0, px, py, pl)
     best_x, best_y = 0.0, 0.0
@@ -498,19 +581,85 @@ def _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, pto
             if f >= q:
                 q = f
                 best_x, best_y = cx, cy
+    flip = False
+    if FLIP_SEEK and q > 0.0:
+        fx, fy, flip = _flip_end(ax, ay, bx, by, k, best_x, best_y, q, vtol)
+        if flip:
+            f, _, _ = _value(fx, fy, ax, ay, bx, by, k)
+            q = f
+            best_x, best_y = fx, fy
     if q0 <= 0.0 and q <= 0.0:
         status = INFEASIBLE
-    return best_x, best_y, q, q0, it, status
+    return best_x, best_y, q, q0, it, status, flip
 
 
 @njit(cache=True)
-def place_min_angle(points, cells, off, ids, verts, vtol, ptol, max_iter):
+def _lookahead(ax, ay, bx, by, k, fax, fay, fbx, fby, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, ptol, max_iter,
+               q0, q):
+    """The flip look-ahead (see place_min_angle's ``lookahead``): (x, y, F there, found).
+
+    For each edge x-B between triangles i = (x, a_i, B) and j = (x, B, b_j): the star with that edge flipped
+    (triangle (x, a_i, b_j) for the two; (a_i, B, b_j) is fixed) is solved too; its optimum is taken when it
+    is better than q by more than vtol (with (a_i, B, b_j)'s own smallest angle), the edge x-B is not Delaunay
+    there (so the Lawson flips remove it) and the current star is still better there than at the start (so
+    the move is no worse if the flip does not happen)."""
+    bx_, by_, bq = 0.0, 0.0, q
+    found = False
+    for i in range(k):
+        for j in range(k):
+            if j == i or ax[j] != bx[i] or ay[j] != by[i]:
+                continue
+            cx, cy = bx[i], by[i]
+            # (a_i, B, b_j) counter-clockwise (else the quad is not convex at B) and better than q
+            if (cx - ax[i]) * (by[j] - ay[i]) - (cy - ay[i]) * (bx[j] - ax[i]) <= 0.0:
+                continue
+            c_b = min(_angle(ax[i], ay[i], cx, cy, bx[j], by[j]), _angle(cx, cy, bx[j], by[j], ax[i], ay[i]),
+                      _angle(bx[j], by[j], ax[i], ay[i], cx, cy))
+            if c_b <= bq + vtol:
+                continue
+            m = 0
+            for u in range(k):
+                if u == i or u == j:
+                    continue
+                fax[m], fay[m], fbx[m], fby[m] = ax[u], ay[u], bx[u], by[u]
+                m += 1
+            fax[m], fay[m], fbx[m], fby[m] = ax[i], ay[i], bx[j], by[j]
+            m += 1
+            f, _, _ = _value(0.0, 0.0, fax, fay, fbx, fby, m)
+            if not f > 0.0:
+                continue  # the start is outside the flipped star's kernel (the solver starts inside)
+            zx, zy, qf, _, _, _, _ = _solve_core(fax, fay, fbx, fby, m, px, py, pl, qx, qy, ql, rx, ry, rl, vtol,
+                                                 ptol, max_iter)
+            val = min(qf, c_b)
+            if not val > bq + vtol:
+                continue
+            # not Delaunay at z: the angles opposite x-B (at a_i and at b_j) add up to more than pi
+            if (_angle(ax[i], ay[i], zx, zy, cx, cy) + _angle(bx[j], by[j], cx, cy, zx, zy)
+                    - math.pi <= FLIP_MARGIN):
+                continue
+            f, _, _ = _value(zx, zy, ax, ay, bx, by, k)
+            if not f > q0:
+                continue
+            bx_, by_, bq = zx, zy, val
+            found = True
+    if found:
+        f, _, _ = _value(bx_, by_, ax, ay, bx, by, k)
+        return bx_, by_, f, True
+    return 0.0, 0.0, q, False
+
+
+@njit(cache=True)
+def place_min_angle(points, cells, off, ids, verts, vtol, ptol, max_iter, lookahead=False):
     """Max-min-angle placement of each vertex of ``verts`` in its star (triangles, ccw).
 
     points (n, 2); cells (m, 3) counter-clockwise; off, ids: the vertex -> cells CSR.
     vtol: value tolerance (radians); ptol: diameter tolerance relative to the
-    star's radius; max_iter: cap on centroid steps per star.
-    Returns x (b, 2) the best point (the start where nothing is better), q (b,)
+    star's radius; max_iter: cap on centroid steps per star. lookahead: also solve each star with one of
+    its edges flipped and take that optimum when it is better, the flip will happen (the edge is not Delaunay
+    there) and the current star is still better than at the start (see :func:`_lookahead`); the answer is
+    then not the current star's optimum.
+    Returns x (b, 2) the best point (the start where nothing is better, except a flip-seeking end of the
+    same value, see FLIP_SEEK: then x differs from the start and q == q0), q (b,)
     F there, q0 (b,) F at the start (radians), iterations (b,), status (b,).
     """
     b = len(verts)
@@ -527,6 +676,10 @@ def place_min_angle(points, cells, off, ids, verts, vtol, ptol, max_iter):
     ay = np.empty(kmax)
     bx = np.empty(kmax)
     by = np.empty(kmax)
+    fax = np.empty(kmax)
+    fay = np.empty(kmax)
+    fbx = np.empty(kmax)
+    fby = np.empty(kmax)
     cap = 4 + 3 * kmax + max_iter + 8
     px = np.empty(cap)
     py = np.empty(cap)
@@ -553,9 +706,14 @@ def place_min_angle(points, cells, off, ids, verts, vtol, ptol, max_iter):
             bx[k] = points[bb, 0] - x0
             by[k] = points[bb, 1] - y0
             k += 1
-        x, y, q, q0, it, st = _solve_star(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol, ptol,
-                                            max_iter)
-        if q > q0:
+        x, y, q, q0, it, st, flip = _solve_core(ax, ay, bx, by, k, px, py, pl, qx, qy, ql, rx, ry, rl, vtol,
+                                                  ptol, max_iter)
+        if lookahead and not flip and q0 > 0.0:
+            lx, ly, lq, found = _lookahead(ax, ay, bx, by, k, fax, fay, fbx, fby, px, py, pl, qx, qy, ql, rx, ry, rl,
+                                           vtol, ptol, max_iter, q0, q)
+            if found:
+                x, y, q = lx, ly, lq
+        if q > q0 or (flip and q >= q0):
             out_x[s, 0] = x0 + x
             out_x[s, 1] = y0 + y
         else:

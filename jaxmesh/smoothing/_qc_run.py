@@ -9,16 +9,19 @@ every element of its star is positively oriented at the new point by the exact
 predicates. Between sweeps, exact Lawson flips (2D) make the mesh (constrained)
 Delaunay again, which also never lowers the smallest angle.
 
-Criterion "min-angle" in 2D (the default) takes a faster exact path for the free
-(not sliding) vertices: :func:`._qc_minangle.place_min_angle`, a numba solver that
+With ``USE_EXACT`` on, criterion "min-angle" in 2D (the default criterion) takes a faster exact path for
+the free (not sliding) vertices: :func:`._qc_minangle.place_min_angle`, a numba solver that
 keeps the polygon of better points exactly and certifies each star's value within
 ``placement_tol / 100`` radians, gathering each star itself, one colour per call.
 On that path the sweeps keep a queue (as Stellar does): a vertex is solved again
 only when its star changed since its last solve (a neighbour moved by more than
 ``QUEUE_FACTOR * placement_tol`` times the mean edge length, or a flip touched one
 of its triangles), since its certified optimum is otherwise still its optimum (up
-to about that much). The sliding vertices and every other criterion use the JAX
-solver (``USE_EXACT = False`` sends min-angle there too, for reference runs).
+to about that much). On that path a vertex also moves without a gain to the flip-seeking end of a segment
+optimum, and with flips on it looks one Lawson flip ahead (see :func:`._qc_minangle.place_min_angle`). The
+sliding vertices and every other criterion use the JAX
+solver. ``USE_EXACT`` switches the exact path on; it is off by default (see its comment: it stalls below the
+JAX path's min angle on some inputs).
 """
 
 from __future__ import annotations
@@ -126,8 +129,21 @@ EXACT_MAX_ITER = 200
 QUEUE_FACTOR = 1.0
 
 
-#: False sends min-angle back to the JAX solver too (the benchmark's and the tests' reference runs)
-USE_EXACT = True
+#: the exact path looks one Lawson flip ahead (``place_min_angle(lookahead=True)``): a vertex may move to the
+#: optimum of its star with one edge flipped when the flip will happen there (only with flips on)
+LOOKAHEAD = True
+
+#: True sends criterion "min-angle" (2D, free vertices) to the exact numba solver. Off by default: with it, 10
+#: sweeps stalled at exactly 36 degrees (= 180 / 5, a straight-boundary vertex with 5 triangles) on cdt_kidney,
+#: double_hex, face, and lower on A.poly / the 66k annulus, where the JAX path reaches 39-41.5: each star is solved
+#: to its optimum, and the optimum is often a segment whose middle keeps the mesh Delaunay around a vertex whose
+#: angle sum caps the value (the JAX solver's less exact answers happen to cross the Lawson flip threshold). The
+#: flip-seeking end (_qc_minangle.FLIP_SEEK) and the flip look-ahead (LOOKAHEAD) fix the straight-boundary case
+#: (kidney 36.0 -> 42.4, island / tank 36.0 -> 39.5 / 38.7, above JAX), but a PSLG corner with 3 triangles (the
+#: cap is its angle / 3) still stalls 1.1 degree below JAX on A.poly (37.71 vs 38.82) and nazca_monkey (35.41
+#: vs 36.51), and double_hex ends at 40.00 vs 41.55: fixing those takes moving two vertices at once (or
+#: quality flips). The exact solver stays available for reference runs and benchmarks (about 2-4x faster).
+USE_EXACT = False
 
 
 def exact_path(spec, d) -> bool:
@@ -200,11 +216,14 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
                 dirty[free] = False
                 if len(free):
                     t0 = time.perf_counter()
-                    x, q, q0, _, status = _qm.place_min_angle(pts, tri, off, ids, free, vtol, ptol, EXACT_MAX_ITER)
+                    x, q, q0, _, status = _qm.place_min_angle(pts, tri, off, ids, free, vtol, ptol, EXACT_MAX_ITER,
+                                                              bool(flips and LOOKAHEAD))
                     solve_time += time.perf_counter() - t0
                     n_unconverged += int((status == _qm.BUDGET).sum())
                     placed += len(free)
-                    take = q > q0
+                    # a flip-seeking end (same value, see _qc_minangle.FLIP_SEEK) is the only other answer
+                    # that differs from the start
+                    take = (q > q0) | ((q >= q0) & (x != pts[free]).any(axis=1))
                     if take.any():
                         cand = free[take]
                         xc = np.ascontiguousarray(x[take])

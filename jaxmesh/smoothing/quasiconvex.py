@@ -31,10 +31,11 @@ Vertices on a straight boundary line slide: the same method in one dimension
 (bisection by the sign of the directional derivative).
 
 This is the differentiable, batched solver for every criterion (and what
-:func:`optimal_position` runs). :func:`jaxmesh.smooth` solves criterion
-"min-angle" in 2D with :mod:`._qc_minangle` instead (numba, exact localisation
-polygon and a certified value; faster and never worse than this solver beyond
-its value tolerance, see tests/test_qc_minangle.py), except for sliding vertices.
+:func:`optimal_position` runs). With ``_qc_run.USE_EXACT`` on (off by default),
+:func:`jaxmesh.smooth` solves criterion "min-angle" in 2D with :mod:`._qc_minangle`
+instead (numba, exact localisation polygon and a certified value; faster and per
+star never worse than this solver beyond its value tolerance, see
+tests/test_qc_minangle.py), except for sliding vertices.
 """
 
 from __future__ import annotations
