@@ -58,6 +58,9 @@ CENTRE = True
 FLIP_SEEK = True
 #: how far past the Delaunay threshold (radians of the opposite angles' sum) the flip-seeking end must be
 FLIP_MARGIN = 1e-6
+#: the look-ahead also takes a flipped star's optimum that is only as good as the current one (within vtol):
+#: the flip frees a vertex whose angle sum caps the value (double_hex: 40.00 -> 42.33 degrees after 10 sweeps)
+LOOKAHEAD_TIES = True
 
 
 @njit(cache=True, inline="always")
@@ -600,9 +603,10 @@ def _lookahead(ax, ay, bx, by, k, fax, fay, fbx, fby, px, py, pl, qx, qy, ql, rx
 
     For each edge x-B between triangles i = (x, a_i, B) and j = (x, B, b_j): the star with that edge flipped
     (triangle (x, a_i, b_j) for the two; (a_i, B, b_j) is fixed) is solved too; its optimum is taken when it
-    is better than q by more than vtol (with (a_i, B, b_j)'s own smallest angle), the edge x-B is not Delaunay
-    there (so the Lawson flips remove it) and the current star is still better there than at the start (so
-    the move is no worse if the flip does not happen)."""
+    is better than q by more than vtol (or, with LOOKAHEAD_TIES, the first one within vtol of q; its value
+    counts (a_i, B, b_j)'s own smallest angle), the edge x-B is not Delaunay there (so the Lawson flips
+    remove it) and the current star is still better there than at the start (so the move is no worse if the
+    flip does not happen)."""
     bx_, by_, bq = 0.0, 0.0, q
     found = False
     for i in range(k):
@@ -615,7 +619,7 @@ def _lookahead(ax, ay, bx, by, k, fax, fay, fbx, fby, px, py, pl, qx, qy, ql, rx
                 continue
             c_b = min(_angle(ax[i], ay[i], cx, cy, bx[j], by[j]), _angle(cx, cy, bx[j], by[j], ax[i], ay[i]),
                       _angle(bx[j], by[j], ax[i], ay[i], cx, cy))
-            if c_b <= bq + vtol:
+            if c_b <= bq - vtol:
                 continue
             m = 0
             for u in range(k):
@@ -631,7 +635,7 @@ def _lookahead(ax, ay, bx, by, k, fax, fay, fbx, fby, px, py, pl, qx, qy, ql, rx
             zx, zy, qf, _, _, _, _ = _solve_core(fax, fay, fbx, fby, m, px, py, pl, qx, qy, ql, rx, ry, rl, vtol,
                                                  ptol, max_iter)
             val = min(qf, c_b)
-            if not val > bq + vtol:
+            if not (val > bq + vtol or (LOOKAHEAD_TIES and not found and val >= q - vtol)):
                 continue
             # not Delaunay at z: the angles opposite x-B (at a_i and at b_j) add up to more than pi
             if (_angle(ax[i], ay[i], zx, zy, cx, cy) + _angle(bx[j], by[j], cx, cy, zx, zy)

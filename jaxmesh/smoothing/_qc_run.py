@@ -138,11 +138,15 @@ LOOKAHEAD = True
 #: double_hex, face, and lower on A.poly / the 66k annulus, where the JAX path reaches 39-41.5: each star is solved
 #: to its optimum, and the optimum is often a segment whose middle keeps the mesh Delaunay around a vertex whose
 #: angle sum caps the value (the JAX solver's less exact answers happen to cross the Lawson flip threshold). The
-#: flip-seeking end (_qc_minangle.FLIP_SEEK) and the flip look-ahead (LOOKAHEAD) fix the straight-boundary case
-#: (kidney 36.0 -> 42.4, island / tank 36.0 -> 39.5 / 38.7, above JAX), but a PSLG corner with 3 triangles (the
-#: cap is its angle / 3) still stalls 1.1 degree below JAX on A.poly (37.71 vs 38.82) and nazca_monkey (35.41
-#: vs 36.51), and double_hex ends at 40.00 vs 41.55: fixing those takes moving two vertices at once (or
-#: quality flips). The exact solver stays available for reference runs and benchmarks (about 2-4x faster).
+#: flip-seeking end (_qc_minangle.FLIP_SEEK) and the flip look-ahead (LOOKAHEAD) fix the straight-boundary case:
+#: 10 sweeps, /tmp/qc/cmp.py's 9 inputs, exact vs JAX min angle: kidney 42.40 vs 40.00, island 39.53 vs 36.00,
+#: tank 38.72 vs 36.00, face 41.74 vs 40.00, double_hex 42.33 vs 41.55, annulus 39.48 vs 39.46, greenland 30.99 vs
+#: 30.23 (mean min angle +0.1-0.2 on all 9), but a PSLG corner with 3 triangles (cap: its angle / 3) still
+#: stalls 1.1 degree below JAX on A.poly (37.71 vs 38.82) and nazca_monkey (35.41 vs 36.51): there no single
+#: vertex move (with or without one flip) gets past the cap; JAX gets there through a different path (a sliding
+#: neighbour's move flips the corner's edge at sweep 4 on A.poly). Fixing that takes moving two vertices at once
+#: or quality (not Delaunay) flips. The exact path stays available for reference runs and benchmarks (2-4x
+#: faster per sweep).
 USE_EXACT = False
 
 
