@@ -1,4 +1,4 @@
-"""Mesh containers: ``TriMesh``, ``TetMesh`` and ``PSLG``.
+"""Mesh containers: ``TriMesh``, ``QuadMesh``, ``TetMesh`` and ``PSLG``.
 
 The containers are a convenience over plain arrays, never the only door: every
 field is a NumPy array (``points (n, 2|3) float64``, ``triangles (m, 3) int64``,
@@ -29,7 +29,7 @@ import numpy as np
 
 from .errors import MeshError
 
-__all__ = ["TriMesh", "TetMesh", "PSLG", "CellCheck", "check_cells"]
+__all__ = ["TriMesh", "QuadMesh", "TetMesh", "PSLG", "CellCheck", "check_cells"]
 
 
 # --------------------------------------------------------------------------- validation
@@ -224,6 +224,76 @@ class TriMesh:
 
 
 @dataclasses.dataclass(frozen=True, eq=False, repr=False)
+class QuadMesh:
+    """A quadrilateral mesh in the plane (``points (n, 2)``) or in space (``(n, 3)``), e.g. Catmull-Clark's output.
+
+    points: (n, 2|3) float64.
+    quads: (m, 4) int64, indices into points, corners in cyclic order (counter-clockwise
+        in 2D for jaxmesh's own outputs; not required of inputs).
+    point_data, cell_data: name -> array with one row per point or quad.
+
+    Validated like :class:`TriMesh`: shapes, finite coordinates, indices in range, no quad
+    repeating a vertex, no two quads with the same vertex set. Planarity and convexity
+    are not checked.
+    """
+
+    points: np.ndarray
+    quads: np.ndarray
+    point_data: Mapping[str, np.ndarray] | None = None
+    cell_data: Mapping[str, np.ndarray] | None = None
+
+    def __post_init__(self):
+        if any(_is_traced(x) for x in (self.points, self.quads)):
+            return
+        p = as_points(self.points)
+        q = as_index_array(self.quads, "quads", 4, len(p))
+        check_distinct_vertices(q, "quads")
+        check_no_duplicate_cells(q, "quads")
+        set_fields(
+            self,
+            points=p,
+            quads=q,
+            point_data=as_data_mapping(self.point_data, "point_data", len(p)),
+            cell_data=as_data_mapping(self.cell_data, "cell_data", len(q)),
+        )
+
+    @property
+    def dim(self) -> int:
+        return int(self.points.shape[1])
+
+    @property
+    def cells(self) -> np.ndarray:
+        return self.quads
+
+    def as_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(points, quads)`` as plain (read-only) arrays."""
+        return self.points, self.quads
+
+    def replace(self, **changes) -> "QuadMesh":
+        """A new mesh with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def triangulate(self) -> TriMesh:
+        """A :class:`TriMesh` with each quad ``(a, b, c, d)`` split along its shorter diagonal:
+        ``(a, b, c), (a, c, d)`` when ``|ac| <= |bd|``, else ``(a, b, d), (b, c, d)``. Triangles
+        ``2i`` and ``2i + 1`` come from quad ``i`` (its cell_data rows are repeated); the
+        orientation of each quad is kept; point_data is kept as it is."""
+        p, q = self.points, self.quads
+        a, b, c, d = q.T
+        ac = np.einsum("ij,ij->i", p[c] - p[a], p[c] - p[a])
+        bd = np.einsum("ij,ij->i", p[d] - p[b], p[d] - p[b])
+        short = (ac <= bd)[:, None]
+        t = np.empty((2 * len(q), 3), np.int64)
+        t[0::2] = np.where(short, np.column_stack([a, b, c]), np.column_stack([a, b, d]))
+        t[1::2] = np.where(short, np.column_stack([a, c, d]), np.column_stack([b, c, d]))
+        cell = {k: np.repeat(v, 2, axis=0) for k, v in self.cell_data.items()}
+        return TriMesh(p, t, point_data=dict(self.point_data), cell_data=cell)
+
+    def __repr__(self):
+        return f"QuadMesh(points={self.points.shape}, quads={self.quads.shape})"
+
+
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class TetMesh:
     """A tetrahedral mesh.
 
@@ -370,6 +440,7 @@ def _readonly_view(a) -> np.ndarray:
 
 
 _register(TriMesh, ("points", "triangles", "segments"), ("point_data", "cell_data", "segment_data"))
+_register(QuadMesh, ("points", "quads"), ("point_data", "cell_data"))
 _register(TetMesh, ("points", "tets"), ("point_data", "cell_data"))
 _register(PSLG, ("vertices", "segments", "holes", "regions"), ("vertex_data", "segment_data"))
 

@@ -1,0 +1,361 @@
+"""numba kernels of :func:`jaxmesh.subdivide`: the edge table and one level of each scheme.
+
+Faces are held as CSR polygons (``offsets (m + 1,)``, ``corners (H,)``): half-edge ``h`` is
+corner ``h`` of its face, from ``corners[h]`` to the next corner of the same face, so one
+edge table serves triangles, quads and polygons. Kernels hold flat arrays only
+(STYLE.md); every loop runs over a fixed range.
+
+Provenance codes: an element's origin in the input is a kind (:data:`VERTEX`,
+:data:`EDGE`, :data:`FACE`) and an index into the input's vertices, edges or faces.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+VERTEX, EDGE, FACE = 0, 1, 2
+
+
+@njit(cache=True)
+def halfedge_links(offsets, corners):
+    """``(hface (H,), hnext (H,), hprev (H,))``: each half-edge's face and its face's next / previous half-edge."""
+    m = len(offsets) - 1
+    H = len(corners)
+    hface = np.empty(H, np.int64)
+    hnext = np.empty(H, np.int64)
+    hprev = np.empty(H, np.int64)
+    for f in range(m):
+        a, b = offsets[f], offsets[f + 1]
+        for h in range(a, b):
+            hface[h] = f
+            hnext[h] = h + 1 if h + 1 < b else a
+            hprev[h] = h - 1 if h > a else b - 1
+    return hface, hnext, hprev
+
+
+@njit(cache=True)
+def edge_table(corners, hnext, n):
+    """Number the edges of a polygon mesh.
+
+    Half-edges are bucketed by their lower vertex (a counting sort) and matched inside
+    each bucket through a scratch array indexed by the higher vertex, so the work is
+    O(H + n). Edges are numbered by lower vertex, then by first half-edge.
+
+    Returns ``(hedge (H,), edges (E, 2) lower-higher, eh0 (E,), eh1 (E,) the second
+    half-edge or -1, ecount (E,) faces at the edge, bad)``: ``bad`` is the first edge
+    with more than two faces, or -1.
+    """
+    H = len(corners)
+    count = np.zeros(n + 1, np.int64)
+    for h in range(H):
+        a, b = corners[h], corners[hnext[h]]
+        count[min(a, b) + 1] += 1
+    for v in range(n):
+        count[v + 1] += count[v]
+    fill = count[:n].copy()
+    bucket = np.empty(H, np.int64)
+    for h in range(H):
+        a, b = corners[h], corners[hnext[h]]
+        lo = min(a, b)
+        bucket[fill[lo]] = h
+        fill[lo] += 1
+    mark = np.full(n, -1, np.int64)
+    hedge = np.empty(H, np.int64)
+    edges = np.empty((H, 2), np.int64)
+    eh0 = np.empty(H, np.int64)
+    eh1 = np.empty(H, np.int64)
+    ecount = np.zeros(H, np.int64)
+    E = 0
+    bad = -1
+    for v in range(n):
+        for i in range(count[v], count[v + 1]):
+            h = bucket[i]
+            a, b = corners[h], corners[hnext[h]]
+            o = max(a, b)
+            e = mark[o]
+            if e < 0:
+                e = E
+                E += 1
+                mark[o] = e
+                edges[e, 0] = v
+                edges[e, 1] = o
+                eh0[e] = h
+                eh1[e] = -1
+            elif ecount[e] == 1:
+                eh1[e] = h
+            elif bad < 0:
+                bad = e
+            ecount[e] += 1
+            hedge[h] = e
+        for i in range(count[v], count[v + 1]):
+            h = bucket[i]
+            mark[max(corners[h], corners[hnext[h]])] = -1
+    return hedge, edges[:E].copy(), eh0[:E].copy(), eh1[:E].copy(), ecount[:E].copy(), bad
+
+
+@njit(cache=True)
+def vertex_rings(P, edges, sharp):
+    """``(val (n,), nsum (n, d), c (n,), csum (n, d))``: each vertex's edge count and the sum of its
+    neighbours, and the same over its sharp (crease / boundary) edges only."""
+    n, d = P.shape
+    val = np.zeros(n, np.int64)
+    c = np.zeros(n, np.int64)
+    nsum = np.zeros((n, d))
+    csum = np.zeros((n, d))
+    for e in range(len(edges)):
+        a, b = edges[e, 0], edges[e, 1]
+        val[a] += 1
+        val[b] += 1
+        for k in range(d):
+            nsum[a, k] += P[b, k]
+            nsum[b, k] += P[a, k]
+        if sharp[e]:
+            c[a] += 1
+            c[b] += 1
+            for k in range(d):
+                csum[a, k] += P[b, k]
+                csum[b, k] += P[a, k]
+    return val, nsum, c, csum
+
+
+@njit(cache=True)
+def loop_beta(n, warren):
+    """Loop's vertex weight for valence ``n``: his original ``(5/8 - (3/8 + cos(2 pi / n) / 4)^2) / n``,
+    or Warren's ``3 / (8 n)`` (``3/16`` for ``n = 3``)."""
+    if warren:
+        return 3.0 / 16.0 if n == 3 else 3.0 / (8.0 * n)
+    t = 0.375 + 0.25 * math.cos(2.0 * math.pi / n)
+    return (0.625 - t * t) / n
+
+
+@njit(cache=True)
+def smooth_vertices(P, edges, sharp, pinned, scheme, warren, limit):
+    """New (or limit) positions of the old vertices of a triangle mesh.
+
+    ``scheme``: 0 midpoint (unchanged), 1 Loop, 3 sqrt(3). A vertex is a *corner* (kept) when
+    pinned, when it has no edge, or when its number of sharp edges is neither 0 nor 2; with
+    two sharp edges it follows the cubic B-spline curve through them (``3/4, 1/8, 1/8``,
+    limit ``2/3, 1/6, 1/6``); else the scheme's smooth mask (its limit mask when ``limit``).
+    """
+    n, d = P.shape
+    out = P.copy()
+    if scheme == 0:
+        return out
+    val, nsum, c, csum = vertex_rings(P, edges, sharp)
+    for v in range(n):
+        k = val[v]
+        if pinned[v] or k == 0 or (c[v] != 0 and c[v] != 2):
+            continue
+        if c[v] == 2:
+            w0, w1 = (2.0 / 3.0, 1.0 / 6.0) if limit else (0.75, 0.125)
+            for j in range(d):
+                out[v, j] = w0 * P[v, j] + w1 * csum[v, j]
+            continue
+        if scheme == 1:
+            beta = loop_beta(k, warren)
+            w = 1.0 / (3.0 / (8.0 * beta) + k) if limit else beta
+        else:
+            alpha = (4.0 - 2.0 * math.cos(2.0 * math.pi / k)) / 9.0
+            if limit:
+                alpha = 3.0 * alpha / (1.0 + 3.0 * alpha)
+            w = alpha / k
+        for j in range(d):
+            out[v, j] = (1.0 - k * w) * P[v, j] + w * nsum[v, j]
+    return out
+
+
+@njit(cache=True)
+def loop_edge_points(P, F, edges, eh0, eh1, sharp, linear):
+    """Loop's edge points: ``3/8, 3/8, 1/8, 1/8`` of the ends and the two opposite vertices, the
+    midpoint on sharp edges (and everywhere when ``linear``)."""
+    E = len(edges)
+    d = P.shape[1]
+    out = np.empty((E, d))
+    for e in range(E):
+        a, b = edges[e, 0], edges[e, 1]
+        if linear or sharp[e] or eh1[e] < 0:
+            for j in range(d):
+                out[e, j] = 0.5 * (P[a, j] + P[b, j])
+            continue
+        h0, h1 = eh0[e], eh1[e]
+        c0 = F[h0 // 3, (h0 % 3 + 2) % 3]
+        c1 = F[h1 // 3, (h1 % 3 + 2) % 3]
+        for j in range(d):
+            out[e, j] = 0.375 * (P[a, j] + P[b, j]) + 0.125 * (P[c0, j] + P[c1, j])
+    return out
+
+
+@njit(cache=True)
+def loop_faces(F, hedge, n, ekind, eidx, froot):
+    """The 1-to-4 split: ``(faces (4m, 3), hkind (4m, 3), hidx (4m, 3))``, children ``4f .. 4f + 3`` of
+    face ``f = (v0, v1, v2)`` being ``(v0, m0, m2), (m0, v1, m1), (m2, m1, v2), (m0, m1, m2)``
+    (``mk`` the point of edge ``(vk, vk+1)``: trimesh's order), with the provenance of each
+    child half-edge (the input edge it lies on, or the input face it lies inside)."""
+    m = len(F)
+    out = np.empty((4 * m, 3), np.int64)
+    hk = np.empty((4 * m, 3), np.int8)
+    hi = np.empty((4 * m, 3), np.int64)
+    for f in range(m):
+        v0, v1, v2 = F[f, 0], F[f, 1], F[f, 2]
+        e0, e1, e2 = hedge[3 * f], hedge[3 * f + 1], hedge[3 * f + 2]
+        m0, m1, m2 = n + e0, n + e1, n + e2
+        r = 4 * f
+        out[r, 0], out[r, 1], out[r, 2] = v0, m0, m2
+        out[r + 1, 0], out[r + 1, 1], out[r + 1, 2] = m0, v1, m1
+        out[r + 2, 0], out[r + 2, 1], out[r + 2, 2] = m2, m1, v2
+        out[r + 3, 0], out[r + 3, 1], out[r + 3, 2] = m0, m1, m2
+        for i in range(4):
+            for k in range(3):
+                hk[r + i, k] = FACE
+                hi[r + i, k] = froot[f]
+        # the child half-edges along the parent's edges (the others lie inside the face)
+        _along(hk, hi, r, 0, e0, ekind, eidx)
+        _along(hk, hi, r, 2, e2, ekind, eidx)
+        _along(hk, hi, r + 1, 0, e0, ekind, eidx)
+        _along(hk, hi, r + 1, 1, e1, ekind, eidx)
+        _along(hk, hi, r + 2, 1, e1, ekind, eidx)
+        _along(hk, hi, r + 2, 2, e2, ekind, eidx)
+    return out, hk, hi
+
+
+@njit(cache=True)
+def _along(hk, hi, row, k, e, ekind, eidx):
+    hk[row, k] = ekind[e]
+    hi[row, k] = eidx[e]
+
+
+@njit(cache=True)
+def sqrt3_faces(F, hedge, eh0, eh1, n):
+    """Kobbelt's split-and-flip: one child per half-edge ``h = (a -> b)`` of face ``f``, ``(a, c_g, c_f)``
+    across an interior edge (``g`` the face on the other side, ``c`` the centroid points ``n + face``),
+    ``(a, b, c_f)`` on a boundary edge (not flipped)."""
+    m = len(F)
+    out = np.empty((3 * m, 3), np.int64)
+    for h in range(3 * m):
+        f, k = h // 3, h % 3
+        e = hedge[h]
+        t = eh1[e] if eh0[e] == h else eh0[e]
+        a = F[f, k]
+        out[h, 0] = a
+        if t < 0:
+            out[h, 1] = F[f, (k + 1) % 3]
+        else:
+            out[h, 1] = n + t // 3
+        out[h, 2] = n + f
+    return out
+
+
+@njit(cache=True)
+def face_points(P, offsets, corners):
+    """``(m, d)`` centroids of the faces' corners."""
+    m = len(offsets) - 1
+    d = P.shape[1]
+    out = np.zeros((m, d))
+    for f in range(m):
+        a, b = offsets[f], offsets[f + 1]
+        for h in range(a, b):
+            for j in range(d):
+                out[f, j] += P[corners[h], j]
+        for j in range(d):
+            out[f, j] /= b - a
+    return out
+
+
+@njit(cache=True)
+def cc_edge_points(P, fp, edges, eh0, eh1, hface, sharp):
+    """Catmull-Clark's edge points: the mean of the ends and the two face points, the midpoint on sharp edges."""
+    E = len(edges)
+    d = P.shape[1]
+    out = np.empty((E, d))
+    for e in range(E):
+        a, b = edges[e, 0], edges[e, 1]
+        if sharp[e] or eh1[e] < 0:
+            for j in range(d):
+                out[e, j] = 0.5 * (P[a, j] + P[b, j])
+            continue
+        f0, f1 = hface[eh0[e]], hface[eh1[e]]
+        for j in range(d):
+            out[e, j] = 0.25 * (P[a, j] + P[b, j] + fp[f0, j] + fp[f1, j])
+    return out
+
+
+@njit(cache=True)
+def cc_vertices(P, fp, corners, hface, edges, sharp, pinned):
+    """Catmull-Clark's vertex points ``(Q + 2 R + (n - 3) S) / n`` (``Q`` the mean of the adjacent face
+    points, ``R`` of the adjacent edge midpoints, ``n`` the edge count), with the corner and crease
+    rules of :func:`smooth_vertices`."""
+    n, d = P.shape
+    out = P.copy()
+    val, nsum, c, csum = vertex_rings(P, edges, sharp)
+    nf = np.zeros(n, np.int64)
+    fsum = np.zeros((n, d))
+    for h in range(len(corners)):
+        v = corners[h]
+        nf[v] += 1
+        for j in range(d):
+            fsum[v, j] += fp[hface[h], j]
+    for v in range(n):
+        k = val[v]
+        if pinned[v] or k == 0 or (c[v] != 0 and c[v] != 2):
+            continue
+        if c[v] == 2:
+            for j in range(d):
+                out[v, j] = 0.75 * P[v, j] + 0.125 * csum[v, j]
+            continue
+        for j in range(d):
+            q = fsum[v, j] / nf[v]
+            r = 0.5 * (P[v, j] + nsum[v, j] / k)
+            out[v, j] = (q + 2.0 * r + (k - 3.0) * P[v, j]) / k
+    return out
+
+
+@njit(cache=True)
+def cc_limit(P, quads, edges, sharp, pinned):
+    """Catmull-Clark limit positions on a quad mesh: ``(n^2 S + 4 sum e_i + sum d_i) / (n (n + 5))`` (``e_i``
+    the edge neighbours, ``d_i`` the diagonal corners of the adjacent quads), ``2/3, 1/6, 1/6`` on
+    creases, corners kept."""
+    n, d = P.shape
+    out = P.copy()
+    val, nsum, c, csum = vertex_rings(P, edges, sharp)
+    dsum = np.zeros((n, d))
+    for q in range(len(quads)):
+        for k in range(4):
+            v, w = quads[q, k], quads[q, (k + 2) % 4]
+            for j in range(d):
+                dsum[v, j] += P[w, j]
+    for v in range(n):
+        k = val[v]
+        if pinned[v] or k == 0 or (c[v] != 0 and c[v] != 2):
+            continue
+        if c[v] == 2:
+            for j in range(d):
+                out[v, j] = (2.0 / 3.0) * P[v, j] + (1.0 / 6.0) * csum[v, j]
+            continue
+        for j in range(d):
+            out[v, j] = (k * k * P[v, j] + 4.0 * nsum[v, j] + dsum[v, j]) / (k * (k + 5.0))
+    return out
+
+
+@njit(cache=True)
+def cc_faces(corners, hface, hprev, hedge, n, E, ekind, eidx, froot):
+    """One quad per corner ``h`` (vertex ``v``) of face ``f``: ``(v, e_h, c_f, e_prev)`` (edge points
+    ``n + edge``, face points ``n + E + face``), with each child half-edge's provenance."""
+    H = len(corners)
+    out = np.empty((H, 4), np.int64)
+    hk = np.empty((H, 4), np.int8)
+    hi = np.empty((H, 4), np.int64)
+    for h in range(H):
+        f = hface[h]
+        e, ep = hedge[h], hedge[hprev[h]]
+        out[h, 0] = corners[h]
+        out[h, 1] = n + e
+        out[h, 2] = n + E + f
+        out[h, 3] = n + ep
+        hk[h, 0], hi[h, 0] = ekind[e], eidx[e]
+        hk[h, 1], hi[h, 1] = FACE, froot[f]
+        hk[h, 2], hi[h, 2] = FACE, froot[f]
+        hk[h, 3], hi[h, 3] = ekind[ep], eidx[ep]
+    return out, hk, hi
