@@ -5,6 +5,7 @@ under one more level of subdivision."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -178,8 +179,13 @@ def ref_sqrt3(R: Ref):
         for k in range(3):
             a, b = f[k], f[(k + 1) % 3]
             other = [g for g in ef[key(a, b)] if g != i]
-            out.F.append([a, n + other[0], n + i] if other else [a, b, n + i])
             out.froot.append(R.froot[i])
+            if not other:
+                out.F.append([a, b, n + i])
+                continue
+            g = other[0]
+            same_way = any(F[g][j] == a and F[g][(j + 1) % 3] == b for j in range(3))
+            out.F.append([b if same_way and i > g else a, n + g, n + i])
     return out
 
 
@@ -499,3 +505,193 @@ def test_limit_of_the_midpoint_scheme_is_the_positions_and_level_0_limit():
     np.testing.assert_allclose(L0, subdivide((P, F), "loop", 1, limit=True)[0][: len(P)], rtol=0, atol=1e-13)
     with pytest.raises(MeshError, match="quad mesh"):
         subdivide((P, F), "catmull-clark", 0, limit=True)
+
+
+# --------------------------------------------------------------------------- random meshes
+
+
+@st.composite
+def hulls(draw, open_patch=False):
+    """The convex hull of 5-16 random points (a closed genus-0 triangle mesh), with some faces
+    removed for an open one."""
+    from scipy.spatial import ConvexHull
+
+    n = draw(st.integers(5, 16))
+    seed = draw(st.integers(0, 2**31 - 1))
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, 3))
+    X /= np.linalg.norm(X, axis=1)[:, None]
+    X *= rng.uniform(0.7, 1.3, size=(n, 1))
+    F = ConvexHull(X).simplices.astype(np.int64)
+    if open_patch:
+        drop = rng.choice(len(F), size=draw(st.integers(1, max(1, len(F) // 3))), replace=False)
+        F = np.delete(F, drop, axis=0)
+    used = np.unique(F)
+    remap = np.full(n, -1)
+    remap[used] = np.arange(len(used))
+    return X[used], remap[F], rng
+
+
+SETTINGS = settings(max_examples=25, derandomize=True, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow])
+
+
+@SETTINGS
+@given(hulls(), st.sampled_from(["loop", "sqrt3", "midpoint", "catmull-clark"]), st.sampled_from(["loop", "warren"]))
+def test_random_hulls_match_reference(mesh, scheme, weights):
+    P, F, _ = mesh
+    P2, F2, info = subdivide((P, F), scheme, 2, weights=weights, return_info=True)
+    assert_matches(ref_run(P, F, scheme, 2, weights=weights), P2, F2, info)
+    assert euler(P2, F2) == 2
+    if scheme == "loop" and weights == "loop":
+        tv, tf = trimesh.remesh.subdivide_loop(P, F, iterations=2)
+        np.testing.assert_allclose(P2[F2], tv[tf], rtol=0, atol=1e-13)
+
+
+@SETTINGS
+@given(hulls(open_patch=True), st.sampled_from(["loop", "midpoint", "catmull-clark"]),
+       st.sampled_from(["crease", "fixed"]))
+def test_random_open_patches_with_creases_match_reference(mesh, scheme, boundary):
+    P, F, rng = mesh
+    edges = sorted(unique_edges(F))
+    C = [edges[i] for i in rng.choice(len(edges), size=min(len(edges), 3), replace=False)]
+    P2, F2, info = subdivide((P, F), scheme, 2, boundary=boundary, creases=C, return_info=True)
+    assert_matches(ref_run(P, F, scheme, 2, creases=C, boundary=boundary), P2, F2, info)
+    assert euler(P2, F2) == euler(P, F)
+    if scheme != "midpoint":
+        Pl, Fl = subdivide((P, F), scheme, 2, boundary=boundary, creases=C, limit=True)
+        R = ref_run(P, F, scheme, 2, creases=C, boundary=boundary)
+        np.testing.assert_allclose(Pl[Fl], ref_limit(R, scheme, boundary)[np.array(R.F)], rtol=0, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- the contract, containers, errors
+
+
+def test_containers_in_containers_out_with_cell_data():
+    P, F = icosahedron()
+    tri = TriMesh(P, F, cell_data={"id": np.arange(len(F))})
+    out, info = subdivide(tri, "loop", 2, return_info=True)
+    assert isinstance(out, TriMesh) and out.triangles.shape == (320, 3)
+    np.testing.assert_array_equal(out.cell_data["id"], info.face_source)
+    np.testing.assert_array_equal(out.points, subdivide((P, F), "loop", 2)[0])
+    quads = subdivide(tri, "catmull-clark", 1)
+    assert isinstance(quads, QuadMesh) and quads.quads.shape == (60, 4)
+    assert isinstance(subdivide(tri, "sqrt3"), TriMesh)
+    cube = QuadMesh(*quad_cube(), cell_data={"side": np.arange(6)})
+    out = subdivide(cube, "catmull-clark", 1)
+    np.testing.assert_array_equal(out.cell_data["side"], np.repeat(np.arange(6), 4))
+    a = subdivide(quad_cube(), "catmull-clark", 1)
+    assert isinstance(a, tuple) and len(a) == 2
+    np.testing.assert_array_equal(a[0], out.points)
+    assert len(subdivide(quad_cube(), "catmull-clark", 1, return_info=True)) == 3
+
+
+def test_planar_points_stay_planar_and_match_reference():
+    P, F = grid_patch(4)
+    P2d = P[:, :2].copy()
+    for scheme in ("loop", "sqrt3", "catmull-clark", "midpoint"):
+        P2, F2, info = subdivide((P2d, F), scheme, 2, return_info=True)
+        assert P2.shape[1] == 2
+        assert_matches(ref_run(P2d, F, scheme, 2), P2, F2, info)
+
+
+def test_inputs_are_not_mutated():
+    P, F = grid_patch(4)
+    P0, F0 = P.copy(), F.copy()
+    for scheme, levels in itertools.product(("loop", "sqrt3", "catmull-clark", "midpoint"), (0, 2)):
+        P2, F2 = subdivide((P, F), scheme, levels, creases=None if scheme == "sqrt3" else [(6, 7)],
+                           limit=scheme != "catmull-clark" or levels > 0)
+        assert not np.shares_memory(P2, P) and not np.shares_memory(F2, F)
+        np.testing.assert_array_equal(P, P0)
+        np.testing.assert_array_equal(F, F0)
+
+
+def test_bad_input_raises_mesh_errors():
+    P, F = tetrahedron()
+    with pytest.raises(MeshError, match=r"edge \(0, 1\) is shared by 3 faces"):
+        subdivide((np.vstack([P, [[2, 2, 2]]]), np.vstack([F, [[0, 1, 4]]])), "loop")
+    with pytest.raises(MeshError, match="out of range"):
+        subdivide((P, F + 1), "loop")
+    with pytest.raises(MeshError, match="repeats a vertex"):
+        subdivide((P, [[0, 1, 1]]), "loop")
+    with pytest.raises(MeshError, match="same cell"):
+        subdivide((P, [[0, 1, 2], [2, 1, 0]]), "loop")
+    with pytest.raises(MeshError, match="finite"):
+        subdivide((np.where(np.eye(4, 3) > 0, np.nan, P), F), "loop")
+    with pytest.raises(MeshError, match="needs triangles"):
+        subdivide(quad_cube(), "loop")
+    with pytest.raises(MeshError, match="needs triangles"):
+        subdivide(QuadMesh(*quad_cube()), "sqrt3")
+    with pytest.raises(MeshError, match="needs triangles"):
+        subdivide(pyramid(), "midpoint")
+    with pytest.raises(MeshError, match="repeats a vertex"):
+        subdivide((pyramid()[0], [[0, 1, 2, 1]]), "catmull-clark")
+    with pytest.raises(MeshError, match="repeats a vertex"):
+        subdivide((pyramid()[0], [[0, 3, 2, 1], [0, 1, 1]]), "catmull-clark")
+    with pytest.raises(MeshError, match="not a polygon"):
+        subdivide((pyramid()[0], [[0, 3, 2, 1], [0, 1]]), "catmull-clark")
+    with pytest.raises(MeshError, match="same face"):
+        subdivide((pyramid()[0], [[0, 3, 2, 1], [0, 1, 4], [4, 1, 0]]), "catmull-clark")
+    with pytest.raises(MeshError, match="levels=0 with mixed polygons"):
+        subdivide(pyramid(), "catmull-clark", 0)
+    with pytest.raises(MeshError, match="scheme"):
+        subdivide((P, F), "butterfly")
+    for bad in (-1, 13, 1.5, True):
+        with pytest.raises(MeshError, match="levels"):
+            subdivide((P, F), "loop", bad)
+    with pytest.raises(MeshError, match="boundary"):
+        subdivide((P, F), "loop", boundary="smooth")
+    with pytest.raises(MeshError, match="weights"):
+        subdivide((P, F), "loop", weights="stam")
+    with pytest.raises(MeshError, match=r"creases\[1\] = \[0, 9\]"):
+        subdivide((np.vstack([P, np.zeros((6, 3))]), F), "loop", creases=[(0, 1), (0, 9)])
+    with pytest.raises(MeshError, match="not an edge"):
+        subdivide(grid_patch(2), "loop", creases=[(0, 8)])
+    with pytest.raises(MeshError, match="sqrt3"):
+        subdivide((P, F), "sqrt3", creases=[(0, 1)])
+    with pytest.raises(MeshError, match="empty"):
+        subdivide((P, np.zeros((0, 3), int)), "loop")
+    with pytest.raises(MeshError, match="pair"):
+        subdivide(P, "loop")
+    with pytest.raises(ValueError):  # MeshError is a ValueError
+        subdivide((P[:, :1], F), "loop")
+
+
+def test_unreferenced_vertices_are_kept_in_place():
+    P, F = tetrahedron()
+    P = np.vstack([P, [[5.0, 5.0, 5.0]]])
+    P2, F2, info = subdivide((P, F), "loop", 2, return_info=True)
+    np.testing.assert_array_equal(P2[4], P[4])
+    assert info.vertex_kind[4] == VERTEX and info.vertex_source[4] == 4
+    assert 4 not in F2
+
+
+def test_quadmesh_container():
+    P, Q = quad_cube()
+    q = QuadMesh(P, Q)
+    assert q.dim == 3 and q.cells is q.quads and q.quads.dtype == np.int64
+    assert not q.points.flags.writeable
+    with pytest.raises(MeshError, match="repeats a vertex"):
+        QuadMesh(P, [[0, 1, 1, 2]])
+    with pytest.raises(MeshError, match="out of range"):
+        QuadMesh(P, [[0, 1, 2, 8]])
+    with pytest.raises(MeshError, match="same cell"):
+        QuadMesh(P, [[0, 1, 3, 2], [2, 3, 1, 0]])
+    with pytest.raises(MeshError, match=r"\(m, 4\)"):
+        QuadMesh(P, [[0, 1, 2]])
+    import jax
+
+    leaves, tree = jax.tree_util.tree_flatten(q)
+    back = jax.tree_util.tree_unflatten(tree, leaves)
+    np.testing.assert_array_equal(back.quads, q.quads)
+    # a kite: the shorter diagonal is b-d
+    kite = QuadMesh(np.array([[0, 0, 0], [1, -0.2, 0], [3, 0, 0], [1, 0.2, 0.0]]), [[0, 1, 2, 3]],
+                    cell_data={"c": [7]})
+    t = kite.triangulate()
+    assert isinstance(t, TriMesh)
+    np.testing.assert_array_equal(t.triangles, [[0, 1, 3], [1, 2, 3]])
+    np.testing.assert_array_equal(t.cell_data["c"], [7, 7])
+    t = QuadMesh(kite.points[[1, 2, 3, 0]], [[0, 1, 2, 3]]).triangulate()
+    np.testing.assert_array_equal(t.triangles, [[0, 1, 2], [0, 2, 3]])
+    tri = q.triangulate()
+    assert len(tri.triangles) == 12 and euler(tri.points, tri.triangles) == 2

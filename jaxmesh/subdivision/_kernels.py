@@ -231,20 +231,24 @@ def _along(hk, hi, row, k, e, ekind, eidx):
 def sqrt3_faces(F, hedge, eh0, eh1, n):
     """Kobbelt's split-and-flip: one child per half-edge ``h = (a -> b)`` of face ``f``, ``(a, c_g, c_f)``
     across an interior edge (``g`` the face on the other side, ``c`` the centroid points ``n + face``),
-    ``(a, b, c_f)`` on a boundary edge (not flipped)."""
+    ``(a, b, c_f)`` on a boundary edge (not flipped). Where ``g`` runs the edge the same way (the
+    orientation is not consistent there), the edge's second half-edge makes ``(b, c_g, c_f)``
+    instead, so that the two children still hold one end each."""
     m = len(F)
     out = np.empty((3 * m, 3), np.int64)
     for h in range(3 * m):
         f, k = h // 3, h % 3
         e = hedge[h]
         t = eh1[e] if eh0[e] == h else eh0[e]
-        a = F[f, k]
-        out[h, 0] = a
-        if t < 0:
-            out[h, 1] = F[f, (k + 1) % 3]
-        else:
-            out[h, 1] = n + t // 3
+        a, b = F[f, k], F[f, (k + 1) % 3]
         out[h, 2] = n + f
+        if t < 0:
+            out[h, 0] = a
+            out[h, 1] = b
+            continue
+        same_way = F[t // 3, t % 3] == a
+        out[h, 0] = b if (same_way and h == eh1[e]) else a
+        out[h, 1] = n + t // 3
     return out
 
 
