@@ -695,3 +695,28 @@ def test_quadmesh_container():
     np.testing.assert_array_equal(t.triangles, [[0, 1, 2], [0, 2, 3]])
     tri = q.triangulate()
     assert len(tri.triangles) == 12 and euler(tri.points, tri.triangles) == 2
+
+
+@pytest.mark.parametrize("name", ["grid", "icosahedron"])
+def test_loop_child_edge_table_equals_a_searched_one(name):
+    """The next level's edge table built from the split equals the searched table up to edge order."""
+    from jaxmesh.subdivision import _kernels as K
+
+    P, F = TRI_MESHES[name]()
+    offsets, corners = np.arange(0, F.size + 1, 3), F.reshape(-1).astype(np.int64)
+    _, hnext, _ = K.halfedge_links(offsets, corners)
+    hedge, edges, eh0, eh1, ecount, bad = K.edge_table(corners, hnext, len(P))
+    ekind, eidx = np.full(len(edges), EDGE, np.int8), np.arange(len(edges))
+    F2 = K.loop_faces(F, hedge, len(P))
+    h2, e2, a2, b2, c2, k2, i2 = K.loop_child_table(F, hedge, edges, ecount, len(P), ekind, eidx, np.arange(len(F)))
+    o2, cr2 = np.arange(0, F2.size + 1, 3), F2.reshape(-1)
+    _, hn2, _ = K.halfedge_links(o2, cr2)
+    hs, es, s0, s1, cs, bad2 = K.edge_table(cr2, hn2, len(P) + len(edges))
+    assert bad2 == -1 and len(es) == len(e2)
+    ends = np.sort(np.column_stack([cr2, cr2[hn2]]), axis=1)
+    np.testing.assert_array_equal(e2[h2], ends)  # every half-edge's edge has its ends
+    np.testing.assert_array_equal(es[hs], ends)
+    np.testing.assert_array_equal(np.sort(c2), np.sort(cs))
+    for e in range(len(e2)):
+        assert h2[a2[e]] == e and (b2[e] < 0 or h2[b2[e]] == e) and (b2[e] >= 0) == (c2[e] == 2)
+    assert (e2[:, 0] < e2[:, 1]).all()

@@ -189,42 +189,72 @@ def loop_edge_points(P, F, edges, eh0, eh1, sharp, linear):
 
 
 @njit(cache=True)
-def loop_faces(F, hedge, n, ekind, eidx, froot):
-    """The 1-to-4 split: ``(faces (4m, 3), hkind (4m, 3), hidx (4m, 3))``, children ``4f .. 4f + 3`` of
-    face ``f = (v0, v1, v2)`` being ``(v0, m0, m2), (m0, v1, m1), (m2, m1, v2), (m0, m1, m2)``
-    (``mk`` the point of edge ``(vk, vk+1)``: trimesh's order), with the provenance of each
-    child half-edge (the input edge it lies on, or the input face it lies inside)."""
+def loop_faces(F, hedge, n):
+    """The 1-to-4 split: ``(4m, 3)`` faces, children ``4f .. 4f + 3`` of face ``f = (v0, v1, v2)`` being
+    ``(v0, m0, m2), (m0, v1, m1), (m2, m1, v2), (m0, m1, m2)`` (``mk = n + edge (vk, vk+1)``: trimesh's order)."""
     m = len(F)
     out = np.empty((4 * m, 3), np.int64)
-    hk = np.empty((4 * m, 3), np.int8)
-    hi = np.empty((4 * m, 3), np.int64)
     for f in range(m):
         v0, v1, v2 = F[f, 0], F[f, 1], F[f, 2]
-        e0, e1, e2 = hedge[3 * f], hedge[3 * f + 1], hedge[3 * f + 2]
-        m0, m1, m2 = n + e0, n + e1, n + e2
+        m0, m1, m2 = n + hedge[3 * f], n + hedge[3 * f + 1], n + hedge[3 * f + 2]
         r = 4 * f
         out[r, 0], out[r, 1], out[r, 2] = v0, m0, m2
         out[r + 1, 0], out[r + 1, 1], out[r + 1, 2] = m0, v1, m1
         out[r + 2, 0], out[r + 2, 1], out[r + 2, 2] = m2, m1, v2
         out[r + 3, 0], out[r + 3, 1], out[r + 3, 2] = m0, m1, m2
-        for i in range(4):
-            for k in range(3):
-                hk[r + i, k] = FACE
-                hi[r + i, k] = froot[f]
-        # the child half-edges along the parent's edges (the others lie inside the face)
-        _along(hk, hi, r, 0, e0, ekind, eidx)
-        _along(hk, hi, r, 2, e2, ekind, eidx)
-        _along(hk, hi, r + 1, 0, e0, ekind, eidx)
-        _along(hk, hi, r + 1, 1, e1, ekind, eidx)
-        _along(hk, hi, r + 2, 1, e1, ekind, eidx)
-        _along(hk, hi, r + 2, 2, e2, ekind, eidx)
-    return out, hk, hi
+    return out
 
 
 @njit(cache=True)
-def _along(hk, hi, row, k, e, ekind, eidx):
-    hk[row, k] = ekind[e]
-    hi[row, k] = eidx[e]
+def loop_child_table(F, hedge, edges, ecount, n, ekind, eidx, froot):
+    """The edge table of :func:`loop_faces`' output, by construction (no search): the halves of old
+    edge ``e = (lo, hi)`` are edges ``2e`` (``lo`` to its point) and ``2e + 1`` (``hi`` to it), the three
+    edges inside face ``f`` are ``2E + 3f + p``, ``p`` the position in the middle child ``(m0, m1, m2)``.
+
+    Returns ``(hedge, edges, eh0, eh1, ecount, ekind, eidx)`` as :func:`edge_table` (and the
+    provenance of each edge) would give them, up to the order of the edges.
+    """
+    m, E = len(F), len(edges)
+    E2 = 2 * E + 3 * m
+    hedge2 = np.empty(12 * m, np.int64)
+    edges2 = np.empty((E2, 2), np.int64)
+    eh0 = np.full(E2, -1, np.int64)
+    eh1 = np.full(E2, -1, np.int64)
+    ecount2 = np.empty(E2, np.int64)
+    ekind2 = np.empty(E2, np.int8)
+    eidx2 = np.empty(E2, np.int64)
+    for e in range(E):
+        for s in range(2):
+            edges2[2 * e + s, 0] = edges[e, s]
+            edges2[2 * e + s, 1] = n + e
+            ecount2[2 * e + s] = ecount[e]
+            ekind2[2 * e + s] = ekind[e]
+            eidx2[2 * e + s] = eidx[e]
+    for f in range(m):
+        mid = (n + hedge[3 * f], n + hedge[3 * f + 1], n + hedge[3 * f + 2])
+        for k in range(3):
+            e = hedge[3 * f + k]
+            first = 2 * e if F[f, k] == edges[e, 0] else 2 * e + 1
+            # the child half-edges along the old one: v_k -> m_k in child k, m_k -> v_k+1 in child k+1
+            for g, ne in ((3 * (4 * f + k) + k, first), (3 * (4 * f + (k + 1) % 3) + k, 4 * e + 1 - first)):
+                hedge2[g] = ne
+                if eh0[ne] < 0:
+                    eh0[ne] = g
+                else:
+                    eh1[ne] = g
+            # the edge inside the face at the middle child's position k, and its twin in a corner child
+            ie = 2 * E + 3 * f + k
+            a, b = mid[k], mid[(k + 1) % 3]
+            edges2[ie, 0], edges2[ie, 1] = min(a, b), max(a, b)
+            ecount2[ie] = 2
+            ekind2[ie] = FACE
+            eidx2[ie] = froot[f]
+            twin = (3 * (4 * f + 1) + 2, 3 * (4 * f + 2), 3 * (4 * f) + 1)[k]
+            hedge2[twin] = ie
+            hedge2[3 * (4 * f + 3) + k] = ie
+            eh0[ie] = twin
+            eh1[ie] = 3 * (4 * f + 3) + k
+    return hedge2, edges2, eh0, eh1, ecount2, ekind2, eidx2
 
 
 @njit(cache=True)

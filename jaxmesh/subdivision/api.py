@@ -89,6 +89,7 @@ class _Level:
     froot: np.ndarray
     hk: np.ndarray | None = None
     hi: np.ndarray | None = None
+    table: tuple | None = None  # the edge table made with the faces (Loop): hedge, edges, eh0, eh1, ecount, ekind, eidx
 
     @property
     def faces(self) -> np.ndarray:
@@ -105,6 +106,7 @@ class _Edges:
     edges: np.ndarray
     eh0: np.ndarray
     eh1: np.ndarray
+    ecount: np.ndarray
     boundary: np.ndarray
     ekind: np.ndarray
     eidx: np.ndarray
@@ -222,17 +224,21 @@ def _crease_flags(creases, edges: np.ndarray, n: int) -> np.ndarray | None:
 
 def _edge_table(L: _Level, crease_root, boundary: str, check: bool) -> _Edges:
     """The edge table of level ``L`` with each edge's origin and the sharp / pinned flags."""
-    hface, hnext, hprev = K.halfedge_links(L.offsets, L.corners)
-    hedge, edges, eh0, eh1, ecount, bad = K.edge_table(L.corners, hnext, len(L.P))
-    if check and bad >= 0:
-        fs = np.unique(hface[hedge == bad])
-        a, b = edges[bad].tolist()
-        raise MeshError(f"edge ({a}, {b}) is shared by {len(fs)} faces ({', '.join(map(str, fs[:8].tolist()))}): "
-                        "subdivision needs a manifold mesh (at most two faces an edge)")
-    if L.hk is None:
-        ekind, eidx = np.full(len(edges), EDGE, np.int8), np.arange(len(edges), dtype=np.int64)
+    hface = hprev = None
+    if L.table is not None:
+        hedge, edges, eh0, eh1, ecount, ekind, eidx = L.table
     else:
-        ekind, eidx = L.hk.reshape(-1)[eh0], L.hi.reshape(-1)[eh0]
+        hface, hnext, hprev = K.halfedge_links(L.offsets, L.corners)
+        hedge, edges, eh0, eh1, ecount, bad = K.edge_table(L.corners, hnext, len(L.P))
+        if check and bad >= 0:
+            fs = np.unique(hface[hedge == bad])
+            a, b = edges[bad].tolist()
+            raise MeshError(f"edge ({a}, {b}) is shared by {len(fs)} faces ({', '.join(map(str, fs[:8].tolist()))}): "
+                            "subdivision needs a manifold mesh (at most two faces an edge)")
+        if L.hk is None:
+            ekind, eidx = np.full(len(edges), EDGE, np.int8), np.arange(len(edges), dtype=np.int64)
+        else:
+            ekind, eidx = L.hk.reshape(-1)[eh0], L.hi.reshape(-1)[eh0]
     bnd = ecount == 1
     sharp = bnd.copy()
     if crease_root is not None:
@@ -240,19 +246,22 @@ def _edge_table(L: _Level, crease_root, boundary: str, check: bool) -> _Edges:
     pinned = np.zeros(len(L.P), bool)
     if boundary == "fixed":
         pinned[edges[bnd].reshape(-1)] = True
-    return _Edges(hface, hprev, hedge, edges, eh0, eh1, bnd, ekind, eidx, sharp, pinned)
+    return _Edges(hface, hprev, hedge, edges, eh0, eh1, ecount, bnd, ekind, eidx, sharp, pinned)
 
 
-def _tri_level(L: _Level, T: _Edges, scheme: str, warren: bool) -> _Level:
-    """One level of Loop's scheme (or the midpoint scheme: the same split, linear masks)."""
+def _tri_level(L: _Level, T: _Edges, scheme: str, warren: bool, table: bool) -> _Level:
+    """One level of Loop's scheme (or the midpoint scheme: the same split, linear masks); ``table``:
+    also build the new level's edge table (from the split, without a search)."""
     F = L.faces
     code = 0 if scheme == "midpoint" else 1
     even = K.smooth_vertices(L.P, T.edges, T.sharp, T.pinned, code, warren, False)
     odd = K.loop_edge_points(L.P, F, T.edges, T.eh0, T.eh1, T.sharp, code == 0)
-    F2, hk, hi = K.loop_faces(F, T.hedge, len(L.P), T.ekind, T.eidx, L.froot)
+    F2 = K.loop_faces(F, T.hedge, len(L.P))
+    n = len(L.P)
+    child = K.loop_child_table(F, T.hedge, T.edges, T.ecount, n, T.ekind, T.eidx, L.froot) if table else None
     return _Level(np.concatenate([even, odd]), np.arange(0, F2.size + 1, 3, dtype=np.int64), F2.reshape(-1), 3,
                   np.concatenate([L.vkind, T.ekind]), np.concatenate([L.vidx, T.eidx]), np.repeat(L.froot, 4),
-                  hk, hi)
+                  table=child)
 
 
 def _sqrt3_level(L: _Level, T: _Edges) -> _Level:
@@ -374,7 +383,7 @@ def subdivide(mesh, scheme: str = "loop", levels: int = 1, *, boundary: str = "c
         elif scheme == "sqrt3":
             L = _sqrt3_level(L, T)
         else:
-            L = _tri_level(L, T, scheme, warren)
+            L = _tri_level(L, T, scheme, warren, table=level + 1 < levels or limit)
     t2 = time.perf_counter()
     P = L.P
     if limit:
