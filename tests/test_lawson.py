@@ -177,5 +177,5 @@ def test_invalid_inputs_raise():
         make_delaunay(P, good, constrained_edges=[[0, 2]])
     with pytest.raises(MeshError, match="out of range"):
         make_delaunay(P, [[0, 1, 9]])
-    with pytest.raises(MeshError, match="shape"):
-        make_delaunay(np.zeros((4, 3)), good[:1])
+    with pytest.raises(MeshError, match="shape"):  # 3D points are a surface now (issue 21): 4 columns are not
+        make_delaunay(np.zeros((4, 4)), good[:1])

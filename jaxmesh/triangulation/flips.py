@@ -116,7 +116,8 @@ class FlipInfo:
     status: str = "done"
 
 
-def make_delaunay(points, triangles=None, constrained_edges=None, *, return_info: bool = False):
+def make_delaunay(points, triangles=None, constrained_edges=None, *, surface: str | None = None, tolerance=None,
+                  max_normal_angle=None, return_info: bool = False):
     """Flip a valid triangulation to the (constrained) Delaunay triangulation.
 
     points: (n, 2) float64, or a :class:`~jaxmesh.TriMesh` (then ``triangles`` is
@@ -150,7 +151,25 @@ def make_delaunay(points, triangles=None, constrained_edges=None, *, return_info
     kernel call over the meshes as one disjoint triangulation (Lawson's flips are local, so
     no flip crosses from one mesh to another), and a MeshBatch of the same capacities comes
     back; ``FlipInfo.n_flips`` is then the total.
+
+    Surface meshes (points (n, 3), or any points with ``surface`` given): ``surface="intrinsic"`` (the
+    default in 3D) flips the intrinsic triangulation (edge lengths only; Fisher, Springborn, Bobenko and
+    Schroeder 2006) to the intrinsic Delaunay one and returns a
+    :class:`~jaxmesh.triangulation.intrinsic.IntrinsicTriangulation` (with a
+    :class:`~jaxmesh.triangulation.intrinsic.SurfaceFlipInfo` on ``return_info``) whose cotan weights are
+    all >= 0; ``surface="extrinsic"`` flips the 3D mesh itself where the surface stays within ``tolerance``
+    (default 1e-3 of the bounding-box diagonal) of the input and no normal turns by more than
+    ``max_normal_angle`` degrees (default 15), and returns what it was given. See
+    :func:`jaxmesh.triangulation.intrinsic.surface_delaunay` for the exact rules. 3D points without
+    triangles raise :class:`~jaxmesh.MeshError`.
     """
+    if surface is not None or _is_surface(points):
+        from .intrinsic import surface_delaunay
+
+        return surface_delaunay(points, triangles, constrained_edges, surface=surface, tolerance=tolerance,
+                                max_normal_angle=max_normal_angle, return_info=return_info)
+    if tolerance is not None or max_normal_angle is not None:
+        raise MeshError("tolerance and max_normal_angle apply to surface meshes (surface='extrinsic') only")
     if is_batch(points):
         return _make_delaunay_batch(points, triangles, constrained_edges, return_info)
     mesh, p, tri, nbr, con = prepare(points, triangles, constrained_edges)
@@ -163,6 +182,17 @@ def make_delaunay(points, triangles=None, constrained_edges=None, *, return_info
     if status != 0:
         raise MeshError(f"Lawson flips did not finish within the cap of {cap} flips (is the triangulation overlapping?)")
     return _result(mesh, p, tri, int(n_flips), return_info)
+
+
+def _is_surface(points) -> bool:
+    """Whether make_delaunay was given a surface: a 3D TriMesh, or a 3-column array of points."""
+    if isinstance(points, TriMesh):
+        return points.dim == 3
+    try:
+        shape = np.shape(points)
+    except ValueError:  # a ragged list: the 2D path reports it
+        return False
+    return not is_batch(points) and len(shape) == 2 and shape[1] == 3
 
 
 def _make_delaunay_batch(batch, triangles, constrained_edges, return_info):
