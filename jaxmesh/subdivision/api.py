@@ -353,8 +353,11 @@ def subdivide(mesh, scheme: str = "loop", levels: int = 1, *, boundary: str = "c
     return_info: also return a :class:`SubdivideInfo` (provenance of every output vertex and face).
 
     Output vertices are numbered old vertices first, then (Loop, midpoint, Catmull-Clark) one
-    point per edge in the order of ``info.input_edges`` at level 1, then (sqrt(3), Catmull-Clark)
-    one per face; Loop's children of face ``f`` are faces ``4f .. 4f + 3``, ``(v0, m0, m2), (m0, v1,
+    point per edge, then (sqrt(3), Catmull-Clark) one per face, level after level. The edges of
+    level 0 (and of every Catmull-Clark level) are numbered as ``info.input_edges``: by lower
+    vertex, then by first half-edge; Loop's and midpoint's later levels number the two halves of
+    edge ``e = (lo, hi)`` ``2e`` (at ``lo``) and ``2e + 1``, then the three edges inside face ``f``
+    ``2E + 3f + p`` (``p`` the position in the middle child). Loop's children of face ``f`` are faces ``4f .. 4f + 3``, ``(v0, m0, m2), (m0, v1,
     m1), (m2, m1, v2), (m0, m1, m2)`` (trimesh's order), Catmull-Clark's quads ``(v, e_next, c_f,
     e_prev)`` one per corner in face order.
 
