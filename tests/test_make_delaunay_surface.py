@@ -157,65 +157,98 @@ def check_intrinsic_invariants(p, t, it, info):
 # --------------------------------------------------------------------------- the slow reference
 
 
-def reference_intrinsic(p, t, constrained=(), max_rounds=10_000):
-    """Pure-Python intrinsic Delaunay flips: sweep the edges in order and flip the first whose opposite angles
-    (acos of the law of cosines) sum to more than pi + 1e-9; the new length from the law of cosines at u over
-    the two angles there. Returns (triangles, lengths, n_flips)."""
-    T = [list(map(int, r)) for r in t]
-    L = [[float(np.linalg.norm(p[r[(k + 2) % 3]] - p[r[(k + 1) % 3]])) for k in range(3)] for r in T]
-    twin = {}
-    where = {}
-    for i, r in enumerate(T):
-        for k in range(3):
-            where.setdefault((r[(k + 1) % 3], r[(k + 2) % 3]), []).append((i, k))
-    for (u, v), hs in where.items():
-        for h in hs:
-            for g in where.get((v, u), []):
-                twin[h] = g
-    fixed = set()
-    cons = {tuple(sorted(map(int, e))) for e in constrained}
-    for (i, k) in twin:
-        r = T[i]
-        if tuple(sorted((r[(k + 1) % 3], r[(k + 2) % 3]))) in cons:
-            fixed.add((i, k))
+class Reference:
+    """Pure-Python intrinsic flips on a Delta-complex held as dicts: half-edge ``(i, k)`` (edge opposite corner
+    k of triangle i) -> its twin. Angles by acos of the law of cosines, the new length by the law of cosines
+    at u over the two angles there (the kernel lays the triangles out instead), an edge flipped when its
+    opposite angles sum to more than pi + 1e-9."""
 
-    def angle(i, k):
-        a, b, c = L[i][k], L[i][(k + 1) % 3], L[i][(k + 2) % 3]
+    def __init__(self, p, t, constrained=()):
+        self.T = [list(map(int, r)) for r in t]
+        self.L = [[float(np.linalg.norm(p[r[(k + 2) % 3]] - p[r[(k + 1) % 3]])) for k in range(3)] for r in self.T]
+        where = {}
+        for i, r in enumerate(self.T):
+            for k in range(3):
+                where.setdefault((r[(k + 1) % 3], r[(k + 2) % 3]), []).append((i, k))
+        self.twin = {h: g for (u, v), hs in where.items() for h in hs for g in where.get((v, u), [])}
+        cons = {tuple(sorted(map(int, e))) for e in constrained}
+        self.fixed = {(i, k) for (i, k) in self.twin
+                      if tuple(sorted((self.T[i][(k + 1) % 3], self.T[i][(k + 2) % 3]))) in cons}
+        self.n_flips = 0
+
+    def angle(self, i, k):
+        a, b, c = self.L[i][k], self.L[i][(k + 1) % 3], self.L[i][(k + 2) % 3]
         return math.acos(max(-1.0, min(1.0, (b * b + c * c - a * a) / (2 * b * c))))
 
-    n_flips = 0
-    for _ in range(max_rounds):
-        todo = [h for h in sorted(twin) if h not in fixed and h[0] != twin[h][0]
-                and angle(*h) + angle(*twin[h]) > math.pi + 1e-9]
-        if not todo:
-            return T, L, n_flips
-        (i, k), (s, j) = todo[0], twin[todo[0]]
+    def wants_flip(self, h):
+        g = self.twin.get(h)
+        return g is not None and h not in self.fixed and h[0] != g[0] and \
+            self.angle(*h) + self.angle(*g) > math.pi + 1e-9
+
+    def flip(self, h):
+        T, L, twin, fixed = self.T, self.L, self.twin, self.fixed
+        (i, k), (s, j) = h, twin[h]
         a, u, v, b = T[i][k], T[i][(k + 1) % 3], T[i][(k + 2) % 3], T[s][j]
         au, ub = L[i][(k + 2) % 3], L[s][(j + 1) % 3]
-        theta = angle(i, (k + 1) % 3) + angle(s, (j + 2) % 3)
+        theta = self.angle(i, (k + 1) % 3) + self.angle(s, (j + 2) % 3)
         ab = math.sqrt(max(0.0, au * au + ub * ub - 2 * au * ub * math.cos(theta)))
         outer = [(i, (k + 1) % 3), (i, (k + 2) % 3), (s, (j + 1) % 3), (s, (j + 2) % 3)]
         new = [(s, 0), (i, 2), (i, 0), (s, 2)]
-        lens = [L[h[0]][h[1]] for h in outer]
-        tw = [twin.get(h) for h in outer]
-        fx = [h in fixed for h in outer]
+        lens = [L[x][y] for x, y in outer]
+        tw = [twin.get(x) for x in outer]
+        fx = [x in fixed for x in outer]
         remap = dict(zip(outer, new))
-        for h in outer + [(i, k), (s, j)]:
-            twin.pop(h, None)
-            fixed.discard(h)
+        for x in outer + [(i, k), (s, j)]:
+            twin.pop(x, None)
+            fixed.discard(x)
         T[i], T[s] = [a, u, b], [b, v, a]
-        for h, ln, g, f in zip(new, lens, tw, fx):
-            L[h[0]][h[1]] = ln
+        for x, ln, g, f in zip(new, lens, tw, fx):
+            L[x[0]][x[1]] = ln
             if f:
-                fixed.add(h)
+                fixed.add(x)
             if g is not None:
                 g = remap.get(g, g)
-                twin[h] = g
-                twin[g] = h
+                twin[x] = g
+                twin[g] = x
         L[i][1] = L[s][1] = ab
         twin[(i, 1)], twin[(s, 1)] = (s, 1), (i, 1)
-        n_flips += 1
-    raise AssertionError("reference flips did not finish")
+        self.n_flips += 1
+
+    def sweep(self, max_rounds=10_000):
+        """Flip the first non-Delaunay edge in sorted order until none is left (another order than the kernel's)."""
+        for _ in range(max_rounds):
+            todo = [h for h in sorted(self.twin) if self.wants_flip(h)]
+            if not todo:
+                return self
+            self.flip(todo[0])
+        raise AssertionError("reference flips did not finish")
+
+    def lifo(self, max_flips=10_000):
+        """The kernel's order: a stack of slots 3 i + k, the interior edges' first halves pushed in order, each
+        flip pushing its four outer edges' new slots (unless one of their halves is pending)."""
+        m = len(self.T)
+        stack = [(i, k) for i in range(m) for k in range(3)
+                 if (i, k) in self.twin and self.twin[(i, k)] > (i, k) and (i, k) not in self.fixed]
+        pending = set(stack)
+        while stack and self.n_flips < max_flips:
+            h = stack.pop()
+            pending.discard(h)
+            if not self.wants_flip(h):
+                continue
+            i, s = h[0], self.twin[h][0]
+            self.flip(h)
+            for q in ((i, 0), (i, 2), (s, 0), (s, 2)):
+                if q not in pending and q in self.twin and self.twin[q] not in pending and q not in self.fixed:
+                    stack.append(q)
+                    pending.add(q)
+        return self
+
+
+def reference_intrinsic(p, t, constrained=(), order="sweep"):
+    """``(triangles, lengths, n_flips)`` of the reference flips in the given order."""
+    r = Reference(p, t, constrained)
+    r = r.sweep() if order == "sweep" else r.lifo()
+    return r.T, r.L, r.n_flips
 
 
 def canonical(T, L):
@@ -352,6 +385,26 @@ def test_extrinsic_curved(name):
         np.testing.assert_array_equal(tri, t)
 
 
+def test_constrained_edges_on_curved_surfaces():
+    rng = np.random.default_rng(6)
+    p, t = grid(9, 8, rng, height=0.5)
+    t = scrambled(p, t, 80, rng)
+    edges = topology.unique_edges(t, len(p))[0]
+    cons = edges[rng.choice(len(edges), 15, replace=False)]
+    t0 = t.copy()
+    it, info = make_delaunay(p, t, constrained_edges=cons, return_info=True)
+    assert info.n_flips > 0
+    have = set(map(tuple, np.sort(it.edges()[0], axis=1).tolist()))
+    assert set(map(tuple, cons.tolist())) <= have
+    T, L, n_ref = reference_intrinsic(p, t, constrained=cons, order="lifo")
+    assert n_ref == info.n_flips and np.array_equal(np.array(T), it.triangles)
+    assert canonical(*reference_intrinsic(p, t, constrained=cons)[:2]) == canonical(it.triangles, it.edge_lengths)
+    _, tri, xinfo = make_delaunay(p, t, cons, surface="extrinsic", tolerance=0.05, return_info=True)
+    assert xinfo.n_flips > 0
+    assert set(map(tuple, cons.tolist())) <= set(map(tuple, topology.unique_edges(tri, len(p))[0].tolist()))
+    np.testing.assert_array_equal(t, t0)
+
+
 def test_extrinsic_tolerance_zero_and_mesh_container():
     rng = np.random.default_rng(2)
     p, t = grid(9, 9, rng, height=0.3)
@@ -401,6 +454,10 @@ def test_intrinsic_matches_reference(case):
     T, L, n_ref = reference_intrinsic(p, t)
     assert canonical(it.triangles, it.edge_lengths) == canonical(T, L)
     assert n_ref > 0 and info.n_flips > 0  # the counts may differ: Lawson's count depends on the flip order
+    T, L, n_lifo = reference_intrinsic(p, t, order="lifo")  # in the kernel's order: the same flips
+    assert n_lifo == info.n_flips
+    np.testing.assert_array_equal(np.array(T), it.triangles)
+    np.testing.assert_allclose(np.array(L), it.edge_lengths, rtol=1e-9)
     check_intrinsic_invariants(p, t, it, info)
 
 
@@ -424,8 +481,10 @@ def test_delta_complex_tetrahedron():
 @SETTINGS
 def test_fuzz_surfaces(seed, kind):
     rng = np.random.default_rng(seed)
-    if kind == "grid":
-        p, t = grid(int(rng.integers(2, 6)), int(rng.integers(2, 6)), rng, height=float(rng.uniform(0, 1)))
+    if kind == "grid":  # jitter up to 0.49 of a cell: needles, and folds seen from above
+        p, t = grid(int(rng.integers(2, 6)), int(rng.integers(2, 6)), rng, height=float(rng.uniform(0, 1)),
+                    jitter=float(rng.uniform(0, 0.49)))
+        p, t = p, scrambled(p, t, int(rng.integers(0, 10)), rng)
     elif kind == "flat":  # near-flat quads: heights of 1e-9..1e-6
         p, t = grid(int(rng.integers(2, 6)), int(rng.integers(2, 6)), rng, flat_noise=10 ** rng.uniform(-9, -6))
     elif kind == "spike":
@@ -442,6 +501,8 @@ def test_fuzz_surfaces(seed, kind):
     assert it.face_areas().sum() == pytest.approx(ref.face_areas().sum(), rel=1e-9)
     if kind != "flat":  # generic positions: the Delaunay triangulation is unique
         assert canonical(it.triangles, it.edge_lengths) == canonical(T, L)
+        T, L, n_lifo = reference_intrinsic(p, t, order="lifo")
+        assert n_lifo == it.n_flips and np.array_equal(np.array(T), it.triangles)
     pts, tri, xinfo = make_delaunay(p, t, surface="extrinsic", return_info=True)
     n = len(p)
     assert topology.is_manifold(tri, n) and len(topology.unique_edges(tri, n)[0]) == len(topology.unique_edges(t, n)[0])
