@@ -189,6 +189,35 @@ def loop_edge_points(P, F, edges, eh0, eh1, sharp, linear):
 
 
 @njit(cache=True)
+def loop_odd_limit(even, odd, F, edges, eh0, eh1, hedge, sharp, fixed, warren):
+    """The limit positions of Loop's new edge points, from the level they were made at: an interior
+    edge point has valence 6 (the two ends, the points of the faces' four other edges), a sharp one
+    lies on a crease curve (``2/3, 1/6, 1/6`` with the ends), a boundary one with ``fixed`` stays."""
+    E = len(edges)
+    d = even.shape[1]
+    out = np.empty((E, d))
+    chi = 1.0 / (3.0 / (8.0 * loop_beta(6, warren)) + 6.0)
+    for e in range(E):
+        a, b = edges[e, 0], edges[e, 1]
+        h0, h1 = eh0[e], eh1[e]
+        if h1 < 0 and fixed:
+            for j in range(d):
+                out[e, j] = odd[e, j]
+            continue
+        if sharp[e] or h1 < 0:
+            for j in range(d):
+                out[e, j] = (2.0 / 3.0) * odd[e, j] + (1.0 / 6.0) * (even[a, j] + even[b, j])
+            continue
+        f0, k0, f1, k1 = h0 // 3, h0 % 3, h1 // 3, h1 % 3
+        e1, e2 = hedge[3 * f0 + (k0 + 1) % 3], hedge[3 * f0 + (k0 + 2) % 3]
+        e3, e4 = hedge[3 * f1 + (k1 + 1) % 3], hedge[3 * f1 + (k1 + 2) % 3]
+        for j in range(d):
+            ring = even[a, j] + even[b, j] + odd[e1, j] + odd[e2, j] + odd[e3, j] + odd[e4, j]
+            out[e, j] = (1.0 - 6.0 * chi) * odd[e, j] + chi * ring
+    return out
+
+
+@njit(cache=True)
 def loop_faces(F, hedge, n):
     """The 1-to-4 split: ``(4m, 3)`` faces, children ``4f .. 4f + 3`` of face ``f = (v0, v1, v2)`` being
     ``(v0, m0, m2), (m0, v1, m1), (m2, m1, v2), (m0, m1, m2)`` (``mk = n + edge (vk, vk+1)``: trimesh's order)."""

@@ -52,7 +52,8 @@ class SubdivideInfo:
     input_edges: (E, 2) int64, the input's edges (lower, higher vertex), numbered as
         ``vertex_source`` numbers them (by lower vertex, then by first appearance in the faces).
     limit: whether the positions are limit positions.
-    times: seconds for "validate", "levels" and "limit", and "total".
+    times: seconds for "validate" (with the input's edge table), "levels", "limit" (Catmull-Clark and
+        sqrt(3); Loop's limit positions are made with its last level, inside "levels"), and "total".
     """
 
     scheme: str
@@ -90,6 +91,7 @@ class _Level:
     hk: np.ndarray | None = None
     hi: np.ndarray | None = None
     table: tuple | None = None  # the edge table made with the faces (Loop): hedge, edges, eh0, eh1, ecount, ekind, eidx
+    limit_P: np.ndarray | None = None  # Loop's limit positions, made with the level
 
     @property
     def faces(self) -> np.ndarray:
@@ -223,7 +225,8 @@ def _crease_flags(creases, edges: np.ndarray, n: int) -> np.ndarray | None:
 
 
 def _edge_table(L: _Level, crease_root, boundary: str, check: bool) -> _Edges:
-    """The edge table of level ``L`` with each edge's origin and the sharp / pinned flags."""
+    """The edge table of level ``L`` with each edge's origin and the sharp / pinned flags; ``check``
+    (level 0): raise for an edge of more than two faces."""
     hface = hprev = None
     if L.table is not None:
         hedge, edges, eh0, eh1, ecount, ekind, eidx = L.table
@@ -235,23 +238,29 @@ def _edge_table(L: _Level, crease_root, boundary: str, check: bool) -> _Edges:
             a, b = edges[bad].tolist()
             raise MeshError(f"edge ({a}, {b}) is shared by {len(fs)} faces ({', '.join(map(str, fs[:8].tolist()))}): "
                             "subdivision needs a manifold mesh (at most two faces an edge)")
-        if L.hk is None:
+        if check:  # level 0: every edge is itself
             ekind, eidx = np.full(len(edges), EDGE, np.int8), np.arange(len(edges), dtype=np.int64)
+        elif L.hk is None:  # sqrt(3) levels, whose edges are not followed (it takes no creases)
+            ekind, eidx = np.full(len(edges), -1, np.int8), np.full(len(edges), -1, np.int64)
         else:
             ekind, eidx = L.hk.reshape(-1)[eh0], L.hi.reshape(-1)[eh0]
     bnd = ecount == 1
     sharp = bnd.copy()
     if crease_root is not None:
-        sharp |= (ekind == EDGE) & crease_root[eidx]
+        on_edge = np.flatnonzero(ekind == EDGE)
+        sharp[on_edge] |= crease_root[eidx[on_edge]]
     pinned = np.zeros(len(L.P), bool)
     if boundary == "fixed":
         pinned[edges[bnd].reshape(-1)] = True
     return _Edges(hface, hprev, hedge, edges, eh0, eh1, ecount, bnd, ekind, eidx, sharp, pinned)
 
 
-def _tri_level(L: _Level, T: _Edges, scheme: str, warren: bool, table: bool) -> _Level:
+def _tri_level(L: _Level, T: _Edges, scheme: str, warren: bool, table: bool, limit: bool = False,
+               fixed: bool = False) -> _Level:
     """One level of Loop's scheme (or the midpoint scheme: the same split, linear masks); ``table``:
-    also build the new level's edge table (from the split, without a search)."""
+    also build the new level's edge table (from the split, without a search); ``limit`` (Loop): also
+    the new level's limit positions, from this level (the limit of an old vertex does not change
+    under subdivision, and an edge point's ring is known from the faces at the edge)."""
     F = L.faces
     code = 0 if scheme == "midpoint" else 1
     even = K.smooth_vertices(L.P, T.edges, T.sharp, T.pinned, code, warren, False)
@@ -259,9 +268,14 @@ def _tri_level(L: _Level, T: _Edges, scheme: str, warren: bool, table: bool) -> 
     F2 = K.loop_faces(F, T.hedge, len(L.P))
     n = len(L.P)
     child = K.loop_child_table(F, T.hedge, T.edges, T.ecount, n, T.ekind, T.eidx, L.froot) if table else None
-    return _Level(np.concatenate([even, odd]), np.arange(0, F2.size + 1, 3, dtype=np.int64), F2.reshape(-1), 3,
-                  np.concatenate([L.vkind, T.ekind]), np.concatenate([L.vidx, T.eidx]), np.repeat(L.froot, 4),
-                  table=child)
+    out = _Level(np.concatenate([even, odd]), np.arange(0, F2.size + 1, 3, dtype=np.int64), F2.reshape(-1), 3,
+                 np.concatenate([L.vkind, T.ekind]), np.concatenate([L.vidx, T.eidx]), np.repeat(L.froot, 4),
+                 table=child)
+    if limit:
+        even_limit = K.smooth_vertices(L.P, T.edges, T.sharp, T.pinned, 1, warren, True)
+        odd_limit = K.loop_odd_limit(even, odd, F, T.edges, T.eh0, T.eh1, T.hedge, T.sharp, fixed, warren)
+        out.limit_P = np.concatenate([even_limit, odd_limit])
+    return out
 
 
 def _sqrt3_level(L: _Level, T: _Edges) -> _Level:
@@ -386,10 +400,16 @@ def subdivide(mesh, scheme: str = "loop", levels: int = 1, *, boundary: str = "c
         elif scheme == "sqrt3":
             L = _sqrt3_level(L, T)
         else:
-            L = _tri_level(L, T, scheme, warren, table=level + 1 < levels or limit)
+            last = level + 1 == levels
+            L = _tri_level(L, T, scheme, warren, table=not last, limit=limit and last and scheme == "loop",
+                           fixed=boundary == "fixed")
     t2 = time.perf_counter()
     P = L.P
-    if limit:
+    if limit and L.limit_P is not None:
+        P = L.limit_P
+    elif limit and scheme == "midpoint":
+        P = L.P.copy()
+    elif limit:
         T = _edge_table(L, crease_root, boundary, check=False) if levels > 0 else T
         P = _limit(L, T, scheme, warren)
     t3 = time.perf_counter()
