@@ -281,6 +281,22 @@ def test_planar_intrinsic_matches_2d(seed):
     assert tri_set(it2.triangles) == tri_set(want)
 
 
+def test_planar_cocircular_ties():
+    """An integer grid (every cell's four corners exactly cocircular) with random diagonals: either diagonal
+    is Delaunay; the intrinsic result, read back in the plane, needs no exact-incircle flip."""
+    rng = np.random.default_rng(8)
+    x, y = np.meshgrid(np.arange(6.0), np.arange(5.0), indexing="ij")
+    p2 = np.stack([x.ravel(), y.ravel()], axis=1)
+    p3 = np.column_stack([p2, np.zeros(len(p2))])
+    t = scrambled(p3, grid(6, 5, rng, jitter=0.0)[1], 60, rng)  # long diagonals: not Delaunay
+    q = p3 @ rotation(rng).T
+    it, info = make_delaunay(q, t, return_info=True)
+    assert info.n_flips > 0
+    check_intrinsic_invariants(q, t, it, info)
+    _, _, info2 = make_delaunay(p2, it.triangles, return_info=True)
+    assert info2.n_flips == 0
+
+
 def test_planar_cotan_laplacian_linear_precision():
     rng = np.random.default_rng(7)
     p, t = grid(8, 8, rng)
@@ -488,9 +504,9 @@ def test_fuzz_surfaces(seed, kind):
     elif kind == "flat":  # near-flat quads: heights of 1e-9..1e-6
         p, t = grid(int(rng.integers(2, 6)), int(rng.integers(2, 6)), rng, flat_noise=10 ** rng.uniform(-9, -6))
     elif kind == "spike":
-        p, t = spike(rng, int(rng.integers(3, 8)), float(rng.uniform(0.5, 8)))
-    elif kind == "tet":
-        p, t = tetrahedron(rng, float(rng.uniform(0.1, 6)))
+        p, t = spike(rng, int(rng.integers(3, 8)), float(rng.uniform(0.02, 8)), float(rng.uniform(0.02, 1)))
+    elif kind == "tet":  # flat ones end with loops (an edge from a vertex to itself)
+        p, t = tetrahedron(rng, float(rng.uniform(0.01, 2)))
     else:
         p, t = icosphere(1, rng, float(rng.uniform(0, 0.4)))
     it, info = make_delaunay(p, t, return_info=True)
@@ -548,6 +564,10 @@ def test_bad_inputs():
         make_delaunay(p, [[0, 1, 2]], surface="extrinsic", tolerance=-1.0)
     with pytest.raises(MeshError, match="max_normal_angle"):
         make_delaunay(p, [[0, 1, 2]], surface="extrinsic", max_normal_angle=200)
+    from jaxmesh.batch import MeshBatch
+
+    with pytest.raises(MeshError, match="surface= takes one surface mesh"):
+        make_delaunay(MeshBatch.from_meshes([(p[:3, :2], np.array([[0, 1, 2]]))]), surface="intrinsic")
     with pytest.raises(MeshError, match="surface meshes"):
         make_delaunay(p[:, :2], [[0, 1, 2]], tolerance=0.1)
     with pytest.raises(MeshError, match="out of range"):

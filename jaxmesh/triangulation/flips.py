@@ -164,6 +164,8 @@ def make_delaunay(points, triangles=None, constrained_edges=None, *, surface: st
     triangles raise :class:`~jaxmesh.MeshError`.
     """
     if surface is not None or _is_surface(points):
+        if is_batch(points):
+            raise MeshError("make_delaunay(batch) flips 2D meshes; surface= takes one surface mesh")
         from .intrinsic import surface_delaunay
 
         return surface_delaunay(points, triangles, constrained_edges, surface=surface, tolerance=tolerance,

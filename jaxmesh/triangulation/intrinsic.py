@@ -346,7 +346,9 @@ def surface_delaunay(points, triangles=None, constrained_edges=None, *, surface=
     - it is not locally Delaunay: its 3D opposite angles at a and d sum to more than pi
       (``cot a + cot d < -DELAUNAY_TOL``);
     - ad is not an edge already (so the result stays a manifold simplicial mesh with no duplicate edge);
-    - each new triangle's unit normal is within ``max_normal_angle`` degrees (default 15) of both old ones;
+    - each new triangle's unit normal is within ``max_normal_angle`` degrees (default 15) of both old ones
+      (the two it replaces: over a chain of flips a region's normals may turn further; the distance bound
+      below is the global guarantee);
     - the smallest of the new pair's six angles is not below the old pair's (so the mesh's smallest angle
       never drops);
     - the surface stays within ``tolerance`` (default 1e-3 of the bounding-box diagonal) of the input: each
