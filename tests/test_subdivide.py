@@ -614,8 +614,13 @@ def test_bad_input_raises_mesh_errors():
         subdivide((P, F + 1), "loop")
     with pytest.raises(MeshError, match="repeats a vertex"):
         subdivide((P, [[0, 1, 1]]), "loop")
+    for scheme in ("loop", "catmull-clark", "sqrt3"):
+        with pytest.raises(MeshError, match=r"faces\[1\] and faces\[2\] are the same face"):
+            subdivide((np.vstack([P, P[:2] + 5]), [[0, 1, 2], [3, 4, 5], [4, 3, 5]]), scheme)
+        with pytest.raises(MeshError, match=r"faces\[0\] and faces\[1\] are the same"):
+            subdivide((P, [[0, 1, 2], [1, 2, 0]]), scheme)
     with pytest.raises(MeshError, match="same cell"):
-        subdivide((P, [[0, 1, 2], [2, 1, 0]]), "loop")
+        subdivide(((P, [[0, 1, 2, 3], [1, 2, 3, 0]])), "catmull-clark")
     with pytest.raises(MeshError, match="finite"):
         subdivide((np.where(np.eye(4, 3) > 0, np.nan, P), F), "loop")
     with pytest.raises(MeshError, match="needs triangles"):

@@ -97,6 +97,17 @@ def edge_table(corners, hnext, n):
 
 
 @njit(cache=True)
+def first_duplicate_triangle(F, eh0, eh1):
+    """``(i, j)``, two triangles with the same vertices, or ``(-1, -1)``. On edges of at most two faces
+    this is exact: two such triangles share an edge and its opposite vertex."""
+    for e in range(len(eh0)):
+        h0, h1 = eh0[e], eh1[e]
+        if h1 >= 0 and F[h0 // 3, (h0 % 3 + 2) % 3] == F[h1 // 3, (h1 % 3 + 2) % 3]:
+            return min(h0 // 3, h1 // 3), max(h0 // 3, h1 // 3)
+    return -1, -1
+
+
+@njit(cache=True)
 def vertex_rings(P, edges, sharp):
     """``(val (n,), nsum (n, d), c (n,), csum (n, d))``: each vertex's edge count and the sum of its
     neighbours, and the same over its sharp (crease / boundary) edges only."""

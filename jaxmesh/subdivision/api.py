@@ -135,7 +135,8 @@ def _polygons(faces, n: int, scheme: str) -> tuple[np.ndarray, np.ndarray, int]:
             raise MeshError(f"faces must have shape (m, k) with k >= 3, got {a.shape}")
         F = as_index_array(a, "faces", k, n)
         check_distinct_vertices(F, "faces")
-        check_no_duplicate_cells(F, "faces")
+        if k != 3:  # triangles: in the edge table (a sort of the faces costs more than the whole level)
+            check_no_duplicate_cells(F, "faces")
         return np.arange(0, F.size + 1, k, dtype=np.int64), np.ascontiguousarray(F.reshape(-1)), k
     if scheme != "catmull-clark":
         raise MeshError(f"{scheme} subdivision needs triangles: faces must have shape (m, 3)")
@@ -238,6 +239,10 @@ def _edge_table(L: _Level, crease_root, boundary: str, check: bool) -> _Edges:
             a, b = edges[bad].tolist()
             raise MeshError(f"edge ({a}, {b}) is shared by {len(fs)} faces ({', '.join(map(str, fs[:8].tolist()))}): "
                             "subdivision needs a manifold mesh (at most two faces an edge)")
+        if check and L.width == 3:
+            i, j = K.first_duplicate_triangle(L.faces, eh0, eh1)
+            if i >= 0:
+                raise MeshError(f"faces[{i}] and faces[{j}] are the same face {L.faces[i].tolist()}")
         if check:  # level 0: every edge is itself
             ekind, eidx = np.full(len(edges), EDGE, np.int8), np.arange(len(edges), dtype=np.int64)
         elif L.hk is None:  # sqrt(3) levels, whose edges are not followed (it takes no creases)
