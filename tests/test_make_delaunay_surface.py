@@ -77,23 +77,30 @@ def tetrahedron(rng, stretch):
 
 
 def scrambled(p, t, n_flips, rng):
-    """``t`` after ``n_flips`` random combinatorial edge flips (none making an existing edge or a triangle
-    whose normal turns by more than 60 degrees): a valid, far from Delaunay mesh of the same surface."""
-    t = np.array(t)
+    """``t`` after ``n_flips`` tries of a random combinatorial edge flip (none making an existing edge or a
+    triangle whose normal turns by more than 60 degrees): a valid, far from Delaunay mesh of the same surface.
+    Flips by jaxmesh._kernels.lawson.flip, which keeps the neighbours."""
+    from jaxmesh._kernels.lawson import flip, index_of_neighbor
+    from jaxmesh._kernels.trilinks import find_edge, vertex_triangles
+
+    t = np.array(t, np.int64)
+    nbr = np.ascontiguousarray(topology.neighbors(t, len(p)), np.int64)
+    con = np.full(t.shape, -1, np.int64)
+    vt = vertex_triangles(t, len(p))
     for _ in range(n_flips):
-        nbr = topology.neighbors(t, len(p))
-        edges = set(map(tuple, topology.unique_edges(t, len(p))[0].tolist()))
-        i, j = np.argwhere(nbr >= 0)[rng.integers((nbr >= 0).sum())]
+        i, j = int(rng.integers(len(t))), int(rng.integers(3))
         s = nbr[i, j]
+        if s < 0:
+            continue
         a, b, c = t[i, j], t[i, (j + 1) % 3], t[i, (j + 2) % 3]
-        d = int(t[s].sum() - b - c)
+        d = t[s, index_of_neighbor(nbr, s, i)]
         new = np.array([[a, b, d], [a, d, c]])
         nold = np.cross(p[b] - p[a], p[c] - p[a])
         nnew = np.cross(p[new[:, 1]] - p[new[:, 0]], p[new[:, 2]] - p[new[:, 0]])
         cos = nnew @ nold / (np.linalg.norm(nnew, axis=1) * np.linalg.norm(nold) + 1e-300)
-        if tuple(sorted((a, d))) in edges or (cos < 0.5).any():
+        if a == d or find_edge(t, nbr, vt, a, d)[0] >= 0 or (cos < 0.5).any():
             continue
-        t[i], t[s] = new
+        flip(t, nbr, con, vt, i, j)
     return t
 
 
@@ -474,6 +481,17 @@ def test_intrinsic_matches_reference(case):
     assert n_lifo == info.n_flips
     np.testing.assert_array_equal(np.array(T), it.triangles)
     np.testing.assert_allclose(np.array(L), it.edge_lengths, rtol=1e-9)
+    check_intrinsic_invariants(p, t, it, info)
+
+
+def test_spot_scrambled_matches_reference():
+    p, t = surface("spot.obj")
+    t = scrambled(p, t, 500, np.random.default_rng(0))
+    it, info = make_delaunay(p, t, return_info=True)
+    T, L, n_ref = reference_intrinsic(p, t, order="lifo")
+    assert n_ref == info.n_flips > 300
+    np.testing.assert_array_equal(np.array(T), it.triangles)
+    np.testing.assert_allclose(np.array(L), it.edge_lengths, rtol=1e-12)
     check_intrinsic_invariants(p, t, it, info)
 
 
