@@ -93,6 +93,72 @@ def twins_from_neighbors(tri, nbr):
     return twin, -1
 
 
+@njit(cache=True)
+def surface_lengths(p, tri):
+    """``(lengths (m, 3), bad)``: the length of the edge opposite each corner, and the first triangle of zero
+    area by :func:`area_from_lengths` (-1 when none). ``p`` (n, d) for any d."""
+    m = tri.shape[0]
+    lengths = np.empty((m, 3), np.float64)
+    bad = -1
+    for t in range(m):
+        for k in range(3):
+            u = tri[t, (k + 1) % 3]
+            v = tri[t, (k + 2) % 3]
+            sq = 0.0
+            for c in range(p.shape[1]):
+                d = p[v, c] - p[u, c]
+                sq += d * d
+            lengths[t, k] = math.sqrt(sq)
+        if bad < 0 and not area_from_lengths(lengths[t, 0], lengths[t, 1], lengths[t, 2]) > 0.0:
+            bad = t
+    return lengths, bad
+
+
+@njit(cache=True)
+def _corner(tri, t, v):
+    return 0 if tri[t, 0] == v else (1 if tri[t, 1] == v else 2)
+
+
+@njit(cache=True)
+def first_non_manifold_vertex(tri, nbr, n):
+    """The first vertex whose triangles form more than one fan (-1 when none), for an edge-manifold,
+    consistently oriented simplicial mesh: the fan walked from one of its triangles (one way, then the other
+    from a boundary) must reach all of them."""
+    deg = np.zeros(n, np.int64)
+    start = np.full(n, -1, np.int64)
+    for t in range(tri.shape[0]):
+        for k in range(3):
+            deg[tri[t, k]] += 1
+            start[tri[t, k]] = t
+    for v in range(n):
+        t0 = start[v]
+        if t0 < 0:
+            continue
+        seen = 1
+        cur = t0
+        closed = False
+        for _ in range(deg[v]):
+            nxt = nbr[cur, (_corner(tri, cur, v) + 1) % 3]
+            if nxt < 0:
+                break
+            if nxt == t0:
+                closed = True
+                break
+            seen += 1
+            cur = nxt
+        if not closed:
+            cur = t0
+            for _ in range(deg[v]):
+                nxt = nbr[cur, (_corner(tri, cur, v) + 2) % 3]
+                if nxt < 0 or nxt == t0:
+                    break
+                seen += 1
+                cur = nxt
+        if seen != deg[v]:
+            return v
+    return -1
+
+
 # --------------------------------------------------------------------------- intrinsic: the flip and the loop
 
 

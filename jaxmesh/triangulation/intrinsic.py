@@ -27,12 +27,10 @@ from typing import Mapping
 
 import numpy as np
 
-from .. import topology
-from .._kernels.trilinks import vertex_triangles
+from .._kernels.trilinks import mesh_links, vertex_triangles
 from .._numba import kernel_array
 from ..errors import MeshError
-from ..mesh import TriMesh, as_given, as_index_array, as_points, check_distinct_vertices, check_no_duplicate_cells, \
-    readonly_copy, trusted, unpack
+from ..mesh import TriMesh, as_given, as_index_array, as_points, check_distinct_vertices, readonly_copy, trusted, unpack
 from . import _intrinsic_kernels as _k
 
 __all__ = ["IntrinsicTriangulation", "SurfaceFlipInfo", "intrinsic_delaunay_triangulation", "surface_delaunay",
@@ -225,31 +223,30 @@ def _surface_input(points, triangles, constrained_edges, *, simplicial_cells: bo
     n = len(p)
     t = np.array(as_index_array(triangles, "triangles", 3, n))
     check_distinct_vertices(t, "triangles")
-    if simplicial_cells:
-        check_no_duplicate_cells(t, "triangles")
-    lengths = np.empty(t.shape, np.float64)
-    for k in range(3):
-        lengths[:, k] = np.linalg.norm(p[t[:, (k + 2) % 3]] - p[t[:, (k + 1) % 3]], axis=1)
-    bad = ~(_kahan_areas(lengths) > 0)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
+    lengths, bad_triangle = _k.surface_lengths(kernel_array(p, np.float64), t)
+    if bad_triangle >= 0:
+        i = int(bad_triangle)
         raise MeshError(f"triangles[{i}] = {t[i].tolist()} is degenerate (its edge lengths "
                         f"{lengths[i].tolist()} give zero area in floating point)")
-    nbr = topology.neighbors(t, n) if len(t) else np.zeros((0, 3), np.int64)
-    if (nbr == -2).any():
-        i, j = np.argwhere(nbr == -2)[0]
+    nbr, _, _, bad_half = mesh_links(t, np.zeros((0, 2), np.int64), n)
+    if bad_half >= 0:
+        i, j = divmod(int(bad_half), 3)
         e = t[i, [(j + 1) % 3, (j + 2) % 3]].tolist()
         raise MeshError(f"edge {e} of triangles[{i}] is shared by more than two triangles (non-manifold)")
-    nmv = topology.non_manifold_vertices(t, n) if len(t) else np.zeros(0, np.int64)
-    if len(nmv):
-        raise MeshError(f"vertex {int(nmv[0])} is non-manifold (its triangles form more than one fan)")
-    nbr = kernel_array(nbr, np.int64)
     twin, bad_half = _k.twins_from_neighbors(t, nbr)
     if bad_half >= 0:
         i, j = divmod(int(bad_half), 3)
         e = t[i, [(j + 1) % 3, (j + 2) % 3]].tolist()
         raise MeshError(f"triangles[{i}] and triangles[{nbr[i, j]}] run along their shared edge {e} the same way "
                         "(orient the mesh consistently)")
+    v = _k.first_non_manifold_vertex(t, nbr, n)
+    if v >= 0:
+        raise MeshError(f"vertex {int(v)} is non-manifold (its triangles form more than one fan)")
+    if simplicial_cells:  # valid so far, two triangles on the same vertices are glued along all three edges
+        pillow = (nbr[:, 0] >= 0) & (nbr[:, 0] == nbr[:, 1]) & (nbr[:, 1] == nbr[:, 2])
+        if pillow.any():
+            i = int(np.flatnonzero(pillow)[0])
+            raise MeshError(f"triangles[{i}] and triangles[{int(nbr[i, 0])}] are the same cell {t[i].tolist()}")
     from .flips import _constraint_marks
 
     con = _constraint_marks(t, n, constrained_edges)
