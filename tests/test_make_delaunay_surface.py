@@ -558,6 +558,23 @@ def test_flip_cap_status():
     assert n_flips == 2 and status == _k.FLIP_CAP
 
 
+def test_flip_cap_warns_and_stays_valid(monkeypatch):
+    from jaxmesh.triangulation import intrinsic
+
+    monkeypatch.setattr(intrinsic, "_flip_cap", lambda n: 3)
+    rng = np.random.default_rng(4)
+    p, t = grid(8, 8, rng, height=0.3)
+    t = scrambled(p, t, 100, rng)
+    with pytest.warns(UserWarning, match="cap of 3 flips"):
+        it, info = make_delaunay(p, t, return_info=True)
+    assert info.status == "flip_cap" and info.n_flips == 3 and info.non_delaunay_after > 0
+    before = IntrinsicTriangulation.from_mesh(p, t)
+    np.testing.assert_allclose(it.angle_sums(), before.angle_sums(), atol=1e-9)
+    with pytest.warns(UserWarning, match="cap of 3 flips"):
+        _, tri, xinfo = make_delaunay(p, t, surface="extrinsic", tolerance=1.0, return_info=True)
+    assert xinfo.status == "flip_cap" and xinfo.n_flips == 3 and topology.is_manifold(tri, len(p))
+
+
 def test_bad_inputs():
     p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [2, 0, 0]], float)
     with pytest.raises(MeshError, match="needs their triangles"):

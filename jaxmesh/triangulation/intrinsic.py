@@ -256,6 +256,11 @@ def _surface_input(points, triangles, constrained_edges, *, simplicial_cells: bo
 # --------------------------------------------------------------------------- the two flip loops
 
 
+def _flip_cap(n: int) -> int:
+    """The most flips either loop makes on n vertices (the 2D code's cap; a test lowers it)."""
+    return n * n + 1000
+
+
 def _cap_warning(cap: int, what: str) -> None:
     warnings.warn(f"{what} stopped at the cap of {cap} flips (valid, maybe not Delaunay)", stacklevel=3)
 
@@ -279,7 +284,7 @@ def intrinsic_delaunay_triangulation(points, triangles=None, constrained_edges=N
     s = _surface_input(points, triangles, constrained_edges)
     tri, lengths, twin = s.triangles, kernel_array(s.lengths, np.float64), s.twin.copy()
     con = np.ascontiguousarray((s.con >= 0).ravel())
-    cap = len(s.points) ** 2 + 1000
+    cap = _flip_cap(len(s.points))
     before = int(_k.count_non_delaunay(twin, lengths, con, DELAUNAY_TOL))
     n_flips, status, stuck, refused = _k.intrinsic_delaunay(tri, twin, lengths, con, cap, DELAUNAY_TOL)
     status = "done" if status == _k.OK else "flip_cap"
@@ -308,7 +313,7 @@ def _extrinsic(points, triangles, constrained_edges, tolerance, max_normal_angle
     tri, nbr, con = s.triangles, s.nbr.copy(), s.con.copy()
     vt = vertex_triangles(tri, len(p3))
     err = np.zeros(len(tri))
-    cap = len(p3) ** 2 + 1000
+    cap = _flip_cap(len(p3))
     before = int(_k.count_non_delaunay3(p3, tri, nbr, con, DELAUNAY_TOL))
     cos_max = math.cos(math.radians(float(angle)))
     n_flips, status, rejected = _k.extrinsic_delaunay(p3, tri, nbr, con, vt, err, float(tolerance), cos_max, cap,
