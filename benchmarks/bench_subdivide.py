@@ -224,7 +224,7 @@ def table(records: list, levels: int, first: dict, load_before, load_after, vers
               "the same arrays (pymeshlab: the filter call alone, MeshSet conversion apart). \"diff\": against "
               "trimesh the largest corner-by-corner position difference (same face order), against pymeshlab "
               "the largest distance from its vertices to the nearest jaxmesh vertex.", "",
-              "| input | scheme | faces in -> out | jaxmesh | trimesh (ratio, diff) | pymeshlab (ratio, diff) |",
+              "| input | scheme | faces in -> out | jaxmesh (min-max) | trimesh (ratio, diff) | pymeshlab (ratio, diff) |",
               "|---|---|---|---:|---:|---:|"]
     for r in records:
         for s in r["schemes"]:
@@ -238,7 +238,9 @@ def table(records: list, levels: int, first: dict, load_before, load_after, vers
                 c = s["compare"][name]
                 d = c.get("max_corner_difference", c.get("max_nearest_distance"))
                 cells.append(f"{fmt(t)} ({t / jt:.1f}x, {d:.1e})")
-            lines.append(f"| {r['input']} | {s['scheme']} | {r['faces']:,} -> {s['faces_out']:,} | {fmt(jt)} | "
+            lo, hi = min(s["times"]["jaxmesh"]), max(s["times"]["jaxmesh"])
+            lines.append(f"| {r['input']} | {s['scheme']} | {r['faces']:,} -> {s['faces_out']:,} | {fmt(jt)} "
+                         f"({fmt(lo)}-{fmt(hi)}) | "
                          + " | ".join(cells) + " |")
     lines += ["", "First calls (20-face icosahedron, numba cache load / compile): "
               + ", ".join(f"{k} {fmt(v)}" for k, v in first.items()), ""]
