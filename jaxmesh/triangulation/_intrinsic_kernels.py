@@ -415,9 +415,14 @@ def closest_parameter(p, e0, e1, f0, f1):
 def diagonal_bound(p, e0, e1, f0, f1, t0, t1, t2, r0, r1, r2):
     """``min over s in [0, 1]`` of :func:`_pair_distance` on segment e0 e1 (a convex function of s): its value
     where e0 e1 passes closest to the other diagonal f0 f1 (the minimum itself for a flat quadrilateral), then
-    a golden-section search; the smallest value met is returned, so the result bounds the minimum from above
-    whatever the search did."""
+    a golden-section search down to a bracket of 1e-7 (the minimum's excess is then at most 1e-7 of the
+    segment's length: the distances are 1-Lipschitz in the point), skipped when that first value is below
+    1e-14 of the length already; the smallest value met is returned, so the result bounds the minimum from
+    above whatever the search did."""
     best = _pair_distance(p, e0, e1, closest_parameter(p, e0, e1, f0, f1), t0, t1, t2, r0, r1, r2)
+    dx, dy, dz = _sub(p, e1, e0)
+    if best <= 1e-14 * math.sqrt(dx * dx + dy * dy + dz * dz):
+        return best
     g = 0.5 * (math.sqrt(5.0) - 1.0)
     lo, hi = 0.0, 1.0
     x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
@@ -435,7 +440,7 @@ def diagonal_bound(p, e0, e1, f0, f1, t0, t1, t2, r0, r1, r2):
             x2 = lo + g * (hi - lo)
             f2 = _pair_distance(p, e0, e1, x2, t0, t1, t2, r0, r1, r2)
             best = min(best, f2)
-        if hi - lo < 1e-12:
+        if hi - lo < 1e-7:
             break
     return best
 
