@@ -238,7 +238,8 @@ def intrinsic_delaunay(tri, twin, lengths, con, max_flips, tol):
     A stack holds the half-edge slots to test (each slot at most once, ``pending``); a flip pushes its four
     outer edges. An entry made stale by later flips names whatever edge its slot holds then, which is
     harmless to test; every edge that moves to a new slot is pushed. An edge whose two sides are the same
-    triangle (a vertex of degree 1) is not flipped and counted in ``n_stuck``.
+    triangle is not flipped and counted in ``n_stuck`` (a guard: its opposite angles are two angles of one
+    triangle, so it is Delaunay unless rounding says otherwise).
 
     Returns ``(n_flips, status, n_stuck, n_refused)``: status OK or FLIP_CAP when ``max_flips`` was reached;
     ``n_refused`` flips refused because the new triangles were degenerate in floating point.

@@ -52,8 +52,9 @@ class SurfaceFlipInfo:
     loop (the triangulation is valid then, maybe not Delaunay; a warning says so). surface: "intrinsic" or
     "extrinsic". non_delaunay_before / non_delaunay_after: interior unconstrained edges whose opposite
     angles sum to more than pi (``cot a + cot b < -DELAUNAY_TOL``; intrinsic angles, or 3D angles for the
-    extrinsic flips). n_stuck (intrinsic): non-Delaunay edges not flipped because both their sides are the
-    same triangle (an edge into a vertex of degree 1: no flip exists). n_refused (intrinsic): flips refused
+    extrinsic flips). n_stuck (intrinsic): times a non-Delaunay edge was met whose two sides are the same
+    triangle (no flip exists; a guard only: its opposite angles are two angles of one triangle, which sum
+    to less than pi, so in exact arithmetic this never happens). n_refused (intrinsic): flips refused
     because a new triangle was degenerate in floating point. rejected (extrinsic): non-Delaunay edges not
     flipped, by the first test they failed (:data:`REJECTIONS`). distance_bound (extrinsic): the certified
     bound on the two-sided Hausdorff distance between output and input (0 without flips). tolerance: the
