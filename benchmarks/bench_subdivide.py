@@ -28,7 +28,7 @@ numba's cache or compile: that first call is reported as "first call" apart); th
 rounds, each running jaxmesh and its peers one after the other (alternating), and the medians are
 reported with their ratio to jaxmesh. The load average is read before and after.
 
-Writes ``benchmarks/out/subdivide.json`` and appends the table to ``benchmarks/RESULTS.md`` under
+Writes ``benchmarks/out/subdivide.json`` (``subdivide-quick.json`` with ``--quick``) and appends the table to ``benchmarks/RESULTS.md`` under
 "Subdivision (issue 21)" (not with ``--quick`` or ``--no-append``). About 2 minutes on two busy
 cores (trimesh's Loop is most of it).
 """
@@ -224,7 +224,8 @@ def table(records: list, levels: int, first: dict, load_before, load_after, vers
               "the same arrays (pymeshlab: the filter call alone, MeshSet conversion apart). \"diff\": against "
               "trimesh the largest corner-by-corner position difference (same face order), against pymeshlab "
               "the largest distance from its vertices to the nearest jaxmesh vertex.", "",
-              "| input | scheme | faces in -> out | jaxmesh (min-max) | trimesh (ratio, diff) | pymeshlab (ratio, diff) |",
+              "| input | scheme | faces in -> out | jaxmesh (min-max) | trimesh (ratio, diff) "
+              "| pymeshlab (ratio, diff) |",
               "|---|---|---|---:|---:|---:|"]
     for r in records:
         for s in r["schemes"]:
@@ -287,7 +288,8 @@ def main(argv=None) -> None:
     text = table(records, args.levels, first, load_before, load_after, versions(use_meshlab))
     record = dict(date=now(), machine=machine_info(), levels=args.levels, first_calls=first, inputs=records,
                   load_before=list(load_before), load_after=list(load_after))
-    save("subdivide", plain(record), text, append=not (args.quick or args.no_append))
+    save("subdivide-quick" if args.quick else "subdivide", plain(record), text,
+         append=not (args.quick or args.no_append))
 
 
 if __name__ == "__main__":

@@ -376,9 +376,10 @@ def subdivide(mesh, scheme: str = "loop", levels: int = 1, *, boundary: str = "c
     level 0 (and of every Catmull-Clark level) are numbered as ``info.input_edges``: by lower
     vertex, then by first half-edge; Loop's and midpoint's later levels number the two halves of
     edge ``e = (lo, hi)`` ``2e`` (at ``lo``) and ``2e + 1``, then the three edges inside face ``f``
-    ``2E + 3f + p`` (``p`` the position in the middle child). Loop's children of face ``f`` are faces ``4f .. 4f + 3``, ``(v0, m0, m2), (m0, v1,
-    m1), (m2, m1, v2), (m0, m1, m2)`` (trimesh's order), Catmull-Clark's quads ``(v, e_next, c_f,
-    e_prev)`` one per corner in face order.
+    ``2E + 3f + p`` (``p`` the position in the middle child). Loop's children of face ``f`` are
+    faces ``4f .. 4f + 3``, ``(v0, m0, m2), (m0, v1, m1), (m2, m1, v2), (m0, m1, m2)`` (trimesh's
+    order), Catmull-Clark's quads ``(v, e_next, c_f, e_prev)`` one per corner in face order,
+    sqrt(3)'s faces one per half-edge (faces ``3f .. 3f + 2`` from face ``f``).
 
     Returns what it was given, subdivided: ``(points, faces)`` arrays for arrays (faces (m', 4)
     for Catmull-Clark), a TriMesh for a TriMesh (a QuadMesh from Catmull-Clark with levels >= 1,
