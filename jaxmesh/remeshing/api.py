@@ -30,6 +30,8 @@ __all__ = ["remesh", "RemeshInfo"]
 
 #: Faces may turn at most this much (degrees) in one collapse or flip, or in one relaxation step.
 MAX_TURN = 60.0
+#: A face is degenerate when twice its area is at most this times its longest edge squared.
+_FLAT = 1e-12
 #: Cap on the operations of one pass, as a multiple of the faces then present (plus a constant).
 _OPS_PER_FACE = 8
 #: Rounds of longest-first splitting in one pass (each round splits every edge then too long).
@@ -138,11 +140,11 @@ def _validate(points, faces):
     P = np.zeros((len(p), 3))
     P[:, : p.shape[1]] = p
     area2 = np.linalg.norm(np.cross(P[f[:, 1]] - P[f[:, 0]], P[f[:, 2]] - P[f[:, 0]]), axis=1)
-    scale = float(np.max(np.abs(P))) or 1.0
-    zero = np.flatnonzero(area2 <= 1e-28 * scale * scale)
+    longest2 = np.max(np.sum((P[f] - P[np.roll(f, -1, axis=1)]) ** 2, axis=2), axis=1)
+    zero = np.flatnonzero(area2 <= _FLAT * longest2)
     if len(zero):
-        raise RemeshError(f"face {zero[0]} {f[zero[0]].tolist()} has zero area (collinear corners); "
-                          f"{len(zero)} such faces")
+        raise RemeshError(f"face {zero[0]} {f[zero[0]].tolist()} has zero area (collinear corners, to "
+                          f"{_FLAT:g} of its longest edge squared); {len(zero)} such faces")
     return P, f, p.shape[1]
 
 
