@@ -725,3 +725,21 @@ def test_loop_child_edge_table_equals_a_searched_one(name):
     for e in range(len(e2)):
         assert h2[a2[e]] == e and (b2[e] < 0 or h2[b2[e]] == e) and (b2[e] >= 0) == (c2[e] == 2)
     assert (e2[:, 0] < e2[:, 1]).all()
+
+
+@pytest.mark.parametrize("scheme", ["loop", "sqrt3", "midpoint", "catmull-clark"])
+@pytest.mark.parametrize("limit", [False, True])
+def test_real_point_data_is_subdivided_with_the_same_masks(scheme, limit):
+    """Every mask is an affine combination, so data that is an affine function of the points stays
+    that function of the output points; integer point_data is not carried."""
+    P, F = grid_patch(4)
+    A = np.array([[1.0, -2.0], [0.5, 3.0], [2.0, 1.0]])
+    uv, w, marker = P @ A + [0.25, -1.0], 2 * P[:, 2] - 1, np.arange(len(P))
+    mesh = TriMesh(P, F, point_data={"uv": uv, "w": w, "marker": marker})
+    out = subdivide(mesh, scheme, 2, limit=limit)
+    assert set(out.point_data) == {"uv", "w"}
+    assert out.points.shape[1] == 3 and out.point_data["w"].shape == (len(out.points),)
+    np.testing.assert_allclose(out.point_data["uv"], out.points @ A + [0.25, -1.0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out.point_data["w"], 2 * out.points[:, 2] - 1, rtol=0, atol=1e-12)
+    plain = subdivide((P, F), scheme, 2, limit=limit)[0]
+    np.testing.assert_allclose(out.points, plain, rtol=0, atol=1e-14)

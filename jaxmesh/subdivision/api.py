@@ -161,7 +161,8 @@ def _polygons(faces, n: int, scheme: str) -> tuple[np.ndarray, np.ndarray, int]:
 
 
 def _inputs(mesh, scheme):
-    """``(kind, level0, cell_data)``: ``kind`` the container type given (or None for arrays)."""
+    """``(kind, level0, cell_data, point_data)``: ``kind`` the container type given (or None for
+    arrays); ``point_data`` name -> (columns of the level's points, shape of one row)."""
     if isinstance(mesh, (TriMesh, QuadMesh)):
         if isinstance(mesh, QuadMesh) and scheme != "catmull-clark":
             raise MeshError(f"{scheme} subdivision needs triangles; use QuadMesh.triangulate() or "
@@ -170,20 +171,36 @@ def _inputs(mesh, scheme):
         k = F.shape[1]
         offsets, corners, width = np.arange(0, F.size + 1, k, dtype=np.int64), F.reshape(-1), k
         kind, cell_data = type(mesh), dict(mesh.cell_data)
+        P, point_data = _with_point_data(P, mesh.point_data)
     else:
         if not (isinstance(mesh, (tuple, list)) and len(mesh) == 2):
             raise MeshError(f"mesh must be a TriMesh, a QuadMesh or a (points, faces) pair, got {type(mesh).__name__}")
         P, faces = mesh
         P = as_points(P)
         offsets, corners, width = _polygons(faces, len(P), scheme)
-        kind, cell_data = None, {}
+        kind, cell_data, point_data = None, {}, {}
     m = len(offsets) - 1
     if m == 0:
         raise MeshError("faces is empty: nothing to subdivide")
     n = len(P)
     level = _Level(np.asarray(P, np.float64), offsets, np.ascontiguousarray(corners, dtype=np.int64), width,
                    np.zeros(n, np.int8), np.arange(n, dtype=np.int64), np.arange(m, dtype=np.int64))
-    return kind, level, cell_data
+    return kind, level, cell_data, point_data
+
+
+def _with_point_data(P: np.ndarray, point_data) -> tuple[np.ndarray, dict]:
+    """The points with the container's real-valued point_data appended as extra columns (every mask is
+    linear, so they are subdivided with the same weights); ``(P', name -> (columns, row shape))``."""
+    cols, where, d = [P], {}, P.shape[1]
+    for name, v in point_data.items():
+        v = np.asarray(v)
+        if not (np.issubdtype(v.dtype, np.floating) and np.isfinite(v).all()):
+            continue  # markers, labels: not interpolated (see subdivide)
+        flat = v.reshape(len(v), -1).astype(np.float64)
+        where[name] = (slice(d, d + flat.shape[1]), v.shape[1:])
+        cols.append(flat)
+        d += flat.shape[1]
+    return (np.hstack(cols) if len(cols) > 1 else P), where
 
 
 def _options(scheme, levels, boundary, weights, creases):
@@ -383,16 +400,19 @@ def subdivide(mesh, scheme: str = "loop", levels: int = 1, *, boundary: str = "c
 
     Returns what it was given, subdivided: ``(points, faces)`` arrays for arrays (faces (m', 4)
     for Catmull-Clark), a TriMesh for a TriMesh (a QuadMesh from Catmull-Clark with levels >= 1,
-    a QuadMesh for a QuadMesh), with the parent face's cell_data rows (point_data and
-    segments are not carried); ``return_info`` appends the info.
+    a QuadMesh for a QuadMesh), with the parent face's cell_data rows and the real-valued
+    point_data (colours, texture coordinates, ...) subdivided with the same masks as the points
+    (their limit values with ``limit``); other point_data (integer markers) and segments are not
+    carried. ``return_info`` appends the info.
     """
     t0 = time.perf_counter()
     _options(scheme, levels, boundary, weights, creases)
-    kind, L, cell_data = _inputs(mesh, scheme)
+    kind, L, cell_data, point_data = _inputs(mesh, scheme)
     if levels == 0 and L.width == 0:
         raise MeshError("levels=0 with mixed polygons: nothing to return as an array; use levels >= 1")
     warren = weights == "warren"
     n0, m0 = len(L.P), len(L.offsets) - 1
+    dim = L.P.shape[1] - sum(c.stop - c.start for c, _ in point_data.values())
     T = _edge_table(L, None, boundary, check=True)
     input_edges, crease_root = T.edges, _crease_flags(creases, T.edges, n0)
     if crease_root is not None:
@@ -422,7 +442,10 @@ def subdivide(mesh, scheme: str = "loop", levels: int = 1, *, boundary: str = "c
     out_kind = QuadMesh if L.width == 4 else TriMesh
     cells = L.faces
     data = {k: np.asarray(v)[L.froot] for k, v in cell_data.items()}
-    out = trusted(out_kind, points=P, cell_data=data, **{"quads" if out_kind is QuadMesh else "triangles": cells})
+    pdata = {k: P[:, cols].reshape((len(P),) + shape) for k, (cols, shape) in point_data.items()}
+    P = np.ascontiguousarray(P[:, :dim]) if point_data else P
+    out = trusted(out_kind, points=P, cell_data=data, point_data=pdata,
+                  **{"quads" if out_kind is QuadMesh else "triangles": cells})
     info = SubdivideInfo(scheme, int(levels), weights, boundary, L.vkind, L.vidx, L.froot, input_edges, bool(limit),
                          m0, len(cells), n0, len(P),
                          dict(validate=t1 - t0, levels=t2 - t1, limit=t3 - t2, total=time.perf_counter() - t0))
