@@ -546,6 +546,39 @@ def test_fuzz_surfaces(seed, kind):
 # --------------------------------------------------------------------------- the kernel cap, bad inputs
 
 
+def test_flip_to_delaunay_method():
+    rng = np.random.default_rng(12)
+    p, t = grid(7, 7, rng, height=0.5)
+    t = scrambled(p, t, 60, rng)
+    want, info = make_delaunay(p, t, return_info=True)
+    start = IntrinsicTriangulation.from_mesh(p, t)
+    got, info2 = start.flip_to_delaunay(return_info=True)
+    np.testing.assert_array_equal(got.triangles, want.triangles)
+    np.testing.assert_array_equal(got.edge_lengths, want.edge_lengths)
+    assert info2.n_flips == info.n_flips == got.n_flips > 0
+    again, info3 = got.flip_to_delaunay(return_info=True)  # idempotent
+    assert info3.n_flips == 0 and again.n_flips == got.n_flips
+    np.testing.assert_array_equal(again.triangles, got.triangles)
+    pairs = lambda it: set(map(tuple, np.sort(it.edges()[0], axis=1).tolist()))  # noqa: E731
+    flipped = sorted(pairs(start) - pairs(want))[:3]  # keep three edges the flips removed
+    keep = np.zeros(t.shape, bool)
+    for k in range(3):
+        keep[:, k] = [tuple(sorted((r[(k + 1) % 3], r[(k + 2) % 3]))) in flipped for r in t.tolist()]
+    kept = start.flip_to_delaunay(keep)
+    assert set(flipped) <= pairs(kept)
+    np.testing.assert_array_equal(kept.triangles, make_delaunay(p, t, constrained_edges=flipped).triangles)
+    broken = IntrinsicTriangulation(points=p, triangles=t, edge_lengths=start.edge_lengths * [1, 1, 1.5],
+                                    neighbors=start.neighbors, neighbor_edges=start.neighbor_edges)
+    with pytest.raises(MeshError, match="glued inconsistently|positive area"):
+        broken.flip_to_delaunay()
+    rolled = IntrinsicTriangulation(points=p, triangles=t, edge_lengths=start.edge_lengths,
+                                    neighbors=start.neighbors, neighbor_edges=(start.neighbor_edges + 1) % 3)
+    with pytest.raises(MeshError, match="glued inconsistently"):
+        rolled.flip_to_delaunay()
+    with pytest.raises(MeshError, match="bool"):
+        start.flip_to_delaunay(np.zeros((3, 3), bool))
+
+
 def test_flip_cap_status():
     rng = np.random.default_rng(4)
     p, t = grid(8, 8, rng, height=0.3)

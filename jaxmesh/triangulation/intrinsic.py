@@ -192,6 +192,58 @@ class IntrinsicTriangulation:
         return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
 
 
+    def flip_to_delaunay(self, constrained=None, *, return_info: bool = False):
+        """This triangulation flipped to the intrinsic Delaunay one (geometry-central's ``flipToDelaunay``):
+        for a triangulation built by hand, read back, or flipped before (then no flip is left to do).
+
+        constrained: (m, 3) bool, the half-edges never to flip (an edge is kept when either of its halves
+            is marked); default none (boundary edges are never flipped).
+
+        Returns a new :class:`IntrinsicTriangulation` (``n_flips`` counting this call's flips on top of
+        this one's), with a :class:`SurfaceFlipInfo` on ``return_info``. Raises
+        :class:`~jaxmesh.MeshError` when the gluing is not an involution that reverses each edge between
+        halves of equal length, or a triangle's lengths break the strict triangle inequality.
+        """
+        nb, ne = self.neighbors, self.neighbor_edges
+        if ((nb >= 0) & ((ne < 0) | (ne > 2))).any() or (self.triangles < 0).any() \
+                or (self.triangles >= len(self.points)).any():
+            raise MeshError("neighbor_edges must be 0, 1 or 2 where neighbors >= 0, and triangles index points")
+        twin = self._twin()
+        _check_gluing(self.triangles, self.edge_lengths, twin)
+        con = np.zeros(3 * len(self.triangles), bool)
+        if constrained is not None:
+            c = np.asarray(constrained)
+            if c.shape != self.triangles.shape or c.dtype != np.bool_:
+                raise MeshError(f"constrained must be an (m, 3) bool array like triangles, got {c.dtype} {c.shape}")
+            con = c.ravel().copy()
+            con[twin[con & (twin >= 0)]] = True
+        return _flip_intrinsic(self.points, np.array(self.triangles), np.array(self.edge_lengths), twin, con,
+                               self.n_flips, return_info)
+
+
+def _check_gluing(tri: np.ndarray, lengths: np.ndarray, twin: np.ndarray) -> None:
+    """Raise unless ``twin`` glues half-edges in pairs, each pair running opposite ways with equal lengths,
+    and every triangle's lengths are positive, finite and strictly satisfy the triangle inequality."""
+    m = len(tri)
+    h = np.flatnonzero(twin >= 0)
+    g = twin[h]
+    bad = (g >= 3 * m) | (g == h)
+    if not bad.any():
+        t, k, s, j = h // 3, h % 3, g // 3, g % 3
+        bad = (twin[g] != h) | (tri[t, (k + 1) % 3] != tri[s, (j + 2) % 3]) \
+            | (tri[t, (k + 2) % 3] != tri[s, (j + 1) % 3]) \
+            | ~(np.abs(lengths[t, k] - lengths[s, j]) <= 1e-12 * np.maximum(lengths[t, k], lengths[s, j]))
+    if bad.any():
+        i, k = divmod(int(h[np.flatnonzero(bad)[0]]), 3)
+        raise MeshError(f"edge {k} of triangles[{i}] is glued inconsistently (neighbors / neighbor_edges must "
+                        "pair half-edges running opposite ways, with equal lengths)")
+    area = _kahan_areas(lengths) if m else np.zeros(0)
+    sick = ~(np.isfinite(lengths).all(axis=1) & (area > 0))
+    if sick.any():
+        i = int(np.flatnonzero(sick)[0])
+        raise MeshError(f"triangles[{i}] has edge lengths {lengths[i].tolist()}: not a triangle of positive area")
+
+
 def _triangulation(points, tri, lengths, twin, n_flips) -> IntrinsicTriangulation:
     nb = np.where(twin >= 0, twin // 3, -1).reshape(-1, 3)
     ne = np.where(twin >= 0, twin % 3, -1).reshape(-1, 3)
@@ -283,16 +335,21 @@ def intrinsic_delaunay_triangulation(points, triangles=None, constrained_edges=N
     naming the triangle, edge or vertex of an invalid input.
     """
     s = _surface_input(points, triangles, constrained_edges)
-    tri, lengths, twin = s.triangles, kernel_array(s.lengths, np.float64), s.twin.copy()
-    con = np.ascontiguousarray((s.con >= 0).ravel())
-    cap = _flip_cap(len(s.points))
+    return _flip_intrinsic(s.points, s.triangles, s.lengths, s.twin.copy(), (s.con >= 0).ravel(), 0, return_info)
+
+
+def _flip_intrinsic(points, tri, lengths, twin, con, flips_before, return_info):
+    """Run the intrinsic kernel on private copies ``tri``, ``lengths``, ``twin``, ``con`` (flat bool)."""
+    tri, lengths = kernel_array(tri, np.int64), kernel_array(lengths, np.float64)
+    twin, con = kernel_array(twin, np.int64), np.ascontiguousarray(con, np.bool_)
+    cap = _flip_cap(len(points))
     before = int(_k.count_non_delaunay(twin, lengths, con, DELAUNAY_TOL))
     n_flips, status, stuck, refused = _k.intrinsic_delaunay(tri, twin, lengths, con, cap, DELAUNAY_TOL)
     status = "done" if status == _k.OK else "flip_cap"
     if status == "flip_cap":
         _cap_warning(cap, "intrinsic make_delaunay")
     after = int(_k.count_non_delaunay(twin, lengths, con, DELAUNAY_TOL))
-    it = _triangulation(s.points, tri, lengths, twin, n_flips)
+    it = _triangulation(points, tri, lengths, twin, flips_before + n_flips)
     info = SurfaceFlipInfo(int(n_flips), status, "intrinsic", before, after, int(stuck), int(refused))
     return (it, info) if return_info else it
 
