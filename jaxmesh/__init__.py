@@ -24,15 +24,17 @@ __version__ = "0.1.0"
 # any ``jaxmesh.<submodule>`` imports on first access (see __getattr__).
 _EXPORTS = {
     ".errors": ("MeshError", "InternalError"),
-    ".mesh": ("PSLG", "CellCheck", "TetMesh", "TriMesh", "check_cells"),
+    ".mesh": ("PSLG", "CellCheck", "QuadMesh", "TetMesh", "TriMesh", "check_cells"),
     ".topology": ("boundary_edges", "boundary_loops", "euler_characteristic"),
     # The public verbs are functions; the packages behind them are nouns
     # (triangulation/, refinement/, smoothing/, simplification/), so no verb shadows a package.
-    ".triangulation": ("delaunay", "make_delaunay"),
+    ".triangulation": ("delaunay", "make_delaunay", "IntrinsicTriangulation"),
     ".meshing": ("triangulate",),
     ".refinement": ("RefineInfo", "refine"),
     ".smoothing": ("OptimalPosition", "SmoothInfo", "optimal_position", "smooth"),
     ".simplification": ("SimplifyInfo", "simplify"),
+    ".remeshing": ("RemeshInfo", "remesh"),
+    ".subdivision": ("SubdivideInfo", "subdivide"),
     ".improvement": ("ImproveInfo", "improve"),
     ".plc": ("PLC",),
     ".tetrahedra.meshing": ("TetrahedralizeInfo", "tetrahedralize"),
@@ -84,7 +86,8 @@ _EXPORTS = {
 _ORIGIN = {name: module for module, names in _EXPORTS.items() for name in names}
 
 #: Submodules that were attributes of the eager package and stay part of its documented surface.
-_SUBMODULES = ("topology", "triangulation", "refinement", "smoothing", "simplification", "improvement", "ga", "predicates",
+_SUBMODULES = ("topology", "triangulation", "refinement", "smoothing", "simplification", "remeshing", "subdivision",
+               "improvement", "ga", "predicates",
                "quality", "io", "datasets", "viz", "distance", "errors", "mesh", "meshing", "options", "plc",
                "tetrahedra", "batch", "optimization", "sweeps")
 
@@ -93,6 +96,7 @@ __all__ = [
     "InternalError",
     "TriMesh",
     "TetMesh",
+    "QuadMesh",
     "PSLG",
     "PLC",
     "CellCheck",
@@ -108,6 +112,13 @@ __all__ = [
     "optimal_position",
     "simplify",
     "SimplifyInfo",
+    "remesh",
+    "RemeshInfo",
+    "remeshing",
+    "subdivide",
+    "SubdivideInfo",
+    "subdivision",
+    "IntrinsicTriangulation",
     "improve",
     "ImproveInfo",
     "improvement",
