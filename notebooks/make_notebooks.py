@@ -9,6 +9,7 @@ import nbformat
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 
 from nb_experiments import EXPERIMENTS
+from nb_remesh import REMESH
 
 ROOT = Path(__file__).resolve().parents[1]  # the repository
 
@@ -1872,6 +1873,7 @@ NOTEBOOKS = {
     "08_improve": _with_ids("08_improve", IMPROVE),
     "09_tets": _with_ids("09_tets", TETS),
     "10_experiments": _with_ids("10_experiments", EXPERIMENTS),
+    "11_remesh": _with_ids("11_remesh", REMESH),
 }
 
 

@@ -320,14 +320,17 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
 
 
 def _run(A, bvh, P, f, S_in, iterations, progress, times):
-    from tqdm.auto import tqdm
-
     cos_turn = math.cos(math.radians(MAX_TURN))
     stats = ([], [], [], [])
     capped = []
     for key in ("split", "collapse", "flip", "relax", "project"):
         times[key] = 0.0
-    for _ in tqdm(range(iterations), disable=not progress, desc="remesh", unit="it"):
+    steps = range(iterations)
+    if progress:
+        from tqdm.auto import tqdm
+
+        steps = tqdm(steps, desc="remesh", unit="it")
+    for _ in steps:
         splits = _split(A, capped, times)
         t = time.perf_counter()
         c, status = K.collapse_pass(A.F, A.T, A.E, A.VH, A.VT, A.V, A.S, A.RN, A.alive, A.nf, A.nv, 0.8, 4.0 / 3.0,
