@@ -75,7 +75,30 @@ def curvature_sizing(P, f, T, tolerance: float, lo: float, hi: float) -> np.ndar
     with np.errstate(divide="ignore", invalid="ignore"):
         L2 = np.where(k > 0, 6.0 * t / k - 3.0 * t * t, np.inf)
     L = SPLIT_MARGIN * np.sqrt(np.maximum(L2, 0.0))
-    return np.clip(L, lo, hi)
+    return limit_gradation(P, f, np.clip(L, lo, hi))
+
+
+#: The sizing field may grow by at most this much per unit of distance (|grad L| <= GRADATION), so that
+#: neighbouring targets differ little and the triangles between them can be well shaped.
+GRADATION = 0.3
+_GRADATION_ROUNDS = 200
+
+
+def limit_gradation(P, f, S, g: float = GRADATION) -> np.ndarray:
+    """The largest field ``<= S`` with ``S[j] <= S[i] + g |p_i - p_j|`` along every edge (a few Jacobi
+    rounds of ``min`` over the edges; exact when it stops changing, capped at :data:`_GRADATION_ROUNDS`)."""
+    a = np.concatenate([f[:, 0], f[:, 1], f[:, 2]])
+    b = np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
+    w = g * np.linalg.norm(P[a] - P[b], axis=1)
+    S = np.array(S, dtype=np.float64)
+    for _ in range(_GRADATION_ROUNDS):
+        new = S.copy()
+        np.minimum.at(new, b, S[a] + w)
+        np.minimum.at(new, a, S[b] + w)
+        if np.array_equal(new, S):
+            break
+        S = new
+    return S
 
 
 def interpolate(P, f, S, face, x) -> np.ndarray:
