@@ -21,32 +21,91 @@ STATUS_CAP = 2  # the pass hit its operation cap
 @njit(cache=True)
 def build(F, n):
     """Twins of the half-edges of ``F``; ``(T, VH, bad)`` with ``bad`` the first half-edge whose
-    directed edge repeats (non-manifold or inconsistently oriented), else -1."""
+    directed edge repeats (non-manifold or inconsistently oriented), else -1. The half-edges are
+    bucketed by origin (a counting sort), and each one's twin is looked up in its target's bucket."""
     m = len(F)
-    keys = np.empty(3 * m, np.int64)
+    start = np.zeros(n + 1, np.int64)
     for f in range(m):
         for k in range(3):
-            keys[3 * f + k] = F[f, k] * n + F[f, (k + 1) % 3]
-    order = np.argsort(keys, kind="mergesort")
-    sk = keys[order]
+            start[F[f, k] + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    out = np.empty(3 * m, np.int64)
+    for h in range(3 * m):
+        a = F[h // 3, h % 3]
+        out[fill[a]] = h
+        fill[a] += 1
     T = np.full(3 * m, -1, np.int64)
     VH = np.full(n, -1, np.int64)
-    for i in range(1, 3 * m):
-        if sk[i] == sk[i - 1]:
-            return T, VH, order[i]
-    for h in range(3 * m):
-        a = keys[h] // n
-        b = keys[h] % n
-        r = b * n + a
-        i = np.searchsorted(sk, r)
-        if i < 3 * m and sk[i] == r:
-            T[h] = order[i]
-        if VH[a] < 0:
-            VH[a] = h
+    for a in range(n):
+        for i in range(start[a], start[a + 1]):
+            h = out[i]
+            b = F[h // 3, (h + 1) % 3]
+            for j in range(start[a], i):
+                if F[out[j] // 3, (out[j] + 1) % 3] == b:
+                    return T, VH, h
+            for j in range(start[b], start[b + 1]):
+                g = out[j]
+                if F[g // 3, (g + 1) % 3] == a:
+                    T[h] = g
+                    break
+        if start[a + 1] > start[a]:
+            VH[a] = out[start[a]]
     for v in range(n):
         if VH[v] >= 0:
             he.fix_vh(T, VH, v, VH[v])
     return T, VH, -1
+
+
+@njit(cache=True)
+def face_checks(P, F, flat):
+    """One pass over the faces: ``(first face repeating a vertex, first (near) zero-area face, how many,
+    total area, mean edge length, unit face normals, area-weighted unit vertex normals)``."""
+    m = len(F)
+    rep = -1
+    zero = -1
+    nzero = 0
+    area = 0.0
+    length = 0.0
+    FN = np.zeros((m, 3))
+    VN = np.zeros((len(P), 3))
+    for f in range(m):
+        a = F[f, 0]
+        b = F[f, 1]
+        c = F[f, 2]
+        if a == b or b == c or a == c:
+            if rep < 0:
+                rep = f
+            continue
+        nx, ny, nz = he._normal(P, a, b, c)
+        n2 = nx * nx + ny * ny + nz * nz
+        l0 = he._d2(P, a, b)
+        l1 = he._d2(P, b, c)
+        l2 = he._d2(P, c, a)
+        longest = max(l0, max(l1, l2))
+        length += np.sqrt(l0) + np.sqrt(l1) + np.sqrt(l2)
+        if np.sqrt(n2) <= flat * longest:
+            if zero < 0:
+                zero = f
+            nzero += 1
+            continue
+        nn = np.sqrt(n2)
+        area += 0.5 * nn
+        FN[f, 0] = nx / nn
+        FN[f, 1] = ny / nn
+        FN[f, 2] = nz / nn
+        for v in (a, b, c):
+            VN[v, 0] += nx
+            VN[v, 1] += ny
+            VN[v, 2] += nz
+    for v in range(len(P)):
+        nn = np.sqrt(VN[v, 0] ** 2 + VN[v, 1] ** 2 + VN[v, 2] ** 2)
+        if nn > 0.0:
+            VN[v, 0] /= nn
+            VN[v, 1] /= nn
+            VN[v, 2] /= nn
+    return rep, zero, nzero, area, length / max(3 * m, 1), FN, VN
 
 
 @njit(cache=True)

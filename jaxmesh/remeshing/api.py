@@ -17,6 +17,7 @@ import dataclasses
 import math
 import time
 import warnings
+from typing import NamedTuple
 
 import numpy as np
 
@@ -82,7 +83,7 @@ class RemeshInfo:
 class _Arrays:
     """The growing half-edge arrays (see :mod:`._halfedge`)."""
 
-    def __init__(self, V, F, T, VH, E, VT, S, face_cap, vert_cap):
+    def __init__(self, V, F, T, VH, E, VT, S, VN, face_cap, vert_cap):
         n, m = len(V), len(F)
         self.V = np.zeros((vert_cap, 3))
         self.V[:n] = V
@@ -99,7 +100,7 @@ class _Arrays:
         self.S = np.zeros(vert_cap)
         self.S[:n] = S
         self.RN = np.zeros((vert_cap, 3))
-        self.RN[:n] = _sizing.vertex_normals(V, F)
+        self.RN[:n] = VN
         self.alive = np.zeros(face_cap, np.int8)
         self.alive[:m] = 1
         self.nf, self.nv = m, n
@@ -129,23 +130,30 @@ def _input(mesh):
     raise RemeshError(f"remesh takes a TriMesh or a (points, faces) pair, not {type(mesh).__name__}")
 
 
-def _validate(points, faces):
+class _Input(NamedTuple):
+    P: np.ndarray  # (n, 3) points (planar input padded with z = 0)
+    f: np.ndarray  # (m, 3) int64 faces
+    dim: int
+    area: float
+    mean_edge: float
+    FN: np.ndarray  # unit face normals
+    VN: np.ndarray  # area-weighted unit vertex normals
+
+
+def _validate(points, faces) -> _Input:
     p = as_points(points, "points")
-    f = as_index_array(faces, "faces", 3, len(p))
+    f = np.ascontiguousarray(as_index_array(faces, "faces", 3, len(p)), np.int64)
     if len(f) == 0:
         raise RemeshError("the surface has no faces")
-    bad = np.flatnonzero((f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2]))
-    if len(bad):
-        raise RemeshError(f"face {bad[0]} {f[bad[0]].tolist()} repeats a vertex")
     P = np.zeros((len(p), 3))
     P[:, : p.shape[1]] = p
-    area2 = np.linalg.norm(np.cross(P[f[:, 1]] - P[f[:, 0]], P[f[:, 2]] - P[f[:, 0]]), axis=1)
-    longest2 = np.max(np.sum((P[f] - P[np.roll(f, -1, axis=1)]) ** 2, axis=2), axis=1)
-    zero = np.flatnonzero(area2 <= _FLAT * longest2)
-    if len(zero):
-        raise RemeshError(f"face {zero[0]} {f[zero[0]].tolist()} has zero area (collinear corners, to "
-                          f"{_FLAT:g} of its longest edge squared); {len(zero)} such faces")
-    return P, f, p.shape[1]
+    rep, zero, nzero, area, mean_edge, FN, VN = K.face_checks(P, f, _FLAT)
+    if rep >= 0:
+        raise RemeshError(f"face {rep} {f[rep].tolist()} repeats a vertex")
+    if zero >= 0:
+        raise RemeshError(f"face {zero} {f[zero].tolist()} has zero area (collinear corners, to "
+                          f"{_FLAT:g} of its longest edge squared); {nzero} such faces")
+    return _Input(P, f, p.shape[1], float(area), float(mean_edge), FN, VN)
 
 
 def _halfedges(P, f):
@@ -160,7 +168,7 @@ def _halfedges(P, f):
     return T, VH
 
 
-def _edge_classes(P, f, T, VH, feature_angle, features, boundary):
+def _edge_classes(P, f, T, VH, feature_angle, features, boundary, FN):
     """Edge classes ``E`` (per half-edge) and vertex classes ``VT`` of the input."""
     m = len(f)
     E = np.zeros(3 * m, np.int64)
@@ -170,10 +178,8 @@ def _edge_classes(P, f, T, VH, feature_angle, features, boundary):
     if feature_angle is not None:
         if not (0.0 < float(feature_angle) < 180.0):
             raise RemeshError(f"feature_angle={feature_angle!r}; expected degrees in (0, 180)")
-        n = np.cross(P[f[:, 1]] - P[f[:, 0]], P[f[:, 2]] - P[f[:, 0]])
-        n /= np.linalg.norm(n, axis=1)[:, None]
         inner = T >= 0
-        cos = np.einsum("ij,ij->i", n[h[inner] // 3], n[T[inner] // 3])
+        cos = np.einsum("ij,ij->i", FN[h[inner] // 3], FN[T[inner] // 3])
         E[h[inner][cos < math.cos(math.radians(float(feature_angle)))]] = 1
     if features is not None:
         _given_features(features, len(P), a, b, E, T)
@@ -273,13 +279,13 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
     times = {}
     t0 = time.perf_counter()
     points, faces, given = _input(mesh)
-    P, f, dim = _validate(points, faces)
+    inp = _validate(points, faces)
+    P, f, dim = inp.P, inp.f, inp.dim
     T, VH = _halfedges(P, f)
-    E, VT = _edge_classes(P, f, T, VH, feature_angle, features, boundary)
+    E, VT = _edge_classes(P, f, T, VH, feature_angle, features, boundary, inp.FN)
     if not (isinstance(iterations, (int, np.integer)) and iterations >= 0):
         raise RemeshError(f"iterations={iterations!r}; expected an integer >= 0")
-    lengths = np.linalg.norm(P[f] - P[np.roll(f, -1, axis=1)], axis=2)
-    L = _check_lengths(target_length, min_length, max_length, float(lengths.mean()))
+    L = _check_lengths(target_length, min_length, max_length, inp.mean_edge)
     if adaptive:
         if tolerance is None or not (np.isfinite(tolerance) and tolerance > 0):
             raise RemeshError(f"adaptive=True needs a positive tolerance, not {tolerance!r}")
@@ -290,13 +296,11 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
         S0 = _sizing.curvature_sizing(P, f, T, float(tolerance), lo, hi)
     else:
         S0 = np.full(len(P), L)
-    area = 0.5 * float(np.linalg.norm(np.cross(P[f[:, 1]] - P[f[:, 0]], P[f[:, 2]] - P[f[:, 0]]), axis=1).sum())
-    expect = int(4 * area / (math.sqrt(3) / 4 * float(np.min(S0)) ** 2 * 0.64)) if not adaptive else 4 * len(f)
+    expect = int(4 * inp.area / (math.sqrt(3) / 4 * float(np.min(S0)) ** 2 * 0.64)) if not adaptive else 4 * len(f)
     face_cap = max(2 * len(f), min(expect, 8 * len(f) + 10_000)) + 64
-    A = _Arrays(P, f, T, VH, E, VT, S0, face_cap, face_cap // 2 + len(P) + 64)
+    A = _Arrays(P, f, T, VH, E, VT, S0, inp.VN, face_cap, face_cap // 2 + len(P) + 64)
     bvh = _distance._BVH(P, f) if project else None
-    fn = np.cross(P[f[:, 1]] - P[f[:, 0]], P[f[:, 2]] - P[f[:, 0]])
-    A.face_normals = fn / np.linalg.norm(fn, axis=1)[:, None]
+    A.face_normals = inp.FN
     times["setup"] = time.perf_counter() - t0
     stats, capped = _run(A, bvh, P, f, S0 if adaptive else None, int(iterations), progress, times)
     t1 = time.perf_counter()
