@@ -222,8 +222,30 @@ def _common_ok(F, T, VH, a, b, c, d, mark, stamp, buf_v, buf_h):
     return True
 
 
+@njit(cache=True, inline="always")
+def _angle_cos(ax, ay, az, bx, by, bz, cx, cy, cz):
+    """cos of the angle at ``a`` of triangle abc."""
+    ux = bx - ax
+    uy = by - ay
+    uz = bz - az
+    wx = cx - ax
+    wy = cy - ay
+    wz = cz - az
+    d = np.sqrt((ux * ux + uy * uy + uz * uz) * (wx * wx + wy * wy + wz * wz))
+    return (ux * wx + uy * wy + uz * wz) / d if d > 0.0 else 1.0
+
+
 @njit(cache=True)
-def _fan_ok(F, T, VH, V, RN, v, skip0, skip1, px, py, pz, hi2, cos_max, buf_v, buf_h):
+def _smallest_angle_cos(px, py, pz, V, b, c):
+    """cos of the smallest angle of the triangle (p, V[b], V[c])."""
+    bx, by, bz = V[b, 0], V[b, 1], V[b, 2]
+    cx, cy, cz = V[c, 0], V[c, 1], V[c, 2]
+    return max(_angle_cos(px, py, pz, bx, by, bz, cx, cy, cz), max(_angle_cos(bx, by, bz, cx, cy, cz, px, py, pz),
+                                                                   _angle_cos(cx, cy, cz, px, py, pz, bx, by, bz)))
+
+
+@njit(cache=True)
+def _fan_ok(F, T, VH, V, RN, v, skip0, skip1, px, py, pz, hi2, cos_max, buf_v, buf_h, angle_cos=2.0):
     """Faces around ``v`` (but ``skip0``/``skip1``) keep their orientation when ``v`` moves to ``p``: each
     turns by less than ``acos(cos_max)`` and still faces the side of its corners' reference normals ``RN``."""
     n = ring(F, T, VH, v, buf_v, buf_h)
@@ -258,6 +280,8 @@ def _fan_ok(F, T, VH, V, RN, v, skip0, skip1, px, py, pz, hi2, cos_max, buf_v, b
             return False
         if ux * ux + uy * uy + uz * uz > hi2:
             return False
+        if angle_cos < 1.5 and _smallest_angle_cos(px, py, pz, V, b, c) >= angle_cos:
+            return False  # a new face would have an angle no larger than the one being mended
     return True
 
 
@@ -274,8 +298,10 @@ def _merge_twins(T, E, p, q, ep, eq):
 
 
 @njit(cache=True)
-def collapse(F, T, E, VH, V, RN, alive, h, keep_dst, px, py, pz, hi2, cos_max, mark, stamp, buf_v, buf_h):
-    """Collapse the edge of ``h`` into one end (``dst`` when ``keep_dst``), moved to ``p``; False if refused."""
+def collapse(F, T, E, VH, V, RN, alive, h, keep_dst, px, py, pz, hi2, cos_max, mark, stamp, buf_v, buf_h,
+             angle_cos=2.0):
+    """Collapse the edge of ``h`` into one end (``dst`` when ``keep_dst``), moved to ``p``; False if refused
+    (also when ``angle_cos < 1.5`` and a new face's smallest angle would have a cosine ``>= angle_cos``)."""
     f = h // 3
     k = h % 3
     a = F[f, k]
@@ -308,9 +334,9 @@ def collapse(F, T, E, VH, V, RN, alive, h, keep_dst, px, py, pz, hi2, cos_max, m
             return False
     if not _common_ok(F, T, VH, a, b, c, d, mark, stamp, buf_v, buf_h):
         return False
-    if not _fan_ok(F, T, VH, V, RN, a, f, g, px, py, pz, hi2, cos_max, buf_v, buf_h):
+    if not _fan_ok(F, T, VH, V, RN, a, f, g, px, py, pz, hi2, cos_max, buf_v, buf_h, angle_cos):
         return False
-    if not _fan_ok(F, T, VH, V, RN, b, f, g, px, py, pz, hi2, cos_max, buf_v, buf_h):
+    if not _fan_ok(F, T, VH, V, RN, b, f, g, px, py, pz, hi2, cos_max, buf_v, buf_h, angle_cos):
         return False
     keep = b if keep_dst else a
     rem = a if keep_dst else b

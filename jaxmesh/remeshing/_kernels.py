@@ -442,7 +442,7 @@ def _coplanar(V, p, q, r, s, cos_flat):
 
 
 @njit(cache=True)
-def _try_collapse(F, T, E, VH, VT, V, S, RN, alive, h, hi, cos_turn, mark, stamp, buf_v, buf_h):
+def _try_collapse(F, T, E, VH, VT, V, S, RN, alive, h, hi, cos_turn, mark, stamp, buf_v, buf_h, angle_cos):
     """Collapse the edge of ``h`` at the planned point, or else into either end when both ends are
     of the same class (a valence-3 vertex on a flat fan goes only into a neighbour)."""
     ok, keep_dst, x, y, z = _collapse_plan(F, E, VT, V, h)
@@ -452,15 +452,16 @@ def _try_collapse(F, T, E, VH, VT, V, S, RN, alive, h, hi, cos_turn, mark, stamp
     q = he.dst(F, h)
     H = hi * 0.5 * (S[p] + S[q])
     H2 = H * H
-    if he.collapse(F, T, E, VH, V, RN, alive, h, keep_dst, x, y, z, H2, cos_turn, mark, stamp, buf_v, buf_h):
+    if he.collapse(F, T, E, VH, V, RN, alive, h, keep_dst, x, y, z, H2, cos_turn, mark, stamp, buf_v, buf_h,
+                   angle_cos):
         return True
     if VT[p] != VT[q]:
         return False
     if he.collapse(F, T, E, VH, V, RN, alive, h, True, V[q, 0], V[q, 1], V[q, 2], H2, cos_turn, mark, stamp + 1,
-                   buf_v, buf_h):
+                   buf_v, buf_h, angle_cos):
         return True
     return he.collapse(F, T, E, VH, V, RN, alive, h, False, V[p, 0], V[p, 1], V[p, 2], H2, cos_turn, mark, stamp + 2,
-                       buf_v, buf_h)
+                       buf_v, buf_h, angle_cos)
 
 
 @njit(cache=True)
@@ -508,7 +509,7 @@ def small_angle_pass(F, T, E, VH, VT, V, S, RN, alive, nf, nv, cos_small, hi, co
         # the shortest edge is opposite the smallest angle (corner k); then the others
         for j in range(3):
             hs = 3 * f + (k + 1 + j) % 3
-            if _try_collapse(F, T, E, VH, VT, V, S, RN, alive, hs, hi, cos_turn, mark, stamp, buf_v, buf_h):
+            if _try_collapse(F, T, E, VH, VT, V, S, RN, alive, hs, hi, cos_turn, mark, stamp, buf_v, buf_h, cs):
                 collapses += 1
                 stamp += 3
                 break

@@ -38,12 +38,14 @@ _OPS_PER_FACE = 8
 #: Rounds of longest-first splitting in one pass (each round splits every edge then too long).
 _SPLIT_ROUNDS = 200
 #: Most flip sweeps per iteration (a sweep flips every edge whose flip improves the valences).
-_FLIP_SWEEPS = int(__import__("os").environ.get("JM_FS", "1"))
+_FLIP_SWEEPS = 1
 #: Faces with a smaller angle (degrees) are mended after the iterations (flipped or collapsed).
 MIN_ANGLE = 30.0
 _MEND_ROUNDS = 8
+#: A mending collapse may turn a face by this much (degrees; the reference-normal check still holds).
+_MEND_TURN = 60.0
 #: The mending flips only quads whose two faces' normals are within this angle (degrees).
-_MEND_FLAT = 30.0
+_MEND_FLAT = 60.0
 #: Rounds of :func:`_kernels.unfold` (each puts back at least one vertex; a real run needs 1-3).
 _UNFOLD_ROUNDS = 50
 
@@ -355,7 +357,7 @@ def _run(A, bvh, P, f, S_in, iterations, progress, times):
         rev = _place(A, bvh, P, f, S_in, old, new, cos_turn, times)
         for lst, x in zip(stats, (splits, c, fl, rev)):
             lst.append(int(x))
-    if iterations:
+    if iterations and S_in is not None:
         # the last relaxation may have stretched edges past the split length (adaptive sizes pull
         # vertices toward the coarser side): split them, and put the new midpoints on the surface
         old = A.V[: A.nv].copy() if _split(A, capped, times) else None
@@ -403,7 +405,7 @@ def _mend(A, bvh, P, f, S_in, cos_turn, capped):
     for _ in range(_MEND_ROUNDS):
         old = A.V[: A.nv].copy()
         fl, co, status = K.small_angle_pass(A.F, A.T, A.E, A.VH, A.VT, A.V, A.S, A.RN, A.alive, A.nf, A.nv, cos_small,
-                                            4.0 / 3.0, cos_turn, math.cos(math.radians(_MEND_FLAT)), _OPS_PER_FACE * A.nf + 1000)
+                                            4.0 / 3.0, math.cos(math.radians(_MEND_TURN)), math.cos(math.radians(_MEND_FLAT)), _OPS_PER_FACE * A.nf + 1000)
         if status == K.STATUS_CAP:
             capped.append("mend")
         if fl + co == 0:
