@@ -13,6 +13,7 @@ from numba import njit
 
 from . import _halfedge as he
 
+AREA_WEIGHTED = False
 STATUS_OK = 0
 STATUS_FULL = 1  # out of room: grow the arrays and call again
 STATUS_CAP = 2  # the pass hit its operation cap
@@ -299,20 +300,33 @@ def relax_pass(F, T, E, VH, VT, V, alive, nf, nv, out):
         nx = 0.0
         ny = 0.0
         nz = 0.0
+        wsum = 0.0
         for i in range(n):
-            w = buf_v[i]
-            qx += V[w, 0]
-            qy += V[w, 1]
-            qz += V[w, 2]
             h = buf_h[i]
-            if h >= 0:
-                x, y, z = he._normal(V, v, w, he.dst(F, he.nxt(h)))
-                nx += x
-                ny += y
-                nz += z
-        qx = qx / n - V[v, 0]
-        qy = qy / n - V[v, 1]
-        qz = qz / n - V[v, 2]
+            if h < 0:
+                continue
+            w = buf_v[i]
+            u = he.dst(F, he.nxt(h))
+            x, y, z = he._normal(V, v, w, u)
+            nx += x
+            ny += y
+            nz += z
+            if AREA_WEIGHTED:  # the area-weighted mean of the incident triangles' centroids
+                a = np.sqrt(x * x + y * y + z * z)
+                qx += a * (V[v, 0] + V[w, 0] + V[u, 0]) / 3.0
+                qy += a * (V[v, 1] + V[w, 1] + V[u, 1]) / 3.0
+                qz += a * (V[v, 2] + V[w, 2] + V[u, 2]) / 3.0
+                wsum += a
+            else:
+                qx += V[w, 0]
+                qy += V[w, 1]
+                qz += V[w, 2]
+                wsum += 1.0
+        if wsum <= 0.0:
+            continue
+        qx = qx / wsum - V[v, 0]
+        qy = qy / wsum - V[v, 1]
+        qz = qz / wsum - V[v, 2]
         nn = nx * nx + ny * ny + nz * nz
         if nn > 0.0:
             s = (qx * nx + qy * ny + qz * nz) / nn
