@@ -22,7 +22,10 @@ Checks per case (each counted as a case that fails it):
   surface (``jaxmesh.closest_points``);
 - ``inward``: a face whose (unnormalised) normal ``n`` has ``n . (centroid - c) <= 0``, ``c`` the
   mean of the input's vertices (inside the convex body);
-- ``min_angle``: a face with an angle below 30 degrees.
+- ``min_angle``: a face with an angle below 30 degrees;
+- ``below_input``: a face with an angle below both 30 degrees and the input's smallest angle (the
+  sharp hulls' own faces mostly have angles below 30, which a remesher that keeps the corners and the
+  feature lines cannot raise).
 
 ``--reproduce FAMILY:SEED`` runs one case and prints its details. Writes
 ``benchmarks/out/fuzz_remesh.json`` (every case's figures) and appends the table
@@ -50,11 +53,12 @@ from jaxmesh import topology  # noqa: E402
 from jaxmesh.distance import closest_points  # noqa: E402
 from jaxmesh.remeshing import remesh  # noqa: E402
 from _common import arg_parser, heading, machine_info, now, plain, save  # noqa: E402
+from bench_remesh import code_version  # noqa: E402
 
 warnings.filterwarnings("ignore", message=".*TBB threading layer.*")
 
 FAMILIES = ("sharp", "smooth")
-CHECKS = ("exception", "topology", "euler", "off_surface", "inward", "min_angle")
+CHECKS = ("exception", "topology", "euler", "off_surface", "inward", "min_angle", "below_input")
 FEATURE_ANGLE = {"sharp": 40.0, "smooth": None}
 OFF_SURFACE = 1e-9
 MIN_ANGLE = 30.0
@@ -148,22 +152,26 @@ def run_case(family: str, seed: int) -> dict:
     r["faces_below_30"] = int((ma < MIN_ANGLE).sum())
     if r["faces_below_30"]:
         failed.append("min_angle")
+    r["input_min_angle"] = float(min_angles(v, f).min())
+    r["faces_below_input"] = int((ma < min(MIN_ANGLE, r["input_min_angle"]) - 1e-9).sum())
+    if r["faces_below_input"]:
+        failed.append("below_input")
     r["failed"] = failed
     return r
 
 
-def table(summary: dict, args, total_s: float) -> str:
+def table(summary: dict, args, total_s: float, code: str) -> str:
     lines = heading("Remeshing fuzz (issue 21)",
-                    f"jaxmesh {getattr(jaxmesh, '__version__', '?')}; {args.cases} cases per family, seeds "
+                    f"jaxmesh {getattr(jaxmesh, '__version__', '?')} ({code}); {args.cases} cases per family, seeds "
                     f"{args.seed}..{args.seed + args.cases - 1}, {total_s:.0f} s in all.")
     lines += ["sharp: hulls of 8-60 normal points, `remesh(L/2, feature_angle=40)`; smooth: hulls of 100-400 points "
               "on random ellipsoids, `remesh(L/2)` (L: mean input edge). Each column counts the cases failing that "
               "check: exception; topology (non-manifold or not consistently oriented output); Euler characteristic "
               "changed; a vertex off the input surface (> 1e-9 diag); an inward face (n . (centroid - c) <= 0); a "
-              "face with an angle < 30 degrees. Reproduce: `python benchmarks/fuzz_remesh.py --reproduce FAMILY:SEED`.",
+              "face with an angle < 30 degrees; one with an angle below both 30 and the input's smallest angle. Reproduce: `python benchmarks/fuzz_remesh.py --reproduce FAMILY:SEED`.",
               "", "| family | cases | exception | topology | Euler changed | off surface | inward face | min angle < 30 "
-              "| any | median faces in / out | median time | worst min angle | worst off-surface (diag) |",
-              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|"]
+              "| below input's | any | median faces in / out | median time | worst min angle | worst off-surface (diag) |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|"]
     for fam, s in summary.items():
         c = s["counts"]
         lines.append(f"| {fam} | {s['cases']} | " + " | ".join(str(c[k]) for k in CHECKS)
@@ -171,6 +179,8 @@ def table(summary: dict, args, total_s: float) -> str:
                      f"| {1e3 * s['median_s']:.0f} ms | {s['worst_min_angle']:.1f} | {s['worst_off_surface']:.1e} |")
     lines.append("")
     for fam, s in summary.items():
+        if s["warned"]:
+            lines.append(f"- {fam}: remesh warned in {len(s['warned'])} cases (seeds {', '.join(map(str, s['warned'][:40]))})")
         for k in CHECKS:
             if s["seeds"][k]:
                 lines.append(f"- {fam} {k}: seeds {', '.join(map(str, s['seeds'][k][:40]))}"
@@ -196,6 +206,7 @@ def main(argv=None) -> int:
     bad = set(fams) - set(FAMILIES)
     if bad:
         ap.error(f"unknown families {sorted(bad)}; choose from {', '.join(FAMILIES)}")
+    code = code_version()
     run_case("sharp", 10**6)  # warm-up: numba cache load
     t_all = time.perf_counter()
     cases, summary = [], {}
@@ -211,6 +222,7 @@ def main(argv=None) -> int:
         summary[fam] = dict(
             cases=len(rows), counts={k: sum(k in r["failed"] for r in rows) for k in CHECKS},
             any=sum(bool(r["failed"]) for r in rows),
+            warned=[r["seed"] for r in rows if r.get("warnings")],
             seeds={k: [r["seed"] for r in rows if k in r["failed"]] for k in CHECKS},
             median_faces_in=float(np.median([r["faces_in"] for r in rows])),
             median_faces_out=float(np.median([r["faces_out"] for r in ok])) if ok else float("nan"),
@@ -220,8 +232,8 @@ def main(argv=None) -> int:
         cases += rows
         print(f"{fam}: {summary[fam]['counts']} any {summary[fam]['any']} / {len(rows)}", flush=True)
     total = time.perf_counter() - t_all
-    text = table(summary, args, total)
-    save("fuzz_remesh", plain(dict(date=now(), machine=machine_info(), args=vars(args), summary=summary, cases=cases)),
+    text = table(summary, args, total, code)
+    save("fuzz_remesh", plain(dict(date=now(), machine=machine_info(), code=code, args=vars(args), summary=summary, cases=cases)),
          text, append=not args.no_append)
     return 0
 
