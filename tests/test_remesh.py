@@ -22,7 +22,7 @@ from hypothesis import given, settings, strategies as st
 import jaxmesh
 from jaxmesh import MeshError, TriMesh, topology
 from jaxmesh.remeshing import RemeshError, remesh
-from jaxmesh.tetrahedra import _intersections
+from jaxmesh._kernels import tri_intersections as _intersections
 
 from conftest import data_file
 
@@ -108,7 +108,7 @@ def test_sphere_quality_topology_and_projection():
     assert 0.8 * 0.1 < np.median(l) < 4 / 3 * 0.1
     val = np.bincount(F2.ravel())
     assert abs(val.mean() - 6) < 0.02 and np.mean(val == 6) > 0.7
-    assert info.iterations == 10 and info.capped == ()
+    assert info.iterations == 10 and info.capped == () and info.self_intersections == 0
     # outward: every face normal points away from the centre (no fold)
     n = np.cross(V2[F2[:, 1]] - V2[F2[:, 0]], V2[F2[:, 2]] - V2[F2[:, 0]])
     assert np.all(np.einsum("ij,ij->i", n, V2[F2].mean(axis=1)) > 0)
@@ -157,7 +157,11 @@ def test_cube_features_keep_corners_and_edges():
 def test_boundary_keep_is_exact():
     V, F = grid(10, warp=0.2)
     loop0 = topology.boundary_loops(F)[0]
-    V2, F2 = remesh((V, F), 0.05, boundary="keep")
+    # half the kept boundary's spacing: splitting beside an unsplittable long edge once spun fans of ever
+    # thinner triangles toward it (2,140 degenerate faces, split cap hit)
+    V2, F2, info = remesh((V, F), 0.05, boundary="keep", return_info=True)
+    assert info.capped == () and info.self_intersections == 0
+    assert min_angles(V2, F2).min() > 10.0
     assert_manifold_oriented(F2)
     assert n_loops(F2) == 1 and euler(F2) == 1
     loop = topology.boundary_loops(F2)[0]

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 import jaxmesh
 from jaxmesh import MeshError
-from jaxmesh.tetrahedra import _intersections as ix
+from jaxmesh._kernels import tri_intersections as ix
 from jaxmesh.tetrahedra.surface_checks import SurfaceReport, check_closed_surface
 
 # --------------------------------------------------------------------------- surfaces

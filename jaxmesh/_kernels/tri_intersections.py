@@ -56,7 +56,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .._kernels.predicates import orient2d, orient3d, sign
+from .predicates import orient2d, orient3d, sign
 
 #: Budget of (cell, triangle) entries of the grid: ``ENTRY_BUDGET_PER_TRIANGLE m + 1024``.
 ENTRY_BUDGET_PER_TRIANGLE = 16

@@ -135,6 +135,21 @@ def non_manifold_vertex(F, T, VH, n):
 
 
 @njit(cache=True)
+def _beside_longer_locked(F, T, E, V, h, d2):
+    """A face of ``h`` has a locked edge longer than ``h``: splitting ``h`` would start a fan of ever thinner
+    triangles toward that edge (its cross edges stay as long), so such edges are left alone."""
+    for g in (h, T[h]):
+        if g < 0:
+            continue
+        f = g // 3
+        for k in range(3):
+            e = 3 * f + k
+            if e != g and E[e] == 2 and he._d2(V, F[f, k], F[f, (k + 1) % 3]) > d2:
+                return True
+    return False
+
+
+@njit(cache=True)
 def split_pass(F, T, E, VH, VT, V, S, RN, alive, nf, nv, hi, max_ops, max_rounds):
     """Split every edge longer than ``hi`` times its target, longest first, in rounds until none is;
     ``(nf, nv, splits, status)``. Longest first keeps the pass from spinning thin fans (splitting
@@ -155,7 +170,7 @@ def split_pass(F, T, E, VH, VT, V, S, RN, alive, nf, nv, hi, max_ops, max_rounds
             b = F[f, (h + 1) % 3]
             L = hi * 0.5 * (S[a] + S[b])
             d2 = he._d2(V, a, b)
-            if d2 > L * L:
+            if d2 > L * L and not _beside_longer_locked(F, T, E, V, h, d2):
                 cand[n] = h
                 key[n] = -d2 / (L * L)
                 n += 1

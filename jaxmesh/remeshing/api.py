@@ -24,6 +24,7 @@ import numpy as np
 from .. import distance as _distance
 from ..errors import MeshError
 from ..mesh import TriMesh, as_given, as_index_array, as_points
+from .._kernels import tri_intersections as _tri_ix
 from . import _kernels as K
 from . import _sizing
 
@@ -69,6 +70,9 @@ class RemeshInfo:
     hausdorff: two-sided sampled Hausdorff distance to the input (:func:`jaxmesh.surface_distance`)
         when ``tolerance`` was given, else None.
     capped: names of the passes that hit their operation cap (none in a normal run).
+    self_intersections: pairs of output faces that meet other than in a shared vertex or edge (exact
+        predicates), when ``check_intersections``; a warning names them if the input has none. None when
+        not checked.
     times: seconds per stage.
     """
 
@@ -82,6 +86,7 @@ class RemeshInfo:
     n_corners: int
     hausdorff: float | None
     capped: tuple
+    self_intersections: int | None
     times: dict
 
 
@@ -251,7 +256,7 @@ def _check_lengths(target_length, min_length, max_length, mean_edge):
 
 def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, min_length=None, max_length=None,
            feature_angle=None, features=None, boundary: str = "keep", iterations: int = 10, project: bool = True,
-           progress: bool = False, return_info: bool = False):
+           check_intersections: bool = True, progress: bool = False, return_info: bool = False):
     """Remesh a triangle surface to near-equilateral triangles of a target edge length.
 
     mesh: a :class:`~jaxmesh.TriMesh` (3D or planar points) or a ``(points, faces)`` pair; a manifold
@@ -271,6 +276,8 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
         boundary is a feature line: split, collapsed and relaxed along itself).
     iterations: rounds of split / collapse / flip / relax / project (10, as pymeshlab's default).
     project: project the vertices onto the input surface after each relaxation.
+    check_intersections: test the output for self-intersections with exact predicates (about a quarter
+        of the time of a 10-iteration run) and warn when it has some and the input has none.
     progress: a tqdm bar over the iterations.
     return_info: also return a :class:`RemeshInfo`.
 
@@ -319,13 +326,30 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
         if haus > float(tolerance):
             warnings.warn(f"remesh: the output is {haus:.4g} from the input, more than tolerance={tolerance}",
                           RuntimeWarning, stacklevel=2)
+    n_ix = None
+    if check_intersections:
+        t3 = time.perf_counter()
+        n_ix = _self_intersections(Vout, Fout, P, f)
+        times["intersections"] = time.perf_counter() - t3
     Vout = Vout[:, :dim].copy()
     info = RemeshInfo(
         target_length=float(np.mean(A.S[: A.nv][A.VH[: A.nv] >= 0])) if adaptive else L,
         iterations=len(stats[0]), splits=tuple(stats[0]), collapses=tuple(stats[1]), flips=tuple(stats[2]),
         reverted=tuple(stats[3]), n_features=int(np.sum((E == 1) & ((T < 0) | (np.arange(len(E)) < T)))),
-        n_corners=int(np.sum((VT == 2) & (VH >= 0))), hausdorff=haus, capped=tuple(capped), times=times)
+        n_corners=int(np.sum((VT == 2) & (VH >= 0))), hausdorff=haus, capped=tuple(capped), self_intersections=n_ix,
+        times=times)
     return as_given(given, TriMesh(Vout, Fout), info, return_info)
+
+
+def _self_intersections(Vout, Fout, P, f) -> int:
+    """Intersecting face pairs of the output (exact; up to 100), with a warning when the input has none."""
+    found = _tri_ix.intersecting_pairs(Vout, Fout, max_pairs=100)
+    pairs = found.pairs
+    if len(pairs) and not _tri_ix.intersecting_pairs(P, f, max_pairs=1).n_pairs:
+        i, j = (int(x) for x in pairs[0])
+        warnings.warn(f"remesh: the output intersects itself ({len(pairs)}{'+' if len(pairs) == 100 else ''} pairs "
+                      f"of faces, e.g. {i} and {j}) where the input does not", RuntimeWarning, stacklevel=3)
+    return int(len(pairs))
 
 
 def _run(A, bvh, P, f, S_in, iterations, progress, times):

@@ -53,8 +53,8 @@ from .. import topology
 from .._kernels.predicates import orient2d, orient3d, sign
 from ..errors import MeshError
 from ..mesh import as_index_array, as_points
-from . import _intersections as _ix
-from ._intersections import _in_triangle_2d, _o3, proj_axis
+from .._kernels import tri_intersections as _ix
+from .._kernels.tri_intersections import _in_triangle_2d, _o3, proj_axis
 
 __all__ = ["SurfaceReport", "check_closed_surface"]
 
