@@ -286,6 +286,72 @@ def _fan_ok(F, T, VH, V, RN, v, skip0, skip1, px, py, pz, hi2, cos_max, buf_v, b
 
 
 @njit(cache=True)
+def _fan_star(F, T, VH, V, a, b, skip0, skip1, px, py, pz, buf_v, buf_h):
+    """The faces around ``a`` and ``b`` but ``skip0``/``skip1``, with ``a`` and ``b`` at ``p``, form one
+    fan that winds once around ``p``: projected on the plane of their summed normal every face keeps its
+    orientation and the angles at ``p`` sum to less than 3 pi (one turn: 2 pi closed, less open; a fan
+    folded over itself, which the per-face turning checks can miss on sharp parts, sums to 4 pi or more)."""
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    for w in (a, b):
+        n = ring(F, T, VH, w, buf_v, buf_h)
+        for i in range(n):
+            h = buf_h[i]
+            if h < 0 or h // 3 == skip0 or h // 3 == skip1:
+                continue
+            q = dst(F, h)
+            r = dst(F, nxt(h))
+            ux = V[q, 0] - px
+            uy = V[q, 1] - py
+            uz = V[q, 2] - pz
+            wx = V[r, 0] - px
+            wy = V[r, 1] - py
+            wz = V[r, 2] - pz
+            sx += uy * wz - uz * wy
+            sy += uz * wx - ux * wz
+            sz += ux * wy - uy * wx
+    ns = np.sqrt(sx * sx + sy * sy + sz * sz)
+    if ns == 0.0:
+        return False
+    sx /= ns
+    sy /= ns
+    sz /= ns
+    total = 0.0
+    for w in (a, b):
+        n = ring(F, T, VH, w, buf_v, buf_h)
+        for i in range(n):
+            h = buf_h[i]
+            if h < 0 or h // 3 == skip0 or h // 3 == skip1:
+                continue
+            q = dst(F, h)
+            r = dst(F, nxt(h))
+            ux = V[q, 0] - px
+            uy = V[q, 1] - py
+            uz = V[q, 2] - pz
+            wx = V[r, 0] - px
+            wy = V[r, 1] - py
+            wz = V[r, 2] - pz
+            # project on the plane of s
+            du = ux * sx + uy * sy + uz * sz
+            dw = wx * sx + wy * sy + wz * sz
+            ux -= du * sx
+            uy -= du * sy
+            uz -= du * sz
+            wx -= dw * sx
+            wy -= dw * sy
+            wz -= dw * sz
+            cx = uy * wz - uz * wy
+            cy = uz * wx - ux * wz
+            cz = ux * wy - uy * wx
+            sn = cx * sx + cy * sy + cz * sz
+            if sn <= 0.0:
+                return False
+            total += np.arctan2(sn, ux * wx + uy * wy + uz * wz)
+    return total < 3.0 * np.pi
+
+
+@njit(cache=True)
 def _merge_twins(T, E, p, q, ep, eq):
     """Faces between ``p`` and ``q`` died: make the two outer half-edges twins (either may be -1)."""
     e = max(ep, eq)
@@ -337,6 +403,8 @@ def collapse(F, T, E, VH, V, RN, alive, h, keep_dst, px, py, pz, hi2, cos_max, m
     if not _fan_ok(F, T, VH, V, RN, a, f, g, px, py, pz, hi2, cos_max, buf_v, buf_h, angle_cos):
         return False
     if not _fan_ok(F, T, VH, V, RN, b, f, g, px, py, pz, hi2, cos_max, buf_v, buf_h, angle_cos):
+        return False
+    if not _fan_star(F, T, VH, V, a, b, f, g, px, py, pz, buf_v, buf_h):
         return False
     keep = b if keep_dst else a
     rem = a if keep_dst else b

@@ -253,10 +253,23 @@ def _target(T, VH, v):
 
 @njit(cache=True)
 def flip_pass(F, T, E, VH, V, RN, alive, nf, cos_max, max_ops):
-    """Flip every interior free edge whose flip brings the four valences nearer 6 (4 on the boundary)."""
+    """Flip every interior free edge whose flip brings the four valences nearer 6 (4 on the boundary).
+    The valences are counted once and kept up to date through the flips."""
     mark = np.zeros(1, np.int64)
     buf_v = np.empty(he.MAX_VALENCE + 1, np.int64)
     buf_h = np.empty(he.MAX_VALENCE + 1, np.int64)
+    nv = len(VH)
+    val = np.zeros(nv, np.int64)
+    tgt = np.full(nv, 6, np.int64)
+    for f in range(nf):
+        if alive[f] == 0:
+            continue
+        for k in range(3):
+            h = 3 * f + k
+            val[F[f, k]] += 1
+            if T[h] < 0:
+                val[F[f, k]] += 1  # an open fan has one more neighbour than faces
+                tgt[F[f, k]] = 4
     done = 0
     for h in range(3 * nf):
         f = h // 3
@@ -269,16 +282,16 @@ def flip_pass(F, T, E, VH, V, RN, alive, nf, cos_max, max_ops):
         b = F[f, (h + 1) % 3]
         c = F[f, (h + 2) % 3]
         d = F[t // 3, (t + 2) % 3]
-        va = he.valence(F, T, VH, a)
-        vb = he.valence(F, T, VH, b)
-        vc = he.valence(F, T, VH, c)
-        vd = he.valence(F, T, VH, d)
+        va = val[a]
+        vb = val[b]
         if va <= 3 or vb <= 3:
             continue
-        ta = _target(T, VH, a)
-        tb = _target(T, VH, b)
-        tc = _target(T, VH, c)
-        td = _target(T, VH, d)
+        vc = val[c]
+        vd = val[d]
+        ta = tgt[a]
+        tb = tgt[b]
+        tc = tgt[c]
+        td = tgt[d]
         before = abs(va - ta) + abs(vb - tb) + abs(vc - tc) + abs(vd - td)
         after = abs(va - 1 - ta) + abs(vb - 1 - tb) + abs(vc + 1 - tc) + abs(vd + 1 - td)
         if after >= before:
@@ -286,6 +299,10 @@ def flip_pass(F, T, E, VH, V, RN, alive, nf, cos_max, max_ops):
         if done >= max_ops:
             return done, STATUS_CAP
         if he.flip(F, T, E, VH, V, RN, h, cos_max, mark, 0, buf_v, buf_h):
+            val[a] -= 1
+            val[b] -= 1
+            val[c] += 1
+            val[d] += 1
             done += 1
     return done, STATUS_OK
 
