@@ -20,7 +20,8 @@ return_info=True)``. Its peers, on the same arrays in this process:
   produced on the same input and target, ``create_mesh()``, and its points and faces as arrays.
 
 Each time is the whole call (set-up, the remeshing and the output arrays), the median of ``--repeat``
-rounds in which the three programs run one after the other (jaxmesh, pymeshlab, pyacvd). A first
+rounds in which the three programs run one after the other (jaxmesh, pymeshlab, pyacvd; one round
+when jaxmesh's first call takes over 30 s). A first
 jaxmesh call on a 1,280-face icosphere (with features) loads its numba kernels from numba's
 on-disk cache or compiles them: its time is reported apart as "compile".
 
@@ -43,6 +44,9 @@ The 1M-face figure: armadillo Loop-subdivided twice (``jaxmesh.subdivide(levels=
 in a child process (``--big-peer-limit`` seconds at most; its time is measured inside the child,
 after a warm-up call there).
 
+The 1M-face figure runs first; ``benchmarks/out/remesh_partial.json`` holds the rows done so far.
+pyacvd is left out on stanford-bunny 2x (ACVD_SKIP: it raises there and corrupts the heap).
+
 ``--quick``: decimated-knight.off and plate_holes.STL only, one round, no 1M-face figure, writes
 ``benchmarks/out/remesh_quick.json`` and does not append to RESULTS.md.
 Writes ``benchmarks/out/remesh.json`` and appends the table to ``benchmarks/RESULTS.md`` under
@@ -52,6 +56,7 @@ Writes ``benchmarks/out/remesh.json`` and appends the table to ``benchmarks/RESU
 from __future__ import annotations
 
 import importlib.metadata
+import json
 import math
 import os
 import subprocess
@@ -88,6 +93,11 @@ BIG_FACES_OUT = 100_000
 TOOLS = ("jaxmesh", "pymeshlab", "pyacvd")
 EDGE_SAMPLES = 5  # points per input feature edge, ends included
 ACVD_POINTS_PER_CLUSTER = 3
+#: one round only when jaxmesh's first call on a case takes longer (seconds)
+SLOW_CALL = 30.0
+#: pyacvd left out here: on this case its create_mesh raises IndexError (vector::_M_range_check, index -1)
+#: and the process aborted a few minutes later with heap corruption ("corrupted size vs. prev_size")
+ACVD_SKIP = {("stanford-bunny.obj", 2.0): "skipped: raises IndexError (vector::_M_range_check) and corrupts the heap"}
 
 
 # --- inputs ---------------------------------------------------------------------------------------
@@ -333,9 +343,14 @@ def run_case(inp: dict, factor: float, repeat: int, tools) -> dict:
     runs = {t: [] for t in tools}
     last = {}
     n_target = None
-    for _ in range(max(1, repeat)):
+    for rnd in range(max(1, repeat)):
+        if rnd and runs.get("jaxmesh") and runs["jaxmesh"][0] > SLOW_CALL:
+            break
         for tool in tools:
             if tool in last and "error" in last[tool]:
+                continue
+            if tool == "pyacvd" and (inp["name"], factor) in ACVD_SKIP:
+                last[tool] = dict(error=ACVD_SKIP[(inp["name"], factor)])
                 continue
             if tool == "pyacvd" and n_target is None:
                 last[tool] = dict(error="no jaxmesh vertex count")
@@ -550,6 +565,10 @@ def main(argv=None) -> int:
     warm = warm_up()
     print("warm-up:", {k: round(x, 3) for k, x in warm.items()}, flush=True)
     rows, skipped = [], []
+    big = None if (args.quick or args.no_big) else run_big(args.big_peer_limit)
+    out = HERE / "out"
+    out.mkdir(exist_ok=True)
+    partial = out / ("remesh_quick_partial.json" if args.quick else "remesh_partial.json")
     for name in files:
         inp = load(name)
         if "error" in inp:
@@ -561,7 +580,7 @@ def main(argv=None) -> int:
             rows.append(r)
             print(f"{name} {factor:g}x: " + ", ".join(
                 f"{t} {r[t].get('faces', '-')} faces {r[t].get('median_s', r[t].get('error'))}" for t in tools), flush=True)
-    big = None if (args.quick or args.no_big) else run_big(args.big_peer_limit)
+        partial.write_text(json.dumps(plain(dict(code=code, rows=rows, skipped=skipped, big=big)), default=str))
     text = table(rows, skipped, big, warm, args, tools, code)
     record = dict(date=now(), machine=machine_info(), code=code, args=vars(args), warm_up=warm, rows=rows,
                   skipped=skipped, big=big)
