@@ -260,17 +260,34 @@ def test_shared_surfaces(name):
     V, F = m.points, m.triangles
     el = np.linalg.norm(V[F] - V[np.roll(F, -1, 1)], axis=2).mean()
     out, info = remesh(m, el, feature_angle=60 if name == "fandisk.obj" else None, return_info=True,
-                       tolerance=0.01 * np.linalg.norm(np.ptp(V, axis=0)))
+                       tolerance=0.005 * np.linalg.norm(np.ptp(V, axis=0)))
     V2, F2 = out.points, out.triangles
     assert_manifold_oriented(F2)
     assert euler(F2) == euler(F) and n_loops(F2) == n_loops(F)
     # 30 is the benchmark figure; measured 29.07 on spot (one face) and 15.7 on fandisk, where feature lines
     # meet at corners and a face between two of them cannot be mended by a flip or a collapse
     assert min_angles(V2, F2).min() >= (25.0 if name == "spot.obj" else 12.0)
-    # measured 1.07% (spot: thin ears and horns, no features) and 0.2% (fandisk); the issue's 0.5% is a
-    # benchmark figure, reported in RESULTS.md
+    # with a 0.5% tolerance: measured 1.35% (spot: its thin ears and horns lie between the checked points;
+    # 1.66% without a tolerance) and 0.2% (fandisk); the issue's 0.5% is a benchmark figure (RESULTS.md)
     assert info.hausdorff <= 0.015 * np.linalg.norm(np.ptp(V, axis=0))
     assert self_intersections(V2, F2) == 0
+
+
+def test_tolerance_holds_the_surface():
+    """A tolerance makes collapses, flips and relaxation steps keep the input's points near the output:
+    Spot at twice its mean edge, 4.26% -> 1.53% of the diagonal measured. (A collapse with the check once
+    overwrote a twin index and spun a runaway split: this also guards that.)"""
+    m = jaxmesh.read(data_file("surface/spot.obj"))
+    V, F = m.points, m.triangles
+    diag = np.linalg.norm(np.ptp(V, axis=0))
+    el = np.linalg.norm(V[F] - V[np.roll(F, -1, 1)], axis=2).mean()
+    free = jaxmesh.surface_distance(remesh(m, 2 * el), m).hausdorff
+    out, info = remesh(m, 2 * el, tolerance=0.005 * diag, return_info=True)
+    held = jaxmesh.surface_distance(out, m).hausdorff
+    assert held < 0.5 * free
+    assert_manifold_oriented(out.triangles)
+    assert info.capped == () and info.self_intersections == 0
+    assert abs(len(out.triangles) - 1306) < 300  # about the same resolution as without the tolerance
 
 
 # --------------------------------------------------------------------------- bad input

@@ -24,6 +24,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .._kernels.bvh import closest_on_triangle
+
 #: Longest fan a rotation walks before it gives up (a real mesh vertex has a few dozen at most).
 MAX_VALENCE = 4096
 
@@ -351,6 +353,28 @@ def _fan_star(F, T, VH, V, a, b, skip0, skip1, px, py, pz, buf_v, buf_h):
     return total < 3.0 * np.pi
 
 
+@njit(cache=True, inline="always")
+def _d2_tri(qx, qy, qz, ax, ay, az, bx, by, bz, cx, cy, cz):
+    x, y, z = closest_on_triangle(qx, qy, qz, ax, ay, az, bx, by, bz, cx, cy, cz)
+    return (x - qx) ** 2 + (y - qy) ** 2 + (z - qz) ** 2
+
+
+@njit(cache=True)
+def _fan_near(F, T, VH, V, a, b, skip0, skip1, px, py, pz, qx, qy, qz, tol2, buf_v, buf_h):
+    """Some face of the merged fan of ``a`` and ``b`` (with them at ``p``) is within ``sqrt(tol2)`` of q."""
+    for w in (a, b):
+        n = ring(F, T, VH, w, buf_v, buf_h)
+        for i in range(n):
+            h = buf_h[i]
+            if h < 0 or h // 3 == skip0 or h // 3 == skip1:
+                continue
+            r = dst(F, h)
+            s = dst(F, nxt(h))
+            if _d2_tri(qx, qy, qz, px, py, pz, V[r, 0], V[r, 1], V[r, 2], V[s, 0], V[s, 1], V[s, 2]) <= tol2:
+                return True
+    return False
+
+
 @njit(cache=True)
 def _merge_twins(T, E, p, q, ep, eq):
     """Faces between ``p`` and ``q`` died: make the two outer half-edges twins (either may be -1)."""
@@ -365,9 +389,10 @@ def _merge_twins(T, E, p, q, ep, eq):
 
 @njit(cache=True)
 def collapse(F, T, E, VH, V, RN, alive, h, keep_dst, px, py, pz, hi2, cos_max, mark, stamp, buf_v, buf_h,
-             angle_cos=2.0):
+             angle_cos=2.0, tol2=-1.0):
     """Collapse the edge of ``h`` into one end (``dst`` when ``keep_dst``), moved to ``p``; False if refused
-    (also when ``angle_cos < 1.5`` and a new face's smallest angle would have a cosine ``>= angle_cos``)."""
+    (also when ``angle_cos < 1.5`` and a new face's smallest angle would have a cosine ``>= angle_cos``, and
+    when ``tol2 >= 0`` and either end's old position is farther than ``sqrt(tol2)`` from the new faces)."""
     f = h // 3
     k = h % 3
     a = F[f, k]
@@ -406,6 +431,11 @@ def collapse(F, T, E, VH, V, RN, alive, h, keep_dst, px, py, pz, hi2, cos_max, m
         return False
     if not _fan_star(F, T, VH, V, a, b, f, g, px, py, pz, buf_v, buf_h):
         return False
+    if tol2 >= 0.0:
+        for end in (a, b):  # (not w: that name holds the twin of tp below)
+            if not _fan_near(F, T, VH, V, a, b, f, g, px, py, pz, V[end, 0], V[end, 1], V[end, 2], tol2, buf_v,
+                             buf_h):
+                return False
     keep = b if keep_dst else a
     rem = a if keep_dst else b
     n = ring(F, T, VH, rem, buf_v, buf_h)
@@ -438,8 +468,9 @@ def collapse(F, T, E, VH, V, RN, alive, h, keep_dst, px, py, pz, hi2, cos_max, m
 
 
 @njit(cache=True)
-def flip(F, T, E, VH, V, RN, h, cos_max, mark, stamp, buf_v, buf_h):
-    """Flip the interior free edge of ``h`` to the other diagonal of its quad; False if refused."""
+def flip(F, T, E, VH, V, RN, h, cos_max, mark, stamp, buf_v, buf_h, tol2=-1.0):
+    """Flip the interior free edge of ``h`` to the other diagonal of its quad; False if refused (also when
+    ``tol2 >= 0`` and the midpoint of either diagonal is farther than ``sqrt(tol2)`` from the other pair)."""
     t = T[h]
     if t < 0 or E[h] != 0:
         return False
@@ -474,6 +505,19 @@ def flip(F, T, E, VH, V, RN, h, cos_max, mark, stamp, buf_v, buf_h):
             dot = nx * mx + ny * my + nz * mz
             if dot <= 0.0 or dot * dot < cos_max * cos_max * (nx * nx + ny * ny + nz * nz) * (mx * mx + my * my + mz * mz):
                 return False
+    if tol2 >= 0.0:
+        mx = 0.5 * (V[a, 0] + V[b, 0])
+        my = 0.5 * (V[a, 1] + V[b, 1])
+        mz = 0.5 * (V[a, 2] + V[b, 2])
+        if min(_d2_tri(mx, my, mz, V[c, 0], V[c, 1], V[c, 2], V[a, 0], V[a, 1], V[a, 2], V[d, 0], V[d, 1], V[d, 2]),
+               _d2_tri(mx, my, mz, V[d, 0], V[d, 1], V[d, 2], V[b, 0], V[b, 1], V[b, 2], V[c, 0], V[c, 1], V[c, 2])) > tol2:
+            return False
+        mx = 0.5 * (V[c, 0] + V[d, 0])
+        my = 0.5 * (V[c, 1] + V[d, 1])
+        mz = 0.5 * (V[c, 2] + V[d, 2])
+        if min(_d2_tri(mx, my, mz, V[a, 0], V[a, 1], V[a, 2], V[b, 0], V[b, 1], V[b, 2], V[c, 0], V[c, 1], V[c, 2]),
+               _d2_tri(mx, my, mz, V[b, 0], V[b, 1], V[b, 2], V[a, 0], V[a, 1], V[a, 2], V[d, 0], V[d, 1], V[d, 2])) > tol2:
+            return False
     hn = 3 * f + (k + 1) % 3
     hp = 3 * f + (k + 2) % 3
     tn = 3 * g + (j + 1) % 3

@@ -216,7 +216,7 @@ def _collapse_plan(F, E, VT, V, h):
 
 
 @njit(cache=True)
-def collapse_pass(F, T, E, VH, VT, V, S, RN, alive, nf, nv, lo, hi, cos_max, max_ops):
+def collapse_pass(F, T, E, VH, VT, V, S, RN, alive, nf, nv, lo, hi, cos_max, max_ops, tol2):
     """Collapse every edge shorter than ``lo`` times its target that may go; ``(collapses, status)``."""
     mark = np.zeros(nv, np.int64)
     buf_v = np.empty(he.MAX_VALENCE + 1, np.int64)
@@ -239,7 +239,8 @@ def collapse_pass(F, T, E, VH, VT, V, S, RN, alive, nf, nv, lo, hi, cos_max, max
             return done, STATUS_CAP
         stamp += 1
         H = hi * L
-        if he.collapse(F, T, E, VH, V, RN, alive, h, keep_dst, x, y, z, H * H, cos_max, mark, stamp, buf_v, buf_h):
+        if he.collapse(F, T, E, VH, V, RN, alive, h, keep_dst, x, y, z, H * H, cos_max, mark, stamp, buf_v, buf_h,
+                       2.0, tol2):
             keep = b if keep_dst else a
             S[keep] = 0.5 * (S[a] + S[b])
             done += 1
@@ -252,7 +253,7 @@ def _target(T, VH, v):
 
 
 @njit(cache=True)
-def flip_pass(F, T, E, VH, V, RN, alive, nf, cos_max, max_ops):
+def flip_pass(F, T, E, VH, V, RN, alive, nf, cos_max, max_ops, tol2):
     """Flip every interior free edge whose flip brings the four valences nearer 6 (4 on the boundary).
     The valences are counted once and kept up to date through the flips."""
     mark = np.zeros(1, np.int64)
@@ -298,7 +299,7 @@ def flip_pass(F, T, E, VH, V, RN, alive, nf, cos_max, max_ops):
             continue
         if done >= max_ops:
             return done, STATUS_CAP
-        if he.flip(F, T, E, VH, V, RN, h, cos_max, mark, 0, buf_v, buf_h):
+        if he.flip(F, T, E, VH, V, RN, h, cos_max, mark, 0, buf_v, buf_h, tol2):
             val[a] -= 1
             val[b] -= 1
             val[c] += 1
@@ -444,6 +445,37 @@ def unfold(F, alive, nf, old, new, RN, cos_min, max_rounds):
 
 
 @njit(cache=True)
+def hold_close(F, T, VH, old, new, nv, tol2):
+    """Put back every moved vertex whose old position (on the input) would be farther than ``sqrt(tol2)``
+    from its new fan (all at ``new`` positions): the relaxation must not cut off what the input has there.
+    Returns how many were put back."""
+    buf_v = np.empty(he.MAX_VALENCE + 1, np.int64)
+    buf_h = np.empty(he.MAX_VALENCE + 1, np.int64)
+    back = 0
+    for v in range(nv):
+        if VH[v] < 0 or (new[v, 0] == old[v, 0] and new[v, 1] == old[v, 1] and new[v, 2] == old[v, 2]):
+            continue
+        n = he.ring(F, T, VH, v, buf_v, buf_h)
+        near = False
+        for i in range(n):
+            h = buf_h[i]
+            if h < 0:
+                continue
+            r = he.dst(F, h)
+            s = he.dst(F, he.nxt(h))
+            if he._d2_tri(old[v, 0], old[v, 1], old[v, 2], new[v, 0], new[v, 1], new[v, 2], new[r, 0], new[r, 1],
+                          new[r, 2], new[s, 0], new[s, 1], new[s, 2]) <= tol2:
+                near = True
+                break
+        if not near:
+            new[v, 0] = old[v, 0]
+            new[v, 1] = old[v, 1]
+            new[v, 2] = old[v, 2]
+            back += 1
+    return back
+
+
+@njit(cache=True)
 def valences(F, T, VH, nv):
     """Valence of every live vertex (0 for a dead one) and whether it is on the boundary."""
     val = np.zeros(nv, np.int64)
@@ -488,7 +520,7 @@ def _coplanar(V, p, q, r, s, cos_flat):
 
 
 @njit(cache=True)
-def _try_collapse(F, T, E, VH, VT, V, S, RN, alive, h, hi, cos_turn, mark, stamp, buf_v, buf_h, angle_cos):
+def _try_collapse(F, T, E, VH, VT, V, S, RN, alive, h, hi, cos_turn, mark, stamp, buf_v, buf_h, angle_cos, tol2):
     """Collapse the edge of ``h`` at the planned point, or else into either end when both ends are
     of the same class (a valence-3 vertex on a flat fan goes only into a neighbour)."""
     ok, keep_dst, x, y, z = _collapse_plan(F, E, VT, V, h)
@@ -499,19 +531,19 @@ def _try_collapse(F, T, E, VH, VT, V, S, RN, alive, h, hi, cos_turn, mark, stamp
     H = hi * 0.5 * (S[p] + S[q])
     H2 = H * H
     if he.collapse(F, T, E, VH, V, RN, alive, h, keep_dst, x, y, z, H2, cos_turn, mark, stamp, buf_v, buf_h,
-                   angle_cos):
+                   angle_cos, tol2):
         return True
     if VT[p] != VT[q]:
         return False
     if he.collapse(F, T, E, VH, V, RN, alive, h, True, V[q, 0], V[q, 1], V[q, 2], H2, cos_turn, mark, stamp + 1,
-                   buf_v, buf_h, angle_cos):
+                   buf_v, buf_h, angle_cos, tol2):
         return True
     return he.collapse(F, T, E, VH, V, RN, alive, h, False, V[p, 0], V[p, 1], V[p, 2], H2, cos_turn, mark, stamp + 2,
-                       buf_v, buf_h, angle_cos)
+                       buf_v, buf_h, angle_cos, tol2)
 
 
 @njit(cache=True)
-def small_angle_pass(F, T, E, VH, VT, V, S, RN, alive, nf, nv, cos_small, hi, cos_turn, cos_flat, max_ops):
+def small_angle_pass(F, T, E, VH, VT, V, S, RN, alive, nf, nv, cos_small, hi, cos_turn, cos_flat, max_ops, tol2):
     """Mend faces with an angle below ``acos(cos_small)``: flip the edge opposite the largest angle
     when that raises the smaller minimum angle of its two faces, else collapse the shortest edge
     (which faces the smallest angle) by the feature rules. Only a nearly flat quad is flipped (its faces'
@@ -549,13 +581,13 @@ def small_angle_pass(F, T, E, VH, VT, V, S, RN, alive, nf, nv, cos_small, hi, co
             new = max(_min_angle_cos(V, r, p, s)[0], _min_angle_cos(V, s, q, r)[0])
             if new < old and _coplanar(V, p, q, r, s, cos_flat):
                 stamp += 1
-                if he.flip(F, T, E, VH, V, RN, hl, cos_turn, mark, stamp, buf_v, buf_h):
+                if he.flip(F, T, E, VH, V, RN, hl, cos_turn, mark, stamp, buf_v, buf_h, tol2):
                     flips += 1
                     continue
         # the shortest edge is opposite the smallest angle (corner k); then the others
         for j in range(3):
             hs = 3 * f + (k + 1 + j) % 3
-            if _try_collapse(F, T, E, VH, VT, V, S, RN, alive, hs, hi, cos_turn, mark, stamp, buf_v, buf_h, cs):
+            if _try_collapse(F, T, E, VH, VT, V, S, RN, alive, hs, hi, cos_turn, mark, stamp, buf_v, buf_h, cs, tol2):
                 collapses += 1
                 stamp += 3
                 break

@@ -265,9 +265,12 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
     adaptive: let the target follow the curvature so that the chord error stays near
         ``tolerance`` (required), within ``[min_length, max_length]`` (default ``target_length / 10``
         and ``target_length * 5``, with ``target_length`` defaulting as above).
-    tolerance: the approximation tolerance (length units). When given, the two-sided Hausdorff
-        distance to the input is measured at the end (``info.hausdorff``) and a warning names it
-        if it is larger.
+    tolerance: the approximation tolerance (length units). When given, no collapse, flip or relaxation
+        step leaves an input point it moves away from (the old vertex positions, the flipped diagonal's
+        midpoint) farther than ``tolerance`` from the new faces (pymeshlab's ``checksurfdist``), and the
+        two-sided sampled Hausdorff distance to the input is measured at the end (``info.hausdorff``),
+        with a warning when it is larger (the checks are local: points of the input between vertices are
+        not checked, so the measured distance can exceed the tolerance on thin features).
     feature_angle: degrees; edges whose faces' normals differ by more are feature edges. None: none.
         A feature line (or a resampled boundary) has a corner, never moved, where it turns by more than
         ``feature_angle`` (30 degrees when None) and where it ends or meets another.
@@ -313,6 +316,7 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
     A = _Arrays(P, f, T, VH, E, VT, S0, inp.VN, face_cap, face_cap // 2 + len(P) + 64)
     bvh = _distance._BVH(P, f) if project else None
     A.face_normals = inp.FN
+    A.tol2 = float(tolerance) ** 2 if tolerance is not None else -1.0
     times["setup"] = time.perf_counter() - t0
     stats, capped = _run(A, bvh, P, f, S0 if adaptive else None, int(iterations), progress, times)
     t1 = time.perf_counter()
@@ -367,12 +371,13 @@ def _run(A, bvh, P, f, S_in, iterations, progress, times):
         splits = _split(A, capped, times)
         t = time.perf_counter()
         c, status = K.collapse_pass(A.F, A.T, A.E, A.VH, A.VT, A.V, A.S, A.RN, A.alive, A.nf, A.nv, 0.8, 4.0 / 3.0,
-                                    cos_turn, _OPS_PER_FACE * A.nf + 1000)
+                                    cos_turn, _OPS_PER_FACE * A.nf + 1000, A.tol2)
         if status == K.STATUS_CAP:
             capped.append("collapse")
         times["collapse"] += time.perf_counter() - t
         t = time.perf_counter()
-        fl, status = K.flip_pass(A.F, A.T, A.E, A.VH, A.V, A.RN, A.alive, A.nf, cos_turn, _OPS_PER_FACE * A.nf + 1000)
+        fl, status = K.flip_pass(A.F, A.T, A.E, A.VH, A.V, A.RN, A.alive, A.nf, cos_turn, _OPS_PER_FACE * A.nf + 1000,
+                                 A.tol2)
         if status == K.STATUS_CAP:
             capped.append("flip")
         times["flip"] += time.perf_counter() - t
@@ -385,7 +390,8 @@ def _run(A, bvh, P, f, S_in, iterations, progress, times):
         for lst, x in zip(stats, (splits, c, fl, rev)):
             lst.append(int(x))
     for _ in range(_POLISH if iterations else 0):
-        fl, status = K.flip_pass(A.F, A.T, A.E, A.VH, A.V, A.RN, A.alive, A.nf, cos_turn, _OPS_PER_FACE * A.nf + 1000)
+        fl, status = K.flip_pass(A.F, A.T, A.E, A.VH, A.V, A.RN, A.alive, A.nf, cos_turn, _OPS_PER_FACE * A.nf + 1000,
+                                 A.tol2)
         old = A.V[: A.nv].copy()
         new = np.empty_like(old)
         K.relax_pass(A.F, A.T, A.E, A.VH, A.VT, A.V, A.alive, A.nf, A.nv, new)
@@ -426,6 +432,8 @@ def _place(A, bvh, P, f, S_in, old, new, cos_turn, times):
     t = time.perf_counter()
     if bvh is not None:
         _project(bvh, A, new, P, f, S_in)
+    if A.tol2 >= 0:
+        K.hold_close(A.F, A.T, A.VH, old, new, A.nv, A.tol2)
     rev, _rounds = K.unfold(A.F, A.alive, A.nf, old, new, A.RN, cos_turn, _UNFOLD_ROUNDS)
     A.V[: A.nv] = new
     times["project"] += time.perf_counter() - t
@@ -438,7 +446,8 @@ def _mend(A, bvh, P, f, S_in, cos_turn, capped):
     for _ in range(_MEND_ROUNDS):
         old = A.V[: A.nv].copy()
         fl, co, status = K.small_angle_pass(A.F, A.T, A.E, A.VH, A.VT, A.V, A.S, A.RN, A.alive, A.nf, A.nv, cos_small,
-                                            4.0 / 3.0, math.cos(math.radians(_MEND_TURN)), math.cos(math.radians(_MEND_FLAT)), _OPS_PER_FACE * A.nf + 1000)
+                                            4.0 / 3.0, math.cos(math.radians(_MEND_TURN)), math.cos(math.radians(_MEND_FLAT)), _OPS_PER_FACE * A.nf + 1000,
+                                            A.tol2)
         if status == K.STATUS_CAP:
             capped.append("mend")
         if fl + co == 0:
