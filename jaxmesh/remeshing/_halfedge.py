@@ -275,7 +275,10 @@ def _fan_ok(F, T, VH, V, RN, v, skip0, skip1, px, py, pz, hi2, cos_max, buf_v, b
         dot = nx * ox + ny * oy + nz * oz
         nn = nx * nx + ny * ny + nz * nz
         on = ox * ox + oy * oy + oz * oz
-        if dot <= 0.0 or dot * dot < cos_max * cos_max * nn * on:
+        if nn == 0.0:
+            return False
+        # a face that is degenerate now (zero normal) has no orientation to keep: only the reference test
+        if on > 0.0 and (dot <= 0.0 or dot * dot < cos_max * cos_max * nn * on):
             return False
         if nx * (RN[v, 0] + RN[b, 0] + RN[c, 0]) + ny * (RN[v, 1] + RN[b, 1] + RN[c, 1]) + nz * (
                 RN[v, 2] + RN[b, 2] + RN[c, 2]) < 0.0:
@@ -501,9 +504,15 @@ def flip(F, T, E, VH, V, RN, h, cos_max, mark, stamp, buf_v, buf_h, tol2=-1.0):
         if nx * (RN[p, 0] + RN[q, 0] + RN[r, 0]) + ny * (RN[p, 1] + RN[q, 1] + RN[r, 1]) + nz * (
                 RN[p, 2] + RN[q, 2] + RN[r, 2]) < 0.0:
             return False
+        nn = nx * nx + ny * ny + nz * nz
+        if nn == 0.0:
+            return False
         for (mx, my, mz) in ((fx, fy, fz), (gx, gy, gz), (ox, oy, oz)):
+            mm = mx * mx + my * my + mz * mz
+            if mm == 0.0:
+                continue  # a degenerate old face has no orientation to keep
             dot = nx * mx + ny * my + nz * mz
-            if dot <= 0.0 or dot * dot < cos_max * cos_max * (nx * nx + ny * ny + nz * nz) * (mx * mx + my * my + mz * mz):
+            if dot <= 0.0 or dot * dot < cos_max * cos_max * nn * mm:
                 return False
     if tol2 >= 0.0:
         mx = 0.5 * (V[a, 0] + V[b, 0])
