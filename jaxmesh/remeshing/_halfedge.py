@@ -91,27 +91,6 @@ def ring(F, T, VH, v, out_v, out_h):
             return n
 
 
-@njit(cache=True)
-def valence(F, T, VH, v):
-    h = VH[v]
-    start = h
-    n = 0
-    for _ in range(MAX_VALENCE):
-        n += 1
-        t = T[prv(h)]
-        if t < 0:
-            return n + 1
-        h = t
-        if h == start:
-            return n
-    return -1
-
-
-@njit(cache=True)
-def is_boundary_vertex(T, VH, v):
-    return T[VH[v]] < 0
-
-
 @njit(cache=True, inline="always")
 def _normal(V, a, b, c):
     ux = V[b, 0] - V[a, 0]
@@ -290,6 +269,14 @@ def _fan_ok(F, T, VH, V, RN, v, skip0, skip1, px, py, pz, hi2, cos_max, buf_v, b
     return True
 
 
+@njit(cache=True, inline="always")
+def _spokes(F, V, h, px, py, pz):
+    """The two edges from ``p`` (standing for the origin of ``h``) to the other corners of ``h``'s face."""
+    q = dst(F, h)
+    r = dst(F, nxt(h))
+    return V[q, 0] - px, V[q, 1] - py, V[q, 2] - pz, V[r, 0] - px, V[r, 1] - py, V[r, 2] - pz
+
+
 @njit(cache=True)
 def _fan_star(F, T, VH, V, a, b, skip0, skip1, px, py, pz, buf_v, buf_h):
     """The faces around ``a`` and ``b`` but ``skip0``/``skip1``, with ``a`` and ``b`` at ``p``, form one
@@ -305,14 +292,7 @@ def _fan_star(F, T, VH, V, a, b, skip0, skip1, px, py, pz, buf_v, buf_h):
             h = buf_h[i]
             if h < 0 or h // 3 == skip0 or h // 3 == skip1:
                 continue
-            q = dst(F, h)
-            r = dst(F, nxt(h))
-            ux = V[q, 0] - px
-            uy = V[q, 1] - py
-            uz = V[q, 2] - pz
-            wx = V[r, 0] - px
-            wy = V[r, 1] - py
-            wz = V[r, 2] - pz
+            ux, uy, uz, wx, wy, wz = _spokes(F, V, h, px, py, pz)
             sx += uy * wz - uz * wy
             sy += uz * wx - ux * wz
             sz += ux * wy - uy * wx
@@ -329,14 +309,7 @@ def _fan_star(F, T, VH, V, a, b, skip0, skip1, px, py, pz, buf_v, buf_h):
             h = buf_h[i]
             if h < 0 or h // 3 == skip0 or h // 3 == skip1:
                 continue
-            q = dst(F, h)
-            r = dst(F, nxt(h))
-            ux = V[q, 0] - px
-            uy = V[q, 1] - py
-            uz = V[q, 2] - pz
-            wx = V[r, 0] - px
-            wy = V[r, 1] - py
-            wz = V[r, 2] - pz
+            ux, uy, uz, wx, wy, wz = _spokes(F, V, h, px, py, pz)
             # project on the plane of s
             du = ux * sx + uy * sy + uz * sz
             dw = wx * sx + wy * sy + wz * sz

@@ -248,11 +248,6 @@ def collapse_pass(F, T, E, VH, VT, V, S, RN, alive, nf, nv, lo, hi, cos_max, max
 
 
 @njit(cache=True)
-def _target(T, VH, v):
-    return 4 if T[VH[v]] < 0 else 6
-
-
-@njit(cache=True)
 def flip_pass(F, T, E, VH, V, RN, alive, nf, cos_max, max_ops, tol2):
     """Flip every interior free edge whose flip brings the four valences nearer 6 (4 on the boundary).
     The valences are counted once and kept up to date through the flips."""
@@ -473,18 +468,6 @@ def hold_close(F, T, VH, old, new, nv, tol2):
             new[v, 2] = old[v, 2]
             back += 1
     return back
-
-
-@njit(cache=True)
-def valences(F, T, VH, nv):
-    """Valence of every live vertex (0 for a dead one) and whether it is on the boundary."""
-    val = np.zeros(nv, np.int64)
-    bnd = np.zeros(nv, np.bool_)
-    for v in range(nv):
-        if VH[v] >= 0:
-            val[v] = he.valence(F, T, VH, v)
-            bnd[v] = T[VH[v]] < 0
-    return val, bnd
 
 
 @njit(cache=True)
