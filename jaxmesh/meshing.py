@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import math
 
 import numpy as np
 
+from ._scale import shifted, unit_shift
 from .errors import MeshError
-from .mesh import TriMesh
+from .mesh import PSLG, TriMesh
 from .refinement import RefineInfo, refine
 from .refinement.switches import parse_triangle_switches
 from .refinement.refiner import refine_cdt
@@ -89,6 +91,11 @@ def triangulate(
     kwargs = dict(min_angle=min_angle, max_area=max_area, size=size, size_is_area=size_is_area,
                   max_steiner=max_steiner, boundary_steiner=boundary_steiner, conforming=conforming,
                   insertion=insertion)
+    shift = _input_shift(pslg_or_vertices, holes, regions)
+    if shift:
+        return _triangulate_rescaled(shift, pslg_or_vertices, segments, holes, regions, kwargs, triangle_switches,
+                                     split_intersections=split_intersections, progress=progress,
+                                     return_info=return_info)
     if not (triangle_switches is not None or isinstance(pslg_or_vertices, TriMesh) or wants_refinement(kwargs)):
         return constrained_delaunay(pslg_or_vertices, segments, holes, regions,
                                     split_intersections=split_intersections, return_info=return_info)
@@ -118,6 +125,77 @@ def triangulate(
     keys = {k: kwargs.get(k, d) for k, d in REFINE_DEFAULTS.items()}
     out, info = refine(mesh, progress=progress, return_info=True, **keys)
     return (out, dataclasses.replace(info, cdt=cdt_info)) if return_info else out
+
+
+def _coordinates(obj):
+    if isinstance(obj, TriMesh):
+        return obj.points
+    if isinstance(obj, PSLG):
+        return obj.vertices
+    a = np.asarray(obj)
+    return a if a.dtype != object and (np.issubdtype(a.dtype, np.number)) else None
+
+
+def _input_shift(pslg_or_vertices, holes, regions) -> int:
+    """The exact power-of-two shift bringing the input near unit scale (0: leave it; see jaxmesh._scale)."""
+    xy = _coordinates(pslg_or_vertices)
+    if xy is None or xy.size == 0 or not np.issubdtype(xy.dtype, np.floating):
+        return 0  # integers are within the safe range; bad input is reported by the normal path
+    seeds = []
+    for s in (holes, regions, getattr(pslg_or_vertices, "holes", None), getattr(pslg_or_vertices, "regions", None)):
+        a = None if s is None else np.asarray(s, np.float64)
+        if a is not None and a.ndim == 2 and a.shape[1] >= 2:
+            seeds.append(a[:, :2])
+    return unit_shift(xy, *seeds)
+
+
+def _shift_regions(regions, k):
+    if regions is None:
+        return None
+    r = np.array(regions, np.float64)
+    if r.ndim == 2 and r.shape[1] >= 2:
+        r[:, :2] = np.ldexp(r[:, :2], k)
+        if r.shape[1] >= 4:
+            r[:, 3] = np.ldexp(r[:, 3], 2 * k)  # area bounds
+    return r
+
+
+def _shift_input(obj, k):
+    if isinstance(obj, TriMesh):
+        return obj.replace(points=shifted(obj.points, k))
+    if isinstance(obj, PSLG):
+        return obj.replace(vertices=shifted(obj.vertices, k), holes=shifted(obj.holes, k),
+                           regions=_shift_regions(obj.regions, k))
+    return shifted(obj, k)
+
+
+def _shift_size(size, k: int, is_area: bool):
+    if size is None or not callable(size):
+        return size
+    power = 2 * k if is_area else k
+    return lambda p: np.ldexp(np.asarray(size(np.ldexp(p, -k)), np.float64), power)
+
+
+def _triangulate_rescaled(k, pslg_or_vertices, segments, holes, regions, kwargs, triangle_switches, **rest):
+    """:func:`triangulate` of the input times 2**k (exact), its points scaled back by 2**-k.
+
+    Area bounds scale by 4**k, sizing functions are wrapped; switches are folded into the
+    keyword arguments first (their area bound is in the caller's units).
+    """
+    kw, flags = merge_switches(triangle_switches, kwargs)
+    if kw.get("max_area") is not None:
+        kw["max_area"] = math.ldexp(float(kw["max_area"]), 2 * k)
+    kw["size"] = _shift_size(kw.get("size"), k, bool(kw.get("size_is_area")))
+    letters = ("r" if flags["refine"] else "") + ("O" if flags["ignore_holes"] else "")
+    out = triangulate(_shift_input(pslg_or_vertices, k), segments, shifted(holes, k), _shift_regions(regions, k),
+                      triangle_switches=letters or None, **kw, **rest)
+    mesh, info = out if rest["return_info"] else (out, None)
+    points = np.ldexp(mesh.points, -k)
+    if not np.array_equal(np.ldexp(points, k), mesh.points):
+        raise MeshError(f"the mesh's new vertices are not representable at this scale (the input is scaled by "
+                        f"2**{-k} from unit size, below the normal range of doubles); scale the input up")
+    mesh = mesh.replace(points=points)
+    return (mesh, info) if rest["return_info"] else mesh
 
 
 def merge_switches(triangle_switches: str | None, kwargs: dict) -> tuple[dict, dict]:

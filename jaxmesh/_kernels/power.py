@@ -41,12 +41,46 @@ edge's line holds p; it is rare and always exact.
 
 from __future__ import annotations
 
-from numba import njit
+from numba import njit, objmode
 
+from . import exact_rational
 from .expansions import EPSILON, _difference, expansion_diff, expansion_product, expansion_value
 from .expansions import fast_expansion_sum_zeroelim as _sum
 
 POWER_ERRBOUND_A = (16.0 + 256.0 * EPSILON) * EPSILON
+# Underflow and the window of exact expansion arithmetic, as for incircle (see
+# :mod:`.predicates`): a weight is a squared length, so its window is the square of the
+# coordinates' (a multiple of 2**-450 times 2**-450 keeps every product >= 2**-900).
+UNDERFLOW_GUARD = 2.0**-1066
+XY_LO, XY_HI = 2.0**-173, 2.0**244
+W_LO, W_HI = 2.0**-398, 2.0**488
+
+
+@njit(cache=True, inline="always")
+def _ok(v, lo, hi):
+    a = abs(v)
+    return a == 0.0 or (a >= lo and a <= hi)
+
+
+@njit(cache=True)
+def _in_window(ax, ay, aw, bx, by, bw, px, py, pw):
+    return (_ok(ax, XY_LO, XY_HI) and _ok(ay, XY_LO, XY_HI) and _ok(aw, W_LO, W_HI)
+            and _ok(bx, XY_LO, XY_HI) and _ok(by, XY_LO, XY_HI) and _ok(bw, W_LO, W_HI)
+            and _ok(px, XY_LO, XY_HI) and _ok(py, XY_LO, XY_HI) and _ok(pw, W_LO, W_HI))
+
+
+@njit(cache=True)
+def _power_far(ax, ay, aw, bx, by, bw, cx, cy, cw, px, py, pw):
+    with objmode(r="float64"):
+        r = exact_rational.power(ax, ay, aw, bx, by, bw, cx, cy, cw, px, py, pw)
+    return r
+
+
+@njit(cache=True)
+def _power_line_far(ax, ay, aw, bx, by, bw, px, py, pw):
+    with objmode(r="float64"):
+        r = exact_rational.power_line(ax, ay, aw, bx, by, bw, px, py, pw)
+    return r
 
 
 @njit(cache=True)
@@ -67,6 +101,9 @@ def _cross(px, py, qx, qy):
 @njit(cache=True)
 def power_exact(ax, ay, aw, bx, by, bw, cx, cy, cw, px, py, pw):
     """The determinant of :func:`power_test` in exact arithmetic (its sign exact; value within an ulp)."""
+    if not (_in_window(ax, ay, aw, bx, by, bw, px, py, pw) and _ok(cx, XY_LO, XY_HI) and _ok(cy, XY_LO, XY_HI)
+            and _ok(cw, W_LO, W_HI)):
+        return _power_far(ax, ay, aw, bx, by, bw, cx, cy, cw, px, py, pw)
     la, adx, ady = _lift_exact(ax, ay, aw, px, py, pw)
     lb, bdx, bdy = _lift_exact(bx, by, bw, px, py, pw)
     lc, cdx, cdy = _lift_exact(cx, cy, cw, px, py, pw)
@@ -104,7 +141,8 @@ def power_test(ax, ay, aw, bx, by, bw, cx, cy, cw, px, py, pw):
     det = (asq - adw) * (bc1 - bc2) + (bsq - bdw) * (ca1 - ca2) + (csq - cdw) * (ab1 - ab2)
     permanent = ((asq + abs(adw)) * (abs(bc1) + abs(bc2)) + (bsq + abs(bdw)) * (abs(ca1) + abs(ca2))
                  + (csq + abs(cdw)) * (abs(ab1) + abs(ab2)))
-    bound = POWER_ERRBOUND_A * permanent
+    lifts = (asq + abs(adw)) + (bsq + abs(bdw)) + (csq + abs(cdw))
+    bound = POWER_ERRBOUND_A * permanent + (1.0 + lifts) * UNDERFLOW_GUARD
     if det > bound or -det > bound:
         return det
     return power_exact(ax, ay, aw, bx, by, bw, cx, cy, cw, px, py, pw)
@@ -118,6 +156,8 @@ def power_line(ax, ay, aw, bx, by, bw, px, py, pw):
     Exact: with t the x coordinate (or y when ``ax == bx``) and the lifts
     translated so that p's is 0, the sign of ``(la (tb - tp) - lb (ta - tp)) / (tb - ta)``.
     """
+    if not _in_window(ax, ay, aw, bx, by, bw, px, py, pw):
+        return _power_line_far(ax, ay, aw, bx, by, bw, px, py, pw)
     if ax != bx:
         ta = _difference(ax, px, True)
         tb = _difference(bx, px, True)

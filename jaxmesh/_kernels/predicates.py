@@ -40,7 +40,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, objmode
+
+from . import exact_rational
 from .expansions import (
     EPSILON,
     _difference,
@@ -77,6 +79,81 @@ ICC_ERRBOUND_C = (44.0 + 576.0 * EPSILON) * EPSILON * EPSILON
 ISP_ERRBOUND_A = (16.0 + 224.0 * EPSILON) * EPSILON
 ISP_ERRBOUND_B = (5.0 + 72.0 * EPSILON) * EPSILON
 ISP_ERRBOUND_C = (71.0 + 1408.0 * EPSILON) * EPSILON * EPSILON
+
+# Underflow. A product that lands below 2**-1022 is rounded to the subnormal grid: an
+# absolute error of at most 2**-1075 that the relative bounds above do not cover. Each
+# stage-A filter adds this guard times a bound on what the products are multiplied by
+# afterwards (1 for orient2d's; the |dz| for orient3d's crosses; the lifts, and the crosses
+# that multiply the squares, for incircle's and insphere's): the sum over every product
+# of its possible underflow times its multiplier, with a factor of 16 to spare (orient2d:
+# 2 products; orient3d: 9, multipliers <= 1 + sum |dz|; incircle: 15, <= 2 (1 + sum of
+# lifts); insphere: 40, <= 3 (1 + L)**2 with L the sum of lifts). The filter then accepts
+# only signs that no underflow could flip, and never a 0 that underflow produced.
+UNDERFLOW_GUARD = 2.0**-1066
+_GUARD_ROOT = 2.0**-532  # insphere's guard is ((1 + L) * 2**-532)**2 = (1 + L)**2 * 2**-1064
+
+# Windows of exactness. Stages B-D (expansions) are exact when no product under- or
+# overflows. A nonzero double of magnitude >= 2**k is a multiple of 2**(k - 52), so when
+# every nonzero coordinate of a degree-d determinant is >= LO, every product in it is a
+# multiple of 2**(d (k - 52)) >= 2**-900: representable, with the stages' error bounds
+# (constants near 2**-100 times such values) still normal numbers. HI keeps the largest
+# term, (2 HI)**d times the 2**27 of Veltkamp's split and the number of terms, below
+# 2**1023. Outside its window a test goes to :mod:`.exact_rational` (exact on integers).
+O2_LO, O2_HI = 2.0**-398, 2.0**490   # degree 2
+O3_LO, O3_HI = 2.0**-248, 2.0**326   # degree 3
+IC_LO, IC_HI = 2.0**-173, 2.0**244   # degree 4
+IS_LO, IS_HI = 2.0**-128, 2.0**195   # degree 5
+
+
+@njit(cache=True, inline="always")
+def in_window(v, lo, hi):
+    """``v == 0`` or ``lo <= |v| <= hi`` (False for NaN and infinities)."""
+    a = abs(v)
+    return a == 0.0 or (a >= lo and a <= hi)
+
+
+@njit(cache=True)
+def _window6(ax, ay, bx, by, cx, cy, lo, hi):
+    return (in_window(ax, lo, hi) and in_window(ay, lo, hi) and in_window(bx, lo, hi)
+            and in_window(by, lo, hi) and in_window(cx, lo, hi) and in_window(cy, lo, hi))
+
+
+@njit(cache=True)
+def _window9(ax, ay, az, bx, by, bz, cx, cy, cz, lo, hi):
+    return (_window6(ax, ay, az, bx, by, bz, lo, hi)
+            and in_window(cx, lo, hi) and in_window(cy, lo, hi) and in_window(cz, lo, hi))
+
+
+@njit(cache=True)
+def _orient2d_far(ax, ay, bx, by, cx, cy):
+    """orient2d outside its window: exact integer arithmetic in Python (:mod:`.exact_rational`)."""
+    with objmode(r="float64"):
+        r = exact_rational.orient2d(ax, ay, bx, by, cx, cy)
+    return r
+
+
+@njit(cache=True)
+def _incircle_far(ax, ay, bx, by, cx, cy, dx, dy):
+    """incircle outside its window, exactly (:mod:`.exact_rational`)."""
+    with objmode(r="float64"):
+        r = exact_rational.incircle(ax, ay, bx, by, cx, cy, dx, dy)
+    return r
+
+
+@njit(cache=True)
+def _orient3d_far(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
+    """[S97]'s orient3d outside its window, exactly (:mod:`.exact_rational`)."""
+    with objmode(r="float64"):
+        r = exact_rational.orient3d_s97(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz)
+    return r
+
+
+@njit(cache=True)
+def _insphere_far(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
+    """[S97]'s insphere outside its window, exactly (:mod:`.exact_rational`)."""
+    with objmode(r="float64"):
+        r = exact_rational.insphere_s97(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez)
+    return r
 
 
 @njit(cache=True)
@@ -262,10 +339,10 @@ def _orient2d(ax, ay, bx, by, cx, cy):
     # One predictable branch: cheaper on random input than [S97]'s tests of the
     # products' signs (when they differ, |det| = detsum passes the bound anyway).
     detsum = abs(detleft) + abs(detright)
-    if abs(det) >= CCW_ERRBOUND_A * detsum:
+    if abs(det) > CCW_ERRBOUND_A * detsum + UNDERFLOW_GUARD:
         return det
-    if not (detsum < np.inf):  # NaN or inf input (or overflow): no exact answer to find
-        return np.nan
+    if not _window6(ax, ay, bx, by, cx, cy, O2_LO, O2_HI):  # also NaN, inf: far returns NaN
+        return _orient2d_far(ax, ay, bx, by, cx, cy)
     return _orient2d_adapt(ax, ay, bx, by, cx, cy, detsum)
 
 
@@ -281,7 +358,7 @@ def orient2d_inline(ax, ay, bx, by, cx, cy):
     detleft = (ax - cx) * (by - cy)
     detright = (ay - cy) * (bx - cx)
     det = detleft - detright
-    if abs(det) >= CCW_ERRBOUND_A * (abs(detleft) + abs(detright)):
+    if abs(det) > CCW_ERRBOUND_A * (abs(detleft) + abs(detright)) + UNDERFLOW_GUARD:
         return det
     return _orient2d(ax, ay, bx, by, cx, cy)
 
@@ -386,10 +463,10 @@ def _orient3d_s97(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
         + (abs(cdxady) + abs(adxcdy)) * abs(bdz)
         + (abs(adxbdy) + abs(bdxady)) * abs(cdz)
     )
-    if abs(det) > O3D_ERRBOUND_A * permanent:
+    if abs(det) > O3D_ERRBOUND_A * permanent + (1.0 + abs(adz) + abs(bdz) + abs(cdz)) * UNDERFLOW_GUARD:
         return det
-    if not (permanent < np.inf):  # NaN or inf input (or overflow): no exact answer to find
-        return np.nan
+    if not (_window6(ax, ay, az, bx, by, bz, O3_LO, O3_HI) and _window6(cx, cy, cz, dx, dy, dz, O3_LO, O3_HI)):
+        return _orient3d_far(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz)
     if permanent == 0.0:
         return 0.0
     if permanent < EXACT_INTEGER_BOUND and _integers4(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
@@ -527,10 +604,11 @@ def _incircle(ax, ay, bx, by, cx, cy, dx, dy):
         + (abs(cdxady) + abs(adxcdy)) * blift
         + (abs(adxbdy) + abs(bdxady)) * clift
     )
-    if abs(det) > ICC_ERRBOUND_A * permanent:
+    if abs(det) > ICC_ERRBOUND_A * permanent + (1.0 + alift + blift + clift) * UNDERFLOW_GUARD:
         return det
-    if not (permanent < np.inf):
-        return np.nan
+    if not (_window6(ax, ay, bx, by, cx, cy, IC_LO, IC_HI) and in_window(dx, IC_LO, IC_HI)
+            and in_window(dy, IC_LO, IC_HI)):
+        return _incircle_far(ax, ay, bx, by, cx, cy, dx, dy)
     if permanent == 0.0:
         return 0.0
     return _incircle_adapt(ax, ay, bx, by, cx, cy, dx, dy, permanent)
@@ -562,7 +640,7 @@ def incircle_inline(ax, ay, bx, by, cx, cy, dx, dy):
         + (abs(cdxady) + abs(adxcdy)) * blift
         + (abs(adxbdy) + abs(bdxady)) * clift
     )
-    if abs(det) > ICC_ERRBOUND_A * permanent:
+    if abs(det) > ICC_ERRBOUND_A * permanent + (1.0 + alift + blift + clift) * UNDERFLOW_GUARD:
         return det
     return _incircle(ax, ay, bx, by, cx, cy, dx, dy)
 
@@ -741,10 +819,12 @@ def _insphere_s97(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
         + (ab_p * dez_p + bd_p * aez_p + da_p * bez_p) * clift
         + (bc_p * aez_p + ac_p * bez_p + ab_p * cez_p) * dlift
     )
-    if abs(det) > ISP_ERRBOUND_A * permanent:
+    guard = (1.0 + alift + blift + clift + dlift) * _GUARD_ROOT
+    if abs(det) > ISP_ERRBOUND_A * permanent + guard * guard:
         return det
-    if not (permanent < np.inf):
-        return np.nan
+    if not (_window9(ax, ay, az, bx, by, bz, cx, cy, cz, IS_LO, IS_HI)
+            and _window6(dx, dy, dz, ex, ey, ez, IS_LO, IS_HI)):
+        return _insphere_far(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez)
     if permanent == 0.0:
         return 0.0
     if (permanent < EXACT_INTEGER_BOUND and _integers4(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz)

@@ -16,6 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._scale import shifted, unit_shift
 from ..errors import InternalError, MeshError
 from ..mesh import PSLG, TetMesh, TriMesh, as_points, is_batch
 from . import _insert_kernels as _k
@@ -108,9 +109,16 @@ def delaunay(points, *, return_neighbors: bool = False, return_hull: bool = Fals
     if isinstance(points, TetMesh) or (np.ndim(points) == 2 and np.shape(points)[1] == 3):
         from ..tetrahedra.delaunay import delaunay_3d
 
+        if not isinstance(points, TetMesh):
+            pts = as_points(points, "points", dims=(3,))
+            k = unit_shift(pts)
+            points = shifted(pts, k) if k else pts  # indices out: the exact rescaling changes none
         return delaunay_3d(points, return_neighbors=return_neighbors, return_hull=return_hull,
                            return_mapping=return_mapping)
     pts = _input_points(points)
+    k = unit_shift(pts)
+    if k:  # far from unit scale: rescaled exactly by a power of two (see jaxmesh._scale)
+        pts = shifted(pts, k)
     if len(pts) < 3:
         raise MeshError(f"Delaunay triangulation needs at least 3 distinct points; got {len(pts)} points")
     return _delaunay_in_order(pts, insertion_order(pts), return_neighbors, return_hull, return_mapping)

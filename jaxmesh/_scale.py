@@ -1,0 +1,68 @@
+"""Exact power-of-two rescaling of inputs far from unit scale.
+
+The predicates are exact for every finite double (:mod:`jaxmesh.predicates`), but far
+outside ``[2**-64, 2**64]`` a test the floating-point filter cannot decide takes the
+slow exact path (Python integers), and the constructions of refinement (circumcentres,
+off-centres) under- or overflow. Multiplying every coordinate by the same power of two
+changes no predicate's sign and rounds no coordinate, as long as no value leaves the
+normal range, so the public entry points bring such inputs near 1 first, exactly, and
+scale what they construct back: :func:`unit_shift` picks the exponent and checks that
+the round trip is exact; inputs already within ``[2**-64, 2**64]`` are left alone (the
+common case costs one max over the coordinates).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+SAFE_LO = 2.0**-64
+SAFE_HI = 2.0**64
+_MIN_NORMAL_EXP = -1021  # frexp exponent of 2**-1022, the smallest normal double
+
+
+def _magnitudes(arrays):
+    out = []
+    for a in arrays:
+        if a is None:
+            continue
+        a = np.asarray(a, np.float64)
+        if a.size:
+            out.append(a)
+    return out
+
+
+def unit_shift(*arrays) -> int:
+    """The exponent k such that ``np.ldexp(a, k)`` brings the largest coordinate of the
+    arrays into ``[0.5, 1)`` exactly, or 0: when every nonzero magnitude is already within
+    ``[SAFE_LO, SAFE_HI]``, when all are 0, or when no shift would be exact (the spread
+    of magnitudes is so wide that scaling down would push the smallest below the normal
+    range; the predicates stay exact there, only slower). NaN entries are ignored.
+    """
+    arrays = _magnitudes(arrays)
+    if not arrays:
+        return 0
+    hi = max(float(np.nanmax(np.abs(a))) for a in arrays)
+    if hi == 0.0 or not math.isfinite(hi) or SAFE_LO <= hi <= SAFE_HI:
+        return 0
+    k = -math.frexp(hi)[1]
+    if k < 0:  # scaling down: the smallest nonzero magnitude must stay a normal number
+        lo = min(float(np.nanmin(np.where(a == 0.0, np.inf, np.abs(a)))) for a in arrays)
+        k = min(0, max(k, _MIN_NORMAL_EXP - math.frexp(lo)[1]))
+    if k and not all(_exact(a, k) for a in arrays):
+        return 0
+    return k
+
+
+def _exact(a: np.ndarray, k: int) -> bool:
+    with np.errstate(all="ignore"):
+        back = np.ldexp(np.ldexp(a, k), -k)
+    return bool(np.array_equal(back, a, equal_nan=True))
+
+
+def shifted(a, k: int) -> np.ndarray | None:
+    """``a * 2**k`` as a new float64 array (None stays None)."""
+    if a is None:
+        return None
+    return np.ldexp(np.asarray(a, np.float64), k)
