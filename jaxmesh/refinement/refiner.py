@@ -34,6 +34,8 @@ import warnings
 
 import numpy as np
 
+from .._interrupt import TIME_LIMIT, Deadline
+
 from .._kernels import carving, segment_insertion, trilinks
 from ..errors import InternalError, MeshError
 from .._kernels import lawson as _lk
@@ -68,8 +70,11 @@ SMALL_INPUT_ANGLE = 60.0
 #: Rounds of refinement against the sizing function before giving up.
 MAX_SIZE_ROUNDS = 32
 
-#: Insertions per kernel call (the progress bar advances between calls).
-CHUNK = 200_000
+#: Insertions per kernel call: between calls the progress bar advances, the time limit is checked
+#: and a pending Ctrl-C (KeyboardInterrupt) is raised, since numba kernels do not see signals. The
+#: kernel keeps its queues across calls (a pause changes nothing in the result); 100,000 insertions
+#: take about 0.1 s (1.4M triangles/s on a square), and the call costs microseconds.
+CHUNK = 100_000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -84,7 +89,9 @@ class RefineInfo:
         other reason (the Steiner cap, ``boundary_steiner=False``, a subsegment too
         short to split in floating point); empty after a normal run.
     status: why the run ended as it did: ``"done"`` (``unresolved`` is empty),
-        ``"steiner_cap"`` (stopped at the cap), or, when triangles are left
+        ``"steiner_cap"`` (stopped at the cap), ``"time_limit"`` (stopped by
+        ``time_limit``: the mesh is the valid, conforming triangulation reached, its
+        unfinished triangles in ``unresolved``), or, when triangles are left
         unresolved, the most serious reason among them: ``"failed"`` (no valid
         cavity, or splits that kept failing, with no small input angle to blame and
         the triangle well above the resolution of floating point: never expected,
@@ -272,6 +279,7 @@ def refine(
     progress: bool = False,
     shell_angle: float = 90.0,
     order: str = "edge",
+    time_limit: float | None = None,
     return_info: bool = False,
 ):
     """Delaunay refinement of a 2D constrained Delaunay triangulation.
@@ -313,6 +321,11 @@ def refine(
         small features and grades quickly; ``"angle"`` attacks the smallest angle
         first and too-large triangles after (2-4x more triangles near small
         features at 33 degrees).
+    time_limit: seconds (None: no limit), checked every :data:`CHUNK` insertions; when
+        it is reached the refinement stops with the valid, conforming mesh reached so
+        far and ``info.status == "time_limit"`` (no warning, no exception). Ctrl-C
+        (KeyboardInterrupt) is raised at the same points, within about 0.1 s; the
+        input mesh is never modified.
 
     return_info: also return a :class:`RefineInfo`.
 
@@ -323,7 +336,7 @@ def refine(
     if not isinstance(mesh, TriMesh) or mesh.points.shape[1] != 2:
         raise MeshError("refine needs a 2D TriMesh (the output of jaxmesh.triangulate)")
     opts = _Options.check(min_angle, max_area, size, size_is_area, max_steiner, boundary_steiner, conforming,
-                          insertion, progress, shell_angle, order)
+                          insertion, progress, shell_angle, order, time_limit)
     tri0 = kernel_array(mesh.triangles, np.int64)  # a Mesh's arrays are read-only (jaxmesh._numba)
     n, m = len(mesh.points), len(tri0)
     if m == 0:
@@ -384,13 +397,13 @@ def refine(
 
 def refine_cdt(cdt, *, min_angle=None, max_area=None, size=None, size_is_area=False, max_steiner=None,
                boundary_steiner=True, conforming=False, insertion="offcenter", progress=False,
-               shell_angle=90.0, order="edge"):
+               shell_angle=90.0, order="edge", time_limit=None):
     """:func:`refine` of the CDT held in a :class:`jaxmesh.triangulation.cdt.CDTArrays`, without
     its TriMesh: the kernels' arrays go straight into the packed layout (one pass), and
     the result is the one ``refine(cdt_mesh(cdt))`` gives. Returns ``(mesh, info)``, the info
     holding ``cdt.info``. The CDT must have live triangles."""
     opts = _Options.check(min_angle, max_area, size, size_is_area, max_steiner, boundary_steiner, conforming,
-                          insertion, progress, shell_angle, order)
+                          insertion, progress, shell_angle, order, time_limit)
     points = cdt.points
     n = len(points)
     region = cdt.cell_data["region"]
@@ -437,10 +450,11 @@ class _Options:
     progress: bool
     shell_angle: float
     order: str
+    deadline: Deadline  # the time limit's end, from the call's start
 
     @staticmethod
     def check(min_angle, max_area, size, size_is_area, max_steiner, boundary_steiner, conforming, insertion,
-              progress, shell_angle, order) -> "_Options":
+              progress, shell_angle, order, time_limit=None) -> "_Options":
         if order not in ("edge", "angle"):
             raise MeshError(f"unknown order {order!r}; choose 'edge' or 'angle'")
         rule = insertion_value(insertion)
@@ -457,7 +471,7 @@ class _Options:
         if factor is None:
             factor = offcenter_factor_for(theta)
         return _Options(theta, max_area, size, size_is_area, max_steiner, boundary_steiner, conforming, rule.name,
-                        factor, progress, shell_angle, order)
+                        factor, progress, shell_angle, order, Deadline(time_limit))
 
 
 def _capacities(opts: _Options, n: int, m: int, domain_area: float, ratio: float, bounded: bool,
@@ -522,7 +536,7 @@ def _refine_packed(opts: _Options, st: _State, P, piece_src, piece_tri, points, 
     ])
     st.state[_k.S_STEINER] = 0
     st.state[_k.S_MAX_STEINER] = max_steiner
-    st.state[_k.S_CHUNK] = CHUNK if opts.progress else 2**40  # each call rebuilds its queues: pause only for the bar
+    st.state[_k.S_CHUNK] = CHUNK
     st.state[_k.S_BOUNDARY_STEINER] = 1 if opts.boundary_steiner else 0
 
     bar = None
@@ -535,7 +549,7 @@ def _refine_packed(opts: _Options, st: _State, P, piece_src, piece_tri, points, 
     size = opts.size
     try:
         while True:
-            status = _run(st, P, pang, vang, par, bar)
+            status = _run(st, P, pang, vang, par, bar, opts.deadline)
             if status != _k.DONE or size is None:
                 break
             rounds += 1
@@ -552,8 +566,15 @@ def _refine_packed(opts: _Options, st: _State, P, piece_src, piece_tri, points, 
                    cdt_info)
 
 
-def _run(st: _State, P, pang, vang, par, bar) -> int:
-    for _ in range(10_000):
+def _run(st: _State, P, pang, vang, par, bar, deadline: Deadline) -> int:
+    """Kernel calls of :data:`CHUNK` insertions until it ends; PAUSED when ``deadline`` passed
+    between two calls (any pending KeyboardInterrupt is raised there too)."""
+    status = _k.PAUSED
+    # each PAUSED call inserted CHUNK vertices (the Steiner cap bounds them); the arrays double at most
+    # 32 times before the int32 limit; a queue rebuild inserts no vertex but doubles the queues
+    for _ in range(int(st.state[_k.S_MAX_STEINER]) // CHUNK + 10_000):
+        if deadline.expired():
+            return _k.PAUSED
         before = int(st.state[_k.S_STEINER])
         status = _k.refine(st.X, st.M, st.F, st.V, P, pang, vang, par, st.state, st.Q, st.QH, st.E, st.S, st.SF)
         if bar is not None:
@@ -564,6 +585,8 @@ def _run(st: _State, P, pang, vang, par, bar) -> int:
             st.grow_queues(2 * len(st.Q), 2 * len(st.E))
         elif status != _k.PAUSED:
             break
+    else:
+        raise InternalError("refinement.refiner._run", status, "the driver hit its call cap")
     if status == _k.ITERATION_CAP:
         raise InternalError("refinement._kernels.refine", status, "the kernel hit its iteration cap")
     return status
@@ -586,6 +609,8 @@ def _status(status: int, why: np.ndarray, size_capped: bool) -> str:
     """``RefineInfo.status`` from the kernel's status and the drop codes of the unresolved triangles."""
     if status == _k.STEINER_CAP:
         return "steiner_cap"
+    if status == _k.PAUSED:
+        return TIME_LIMIT
     if len(why) == 0:
         return "done"
     if size_capped and (why == _k.DROP_NONE).all():

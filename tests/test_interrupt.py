@@ -1,0 +1,87 @@
+"""Ctrl-C stops a long call (issue 23, part 3): the numba kernels run in resumable chunks, so a
+SIGINT raised while one runs becomes a KeyboardInterrupt between two chunks; the caller's inputs
+are left as they were and a later call gives the same result as a fresh one.
+
+The interrupt comes from a timer thread (``_thread.interrupt_main``, the SIGINT handler's path);
+each long call needs far more work than the generous cap on the wait (no timing is asserted
+beyond that cap, which only tells a chunked kernel from one that runs to its end)."""
+
+from __future__ import annotations
+
+import _thread
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import jaxmesh
+from jaxmesh import PSLG
+
+SQUARE = PSLG(np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float), np.array([[0, 1], [1, 2], [2, 3], [3, 0]]))
+#: Seconds between the interrupt and the KeyboardInterrupt that no chunked kernel comes near (a chunk
+#: is ~0.1 s unloaded) and that the long calls below, run to their end, exceed many times over.
+CAP = 20.0
+
+
+def interrupted(call, delay: float = 0.5) -> float:
+    """Run ``call()`` with a KeyboardInterrupt sent ``delay`` s in; the seconds from the interrupt to
+    the exception (fails when the call ends first or raises nothing)."""
+    sent = []
+
+    def fire():
+        sent.append(time.monotonic())
+        _thread.interrupt_main()
+
+    timer = threading.Timer(delay, fire)
+    timer.start()
+    try:
+        call()
+    except KeyboardInterrupt:
+        return time.monotonic() - sent[0]
+    finally:
+        timer.cancel()
+        timer.join()
+    pytest.fail("the call ended before the interrupt")
+
+
+def frozen_copy(arrays):
+    return [np.array(a, copy=True) for a in arrays]
+
+
+def assert_same_mesh(a, b):
+    assert np.array_equal(a.points, b.points)
+    assert np.array_equal(a.triangles, b.triangles)
+    assert np.array_equal(a.segments, b.segments)
+
+
+def test_refine_is_interrupted_and_leaves_its_input():
+    mesh = jaxmesh.triangulate(SQUARE)
+    before = frozen_copy([mesh.points, mesh.triangles, mesh.segments])
+    small = jaxmesh.refine(mesh, max_area=1e-3, min_angle=30)  # compiled, and the reference
+    # ~2.5e7 triangles: 20 s and more on this machine if the kernel ran to its end
+    assert interrupted(lambda: jaxmesh.refine(mesh, max_area=4e-8, min_angle=30)) < CAP
+    for a, b in zip(before, [mesh.points, mesh.triangles, mesh.segments]):
+        assert np.array_equal(a, b)
+    assert_same_mesh(jaxmesh.refine(mesh, max_area=1e-3, min_angle=30), small)
+
+
+def test_triangulate_is_interrupted_and_leaves_its_input():
+    vertices = np.array(SQUARE.vertices, copy=True)
+    segments = np.array(SQUARE.segments, copy=True)
+    vertices.flags.writeable = False
+    small = jaxmesh.triangulate(vertices, segments, max_area=1e-3, min_angle=25)
+    assert interrupted(lambda: jaxmesh.triangulate(vertices, segments, max_area=4e-8, min_angle=25)) < CAP
+    assert np.array_equal(vertices, SQUARE.vertices) and np.array_equal(segments, SQUARE.segments)
+    assert_same_mesh(jaxmesh.triangulate(vertices, segments, max_area=1e-3, min_angle=25), small)
+
+
+def test_refine_with_a_sizing_function_is_interrupted():
+    mesh = jaxmesh.triangulate(SQUARE)
+
+    def size(p):  # fine everywhere: one long round
+        return np.full(len(p), 3e-4)
+
+    assert interrupted(lambda: jaxmesh.refine(mesh, size=size, min_angle=20)) < CAP
+    out = jaxmesh.refine(mesh, size=lambda p: np.full(len(p), 0.05), min_angle=20)
+    assert len(out.triangles) > 100
