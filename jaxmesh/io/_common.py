@@ -17,33 +17,89 @@ import numpy as np
 from ..errors import MeshError
 from ..mesh import PSLG, TetMesh, TriMesh
 
-__all__ = ["reading", "fail", "clean_faces", "fan_triangulate", "apply_dim", "pad_3d"]
+__all__ = ["reading", "fail", "read_bytes", "file_error", "first_nonfinite", "FileAccessError", "MissingFileError",
+           "clean_faces", "fan_triangulate", "apply_dim", "pad_3d", "atomic_open", "atomic_path"]
+
+
+class FileAccessError(MeshError, OSError):
+    """A file that cannot be opened (a directory, no permission): a ``MeshError`` naming it, and an ``OSError``."""
+
+
+class MissingFileError(FileAccessError, FileNotFoundError):
+    """No such file: a ``MeshError`` naming the path, and a ``FileNotFoundError``."""
+
+
+class DirectoryError(FileAccessError, IsADirectoryError):
+    """The path is a directory: a ``MeshError`` naming it, and an ``IsADirectoryError``."""
+
+
+def file_error(e: OSError, path) -> FileAccessError:
+    """The ``MeshError`` (also an ``OSError`` of the same kind) for an ``OSError`` met opening ``path``."""
+    if isinstance(e, FileAccessError):
+        return e
+    path = os.fspath(path)
+    kind = MissingFileError if isinstance(e, FileNotFoundError) else (
+        DirectoryError if isinstance(e, IsADirectoryError) else FileAccessError)
+    out = kind(f"cannot open the file: {e.strerror or type(e).__name__}", path=path)
+    out.__cause__ = e
+    return out
+
+
+def read_bytes(path) -> bytes:
+    """The whole file; a missing file, a directory or an unreadable one raise :func:`file_error`."""
+    try:
+        if os.path.isdir(path):
+            raise IsADirectoryError(21, "Is a directory", os.fspath(path))
+        with open(path, "rb") as f:
+            return f.read()
+    except OSError as e:
+        raise file_error(e, path) from e
 
 
 @contextlib.contextmanager
 def reading(path, what: str):
     """Turn any exception raised while parsing ``path`` into a ``MeshError`` naming the file.
 
-    ``OSError`` (missing file, permissions) passes through unchanged: it is not a
-    malformed file. ``SystemExit`` is caught too because meshio calls
-    ``sys.exit`` on some bad files.
+    An ``OSError`` (missing file, directory, permissions) becomes a :class:`FileAccessError`, a
+    ``MeshError`` that is also the ``OSError`` it was (``FileNotFoundError`` stays catchable as such).
+    ``SystemExit`` is caught too because meshio calls ``sys.exit`` on some bad files; ``MemoryError``
+    too (a reader refuses counts it cannot hold before allocating, this is the last net).
     """
     path = os.fspath(path)
     try:
         yield
-    except OSError:
+    except FileAccessError:
         raise
+    except OSError as e:
+        raise file_error(e, path) from e
     except MeshError as e:
         if e.path is not None:
             raise
-        raise MeshError(str(e), path=path, line=e.line) from e
+        out = MeshError(str(e), path=path, line=e.line)
+        if getattr(e, "offset", None) is not None:
+            out.offset = e.offset
+        raise out from e
     except (Exception, SystemExit) as e:  # noqa: BLE001  (the point is to wrap everything)
         raise MeshError(f"cannot read {what}: {type(e).__name__}: {e}", path=path) from e
 
 
-def fail(message: str, line: int | None = None) -> MeshError:
-    """A ``MeshError`` for the file being read (the path is added by :func:`reading`)."""
+def fail(message: str, line: int | None = None, offset: int | None = None) -> MeshError:
+    """A ``MeshError`` for the file being read (the path is added by :func:`reading`).
+
+    ``line`` (1-based) for text, ``offset`` (the byte offset from the start of the file) for binary data:
+    the message then reads ``PATH: ... (at byte offset B)`` and the error's ``offset`` attribute is ``B``."""
+    if offset is not None and line is None:
+        e = MeshError(f"{message} (at byte offset {int(offset)})")
+        e.offset = int(offset)
+        return e
     return MeshError(message, line=line)
+
+
+def first_nonfinite(values) -> int | None:
+    """The row of the first NaN or infinite value of ``values`` ((n,) or (n, k)), or None when all are finite."""
+    a = np.asarray(values, dtype=np.float64)
+    bad = ~np.isfinite(a.reshape(len(a), -1)).all(axis=1) if a.size else np.zeros(0, bool)
+    return int(np.flatnonzero(bad)[0]) if bad.any() else None
 
 
 def fan_triangulate(faces: list[list[int]] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -21,7 +21,7 @@ import os
 import numpy as np
 
 from ..mesh import TriMesh
-from ._common import clean_faces, fail, fan_triangulate, reading
+from ._common import clean_faces, fail, fan_triangulate, first_nonfinite, read_bytes, reading
 
 __all__ = ["read_obj"]
 
@@ -33,9 +33,9 @@ def read_obj(path) -> TriMesh:
     """
     path = os.fspath(path)
     with reading(path, "OBJ"):
-        with open(path, encoding="utf-8", errors="replace") as f:
-            lines = f.read().splitlines()
+        lines = read_bytes(path).decode("latin-1").splitlines()  # latin-1: no non-ASCII digit reads as a number
         verts: list[list[str]] = []
+        vert_lines: list[int] = []
         faces: list[list[str]] = []  # corner tokens, position part only
         face_lines: list[int] = []
         face_base: list[int] = []  # vertices defined before the face (for negative indices)
@@ -49,6 +49,7 @@ def read_obj(path) -> TriMesh:
                 if len(tok) < 4:
                     raise fail(f"vertex needs x y z, got {raw.strip()!r}", lineno)
                 verts.append(tok[1:4])
+                vert_lines.append(lineno)
             elif key == "f":
                 corners = [t.split("/", 1)[0] for t in tok[1:]] if "/" in raw else tok[1:]
                 if len(corners) < 3:
@@ -61,7 +62,12 @@ def read_obj(path) -> TriMesh:
             elif not (key[0].isalpha() or key[0] == "_"):
                 raise fail(f"expected an OBJ statement, got {raw.strip()!r}", lineno)
             # any other statement (texture, normals, groups, materials, ...) carries no geometry
+        if not any(raw.split("#", 1)[0].strip() for raw in lines):
+            raise fail("empty file (no OBJ statements)", 1)
         points = _floats(verts, lines)
+        bad = first_nonfinite(points)
+        if bad is not None:
+            raise fail(f"vertex {bad + 1} has a coordinate that is not finite: {' '.join(verts[bad])!r}", vert_lines[bad])
         n = len(points)
         triangles, face = _face_triangles(faces, face_lines, face_base, n)
         segments = []

@@ -21,7 +21,7 @@ import os
 import numpy as np
 
 from ..mesh import TriMesh
-from ._common import clean_faces, fail, fan_triangulate, reading
+from ._common import clean_faces, fail, fan_triangulate, first_nonfinite, read_bytes, reading
 
 __all__ = ["read_off"]
 
@@ -37,12 +37,11 @@ def read_off(path) -> TriMesh:
     """
     path = os.fspath(path)
     with reading(path, "OFF"):
-        with open(path, encoding="utf-8", errors="replace") as f:
-            text = f.read()
+        text = read_bytes(path).decode("latin-1")  # latin-1: no non-ASCII digit reads as a number
         rows = [(i, line.split("#", 1)[0].split()) for i, line in enumerate(text.splitlines(), 1)]
         rows = [(i, tok) for i, tok in rows if tok]
         if not rows:
-            raise fail("empty file")
+            raise fail("empty file", 1)
         k = 0
         lineno, tok = rows[0]
         if tok[0].upper().endswith("OFF"):
@@ -68,6 +67,9 @@ def read_off(path) -> TriMesh:
                 raise fail(f"header announces {nv} vertices and {nf} faces, file ends after {have_v} vertices", last)
             raise fail(f"header announces {nf} faces, file ends after {len(body) - nv}", last)
         points = _vertices(body[:nv])
+        bad = first_nonfinite(points)
+        if bad is not None:
+            raise fail(f"vertex {bad} has a coordinate that is not finite: {' '.join(body[bad][1][:3])!r}", body[bad][0])
         faces = _faces(body[nv : nv + nf], nv)
         if len(body) > nv + nf:
             raise fail(f"unexpected data after the {nf} faces: {' '.join(body[nv + nf][1])!r}", body[nv + nf][0])

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..mesh import TriMesh
-from ._common import clean_faces, fail, fan_triangulate, reading
+from ._common import clean_faces, fail, fan_triangulate, first_nonfinite, read_bytes, reading
 
 __all__ = ["read_ply", "read_ply_elements", "decode_tristrips", "PlyElement", "PlyProperty"]
 
@@ -71,11 +71,12 @@ def read_ply(path) -> TriMesh:
     """
     path = os.fspath(path)
     with reading(path, "PLY"):
-        elements, values = read_ply_elements(path)
-        return _mesh(elements, values, path)
+        where: dict = {}
+        elements, values = read_ply_elements(path, where=where)
+        return _mesh(elements, values, path, where)
 
 
-def read_ply_elements(path) -> tuple[list[PlyElement], dict]:
+def read_ply_elements(path, *, where: dict | None = None) -> tuple[list[PlyElement], dict]:
     """The header and the element records of a PLY file (ASCII or binary), no mesh built.
 
     Returns ``(elements, values)``: the header's :class:`PlyElement` blocks in file
@@ -86,15 +87,16 @@ def read_ply_elements(path) -> tuple[list[PlyElement], dict]:
 
     Raises ``MeshError`` naming the header line, the ASCII line or the binary byte
     offset, without the path: call it inside :func:`jaxmesh.io._common.reading`,
-    which adds it.
+    which adds it. where: a dict to fill with, per element name, ``("line", lines)`` (ASCII) or
+    ``("offset", offsets)`` (binary), each record's line or byte offset, for messages about records.
     """
-    with open(path, "rb") as f:
-        data = f.read()
+    data = read_bytes(path)
     fmt, elements, body_start, body_line = _header(data)
+    where = {} if where is None else where
     if fmt == "ascii":
-        values = _ascii_body(data[body_start:], elements, body_line)
+        values = _ascii_body(data[body_start:], elements, body_line, where)
     else:
-        values = _binary_body(data, body_start, elements, "<" if fmt == "binary_little_endian" else ">")
+        values = _binary_body(data, body_start, elements, "<" if fmt == "binary_little_endian" else ">", where)
     return elements, values
 
 
@@ -105,8 +107,10 @@ def _header(data: bytes):
     end = data.find(b"end_header")
     if not data.startswith(b"ply") or end < 0:
         raise fail("not a PLY file (expected 'ply' first and an 'end_header' line)", 1)
-    eol = data.find(b"\n", end)
-    body_start = len(data) if eol < 0 else eol + 1
+    eol = end + len(b"end_header")
+    while data[eol : eol + 1] in (b" ", b"\t"):
+        eol += 1
+    body_start = eol + (2 if data[eol : eol + 2] == b"\r\n" else 1 if data[eol : eol + 1] in (b"\n", b"\r") else 0)
     lines = data[:end].decode("ascii", "replace").splitlines()
     fmt = None
     elements: list[PlyElement] = []
@@ -142,7 +146,7 @@ def _header(data: bytes):
 # values[element][property] is an array (scalar) or a (counts, flat) pair (list)
 
 
-def _ascii_body(body: bytes, elements: list[PlyElement], first_line: int):
+def _ascii_body(body: bytes, elements: list[PlyElement], first_line: int, where: dict):
     rows = [(i, line.split()) for i, line in enumerate(body.decode("ascii", "replace").splitlines(), first_line)]
     rows = [r for r in rows if r[1]]
     pos = 0
@@ -154,6 +158,9 @@ def _ascii_body(body: bytes, elements: list[PlyElement], first_line: int):
             raise fail(f"element {el.name!r} announces {el.count} records, file ends after {len(chunk)}", last)
         pos += el.count
         values[el.name] = _ascii_element(el, chunk)
+        where[el.name] = ("line", np.array([ln for ln, _ in chunk], np.int64))
+    if pos < len(rows):
+        raise fail(f"unexpected data after the last element: {' '.join(rows[pos][1])[:40]!r}", rows[pos][0])
     return values
 
 
@@ -200,7 +207,7 @@ def _ascii_slow(el: PlyElement, chunk):
                     lists[p.name][0].append(n)
                     lists[p.name][1].extend(int(float(t)) if p.dtype[0] in "iu" else float(t) for t in tok[j + 1 : j + 1 + n])
                     j += 1 + n
-        except (ValueError, IndexError):
+        except (ValueError, IndexError, OverflowError):
             raise fail(f"{el.name} {r}: bad or missing value in {' '.join(tok)!r}", lineno) from None
         if j != len(tok):
             raise fail(f"{el.name} {r}: {len(tok) - j} value(s) more than the header declares", lineno)
@@ -212,37 +219,40 @@ def _ascii_slow(el: PlyElement, chunk):
     return out
 
 
-def _binary_body(data: bytes, offset: int, elements: list[PlyElement], endian: str):
+def _binary_body(data: bytes, offset: int, elements: list[PlyElement], endian: str, where: dict):
     values = {}
     for el in elements:
-        values[el.name], offset = _binary_element(data, offset, el, endian)
+        least = sum(np.dtype(p.count_dtype or p.dtype).itemsize for p in el.props)  # a record's smallest size
+        if el.count * least > len(data) - offset:
+            raise fail(f"element {el.name!r} announces {el.count} records of at least {least} bytes, "
+                       f"the file has {len(data) - offset} bytes after byte {offset}", el.line)
+        values[el.name], offset, where[el.name] = _binary_element(data, offset, el, endian)
     if offset != len(data):
-        raise fail(f"binary PLY has {len(data) - offset} byte(s) after the last element (at byte {offset})")
+        raise fail(f"binary PLY has {len(data) - offset} byte(s) after the last element, from here", offset=offset)
     return values
 
 
-def _need(data: bytes, offset: int, size: int, el: PlyElement, record: int):
+def _need(data: bytes, offset: int, size: int, el: PlyElement, record: int, start: int):
     if offset + size > len(data):
-        raise fail(
-            f"binary PLY is truncated: element {el.name!r} record {record} needs bytes {offset}..{offset + size}, "
-            f"the file has {len(data)}"
-        )
+        raise fail(f"binary PLY is truncated: element {el.name!r} record {record}, which starts here, needs bytes "
+                   f"{offset}..{offset + size}, the file has {len(data)}", offset=start)
 
 
 def _binary_element(data: bytes, offset: int, el: PlyElement, endian: str):
     """Fixed-size records as one structured read when every list has the first record's length; else record by record."""
     if el.count == 0:
-        return {p.name: (np.zeros(0, np.int64), np.zeros(0, p.dtype)) if p.count_dtype else np.zeros(0, p.dtype) for p in el.props}, offset
+        empty = {p.name: (np.zeros(0, np.int64), np.zeros(0, p.dtype)) if p.count_dtype else np.zeros(0, p.dtype) for p in el.props}
+        return empty, offset, ("offset", np.zeros(0, np.int64))
     fields, pos = [], offset
     for p in el.props:  # the first record's layout
         if p.count_dtype is None:
             fields.append((p.name, endian + p.dtype))
             pos += np.dtype(p.dtype).itemsize
         else:
-            _need(data, pos, np.dtype(p.count_dtype).itemsize, el, 0)
+            _need(data, pos, np.dtype(p.count_dtype).itemsize, el, 0, offset)
             n = int(np.frombuffer(data, endian + p.count_dtype, 1, pos)[0])
             if n < 0:
-                raise fail(f"element {el.name!r} record 0: list {p.name!r} has negative length {n}")
+                raise fail(f"element {el.name!r} record 0: list {p.name!r} has negative length {n}", offset=offset)
             fields.append(("n:" + p.name, endian + p.count_dtype))
             fields.append((p.name, endian + p.dtype, (n,)))
             pos += np.dtype(p.count_dtype).itemsize + n * np.dtype(p.dtype).itemsize
@@ -259,29 +269,33 @@ def _binary_element(data: bytes, offset: int, el: PlyElement, endian: str):
                     out[p.name] = a.astype(p.dtype)
                 else:
                     out[p.name] = (rec["n:" + p.name].astype(np.int64), a.astype(p.dtype).ravel())
-            return out, offset + dtype.itemsize * el.count
+            starts = offset + dtype.itemsize * np.arange(el.count, dtype=np.int64)
+            return out, offset + dtype.itemsize * el.count, ("offset", starts)
     if not any(p.count_dtype for p in el.props):
-        _need(data, offset, dtype.itemsize * el.count, el, (len(data) - offset) // max(dtype.itemsize, 1))
+        k = (len(data) - offset) // max(dtype.itemsize, 1)
+        _need(data, offset, dtype.itemsize * el.count, el, k, offset + k * dtype.itemsize)
     return _binary_slow(data, offset, el, endian)
 
 
 def _binary_slow(data: bytes, offset: int, el: PlyElement, endian: str):
     scal = {p.name: np.empty(el.count, p.dtype) for p in el.props if p.count_dtype is None}
     lists = {p.name: ([], []) for p in el.props if p.count_dtype is not None}
+    starts = np.zeros(el.count, np.int64)
     for r in range(el.count):
+        starts[r] = start = offset
         for p in el.props:
             if p.count_dtype is None:
                 size = np.dtype(p.dtype).itemsize
-                _need(data, offset, size, el, r)
+                _need(data, offset, size, el, r, start)
                 scal[p.name][r] = np.frombuffer(data, endian + p.dtype, 1, offset)[0]
                 offset += size
             else:
                 cs, isz = np.dtype(p.count_dtype).itemsize, np.dtype(p.dtype).itemsize
-                _need(data, offset, cs, el, r)
+                _need(data, offset, cs, el, r, start)
                 n = int(np.frombuffer(data, endian + p.count_dtype, 1, offset)[0])
                 if n < 0:
-                    raise fail(f"element {el.name!r} record {r}: list {p.name!r} has negative length {n}")
-                _need(data, offset + cs, n * isz, el, r)
+                    raise fail(f"element {el.name!r} record {r}: list {p.name!r} has negative length {n}", offset=start)
+                _need(data, offset + cs, n * isz, el, r, start)
                 lists[p.name][0].append(n)
                 lists[p.name][1].append(np.frombuffer(data, endian + p.dtype, n, offset + cs))
                 offset += cs + n * isz
@@ -291,7 +305,7 @@ def _binary_slow(data: bytes, offset: int, el: PlyElement, endian: str):
             counts, parts = lists[p.name]
             flat = np.concatenate(parts).astype(p.dtype) if parts else np.zeros(0, p.dtype)
             out[p.name] = (np.array(counts, np.int64), flat)
-    return out, offset
+    return out, offset, ("offset", starts)
 
 
 # --------------------------------------------------------------------------- mesh
@@ -328,7 +342,17 @@ def _list_faces(counts: np.ndarray, flat: np.ndarray):
     return [f.tolist() for f in np.split(flat, ends[:-1])] if len(counts) else []
 
 
-def _mesh(elements: list[PlyElement], values: dict, path: str) -> TriMesh:
+def _at(where: dict, name: str, record: int, message: str):
+    """A ``MeshError`` for record ``record`` of element ``name``: its line (ASCII) or byte offset (binary)."""
+    kind, pos = where.get(name, (None, None))
+    if kind == "line":
+        return fail(message, int(pos[record]))
+    if kind == "offset":
+        return fail(message, offset=int(pos[record]))
+    return fail(message)
+
+
+def _mesh(elements: list[PlyElement], values: dict, path: str, where: dict) -> TriMesh:
     by_name = {el.name: el for el in elements}
     if "vertex" not in by_name:
         raise fail("PLY file has no 'vertex' element")
@@ -337,6 +361,9 @@ def _mesh(elements: list[PlyElement], values: dict, path: str) -> TriMesh:
         raise fail("the 'vertex' element has no x and y properties", by_name["vertex"].line)
     axes = ["x", "y", "z"] if "z" in v else ["x", "y"]
     points = np.column_stack([np.asarray(v[a], np.float64) for a in axes])
+    bad = first_nonfinite(points)
+    if bad is not None:
+        raise _at(where, "vertex", bad, f"vertex {bad} has a coordinate that is not finite: {points[bad].tolist()}")
     n = len(points)
     point_data = {k: a for k, a in v.items() if k not in axes and not isinstance(a, tuple)}
     cell_data: dict[str, np.ndarray] = {}
@@ -351,8 +378,8 @@ def _mesh(elements: list[PlyElement], values: dict, path: str) -> TriMesh:
         counts, flat = values["face"][name]
         if len(counts) and counts.min() < 3:
             j = int(np.flatnonzero(counts < 3)[0])
-            raise fail(f"face {j} has {int(counts[j])} vertices, needs at least 3")
-        _check_range(flat, n, "face")
+            raise _at(where, "face", j, f"face {j} has {int(counts[j])} vertices, needs at least 3")
+        _check_range(flat, n, "face", counts, where)
         faces = _list_faces(counts, flat.astype(np.int64))
         triangles, face = fan_triangulate(faces)
         for p in el.props:
@@ -380,7 +407,12 @@ def _mesh(elements: list[PlyElement], values: dict, path: str) -> TriMesh:
     return TriMesh(points, triangles[keep], point_data=point_data, cell_data=cell_data)
 
 
-def _check_range(flat: np.ndarray, n: int, what: str):
+def _check_range(flat: np.ndarray, n: int, what: str, counts=None, where=None):
+    """Every index in 0..n-1; else a MeshError naming the first bad one's record (``counts``: list lengths)."""
     if len(flat) and (flat.min() < 0 or flat.max() >= n):
-        bad = flat[(flat < 0) | (flat >= n)][0]
-        raise fail(f"{what} refers to vertex {int(bad)}, the file has {n} vertices")
+        i = int(np.flatnonzero((flat < 0) | (flat >= n))[0])
+        message = f"{what} refers to vertex {int(flat[i])}, the file has {n} vertices"
+        if counts is None:
+            raise fail(message)
+        record = int(np.searchsorted(np.cumsum(counts), i, side="right"))
+        raise _at(where, what, record, f"{what} {record} refers to vertex {int(flat[i])}, the file has {n} vertices")

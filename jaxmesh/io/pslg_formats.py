@@ -26,14 +26,16 @@ by any of them. Each format writes floats with ``repr`` (they read back exactly)
 from __future__ import annotations
 
 import json
+import math
 import os
+import re
 import warnings
 
 import numpy as np
 
 from ..errors import MeshError
 from ..mesh import PSLG
-from ._common import atomic_open, fail, reading
+from ._common import atomic_open, fail, read_bytes, reading
 from ._interior import interior_point, point_in_ring
 
 __all__ = [
@@ -46,6 +48,8 @@ __all__ = [
     "pslg_from_rings",
     "pslg_rings",
 ]
+
+_UINT = re.compile(r"[0-9]+")  # ASCII digits only (str.isdigit also takes '²' and other scripts' digits)
 
 
 # --------------------------------------------------------------------------- rings <-> PSLG
@@ -182,27 +186,69 @@ def read_earcut_json(path) -> PSLG:
     """
     path = os.fspath(path)
     with reading(path, "earcut JSON"):
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
+        data = read_bytes(path)
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise fail(f"not UTF-8 text (byte {e.start} is {data[e.start]:#04x})", data[: e.start].count(b"\n") + 1) from None
+        if not text.strip():
+            raise fail("empty file", 1)
         try:
             data = json.loads(text)
         except json.JSONDecodeError as e:
             raise fail(f"invalid JSON: {e.msg} (column {e.colno})", e.lineno) from None
         if not isinstance(data, list) or not data:
-            raise fail(f"expected a non-empty JSON list of rings, got {type(data).__name__}")
+            raise fail(f"expected a non-empty JSON list of rings, got {type(data).__name__}", _json_line(text, ()))
         rings = []
         for r, ring in enumerate(data):
             if not isinstance(ring, list):
-                raise fail(f"ring {r} is a {type(ring).__name__}, expected a list of [x, y] points")
+                raise fail(f"ring {r} is a {type(ring).__name__}, expected a list of [x, y] points", _json_line(text, (r,)))
             for j, pt in enumerate(ring):
                 if not (
                     isinstance(pt, list)
                     and len(pt) == 2
                     and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in pt)
                 ):
-                    raise fail(f"ring {r}, point {j}: expected [x, y] numbers, got {json.dumps(pt)[:40]}")
+                    raise fail(f"ring {r}, point {j}: expected [x, y] numbers, got {json.dumps(pt)[:40]}",
+                               _json_line(text, (r, j)))
+                if not all(math.isfinite(c) for c in pt):
+                    raise fail(f"ring {r}, point {j}: {json.dumps(pt)} is not finite", _json_line(text, (r, j)))
             rings.append(np.array(ring, dtype=np.float64).reshape(-1, 2))
         return pslg_from_rings(rings, source=path)
+
+
+def _json_line(text: str, where: tuple[int, ...]) -> int:
+    """The line of the JSON value at list indices ``where`` (``()``: the document) in valid JSON ``text``."""
+    stack: list[int] = []
+    line, fresh, i, n = 1, True, 0, len(text)
+    while i < n:
+        c = text[i]
+        if c == "\n" or (c == "\r" and text[i + 1 : i + 2] != "\n"):
+            line += 1
+        elif c in " \t\r":
+            pass
+        elif c == ",":
+            if stack:
+                stack[-1] += 1
+            fresh = True
+        elif c in "]}":
+            if stack:
+                stack.pop()
+            fresh = False
+        else:
+            if fresh and tuple(stack) == where:
+                return line
+            fresh = c in "[{"
+            if c in "[{":
+                stack.append(0)
+            elif c == '"':  # skip the string (keys of objects too)
+                i += 1
+                while i < n and text[i] != '"':
+                    i += 2 if text[i] == "\\" else 1
+            elif c == ":":
+                fresh = True
+        i += 1
+    return line
 
 
 def write_earcut_json(path, pslg: PSLG) -> None:
@@ -225,8 +271,7 @@ def read_poly2tri_dat(path) -> PSLG:
     """
     path = os.fspath(path)
     with reading(path, "poly2tri .dat"):
-        with open(path, encoding="utf-8", errors="replace") as f:
-            lines = f.read().splitlines()
+        lines = read_bytes(path).decode("latin-1").splitlines()  # latin-1: no non-ASCII digit reads as a number
         rings: list[list[tuple[float, float]]] = [[]]
         for lineno, raw in enumerate(lines, 1):
             tok = raw.split()
@@ -240,11 +285,14 @@ def read_poly2tri_dat(path) -> PSLG:
             if len(tok) != 2:
                 raise fail(f"expected 'x y' or 'HOLE', got {raw.strip()!r}", lineno)
             try:
-                rings[-1].append((float(tok[0]), float(tok[1])))
+                xy = (float(tok[0]), float(tok[1]))
             except ValueError:
                 raise fail(f"expected two numbers 'x y', got {raw.strip()!r}", lineno) from None
+            if not (math.isfinite(xy[0]) and math.isfinite(xy[1])):
+                raise fail(f"point {raw.strip()!r} is not finite", lineno)
+            rings[-1].append(xy)
         if not rings[0]:
-            raise fail("no points in the file")
+            raise fail("no points in the file", max(len(lines), 1))
         if not rings[-1]:
             raise fail("the file ends with an empty HOLE", len(lines))
         return pslg_from_rings(rings, what="polygon", source=path)
@@ -275,13 +323,13 @@ def read_cdt_txt(path) -> PSLG:
     """
     path = os.fspath(path)
     with reading(path, "CDT .txt"):
-        with open(path, encoding="utf-8", errors="replace") as f:
-            rows = [(i, line.split()) for i, line in enumerate(f.read().splitlines(), 1)]
+        text = read_bytes(path).decode("latin-1")  # latin-1: no non-ASCII digit reads as a number
+        rows = [(i, line.split()) for i, line in enumerate(text.splitlines(), 1)]
         rows = [r for r in rows if r[1]]
         if not rows:
-            raise fail("empty file")
+            raise fail("empty file", 1)
         lineno, tok = rows[0]
-        if len(tok) != 2 or not all(t.isdigit() for t in tok):
+        if len(tok) != 2 or not all(_UINT.fullmatch(t) for t in tok):
             raise fail(f"expected the header 'nverts nedges', got {' '.join(tok)!r}", lineno)
         nv, ne = int(tok[0]), int(tok[1])
         body = rows[1:]
@@ -298,9 +346,11 @@ def read_cdt_txt(path) -> PSLG:
                 verts[j] = float(t[0]), float(t[1])
             except ValueError:
                 raise fail(f"vertex {j}: expected two numbers, got {' '.join(t)!r}", ln) from None
+            if not np.isfinite(verts[j]).all():
+                raise fail(f"vertex {j} = {' '.join(t)!r} is not finite", ln)
         edges = np.empty((ne, 2), np.int64)
         for j, (ln, t) in enumerate(body[nv:]):
-            if len(t) != 2 or not all(x.isdigit() for x in t):
+            if len(t) != 2 or not all(_UINT.fullmatch(x) for x in t):
                 raise fail(f"edge {j}: expected two vertex indices 'i j', got {' '.join(t)!r}", ln)
             a, b = int(t[0]), int(t[1])
             if a >= nv or b >= nv:

@@ -15,13 +15,14 @@ warning). :func:`write_stl` writes normals computed from the vertex order, and
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
 
 from ..errors import MeshError
 from ..mesh import TriMesh, as_index_array, as_points, points_cells, unpack
-from ._common import atomic_open, clean_faces, fail, pad_3d, reading
+from ._common import atomic_open, clean_faces, fail, pad_3d, read_bytes, reading
 
 __all__ = ["read_stl", "write_stl", "facet_matrices", "facet_normals"]
 
@@ -97,8 +98,7 @@ def read_stl(path) -> TriMesh:
     """
     path = os.fspath(path)
     with reading(path, "STL"):
-        with open(path, "rb") as f:
-            data = f.read()
+        data = read_bytes(path)
         if _is_binary(data):
             corners, normals, attributes = _parse_binary(data)
         else:
@@ -119,16 +119,25 @@ def _is_binary(data: bytes) -> bool:
 
 def _parse_binary(data: bytes):
     if len(data) < 84:
-        raise fail(f"binary STL needs at least 84 bytes (header and facet count), file has {len(data)}")
+        raise fail(f"binary STL needs at least 84 bytes (header and facet count), the file ends here", offset=len(data))
     n = int(np.frombuffer(data, "<u4", 1, 80)[0])
     expected = 84 + 50 * n
-    if len(data) != expected:
-        raise fail(
-            f"binary STL with {n} facets should be 84 + 50 * {n} = {expected} bytes, file has {len(data)}"
-            + (" (truncated)" if len(data) < expected else " (trailing bytes)")
-        )
+    if len(data) < expected:
+        k = (len(data) - 84) // 50
+        raise fail(f"binary STL with {n} facets should be 84 + 50 * {n} = {expected} bytes, file has {len(data)} "
+                   f"(truncated: facet {k}, which starts here, is {'cut off' if 84 + 50 * k < len(data) else 'missing'})",
+                   offset=84 + 50 * k)
+    if len(data) > expected:
+        raise fail(f"binary STL with {n} facets should be 84 + 50 * {n} = {expected} bytes, file has {len(data)} "
+                   f"(trailing bytes from here)", offset=expected)
     rec = np.frombuffer(data, _BINARY_FACET, n, 84)
-    return rec["vertices"].astype(np.float64), rec["normal"].astype(np.float64), rec["attribute"].copy()
+    corners = rec["vertices"].astype(np.float64)
+    bad = np.argwhere(~np.isfinite(corners))
+    if len(bad):
+        k, v, c = (int(x) for x in bad[0])
+        raise fail(f"facet {k}, vertex {v} has the coordinate {corners[k, v, c]}: coordinates must be finite",
+                   offset=84 + 50 * k + 12 + 12 * v + 4 * c)
+    return corners, rec["normal"].astype(np.float64), rec["attribute"].copy()
 
 
 def _parse_ascii(data: bytes):
@@ -172,6 +181,8 @@ def _parse_ascii(data: bytes):
             if n_vertex == 3:
                 raise fail(f"facet {len(normals) - 1} has more than 3 vertices", lineno)
             corners.append(_floats(tok[1:4], lineno, raw))
+            if not all(math.isfinite(x) for x in corners[-1]):
+                raise fail(f"vertex {raw.strip()!r} is not finite", lineno)
             n_vertex += 1
         elif state == "endfacet":
             if key != "endfacet":
@@ -180,7 +191,7 @@ def _parse_ascii(data: bytes):
     if state not in ("solid", "facet"):  # a missing final 'endsolid' is tolerated
         raise fail(f"file ends inside facet {len(normals) - 1} (expected {state!r})", last)
     if last == 0:
-        raise fail("empty file")
+        raise fail("empty file", 1)
     c = np.array(corners, dtype=np.float64).reshape(-1, 3, 3)
     return c, np.array(normals, dtype=np.float64).reshape(-1, 3)
 

@@ -53,13 +53,16 @@ for a malformed text header or record.
 
 from __future__ import annotations
 
+import io
 import os
+import re
 from typing import NamedTuple
 
 import numpy as np
 
 from ..errors import MeshError
-from ._common import fail, reading
+from ._common import fail, read_bytes, reading
+from ._raster import check_png, load_npy
 from .ply import read_ply_elements
 
 __all__ = ["HeightField", "as_heightfield", "read_heightfield", "read_points", "lzf_decompress"]
@@ -198,8 +201,7 @@ _ASC_KEYS = ("ncols", "nrows", "xllcorner", "xllcenter", "yllcorner", "yllcenter
 
 
 def _asc(path):
-    with open(path, "rb") as f:
-        lines = f.read().decode("latin-1").splitlines()
+    lines = read_bytes(path).decode("latin-1").splitlines()
     header: dict[str, tuple[float, int]] = {}
     body = len(lines)
     for lineno, raw in enumerate(lines, 1):
@@ -249,6 +251,11 @@ def _asc(path):
             seen += len(tok)
         raise fail(f"the grid has {len(flat)} values, the header announces nrows * ncols = {nrows} * {ncols} = {want}", last)
     values = _floats(flat, tokens)
+    inf = np.flatnonzero(np.isinf(values))
+    if len(inf):
+        ends = np.cumsum([len(tok) for _, tok in tokens])
+        raise fail(f"value {int(inf[0])} is {values[inf[0]]} (NaN or NODATA_value marks a missing cell)",
+                   tokens[int(np.searchsorted(ends, inf[0], side="right"))][0])
     heights = values.reshape(nrows, ncols)
     if "nodata_value" in header:
         heights[heights == header["nodata_value"][0]] = np.nan
@@ -261,7 +268,9 @@ def _asc(path):
 def _terrain_rgb(path):
     from PIL import Image
 
-    with Image.open(path) as im:
+    data = read_bytes(path)
+    check_png(data)
+    with Image.open(io.BytesIO(data)) as im:
         if im.mode not in ("RGB", "RGBA"):
             raise fail(f"a Terrain-RGB PNG must be 8-bit RGB or RGBA, got Pillow mode {im.mode!r}")
         px = np.asarray(im)
@@ -281,19 +290,25 @@ _TIFF_SAMPLE = {1: "u", 2: "i", 3: "f"}  # SampleFormat tag (339) -> numpy kind
 def _geotiff(path):
     from PIL import TiffImagePlugin
 
-    with open(path, "rb") as f:
-        data = f.read()
-    if data[:4] not in (b"II*\0", b"MM\0*"):
-        raise fail("not a classic TIFF file (expected 'II*\\0' or 'MM\\0*'; BigTIFF is not read)")
+    data = read_bytes(path)
+    if len(data) < 8 or data[:4] not in (b"II*\0", b"MM\0*"):
+        raise fail("not a classic TIFF file (expected 'II*\\0' or 'MM\\0*'; BigTIFF is not read)", offset=0)
     endian = "<" if data[:2] == b"II" else ">"
     ifd = TiffImagePlugin.ImageFileDirectory_v2(data[:8])
-    with open(path, "rb") as f:
-        f.seek(int(np.frombuffer(data, endian + "u4", 1, 4)[0]))
+    at = int(np.frombuffer(data, endian + "u4", 1, 4)[0])
+    n_tags = int(np.frombuffer(data, endian + "u2", 1, at)[0]) if at + 2 <= len(data) else -1
+    if n_tags < 0 or at + 2 + 12 * n_tags > len(data):
+        raise fail(f"the first image directory (at byte {at}) runs past the end of the file ({len(data)} bytes)", offset=4)
+    try:
+        f = io.BytesIO(data)
+        f.seek(at)
         ifd.load(f)
-    tags = dict(ifd)
+        tags = dict(ifd)
+    except Exception as e:  # noqa: BLE001  (Pillow's parser on a damaged directory)
+        raise fail(f"cannot read the image directory: {type(e).__name__}: {e}", offset=at) from None
     cols, rows = _tag1(tags, 256), _tag1(tags, 257)
     if cols is None or rows is None:
-        raise fail("TIFF has no ImageWidth/ImageLength tags")
+        raise fail("TIFF has no ImageWidth/ImageLength tags", offset=at)
     if (_tag1(tags, 277) or 1) != 1:
         raise fail(f"a height-field TIFF must have one band, this one has SamplesPerPixel = {_tag1(tags, 277)}")
     bits = _tag1(tags, 258) or 1
@@ -309,12 +324,20 @@ def _geotiff(path):
             raise fail(f"TIFF has {len(offsets)} strip offsets but {len(counts)} strip byte counts")
         for o, n in zip(offsets, counts):
             if o + n > len(data):
-                raise fail(f"TIFF strip at byte {o} with {n} bytes runs past the end of the file ({len(data)} bytes)")
+                raise fail(f"TIFF strip of {n} bytes runs past the end of the file ({len(data)} bytes)", offset=o)
         raw = b"".join(data[o : o + n] for o, n in zip(offsets, counts))
         need = rows * cols * dtype.itemsize
         if len(raw) < need:
-            raise fail(f"TIFF strips hold {len(raw)} bytes, a {rows} x {cols} {dtype.name} image needs {need}")
+            raise fail(f"TIFF strips hold {len(raw)} bytes, a {rows} x {cols} {dtype.name} image needs {need}",
+                       offset=offsets[0] if offsets else at)
         heights = np.frombuffer(raw, dtype, rows * cols).reshape(rows, cols).astype(np.float64)
+        inf = np.flatnonzero(np.isinf(heights.ravel()))
+        if len(inf):
+            byte = int(inf[0]) * dtype.itemsize  # in the strips, joined: find the strip that holds it
+            ends = np.cumsum(counts)
+            k = int(np.searchsorted(ends, byte, side="right"))
+            raise fail(f"sample {int(inf[0])} is {heights.ravel()[inf[0]]} (heights must be finite, or NODATA)",
+                       offset=offsets[k] + byte - (int(ends[k - 1]) if k else 0))
     else:
         from PIL import Image
 
@@ -356,28 +379,33 @@ def _tag_list(tags, key, kind=int):
 # --------------------------------------------------------------------------- npy
 
 
+def _npy(path, what: str, shape: str, ok) -> tuple[np.ndarray, int]:
+    a, start = load_npy(read_bytes(path))
+    if not ok(a.shape):
+        raise fail(f"a {what} .npy must hold {shape} array, got shape {a.shape}", offset=8)
+    if a.dtype == np.bool_ or not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
+        raise fail(f"a {what} .npy must hold real numbers, got dtype {a.dtype}", offset=8)
+    return a, start
+
+
 def _npy_grid(path):
-    a = np.load(path, allow_pickle=False)
-    if a.ndim != 2:
-        raise fail(f"a height-field .npy must hold a 2D array, got shape {a.shape}")
+    a, start = _npy(path, "height-field", "a 2D", lambda s: len(s) == 2)
+    inf = np.flatnonzero(np.isinf(np.ravel(a, order="K"))) if a.dtype.kind == "f" else ()
+    if len(inf):
+        raise fail(f"heights has an infinite value ({np.ravel(a, order='K')[inf[0]]}; NaN marks NODATA)",
+                   offset=start + int(inf[0]) * a.dtype.itemsize)
     return a, None
 
 
 def _npy_points(path):
-    a = np.load(path, allow_pickle=False)
-    if a.ndim != 2 or a.shape[1] != 3:
-        raise fail(f"a point-cloud .npy must hold an (n, 3) array, got shape {a.shape}")
-    if a.dtype == np.bool_ or not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
-        raise fail(f"a point-cloud .npy must hold real numbers, got dtype {a.dtype}")
-    return a
+    return _npy(path, "point-cloud", "an (n, 3)", lambda s: len(s) == 2 and s[1] == 3)[0]
 
 
 # --------------------------------------------------------------------------- xyz
 
 
 def _xyz(path):
-    with open(path, "rb") as f:
-        lines = f.read().decode("latin-1").splitlines()
+    lines = read_bytes(path).decode("latin-1").splitlines()
     rows, where = [], []
     for lineno, raw in enumerate(lines, 1):
         tok = raw.split("#", 1)[0].replace(",", " ").split()
@@ -388,7 +416,7 @@ def _xyz(path):
         rows.append(tok[:3])
         where.append(lineno)
     if not rows:
-        return np.zeros((0, 3))
+        raise fail("no points in the file (no 'x y z' line)", max(len(lines), 1))
     return _floats(rows, zip(where, rows))
 
 
@@ -415,6 +443,10 @@ _PCD_KINDS = {("I", 1): "i1", ("I", 2): "i2", ("I", 4): "i4", ("I", 8): "i8",
               ("F", 4): "f4", ("F", 8): "f8"}  # fmt: skip
 
 
+_EOL = re.compile(rb"\r\n|\n|\r")
+_LZF_MAX_RATIO = 132  # an LZF chunk of 2 or 3 bytes expands to at most 264: no block decompresses beyond this
+
+
 class _Pcd(NamedTuple):
     fields: list[str]
     dtypes: list[np.dtype]
@@ -434,10 +466,10 @@ def _pcd_header(raw: bytes) -> _Pcd:
     while True:
         if pos >= len(raw):
             raise fail("PCD header has no DATA line", lineno or 1)
-        eol = raw.find(b"\n", pos)
-        eol = len(raw) if eol < 0 else eol
+        m = _EOL.search(raw, pos)  # \n, \r\n or \r
+        eol, after = (m.start(), m.end()) if m else (len(raw), len(raw))
         line = raw[pos:eol].decode("latin-1")
-        pos, lineno = eol + 1, lineno + 1
+        pos, lineno = after, lineno + 1
         tok = line.split()
         if not tok or tok[0].startswith("#"):
             continue
@@ -490,8 +522,7 @@ def _pcd_header(raw: bytes) -> _Pcd:
 
 def _pcd_xyz(path) -> tuple[np.ndarray, _Pcd]:
     """``(POINTS, 3) float64`` x, y, z of a PCD file in record order (NaN kept) and its header."""
-    with open(path, "rb") as f:
-        raw = f.read()
+    raw = read_bytes(path)
     h = _pcd_header(raw)
     missing = [a for a in "xyz" if a not in h.fields]
     if missing:
@@ -516,20 +547,30 @@ def _pcd_xyz(path) -> tuple[np.ndarray, _Pcd]:
     if h.data == "binary":
         need = n * record
         if len(raw) - h.body < need:
-            raise fail(f"binary PCD is truncated: {n} points of {record} bytes need {need} bytes after the header, the file has {len(raw) - h.body}")
+            k = (len(raw) - h.body) // max(record, 1)
+            raise fail(f"binary PCD is truncated: {n} points of {record} bytes need {need} bytes after the header, "
+                       f"the file has {len(raw) - h.body}; point {k}, which starts here, is cut off or missing",
+                       offset=h.body + k * record)
         dtype = np.dtype({"names": [f"f{i}" for i in range(len(h.fields))],
                           "formats": [(d, (c,)) if c != 1 else d for d, c in zip(h.dtypes, h.counts)]})  # fmt: skip
         rec = np.frombuffer(raw, dtype, n, h.body)
         return np.column_stack([rec[f"f{i}"].reshape(n, -1)[:, 0].astype(np.float64) for i in idx]), h
     if len(raw) - h.body < 8:
-        raise fail("binary_compressed PCD is truncated: no compressed/uncompressed size words after the header")
+        raise fail("binary_compressed PCD is truncated: no compressed/uncompressed size words after the header",
+                   offset=h.body)
     csize, usize = (int(v) for v in np.frombuffer(raw, "<u4", 2, h.body))
     if usize != n * record:
-        raise fail(f"binary_compressed PCD says {usize} uncompressed bytes, {n} points of {record} bytes are {n * record}")
+        raise fail(f"binary_compressed PCD says {usize} uncompressed bytes, {n} points of {record} bytes are {n * record}",
+                   offset=h.body + 4)
     start = h.body + 8
     if len(raw) - start < csize:
-        raise fail(f"binary_compressed PCD is truncated: {csize} compressed bytes announced, the file has {len(raw) - start}")
-    plain = lzf_decompress(raw[start : start + csize], usize)
+        raise fail(f"binary_compressed PCD is truncated: {csize} compressed bytes announced, the file has {len(raw) - start}",
+                   offset=h.body)
+    if usize > _LZF_MAX_RATIO * csize + 64:
+        raise fail(f"{csize} LZF bytes cannot decompress to the {usize} announced", offset=h.body)
+    status, at, plain = _lzf(raw[start : start + csize], usize)
+    if status:
+        raise fail(f"bad LZF data: {_LZF_ERRORS[status]} ({usize} bytes announced)", offset=start + at)
     offsets = np.concatenate([[0], np.cumsum(np.array(itemsizes, np.int64) * n)])
     cols = []
     for i in idx:
@@ -572,13 +613,19 @@ def lzf_decompress(data: bytes, size: int) -> bytes:
     output, which repeats a pattern). Raises ``MeshError`` naming the byte
     offset in ``data`` of a malformed chunk, or when the output size differs.
     """
-    src = np.frombuffer(bytes(data), np.uint8)
     if size < 0:
         raise MeshError(f"LZF output size must be >= 0, got {size}")
+    status, at, out = _lzf(data, size)
+    if status:
+        raise MeshError(f"bad LZF data at compressed byte {at}: {_LZF_ERRORS[status]} ({size} bytes announced)")
+    return out
+
+
+def _lzf(data: bytes, size: int) -> tuple[int, int, bytes]:
+    """``(status, byte offset in data of a bad chunk, output)``; status 0 is success (see _LZF_ERRORS)."""
+    src = np.frombuffer(bytes(data), np.uint8)
     out = np.empty(int(size), np.uint8)
     from .._kernels.lzf import lzf_decode  # numba: loaded only when a compressed PCD is read
 
     status, at = lzf_decode(src, out)
-    if status:
-        raise MeshError(f"bad LZF data at compressed byte {at}: {_LZF_ERRORS[status]} ({size} bytes announced)")
-    return out.tobytes()
+    return int(status), int(at), out.tobytes()

@@ -55,6 +55,7 @@ import numpy as np
 from ..errors import MeshError
 from ..mesh import TetMesh, as_points
 from ..plc import PLC
+from ._common import file_error
 from .triangle_formats import _INT_MAX, _finite, _first, _float_columns, _floats, _format, _indices
 from .triangle_formats import _int_columns, _integers, _mesh_base, _parse, _table, _write, _zero_based
 from .triangle_formats import _Lines as _TriangleLines
@@ -462,7 +463,11 @@ def file_dimension(path) -> int | None:
     Lets a caller tell Triangle's 2D ``.poly`` / ``.node`` from TetGen's 3D ones
     without reading the whole file. Raises MeshError when the field is not an integer.
     """
-    with open(path, encoding="latin-1") as f:
+    try:
+        f = open(path, encoding="latin-1")  # universal newlines: \r\n and \r end lines too
+    except OSError as e:
+        raise file_error(e, path) from e
+    with f:
         for number, line in enumerate(f, 1):
             fields = line.split("#", 1)[0].split()
             if fields:

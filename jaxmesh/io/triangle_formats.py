@@ -58,7 +58,7 @@ import numpy as np
 
 from ..errors import MeshError
 from ..mesh import PSLG, TriMesh, as_points
-from ._common import atomic_open
+from ._common import atomic_open, read_bytes
 
 __all__ = [
     "read_node",
@@ -91,8 +91,7 @@ class _Lines:
     def __init__(self, path):
         self.path = str(path)
         # latin-1 decodes any bytes, and none of its characters are digits to ``int``/``float``.
-        with open(path, encoding="latin-1") as f:
-            text = f.read().replace("\r\n", "\n").replace("\r", "\n")  # Windows and old Mac line ends
+        text = read_bytes(path).decode("latin-1").replace("\r\n", "\n").replace("\r", "\n")  # Windows, old Mac
         physical = text.split("\n")
         self.last_line = max(1, len(physical) - (1 if text.endswith("\n") else 0))
         self.rows: list[list[str]] = []

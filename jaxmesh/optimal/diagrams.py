@@ -272,29 +272,9 @@ def read_voronoi(path):
     edges (E, 2) zero-based with -1 for a ray's missing end, rays (E, 2), zero for finite edges)``.
     The numbering (0 or 1) is that of the ``.v.node`` file."""
     from ..io.triangle_formats import read_node
+    from ..io.triangle_voronoi import read_voronoi_edges
 
     base = _base(path)
     vertices, _, _, first = read_node(base + ".v.node")
-    with open(base + ".v.edge", encoding="ascii") as f:
-        rows = [ln.split("#", 1)[0].split() for ln in f]
-    rows = [r for r in rows if r]
-    if not rows:
-        raise MeshError("empty .v.edge file", path=base + ".v.edge")
-    n_edges = int(rows[0][0])
-    body = rows[1: 1 + n_edges]
-    if len(body) != n_edges:
-        raise MeshError(f"the header gives {n_edges} edges, the file has {len(body)}", path=base + ".v.edge")
-    edges = np.empty((n_edges, 2), np.int64)
-    rays = np.zeros((n_edges, 2))
-    for i, r in enumerate(body):
-        if len(r) < 3:
-            raise MeshError(f"edge {r[0]}: expected '<edge #> <endpoint> <endpoint>'", path=base + ".v.edge", line=i + 2)
-        edges[i, 0] = int(r[1]) - first
-        if int(r[2]) == -1:
-            if len(r) < 5:
-                raise MeshError(f"edge {r[0]}: a ray needs a direction '-1 <x> <y>'", path=base + ".v.edge", line=i + 2)
-            edges[i, 1] = -1
-            rays[i] = float(r[3]), float(r[4])
-        else:
-            edges[i, 1] = int(r[2]) - first
+    edges, rays = read_voronoi_edges(base + ".v.edge", len(vertices), first)
     return vertices, edges, rays
