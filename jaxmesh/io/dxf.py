@@ -69,6 +69,8 @@ import numpy as np
 
 from ..errors import MeshError
 from ..mesh import PSLG
+from ._common import read_bytes, reading
+from ._dxf_check import check_dxf_text, section_line
 from ._interior import point_in_ring, ring_area2
 
 __all__ = ["read_dxf", "DXFInfo"]
@@ -100,17 +102,26 @@ def _ezdxf():
 
 
 def _open(path: str):
+    """The ezdxf document and the file's lines (None for a binary DXF).
+
+    What ezdxf refuses is reported with the line its message names (ezdxf's "near line"), else the first bad
+    pair of :func:`check_dxf_text`; a file ezdxf reads is then checked pair by pair (ezdxf takes ``nan``)."""
     ezdxf = _ezdxf()
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"No such file: {path!r}")
+    data = read_bytes(path)
     try:
-        return ezdxf.readfile(path)
-    except (ezdxf.DXFError, OSError, UnicodeDecodeError, ValueError) as e:
-        if isinstance(e, (FileNotFoundError, PermissionError)):
-            raise
+        doc = ezdxf.readfile(path)
+    except Exception as e:  # noqa: BLE001  (ezdxf's errors, whatever they are, leave as MeshError)
         m = re.search(r"line:?\s*(\d+)", str(e))
-        raise MeshError(f"not a readable DXF file: {type(e).__name__}: {str(e).strip()}", path=path,
-                        line=int(m.group(1)) if m else None) from e
+        line = int(m.group(1)) if m else None
+        if line is None:
+            try:
+                check_dxf_text(data)
+                line = 1
+            except MeshError as bad:
+                line = bad.line
+        raise MeshError(f"not a readable DXF file: {type(e).__name__}: {str(e).strip()}", path=path, line=line) from None
+    with reading(path, "DXF"):
+        return doc, check_dxf_text(data)
 
 
 # --------------------------------------------------------------------------- entities -> point chains
@@ -608,15 +619,17 @@ def read_dxf(path, *, tolerance: float | None = None, weld: float | None = None,
     :class:`DXFInfo` (layer names of the markers, tolerances used, counts).
     """
     spath = os.fspath(path)
-    doc = _open(spath)
+    doc, lines = _open(spath)
+    at = section_line(lines, "ENTITIES")  # the line named by errors about the drawing as a whole
     try:
         plain, chains, layers, sources, skipped, tol, wtol = _collect(doc.modelspace(), tolerance, weld)
+        if not chains:
+            raise MeshError(f"no LINE, ARC, CIRCLE, polyline, ELLIPSE or SPLINE in the model space (skipped: {skipped})")
+        vertices, segments, seg_layer, seg_entity = _graph(chains, layers, sources, wtol)
     except MeshError as e:
-        raise MeshError(str(e), path=spath) from None
-    if not chains:
-        raise MeshError(f"no LINE, ARC, CIRCLE, polyline, ELLIPSE or SPLINE in the model space (skipped: {skipped})",
-                        path=spath)
-    vertices, segments, seg_layer, seg_entity = _graph(chains, layers, sources, wtol)
+        raise MeshError(str(e), path=spath, line=at) from None
+    except Exception as e:  # noqa: BLE001  (ezdxf on an entity it cannot explode or flatten)
+        raise MeshError(f"cannot read the drawing's entities: {type(e).__name__}: {e}", path=spath, line=at) from None
     names = tuple(sorted(set(seg_layer), key=lambda s: (s.casefold(), s)))
     marker = {name: k + 1 for k, name in enumerate(names)}
     outer, faces, n_open = _loops(vertices, segments)
