@@ -289,10 +289,13 @@ def test_split_shares_a_crossing_that_rounds_onto_a_vertex():
     assert pieces == {(0, 4): 0, (1, 4): 0, (2, 4): 1, (3, 4): 1}
 
 
-def test_split_gives_up_after_max_rounds(monkeypatch):
+def test_split_falls_back_to_snap_rounding_after_max_rounds(monkeypatch):
+    # issue 23 (1b): no longer "still cross after N rounds"; tests/test_snap_rounding.py has the rest
     monkeypatch.setattr(cdt, "MAX_SPLIT_ROUNDS", 0)
-    with pytest.raises(MeshError, match="still cross after 0 rounds"):
-        triangulate([[0, 0], [1, 1], [0, 1], [1, 0]], [[0, 1], [2, 3]], split_intersections=True)
+    mesh, info = triangulate([[0, 0], [1, 1], [0, 1], [1, 0]], [[0, 1], [2, 3]], split_intersections=True,
+                             return_info=True)
+    assert info.snap_rounds == 1 and info.moved_segments == () and info.n_intersections == 1
+    assert mesh.points[-1].tolist() == [0.5, 0.5] and len(mesh.segments) == 4
 
 
 # --------------------------------------------------------------------------- cleaning

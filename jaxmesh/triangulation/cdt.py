@@ -35,6 +35,14 @@ cross other segments, so detection repeats on the new pieces until none does
 triangulating, so they are triangulated like input vertices: no triangle can
 be inverted (every triangle is checked with exact orient2d anyway).
 
+When the rounds run out (rounded crossings creating new crossings, seen on
+degenerate inputs such as dozens of segments between points of a small integer
+grid), the segments as given are snap rounded instead (:mod:`._snap`: iterated
+snap rounding on a power-of-two grid a few ulps fine, Hobby 1999, Halperin and
+Packer 2002), which terminates and leaves no crossing; segments then move by at
+most a stated multiple of the pixel diagonal, and :class:`CDTInfo` says which
+moved and by how much. Inputs the rounds resolve are not affected (bit for bit).
+
 Every geometric decision asks the exact predicates of :mod:`jaxmesh.predicates`.
 Kernels: :mod:`jaxmesh._kernels.cleaning`, :mod:`~jaxmesh._kernels.crossing_search`, :mod:`~jaxmesh._kernels.exact_crossings`,
 :mod:`~jaxmesh._kernels.splitting`, :mod:`~jaxmesh._kernels.segment_insertion`, :mod:`~jaxmesh._kernels.carving`.
@@ -43,6 +51,7 @@ Kernels: :mod:`jaxmesh._kernels.cleaning`, :mod:`~jaxmesh._kernels.crossing_sear
 from __future__ import annotations
 
 import dataclasses
+import math
 import warnings
 
 import numpy as np
@@ -52,6 +61,7 @@ from ..errors import InternalError, MeshError
 from .._numba import kernel_array
 from ..mesh import PSLG, TriMesh, check_tiny, trusted
 from .._kernels import carving, cleaning, crossing_search, exact_crossings, segment_insertion, splitting
+from . import _snap
 from .points import delaunay
 
 __all__ = ["constrained_delaunay", "CDTInfo"]
@@ -74,6 +84,19 @@ class CDTInfo:
     ignored_holes, ignored_regions: indices of seeds that were ignored (outside
         the triangulation, exactly on a segment or on a vertex of one, or, for
         regions, inside a removed part).
+    snap_rounds: 0 unless ``split_intersections`` fell back to snap rounding (the
+        splitting rounds did not converge), then the rounds of iterated snap rounding
+        done (1 is plain snap rounding).
+    snap_pixel: the side h of the snap rounding pixels (0.0 without snap rounding):
+        ``2**(E - 51)`` for coordinates of magnitude below ``2**E``, 2 to 4 ulps.
+    moved_segments: indices of the input segments whose output pieces are not exactly
+        on the input segment (snap rounding only; a repeated segment is reported
+        under the index kept).
+    displacements: for each of ``moved_segments``, the largest distance from its
+        output pieces to the input segment (exact, then rounded).
+    max_displacement: the largest of ``displacements`` (0.0 when none moved).
+    displacement_bound: ``snap_rounds * snap_pixel * sqrt(2) / 2``, a bound on every
+        displacement (half a pixel diagonal per round).
     """
 
     n_duplicate_vertices: int = 0
@@ -84,6 +107,21 @@ class CDTInfo:
     exterior_removed: bool = False
     ignored_holes: tuple = ()
     ignored_regions: tuple = ()
+    snap_rounds: int = 0
+    snap_pixel: float = 0.0
+    moved_segments: tuple = ()
+    displacements: tuple = ()
+    max_displacement: float = 0.0
+    displacement_bound: float = 0.0
+
+    def rescaled(self, k: int) -> "CDTInfo":
+        """The info of the same triangulation with every coordinate times ``2**k`` (exact):
+        the lengths (``snap_pixel``, ``displacements``, ``max_displacement``,
+        ``displacement_bound``) scale, the counts do not."""
+        return dataclasses.replace(
+            self, snap_pixel=math.ldexp(self.snap_pixel, k), max_displacement=math.ldexp(self.max_displacement, k),
+            displacements=tuple(math.ldexp(d, k) for d in self.displacements),
+            displacement_bound=math.ldexp(self.displacement_bound, k))
 
 
 # --------------------------------------------------------------------------- input
@@ -152,8 +190,11 @@ def _split_crossings(x, y, sa, sb, src):
     only (segments not cut in a round were already tested against each other),
     at most :data:`MAX_SPLIT_ROUNDS` rounds. After the first round only pieces
     of segments whose boxes overlap are tested (see :func:`crossing_search.piece_crossings`).
-    Returns the new arrays and the number of vertices inserted.
+    When the rounds run out, the segments as given are snap rounded instead
+    (:func:`._snap.snap_round`). Returns the new arrays, the number of vertices
+    inserted and the counts of :class:`CDTInfo` that snap rounding sets (empty without).
     """
+    given = (x, y, sa, sb, src)
     n_inserted = 0
     n_src = int(src.max()) + 1 if len(src) else 0
     max_entries = 64 * len(sa) + 1_000_000
@@ -162,7 +203,7 @@ def _split_crossings(x, y, sa, sb, src):
     candidates = src[candidates]
     for _ in range(MAX_SPLIT_ROUNDS):
         if len(pairs) == 0:
-            return x, y, sa, sb, src, n_inserted
+            return x, y, sa, sb, src, n_inserted, {}
         qx, qy, ok = exact_crossings.crossing_points(x, y, sa, sb, pairs)
         for i in np.flatnonzero(~ok).tolist():  # outside the range where the kernel is exact
             s, r = pairs[i]
@@ -174,7 +215,23 @@ def _split_crossings(x, y, sa, sb, src):
             pairs = crossing_search.piece_crossings(x, y, sa, sb, src, is_new, candidates, n_src)
         else:
             pairs = crossing_search.segment_crossings(x, y, sa, sb, is_new, max_entries, 0)[0]
-    raise MeshError(f"split_intersections: segments still cross after {MAX_SPLIT_ROUNDS} rounds of splitting")
+    return _snap_fallback(*given)
+
+
+def _snap_fallback(x, y, sa, sb, src):
+    """:func:`._snap.snap_round` of the segments, and its counts for :class:`CDTInfo`."""
+    x, y, sa, sb, out_src, n_new, report = _snap.snap_round(x, y, sa, sb, src)
+    moved = src[np.asarray(report.moved, np.int64)].tolist() if report.moved else []
+    order = np.argsort(moved, kind="stable")
+    counts = {
+        "snap_rounds": report.rounds,
+        "snap_pixel": report.pixel,
+        "moved_segments": tuple(int(moved[i]) for i in order),
+        "displacements": tuple(float(report.displacement[i]) for i in order),
+        "max_displacement": max(report.displacement, default=0.0),
+        "displacement_bound": report.bound,
+    }
+    return x, y, sa, sb, out_src, n_new, counts
 
 
 # --------------------------------------------------------------------------- triangulation
@@ -342,6 +399,13 @@ def constrained_delaunay(
     to half an ulp, so the two halves of each crossed segment are very slightly
     bent (not collinear). Detection repeats on the pieces until none crosses.
     The triangulation is then built like any other, so no triangle is inverted.
+    Should that not converge in :data:`MAX_SPLIT_ROUNDS` rounds, the input
+    segments are snap rounded instead (iterated snap rounding on a grid of side
+    ``info.snap_pixel``, a few ulps of the largest coordinate): every piece then
+    lies within ``info.displacement_bound`` (``snap_rounds`` half pixel
+    diagonals) of its input segment, endpoints off the grid move to their pixel's
+    centre (the input vertex stays among the points), and the info lists the
+    segments that moved and by how much.
 
     Fewer than three distinct vertices, or all on one line, give no triangles.
     """
@@ -397,7 +461,8 @@ def cdt_arrays(pslg_or_vertices, segments=None, holes=None, regions=None, *, spl
         p, x, y = v, np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1])
     point_src = keep
     if split:
-        x, y, sa, sb, seg_src, counts["n_intersections"] = _split_crossings(x, y, sa, sb, seg_src)
+        x, y, sa, sb, seg_src, counts["n_intersections"], snapped = _split_crossings(x, y, sa, sb, seg_src)
+        counts.update(snapped)
         if len(x) > len(p):
             p = np.column_stack((x, y))
             point_src = np.concatenate([point_src, np.full(len(x) - len(keep), -1, np.int64)])

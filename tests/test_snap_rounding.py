@@ -1,0 +1,278 @@
+"""Snap rounding, the fallback of ``split_intersections`` (issue 23, part 1b).
+
+On small degenerate PSLGs (points of a 6 x 6 integer grid, up to 50 random segments) the
+rounded crossing points can keep creating crossings; the splitting rounds then give up and
+the segments are snap rounded (jaxmesh/triangulation/_snap.py). Checked here, exactly
+(``fractions.Fraction``): no two output segments cross, every output segment lies within
+the stated distance of its input segment (and exactly on it when the info says it did not
+move), each input segment's endpoints stay joined by output segments near it, and the
+info's displacements are the exact ones. Inputs the splitting rounds resolve keep their
+results (the info says no snap rounding happened).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from fractions import Fraction
+from unittest import mock
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import jaxmesh
+from jaxmesh import MeshError
+from jaxmesh._kernels import snap_rounding
+from jaxmesh.triangulation import _snap, cdt
+from test_cdt import assert_valid_cdt, output_index
+
+SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+#: Seeds of :func:`grid_case` whose splitting rounds do not converge (found with
+#: benchmarks/snap_rounding.py: 5 of 40,000 cases).
+FAILING_SEEDS = [185, 429, 25310, 34620, 36825]
+
+
+def grid_case(seed: int):
+    """The fuzz case of benchmarks/snap_rounding.py: 8 to 39 points of a 6 x 6 integer grid
+    (duplicates included), 2 to 50 random segments (those with equal endpoints dropped)."""
+    rng = np.random.default_rng([23, seed])
+    n = int(rng.integers(8, 40))
+    P = rng.integers(0, 6, (n, 2)).astype(float)
+    S = rng.integers(0, n, (int(rng.integers(2, 51)), 2))
+    return P, S[S[:, 0] != S[:, 1]]
+
+
+def quiet(*args, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # duplicate vertices and segments are reported
+        return jaxmesh.triangulate(*args, return_info=True, **kwargs)
+
+
+def forced(*args, direct=False, **kwargs):
+    """triangulate with snap rounding straight away (no splitting round); ``direct``: the
+    CDT itself (:func:`jaxmesh.triangulate` may run it on the input scaled by a power of two)."""
+    with mock.patch.object(cdt, "MAX_SPLIT_ROUNDS", 0):
+        if not direct:
+            return quiet(*args, split_intersections=True, **kwargs)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return cdt.constrained_delaunay(*args, split_intersections=True, return_info=True, **kwargs)
+
+
+# --------------------------------------------------------------------------- exact checks
+
+
+def F(p):
+    return Fraction(float(p[0])), Fraction(float(p[1]))
+
+
+def orient(p, q, r) -> int:
+    d = (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+    return (d > 0) - (d < 0)
+
+
+def dist2(p, a, b) -> Fraction:
+    """Squared distance from p to segment ab (Fractions)."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    t = min(max(((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / (dx * dx + dy * dy), Fraction(0)), Fraction(1))
+    return (p[0] - a[0] - t * dx) ** 2 + (p[1] - a[1] - t * dy) ** 2
+
+
+def assert_no_crossings(P, segs) -> None:
+    """No two segments cross at a point interior to both (exact orientations)."""
+    Q = [F(p) for p in P]
+    lo, hi = np.minimum(P[segs[:, 0]], P[segs[:, 1]]), np.maximum(P[segs[:, 0]], P[segs[:, 1]])
+    for i in range(len(segs)):
+        near = np.flatnonzero((lo[i + 1:] <= hi[i]).all(1) & (hi[i + 1:] >= lo[i]).all(1)) + i + 1
+        a, b = Q[segs[i, 0]], Q[segs[i, 1]]
+        for j in near.tolist():
+            c, d = Q[segs[j, 0]], Q[segs[j, 1]]
+            if orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0:
+                raise AssertionError(f"output segments {i} and {j} cross")
+
+
+def assert_snapped(mesh, info, V, S, complete: bool) -> None:
+    """The checks of the module docstring for ``triangulate(V, S)``'s ``mesh`` and ``info``."""
+    assert_valid_cdt(mesh)
+    P = mesh.points
+    assert_no_crossings(P, mesh.segments)
+    assert info.snap_rounds >= 1 and info.snap_pixel > 0
+    assert info.displacement_bound == info.snap_rounds * info.snap_pixel * math.sqrt(2) / 2
+    moved = dict(zip(info.moved_segments, info.displacements))
+    assert list(info.moved_segments) == sorted(moved) and len(moved) == len(info.moved_segments)
+    assert info.max_displacement == max(info.displacements, default=0.0) <= info.displacement_bound
+    bound2 = Fraction(info.displacement_bound) ** 2
+    worst: dict[int, Fraction] = {}
+    for (u, v), s in zip(mesh.segments.tolist(), mesh.segment_data["source"].tolist()):
+        a, b = F(V[S[s, 0]]), F(V[S[s, 1]])
+        for w in (u, v):
+            d2 = dist2(F(P[w]), a, b)
+            assert d2 <= bound2, f"output segment {u, v} is farther from input segment {s} than the bound"
+            worst[s] = max(worst.get(s, Fraction(0)), d2)
+    for s, d2 in worst.items():
+        if s not in moved:
+            assert d2 == 0, f"input segment {s} moved but is not reported"
+        else:
+            assert math.sqrt(float(d2)) <= moved[s] * (1 + 1e-12)
+    points = {tuple(p) for p in P.tolist()}
+    assert all(tuple(v) in points for v in np.asarray(V, float).tolist()), "an input vertex is missing"
+    if not complete:
+        return
+    # each input segment with grid endpoints: joined by output segments within the bound of it
+    idx = output_index(mesh, V)
+    for i, (a, b) in enumerate(S.tolist()):
+        A, B = F(V[a]), F(V[b])
+        if idx[a] == idx[b]:
+            continue
+        near = [dist2(F(p), A, B) <= bound2 for p in P]
+        adj: dict[int, list[int]] = {}
+        for u, v in mesh.segments.tolist():
+            if near[u] and near[v]:
+                adj.setdefault(u, []).append(v)
+                adj.setdefault(v, []).append(u)
+        seen, todo = {idx[a]}, [idx[a]]
+        while todo:
+            for w in adj.get(todo.pop(), []):
+                if w not in seen:
+                    seen.add(w)
+                    todo.append(w)
+        assert idx[b] in seen, f"input segment {i}: its endpoints are not joined near it"
+
+
+# --------------------------------------------------------------------------- the failing seeds
+
+
+@pytest.mark.parametrize("seed", FAILING_SEEDS)
+def test_failing_seeds_give_a_valid_cdt(seed):
+    P, S = grid_case(seed)
+
+    def old_behaviour(*args):
+        raise MeshError("split_intersections: segments still cross after 16 rounds of splitting")
+
+    with mock.patch.object(cdt, "_snap_fallback", old_behaviour), pytest.raises(MeshError, match="still cross"):
+        quiet(P, S, split_intersections=True)  # the splitting rounds alone do not converge
+    mesh, info = quiet(P, S, split_intersections=True)
+    assert_snapped(mesh, info, P, S, complete=not info.exterior_removed)
+    assert info.snap_pixel == 2.0**-48  # coordinates below 2**3
+    assert (mesh.point_data["source"] == -1).sum() == info.n_intersections > 0
+    assert 0 < info.max_displacement < 1e-14
+
+
+def test_split_without_snap_reports_nothing_moved():
+    v = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.25, 0.2], [0.75, 0.9], [0.8, 0.1], [0.1, 0.7]], float)
+    s = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [6, 7]])
+    mesh, info = quiet(v, s, split_intersections=True)
+    assert info.n_intersections == 1 and info.snap_rounds == 0 and info.snap_pixel == 0.0
+    assert info.moved_segments == () and info.displacements == () and info.max_displacement == 0.0
+    assert info.displacement_bound == 0.0
+
+
+# --------------------------------------------------------------------------- hypothesis
+
+
+@SETTINGS
+@given(st.integers(0, 2**32 - 1), st.integers(4, 36), st.integers(1, 50), st.booleans())
+def test_random_grid_pslgs_snap_rounded(seed, n, k, force):
+    rng = np.random.default_rng(seed)
+    P = rng.integers(0, 6, (n, 2)).astype(float)
+    S = rng.integers(0, n, (k, 2))
+    S = S[S[:, 0] != S[:, 1]]
+    mesh, info = forced(P, S) if force else quiet(P, S, split_intersections=True)
+    if info.snap_rounds == 0:
+        assert not force and info.moved_segments == ()
+        return
+    assert_snapped(mesh, info, P, S, complete=not info.exterior_removed)
+
+
+@SETTINGS
+@given(st.integers(0, 2**32 - 1), st.integers(4, 24), st.integers(1, 24), st.sampled_from([0, -300, 300]))
+def test_off_grid_and_scaled_inputs_snap_rounded(seed, n, k, exponent):
+    """Random doubles (off the grid: endpoints move to pixel centres), scaled by 2**exponent."""
+    rng = np.random.default_rng(seed)
+    P = rng.random((n, 2)) * 2.0**exponent
+    S = rng.integers(0, n, (k, 2))
+    S = S[S[:, 0] != S[:, 1]]
+    mesh, info = forced(P, S, direct=True)
+    if len(S) < 2:
+        return
+    assert_snapped(mesh, info, P, S, complete=False)
+    assert info.snap_pixel <= 2.0**(exponent - 51)
+    big = info.rescaled(5)
+    assert big.snap_pixel == 32 * info.snap_pixel and big.displacements == tuple(32 * d for d in info.displacements)
+    assert big.displacement_bound == 32 * info.displacement_bound and big.moved_segments == info.moved_segments
+
+
+# --------------------------------------------------------------------------- idempotence
+
+
+def test_clean_grid_input_is_unchanged():
+    """A PSLG without crossings on integer points: snap rounding leaves it as it is."""
+    v = np.array([[0, 0], [4, 0], [4, 4], [0, 4], [1, 1], [3, 1], [2, 3]], float)
+    s = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 4]])
+    a, ia = quiet(v, s, split_intersections=True)
+    b, ib = forced(v, s)
+    assert ib.snap_rounds == 1 and ib.moved_segments == () and ib.n_intersections == 0
+    for key in ("points", "triangles", "segments"):
+        assert np.array_equal(getattr(a, key), getattr(b, key))
+
+
+@pytest.mark.parametrize("seed", FAILING_SEEDS[:3])
+def test_snap_round_is_idempotent(seed):
+    """Snap rounding its own output changes nothing (iterated snap rounding converged: no
+    edge passes through a hot pixel it does not end at)."""
+    P, S = grid_case(seed)
+    P = np.unique(P, axis=0)  # distinct vertices, as the CDT hands them over
+    S = np.unique(np.sort(np.random.default_rng(seed).integers(0, len(P), (40, 2)), 1), axis=0)
+    S = S[S[:, 0] != S[:, 1]]
+    src = np.arange(len(S))
+    x, y, sa, sb, osrc, n_new, rep = _snap.snap_round(P[:, 0].copy(), P[:, 1].copy(), S[:, 0].copy(),
+                                                      S[:, 1].copy(), src)
+    assert rep.converged
+    x2, y2, sa2, sb2, osrc2, n_new2, rep2 = _snap.snap_round(x, y, sa, sb, np.arange(len(sa)))
+    assert n_new2 == 0 and rep2.moved == () and rep2.converged and rep2.rounds == 1
+    assert np.array_equal(x2, x) and np.array_equal(y2, y)
+    assert np.array_equal(sa2, sa) and np.array_equal(sb2, sb)
+
+
+# --------------------------------------------------------------------------- pieces
+
+
+def test_segment_passing_through_a_hot_pixel_is_snapped_to_it():
+    """Coordinates near 2**50 give pixels of side 1; the diagonals cross at the centre c of a
+    pixel, and the third segment passes through that pixel 0.499 above c without meeting
+    the diagonals there: it bends through c (reported as moved, by less than half a diagonal)."""
+    o = 2.0**50
+    v = o + np.array([[-10, -10], [10, 10], [-10, 10], [10, -10], [-1000, -1], [1001, 2]], float)
+    S = np.array([[0, 1], [2, 3], [4, 5]])
+    mesh, info = forced(v, S)
+    assert info.snap_pixel == 1.0 and info.snap_rounds >= 1
+    assert_snapped(mesh, info, v, S, complete=True)
+    assert 2 in info.moved_segments
+    c = output_index(mesh, [[o, o]])[0]
+    assert np.isin(c, mesh.segments[mesh.segment_data["source"] == 2])
+    d = dict(zip(info.moved_segments, info.displacements))[2]
+    assert 0.49 < d < math.sqrt(2) / 2
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_pixel_candidates_never_miss_a_pixel(seed):
+    """The broad phase lists every hot pixel a segment meets (against the exact test on all pixels)."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(1, 60))
+    base = rng.integers(-50, 50, 2)
+    pix = [tuple(int(c) for c in base + rng.integers(-6, 7, 2)) for _ in range(k)]
+    pix = list(dict.fromkeys(pix))
+    g = _snap._Grid(np.array([1.0]), np.array([1.0]), np.array([0]))
+    pts = [(base + rng.integers(-8, 9, 2)) * g.hh + rng.integers(-g.hh, g.hh, 2) for _ in range(12)]
+    edges = [((int(p[0]), int(p[1])), (int(q[0]), int(q[1]))) for p, q in zip(pts[::2], pts[1::2])]
+    cx = np.array([p[0] for p in pix], float)
+    cy = np.array([p[1] for p in pix], float)
+    ends = np.array([[p[0] / g.hh, p[1] / g.hh, q[0] / g.hh, q[1] / g.hh] for p, q in edges])
+    first, cand = snap_rounding.pixel_candidates(cx, cy, *ends.T.copy())
+    for e, (p, q) in enumerate(edges):
+        met = {c for c in range(len(pix)) if _snap._entry(g, p, q, pix[c]) is not None}
+        assert met <= set(cand[first[e]:first[e + 1]].tolist())
