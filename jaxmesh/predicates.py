@@ -42,14 +42,27 @@ Sign conventions
 - All four are alternating: swapping two arguments flips the sign, so an even
   permutation of the arguments keeps it (e.g. cyclic shifts of orient2d's).
 
-Limits
-------
-Exact whenever no intermediate value overflows or underflows: guaranteed when
-every nonzero coordinate has magnitude in [2**-100, 2**100] (about 8e-31 to
-1.3e30). Given a NaN or infinite coordinate the scalar kernels return NaN or
-+-inf, never a finite value, so the ``*_sign`` kernels return 0 or +-1 that
-mean nothing: callers with untrusted input check finiteness first, as the
-array wrappers do (they reject such input).
+Range
+-----
+Exact for every finite double: subnormals, values near 1e308, and mixtures of
+scales within one test. Each floating-point filter carries, besides [S97]'s
+relative bound, a guard against underflowed products (so it never accepts a sign
+or a zero that underflow produced, nor an overflowed infinity). The expansion
+stages run only when every nonzero coordinate lies in the window where they
+provably neither underflow nor overflow (about 2**-128 .. 2**195 for insphere,
+wider for the lower degrees; see :mod:`jaxmesh._kernels.predicates`); outside
+it the determinant is evaluated exactly on Python integers
+(:mod:`jaxmesh._kernels.exact_rational`, tens of microseconds a test, only when
+the filter cannot decide). Public operations such as :func:`jaxmesh.delaunay`
+and :func:`jaxmesh.triangulate` first bring inputs far from unit scale near 1
+by an exact power of two (:mod:`jaxmesh._scale`), so they run at full speed at
+any uniform scale. The magnitude returned on the exact path is the determinant
+rounded, never rounded to 0 when the determinant is not 0.
+
+Given a NaN or infinite coordinate the scalar kernels return NaN or +-inf,
+never a finite value, so the ``*_sign`` kernels return 0 or +-1 that mean
+nothing: callers with untrusted input check finiteness first, as the array
+wrappers do (they reject such input).
 """
 
 from __future__ import annotations

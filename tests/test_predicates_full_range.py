@@ -257,3 +257,12 @@ def test_weighted_delaunay_at_extreme_scales():
     for k in (300, -300):
         got = jaxmesh.weighted_delaunay(np.ldexp(p, k), np.ldexp(w, 2 * k))
         np.testing.assert_array_equal(np.sort(np.sort(got, axis=1), axis=0), np.sort(np.sort(ref, axis=1), axis=0))
+
+
+def test_batched_delaunay_sets_at_different_scales():
+    g = _grid(8)
+    sets = [g, np.ldexp(g, 600), np.ldexp(g, -600), np.ldexp(g, 1010)]
+    batch = jaxmesh.delaunay(jaxmesh.MeshBatch.from_points(sets))
+    ref = jaxmesh.delaunay(g)
+    for (_, tri), p in zip(batch.arrays(), sets):
+        np.testing.assert_array_equal(tri, ref)

@@ -30,9 +30,9 @@ is within 5u of ``P = dx**2 + dy**2 + |dw|``; a 2x2 cross within 4u of
 ``Q = |bdx cdy| + |cdx bdy|``; their product within 10u PQ; the two sums add 2u:
 12u times the permanent ``sum P Q`` to first order. ``POWER_ERRBOUND_A`` is 16u,
 which also covers the second-order terms and the rounding of the permanent.
-The same range caveat as :mod:`jaxmesh._kernels.predicates` holds: exact while no
-intermediate overflows or underflows (coordinates and weights of magnitude in
-[2**-100, 2**100], or zero).
+Every finite double is in range, as in :mod:`jaxmesh._kernels.predicates`: the
+filter has an underflow guard, and coordinates or weights outside the window of
+exact expansion arithmetic go to :mod:`.exact_rational` (Python integers).
 
 :func:`power_line` is the one-dimensional version for three collinear points
 (the lifted line through a and b against p), used for ghost triangles whose hull

@@ -29,10 +29,12 @@ the third here.
    in plain floats when the differences are integers of magnitude <= 2**12,
    which is provably exact (:func:`_incircle_small_integer`).
 
-Scalar predicates are exact as long as no intermediate value overflows or
-underflows; that holds when every nonzero coordinate has magnitude in
-[2**-100, 2**100] (about 8e-31 .. 1.3e30). A NaN or infinite coordinate gives
-a non-finite result (never a finite number that could be read as a sign).
+Every finite double is in range. Stage A's bound adds a guard for products that
+underflowed (``UNDERFLOW_GUARD``); stages B-D run only inside a window of
+magnitudes where no product under- or overflows (``O2_LO`` .. ``IS_HI``), and a
+test outside it is evaluated exactly on Python integers through ``numba.objmode``
+(:mod:`.exact_rational`). A NaN or infinite coordinate gives a non-finite result
+(never a finite number that could be read as a sign).
 """
 
 from __future__ import annotations

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._scale import shifted, unit_shift
 from ..errors import InternalError, MeshError
 from ..mesh import PSLG, TriMesh, as_points, readonly_copy
 from .._kernels.order import gather_xy, insertion_order
@@ -122,7 +123,19 @@ def weighted_delaunay(points, weights, *, return_info: bool = False):
     w = _input_weights(weights, n)
     if n < 3:
         raise MeshError(f"weighted Delaunay triangulation needs at least 3 distinct points; got {n} points")
+    k = _weighted_shift(pts, w)
+    if k:  # far from unit scale: coordinates times 2**k, weights times 4**k, exactly (see jaxmesh._scale)
+        pts, w = shifted(pts, k), shifted(w, 2 * k)
     return _regular_in_order(pts, w, insertion_order(pts), return_info)
+
+
+def _weighted_shift(pts: np.ndarray, w: np.ndarray) -> int:
+    """The coordinates' exact power-of-two shift, when the weights (squared lengths) survive 4**k exactly too."""
+    k = unit_shift(pts)
+    with np.errstate(all="ignore"):
+        if k and not np.array_equal(np.ldexp(np.ldexp(w, 2 * k), -2 * k), w):
+            return 0
+    return k
 
 
 def _regular_in_order(pts: np.ndarray, w: np.ndarray, perm: np.ndarray, return_info: bool = False):

@@ -138,7 +138,7 @@ def _delaunay_batch(batch):
         cells = []
         for b, p in enumerate(sets):
             try:
-                cells.append(delaunay_3d(p))
+                cells.append(delaunay_3d(shifted(p, k) if (k := unit_shift(p)) else p))
             except MeshError as e:
                 raise MeshError(f"point set {b} of the batch: {e}") from None
     else:
@@ -152,6 +152,7 @@ def _triangulate_sets(sets):
     from .. import _numba
     from . import _batch_kernels
 
+    sets = [shifted(p, k) if (k := unit_shift(p)) else p for p in sets]  # each set near unit scale, exactly
     perms = [insertion_order(p) for p in sets]
     offsets = np.concatenate([[0], np.cumsum([len(p) for p in sets])]).astype(np.int64)
     xs = np.concatenate([p[perm, 0] for p, perm in zip(sets, perms)])
