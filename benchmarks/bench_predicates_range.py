@@ -46,9 +46,11 @@ rng = np.random.default_rng(0)
 pts = rng.random((n, 2))
 jaxmesh.delaunay(rng.random((1000, 2)))
 jaxmesh.delaunay(pts)
-times = []
+times, cpu = [], []
 for _ in range(repeat):
-    t = time.perf_counter(); jaxmesh.delaunay(pts); times.append(time.perf_counter() - t)
+    t, c = time.perf_counter(), time.process_time()
+    jaxmesh.delaunay(pts)
+    times.append(time.perf_counter() - t); cpu.append(time.process_time() - c)
 rows = [rng.random((n, 2)) for _ in range(4)]
 rows3 = [rng.random((n, 3)) for _ in range(5)]
 K.orient2d_batch(*[r[:10] for r in rows[:3]]); K.incircle_batch(*[r[:10] for r in rows])
@@ -92,7 +94,7 @@ for k in %(scales)r:
         cases[k] = {"triangles": len(tri), "not_delaunay": not_delaunay(p, tri), "s": dt}
     except Exception as ex:
         cases[k] = {"error": f"{type(ex).__name__}: {ex}"[:120], "s": time.perf_counter() - t}
-print(json.dumps({"delaunay_s": statistics.median(times), "delaunay_all": times, "predicates_s": pred,
+print(json.dumps({"delaunay_s": statistics.median(times), "delaunay_all": times, "delaunay_cpu_s": statistics.median(cpu), "predicates_s": pred,
                   "cases": cases}))
 """ % {"scales": SCALES}
 
@@ -131,6 +133,8 @@ def main() -> None:
 def report(args, samples) -> None:
     med = {k: statistics.median(s["delaunay_s"] for s in v) for k, v in samples.items()}
     ratios = [a["delaunay_s"] / b["delaunay_s"] for a, b in zip(samples["after"], samples["before"])]
+    cpu = {k: statistics.median(s["delaunay_cpu_s"] for s in v) for k, v in samples.items()}
+    cpu_ratios = [a["delaunay_cpu_s"] / b["delaunay_cpu_s"] for a, b in zip(samples["after"], samples["before"])]
     pred = {k: {p: statistics.median(s["predicates_s"][p] for s in v) for p in samples[k][0]["predicates_s"]}
             for k, v in samples.items()}
     details = (f"`jaxmesh.delaunay` of {args.n:,} uniform points, whole call; {args.rounds} rounds of two child "
@@ -138,7 +142,9 @@ def report(args, samples) -> None:
     lines = [*heading("Exact predicates over every finite double (issue 23)", details),
              "", "| | before | after | after / before |", "|---|---|---|---|",
              f"| delaunay {args.n:,} | {med['before']:.3f} s | {med['after']:.3f} s | "
-             f"{statistics.median(ratios):.3f} (rounds: {', '.join(f'{r:.3f}' for r in ratios)}) |"]
+             f"{statistics.median(ratios):.3f} (rounds: {', '.join(f'{r:.3f}' for r in ratios)}) |",
+             f"| delaunay {args.n:,}, CPU time | {cpu['before']:.3f} s | {cpu['after']:.3f} s | "
+             f"{statistics.median(cpu_ratios):.3f} (rounds: {', '.join(f'{r:.3f}' for r in cpu_ratios)}) |"]
     for p in pred["before"]:
         lines.append(f"| {p}_batch {args.n:,} rows | {pred['before'][p] * 1e3:.1f} ms | {pred['after'][p] * 1e3:.1f} ms "
                      f"| {pred['after'][p] / pred['before'][p]:.3f} |")
@@ -153,8 +159,9 @@ def report(args, samples) -> None:
                         f"{c['triangles']} triangles, {c['not_delaunay']} edges not Delaunay, {c['s'] * 1e3:.1f} ms")
         lines.append(f"| 2**{k} | {cell[0]} | {cell[1]} |")
     text = "\n".join(lines) + "\n"
-    save("predicates_range", plain({"when": now(), "machine": machine_info(), "args": vars(args), "samples": samples,
-                                    "median_s": med, "ratios": ratios}), text, append=not args.no_append)
+    record = {"when": now(), "machine": machine_info(), "args": vars(args), "samples": samples, "median_s": med,
+              "ratios": ratios, "cpu_s": cpu, "cpu_ratios": cpu_ratios}
+    save("predicates_range", plain(record), text, append=not args.no_append)
 
 
 if __name__ == "__main__":

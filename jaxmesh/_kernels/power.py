@@ -51,7 +51,7 @@ POWER_ERRBOUND_A = (16.0 + 256.0 * EPSILON) * EPSILON
 # Underflow and the window of exact expansion arithmetic, as for incircle (see
 # :mod:`.predicates`): a weight is a squared length, so its window is the square of the
 # coordinates' (a multiple of 2**-450 times 2**-450 keeps every product >= 2**-900).
-UNDERFLOW_GUARD = 2.0**-1066
+UNDERFLOW_GUARD = 2.0**-1000  # normal: no subnormal arithmetic in the filter
 XY_LO, XY_HI = 2.0**-173, 2.0**244
 W_LO, W_HI = 2.0**-398, 2.0**488
 

@@ -86,13 +86,16 @@ ISP_ERRBOUND_C = (71.0 + 1408.0 * EPSILON) * EPSILON * EPSILON
 # absolute error of at most 2**-1075 that the relative bounds above do not cover. Each
 # stage-A filter adds this guard times a bound on what the products are multiplied by
 # afterwards (1 for orient2d's; the |dz| for orient3d's crosses; the lifts, and the crosses
-# that multiply the squares, for incircle's and insphere's): the sum over every product
-# of its possible underflow times its multiplier, with a factor of 16 to spare (orient2d:
+# that multiply the squares, for incircle's and insphere's). The sum over every product of
+# its possible underflow times its multiplier is below 2**-1066 times that bound (orient2d:
 # 2 products; orient3d: 9, multipliers <= 1 + sum |dz|; incircle: 15, <= 2 (1 + sum of
-# lifts); insphere: 40, <= 3 (1 + L)**2 with L the sum of lifts). The filter then accepts
-# only signs that no underflow could flip, and never a 0 that underflow produced.
-UNDERFLOW_GUARD = 2.0**-1066
-_GUARD_ROOT = 2.0**-532  # insphere's guard is ((1 + L) * 2**-532)**2 = (1 + L)**2 * 2**-1064
+# lifts); insphere: 40, <= 3 (1 + L)**2 with L the sum of lifts); the guard is 2**-1000, a
+# normal number, so that the filter never computes with subnormals (each costs a microcode
+# assist of ~100 cycles on x86: a 2**-1066 guard made incircle 4x slower). The filter then
+# accepts only signs that no underflow could flip, and never a 0 that underflow produced;
+# on inputs near unit scale it gives up only where |det| < 2**-1000, never in practice.
+UNDERFLOW_GUARD = 2.0**-1000
+_GUARD_ROOT = 2.0**-500  # insphere's guard is ((1 + L) * 2**-500)**2 = (1 + L)**2 * 2**-1000
 
 # Windows of exactness. Stages B-D (expansions) are exact when no product under- or
 # overflows. A nonzero double of magnitude >= 2**k is a multiple of 2**(k - 52), so when
