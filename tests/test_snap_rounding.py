@@ -99,8 +99,8 @@ def assert_snapped(mesh, info, V, S, complete: bool) -> None:
     assert_valid_cdt(mesh)
     P = mesh.points
     assert_no_crossings(P, mesh.segments)
-    assert info.snap_rounds >= 1 and info.snap_pixel > 0
-    assert info.displacement_bound == info.snap_rounds * info.snap_pixel * math.sqrt(2) / 2
+    assert info.snap_rounds >= 1 and len(info.snap_pixel) == 2 and min(info.snap_pixel) > 0
+    assert Fraction(info.displacement_bound) >= info.snap_rounds * Fraction(math.hypot(*info.snap_pixel)) / 2
     moved = dict(zip(info.moved_segments, info.displacements))
     assert list(info.moved_segments) == sorted(moved) and len(moved) == len(info.moved_segments)
     assert info.max_displacement == max(info.displacements, default=0.0) <= info.displacement_bound
@@ -156,7 +156,7 @@ def test_failing_seeds_give_a_valid_cdt(seed):
         quiet(P, S, split_intersections=True)  # the splitting rounds alone do not converge
     mesh, info = quiet(P, S, split_intersections=True)
     assert_snapped(mesh, info, P, S, complete=not info.exterior_removed)
-    assert info.snap_pixel == 2.0**-48  # coordinates below 2**3
+    assert info.snap_pixel == (2.0**-50, 2.0**-50)  # the ulp of [4, 8)
     assert (mesh.point_data["source"] == -1).sum() == info.n_intersections > 0
     assert 0 < info.max_displacement < 1e-14
 
@@ -165,7 +165,7 @@ def test_split_without_snap_reports_nothing_moved():
     v = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.25, 0.2], [0.75, 0.9], [0.8, 0.1], [0.1, 0.7]], float)
     s = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [6, 7]])
     mesh, info = quiet(v, s, split_intersections=True)
-    assert info.n_intersections == 1 and info.snap_rounds == 0 and info.snap_pixel == 0.0
+    assert info.n_intersections == 1 and info.snap_rounds == 0 and info.snap_pixel == ()
     assert info.moved_segments == () and info.displacements == () and info.max_displacement == 0.0
     assert info.displacement_bound == 0.0
 
@@ -199,9 +199,9 @@ def test_off_grid_and_scaled_inputs_snap_rounded(seed, n, k, exponent):
     if len(S) < 2:
         return
     assert_snapped(mesh, info, P, S, complete=False)
-    assert info.snap_pixel <= 2.0**(exponent - 51)
+    assert max(info.snap_pixel) <= 2.0**(exponent - 53)
     big = info.rescaled(5)
-    assert big.snap_pixel == 32 * info.snap_pixel and big.displacements == tuple(32 * d for d in info.displacements)
+    assert big.snap_pixel == tuple(32 * h for h in info.snap_pixel) and big.displacements == tuple(32 * d for d in info.displacements)
     assert big.displacement_bound == 32 * info.displacement_bound and big.moved_segments == info.moved_segments
 
 
@@ -241,14 +241,14 @@ def test_snap_round_is_idempotent(seed):
 
 
 def test_segment_passing_through_a_hot_pixel_is_snapped_to_it():
-    """Coordinates near 2**50 give pixels of side 1; the diagonals cross at the centre c of a
+    """Coordinates near 2**52 give pixels of side 1; the diagonals cross at the centre c of a
     pixel, and the third segment passes through that pixel 0.499 above c without meeting
     the diagonals there: it bends through c (reported as moved, by less than half a diagonal)."""
-    o = 2.0**50
+    o = 2.0**52
     v = o + np.array([[-10, -10], [10, 10], [-10, 10], [10, -10], [-1000, -1], [1001, 2]], float)
     S = np.array([[0, 1], [2, 3], [4, 5]])
     mesh, info = forced(v, S)
-    assert info.snap_pixel == 1.0 and info.snap_rounds >= 1
+    assert info.snap_pixel == (1.0, 1.0) and info.snap_rounds >= 1
     assert_snapped(mesh, info, v, S, complete=True)
     assert 2 in info.moved_segments
     c = output_index(mesh, [[o, o]])[0]
@@ -258,21 +258,66 @@ def test_segment_passing_through_a_hot_pixel_is_snapped_to_it():
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.integers(0, 2**32 - 1))
-def test_pixel_candidates_never_miss_a_pixel(seed):
-    """The broad phase lists every hot pixel a segment meets (against the exact test on all pixels)."""
+@given(st.integers(0, 2**32 - 1), st.integers(0, 8))
+def test_pixel_candidates_never_miss_a_pixel(seed, spread):
+    """The broad phase lists every hot pixel a segment meets (against the exact test on every
+    pixel), with coordinates near 2**52 pixels (the float errors are largest there) and
+    rectangular pixels (2**-51 by 2**-12)."""
     rng = np.random.default_rng(seed)
-    k = int(rng.integers(1, 60))
-    base = rng.integers(-50, 50, 2)
-    pix = [tuple(int(c) for c in base + rng.integers(-6, 7, 2)) for _ in range(k)]
-    pix = list(dict.fromkeys(pix))
-    g = _snap._Grid(np.array([1.0]), np.array([1.0]), np.array([0]))
-    pts = [(base + rng.integers(-8, 9, 2)) * g.hh + rng.integers(-g.hh, g.hh, 2) for _ in range(12)]
-    edges = [((int(p[0]), int(p[1])), (int(q[0]), int(q[1]))) for p, q in zip(pts[::2], pts[1::2])]
+    g = _snap._Grid(np.array([3.0]), np.array([2.0**40]), np.array([0]))
+    assert g.h == (2.0**-51, 2.0**-12)
+    base = g.pixel_of(*(_snap._to_ints([v], g.k)[0] for v in (3.0, 2.0**40)))  # Python ints: no overflow
+    hh = g.hh
+
+    def near(r):
+        return tuple(base[i] + int(rng.integers(-r, r + 1)) for i in range(2))
+
+    pix = list(dict.fromkeys(near(6) for _ in range(60)))
+    pts = [tuple(c * hh[i] + int(rng.integers(-hh[i] // 2, hh[i] // 2)) for i, c in enumerate(near(8 * spread + 1)))
+           for _ in range(16)]
+    edges = list(zip(pts[::2], pts[1::2])) + [tuple(tuple(c * h for c, h in zip(pix[i], hh)) for i in (0, -1))]
     cx = np.array([p[0] for p in pix], float)
     cy = np.array([p[1] for p in pix], float)
-    ends = np.array([[p[0] / g.hh, p[1] / g.hh, q[0] / g.hh, q[1] / g.hh] for p, q in edges])
+    ends = np.array([[p[0] / hh[0], p[1] / hh[1], q[0] / hh[0], q[1] / hh[1]] for p, q in edges])
     first, cand = snap_rounding.pixel_candidates(cx, cy, *ends.T.copy())
+    hits = 0
     for e, (p, q) in enumerate(edges):
         met = {c for c in range(len(pix)) if _snap._entry(g, p, q, pix[c]) is not None}
         assert met <= set(cand[first[e]:first[e + 1]].tolist())
+        hits += len(met)
+    assert hits > 0
+
+
+def test_kept_endpoint_that_would_cross_goes_to_its_centre():
+    """Pixels of side 1 (the far segment sets the grid). Kept where it is, the off-grid end
+    v = (0.4, 0.4) of segment 1 would make it cross segment 0, rounded through the centre
+    (0, 0) of v's pixel; so v's segment starts at that centre (and so on, exactly checked)."""
+    big = 2.0**52
+    v = np.array([[-50, 0.45], [200, 0.45], [0.4, 0.4], [100, -0.6], [big, big], [big + 1, big]])
+    S = np.array([[0, 1], [2, 3], [4, 5]])
+    calls, crossings = [], _snap._crossings
+
+    def spy(*args):
+        calls.append(crossings(*args))
+        return calls[-1]
+
+    with mock.patch.object(_snap, "_crossings", spy):
+        mesh, info = forced(v, S, direct=True)
+    assert len(calls) == 2 and len(calls[0]) > 0 and len(calls[1]) == 0  # one round sent ends to centres
+    assert info.snap_pixel == (1.0, 1.0)
+    assert_snapped(mesh, info, v, S, complete=False)
+    ends = set(mesh.segments[mesh.segment_data["source"] == 1].ravel().tolist())
+    i = output_index(mesh, v)
+    assert i[2] not in ends and i[3] not in ends  # both ends of segment 1 at centres
+    assert 1 in info.moved_segments and 2 not in info.moved_segments
+
+
+def test_crossing_search_over_a_huge_span():
+    """Short segments 2**52 apart: the crossing search's grid once overflowed int64 cells
+    ("negative dimensions not allowed") before any splitting."""
+    big = 2.0**52
+    v = np.array([[-50, 0.45], [200, 0.45], [0.4, 0.4], [100, -0.6], [big, big], [big + 1, big], [0, -1], [1, 5]])
+    mesh, info = quiet(v, [[0, 1], [2, 3], [4, 5], [6, 7]], split_intersections=True)
+    assert info.n_intersections == 1 and info.snap_rounds == 0
+    assert_valid_cdt(mesh)
+    assert_no_crossings(mesh.points, mesh.segments)

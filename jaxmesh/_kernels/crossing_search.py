@@ -109,8 +109,13 @@ def _grid(box, ids, max_entries):
     inv_h = 1.0 / h
     for _ in range(2100):  # h doubles each time: a few dozen rounds at most
         inv_h = 1.0 / h
-        gx = int((x1 - x0) * inv_h) + 1
-        gy = int((y1 - y0) * inv_h) + 1
+        fx = (x1 - x0) * inv_h
+        fy = (y1 - y0) * inv_h
+        if (fx + 1.0) * (fy + 1.0) > 4 * nk + 1024:  # in floats: a huge span would overflow int64
+            h *= 2.0
+            continue
+        gx = int(fx) + 1
+        gy = int(fy) + 1
         if gx * gy > 4 * nk + 1024:
             h *= 2.0
             continue

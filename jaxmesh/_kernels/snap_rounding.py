@@ -7,8 +7,8 @@ by the caller (:mod:`jaxmesh.triangulation._snap`); this kernel only lists, for 
 segment, the hot pixels close enough to be worth the exact test, and never leaves out
 one that the segment meets (a margin of many pixels covers the float rounding).
 
-Coordinates are in pixel units (the caller divides by the pixel size, a power of two, so
-the division is exact, and every coordinate is below 2**52 in magnitude): pixel ``(i, j)``
+Coordinates are in pixel units (the caller divides by the pixel sides, powers of two, so
+the division is exact, and every coordinate is at most 2**53 in magnitude): pixel ``(i, j)``
 is the half-open square ``[i - 1/2, i + 1/2) x [j - 1/2, j + 1/2)``, centred at ``(i, j)``.
 """
 
@@ -19,8 +19,8 @@ from numba import njit
 
 #: Pixels whose centre is farther than this (pixel units, float) from a segment's line
 #: are not listed: a pixel the segment meets has its centre within ``sqrt(2) / 2`` of it,
-#: and the float distance is off by a few pixels at most (coordinates below 2**52).
-MARGIN = 32.0
+#: and the float distance is off by about ten pixels at most (coordinates up to 2**53).
+MARGIN = 64.0
 
 
 @njit(cache=True)

@@ -18,17 +18,19 @@ pixels), so every round's result is crossing-free too.
 Exactness: coordinates are turned into Python integers (doubles are dyadic rationals), the
 crossing pixels and the segment-pixel tests are exact rational arithmetic, and the broad
 phase (:func:`jaxmesh._kernels.snap_rounding.pixel_candidates`) only skips pixels
-provably far. The grid: with ``2**(E - 1) <= M < 2**E`` (``M`` the largest endpoint
-coordinate in magnitude), ``h = 2**(E - 51)`` (at least the smallest subnormal), so every
-centre is a double (``|i| <= 2**51 + 1``) and ``h`` is 2 to 4 ulps of ``M``. Endpoints that
-are multiples of ``h`` (integers, for instance) are centres and stay; others move to their
-pixel's centre, the input vertex staying in the point set. A segment both of whose
-endpoints share a pixel (only possible for endpoints closer than ``h``) vanishes.
+provably far. The grid is the float grid of the largest coordinates: along x, with
+``2**(E - 1) <= max |x| < 2**E`` over the segments' endpoints, ``hx = 2**(E - 53)``, the
+ulp of that binade (``hy`` likewise; at least the smallest subnormal), so every centre is
+a double (``|i| <= 2**53``). Rectangular pixels are fine: scaling one axis by a power of two
+maps the problem to square pixels exactly. Endpoints on the grid (every coordinate of the
+largest binade, integers, ...) are centres and stay; others move to their pixel's centre,
+the input vertex staying in the point set. A segment both of whose endpoints share a pixel
+(only possible for endpoints less than a pixel apart) vanishes.
 
 Distance to the input: a rounding round moves every point of a polyline by at most half a
-pixel diagonal ``h sqrt(2) / 2`` (each new vertex is the centre of a pixel the old polyline
-meets, and each new edge lies between two such meeting points), so after ``r`` rounds every
-output edge lies within ``r h sqrt(2) / 2`` of its input segment. The rounds are capped at
+pixel diagonal ``d = hypot(hx, hy) / 2`` (each new vertex is the centre of a pixel the old
+polyline meets, and each new edge lies between two such meeting points), so after ``r``
+rounds every output edge lies within ``r d`` of its input segment. The rounds are capped at
 :data:`MAX_ISR_ROUNDS`; when the cap is hit the last round's (crossing-free) polylines are
 kept, so the bound still holds with ``r`` the rounds done.
 """
@@ -52,13 +54,13 @@ MAX_ISR_ROUNDS = 32
 
 @dataclasses.dataclass(frozen=True)
 class SnapReport:
-    """What snap rounding did: ``pixel`` (h), ``rounds``, ``converged`` (no edge passes
+    """What snap rounding did: ``pixel`` (hx, hy), ``rounds``, ``converged`` (no edge passes
     through a hot pixel it does not end at), ``moved`` (positions, in the segment list given,
     of the segments whose polyline is not the segment itself), ``displacement`` (for each
     moved one, the largest distance from a point of its polyline to it; a vanished
-    segment counts its pixel centre), ``bound`` (``rounds h sqrt(2) / 2``)."""
+    segment counts its pixel centre), ``bound`` (``rounds hypot(hx, hy) / 2``)."""
 
-    pixel: float
+    pixel: tuple
     rounds: int
     converged: bool
     moved: tuple
@@ -66,10 +68,11 @@ class SnapReport:
     bound: float
 
 
-def _grid_exponent(x, y, ends) -> int:
-    """log2 of the pixel size h (see the module docstring)."""
-    big = max(float(np.abs(x[ends]).max()), float(np.abs(y[ends]).max()))
-    return max(math.frexp(big)[1] - 51, -1074)
+def _grid_exponent(values) -> int:
+    """log2 of the pixel side along one axis: the ulp of the largest coordinate's binade."""
+    big = float(np.abs(values).max())
+    e = math.frexp(big)[1]
+    return max(e - 53 + (e >= 1024), -1074)  # centres i h, |i| <= 2**53, stay finite
 
 
 def _to_ints(values, scale_log2: int) -> list:
@@ -82,23 +85,24 @@ def _to_ints(values, scale_log2: int) -> list:
 
 
 class _Grid:
-    """Integer coordinates (units ``2**-K``) and the pixels: side ``hh = h 2**K`` units (even)."""
+    """Integer coordinates (units ``2**-k``) and the pixels: ``hx x hy`` (``e`` their log2),
+    ``hh`` units (even) along each axis."""
 
     def __init__(self, x, y, ends):
-        self.eh = _grid_exponent(x, y, ends)
+        self.e = (_grid_exponent(x[ends]), _grid_exponent(y[ends]))
         k_coords = 0
         for v in np.concatenate([x[ends], y[ends]]).tolist():
             k_coords = max(k_coords, float(v).as_integer_ratio()[1].bit_length() - 1)
-        self.k = max(k_coords, 1 - self.eh)
-        self.hh = 1 << (self.eh + self.k)
-        self.h = math.ldexp(1.0, self.eh)
+        self.k = max(k_coords, 1 - min(self.e))
+        self.hh = (1 << (self.e[0] + self.k), 1 << (self.e[1] + self.k))
+        self.h = (math.ldexp(1.0, self.e[0]), math.ldexp(1.0, self.e[1]))
 
     def pixel_of(self, px: int, py: int) -> tuple:
-        hh = self.hh
-        return (2 * px + hh) // (2 * hh), (2 * py + hh) // (2 * hh)
+        hx, hy = self.hh
+        return (2 * px + hx) // (2 * hx), (2 * py + hy) // (2 * hy)
 
     def centre(self, pix) -> tuple:
-        return pix[0] * self.hh, pix[1] * self.hh
+        return pix[0] * self.hh[0], pix[1] * self.hh[1]
 
 
 def _crossing_pixel(g: _Grid, a, b, c, d) -> tuple:
@@ -111,8 +115,8 @@ def _crossing_pixel(g: _Grid, a, b, c, d) -> tuple:
         den, tn = -den, -tn
     nx = a[0] * den + tn * bax
     ny = a[1] * den + tn * bay
-    hh = g.hh
-    return (2 * nx + hh * den) // (2 * hh * den), (2 * ny + hh * den) // (2 * hh * den)
+    hx, hy = g.hh
+    return (2 * nx + hx * den) // (2 * hx * den), (2 * ny + hy * den) // (2 * hy * den)
 
 
 def _clip(p0, dp, lo, hi, bounds) -> bool:
@@ -135,9 +139,9 @@ def _clip(p0, dp, lo, hi, bounds) -> bool:
 def _entry(g: _Grid, p, q, pix):
     """Where segment pq (integer points) enters the half-open pixel: ``(t, open)``, or None
     when it does not meet it (exact)."""
-    hh = g.hh
     bounds = [Fraction(0), False, Fraction(1), False]
     for axis in range(2):
+        hh = g.hh[axis]
         lo = (2 * pix[axis] - 1) * hh // 2
         if not _clip(p[axis], q[axis] - p[axis], lo, lo + hh, bounds):
             return None
@@ -147,10 +151,10 @@ def _entry(g: _Grid, p, q, pix):
 def _snap_edges(g: _Grid, hot, edges) -> list:
     """For each edge ``(p, q)`` (integer points), the hot pixels (indices into ``hot``) it
     meets, in the order it meets them."""
-    h = g.hh
+    hx, hy = g.hh
     cx = np.array([pix[0] for pix in hot], np.float64)
     cy = np.array([pix[1] for pix in hot], np.float64)
-    ends = np.array([[p[0] / h, p[1] / h, q[0] / h, q[1] / h] for p, q in edges], np.float64).reshape(-1, 4)
+    ends = np.array([[p[0] / hx, p[1] / hy, q[0] / hx, q[1] / hy] for p, q in edges], np.float64).reshape(-1, 4)
     first, cand = snap_rounding.pixel_candidates(cx, cy, ends[:, 0], ends[:, 1], ends[:, 2], ends[:, 3])
     out = []
     for e, (p, q) in enumerate(edges):
@@ -222,13 +226,12 @@ def _distance2(p, a, b) -> Fraction:
     return ex * ex + ey * ey
 
 
-def _displacements(g: _Grid, hot, lines, seg_ints) -> tuple:
-    """``(moved, displacement)``: the segments whose polyline is not the segment itself, and
-    the largest distance from a vertex of the polyline to the segment (the farthest point
-    of a polyline from a convex set is a vertex)."""
+def _displacements(g: _Grid, paths, seg_ints) -> tuple:
+    """``(moved, displacement)``: the segments whose output path (integer points) is not the
+    segment itself, and the largest distance from a vertex of the path to the segment (the
+    farthest point of a path from a convex set is a vertex)."""
     moved, disp = [], []
-    for s, ((a, b), line) in enumerate(zip(seg_ints, lines)):
-        pts = [g.centre(hot[c]) for c in line]
+    for s, ((a, b), pts) in enumerate(zip(seg_ints, paths)):
         on = all((b[0] - a[0]) * (p[1] - a[1]) == (b[1] - a[1]) * (p[0] - a[0]) for p in pts)
         if len(pts) >= 2 and pts[0] == a and pts[-1] == b and on:
             continue
@@ -238,14 +241,75 @@ def _displacements(g: _Grid, hot, lines, seg_ints) -> tuple:
     return tuple(moved), tuple(disp)
 
 
+class _Output:
+    """The output vertices and edges of the polylines, each endpoint kept at its input vertex
+    where ``keep[v]`` (an endpoint off the grid), at its pixel's centre otherwise."""
+
+    def __init__(self, g: _Grid, hot, lines, sa, sb, keep, x, y, ints):
+        n = len(x)
+        where = {(float(u), float(v)): i for i, (u, v) in enumerate(zip(x.tolist(), y.tolist()))}
+        centres = {}
+        for line in lines:
+            for c in line:
+                if c not in centres:
+                    centres[c] = (math.ldexp(hot[c][0], g.e[0]), math.ldexp(hot[c][1], g.e[1]))
+        self.paths, ids = [], []  # integer points and vertex indices of each polyline
+        fresh = {}
+        for a, b, line in zip(sa.tolist(), sb.tolist(), lines):
+            path, vids = [], []
+            for pos, c in enumerate(line if len(line) > 1 else line * 2):
+                end = a if pos == 0 else (b if pos == max(len(line), 2) - 1 else -1)
+                if end >= 0 and keep[end]:
+                    point, vid = ints[end], end
+                else:
+                    point, q = g.centre(hot[c]), centres[c]
+                    vid = where.get(q, -1)
+                    if vid < 0:
+                        vid = fresh.setdefault(q, -2 - len(fresh))
+                if not vids or vids[-1] != vid:
+                    path.append(point)
+                    vids.append(vid)
+            self.paths.append(path)
+            ids.append(vids)
+        # new vertices in lexicographic order
+        order = sorted(fresh)
+        number = {fresh[q]: n + i for i, q in enumerate(order)}
+        self.n_new = len(order)
+        self.x = np.concatenate([x, np.array([q[0] for q in order], np.float64)])
+        self.y = np.concatenate([y, np.array([q[1] for q in order], np.float64)])
+        self.ids = [[number.get(v, v) for v in vids] for vids in ids]
+
+    def edges(self, src) -> tuple:
+        """``(sa, sb, src)`` of the polylines' edges, by polyline and along it, repeats dropped."""
+        rows, seen = [], set()
+        for s, vids in enumerate(self.ids):
+            for u, v in zip(vids[:-1], vids[1:]):
+                key = (min(u, v), max(u, v))
+                if key not in seen:
+                    seen.add(key)
+                    rows.append((u, v, int(src[s])))
+        rows = np.array(rows, np.int64).reshape(-1, 3)
+        return tuple(np.ascontiguousarray(rows[:, i]) for i in range(3))
+
+
+def _crossings(x, y, sa, sb):
+    return crossing_search.segment_crossings(x, y, sa, sb, np.ones(len(sa), np.bool_), 64 * len(sa) + 1_000_000, 0)[0]
+
+
 def snap_round(x, y, sa, sb, src):
     """Iterated snap rounding of segments ``(sa, sb)`` over the distinct vertices ``(x, y)``.
 
     Returns ``(x, y, sa, sb, src, n_new, report)``: the vertices (the given ones, then the
     pixel centres that are not among them, in lexicographic order), the polylines' edges
     ordered by segment and along it (an edge repeating an earlier one dropped, so the
-    lower ``src`` keeps it), the number of new vertices and a :class:`SnapReport`. No two
-    edges cross properly (checked exactly: an :class:`~jaxmesh.errors.InternalError` otherwise).
+    lower ``src`` keeps it), the number of new vertices and a :class:`SnapReport`.
+
+    Endpoints off the grid first keep their place (the polylines' first and last edges
+    start at the input vertex rather than at its pixel's centre: this does not move them
+    farther from their segments, whose endpoints they are); where that makes two edges
+    cross (checked exactly), the endpoints of both go to their centres, and so on until
+    none crosses: with every endpoint at its centre the result is the snap rounding, which
+    has no crossing, so this ends (each round sends at least one endpoint to its centre).
     """
     ends = np.unique(np.concatenate([sa, sb]))
     g = _Grid(x, y, ends)
@@ -254,29 +318,21 @@ def snap_round(x, y, sa, sb, src):
     seg_ints = [(ints[a], ints[b]) for a, b in zip(sa.tolist(), sb.tolist())]
     lines = _snap_edges(g, hot, seg_ints)
     rounds, converged = _iterate(g, hot, lines)
-    moved, disp = _displacements(g, hot, lines, seg_ints)
-    # vertices: the centres that are not input vertices are appended in lexicographic order
-    where = {(float(u), float(v)): i for i, (u, v) in enumerate(zip(x.tolist(), y.tolist()))}
-    used = sorted({c for line in lines for c in line})
-    coords = {c: (math.ldexp(hot[c][0], g.eh), math.ldexp(hot[c][1], g.eh)) for c in used}
-    fresh = sorted({coords[c] for c in used if coords[c] not in where})
-    n = len(x)
-    where.update({q: n + i for i, q in enumerate(fresh)})
-    vid = {c: where[coords[c]] for c in used}
-    rows, seen = [], set()
-    for s, line in enumerate(lines):
-        for u, v in zip(line[:-1], line[1:]):
-            key = (min(vid[u], vid[v]), max(vid[u], vid[v]))
-            if key not in seen:
-                seen.add(key)
-                rows.append((vid[u], vid[v], int(src[s])))
-    rows = np.array(rows, np.int64).reshape(-1, 3)
-    nx = np.concatenate([x, np.array([q[0] for q in fresh], np.float64)])
-    ny = np.concatenate([y, np.array([q[1] for q in fresh], np.float64)])
-    oa, ob, osrc = (np.ascontiguousarray(rows[:, i]) for i in range(3))
-    left = crossing_search.segment_crossings(nx, ny, oa, ob, np.ones(len(oa), np.bool_), 64 * len(oa) + 1_000_000, 0)[0]
-    if len(left):
-        raise InternalError("triangulation._snap.snap_round", len(left), "snap-rounded segments still cross")
-    bound = rounds * g.h * math.sqrt(2.0) / 2.0
+    keep = np.zeros(len(x), np.bool_)
+    for v in ends.tolist():
+        keep[v] = g.centre(g.pixel_of(*ints[v])) != ints[v]
+    for _ in range(int(keep.sum()) + 1):
+        out = _Output(g, hot, lines, sa, sb, keep, x, y, ints)
+        oa, ob, osrc = out.edges(src)
+        left = _crossings(out.x, out.y, oa, ob)
+        if len(left) == 0:
+            break
+        ends_left = np.concatenate([oa[left.ravel()], ob[left.ravel()]])
+        ends_left = ends_left[ends_left < len(x)]
+        if not keep[ends_left].any():
+            raise InternalError("triangulation._snap.snap_round", len(left), "snap-rounded segments still cross")
+        keep[ends_left] = False
+    moved, disp = _displacements(g, out.paths, seg_ints)
+    bound = rounds * math.hypot(*g.h) / 2.0 * (1.0 + 2.0**-50)  # rounded up
     report = SnapReport(g.h, rounds, converged, moved, disp, bound)
-    return nx, ny, oa, ob, osrc, len(fresh), report
+    return out.x, out.y, oa, ob, osrc, out.n_new, report

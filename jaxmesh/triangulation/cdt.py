@@ -38,8 +38,8 @@ be inverted (every triangle is checked with exact orient2d anyway).
 When the rounds run out (rounded crossings creating new crossings, seen on
 degenerate inputs such as dozens of segments between points of a small integer
 grid), the segments as given are snap rounded instead (:mod:`._snap`: iterated
-snap rounding on a power-of-two grid a few ulps fine, Hobby 1999, Halperin and
-Packer 2002), which terminates and leaves no crossing; segments then move by at
+snap rounding on the float grid of the largest coordinates, Hobby 1999, Halperin
+and Packer 2002), which terminates and leaves no crossing; segments then move by at
 most a stated multiple of the pixel diagonal, and :class:`CDTInfo` says which
 moved and by how much. Inputs the rounds resolve are not affected (bit for bit).
 
@@ -87,16 +87,16 @@ class CDTInfo:
     snap_rounds: 0 unless ``split_intersections`` fell back to snap rounding (the
         splitting rounds did not converge), then the rounds of iterated snap rounding
         done (1 is plain snap rounding).
-    snap_pixel: the side h of the snap rounding pixels (0.0 without snap rounding):
-        ``2**(E - 51)`` for coordinates of magnitude below ``2**E``, 2 to 4 ulps.
+    snap_pixel: ``(hx, hy)``, the sides of the snap rounding pixels (``()`` without
+        snap rounding): along each axis the ulp of the largest endpoint coordinate.
     moved_segments: indices of the input segments whose output pieces are not exactly
         on the input segment (snap rounding only; a repeated segment is reported
         under the index kept).
     displacements: for each of ``moved_segments``, the largest distance from its
         output pieces to the input segment (exact, then rounded).
     max_displacement: the largest of ``displacements`` (0.0 when none moved).
-    displacement_bound: ``snap_rounds * snap_pixel * sqrt(2) / 2``, a bound on every
-        displacement (half a pixel diagonal per round).
+    displacement_bound: ``snap_rounds * hypot(hx, hy) / 2`` (rounded up), a bound on
+        every displacement (half a pixel diagonal per round).
     """
 
     n_duplicate_vertices: int = 0
@@ -108,7 +108,7 @@ class CDTInfo:
     ignored_holes: tuple = ()
     ignored_regions: tuple = ()
     snap_rounds: int = 0
-    snap_pixel: float = 0.0
+    snap_pixel: tuple = ()
     moved_segments: tuple = ()
     displacements: tuple = ()
     max_displacement: float = 0.0
@@ -119,7 +119,7 @@ class CDTInfo:
         the lengths (``snap_pixel``, ``displacements``, ``max_displacement``,
         ``displacement_bound``) scale, the counts do not."""
         return dataclasses.replace(
-            self, snap_pixel=math.ldexp(self.snap_pixel, k), max_displacement=math.ldexp(self.max_displacement, k),
+            self, snap_pixel=tuple(math.ldexp(h, k) for h in self.snap_pixel), max_displacement=math.ldexp(self.max_displacement, k),
             displacements=tuple(math.ldexp(d, k) for d in self.displacements),
             displacement_bound=math.ldexp(self.displacement_bound, k))
 
@@ -400,8 +400,8 @@ def constrained_delaunay(
     bent (not collinear). Detection repeats on the pieces until none crosses.
     The triangulation is then built like any other, so no triangle is inverted.
     Should that not converge in :data:`MAX_SPLIT_ROUNDS` rounds, the input
-    segments are snap rounded instead (iterated snap rounding on a grid of side
-    ``info.snap_pixel``, a few ulps of the largest coordinate): every piece then
+    segments are snap rounded instead (iterated snap rounding on a grid of pixels
+    ``info.snap_pixel``, the ulps of the largest coordinates): every piece then
     lies within ``info.displacement_bound`` (``snap_rounds`` half pixel
     diagonals) of its input segment, endpoints off the grid move to their pixel's
     centre (the input vertex stays among the points), and the info lists the
