@@ -38,7 +38,8 @@ import numpy as np
 
 from ..errors import MeshError
 from ..mesh import TetMesh, TriMesh
-from ._common import atomic_path, fan_triangulate, pad_3d, reading
+from ._common import atomic_path, fan_triangulate, pad_3d, read_bytes, reading
+from ._meshio_check import check_text
 
 __all__ = ["from_meshio", "to_meshio", "read_meshio", "write_meshio", "MESHIO_FORMATS"]
 
@@ -191,21 +192,49 @@ def read_meshio(path, file_format: str, *, cell_type: str | None = None) -> TriM
     import meshio
 
     path = os.fspath(path)
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"no such file: {path}")
+    data = read_bytes(path)
     reader = getattr(meshio, file_format, None)
     if reader is None or not hasattr(reader, "read"):
         raise MeshError(f"meshio has no reader {file_format!r}")
-    with reading(path, file_format):
+    if file_format in ("vtk", "gmsh", "medit", "vtu"):
+        with reading(path, file_format):
+            check_text(file_format, data)
+    with reading(path, file_format), _plain_line_ends(path, file_format, data) as where:
         with _captured_stderr() as buf:
             try:
-                m = reader.read(path)
-            except OSError:
-                raise
-            except (Exception, SystemExit) as e:  # noqa: BLE001
+                m = reader.read(where)
+            except (Exception, SystemExit) as e:  # noqa: BLE001  (meshio's and NumPy's errors, as a MeshError)
                 line, why = _reason(e)
                 raise MeshError(f"meshio cannot read it as {file_format}: {why}{_said(buf)}", path=path, line=line) from e
         return from_meshio(m, cell_type=cell_type)
+
+
+@contextlib.contextmanager
+def _plain_line_ends(path: str, file_format: str, data: bytes):
+    """The path meshio should read: ``path``, or a copy with ``\\n`` line ends when an ASCII file has ``\\r`` ones
+    (meshio reads lines split on ``\\n`` only; the line numbers stay the same)."""
+    if b"\r" not in data or not _ascii(file_format, data):
+        yield path
+        return
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(suffix=os.path.splitext(path)[1], prefix="jaxmesh-")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.replace(b"\r\n", b"\n").replace(b"\r", b"\n"))
+        yield tmp
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+
+
+def _ascii(file_format: str, data: bytes) -> bool:
+    head = data[:512].decode("latin-1").splitlines()
+    if file_format == "vtk":
+        return len(head) > 2 and head[2].strip().upper() == "ASCII"
+    if file_format == "gmsh":
+        return len(head) > 1 and head[0].strip() == "$MeshFormat" and head[1].split()[1:2] == ["0"]
+    return file_format == "medit" and b"\0" not in data[:512]
 
 
 def _reason(e: BaseException) -> tuple[int | None, str]:
