@@ -223,9 +223,13 @@ def _binary_body(data: bytes, offset: int, elements: list[PlyElement], endian: s
     values = {}
     for el in elements:
         least = sum(np.dtype(p.count_dtype or p.dtype).itemsize for p in el.props)  # a record's smallest size
-        if el.count * least > len(data) - offset:
-            raise fail(f"element {el.name!r} announces {el.count} records of at least {least} bytes, "
-                       f"the file has {len(data) - offset} bytes after byte {offset}", el.line)
+        if el.count * least > len(data) - offset:  # refused before anything is allocated
+            message = (f"element {el.name!r} announces {el.count} records of at least {least} bytes, "
+                       f"the file has {len(data) - offset} bytes after byte {offset}")
+            if any(p.count_dtype for p in el.props):
+                raise fail(message, el.line)
+            k = (len(data) - offset) // max(least, 1)
+            raise fail(f"{message}: record {k}, which starts here, is cut off or missing", offset=offset + k * least)
         values[el.name], offset, where[el.name] = _binary_element(data, offset, el, endian)
     if offset != len(data):
         raise fail(f"binary PLY has {len(data) - offset} byte(s) after the last element, from here", offset=offset)

@@ -405,7 +405,8 @@ def ply():
     add("ply_binary", "truncated", ".ply", binary()[: hlen + 48 + 13 * 2 + 5], "read", err(offset=hlen + 48 + 26))
     add("ply_binary", "count_fewer", ".ply", binary(hb.replace("face 4", "face 3")), "read",
         err(offset=hlen + 48 + 39))
-    add("ply_binary", "huge", ".ply", binary(hb.replace("vertex 4", f"vertex {HUGE}")), "read", err(line=3), huge=True)
+    add("ply_binary", "huge", ".ply", binary(hb.replace("vertex 4", f"vertex {HUGE}")), "read",
+        err(offset=hlen + len(str(HUGE)) - 1 + 96), huge=True)  # the records that fit end here
     add("ply_binary", "huge_list", ".ply", binary(f=faces[:13] + struct.pack("<B", 255) + faces[14:]), "read",
         err(offset=hlen + 48 + 13))
     v = verts.copy()
@@ -415,6 +416,16 @@ def ply():
     f[13 + 9 : 13 + 13] = struct.pack("<i", 9)
     add("ply_binary", "out_of_range", ".ply", binary(f=bytes(f)), "read", err(offset=hlen + 48 + 13))
     add("ply_binary", "garbage", ".ply", b"ply\n" + GARBAGE, "read", err(line=1))
+    # read_points takes a PLY's vertices: a NaN point is dropped, a huge count refused before allocating
+    add("ply_points", "valid", ".ply", binary(), "read_points", ok(rows=4))
+    add("ply_points", "nan_dropped", ".ply", binary(v=v), "read_points", ok(rows=3))
+    add("ply_points", "huge", ".ply", binary(hb.replace("vertex 4", f"vertex {HUGE}")), "read_points",
+        err(offset=hlen + len(str(HUGE)) - 1 + 96), huge=True)
+    add("ply_points", "huge_faces", ".ply", binary(hb.replace("face 4", f"face {HUGE}")), "read_points", err(line=7),
+        huge=True)
+    add("ply_points", "truncated", ".ply", binary()[: hlen + 30], "read_points", err(offset=hlen + 24))
+    add("ply_points", "no_z", ".ply", text(head[:5] + head[6:] + ["0 0", "1 0", "0 1", "0 0"] + body[4:]), "read_points",
+        err(line=3))
     add("ply_binary", "bad_format", ".ply", binary(hb.replace("binary_little_endian", "binary_middle_endian")), "read",
         err(line=2))
 
@@ -601,6 +612,15 @@ def terrain():
     add("npy", "huge", ".npy", big, "read_heightfield", err(offset=len(big) - h.nbytes), huge=True)
     obj_head = npy[:data_at].decode("latin-1").replace("'<f8'", "'|O'")
     add("npy", "object", ".npy", _npy_header(obj_head) + npy[data_at:], "read_heightfield", err(offset=8))
+    buf = io.BytesIO()
+    np.save(buf, np.arange(9.0).reshape(3, 3))
+    add("npy_points", "valid", ".npy", buf.getvalue(), "read_points", ok(rows=3))
+    square = io.BytesIO()
+    np.save(square, np.zeros((2, 2)))
+    add("npy_points", "wrong_shape", ".npy", square.getvalue(), "read_points", err(offset=8))
+    add("npy_points", "truncated", ".npy", buf.getvalue()[:-8], "read_points", err(offset=len(buf.getvalue()) - 72))
+    add("npy_points", "garbage", ".npy", GARBAGE, "read_points", err(offset=0))
+    add("npy_points", "missing", ".npy", b"", "read_points", err(), kind="missing")
     inf = h.copy()
     inf[0, 2] = np.inf
     buf = io.BytesIO()
