@@ -321,3 +321,38 @@ def test_crossing_search_over_a_huge_span():
     assert info.n_intersections == 1 and info.snap_rounds == 0
     assert_valid_cdt(mesh)
     assert_no_crossings(mesh.points, mesh.segments)
+
+
+def entry_reference(hh, p, q, pix):
+    """Where pq enters the half-open pixel, with Fractions: the t in [0, 1] with
+    lo <= p + t (q - p) < hi on each axis, as (inf t, whether the inf is excluded)."""
+    lo_t, lo_open, hi_t, hi_open = Fraction(0), False, Fraction(1), False
+    for axis in range(2):
+        lo = Fraction((2 * pix[axis] - 1) * hh[axis], 2)
+        hi = lo + hh[axis]
+        d = q[axis] - p[axis]
+        if d == 0:
+            if not lo <= p[axis] < hi:
+                return None
+            continue
+        a, b = (lo - p[axis]) / d, (hi - p[axis]) / d  # x = lo at a (closed), x = hi at b (open)
+        (low, low_open), (up, up_open) = ((a, False), (b, True)) if d > 0 else ((b, True), (a, False))
+        if low > lo_t or (low == lo_t and low_open):
+            lo_t, lo_open = low, low_open
+        if up < hi_t or (up == hi_t and up_open):
+            hi_t, hi_open = up, up_open
+    if lo_t < hi_t or (lo_t == hi_t and not lo_open and not hi_open):
+        return lo_t, lo_open
+    return None
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(*[st.integers(-9, 9)] * 4), min_size=1, max_size=20), st.integers(-3, 3),
+       st.integers(-3, 3))
+def test_entry_against_fractions(segments, i, j):
+    """The integer-fraction entry test against a Fraction one, on small integer segments
+    (pixels of 2 x 4 units: segments along pixel sides, through corners, degenerate)."""
+    g = _snap._Grid(np.array([1.0]), np.array([1.0]), np.array([0]))
+    g.hh = (2, 4)  # small pixels, so that the integer points hit sides and corners
+    for ax, ay, bx, by in segments:
+        assert _snap._entry(g, (ax, ay), (bx, by), (i, j)) == entry_reference(g.hh, (ax, ay), (bx, by), (i, j))

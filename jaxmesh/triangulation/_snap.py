@@ -23,9 +23,11 @@ provably far. The grid is the float grid of the largest coordinates: along x, wi
 ulp of that binade (``hy`` likewise; at least the smallest subnormal), so every centre is
 a double (``|i| <= 2**53``). Rectangular pixels are fine: scaling one axis by a power of two
 maps the problem to square pixels exactly. Endpoints on the grid (every coordinate of the
-largest binade, integers, ...) are centres and stay; others move to their pixel's centre,
-the input vertex staying in the point set. A segment both of whose endpoints share a pixel
-(only possible for endpoints less than a pixel apart) vanishes.
+largest binade, integers, ...) are centres. An endpoint off the grid keeps its place (its
+segments' first edge starts at it rather than at its pixel's centre) unless that makes
+two edges cross (checked exactly): then it goes to the centre, the input vertex staying in
+the point set (see :func:`snap_round`). A segment both of whose endpoints share a pixel and
+go to its centre (only possible for endpoints less than a pixel apart) vanishes.
 
 Distance to the input: a rounding round moves every point of a polyline by at most half a
 pixel diagonal ``d = hypot(hx, hy) / 2`` (each new vertex is the centre of a pixel the old
@@ -119,33 +121,38 @@ def _crossing_pixel(g: _Grid, a, b, c, d) -> tuple:
     return (2 * nx + hx * den) // (2 * hx * den), (2 * ny + hy * den) // (2 * hy * den)
 
 
-def _clip(p0, dp, lo, hi, bounds) -> bool:
-    """Narrow ``bounds = [t_lo, lo_open, t_hi, hi_open]`` to the t with ``lo <= p0 + t dp < hi``.
-    False when that leaves nothing."""
-    if dp == 0:
-        return lo <= p0 < hi
-    closed_t, open_t = Fraction(lo - p0, dp), Fraction(hi - p0, dp)
-    if dp > 0:
-        lower, upper = (closed_t, False), (open_t, True)
-    else:
-        lower, upper = (open_t, True), (closed_t, False)
-    if lower[0] > bounds[0] or (lower[0] == bounds[0] and lower[1]):
-        bounds[0], bounds[1] = lower
-    if upper[0] < bounds[2] or (upper[0] == bounds[2] and upper[1]):
-        bounds[2], bounds[3] = upper
-    return bounds[0] < bounds[2] or (bounds[0] == bounds[2] and not bounds[1] and not bounds[3])
-
-
 def _entry(g: _Grid, p, q, pix):
     """Where segment pq (integer points) enters the half-open pixel: ``(t, open)``, or None
-    when it does not meet it (exact)."""
-    bounds = [Fraction(0), False, Fraction(1), False]
+    when it does not meet it (exact).
+
+    The t of ``p + t (q - p)`` in ``[0, 1]`` with ``lo <= coordinate < hi`` along each axis
+    form an interval; its ends are kept as integer fractions ``n / d`` (``d > 0``) with a
+    flag for an open end, compared by cross-multiplication (Fractions cost 5x more here).
+    """
+    lo_n, lo_d, lo_open = 0, 1, False
+    hi_n, hi_d, hi_open = 1, 1, False
     for axis in range(2):
         hh = g.hh[axis]
         lo = (2 * pix[axis] - 1) * hh // 2
-        if not _clip(p[axis], q[axis] - p[axis], lo, lo + hh, bounds):
-            return None
-    return bounds[0], bounds[1]
+        p0, dp = p[axis], q[axis] - p[axis]
+        if dp == 0:
+            if not lo <= p0 < lo + hh:
+                return None
+            continue
+        if dp > 0:  # t >= (lo - p0) / dp, t < (hi - p0) / dp
+            ln, un, d, l_open, u_open = lo - p0, lo + hh - p0, dp, False, True
+        else:  # t > (p0 - hi) / -dp, t <= (p0 - lo) / -dp
+            ln, un, d, l_open, u_open = p0 - lo - hh, p0 - lo, -dp, True, False
+        c = ln * lo_d - lo_n * d
+        if c > 0 or (c == 0 and l_open):
+            lo_n, lo_d, lo_open = ln, d, l_open
+        c = un * hi_d - hi_n * d
+        if c < 0 or (c == 0 and u_open):
+            hi_n, hi_d, hi_open = un, d, u_open
+    c = lo_n * hi_d - hi_n * lo_d
+    if c < 0 or (c == 0 and not lo_open and not hi_open):
+        return Fraction(lo_n, lo_d), lo_open
+    return None
 
 
 def _snap_edges(g: _Grid, hot, edges) -> list:

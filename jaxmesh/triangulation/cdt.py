@@ -403,9 +403,10 @@ def constrained_delaunay(
     segments are snap rounded instead (iterated snap rounding on a grid of pixels
     ``info.snap_pixel``, the ulps of the largest coordinates): every piece then
     lies within ``info.displacement_bound`` (``snap_rounds`` half pixel
-    diagonals) of its input segment, endpoints off the grid move to their pixel's
-    centre (the input vertex stays among the points), and the info lists the
-    segments that moved and by how much.
+    diagonals) of its input segment; an endpoint off the grid keeps its place
+    unless that would make a crossing, then it moves to its pixel's centre (the
+    input vertex stays among the points); the info lists the segments that moved
+    and by how much.
 
     Fewer than three distinct vertices, or all on one line, give no triangles.
     """
