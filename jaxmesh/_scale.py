@@ -66,3 +66,27 @@ def shifted(a, k: int) -> np.ndarray | None:
     if a is None:
         return None
     return np.ldexp(np.asarray(a, np.float64), k)
+
+
+def shift_regions(regions, k):
+    """Region rows ``[x, y, attribute, max_area]`` with the seeds times 2**k and the area bounds times 4**k."""
+    if regions is None:
+        return None
+    r = np.array(regions, np.float64)
+    if r.ndim == 2 and r.shape[1] >= 2:
+        r[:, :2] = np.ldexp(r[:, :2], k)
+        if r.shape[1] >= 4:
+            r[:, 3] = np.ldexp(r[:, 3], 2 * k)  # area bounds
+    return r
+
+
+def shift_container(obj, k):
+    """A TriMesh, PSLG (vertices, holes, regions) or point array with its coordinates times 2**k."""
+    from .mesh import PSLG, TriMesh
+
+    if isinstance(obj, TriMesh):
+        return obj.replace(points=shifted(obj.points, k))
+    if isinstance(obj, PSLG):
+        return obj.replace(vertices=shifted(obj.vertices, k), holes=shifted(obj.holes, k),
+                           regions=shift_regions(obj.regions, k))
+    return shifted(obj, k)

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from ._scale import shifted, unit_shift
+from ._scale import shift_container, shift_regions, shifted, unit_shift
 from .errors import MeshError
 from .mesh import PSLG, TriMesh
 from .refinement import RefineInfo, refine
@@ -149,26 +149,6 @@ def _input_shift(pslg_or_vertices, holes, regions) -> int:
     return unit_shift(xy, *seeds)
 
 
-def _shift_regions(regions, k):
-    if regions is None:
-        return None
-    r = np.array(regions, np.float64)
-    if r.ndim == 2 and r.shape[1] >= 2:
-        r[:, :2] = np.ldexp(r[:, :2], k)
-        if r.shape[1] >= 4:
-            r[:, 3] = np.ldexp(r[:, 3], 2 * k)  # area bounds
-    return r
-
-
-def _shift_input(obj, k):
-    if isinstance(obj, TriMesh):
-        return obj.replace(points=shifted(obj.points, k))
-    if isinstance(obj, PSLG):
-        return obj.replace(vertices=shifted(obj.vertices, k), holes=shifted(obj.holes, k),
-                           regions=_shift_regions(obj.regions, k))
-    return shifted(obj, k)
-
-
 def _shift_size(size, k: int, is_area: bool):
     if size is None or not callable(size):
         return size
@@ -187,7 +167,7 @@ def _triangulate_rescaled(k, pslg_or_vertices, segments, holes, regions, kwargs,
         kw["max_area"] = math.ldexp(float(kw["max_area"]), 2 * k)
     kw["size"] = _shift_size(kw.get("size"), k, bool(kw.get("size_is_area")))
     letters = ("r" if flags["refine"] else "") + ("O" if flags["ignore_holes"] else "")
-    out = triangulate(_shift_input(pslg_or_vertices, k), segments, shifted(holes, k), _shift_regions(regions, k),
+    out = triangulate(shift_container(pslg_or_vertices, k), segments, shifted(holes, k), shift_regions(regions, k),
                       triangle_switches=letters or None, **kw, **rest)
     mesh, info = out if rest["return_info"] else (out, None)
     points = np.ldexp(mesh.points, -k)

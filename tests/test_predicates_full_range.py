@@ -266,3 +266,31 @@ def test_batched_delaunay_sets_at_different_scales():
     ref = jaxmesh.delaunay(g)
     for (_, tri), p in zip(batch.arrays(), sets):
         np.testing.assert_array_equal(tri, ref)
+
+
+@pytest.mark.parametrize("k", [500, -500, 900, -900])
+def test_voronoi_and_power_diagrams_are_scale_invariant(k):
+    rng = np.random.default_rng(7)
+    p = rng.random((60, 2))
+    w = rng.random(60) * 1e-3
+    half = k // 2  # the power diagram's sites scale by 2**half, its weights (squared radii) by 4**half
+    for ref, got, kk in ((jaxmesh.voronoi(p), jaxmesh.voronoi(np.ldexp(p, k)), k),
+                         (jaxmesh.power_diagram(p, w), jaxmesh.power_diagram(np.ldexp(p, half), np.ldexp(w, 2 * half)),
+                          half)):
+        np.testing.assert_array_equal(got.vertices, np.ldexp(ref.vertices, kk))
+        np.testing.assert_array_equal(got.rays, ref.rays)
+        np.testing.assert_array_equal(got.polygon_points, np.ldexp(ref.polygon_points, kk))
+        if abs(2 * kk) < 1000:
+            np.testing.assert_array_equal(got.areas, np.ldexp(ref.areas, 2 * kk))
+        np.testing.assert_array_equal(got.edges, ref.edges)
+
+
+def test_voronoi_clipped_to_a_scaled_pslg():
+    v, s = _pslg()
+    pslg = jaxmesh.PSLG(v, s, holes=np.array([[2.0, 1.5]]))
+    sites = np.random.default_rng(2).random((40, 2)) * [4, 3]
+    ref = jaxmesh.voronoi(sites, clip=pslg)
+    k = -700
+    got = jaxmesh.voronoi(np.ldexp(sites, k), clip=jaxmesh.PSLG(np.ldexp(v, k), s, holes=np.ldexp([[2.0, 1.5]], k)))
+    np.testing.assert_array_equal(got.polygon_points, np.ldexp(ref.polygon_points, k))
+    assert got.clip.kind == "domain"

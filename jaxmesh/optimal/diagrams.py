@@ -15,6 +15,7 @@ import warnings
 
 import numpy as np
 
+from .._scale import shift_container, shifted, unit_shift
 from ..errors import InternalError, MeshError
 from ..mesh import PSLG, TriMesh, as_points, readonly_copy
 from . import _voronoi_kernels as _k
@@ -132,13 +133,14 @@ def voronoi(points_or_mesh, *, clip=None) -> VoronoiDiagram:
     would be parallel lines, not supported), or a bad clip region.
     """
     pts, default = _sites(points_or_mesh)
-    region = as_clip(default if clip is None else clip, pts)
+    spec = default if clip is None else clip
+    region = as_clip(spec, pts)
     t0 = time.perf_counter()
     tri, nbr, mapping = _delaunay(pts)
     _LAST_TIMINGS.clear()
     _LAST_TIMINGS["triangulation"] = time.perf_counter() - t0
     hidden = np.flatnonzero(mapping != np.arange(len(pts)))
-    return _diagram(pts, np.zeros(len(pts)), tri, nbr, hidden, region)
+    return _diagram_near_unit(pts, np.zeros(len(pts)), tri, nbr, hidden, region, spec)
 
 
 def power_diagram(points, weights, *, clip=None) -> VoronoiDiagram:
@@ -153,7 +155,8 @@ def power_diagram(points, weights, *, clip=None) -> VoronoiDiagram:
     """
     pts, default = _sites(points)
     w = _weights(weights, len(pts))
-    region = as_clip(default if clip is None else clip, pts)
+    spec = default if clip is None else clip
+    region = as_clip(spec, pts)
     from .regular import weighted_delaunay
 
     t0 = time.perf_counter()
@@ -161,7 +164,8 @@ def power_diagram(points, weights, *, clip=None) -> VoronoiDiagram:
     _LAST_TIMINGS.clear()
     _LAST_TIMINGS["triangulation"] = time.perf_counter() - t0
     hidden = np.asarray(info.hidden, np.int64)
-    return _diagram(pts, w, np.asarray(tri, np.int64), np.asarray(info.neighbors, np.int64), hidden, region)
+    return _diagram_near_unit(pts, w, np.asarray(tri, np.int64), np.asarray(info.neighbors, np.int64), hidden, region,
+                              spec)
 
 
 def _weights(weights, n: int) -> np.ndarray:
@@ -192,6 +196,37 @@ def _delaunay(pts: np.ndarray):
         warnings.warn(f"voronoi: {merged} duplicate point(s) have empty cells (the first copy has the cell)",
                       stacklevel=3)
     return res.triangles, res.neighbors, res.mapping
+
+
+def _diagram_shift(pts, w, region: Clip) -> int:
+    """The exact power-of-two shift of the sites, weights (by 4**k) and clip region (0: none needed)."""
+    extra = [np.asarray(region.box, np.float64)] + ([region.points] if region.points is not None else [])
+    k = unit_shift(pts, *extra)
+    with np.errstate(all="ignore"):
+        if k and not np.array_equal(np.ldexp(np.ldexp(w, 2 * k), -2 * k), w):
+            return 0
+    return k
+
+
+def _diagram_near_unit(pts, w, tri, nbr, hidden, region: Clip, spec) -> VoronoiDiagram:
+    """:func:`_diagram`, computed on sites brought near unit scale by an exact power of two when they are
+    far from it (centres, rays and clipped cells would under- or overflow), then scaled back."""
+    k = _diagram_shift(pts, w, region)
+    if not k:
+        return _diagram(pts, w, tri, nbr, hidden, region)
+    pk = shifted(pts, k)
+    spec_k = None if spec is None else (shift_container(spec, k) if isinstance(spec, (PSLG, TriMesh))
+                                        else shifted(np.asarray(spec, np.float64), k))
+    d = _diagram(pk, shifted(w, 2 * k), tri, nbr, hidden, as_clip(spec_k, pk))
+
+    def back(a, e):
+        out = np.ldexp(a, e)
+        out.flags.writeable = False
+        return out
+
+    return dataclasses.replace(d, points=readonly_copy(pts), weights=readonly_copy(w), clip=region,
+                               vertices=back(d.vertices, -k),  # rays are unit vectors: unchanged
+                               polygon_points=back(d.polygon_points, -k), areas=back(d.areas, -2 * k))
 
 
 def _diagram(pts, w, tri, nbr, hidden, region: Clip) -> VoronoiDiagram:
