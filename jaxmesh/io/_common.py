@@ -71,6 +71,8 @@ def reading(path, what: str):
     except FileAccessError:
         raise
     except OSError as e:
+        if e.errno is None:  # a library's complaint about the content (Pillow's UnidentifiedImageError, ...)
+            raise MeshError(f"cannot read {what}: {type(e).__name__}: {e}", path=path) from e
         raise file_error(e, path) from e
     except MeshError as e:
         if e.path is not None:

@@ -44,9 +44,13 @@ Choices made for all formats (details in each reader's docstring):
   tolerance, endpoints are welded, closed loops nested in an odd number of
   others are holes and layers become segment markers (:mod:`jaxmesh.io.dxf`);
   ``read`` / ``read_pslg`` pass ``tolerance=`` and ``weld=`` to it.
-- Every malformed file raises :class:`~jaxmesh.MeshError` naming the path (and
-  the line when known) with the underlying exception chained; a missing file
-  raises ``FileNotFoundError``.
+- Every malformed file raises :class:`~jaxmesh.MeshError` naming the path and
+  the line (``PATH, line L: ...``) or, in binary data, the byte offset
+  (``PATH: ... (at byte offset B)``, also the error's ``offset``); headers that
+  claim more items than the file can hold are refused before anything is
+  allocated. A missing file or a directory raises a ``MeshError`` naming it that
+  is also a ``FileNotFoundError`` / ``IsADirectoryError``. The corpus of
+  ``tests/malformed`` holds a case of each kind of damage for every reader.
 """
 
 from __future__ import annotations

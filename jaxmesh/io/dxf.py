@@ -52,9 +52,10 @@
   it comes from (for an exploded block, the INSERT's). Entities inside a block
   keep their own layer.
 
-Errors: a missing file raises ``FileNotFoundError``; a file ezdxf cannot read
-raises :class:`~jaxmesh.MeshError` naming the path and the line when ezdxf gives
-it; without ezdxf, a ``MeshError`` says to ``pip install jaxmesh[dxf]``.
+Errors: a missing file raises a ``MeshError`` that is also a ``FileNotFoundError``; a file ezdxf cannot
+read raises :class:`~jaxmesh.MeshError` naming the path and the line ezdxf gives (its "near line"), else the
+first bad code / value pair (:mod:`jaxmesh.io._dxf_check`); a file ezdxf reads is checked pair by pair too (a
+``nan`` or ``inf`` coordinate names its line); without ezdxf, a ``MeshError`` says to ``pip install jaxmesh[dxf]``.
 """
 
 from __future__ import annotations

@@ -187,7 +187,11 @@ def read_meshio(path, file_format: str, *, cell_type: str | None = None) -> TriM
     prints and calls ``sys.exit`` on a bad file), so any failure is a
     ``MeshError`` naming the file, carrying meshio's message, the line when an
     exception in the chain knows it (XML parse errors do), and the exception as
-    ``__cause__``; a missing file is ``FileNotFoundError``.
+    ``__cause__``; a missing file is a ``MeshError`` that is also a ``FileNotFoundError``. ASCII VTK,
+    Gmsh 2 (counts only for Gmsh 4), MEDIT and VTU files are first checked line by line
+    (:mod:`jaxmesh.io._meshio_check`: counts the file cannot hold, short sections, bad numbers, NaN,
+    indices out of range, each naming its line), and ASCII files with ``\\r`` line ends are read through a
+    copy with ``\\n`` ones (meshio splits lines on ``\\n``).
     """
     import meshio
 
