@@ -216,7 +216,8 @@ def markdown(rec: dict) -> str:
         tri = f"{1e3 * r['triangle_s']:.2f} | {r['after_over_triangle']:.2f}" if "triangle_s" in r else "- | -"
         lines.append(f"| {r['input']} | {r['vertices']:,} | {r['n_intersections']} | {1e3 * r['before_s']:.2f} | "
                      f"{1e3 * r['after_s']:.2f} | {r['after_over_before']:.3f} | {r['identical']} | {tri} | "
-                     f"{1e3 * r['forced_snap_s']:.0f} ({r['forced_snap_moved']}, {r['forced_snap_max_displacement']:.2g}"
+                     f"{1e3 * r['forced_snap_s']:.0f} ({r['forced_snap_moved']}, "
+                     f"{r['forced_snap_max_displacement']:.2g}"
                      f"{', valid' if r['forced_snap_valid'] else ', INVALID'}) |")
     return "\n".join(lines) + "\n"
 

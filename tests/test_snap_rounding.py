@@ -201,7 +201,8 @@ def test_off_grid_and_scaled_inputs_snap_rounded(seed, n, k, exponent):
     assert_snapped(mesh, info, P, S, complete=False)
     assert max(info.snap_pixel) <= 2.0**(exponent - 53)
     big = info.rescaled(5)
-    assert big.snap_pixel == tuple(32 * h for h in info.snap_pixel) and big.displacements == tuple(32 * d for d in info.displacements)
+    assert big.snap_pixel == tuple(32 * h for h in info.snap_pixel)
+    assert big.displacements == tuple(32 * d for d in info.displacements)
     assert big.displacement_bound == 32 * info.displacement_bound and big.moved_segments == info.moved_segments
 
 
@@ -356,3 +357,39 @@ def test_entry_against_fractions(segments, i, j):
     g.hh = (2, 4)  # small pixels, so that the integer points hit sides and corners
     for ax, ay, bx, by in segments:
         assert _snap._entry(g, (ax, ay), (bx, by), (i, j)) == entry_reference(g.hh, (ax, ay), (bx, by), (i, j))
+
+
+def coarse_case(seed: int):
+    """Points of a 40 x 40 integer grid near 2**52, where pixels have side 1: crossings of a
+    few segments crowd the pixels, and snapped edges pass through hot pixels (iterated
+    snap rounding needs a second round)."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(4, 14))
+    P = rng.integers(0, 40, (n, 2)).astype(float) + 2.0**52
+    S = rng.integers(0, n, (int(rng.integers(2, 14)), 2))
+    return P, S[S[:, 0] != S[:, 1]]
+
+
+def test_iterated_rounds_on_coarse_pixels():
+    P, S = coarse_case(39)
+    assert len(S) == 4
+    mesh, info = forced(P, S, direct=True)
+    assert info.snap_rounds == 2 and info.snap_pixel == (1.0, 1.0)
+    assert_snapped(mesh, info, P, S, complete=not info.exterior_removed)
+
+
+@SETTINGS
+@given(st.integers(0, 2**32 - 1))
+def test_random_coarse_pixel_pslgs(seed):
+    P, S = coarse_case(seed)
+    if len(S) < 2:
+        return
+    mesh, info = forced(P, S, direct=True)
+    assert_snapped(mesh, info, P, S, complete=not info.exterior_removed)
+    # idempotence: the output's segments, snap rounded again, stay as they are
+    x, y = mesh.points[:, 0].copy(), mesh.points[:, 1].copy()
+    sa, sb = mesh.segments[:, 0].copy(), mesh.segments[:, 1].copy()
+    if len(sa) > 1:
+        x2, y2, sa2, sb2, _, n_new, rep = _snap.snap_round(x, y, sa, sb, np.arange(len(sa)))
+        assert n_new == 0 and rep.moved == () and rep.rounds == 1
+        assert np.array_equal(sa2, sa) and np.array_equal(sb2, sb)

@@ -66,7 +66,8 @@ from .points import delaunay
 
 __all__ = ["constrained_delaunay", "CDTInfo"]
 
-#: Rounds of crossing detection and splitting before ``split_intersections`` gives up.
+#: Rounds of crossing detection and splitting before ``split_intersections`` falls back to
+#: snap rounding (:mod:`._snap`).
 MAX_SPLIT_ROUNDS = 16
 
 
@@ -119,7 +120,8 @@ class CDTInfo:
         the lengths (``snap_pixel``, ``displacements``, ``max_displacement``,
         ``displacement_bound``) scale, the counts do not."""
         return dataclasses.replace(
-            self, snap_pixel=tuple(math.ldexp(h, k) for h in self.snap_pixel), max_displacement=math.ldexp(self.max_displacement, k),
+            self, snap_pixel=tuple(math.ldexp(h, k) for h in self.snap_pixel),
+            max_displacement=math.ldexp(self.max_displacement, k),
             displacements=tuple(math.ldexp(d, k) for d in self.displacements),
             displacement_bound=math.ldexp(self.displacement_bound, k))
 
