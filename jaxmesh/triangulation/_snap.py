@@ -317,6 +317,8 @@ def snap_round(x, y, sa, sb, src):
     cross (checked exactly), the endpoints of both go to their centres, and so on until
     none crosses: with every endpoint at its centre the result is the snap rounding, which
     has no crossing, so this ends (each round sends at least one endpoint to its centre).
+    An edge from a kept endpoint is not rounded again, so it may pass through a hot pixel
+    it does not end at (the CDT splits it where it passes exactly through a vertex).
     """
     ends = np.unique(np.concatenate([sa, sb]))
     g = _Grid(x, y, ends)
