@@ -346,6 +346,15 @@ def _orient2d(ax, ay, bx, by, cx, cy):
     detsum = abs(detleft) + abs(detright)
     if abs(det) > CCW_ERRBOUND_A * detsum + UNDERFLOW_GUARD:
         return det
+    return _orient2d_slow(ax, ay, bx, by, cx, cy, detsum)
+
+
+@njit(cache=True)
+def _orient2d_slow(ax, ay, bx, by, cx, cy, detsum):
+    """After the filter: the adaptive stages inside the window, exact integers outside it.
+
+    A function of its own, so that the filter stays small enough for LLVM to inline into
+    the kernels' loops (with these lines in it the Delaunay kernel ran 1.5x slower)."""
     if not _window6(ax, ay, bx, by, cx, cy, O2_LO, O2_HI):  # also NaN, inf: far returns NaN
         return _orient2d_far(ax, ay, bx, by, cx, cy)
     return _orient2d_adapt(ax, ay, bx, by, cx, cy, detsum)
@@ -470,6 +479,12 @@ def _orient3d_s97(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
     )
     if abs(det) > O3D_ERRBOUND_A * permanent + (1.0 + abs(adz) + abs(bdz) + abs(cdz)) * UNDERFLOW_GUARD:
         return det
+    return _orient3d_slow(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, det, permanent)
+
+
+@njit(cache=True)
+def _orient3d_slow(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, det, permanent):
+    """After the filter (a function of its own, as :func:`_orient2d_slow`)."""
     if not (_window6(ax, ay, az, bx, by, bz, O3_LO, O3_HI) and _window6(cx, cy, cz, dx, dy, dz, O3_LO, O3_HI)):
         return _orient3d_far(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz)
     if permanent == 0.0:
@@ -611,6 +626,12 @@ def _incircle(ax, ay, bx, by, cx, cy, dx, dy):
     )
     if abs(det) > ICC_ERRBOUND_A * permanent + (1.0 + alift + blift + clift) * UNDERFLOW_GUARD:
         return det
+    return _incircle_slow(ax, ay, bx, by, cx, cy, dx, dy, permanent)
+
+
+@njit(cache=True)
+def _incircle_slow(ax, ay, bx, by, cx, cy, dx, dy, permanent):
+    """After the filter (a function of its own, as :func:`_orient2d_slow`)."""
     if not (_window6(ax, ay, bx, by, cx, cy, IC_LO, IC_HI) and in_window(dx, IC_LO, IC_HI)
             and in_window(dy, IC_LO, IC_HI)):
         return _incircle_far(ax, ay, bx, by, cx, cy, dx, dy)
@@ -827,6 +848,12 @@ def _insphere_s97(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
     guard = (1.0 + alift + blift + clift + dlift) * _GUARD_ROOT
     if abs(det) > ISP_ERRBOUND_A * permanent + guard * guard:
         return det
+    return _insphere_slow(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez, det, permanent)
+
+
+@njit(cache=True)
+def _insphere_slow(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez, det, permanent):
+    """After the filter (a function of its own, as :func:`_orient2d_slow`)."""
     if not (_window9(ax, ay, az, bx, by, bz, cx, cy, cz, IS_LO, IS_HI)
             and _window6(dx, dy, dz, ex, ey, ez, IS_LO, IS_HI)):
         return _insphere_far(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez)
