@@ -1,11 +1,11 @@
-"""Iterated snap rounding of the CDT's segments on a power-of-two grid: the fallback of
+"""Iterated snap rounding of the CDT's segments on the float grid: the fallback of
 ``split_intersections`` when rounded crossing points keep creating new crossings.
 
 Snap rounding (J. D. Hobby, "Practical segment intersection with finite precision output",
-*Computational Geometry* 13, 1999): the plane is cut into half-open square pixels
-``[(i - 1/2) h, (i + 1/2) h) x [(j - 1/2) h, (j + 1/2) h)`` of side ``h``; a pixel is *hot*
+*Computational Geometry* 13, 1999): the plane is cut into half-open pixels
+``[(i - 1/2) hx, (i + 1/2) hx) x [(j - 1/2) hy, (j + 1/2) hy)``; a pixel is *hot*
 when it holds a segment endpoint or a crossing of two segments; every segment is replaced
-by the polyline through the centres ``(i h, j h)`` of the hot pixels it meets, in the order
+by the polyline through the centres ``(i hx, j hy)`` of the hot pixels it meets, in the order
 it meets them. The polylines then meet only at pixel centres or along shared edges: no two
 cross properly (Hobby; L. Guibas and D. Marimont, "Rounding arrangements dynamically",
 1998, prove it by shrinking the hot pixels to their centres, the segments deforming
