@@ -294,3 +294,20 @@ def test_voronoi_clipped_to_a_scaled_pslg():
     got = jaxmesh.voronoi(np.ldexp(sites, k), clip=jaxmesh.PSLG(np.ldexp(v, k), s, holes=np.ldexp([[2.0, 1.5]], k)))
     np.testing.assert_array_equal(got.polygon_points, np.ldexp(ref.polygon_points, k))
     assert got.clip.kind == "domain"
+
+
+def test_snap_rounding_lengths_come_back_in_the_callers_units():
+    """A rescaled triangulate reports the snap pixel and displacements at the input's scale."""
+    from unittest import mock
+
+    from jaxmesh.triangulation import cdt
+
+    v = np.array([[0.0, 0.0], [3.0, 1.0], [0.0, 1.0], [3.0, 0.0], [1.0, 2.0], [2.0, -1.0]])
+    s = np.array([[0, 1], [2, 3], [4, 5]])
+    with mock.patch.object(cdt, "MAX_SPLIT_ROUNDS", 0):  # straight to snap rounding
+        _, ref = jaxmesh.triangulate(v, s, split_intersections=True, return_info=True)
+        _, got = jaxmesh.triangulate(np.ldexp(v, -600), s, split_intersections=True, return_info=True)
+    assert ref.snap_rounds >= 1 and got.snap_rounds == ref.snap_rounds
+    assert got.snap_pixel == tuple(math.ldexp(h, -600) for h in ref.snap_pixel)
+    assert got.max_displacement == math.ldexp(ref.max_displacement, -600)
+    assert got.moved_segments == ref.moved_segments
