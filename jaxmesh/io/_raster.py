@@ -61,7 +61,7 @@ def load_npy(data: bytes) -> tuple[np.ndarray, int]:
     try:
         reader = np.lib.format.read_array_header_1_0 if major == 1 else np.lib.format.read_array_header_2_0
         shape, fortran, dtype = reader(f)
-    except (ValueError, SyntaxError, TypeError, EOFError, struct.error, KeyError) as e:
+    except Exception as e:  # noqa: BLE001  (NumPy's header parser: ValueError, SyntaxError, TokenError, ...)
         raise fail(f"bad .npy header: {e}", offset=8) from None
     if dtype.hasobject:
         raise fail(f"the array holds Python objects (dtype {dtype}); pickled data is not read", offset=8)

@@ -93,6 +93,7 @@ def read_ply_elements(path, *, where: dict | None = None) -> tuple[list[PlyEleme
     data = read_bytes(path)
     fmt, elements, body_start, body_line = _header(data)
     where = {} if where is None else where
+    where["end_header"] = ("line", np.array([body_line - 1], np.int64))
     if fmt == "ascii":
         values = _ascii_body(data[body_start:], elements, body_line, where)
     else:
@@ -174,6 +175,9 @@ def _ascii_element(el: PlyElement, chunk):
             out, col = {}, 0
             ok = True
             for p in el.props:
+                if col >= table.shape[1]:
+                    ok = False
+                    break
                 if p.count_dtype is None:
                     out[p.name] = table[:, col].astype(p.dtype)
                     col += 1
@@ -359,7 +363,7 @@ def _at(where: dict, name: str, record: int, message: str):
 def _mesh(elements: list[PlyElement], values: dict, path: str, where: dict) -> TriMesh:
     by_name = {el.name: el for el in elements}
     if "vertex" not in by_name:
-        raise fail("PLY file has no 'vertex' element")
+        raise _at(where, "end_header", 0, "PLY header has no 'vertex' element")
     v = values["vertex"]
     if "x" not in v or "y" not in v:
         raise fail("the 'vertex' element has no x and y properties", by_name["vertex"].line)

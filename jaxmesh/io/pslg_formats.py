@@ -214,7 +214,10 @@ def read_earcut_json(path) -> PSLG:
                 if not all(math.isfinite(c) for c in pt):
                     raise fail(f"ring {r}, point {j}: {json.dumps(pt)} is not finite", _json_line(text, (r, j)))
             rings.append(np.array(ring, dtype=np.float64).reshape(-1, 2))
-        return pslg_from_rings(rings, source=path)
+        try:
+            return pslg_from_rings(rings, source=path)
+        except MeshError as e:  # the outer ring has no area: name its line
+            raise fail(str(e), _json_line(text, (0,))) from None
 
 
 def _json_line(text: str, where: tuple[int, ...]) -> int:
@@ -273,6 +276,7 @@ def read_poly2tri_dat(path) -> PSLG:
     with reading(path, "poly2tri .dat"):
         lines = read_bytes(path).decode("latin-1").splitlines()  # latin-1: no non-ASCII digit reads as a number
         rings: list[list[tuple[float, float]]] = [[]]
+        first_line = None
         for lineno, raw in enumerate(lines, 1):
             tok = raw.split()
             if not tok:
@@ -291,11 +295,15 @@ def read_poly2tri_dat(path) -> PSLG:
             if not (math.isfinite(xy[0]) and math.isfinite(xy[1])):
                 raise fail(f"point {raw.strip()!r} is not finite", lineno)
             rings[-1].append(xy)
+            first_line = first_line or lineno
         if not rings[0]:
             raise fail("no points in the file", max(len(lines), 1))
         if not rings[-1]:
             raise fail("the file ends with an empty HOLE", len(lines))
-        return pslg_from_rings(rings, what="polygon", source=path)
+        try:
+            return pslg_from_rings(rings, what="polygon", source=path)
+        except MeshError as e:  # the outer ring has no area: name its first line
+            raise fail(str(e), first_line) from None
 
 
 def write_poly2tri_dat(path, pslg: PSLG) -> None:

@@ -310,7 +310,8 @@ def _geotiff(path):
     if cols is None or rows is None:
         raise fail("TIFF has no ImageWidth/ImageLength tags", offset=at)
     if (_tag1(tags, 277) or 1) != 1:
-        raise fail(f"a height-field TIFF must have one band, this one has SamplesPerPixel = {_tag1(tags, 277)}")
+        raise fail(f"a height-field TIFF must have one band, this one has SamplesPerPixel = {_tag1(tags, 277)}",
+                   offset=at)
     bits = _tag1(tags, 258) or 1
     kind = _TIFF_SAMPLE.get(_tag1(tags, 339) or 1)
     simple = (
@@ -321,7 +322,7 @@ def _geotiff(path):
         dtype = np.dtype(endian + kind + str(bits // 8))
         offsets, counts = _tag_list(tags, 273), _tag_list(tags, 279)
         if len(offsets) != len(counts):
-            raise fail(f"TIFF has {len(offsets)} strip offsets but {len(counts)} strip byte counts")
+            raise fail(f"TIFF has {len(offsets)} strip offsets but {len(counts)} strip byte counts", offset=at)
         for o, n in zip(offsets, counts):
             if o + n > len(data):
                 raise fail(f"TIFF strip of {n} bytes runs past the end of the file ({len(data)} bytes)", offset=o)
@@ -341,16 +342,21 @@ def _geotiff(path):
     else:
         from PIL import Image
 
-        with Image.open(path) as im:
-            if im.mode != "F":
-                raise fail(f"cannot read this TIFF's samples: Pillow gives mode {im.mode!r}, a float height field needs 'F'")
-            heights = np.asarray(im, dtype=np.float64).copy()
+        try:
+            with Image.open(io.BytesIO(data)) as im:
+                mode = im.mode
+                heights = np.asarray(im, dtype=np.float64).copy() if mode == "F" else None
+        except Exception as e:  # noqa: BLE001  (Pillow on damaged tags or strips)
+            raise fail(f"Pillow cannot decode the image: {type(e).__name__}: {e}", offset=at) from None
+        if heights is None:
+            raise fail(f"cannot read this TIFF's samples: Pillow gives mode {mode!r}, a float height field needs 'F' "
+                       f"(tags of the image directory here)", offset=at)
     if 42113 in tags:
         text = str(tags[42113]).strip().strip("\0").strip()
         try:
             nodata = float(text)
         except ValueError:
-            raise fail(f"GDAL_NODATA tag (42113) is {text!r}, not a number") from None
+            raise fail(f"GDAL_NODATA tag (42113) is {text!r}, not a number", offset=at) from None
         if not np.isnan(nodata):
             # compare in the file's precision: a float32 file stores the value rounded to float32
             float32_samples = not simple or (kind == "f" and bits == 32)
@@ -428,7 +434,7 @@ def _ply_points(path):
     elements, values = read_ply_elements(path)
     vertex = next((el for el in elements if el.name == "vertex"), None)
     if vertex is None:
-        raise fail("PLY file has no 'vertex' element")
+        raise fail("PLY header has no 'vertex' element", 1)
     v = values["vertex"]
     missing = [a for a in "xyz" if not isinstance(v.get(a), np.ndarray)]
     if missing:
