@@ -77,6 +77,14 @@ def load_before(rev: str):
     return module
 
 
+def warm_up(before) -> None:
+    """Compile (or load the caches of) every kernel both CDTs use, the fallback's too."""
+    run(before, *grid_case(0))
+    run(cdt, *grid_case(0))
+    with mock.patch.object(cdt, "MAX_SPLIT_ROUNDS", 0):
+        run(cdt, *grid_case(0))
+
+
 def run(module, P, S):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -123,31 +131,50 @@ def same(a, b) -> bool:
         np.array_equal(a.segment_data["source"], b.segment_data["source"])
 
 
+def _before_run(before, P, S, seed, rec):
+    try:
+        return run(before, P, S)
+    except MeshError as e:
+        (rec["before_failures"] if "still cross" in str(e) else rec["before_other_errors"]).append(seed)
+    except Exception:  # noqa: BLE001 - counted, not hidden
+        rec["before_other_errors"].append(seed)
+    return None
+
+
+def _after_run(P, S, seed, rec):
+    try:
+        return run(cdt, P, S)
+    except Exception as e:  # noqa: BLE001
+        rec["after_failures"].append({"seed": seed, "error": f"{type(e).__name__}: {e}",
+                                      "traceback": traceback.format_exc(limit=4)})
+    return None
+
+
 def fuzz(before, count: int) -> dict:
     rec = {"cases": count, "before_failures": [], "before_other_errors": [], "after_failures": [],
            "after_invalid": [], "not_identical": [], "snapped": [], "time_before_s": 0.0, "time_after_s": 0.0,
+           "time_first_s": 0.0, "time_second_s": 0.0,
            "snapped_time_s": [], "max_displacement": 0.0, "max_bound": 0.0, "max_snap_rounds": 0}
     for seed in range(count):
         P, S = grid_case(seed)
-        t0 = time.perf_counter()
-        try:
-            old = run(before, P, S)
-        except MeshError as e:
-            old = None
-            (rec["before_failures"] if "still cross" in str(e) else rec["before_other_errors"]).append(seed)
-        except Exception:  # noqa: BLE001 - counted, not hidden
-            old = None
-            rec["before_other_errors"].append(seed)
-        t1 = time.perf_counter()
-        try:
-            mesh, info = run(cdt, P, S)
-        except Exception as e:  # noqa: BLE001
-            rec["after_failures"].append({"seed": seed, "error": f"{type(e).__name__}: {e}",
-                                          "traceback": traceback.format_exc(limit=4)})
+        # alternate which runs first: the order of a pair matters (see time_first_s / time_second_s)
+        order = (0, 1) if seed % 2 == 0 else (1, 0)
+        times = [0.0, 0.0]
+        old = after = None
+        for which in order:
+            t0 = time.perf_counter()
+            if which == 0:
+                old = _before_run(before, P, S, seed, rec)
+            else:
+                after = _after_run(P, S, seed, rec)
+            times[which] = time.perf_counter() - t0
+        rec["time_first_s"] += times[order[0]]
+        rec["time_second_s"] += times[order[1]]
+        if after is None:
             continue
-        t2 = time.perf_counter()
-        rec["time_before_s"] += t1 - t0
-        rec["time_after_s"] += t2 - t1
+        mesh, info = after
+        rec["time_before_s"] += times[0]
+        rec["time_after_s"] += times[1]
         bad = problems(mesh, info, P, S)
         if bad:
             rec["after_invalid"].append({"seed": seed, "problems": bad})
@@ -155,7 +182,7 @@ def fuzz(before, count: int) -> dict:
         if info.snap_rounds:
             rec["snapped"].append({"seed": seed, "moved": len(info.moved_segments), "rounds": info.snap_rounds,
                                    "max_displacement": info.max_displacement, "bound": info.displacement_bound})
-            rec["snapped_time_s"].append(t2 - t1)
+            rec["snapped_time_s"].append(times[1])
             rec["max_displacement"] = max(rec["max_displacement"], info.max_displacement)
             rec["max_bound"] = max(rec["max_bound"], info.displacement_bound)
             rec["max_snap_rounds"] = max(rec["max_snap_rounds"], info.snap_rounds)
@@ -230,8 +257,7 @@ def main(argv=None) -> int:
     ap.add_argument("--min-time", type=float, default=0.3)
     args = ap.parse_args(argv)
     before = load_before(args.before)
-    run(before, *grid_case(0))
-    run(cdt, *grid_case(0))  # compile / load caches outside the timings
+    warm_up(before)
     rec = {"before": args.before, "date": None, "fuzz": [], "overhead": []}
     for count in [int(c) for c in args.counts.split(",") if c]:
         rec["fuzz"].append(fuzz(before, count))
