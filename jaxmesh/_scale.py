@@ -43,7 +43,7 @@ def unit_shift(*arrays) -> int:
     arrays = _magnitudes(arrays)
     if not arrays:
         return 0
-    hi = max(float(np.nanmax(np.abs(a))) for a in arrays)
+    hi = max(max(float(np.nanmax(a)), -float(np.nanmin(a))) for a in arrays)  # no |a| temporary
     if hi == 0.0 or not math.isfinite(hi) or SAFE_LO <= hi <= SAFE_HI:
         return 0
     k = -math.frexp(hi)[1]
