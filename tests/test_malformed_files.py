@@ -186,3 +186,54 @@ def test_every_format_is_covered():
 
     assert set(EXTENSIONS) <= exts, set(EXTENSIONS) - exts
     assert {".asc", ".png", ".tif", ".pcd", ".npy", ".xyz", ".edge", ".area", ".neigh", ".face"} <= exts
+
+
+_VALID = [c for c in CASES if c["id"].endswith("-valid")]
+
+
+def _mutations(data: bytes, seed: int, n: int):
+    """``n`` damaged copies of ``data``: cut, bytes changed, deleted, doubled or inserted (seeded, reproducible)."""
+    import random
+
+    rng = random.Random(seed)
+    for _ in range(n):
+        d = bytearray(data)
+        op = rng.randrange(5)
+        i = rng.randrange(len(d))
+        if op == 0:
+            d = d[:i]
+        elif op == 1:
+            for _ in range(rng.randint(1, 3)):
+                d[rng.randrange(len(d))] = rng.randrange(256)
+        elif op == 2:
+            del d[i : i + rng.randint(1, 8)]
+        elif op == 3:
+            d[i:i] = d[i : i + rng.randint(1, 20)]
+        else:
+            d[i:i] = rng.choice([b"nan", b"-1", b"99", b"1e999", b"\r", b"\n", b" x ", b"0", b"\x00"])
+        yield bytes(d)
+
+
+@pytest.mark.parametrize("case", _VALID, ids=[c["id"] for c in _VALID])
+def test_damaged_copies_parse_or_raise_a_located_mesh_error(case, tmp_path):
+    """Random damage to each valid file: the reader parses it or raises a MeshError naming the file (and, for
+    jaxmesh's own parsers, the line or byte offset); never another exception, never a hang."""
+    _needs(case)
+    src = CORPUS / case["file"]
+    stem = src.name.split(".")[0]
+    for sibling in src.parent.glob(stem + ".*"):
+        if sibling != src:
+            (tmp_path / sibling.name).write_bytes(sibling.read_bytes())
+    path = tmp_path / src.name
+    for k, data in enumerate(_mutations(src.read_bytes(), seed=23 + len(case["id"]), n=20)):
+        path.write_bytes(data)
+        _, error = _run(READERS[case["reader"]], path, False)
+        if error is None:
+            continue
+        assert isinstance(error, MeshError), f"copy {k}: {type(error).__name__}: {error}"
+        assert str(error).startswith(f"{path}"), f"copy {k}: {error}"
+        if path.suffix not in _MESHIO:  # meshio's own header parsing may still fail without a line
+            located = str(error).startswith(f"{path}, line ") or "(at byte offset " in str(error)
+            assert located, f"copy {k}: {error}"
+            chain = [type(c).__name__ for c in list(_chain(error))[1:] if isinstance(c, _CRASHES)]
+            assert not chain, f"copy {k}: {chain}: {error}"
