@@ -15,6 +15,7 @@ persistent compilation cache (see :mod:`jaxmesh._config`) keeps them.
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 import jax
@@ -95,30 +96,51 @@ class Compiled:
     ``get(key, lower)`` returns the executable for ``key``, calling ``lower()`` (which returns a
     ``jax.stages.Lowered``) and compiling it the first time; the seconds spent compiling add up
     in ``compile_time``. ``max_entries`` bounds the cache (the oldest entry goes first).
+
+    Thread-safe: from several threads at once a key compiles once (the others wait for it, while
+    other keys compile side by side), the bound holds, and ``compile_time`` counts every compile
+    (so a caller's ``compile_time`` difference around one call may include another thread's compile).
     """
 
     def __init__(self, max_entries: int | None = None):
         self.max_entries = max_entries
         self.compile_time = 0.0
         self._exe: dict = {}
+        self._lock = threading.Lock()  # guards _exe's changes, _compiling and compile_time
+        self._compiling: dict = {}  # key -> a lock held by the thread compiling that key
 
     def get(self, key, lower):
         exe = self._exe.get(key)
-        if exe is None:
-            t = time.perf_counter()
-            exe = lower().compile()
-            self.compile_time += time.perf_counter() - t
-            if self.max_entries is not None and len(self._exe) >= self.max_entries:
-                self._exe.pop(next(iter(self._exe)))
-            self._exe[key] = exe
+        if exe is not None:
+            return exe
+        with self._lock:
+            gate = self._compiling.setdefault(key, threading.Lock())
+        try:
+            with gate:  # one compile of this key at a time; a thread that waited finds it done
+                exe = self._exe.get(key)
+                if exe is None:
+                    t = time.perf_counter()
+                    exe = lower().compile()
+                    seconds = time.perf_counter() - t
+                    with self._lock:
+                        self.compile_time += seconds
+                        if self.max_entries is not None:
+                            while self._exe and len(self._exe) >= self.max_entries:
+                                self._exe.pop(next(iter(self._exe)))
+                        self._exe[key] = exe
+        finally:
+            with self._lock:
+                if self._compiling.get(key) is gate:
+                    del self._compiling[key]
         return exe
 
     def __contains__(self, key) -> bool:
         return key in self._exe
 
     def __iter__(self):
-        """The keys compiled so far (oldest first)."""
-        return iter(self._exe)
+        """The keys compiled so far (oldest first; a snapshot: other threads may add keys meanwhile)."""
+        with self._lock:
+            return iter(list(self._exe))
 
     def __len__(self) -> int:
         return len(self._exe)
