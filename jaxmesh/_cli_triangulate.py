@@ -63,6 +63,8 @@ def add_parser(sub, smooth_methods) -> argparse.ArgumentParser:
                    help="smallest angle in degrees (bare -q: 20, as Triangle)")
     r.add_argument("-a", "--max-area", type=float, default=None, metavar="AREA", help="largest triangle area")
     r.add_argument("--max-steiner", type=int, default=None, metavar="N", help="cap on inserted vertices (Triangle's -S)")
+    r.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="stop refining after S seconds and write the valid mesh reached (exit code 3)")
     r.add_argument("--accept-partial", action="store_true",
                    help="exit 0 when refinement stops short (Steiner cap, ...); without it such a run writes its "
                         "mesh and exits 3")
@@ -176,7 +178,8 @@ def _cmd_triangulate(args) -> int:
     switches, write_options = _output_options(args)
     source = _read_triangulate_input(args.file, args.dxf_tolerance)
     options = dict(min_angle=args.min_angle, max_area=args.max_area, max_steiner=args.max_steiner,
-                   boundary_steiner=not args.no_boundary_steiner, conforming=args.conforming, insertion=args.insertion)
+                   boundary_steiner=not args.no_boundary_steiner, conforming=args.conforming, insertion=args.insertion,
+                   time_limit=args.time_limit)
     t0 = time.perf_counter()
     mesh, info = triangulate(source, split_intersections=args.split_intersections, triangle_switches=switches,
                              progress=not args.no_progress, return_info=True, **options)

@@ -49,6 +49,7 @@ def triangulate(
     conforming: bool = False,
     insertion="offcenter",
     triangle_switches: str | None = None,
+    time_limit: float | None = None,
     progress: bool = False,
     return_info: bool = False,
 ):
@@ -86,11 +87,14 @@ def triangulate(
     (Triangle's ``-r``), with ``segments`` as extra constraints. ``return_info``
     then returns a :class:`~jaxmesh.RefineInfo` (its ``exempt`` triangles
     are those left below ``min_angle`` next to small input angles, with the angle
-    responsible). ``progress`` shows a tqdm bar.
+    responsible). ``progress`` shows a tqdm bar. ``time_limit`` (seconds, None: none)
+    bounds the refinement: when it runs out the valid, conforming mesh reached so far
+    is returned with ``info.status == "time_limit"``; Ctrl-C stops a refinement within
+    a fraction of a second either way (it runs in chunks).
     """
     kwargs = dict(min_angle=min_angle, max_area=max_area, size=size, size_is_area=size_is_area,
                   max_steiner=max_steiner, boundary_steiner=boundary_steiner, conforming=conforming,
-                  insertion=insertion)
+                  insertion=insertion, time_limit=time_limit)
     shift = _input_shift(pslg_or_vertices, holes, regions)
     if shift:
         return _triangulate_rescaled(shift, pslg_or_vertices, segments, holes, regions, kwargs, triangle_switches,

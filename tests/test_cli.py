@@ -172,6 +172,18 @@ def _run_quiet(argv):
         return cli.main(argv)
 
 
+def test_triangulate_time_limit_writes_the_valid_mesh_reached_and_exits_3(tank, tmp_path):
+    out = tmp_path / "tank.vtu"
+    # a bound needing ~2M triangles and no time: the CDT itself comes back, valid, with status time_limit
+    assert _run_quiet(["triangulate", str(tank), "-o", str(out), "--no-progress", "-a", "0.05",
+                       "--time-limit", "0"]) == 3
+    got = jaxmesh.read(out, dim=2)
+    p, t = got.points, got.triangles
+    assert len(t) > 0 and (jaxmesh.predicates.orient2d_array(p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]) > 0).all()
+    assert _run_quiet(["triangulate", str(tank), "-o", str(out), "--no-progress", "-a", "0.05",
+                       "--time-limit", "0", "--accept-partial"]) == 0
+
+
 @pytest.mark.parametrize(
     "flags, kwargs",
     [
