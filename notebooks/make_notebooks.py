@@ -10,6 +10,7 @@ from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 
 from nb_experiments import EXPERIMENTS
 from nb_optimal import OPTIMAL
+from nb_reliability import RELIABILITY
 from nb_remesh import REMESH
 
 ROOT = Path(__file__).resolve().parents[1]  # the repository
@@ -1876,6 +1877,7 @@ NOTEBOOKS = {
     "10_experiments": _with_ids("10_experiments", EXPERIMENTS),
     "11_remesh": _with_ids("11_remesh", REMESH),
     "12_optimal": _with_ids("12_optimal", OPTIMAL),
+    "13_reliability": _with_ids("13_reliability", RELIABILITY),
 }
 
 
