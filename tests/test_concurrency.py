@@ -459,3 +459,56 @@ def test_compiled_program_cache_from_threads_at_once(max_entries):
         assert calls == {k: 1 for k in range(5)}, calls
     assert len(cache) <= (max_entries or 5) and len(list(cache)) == len(cache)
     assert cache.compile_time >= 0.002 * sum(calls.values())
+
+
+_FIRST_IMPORTS_AT_ONCE = """
+import sys, threading, time
+import numpy as np
+import jaxmesh
+jaxmesh.voronoi  # its module imported first, as after any earlier use; the triangulation package not yet
+assert "jaxmesh.triangulation" not in sys.modules
+inside = threading.Event()
+
+class Stall:  # holds thread a inside the triangulation package's __init__ (at its cdt import) for 2 s
+    def find_spec(self, name, path=None, target=None):
+        if name == "jaxmesh.triangulation.cdt" and not inside.is_set():
+            inside.set()
+            time.sleep(2)
+        return None
+
+sys.meta_path.insert(0, Stall())
+errors = []
+
+def a():
+    try:
+        jaxmesh.delaunay(np.random.default_rng(0).random((30, 2)))
+    except Exception as e:
+        errors.append(("a", repr(e)))
+
+def b():
+    inside.wait(60)
+    try:
+        jaxmesh.voronoi(np.random.default_rng(0).random((30, 2)))
+    except Exception as e:
+        errors.append(("b", repr(e)))
+
+threads = [threading.Thread(target=f) for f in (a, b)]
+[t.start() for t in threads]
+[t.join(300) for t in threads]
+print(errors or "ok")
+"""
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="optimal/diagrams.py:185 imports jaxmesh.triangulation.points at call time; while another "
+                          "thread's first jaxmesh.delaunay runs triangulation/__init__ (-> cdt -> points), Python's "
+                          "module locks form a cycle (points <-> its package) and both threads get 'cannot import "
+                          "name delaunay from partially initialized module'. Fix: that import at module level, and "
+                          "jaxmesh/__init__.__getattr__'s lazy imports under one RLock")
+def test_first_use_from_two_threads_at_once():
+    """In a fresh process: thread a's first jaxmesh.delaunay imports the triangulation package while thread b's
+    jaxmesh.voronoi imports it from inside a call; both must work. (The interleaving is forced by a 2 s stall in
+    the package's import; unforced, 8 families' first calls from 8 threads at once failed the same way 3 runs of 3.)"""
+    r = subprocess.run([sys.executable, "-W", "ignore", "-c", _FIRST_IMPORTS_AT_ONCE], capture_output=True, text=True,
+                       timeout=TIMEOUT)
+    assert r.returncode == 0 and r.stdout.strip().endswith("ok"), (r.returncode, r.stdout[-2000:], r.stderr[-2000:])
