@@ -1,8 +1,10 @@
-"""Checks of the ASCII files jaxmesh reads through meshio (legacy VTK, Gmsh 2.x, MEDIT, VTU), before meshio reads them.
+"""Checks of the ASCII files jaxmesh reads through meshio (legacy VTK, Gmsh 2.x, MEDIT, VTU), to name the bad line.
 
 meshio parses these files with NumPy and reports damage as NumPy's errors (or a ``MemoryError`` for a header that
-claims 10^12 points, or nothing at all for a NaN or an index out of range), never with a line. These walks check
-what jaxmesh takes from the file (the points and the cells) line by line and raise a ``MeshError`` naming the line:
+claims 10^12 points, or nothing at all for a NaN or an index out of range), never with a line.
+:func:`check_counts` runs before meshio (cheap: the count lines only); :func:`check_text` runs when meshio or the
+conversion refused the file (so a valid file costs nothing more), checks what jaxmesh takes from the file (the
+points and the cells) and raises a ``MeshError`` naming the line:
 a count that the file cannot hold (every item takes at least a byte: refused before anything is allocated), a
 section with fewer or more items than its count, a token that is not a number, a coordinate that is not finite, a
 cell index outside the points. What they do not understand (binary sections, data arrays, other keywords) is left
@@ -26,10 +28,48 @@ _KEYWORD = re.compile(r"[A-Z][A-Z_]*")
 _INT = re.compile(r"[-+]?[0-9]+")
 
 
-def check_text(fmt: str, data: bytes) -> None:
-    """Check a ``vtk`` / ``gmsh`` / ``medit`` / ``vtu`` file's text (binary variants only for their counts)."""
+_COUNTS = {
+    "vtk": re.compile(rb"^[ \t]*(?:POINTS|CELLS|CELL_TYPES|POLYGONS|LINES|VERTICES|TRIANGLE_STRIPS|POINT_DATA|CELL_DATA)"
+                      rb"[ \t]+([0-9]+)(?:[ \t]+([0-9]+))?", re.M),
+    "gmsh": re.compile(rb"^\$(?:Nodes|Elements)[ \t]*\r?[\n\r]([ \t0-9]+)", re.M),
+    "medit": re.compile(rb"^[ \t]*(?:Vertices|Edges|Triangles|Quadrilaterals|Tetrahedra|Hexahedra|Prisms|Pyramids)[ \t]*"
+                        rb"(?:\r\n|\n|\r)?[ \t]*([0-9]+)", re.M | re.I),
+    "vtu": re.compile(rb'NumberOf\w+\s*=\s*"([0-9]+)"'),
+}
+
+
+def _line_of(data: bytes, pos: int) -> int:
+    return len(re.findall(rb"\r\n|\n|\r", data[:pos])) + 1
+
+
+def check_counts(fmt: str, data: bytes) -> None:
+    """The cheap check run before meshio: not empty, and no count the file cannot hold (each item takes at least
+    a byte), which meshio would try to allocate; the count's line is named."""
     if not data.strip():
         raise fail("empty file", 1)
+    for m in _COUNTS[fmt].finditer(data):
+        for g in range(1, (m.lastindex or 0) + 1):
+            for token in (m.group(g) or b"").split():
+                if int(token) > len(data):
+                    raise fail(f"a count of {int(token)} items; a file of {len(data)} bytes cannot hold them",
+                               _line_of(data, m.start(g)))
+
+
+def check_text(fmt: str, data: bytes, cause: BaseException | None = None) -> None:
+    """Check a ``vtk`` / ``gmsh`` / ``medit`` / ``vtu`` file's text (binary variants only for their counts).
+
+    Run when meshio (or the conversion) refused the file, to name the line; ``cause``, that refusal, is chained
+    to the ``MeshError`` raised (and nothing is raised when the walk finds nothing)."""
+    try:
+        _check_text(fmt, data)
+    except MeshError as e:
+        if cause is None:
+            raise
+        raise e from cause
+
+
+def _check_text(fmt: str, data: bytes) -> None:
+    check_counts(fmt, data)
     text = data.decode("latin-1")  # latin-1: no non-ASCII digit reads as a number
     if fmt != "vtu" and _ascii_text(fmt, text[:4096].splitlines()):
         try:

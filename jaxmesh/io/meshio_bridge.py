@@ -39,7 +39,7 @@ import numpy as np
 from ..errors import MeshError
 from ..mesh import TetMesh, TriMesh
 from ._common import atomic_path, fan_triangulate, pad_3d, read_bytes, reading
-from ._meshio_check import check_text
+from ._meshio_check import check_counts, check_text
 
 __all__ = ["from_meshio", "to_meshio", "read_meshio", "write_meshio", "MESHIO_FORMATS"]
 
@@ -187,11 +187,11 @@ def read_meshio(path, file_format: str, *, cell_type: str | None = None) -> TriM
     prints and calls ``sys.exit`` on a bad file), so any failure is a
     ``MeshError`` naming the file, carrying meshio's message, the line when an
     exception in the chain knows it (XML parse errors do), and the exception as
-    ``__cause__``; a missing file is a ``MeshError`` that is also a ``FileNotFoundError``. ASCII VTK,
-    Gmsh 2 (counts only for Gmsh 4), MEDIT and VTU files are first checked line by line
-    (:mod:`jaxmesh.io._meshio_check`: counts the file cannot hold, short sections, bad numbers, NaN,
-    indices out of range, each naming its line), and ASCII files with ``\\r`` line ends are read through a
-    copy with ``\\n`` ones (meshio splits lines on ``\\n``).
+    ``__cause__``; a missing file is a ``MeshError`` that is also a ``FileNotFoundError``. For VTK, Gmsh,
+    MEDIT and VTU files a count the file cannot hold is refused before meshio allocates it, and when meshio
+    or the conversion refuses an ASCII file it is walked line by line (:mod:`jaxmesh.io._meshio_check`:
+    short sections, bad numbers, NaN, indices out of range; Gmsh 4 only for its counts) to name the line.
+    ASCII files with ``\\r`` line ends are read through a copy with ``\\n`` ones (meshio splits on ``\\n``).
     """
     import meshio
 
@@ -200,17 +200,25 @@ def read_meshio(path, file_format: str, *, cell_type: str | None = None) -> TriM
     reader = getattr(meshio, file_format, None)
     if reader is None or not hasattr(reader, "read"):
         raise MeshError(f"meshio has no reader {file_format!r}")
-    if file_format in ("vtk", "gmsh", "medit", "vtu"):
+    checked = file_format in ("vtk", "gmsh", "medit", "vtu")
+    if checked:
         with reading(path, file_format):
-            check_text(file_format, data)
+            check_counts(file_format, data)  # empty files, counts the file cannot hold: before meshio allocates
     with reading(path, file_format), _plain_line_ends(path, file_format, data) as where:
         with _captured_stderr() as buf:
             try:
                 m = reader.read(where)
             except (Exception, SystemExit) as e:  # noqa: BLE001  (meshio's and NumPy's errors, as a MeshError)
+                if checked:
+                    check_text(file_format, data, cause=e)  # the line-by-line walk names the line
                 line, why = _reason(e)
                 raise MeshError(f"meshio cannot read it as {file_format}: {why}{_said(buf)}", path=path, line=line) from e
-        return from_meshio(m, cell_type=cell_type)
+        try:
+            return from_meshio(m, cell_type=cell_type)
+        except MeshError as e:  # a NaN, an index out of range, ...: name the line when the walk finds it
+            if checked:
+                check_text(file_format, data, cause=e)
+            raise
 
 
 @contextlib.contextmanager
