@@ -63,7 +63,7 @@ def read_obj(path) -> TriMesh:
                 raise fail(f"expected an OBJ statement, got {raw.strip()!r}", lineno)
             # any other statement (texture, normals, groups, materials, ...) carries no geometry
         if not any(raw.split("#", 1)[0].strip() for raw in lines):
-            raise fail("empty file (no OBJ statements)", 1)
+            raise fail("empty file: no OBJ statements, so no vertices and no cells", 1)
         points = _floats(verts, lines)
         bad = first_nonfinite(points)
         if bad is not None:
