@@ -1,0 +1,200 @@
+"""Minimal failures found by benchmarks/fuzz.py (issue 23 part 2), kept as regression tests, and checks
+that the fuzzer's exact validators and its worker pool catch what they are meant to catch.
+
+Each regression case is the shrunk input of a finding (benchmarks/fuzz_shrink.py), checked by the same
+independent validator (benchmarks/fuzz_validators.py: Python integers, no jaxmesh predicate). A case
+whose bug lives in a module this file's owner does not own is ``xfail(strict=True)`` with the owner's
+module in the reason: it turns into a failure (XPASS) the day it is fixed, so the mark is then removed.
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+
+import fuzz_ops  # noqa: E402
+import fuzz_validators as fv  # noqa: E402
+import fuzz_validators_3d as fv3  # noqa: E402
+from fuzz_cases import FAMILIES, _cube, grid_patch, make_case  # noqa: E402
+
+import jaxmesh  # noqa: E402
+
+SQUARE = np.array([[0, 0], [4, 0], [4, 4], [0, 4], [1, 1], [2, 1], [2, 2], [1, 2]], float)
+SQUARE_SEGS = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4]])
+
+
+def run(case):
+    case = dict({"expect": "valid", "rings": None, "holes": [], "split": False}, **case)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return fuzz_ops.run_case(case)
+
+
+# --------------------------------------------------------------------------- the validators catch faults
+
+
+def test_exact_predicates_agree_with_fractions_at_every_scale():
+    from fractions import Fraction
+
+    pts = np.array([[0.1, 0.2], [0.7, 0.3], [0.4, 0.9], [0.5, 0.5]])
+    for s in (1.0, 2.0 ** 600, 2.0 ** -1060, 1e300, 1e-300):
+        q = pts * s
+        P, k = fv.to_ints(q)
+        F = [[Fraction(x) for x in row] for row in q]
+        d = [[F[i][0] - F[3][0], F[i][1] - F[3][1]] for i in range(3)]
+        lifted = [r + [r[0] ** 2 + r[1] ** 2] for r in d]
+        det = sum(lifted[0][j] * (lifted[1][(j + 1) % 3] * lifted[2][(j + 2) % 3]
+                                  - lifted[1][(j + 2) % 3] * lifted[2][(j + 1) % 3]) for j in range(3))
+        assert np.sign(fv.incircle(*P)) == np.sign(det)
+        o = (F[1][0] - F[0][0]) * (F[2][1] - F[0][1]) - (F[1][1] - F[0][1]) * (F[2][0] - F[0][0])
+        assert np.sign(fv.orient2d(*P[:3])) == np.sign(o)
+
+
+def test_delaunay_validator_rejects_a_missing_a_flipped_and_a_non_delaunay_triangle():
+    rng = np.random.default_rng(0)
+    p = rng.random((30, 2))
+    t = jaxmesh.delaunay(p)
+    assert fv.check_delaunay2d(p, t) == []
+    assert fv.check_delaunay2d(p, t[1:])  # a hole in the hull
+    assert fv.check_delaunay2d(p, np.r_[t[:1, ::-1], t[1:]])  # one clockwise triangle
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, -0.1]])
+    good = jaxmesh.delaunay(square)
+    assert fv.check_delaunay2d(square, good) == []
+    bad = np.array([[4, 1, 2], [0, 4, 2], [0, 2, 3]])  # 4-2 is not locally Delaunay (0 in the circle of 4,1,2)
+    assert any("Delaunay" in x for x in fv.check_delaunay2d(square, bad))
+
+
+def test_cdt_validator_rejects_a_missing_segment_and_a_wrong_domain():
+    mesh, info = jaxmesh.triangulate(SQUARE, SQUARE_SEGS, holes=[[1.5, 1.5]], return_info=True)
+    rings = [[(1, [0, 1, 2, 3]), (-1, [4, 5, 6, 7])]]
+    assert fv.check_cdt(SQUARE, SQUARE_SEGS, [[1.5, 1.5]], mesh, info, split=False, rings=rings) == []
+    full = jaxmesh.triangulate(SQUARE, SQUARE_SEGS)  # the hole kept: area 16, not 15
+    assert fv.check_cdt(SQUARE, SQUARE_SEGS, None, full, None, split=False, rings=rings)
+    plain = jaxmesh.delaunay(np.r_[SQUARE, [[3, 3.5]]])  # a segment 4-6 the triangulation may not have
+    extra = np.r_[SQUARE_SEGS, [[4, 6]]]
+    m = jaxmesh.TriMesh(np.r_[SQUARE, [[3, 3.5]]], plain)
+    diag = fv.check_cdt(np.r_[SQUARE, [[3, 3.5]]], extra, None, m, None, split=False)
+    assert diag == [] or any("segment" in x or "Delaunay" in x for x in diag)
+
+
+def test_tet_validator_rejects_a_missing_tet_and_checks_insphere():
+    rng = np.random.default_rng(1)
+    p = rng.random((25, 3))
+    t = jaxmesh.delaunay(p)
+    assert fv3.check_delaunay3d(p, t) == []
+    assert fv3.check_delaunay3d(p, t[1:])
+    assert fv.insphere((0, 0, 0), (2, 0, 0), (0, 2, 0), (0, 0, 2), (1, 1, 1)) > 0  # the centre
+    assert fv.insphere((0, 0, 0), (2, 0, 0), (0, 2, 0), (0, 0, 2), (9, 9, 9)) < 0
+
+
+def test_surface_validator_rejects_non_manifold_and_flipped_faces():
+    v, f = grid_patch(2)
+    assert fv3.check_surface(v, f, v, f, keep_topology=True) == []
+    assert fv3.check_surface(v, f, v, np.r_[f[:1, ::-1], f[1:]], keep_topology=True)
+    assert fv3.check_surface(v, f, np.r_[v, [[1, 1, 1]]], np.r_[f, [[0, 3, 9]]], keep_topology=False)
+
+
+def test_every_family_makes_reproducible_json_cases():
+    import json
+
+    for fam in FAMILIES:
+        for i in range(20):
+            a, b = make_case(fam, 7, i), make_case(fam, 7, i)
+            assert json.dumps(a) == json.dumps(b)
+
+
+def test_the_pool_reports_a_hang_and_a_crash_and_goes_on():
+    import fuzz
+
+    pool = fuzz.Pool("delaunay2d", 1, 5.0, warm=False)
+    c0 = {"op": "selftest_ok", "expect": "valid", "case": 0}
+    cases = [c0, dict(c0, op="selftest_sleep", case=1), dict(c0, op="selftest_abort", case=2), dict(c0, case=3)]
+    try:
+        got = {c["case"]: r["outcome"] for c, r in pool.run(cases)}
+    finally:
+        pool.close()
+    assert got == {0: "ok", 1: "hang", 2: "crash", 3: "ok"}
+
+
+# --------------------------------------------------------------------------- regressions (fixed)
+
+
+@pytest.mark.parametrize("scale", [2.0 ** 500, 2.0 ** -500, 1e300, 2.0 ** 1000, 1e-300])
+def test_voronoi_far_from_unit_scale(scale):
+    # fuzz weighted/voronoi (before 8ac32eb): 3 sites at 1e300 gave no cells; at 2**-500 cells nearer other sites
+    rng = np.random.default_rng(3)
+    assert run({"op": "voronoi", "points": (rng.random((10, 2)) * scale).tolist()})["outcome"] == "ok"
+    assert run({"op": "voronoi", "points": (np.array([[0, 0], [1, 0], [0, 1.0]]) * scale).tolist()})["outcome"] == "ok"
+
+
+@pytest.mark.parametrize("scale", [1.0, 2.0 ** 500, 2.0 ** -500, 2.0 ** -1060, 1e300])
+def test_delaunay_of_a_perturbed_grid_at_every_scale(scale):
+    g = np.stack(np.meshgrid(np.arange(5), np.arange(5), indexing="ij"), -1).reshape(-1, 2).astype(float)
+    g = g + np.random.default_rng(0).integers(-2, 3, g.shape) * 2.0 ** -40
+    assert run({"op": "delaunay", "points": (g * scale).tolist()})["outcome"] == "ok"
+
+
+# --------------------------------------------------------------------------- regressions (open)
+
+T_JUNCTION = {"op": "cdt", "split": True,
+              "vertices": [[4.0, 2.0], [1.0, 3.0], [1.0, 0.0], [3.0, 4.0], [3.0, 1.0], [4.0, 0.0]],
+              "segments": [[5, 1], [2, 0], [3, 4]]}
+
+
+@pytest.mark.xfail(strict=True, reason="triangulation/cdt.py split_intersections: segment (4,0)-(1,3) passes "
+                   "exactly through vertex (3,1) (a T with segment (3,4)-(3,1)) but its output pieces go "
+                   "(4,0)-(2.8,1.2)-(1,3) through the rounded crossing with (1,0)-(4,2), missing the vertex")
+def test_split_intersections_keeps_a_vertex_on_a_crossed_segment():
+    assert run(T_JUNCTION)["outcome"] == "ok"
+
+
+@pytest.mark.xfail(strict=True, reason="tetrahedra/meshing.py: the enclosed-volume check is in floats, so a unit "
+                   "cube scaled by 1e-300 (volume 0) or 2**1000 (nan) is refused as 'encloses no measurable volume'")
+@pytest.mark.parametrize("scale", [1e-300, 2.0 ** -540, 2.0 ** 500, 2.0 ** 1000])
+def test_tetrahedralize_a_cube_far_from_unit_scale(scale):
+    v, f = _cube(None)
+    assert run({"op": "tetrahedralize", "points": (v * scale).tolist(), "faces": f.tolist()})["outcome"] == "ok"
+
+
+PLANAR = [[0, 0], [1, 0], [0, 1], [1, 1], [0.4, 0.3], [0.6, 0.7]]
+
+
+@pytest.mark.xfail(strict=True, reason="improvement (2D): the default target size underflows to 0 (2**-540, "
+                   "1e-300) or overflows to nan (1e300): MeshError 'target size ... is not a positive finite number'")
+@pytest.mark.parametrize("scale", [2.0 ** -540, 1e-300, 1e300])
+def test_improve_planar_far_from_unit_scale(scale):
+    assert run({"op": "improve2d", "points": (np.array(PLANAR) * scale).tolist()})["outcome"] == "ok"
+
+
+@pytest.mark.xfail(strict=True, reason="smoothing (2D): ODT at 1e300 / 2**1000 returns non-finite points; "
+                   "ODT and Laplace at 2**-500 and 1e300 lower the worst angle (26.6 -> 0.31 / 19.9 degrees) "
+                   "despite keep_worst")
+@pytest.mark.parametrize("method,scale", [("odt", 1e300), ("odt", 2.0 ** -500), ("laplace", 1e300),
+                                          ("laplace", 2.0 ** -500)])
+def test_smooth_planar_far_from_unit_scale(method, scale):
+    case = {"op": "smooth2d", "points": (np.array(PLANAR) * scale).tolist(), "method": method}
+    assert run(case)["outcome"] == "ok"
+
+
+@pytest.mark.xfail(strict=True, reason="remeshing: a flat 2x2 grid patch scaled by 2**500 raises "
+                   "'OverflowError: cannot convert float infinity to integer'; by 1e300 or 2**-500 a RemeshError "
+                   "'face 0 has zero area' for faces of positive area")
+@pytest.mark.parametrize("scale", [2.0 ** 500, 1e300, 2.0 ** -500])
+def test_remesh_a_patch_far_from_unit_scale(scale):
+    v, f = grid_patch(2)
+    case = {"op": "remesh", "points": (v * scale).tolist(), "faces": f.tolist(), "manifold": True}
+    assert run(case)["outcome"] == "ok"
+
+
+def test_simplify_a_patch_far_from_unit_scale():
+    v, f = grid_patch(2)
+    for scale in (2.0 ** 500, 1e300, 2.0 ** -500):
+        case = {"op": "simplify", "points": (v * scale).tolist(), "faces": f.tolist(), "manifold": True,
+                "target": 0.5}
+        assert run(case)["outcome"] == "ok"
