@@ -15,14 +15,13 @@ warning). :func:`write_stl` writes normals computed from the vertex order, and
 
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np
 
 from ..errors import MeshError
 from ..mesh import TriMesh, as_index_array, as_points, points_cells, unpack
-from ._common import atomic_open, clean_faces, fail, pad_3d, read_bytes, reading
+from ._common import atomic_open, clean_faces, fail, first_nonfinite, pad_3d, read_bytes, reading
 
 __all__ = ["read_stl", "write_stl", "facet_matrices", "facet_normals"]
 
@@ -144,6 +143,7 @@ def _parse_ascii(data: bytes):
     """State machine over ``solid / facet normal / outer loop / vertex x3 / endloop / endfacet / endsolid``."""
     text = data.decode("latin-1")  # names may hold any byte; numbers are checked token by token
     corners: list[list[float]] = []
+    vertex_lines: list[int] = []
     normals: list[list[float]] = []
     state = "solid"  # what is expected next
     n_vertex = 0
@@ -181,8 +181,7 @@ def _parse_ascii(data: bytes):
             if n_vertex == 3:
                 raise fail(f"facet {len(normals) - 1} has more than 3 vertices", lineno)
             corners.append(_floats(tok[1:4], lineno, raw))
-            if not all(math.isfinite(x) for x in corners[-1]):
-                raise fail(f"vertex {raw.strip()!r} is not finite", lineno)
+            vertex_lines.append(lineno)
             n_vertex += 1
         elif state == "endfacet":
             if key != "endfacet":
@@ -192,8 +191,11 @@ def _parse_ascii(data: bytes):
         raise fail(f"file ends inside facet {len(normals) - 1} (expected {state!r})", last)
     if last == 0:
         raise fail("empty file", 1)
-    c = np.array(corners, dtype=np.float64).reshape(-1, 3, 3)
-    return c, np.array(normals, dtype=np.float64).reshape(-1, 3)
+    c = np.array(corners, dtype=np.float64).reshape(-1, 3)
+    bad = first_nonfinite(c)
+    if bad is not None:
+        raise fail(f"vertex {' '.join(map(repr, c[bad].tolist()))} is not finite", vertex_lines[bad])
+    return c.reshape(-1, 3, 3), np.array(normals, dtype=np.float64).reshape(-1, 3)
 
 
 def _floats(tokens, lineno: int, raw: str) -> list[float]:
