@@ -32,10 +32,14 @@ copied by ``fork``. That is JAX's limit (it warns: "os.fork() was called ...
 JAX is multithreaded, so this will likely lead to a deadlock"). Worker pools
 that call jaxmesh's JAX functions (smooth, simplify, scan_to_mesh, the quality
 measures) after the parent ran JAX need the ``forkserver`` or ``spawn`` start
-method; the numba-only ones (delaunay, triangulate, refine, closest_points,
-surface_distance) work in forked children whatever the parent ran
-(:mod:`jaxmesh._numba`), and since ``import jaxmesh`` no longer imports JAX, a
-parent that only used those leaves its children free to use JAX.
+method; the numba-only ones (delaunay 2D and 3D, triangulate, refine,
+tetrahedralize, improve, simplify, remesh, subdivide, optimal_triangulation,
+weighted_delaunay, voronoi, quadtree_mesh, closest_points, surface_distance,
+read / write) work in forked children whatever the parent ran
+(:mod:`jaxmesh._numba`; ``tests/test_concurrency.py``), and since ``import
+jaxmesh`` no longer imports JAX, a parent that only used those leaves its
+children free to use JAX. One exception: a :class:`~jaxmesh.MeshBatch` holds JAX
+arrays, so building one (``delaunay`` of a batch included) starts JAX's backend.
 
 Persistent compilation cache
 ----------------------------
