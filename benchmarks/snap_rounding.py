@@ -222,6 +222,54 @@ def overhead(before, repeat: int, min_time: float, with_triangle: bool) -> list[
     return rows
 
 
+def _triangle_child(conn, tin):
+    import triangle
+
+    try:
+        out = triangle.triangulate(tin, "p")
+        conn.send(("ok", out["vertices"], out["triangles"], out.get("segments", np.zeros((0, 2), np.int64))))
+    except Exception as e:  # noqa: BLE001 - reported to the parent
+        conn.send(("error", str(e)[:200]))
+
+
+def triangle_fuzz(count: int, seeds, time_limit: float) -> dict:
+    """Triangle's ``-p`` on the fuzz cases (duplicate-free vertices and segments), each in a forked child with
+    a time limit (Triangle can fail, hang or exit on these inputs): errors, hangs, and outputs
+    with a triangle not ccw or two segments crossing (exact orient2d)."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("fork")
+    rec = {"cases": 0, "errors": [], "hangs": [], "died": [], "invalid": []}
+    for seed in sorted(set(range(count)) | set(seeds)):
+        P, S = grid_case(seed)
+        if len(S) == 0:
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            tin = triangle_input(jaxmesh.PSLG(P, S))
+        tin["segments"] = np.unique(np.sort(tin["segments"], 1), axis=0)  # repeats made Triangle fail 2x as often
+        rec["cases"] += 1
+        here, there = ctx.Pipe(duplex=False)
+        child = ctx.Process(target=_triangle_child, args=(there, tin))
+        child.start()
+        there.close()
+        got = here.recv() if here.poll(time_limit) else None
+        child.join(0.5)
+        if child.is_alive():
+            child.kill()
+            child.join()
+        if got is None:
+            (rec["hangs"] if child.exitcode in (None, -9) else rec["died"]).append(seed)
+        elif got[0] == "error":
+            rec["errors"].append(seed)
+        else:
+            V, T, seg = got[1], got[2], got[3]
+            ccw = len(T) == 0 or bool((orient2d_array(V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]) > 0).all())
+            if not ccw or crossing_pairs(V, np.asarray(seg, np.int64).reshape(-1, 2)):
+                rec["invalid"].append(seed)
+    return rec
+
+
 def markdown(rec: dict) -> str:
     lines = heading("Snap rounding: crossing segments always resolved (issue 23, 1b)",
                     f"before = `{rec['before']}`'s cdt.py on the current kernels, after = this checkout; "
@@ -246,6 +294,12 @@ def markdown(rec: dict) -> str:
                      f"{1e3 * r['forced_snap_s']:.0f} ({r['forced_snap_moved']}, "
                      f"{r['forced_snap_max_displacement']:.2g}"
                      f"{', valid' if r['forced_snap_valid'] else ', INVALID'}) |")
+    t = rec.get("triangle_fuzz")
+    if t:
+        lines += ["", f"Triangle `-p` on {t['cases']:,} of the fuzz cases (the first ones and every case that needed "
+                  f"snap rounding; duplicate-free vertices and segments, a forked child each, {t['time_limit']:g} s limit): "
+                  f"{len(t['errors'])} errors, {len(t['hangs'])} hangs, {len(t['died'])} exits, "
+                  f"{len(t['invalid'])} invalid outputs (errors on {t['errors'][:8]}, hangs on {t['hangs'][:8]})."]
     return "\n".join(lines) + "\n"
 
 
@@ -255,6 +309,8 @@ def main(argv=None) -> int:
     ap.add_argument("--before", default="35d358e", help="revision whose cdt.py is 'before'")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--min-time", type=float, default=0.3)
+    ap.add_argument("--triangle-cases", type=int, default=400, help="fuzz cases given to Triangle (0: none)")
+    ap.add_argument("--triangle-time-limit", type=float, default=5.0)
     args = ap.parse_args(argv)
     before = load_before(args.before)
     warm_up(before)
@@ -264,7 +320,12 @@ def main(argv=None) -> int:
         f = rec["fuzz"][-1]
         print(f"{count} cases: before {len(f['before_failures'])} failures, after {len(f['after_failures'])} "
               f"(+{len(f['after_invalid'])} invalid)", file=sys.stderr)
-    rec["overhead"] = overhead(before, args.repeat, args.min_time, require("triangle", "snap_rounding.py"))
+    has_triangle = require("triangle", "snap_rounding.py")
+    rec["overhead"] = overhead(before, args.repeat, args.min_time, has_triangle)
+    if has_triangle and args.triangle_cases:
+        snapped = sorted({c["seed"] for f in rec["fuzz"] for c in f["snapped"]})
+        rec["triangle_fuzz"] = triangle_fuzz(args.triangle_cases, snapped, args.triangle_time_limit)
+        rec["triangle_fuzz"]["time_limit"] = args.triangle_time_limit
     from _common import now
     rec["date"] = now()
     rec["machine"] = machine_info()
