@@ -35,6 +35,20 @@ sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]])
 seg = np.array([[0, 1], [1, 2], [2, 3], [3, 0]])
 """
 
+BOX = """
+v = np.array([[x, y, z] for x in (0, 1.0) for y in (0, 1.0) for z in (0, 1.0)])
+quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+f = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+"""
+
+ICOSPHERE = """
+import trimesh
+_s = trimesh.creation.icosphere(subdivisions={})
+V, F = np.asarray(_s.vertices, float), np.asarray(_s.faces, np.int64)
+_t = trimesh.creation.icosphere(subdivisions=3)
+_small = (np.asarray(_t.vertices, float), np.asarray(_t.faces, np.int64))
+"""
+
 #: name -> (setup and warm-up code, the long call). Each long call needs well over 10 s unloaded.
 #: "idle" (a sleep after the same set-up) is the floor: the interpreter's own exit after a KeyboardInterrupt.
 OPERATIONS = {
@@ -43,10 +57,23 @@ OPERATIONS = {
                     "jaxmesh.triangulate(sq, seg, max_area=4e-8, min_angle=30)"),
     "refine": (SQUARE + "m0 = jaxmesh.triangulate(sq, seg)\njaxmesh.refine(m0, max_area=1e-3, min_angle=30)",
                "jaxmesh.refine(m0, max_area=4e-8, min_angle=30)"),
+    "tetrahedralize": (BOX + "jaxmesh.tetrahedralize((v, f), max_volume=3e-4, improve=False)",
+                       "jaxmesh.tetrahedralize((v, f), max_volume=1e-7, improve=False)"),
+    "delaunay_3d": ("from jaxmesh.tetrahedra.delaunay import delaunay_3d\n"
+                    "p = np.random.default_rng(0).random((3_000_000, 3))\ndelaunay_3d(p[:5000])",
+                    "delaunay_3d(p)"),
+    "simplify": (ICOSPHERE.format(8) + "jaxmesh.simplify(*_small, 50)",
+                 "jaxmesh.simplify(V, F, 1000)"),
+    "remesh": (ICOSPHERE.format(6) + "jaxmesh.remesh(_small, iterations=2)",
+               "jaxmesh.remesh((V, F), target_length=0.005, iterations=100)"),
+    "smooth": (SQUARE + "m = jaxmesh.triangulate(sq, seg, max_area=2e-6)\n"
+               "jaxmesh.smooth(jaxmesh.triangulate(sq, seg, max_area=1e-3), iterations=3)",
+               "jaxmesh.smooth(m, method='laplace', iterations=100_000, tol=0)"),
 }
 
 CHILD = """
-import sys, time
+import signal, sys, time
+signal.signal(signal.SIGINT, signal.default_int_handler)  # a background job inherits SIGINT ignored
 import numpy as np
 import jaxmesh
 {setup}
@@ -93,7 +120,7 @@ def trial(op: str, delay: float, pythonpath: str, cap: float) -> dict:
     out = child.stdout.read()
     raised = [float(w.split()[1]) - sent for w in err.splitlines() if w.startswith("RAISED ")]
     return {"op": op, "delay": delay, "latency_s": latency, "raise_s": raised[0] if raised else None,
-            "killed_at_cap": killed,
+            "stderr_tail": None if raised else err[-4000:], "killed_at_cap": killed,
             "keyboard_interrupt": "KeyboardInterrupt" in err, "finished": "FINISHED" in out,
             "returncode": child.returncode}
 

@@ -15,11 +15,47 @@ from __future__ import annotations
 
 import math
 import numbers
+import signal
+import threading
 import time
 
 from .errors import MeshError
 
-__all__ = ["Deadline", "TIME_LIMIT", "check_time_limit"]
+__all__ = ["Deadline", "TIME_LIMIT", "check_time_limit", "check_interrupt", "watch_interrupts"]
+
+# A KeyboardInterrupt that Python raises while it runs a garbage-collector callback or a finalizer
+# is printed ("Exception ignored in: <function _xla_gc_callback ...>") and dropped: JAX registers
+# such a callback, and a Python-heavy step (dicts of a million edges) collects often, so a Ctrl-C
+# was lost in about one try of three in tetrahedralize. The SIGINT handler below is Python's own
+# (it raises KeyboardInterrupt) and also records the signal; check_interrupt() between chunks
+# raises it again when it was dropped.
+_PENDING = threading.Event()
+
+
+def _recording_int_handler(signum, frame):
+    _PENDING.set()
+    raise KeyboardInterrupt
+
+
+def watch_interrupts() -> None:
+    """Record SIGINTs from now on (see the module notes), where Python's default handler is in place
+    and this is the main thread (a handler of the caller's own is left alone); forget any earlier one."""
+    _PENDING.clear()
+    if threading.current_thread() is not threading.main_thread():
+        return
+    try:
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            signal.signal(signal.SIGINT, _recording_int_handler)
+    except (ValueError, OSError):  # pragma: no cover - no signals here (an embedded interpreter)
+        pass
+
+
+def check_interrupt() -> None:
+    """Raise the KeyboardInterrupt of a SIGINT that arrived since :func:`watch_interrupts` (it was
+    raised then, and is raised again here in case Python dropped it)."""
+    if _PENDING.is_set():
+        _PENDING.clear()
+        raise KeyboardInterrupt
 
 #: The status (or stop reason) of a run ended by its ``time_limit``.
 TIME_LIMIT = "time_limit"
@@ -46,9 +82,12 @@ class Deadline:
         self.limit = check_time_limit(time_limit, where)
         self.end = math.inf if self.limit is None else time.monotonic() + self.limit
         self.hit = False
+        watch_interrupts()
 
     def expired(self) -> bool:
-        """True (and remembered in :attr:`hit`) once the limit has passed."""
+        """True (and remembered in :attr:`hit`) once the limit has passed; raises the KeyboardInterrupt
+        of a Ctrl-C since the start (:func:`check_interrupt`)."""
+        check_interrupt()
         if self.end == math.inf:
             return False
         if time.monotonic() >= self.end:

@@ -9,6 +9,7 @@ beyond that cap, which only tells a chunked kernel from one that runs to its end
 from __future__ import annotations
 
 import _thread
+import signal
 import threading
 import time
 
@@ -33,6 +34,8 @@ def interrupted(call, delay: float = 0.5) -> float:
         sent.append(time.monotonic())
         _thread.interrupt_main()
 
+    # Python's own handler, also where SIGINT came in ignored (a background job's)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(delay, fire)
     timer.start()
     try:
@@ -42,6 +45,7 @@ def interrupted(call, delay: float = 0.5) -> float:
     finally:
         timer.cancel()
         timer.join()
+        signal.signal(signal.SIGINT, previous)
     pytest.fail("the call ended before the interrupt")
 
 
@@ -85,3 +89,31 @@ def test_refine_with_a_sizing_function_is_interrupted():
     assert interrupted(lambda: jaxmesh.refine(mesh, size=size, min_angle=20)) < CAP
     out = jaxmesh.refine(mesh, size=lambda p: np.full(len(p), 0.05), min_angle=20)
     assert len(out.triangles) > 100
+
+
+def box_surface():
+    v = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    return v, np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))], np.int64)
+
+
+def test_tetrahedralize_is_interrupted_and_leaves_its_input():
+    v, f = box_surface()
+    v0, f0 = v.copy(), f.copy()
+    small = jaxmesh.tetrahedralize((v, f), max_volume=1e-2, improve=False)
+    # every kernel of the long call compiled first: a KeyboardInterrupt that lands in a finalizer
+    # run by numba's compiler is swallowed by Python ("Exception ignored in ...")
+    jaxmesh.tetrahedralize((v, f), max_volume=3e-4, improve=False)
+    assert interrupted(lambda: jaxmesh.tetrahedralize((v, f), max_volume=1e-7, improve=False), delay=1.0) < CAP
+    assert np.array_equal(v, v0) and np.array_equal(f, f0)
+    again = jaxmesh.tetrahedralize((v, f), max_volume=1e-2, improve=False)
+    assert np.array_equal(again.points, small.points) and np.array_equal(again.tets, small.tets)
+
+
+def test_delaunay_3d_is_interrupted():
+    from jaxmesh.tetrahedra.delaunay import delaunay_3d
+
+    p = np.random.default_rng(0).random((2_000_000, 3))
+    small = delaunay_3d(p[:1000])
+    assert interrupted(lambda: delaunay_3d(p), delay=1.0) < CAP
+    assert np.array_equal(delaunay_3d(p[:1000]), small)

@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import distance as _distance
+from .._interrupt import TIME_LIMIT, Deadline
 from ..errors import MeshError
 from ..mesh import TriMesh, as_given, as_index_array, as_points
 from .._kernels import tri_intersections as _tri_ix
@@ -74,6 +75,8 @@ class RemeshInfo:
         predicates), when ``check_intersections``; a warning names them if the input has none. None when
         not checked.
     times: seconds per stage.
+    stop_reason: "iterations" (all of them ran) or "time_limit" (``time_limit`` passed: the
+        iterations done so far, then the small-angle mending, no polishing rounds).
     """
 
     target_length: float
@@ -88,6 +91,7 @@ class RemeshInfo:
     capped: tuple
     self_intersections: int | None
     times: dict
+    stop_reason: str = "iterations"
 
 
 class _Arrays:
@@ -256,7 +260,8 @@ def _check_lengths(target_length, min_length, max_length, mean_edge):
 
 def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, min_length=None, max_length=None,
            feature_angle=None, features=None, boundary: str = "keep", iterations: int = 10, project: bool = True,
-           check_intersections: bool = True, progress: bool = False, return_info: bool = False):
+           check_intersections: bool = True, progress: bool = False, time_limit: float | None = None,
+           return_info: bool = False):
     """Remesh a triangle surface to near-equilateral triangles of a target edge length.
 
     mesh: a :class:`~jaxmesh.TriMesh` (3D or planar points) or a ``(points, faces)`` pair; a manifold
@@ -282,6 +287,10 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
     check_intersections: test the output for self-intersections with exact predicates (about a quarter
         of the time of a 10-iteration run) and warn when it has some and the input has none.
     progress: a tqdm bar over the iterations.
+    time_limit: seconds (None: no limit), checked before each iteration: once passed, the
+        iterations stop, the small-angle faces are mended and the surface is returned (every
+        step keeps it valid), ``info.stop_reason == "time_limit"``. Ctrl-C (KeyboardInterrupt)
+        is raised between the passes of an iteration; the input is never modified.
     return_info: also return a :class:`RemeshInfo`.
 
     Returns what it was given (a TriMesh, or ``(points, faces)``), with the info appended on request
@@ -293,6 +302,7 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
     """
     times = {}
     t0 = time.perf_counter()
+    deadline = Deadline(time_limit)
     points, faces, given = _input(mesh)
     inp = _validate(points, faces)
     P, f, dim = inp.P, inp.f, inp.dim
@@ -318,7 +328,7 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
     A.face_normals = inp.FN
     A.tol2 = float(tolerance) ** 2 if tolerance is not None else -1.0
     times["setup"] = time.perf_counter() - t0
-    stats, capped = _run(A, bvh, P, f, S0 if adaptive else None, int(iterations), progress, times)
+    stats, capped = _run(A, bvh, P, f, S0 if adaptive else None, int(iterations), progress, times, deadline)
     t1 = time.perf_counter()
     Vout, Fout = _compact(A)
     times["output"] = time.perf_counter() - t1
@@ -341,7 +351,7 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
         iterations=len(stats[0]), splits=tuple(stats[0]), collapses=tuple(stats[1]), flips=tuple(stats[2]),
         reverted=tuple(stats[3]), n_features=int(np.sum((E == 1) & ((T < 0) | (np.arange(len(E)) < T)))),
         n_corners=int(np.sum((VT == 2) & (VH >= 0))), hausdorff=haus, capped=tuple(capped), self_intersections=n_ix,
-        times=times)
+        times=times, stop_reason=TIME_LIMIT if deadline.hit else "iterations")
     return as_given(given, TriMesh(Vout, Fout), info, return_info)
 
 
@@ -356,7 +366,7 @@ def _self_intersections(Vout, Fout, P, f) -> int:
     return int(len(pairs))
 
 
-def _run(A, bvh, P, f, S_in, iterations, progress, times):
+def _run(A, bvh, P, f, S_in, iterations, progress, times, deadline):
     cos_turn = math.cos(math.radians(MAX_TURN))
     stats = ([], [], [], [])
     capped = []
@@ -368,6 +378,8 @@ def _run(A, bvh, P, f, S_in, iterations, progress, times):
 
         steps = tqdm(steps, desc="remesh", unit="it")
     for _ in steps:
+        if deadline.expired():
+            break
         splits = _split(A, capped, times)
         t = time.perf_counter()
         c, status = K.collapse_pass(A.F, A.T, A.E, A.VH, A.VT, A.V, A.S, A.RN, A.alive, A.nf, A.nv, 0.8, 4.0 / 3.0,
@@ -389,6 +401,12 @@ def _run(A, bvh, P, f, S_in, iterations, progress, times):
         rev = _place(A, bvh, P, f, S_in, old, new, cos_turn, times)
         for lst, x in zip(stats, (splits, c, fl, rev)):
             lst.append(int(x))
+    if deadline.hit:  # polishing and the adaptive clean-up split are skipped; mending is kept
+        t = time.perf_counter()
+        if stats[0]:
+            _mend(A, bvh, P, f, S_in, cos_turn, capped)
+        times["mend"] = time.perf_counter() - t
+        return stats, capped
     for _ in range(_POLISH if iterations else 0):
         fl, status = K.flip_pass(A.F, A.T, A.E, A.VH, A.V, A.RN, A.alive, A.nf, cos_turn, _OPS_PER_FACE * A.nf + 1000,
                                  A.tol2)

@@ -33,6 +33,7 @@ import time
 
 import numpy as np
 
+from .._interrupt import TIME_LIMIT, Deadline
 from ..errors import MeshError
 from ..mesh import TriMesh, as_given, as_index_array, as_points, trusted, unpack
 from .._kernels.bvh import morton_codes
@@ -48,6 +49,12 @@ __all__ = ["simplify", "SimplifyInfo"]
 #: A round collapses at most max(ROUND_MIN, live faces // ROUND_DIV) edges.
 ROUND_DIV = 64
 ROUND_MIN = 16
+#: Faces removed per numba call at most (more by the last round of a call): between calls the
+#: progress bar moves, the time limit is checked and Ctrl-C is raised (numba kernels do not see
+#: signals). Calls end between rounds, whose state is all in arrays: any chunk gives the same result.
+CHUNK_FACES = 200_000
+#: The driver's status when the time limit ended the run (no kernel status).
+S_TIME = -1
 #: Cap on rounds (each collapses at least one edge or ends the run).
 MAX_ROUNDS = 1_000_000
 
@@ -66,8 +73,8 @@ class SimplifyInfo:
         error divided by the merged weight, square-rooted), in input length units.
     max_cost: the largest quadric cost applied (normalised units: the mesh is scaled
         to a unit bounding box inside).
-    reason: why it stopped: "target faces", "target error" or "no valid collapse
-        left" (every remaining edge fails a check or is held).
+    reason: why it stopped: "target faces", "target error", "no valid collapse
+        left" (every remaining edge fails a check or is held) or "time_limit".
     rejected: candidates refused by the link condition ("link") and by the flip /
         shape checks ("geometry"), queue entries dropped as out of date ("stale"; and
         "scanned": entries the queue sorted in from its buckets), and candidates queued again
@@ -332,6 +339,7 @@ def simplify(
     min_quality: float = 0.02,
     shape_threshold: float = 0.3,
     progress: bool = False,
+    time_limit: float | None = None,
     return_info: bool = False,
 ):
     """Simplify a triangle surface by quadric-error edge collapse.
@@ -379,6 +387,10 @@ def simplify(
         shaped collapses of similar cost go first (vcglib's quality threshold, as
         in MeshLab's quadric edge collapse); 0 turns it off.
     progress: a tqdm bar over the faces removed.
+    time_limit: seconds (None: no limit), checked between rounds of collapses (every
+        :data:`CHUNK_FACES` faces or fewer): once passed, the surface reached is returned
+        (every collapse keeps it manifold and unflipped), ``info.reason == "time_limit"``.
+        Ctrl-C (KeyboardInterrupt) is raised at the same points; the input is never modified.
 
     Every collapse keeps a manifold manifold (the link condition), so a closed
     manifold stays closed with the same Euler characteristic, open boundaries keep
@@ -392,6 +404,7 @@ def simplify(
     ``(vertices, faces, info)`` / ``(mesh, info)``.
     """
     t_start = time.perf_counter()
+    deadline = Deadline(time_limit)
     as_mesh, V0, F0, target_faces = _inputs(
         vertices, faces, target_faces, target_error, boundary=boundary, placement=placement,
         boundary_weight=boundary_weight, feature_weight=feature_weight, max_normal_angle=max_normal_angle,
@@ -476,9 +489,13 @@ def simplify(
     total_remove = max(m - target_faces, 1)
     status = state.S_EMPTY
     while not memoryless:
-        # accumulated quadrics: every round and its re-costing inside one numba call,
-        # back here only to grow the queue or to move the progress bar
-        stop = int(cnt[state.C_FACES]) - total_remove // 50 if bar is not None else -1
+        # accumulated quadrics: rounds and their re-costing inside one numba call, back here to
+        # grow the queue, move the progress bar, check the time limit and raise a Ctrl-C
+        if deadline.expired():
+            status = S_TIME
+            break
+        step = min(total_remove // 50, CHUNK_FACES) if bar is not None else CHUNK_FACES
+        stop = int(cnt[state.C_FACES]) - max(step, 1)
         faces_before = int(cnt[state.C_FACES])
         t0 = time.perf_counter()
         status, r = collapse.run_rounds(mesh, verts, inc, queue(), scratch, cnt, fst, lim,
@@ -499,6 +516,9 @@ def simplify(
             notes.append(f"stopped at the cap of {MAX_ROUNDS} rounds")
         break
     while memoryless:
+        if deadline.expired():
+            status = S_TIME
+            break
         if rounds >= MAX_ROUNDS:
             notes.append(f"stopped at the cap of {MAX_ROUNDS} rounds")
             break
@@ -531,7 +551,9 @@ def simplify(
         bar.close()
 
     Vout, Fout, vmap = _compact(falive, F, forder, perm, parent, alive, moved, V, V0w, scale, centre)
-    if status == state.S_TARGET:
+    if status == S_TIME:
+        reason = TIME_LIMIT
+    elif status == state.S_TARGET:
         reason = "target faces"
     elif target_error is not None:
         reason = "target error"

@@ -161,7 +161,7 @@ def _mark_neighbours(off, ids, cells, verts, dirty):
         _qm.mark_neighbours(off, ids, cells, np.ascontiguousarray(verts, dtype=np.int64), dirty)
 
 
-def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
+def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress, deadline=None):
     """The quasiconvex smoothing loop on a validated problem. Returns (points, cells, history, info)."""
     d = prob.dim
     spec = _qc.criterion_spec(criterion, d)
@@ -205,6 +205,9 @@ def run(prob, *, criterion, iterations, tol, flips, placement_tol, progress):
     if iterations == 0:
         converged, reason = True, "iterations=0"
     for it in range(iterations):
+        if deadline is not None and deadline.expired():  # the last sweep's mesh (each sweep is guarded)
+            converged, reason = False, "time_limit"
+            break
         colors = _ck.greedy_colors(tri, n)
         off, ids = _ck.vertex_cells_csr(tri, n)
         moved = rejected = placed = 0

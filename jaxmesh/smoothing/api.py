@@ -19,6 +19,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._interrupt import TIME_LIMIT, Deadline
 from ..batch import MeshBatch
 from ..errors import MeshError
 from .._kernels import lawson as _lk
@@ -271,6 +272,7 @@ def smooth(
     criterion=None,
     placement_tol: float | None = None,
     progress: bool = False,
+    time_limit: float | None = None,
     return_info: bool = False,
 ):
     """Move the vertices of a triangle or tet mesh to improve its elements.
@@ -320,6 +322,11 @@ def smooth(
         raise the mean (Eppstein's seed: Laplacian "can make quality worse"), and
         ODT with fixed connectivity makes slivers in tet meshes.
     progress: show a tqdm bar over the sweeps.
+    time_limit: seconds (None: no limit), checked before every sweep (odt-energy: every
+        solver round): once it has passed, the mesh of the last finished sweep (guarded:
+        valid, its worst angle never below the input's with ``keep_worst``) is returned,
+        ``info.stop_reason == "time_limit"``. Ctrl-C (KeyboardInterrupt) is raised between
+        sweeps too; the input is never modified.
     return_info: also return a :class:`SmoothInfo` with the quality per sweep.
 
     Returns what it was given, smoothed: a new TriMesh / TetMesh on the same vertices
@@ -337,10 +344,11 @@ def smooth(
     spec = method_value(method, criterion=criterion, placement_tol=placement_tol, dim=prob.dim)
     method = spec.name
     _check_options(iterations, tol, flips)
+    deadline = Deadline(time_limit)
     if size is not None and not callable(size):
         raise MeshError("size must be a callable h(points) -> desired edge lengths")
     if isinstance(spec, Quasiconvex):
-        out, info = _quasiconvex(prob, spec.criterion, iterations, tol, flips, spec.tol, progress)
+        out, info = _quasiconvex(prob, spec.criterion, iterations, tol, flips, spec.tol, progress, deadline)
         return as_given(prob.mesh is not None, out, info, return_info)
     t_start = time.perf_counter()
     _staged.reset_compile_time()
@@ -368,11 +376,11 @@ def smooth(
     solver_info = None
     if method == "odt-energy":
         done, converged, reason, solver_info, ct = _energy_rounds(st, spec, iterations, tol, flips, per, guard_notes,
-                                                                   record)
+                                                                   record, deadline)
         compile_time += ct
     else:
         done, converged, reason = _sweeps(st, method, iterations, tol, flips, size, progress, edge, hist, per,
-                                          guard_notes, record)
+                                          guard_notes, record, deadline)
     t_phase = time.perf_counter()
     if not progress:
         table = np.asarray(jnp.stack(entries))
@@ -419,12 +427,15 @@ def _phase(name: str, t0: float, *arrays) -> float:
     return t
 
 
-def _energy_rounds(st, spec, iterations, tol, flips, per, guard_notes, record):
+def _energy_rounds(st, spec, iterations, tol, flips, per, guard_notes, record, deadline):
     """``method="odt-energy"``: rounds of at most ENERGY_ROUND solver steps with Lawson flips between
     them (2D). Returns ``(rounds done, converged, reason, solver info, compile seconds)``."""
     done, converged, reason, solver_info, compile_time = 0, False, "iterations", None, 0.0
     rounds = []
     while done < iterations:
+        if deadline.expired():
+            reason = TIME_LIMIT
+            break
         steps = min(iterations - done, ENERGY_ROUND if (flips and st.d == 2) else iterations)
         used, solver_info, ct = _energy_round(st, spec.energy, spec.solver, steps, tol, per, guard_notes)
         compile_time += ct
@@ -443,7 +454,7 @@ def _energy_rounds(st, spec, iterations, tol, flips, per, guard_notes, record):
     return done, converged, reason, solver_info, compile_time
 
 
-def _sweeps(st, method, iterations, tol, flips, size, progress, edge, hist, per, guard_notes, record):
+def _sweeps(st, method, iterations, tol, flips, size, progress, edge, hist, per, guard_notes, record, deadline):
     """The Jacobi sweeps of the point methods, each guarded, then flipped (2D). Returns
     ``(sweeps done, converged, reason)``."""
     done, converged, reason = 0, False, "iterations"
@@ -456,6 +467,9 @@ def _sweeps(st, method, iterations, tol, flips, size, progress, edge, hist, per,
         st.ensure_colors()
     line_search = method == "odt" and size is None
     for it in range(iterations):
+        if deadline.expired():
+            reason = TIME_LIMIT
+            break
         t = time.perf_counter()
         st.update_weights()
         base = st.checked
@@ -496,13 +510,13 @@ def _sweeps(st, method, iterations, tol, flips, size, progress, edge, hist, per,
     return done, converged, reason
 
 
-def _quasiconvex(prob, criterion, iterations, tol, flips, placement_tol, progress):
+def _quasiconvex(prob, criterion, iterations, tol, flips, placement_tol, progress, deadline):
     from . import _qc_run
 
     t_start = time.perf_counter()
     pts, tri, history, sinfo, done, converged, reason, guard, ct = _qc_run.run(
         prob, criterion=criterion, iterations=iterations, tol=tol, flips=flips,
-        placement_tol=float(placement_tol), progress=progress)
+        placement_tol=float(placement_tol), progress=progress, deadline=deadline)
 
     class _Out:
         d = prob.dim

@@ -56,6 +56,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .._interrupt import check_interrupt
 from .._kernels.predicates import insphere, orient2d, orient3d, sign
 from .._kernels.tet_flips import TET_FACES, compact, grown
 
@@ -502,9 +503,10 @@ def extend(px, py, pz, ids, G, tets, nbr, stamp, alive, free, cnt, meta):
 
 
 @njit(cache=True)
-def start(px, py, pz, order, G):
-    """A triangulation of the points in ``order`` (distinct), ghost vertex G, kept open
-    for :func:`extend`: ``(tets, nbr, stamp, alive, free, cnt, meta, status)``."""
+def begin(px, py, pz, order, G):
+    """The first tets of the points in ``order`` (distinct), ghost vertex G, with room for all
+    of them: ``(tets, nbr, stamp, alive, free, cnt, meta, seq, status)``; ``seq[4:]`` are the
+    points still to insert (:func:`extend`, in chunks: see :func:`extend_chunked`)."""
     n = order.shape[0]
     seq, st = _sequence(px, py, pz, order)
     cap = 7 * n + 64
@@ -515,10 +517,39 @@ def start(px, py, pz, order, G):
     free = np.empty(cap, np.int64)
     cnt = np.zeros(2, np.int64)
     meta = np.array([0, 0, 2463534242, FIRST_CAVITY], np.int64)
+    if st == OK:
+        _first_tets(px, py, pz, seq, G, tets, nbr, alive, cnt)
+    return tets, nbr, stamp, alive, free, cnt, meta, seq, st
+
+
+#: Points per :func:`extend` call in :func:`extend_chunked` (~0.1 s at 50k points/s): between calls a Ctrl-C is
+#: raised (numba kernels do not see signals). ``extend`` keeps all its state in its arrays and
+#: ``meta``, so the chunks give the triangulation one call would, bit for bit.
+CHUNK = 5_000
+
+
+def extend_chunked(px, py, pz, ids, G, store, cnt, meta):
+    """:func:`extend` of ``ids`` in chunks of :data:`CHUNK`; ``store = (tets, nbr, stamp, alive,
+    free)``. Returns ``(store, status, inserted)`` (as :func:`extend`; a failure stops it)."""
+    inserted = np.zeros(len(ids), np.bool_)
+    st = OK
+    for s in range(0, len(ids), CHUNK):
+        check_interrupt()
+        *store, st, done = extend(px, py, pz, ids[s:s + CHUNK], G, *store, cnt, meta)
+        inserted[s:s + CHUNK] = done
+        if st != OK:
+            break
+    return tuple(store), st, inserted
+
+
+def start(px, py, pz, order, G):
+    """A triangulation of the points in ``order`` (distinct), ghost vertex G, kept open
+    for :func:`extend`: ``(tets, nbr, stamp, alive, free, cnt, meta, status)``."""
+    tets, nbr, stamp, alive, free, cnt, meta, seq, st = begin(px, py, pz, order, G)
     if st != OK:
         return tets, nbr, stamp, alive, free, cnt, meta, st
-    _first_tets(px, py, pz, seq, G, tets, nbr, alive, cnt)
-    tets, nbr, stamp, alive, free, st, _ = extend(px, py, pz, seq[4:], G, tets, nbr, stamp, alive, free, cnt, meta)
+    (tets, nbr, stamp, alive, free), st, _ = extend_chunked(px, py, pz, seq[4:], G, (tets, nbr, stamp, alive, free),
+                                                            cnt, meta)
     return tets, nbr, stamp, alive, free, cnt, meta, st
 
 
@@ -531,7 +562,6 @@ def real_tets(tets, nbr, alive, cnt, G):
     return compact(tets, nbr, real, cnt[0])  # ghosts' slots are not kept: their neighbours become -1
 
 
-@njit(cache=True)
 def delaunay3d(px, py, pz, order):
     """Delaunay tetrahedralization of distinct points ``px, py, pz (n,) float64``, inserted
     in ``order (n,) int64`` (a permutation, e.g. BRIO / Hilbert), ties broken by the

@@ -52,9 +52,9 @@ class IncrementalDelaunay:
         for j in range(3):
             self._xyz[j][self.n: self.n + k] = q[:, j]
         ids = self.n + (insertion_order_3d(q) if k >= 4 else np.arange(k))
-        out = _bw.extend(*self._xyz, ids, GHOST, self.tets_store, self.nbr_store, self.stamp, self.alive, self.free,
-                         self.cnt, self.meta)
-        self.tets_store, self.nbr_store, self.stamp, self.alive, self.free, st, done = out
+        store = (self.tets_store, self.nbr_store, self.stamp, self.alive, self.free)
+        store, st, done = _bw.extend_chunked(*self._xyz, ids, GHOST, store, self.cnt, self.meta)  # Ctrl-C between chunks
+        self.tets_store, self.nbr_store, self.stamp, self.alive, self.free = store
         if st != _bw.OK:  # pragma: no cover - a cap or an invariant of exact insertion
             raise InternalError("tetrahedra._bowyer_watson.extend", st)
         self.n += k

@@ -17,6 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._interrupt import watch_interrupts
 from .._kernels.order import insertion_order_3d
 from .._kernels.tet_flips import TET_FACES
 from ..errors import InternalError, MeshError
@@ -65,6 +66,7 @@ def delaunay_3d(points, *, return_neighbors: bool = False, return_hull: bool = F
     coordinate (naming its index), fewer than 4 distinct points, or distinct points that
     are all coplanar.
     """
+    watch_interrupts()  # a Ctrl-C is raised between insertion chunks (jaxmesh._interrupt)
     if isinstance(points, TetMesh):
         points = points.points
     pts = as_points(points, "points", dims=(3,))

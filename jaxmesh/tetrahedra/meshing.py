@@ -35,6 +35,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._interrupt import TIME_LIMIT, Deadline, check_interrupt
 from .._kernels.tet_flips import TET_FACES
 from ..errors import InternalError, MeshError
 from ..mesh import TetMesh, TriMesh, as_index_array, as_points
@@ -53,7 +54,9 @@ class TetrahedralizeInfo(NamedTuple):
     surface: (k, 3) int64, the output's boundary triangles (the input's, split);
     vertex_source: (n,) int64, the input vertex of each output vertex (-1: added);
     stop_reason: "recovered" (no refinement asked), or refinement's: "refined" (no tet
-    above the bounds), "exempt" (only exempt ones), "max_points", "max_rounds";
+    above the bounds), "exempt" (only exempt ones), "max_points", "max_rounds"; or
+    "time_limit" (``time_limit`` ended refinement or improvement early: ``improve.stop_reason``
+    says whether improvement was cut);
     times: seconds per step; notes;
     improve: the :class:`~jaxmesh.ImproveInfo` of the improvement step (None without it);
     refine_rounds, refine_points: refinement's rounds and inserted circumcentres;
@@ -76,7 +79,7 @@ class TetrahedralizeInfo(NamedTuple):
 
 def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None, holes=None, regions=None,
                    boundary_steiner=True, improve=True, max_steiner=None, max_points=None, tetgen_switches=None,
-                   progress=False, return_info=False):
+                   progress=False, time_limit=None, return_info=False):
     """Tetrahedralize the volume a closed triangle surface encloses.
 
     surface: a :class:`~jaxmesh.TriMesh` with 3D points, a ``(points, triangles)`` pair,
@@ -113,12 +116,19 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
         ``max_radius_edge`` / ``max_volume`` (a keyword given too must agree).
     holes, regions: region handling is not implemented yet; any value other than None
         is a MeshError.
+    time_limit: seconds (None: no limit) for the whole call. Boundary recovery always
+        completes (a mesh that misses surface triangles is no result); refinement stops
+        between rounds once the limit has passed, and improvement gets what is left
+        (``improve={"time_limit": t}`` caps it further). The mesh is then the valid one
+        reached, and ``info.stop_reason`` is "time_limit". Ctrl-C (KeyboardInterrupt) stops
+        the call between chunks of a few thousand insertions.
 
     Returns a :class:`~jaxmesh.TetMesh` (and a :class:`TetrahedralizeInfo` with
     ``return_info``): positively oriented tets whose boundary faces are the input's
     triangles, split where recovery added points; volume the enclosed volume.
     """
     t0 = time.perf_counter()
+    deadline = Deadline(time_limit, "tetrahedralize: time_limit")
     if tetgen_switches is not None:
         from .switches import parse_tetgen_switches
 
@@ -177,10 +187,10 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
 
         limit = MAX_POINTS if max_points is None else int(max_points)
         reason, refine_rounds, exempt, rtimes = refine(state, max_radius_edge=B, max_volume=V, max_points=limit,
-                                                       progress=progress)
+                                                       progress=progress, deadline=deadline)
         times["refinement"] = time.perf_counter() - t
         times.update({f"refinement.{k}": v for k, v in rtimes.items()})
-        if reason not in ("refined", "exempt"):
+        if reason not in ("refined", "exempt", TIME_LIMIT):
             warnings.warn(f"tetrahedralize: refinement stopped ({reason}) after {refine_rounds} rounds with "
                           f"{exempt} tets above the bounds (reported as exempt in the info)", stacklevel=2)
     t = time.perf_counter()
@@ -203,7 +213,12 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
 
         options = dict(improve) if isinstance(improve, dict) else {}
         options.setdefault("progress", progress)
+        if deadline.limit is not None:
+            own = options.get("time_limit")
+            options["time_limit"] = deadline.remaining() if own is None else min(float(own), deadline.remaining())
         mesh, info_improve = _improve(mesh, return_info=True, **options)
+        if deadline.limit is not None and info_improve.stop_reason == TIME_LIMIT and deadline.expired():
+            reason = TIME_LIMIT
         src = info_improve.vertex_source
         vsrc = np.where(src >= 0, vsrc[np.maximum(src, 0)], -1)
         times["improve"] = time.perf_counter() - t
@@ -381,6 +396,7 @@ def recover_into(state, max_points, progress=False):
     bar = tqdm(desc="boundary recovery", unit="round", disable=not progress, leave=False)
     reason = "max_steiner"
     for rounds in range(1, MAX_ROUNDS + 1):
+        check_interrupt()  # one Python dropped (see jaxmesh._interrupt)
         missing = state.missing()
         bar.update(1)
         bar.set_postfix(missing=len(missing), points=state.dt.n)

@@ -244,12 +244,14 @@ def _round_actions(state, p, bad_t, cb, rb, lb, split_above):
     return none, idx[ok]
 
 
-def refine(state, *, max_radius_edge=None, max_volume=None, max_points, progress=False):
+def refine(state, *, max_radius_edge=None, max_volume=None, max_points, progress=False, deadline=None):
     """Refine the conforming mesh ``state`` (a :class:`~jaxmesh.tetrahedra.meshing.Conforming`)
     in place until every inside tet is within the bounds or exempt. Returns
     ``(stop_reason, rounds, exempt, times)``: "refined" (no bad tet left), "exempt" (only
-    exempt ones), "max_points", "max_rounds" or "max_steiner" (recovery ran out), the
-    number of bad tets left, the seconds spent in each step."""
+    exempt ones), "max_points", "max_rounds", "max_steiner" (recovery ran out) or "time_limit"
+    (``deadline``, a :class:`jaxmesh._interrupt.Deadline`, passed: checked between rounds, each
+    of which leaves the mesh conforming), the number of bad tets left, the seconds spent in
+    each step."""
     from tqdm.auto import tqdm
 
     from .meshing import classify, recover_into, split_longest_edges
@@ -278,6 +280,9 @@ def refine(state, *, max_radius_edge=None, max_volume=None, max_points, progress
             break
         if len(p) >= max_points:
             reason = "max_points"
+            break
+        if deadline is not None and deadline.expired():
+            reason = "time_limit"
             break
         t = time.perf_counter()
         split, chosen = _round_actions(state, p, np.flatnonzero(inside)[bad], cc[bad], R[bad], lmin[bad],
