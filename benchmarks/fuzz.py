@@ -2,7 +2,8 @@
 case run in a long-lived child worker under a time limit, every output checked by an exact validator.
 
 Usage: python benchmarks/fuzz.py --family delaunay2d --cases 100000 --seed 0 --workers 2 --time-limit 10
-       [--start 0] [--only I] [--minimise] [--no-append] [--out PATH]
+       [--start 0] [--only I] [--minimise] [--selftest] [--deadline UNIX_TIME] [--no-append] [--out PATH]
+       python benchmarks/fuzz.py --report RECORD.json ...   (one table over saved records)
 
 Families (benchmarks/fuzz_cases.py): delaunay2d (jaxmesh.delaunay), cdt (jaxmesh.triangulate of a
 PSLG, holes, split_intersections), refine (triangulate with min_angle / max_area), delaunay3d
@@ -210,7 +211,51 @@ def table(rec) -> str:
             f"{rec['wall_s']:.0f} s | {rec['load_mean']:.1f} |")
 
 
+def distinct_findings(rec, top=12) -> list[str]:
+    """One line per distinct failure (operation, outcome, message with the numbers taken out)."""
+    import re
+
+    groups, example = Counter(), {}
+    for f in rec["findings"]:
+        key = (f["op"], f["outcome"], re.sub(r"-?\d+(\.\d+)?(e[-+]?\d+)?", "#", f["detail"].split(";")[0])[:100])
+        groups[key] += 1
+        example.setdefault(key, f)
+    lines = []
+    for key, n in groups.most_common(top):
+        f = example[key]
+        scales = sorted({k.split("*")[1].split("/")[0] for g in rec["findings"] if (g["op"], g["outcome"]) == key[:2]
+                         for k in [g["kind"]] if "*" in k})
+        lines.append(f"- {key[0]} {key[1]} x{n} (e.g. case {f['case']}, {f['kind']}"
+                     f"{'; scales ' + ', '.join(scales[:6]) if scales else ''}): {f['detail'][:160]}")
+    return lines
+
+
+def report(paths, append: bool) -> str:
+    """One table over saved records (long runs write them with --no-append), appended to RESULTS.md."""
+    recs = [json.loads(Path(p).read_text()) for p in paths]
+    recs = [r for r in recs if not r.get("partial")]
+    head = heading("Fuzzing at scale (issue 23 part 2): benchmarks/fuzz.py",
+                   "one worker per family, all families at once on the shared machine; per-case limit "
+                   + ", ".join(f"{r['family']} {r['time_limit']:g} s" for r in recs) + ".",
+                   machine=recs[0]["machine"], date=recs[0]["date"])
+    lines = head + ["| family | cases | crashes | hangs | invalid | refused | other exceptions | MeshErrors "
+                    "(right) | wall | load |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines += [table(r) for r in recs] + [""]
+    for r in recs:
+        found = distinct_findings(r)
+        if found:
+            lines += [f"{r['family']}: distinct findings", ""] + found + [""]
+    text = "\n".join(lines) + "\n"
+    if append:
+        with open(HERE / "RESULTS.md", "a") as f:
+            f.write("\n" + text)
+    return text
+
+
 def main(argv=None):
+    if argv is None and len(sys.argv) > 1 and sys.argv[1] == "--report":
+        print(report(sys.argv[2:], append=True))
+        return 0
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--family", required=True, choices=FAMILIES)
     ap.add_argument("--cases", type=int, default=2000)
@@ -237,9 +282,7 @@ def main(argv=None):
                    f"cases {args.start}..{args.start + rec['cases'] - 1}.", machine=rec["machine"], date=rec["date"])
     lines = head + ["| family | cases | crashes | hangs | invalid | refused | other exceptions | MeshErrors "
                     "(right) | wall | load |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|", table(rec), ""]
-    distinct = Counter((f["op"], f["outcome"], f["detail"].split(";")[0][:90]) for f in rec["findings"])
-    for (op, o, d), n in distinct.most_common(12):
-        lines.append(f"- {op} {o} x{n}: {d}")
+    lines += distinct_findings(rec)
     text = "\n".join(lines) + "\n"
     print(text)
     if not args.no_append:

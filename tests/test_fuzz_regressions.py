@@ -198,3 +198,30 @@ def test_simplify_a_patch_far_from_unit_scale():
         case = {"op": "simplify", "points": (v * scale).tolist(), "faces": f.tolist(), "manifold": True,
                 "target": 0.5}
         assert run(case)["outcome"] == "ok"
+
+
+@pytest.mark.xfail(strict=True, reason="optimal/diagrams.py voronoi: subnormal sites (multiples of 2**-1060) give "
+                   "cells whose vertices are nearer another site, the cells covering 0.58 of the clip box "
+                   "(8ac32eb's exact rescaling covers 2**+-500, not subnormals)")
+def test_voronoi_of_three_subnormal_sites():
+    pts = np.array([[1, -2], [2, 2], [1, -1]]) * 2.0 ** -1060
+    assert run({"op": "voronoi", "points": pts.tolist()})["outcome"] == "ok"
+
+
+@pytest.mark.xfail(strict=True, reason="smoothing (2D) Laplace on subnormal points (integers times 2**-1074): the "
+                   "Delaunay triangulation of 4 points comes back with triangle (1, 3, 0) clockwise (exact orient2d)")
+def test_laplace_smoothing_of_subnormal_points_keeps_orientation():
+    pts = np.array([[24520, 15829], [-13720, -22359], [15273, -17244], [18480, -3458]]) * 2.0 ** -1074
+    assert run({"op": "smooth2d", "points": pts.tolist(), "method": "laplace"})["outcome"] == "ok"
+
+
+@pytest.mark.xfail(strict=True, reason="improvement (tets): a mesh with a nearly flat tet (the rounded midpoint of "
+                   "an edge as its fourth vertex, so exact orient3d != 0) raises numpy's LinAlgError 'Singular "
+                   "matrix' instead of improving it or a MeshError")
+def test_improve_tets_with_a_nearly_flat_tet_raises_no_linalg_error():
+    pts = [[0.9471266832508698, 0.9366971196650944, 0.9711932258720696],
+           [0.9812832501386184, 0.6479608950347402, 0.1718495163657281],
+           [0.25588415516204055, 0.07129576915195379, 0.40182472214636045],
+           [0.07419080927503507, 0.3661224706102455, 0.38473878646802195]]
+    out = run({"op": "improve_tets", "points": pts, "tet_mode": "zero_volume", "expect": "any"})
+    assert out["outcome"] in ("ok", "mesh_error"), out
