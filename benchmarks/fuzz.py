@@ -106,9 +106,10 @@ class Pool:
                         w.case, w.since = c, time.monotonic()
                         w.conn.send(c)
             now_t = time.monotonic()
-            timeouts = [(w.since + (self.limit if w.ready else WARMUP_LIMIT)) - now_t for w in self.workers]
+            timeouts = [(w.since + (self.limit if w.ready else WARMUP_LIMIT)) - now_t for w in self.workers
+                        if w.case is not None or not w.ready]  # an idle worker has no deadline
             ready = wait([w.conn for w in self.workers] + [w.proc.sentinel for w in self.workers],
-                         timeout=max(0.0, min(timeouts)))
+                         timeout=max(0.0, min(timeouts, default=1.0)))
             for k, w in enumerate(list(self.workers)):
                 rec = None
                 if w.conn in ready or w.proc.sentinel in ready:
@@ -124,7 +125,8 @@ class Pool:
                         rec = {"outcome": "crash", "detail": f"worker exit code {w.proc.exitcode}"}
                     else:
                         rec = msg
-                elif time.monotonic() - w.since > (self.limit if w.ready else WARMUP_LIMIT):
+                elif (w.case is not None or not w.ready) and \
+                        time.monotonic() - w.since > (self.limit if w.ready else WARMUP_LIMIT):
                     rec = {"outcome": "hang", "detail": f"over {self.limit:g} s" if w.ready else "warm-up hang"}
                 if rec is None:
                     continue
