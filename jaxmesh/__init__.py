@@ -15,6 +15,7 @@ JAX was imported before jaxmesh. See the README.
 from __future__ import annotations
 
 import importlib as _importlib
+import threading as _threading
 
 from . import _config
 
@@ -171,8 +172,21 @@ __all__ = [
 ]
 
 
+#: One lock for every first use: two threads whose first calls import overlapping parts of the
+#: package at once (``jaxmesh.delaunay`` and ``jaxmesh.voronoi``) would otherwise meet Python's
+#: per-module import locks in a cycle and get "partially initialized module" ImportErrors.
+_IMPORT_LOCK = _threading.RLock()
+
+
 def __getattr__(name: str):
     """Import a public name's module on first use (PEP 562), or a submodule ``jaxmesh.<name>``."""
+    with _IMPORT_LOCK:
+        return _resolve(name)
+
+
+def _resolve(name: str):
+    if name in globals():  # another thread resolved it while this one waited for the lock
+        return globals()[name]
     module = _ORIGIN.get(name)
     if module is not None:
         value = getattr(_importlib.import_module(module, __name__), name)

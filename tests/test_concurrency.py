@@ -465,7 +465,6 @@ _FIRST_IMPORTS_AT_ONCE = """
 import sys, threading, time
 import numpy as np
 import jaxmesh
-jaxmesh.voronoi  # its module imported first, as after any earlier use; the triangulation package not yet
 assert "jaxmesh.triangulation" not in sys.modules
 inside = threading.Event()
 
@@ -499,16 +498,13 @@ print(errors or "ok")
 """
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="optimal/diagrams.py:185 imports jaxmesh.triangulation.points at call time; while another "
-                          "thread's first jaxmesh.delaunay runs triangulation/__init__ (-> cdt -> points), Python's "
-                          "module locks form a cycle (points <-> its package) and both threads get 'cannot import "
-                          "name delaunay from partially initialized module'. Fix: that import at module level, and "
-                          "jaxmesh/__init__.__getattr__'s lazy imports under one RLock")
 def test_first_use_from_two_threads_at_once():
     """In a fresh process: thread a's first jaxmesh.delaunay imports the triangulation package while thread b's
-    jaxmesh.voronoi imports it from inside a call; both must work. (The interleaving is forced by a 2 s stall in
-    the package's import; unforced, 8 families' first calls from 8 threads at once failed the same way 3 runs of 3.)"""
+    first jaxmesh.voronoi needs it too; both must work. (The interleaving is forced by a 2 s stall in the package's
+    import. Before the fix, voronoi imported jaxmesh.triangulation.points at call time, Python's module locks formed a
+    cycle and both threads got "partially initialized module" ImportErrors; unforced, 8 families' first calls from 8
+    threads at once failed 3 runs of 3. Now jaxmesh.__getattr__ resolves first uses under one lock and
+    optimal/diagrams.py imports the triangulation at module level.)"""
     r = subprocess.run([sys.executable, "-W", "ignore", "-c", _FIRST_IMPORTS_AT_ONCE], capture_output=True, text=True,
                        timeout=TIMEOUT)
     assert r.returncode == 0 and r.stdout.strip().endswith("ok"), (r.returncode, r.stdout[-2000:], r.stderr[-2000:])

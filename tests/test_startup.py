@@ -195,7 +195,9 @@ def test_each_kernel_is_compiled_for_one_type(tmp_path):
             def on_end(self, ev):
                 d = ev.data["dispatcher"]
                 name = d.py_func.__module__ + "." + d.py_func.__qualname__
-                seen.setdefault(name, set()).add(str(tuple(types.unliteral(a) for a in ev.data["args"])))
+                sig = str(tuple(types.unliteral(a) for a in ev.data["args"]))
+                if "ffi_forced_object" not in sig:  # an objmode block (the predicates' exact fallback), not a kernel
+                    seen.setdefault(name, set()).add(sig)
         event.register("numba:compile", Listener())
         rng = np.random.default_rng(0)
         pts = rng.random((60, 2))

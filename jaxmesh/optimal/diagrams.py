@@ -18,6 +18,7 @@ import numpy as np
 from .._scale import shift_container, shifted, unit_shift
 from ..errors import InternalError, MeshError
 from ..mesh import PSLG, TriMesh, as_points, readonly_copy
+from ..triangulation.points import delaunay  # at import time: a call-time import can race another thread's
 from . import _voronoi_kernels as _k
 from ._clip import Clip, as_clip
 
@@ -182,8 +183,6 @@ def _weights(weights, n: int) -> np.ndarray:
 
 
 def _delaunay(pts: np.ndarray):
-    from ..triangulation.points import delaunay
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         try:
