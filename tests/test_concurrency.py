@@ -307,20 +307,20 @@ class _OverlapBlock:
 #: Families that swap process-wide state in ``warnings.catch_warnings`` (and ``contextlib.redirect_*``) blocks,
 #: which two threads at once can leave swapped for good: where, and the owners' fix.
 GLOBAL_SWAPS = {
-    "triangulate cdt": "triangulation/cdt.py:245 (_point_delaunay) silences delaunay's 'merged' warning",
-    "triangulate refine": "triangulation/cdt.py:245 (_point_delaunay, the CDT under the refinement)",
-    "quadtree_mesh": "triangulation/cdt.py:245 (_point_delaunay, the CDT of the quadtree's points)",
-    "improve": "improvement/_frontal_remesh.py:150 (boundary_cdt) silences triangulate; then cdt.py:245",
-    "voronoi": "optimal/diagrams.py:183 (_delaunay) silences delaunay's UserWarnings",
-    "io": "io/meshio_bridge.py:172 (_captured_stderr): catch_warnings + redirect_stdout/stderr around meshio",
+    "improve": "improvement/_frontal_remesh.py:150 (boundary_cdt) silences triangulate",
 }
+#: Families that did (cdt.py's and diagrams.py's catch_warnings around delaunay, now quiet_delaunay): the
+#: forced overlap must leave the state alone. io's meshio calls still capture meshio's prints and warnings,
+#: but one at a time (io/meshio_bridge.py's lock), so the threads test checks its state like the others'.
+FIXED_SWAPS = ["triangulate cdt", "triangulate refine", "quadtree_mesh", "voronoi"]
 
 
-@pytest.mark.parametrize("name", list(GLOBAL_SWAPS))
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="warnings.catch_warnings in the call path swaps the process-wide filter list (not "
-                          "thread-safe before Python 3.14): two calls at once leave another call's filters installed. "
-                          "Fix: no catch_warnings around jaxmesh's own calls (a flag that says not to warn)")
+@pytest.mark.parametrize("name", FIXED_SWAPS + [
+    pytest.param(n, marks=pytest.mark.xfail(
+        strict=True, raises=AssertionError,
+        reason="warnings.catch_warnings in the call path swaps the process-wide filter list (not thread-safe "
+               "before Python 3.14): two calls at once leave another call's filters installed. Fix: no "
+               "catch_warnings around jaxmesh's own calls (a flag that says not to warn)")) for n in GLOBAL_SWAPS])
 def test_global_swaps_survive_two_threads_at_once(name, monkeypatch):
     overlap = _Overlap()
     monkeypatch.setattr(warnings, "catch_warnings", overlap)
@@ -341,7 +341,7 @@ def test_global_swaps_survive_two_threads_at_once(name, monkeypatch):
         _restore(before)
     for g in got:
         _assert_same(_reference(name, 0), g, name)
-    assert after == before, f"{name} ({GLOBAL_SWAPS[name]}) left process-wide state changed"
+    assert after == before, f"{name} ({GLOBAL_SWAPS.get(name, 'fixed')}) left process-wide state changed"
 
 
 def _in_fork_pool(tasks: list, timeout: float) -> list:

@@ -32,6 +32,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import threading
 import warnings
 
 import numpy as np
@@ -165,11 +166,16 @@ def _zeros_like(a: np.ndarray, n: int) -> np.ndarray:
     return np.zeros((n,) + a.shape[1:], dtype=a.dtype)
 
 
+#: meshio prints; capturing that swaps the process-wide sys.stdout / sys.stderr and warning filters,
+#: so calls through meshio take turns (two at once left sys.stdout pointing at the other's buffer).
+_MESHIO_LOCK = threading.RLock()
+
+
 @contextlib.contextmanager
 def _captured_stderr():
     """Collect what meshio prints (warnings and errors to stderr with rich, some reasons to stdout)."""
     buf = io.StringIO()
-    with contextlib.redirect_stderr(buf), contextlib.redirect_stdout(buf), warnings.catch_warnings():
+    with _MESHIO_LOCK, contextlib.redirect_stderr(buf), contextlib.redirect_stdout(buf), warnings.catch_warnings():
         warnings.simplefilter("ignore")
         yield buf
 

@@ -18,7 +18,7 @@ import numpy as np
 from .._scale import shift_container, shifted, unit_shift
 from ..errors import InternalError, MeshError
 from ..mesh import PSLG, TriMesh, as_points, readonly_copy
-from ..triangulation.points import delaunay  # at import time: a call-time import can race another thread's
+from ..triangulation.points import quiet_delaunay  # at import time: a call-time import can race another thread's
 from . import _voronoi_kernels as _k
 from ._clip import Clip, as_clip
 
@@ -183,13 +183,11 @@ def _weights(weights, n: int) -> np.ndarray:
 
 
 def _delaunay(pts: np.ndarray):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        try:
-            res = delaunay(pts, return_neighbors=True, return_mapping=True)
-        except MeshError as e:
-            raise MeshError(f"voronoi: {e} (the Voronoi diagram of collinear points is a set of parallel "
-                            "lines, which jaxmesh does not build)" if "collinear" in str(e) else f"voronoi: {e}") from None
+    try:  # duplicates are reported below, as empty cells
+        res = quiet_delaunay(pts, return_neighbors=True, return_mapping=True)
+    except MeshError as e:
+        raise MeshError(f"voronoi: {e} (the Voronoi diagram of collinear points is a set of parallel "
+                        "lines, which jaxmesh does not build)" if "collinear" in str(e) else f"voronoi: {e}") from None
     merged = int(np.count_nonzero(res.mapping != np.arange(len(pts))))
     if merged:
         warnings.warn(f"voronoi: {merged} duplicate point(s) have empty cells (the first copy has the cell)",

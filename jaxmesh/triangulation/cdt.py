@@ -62,7 +62,7 @@ from .._numba import kernel_array
 from ..mesh import PSLG, TriMesh, check_tiny, trusted
 from .._kernels import carving, cleaning, crossing_search, exact_crossings, segment_insertion, splitting
 from . import _snap
-from .points import delaunay
+from .points import quiet_delaunay
 
 __all__ = ["constrained_delaunay", "CDTInfo"]
 
@@ -244,15 +244,13 @@ def _point_delaunay(v: np.ndarray, with_mapping: bool):
     or None when there is no 2D triangulation (fewer than 3 distinct points, or collinear)."""
     if len(v) < 3:
         return None
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="delaunay: merged")  # duplicates are reported by triangulate
-        try:
-            res = delaunay(v, return_neighbors=True, return_mapping=with_mapping)
-        except MeshError:
-            mapping = _merge_vertices(v)
-            if _is_degenerate(v[mapping == np.arange(len(v))]):
-                return None
-            raise
+    try:  # duplicates are reported by triangulate itself
+        res = quiet_delaunay(v, return_neighbors=True, return_mapping=with_mapping)
+    except MeshError:
+        mapping = _merge_vertices(v)
+        if _is_degenerate(v[mapping == np.arange(len(v))]):
+            return None
+        raise
     tri = np.ascontiguousarray(res.triangles, np.int64)
     nbr = np.ascontiguousarray(res.neighbors, np.int64)
     return tri, nbr, res.mapping

@@ -194,7 +194,21 @@ def _labels(perm, same, want_mapping: bool):
     return smallest[perm], smallest[mapping], n_merged
 
 
-def _delaunay_in_order(pts, perm, return_neighbors=False, return_hull=False, return_mapping=False):
+def quiet_delaunay(points, *, return_neighbors: bool = False, return_hull: bool = False,
+                   return_mapping: bool = False):
+    """:func:`delaunay` of 2D points without the duplicate-points warning, for callers that report
+    duplicates themselves (a ``warnings.catch_warnings`` around the call would not be thread-safe:
+    it swaps the process-wide filter list)."""
+    pts = _input_points(points)
+    k = unit_shift(pts)
+    if k:
+        pts = shifted(pts, k)
+    if len(pts) < 3:
+        raise MeshError(f"Delaunay triangulation needs at least 3 distinct points; got {len(pts)} points")
+    return _delaunay_in_order(pts, insertion_order(pts), return_neighbors, return_hull, return_mapping, warn=False)
+
+
+def _delaunay_in_order(pts, perm, return_neighbors=False, return_hull=False, return_mapping=False, warn=True):
     """:func:`delaunay` of validated ``pts (n, 2) float64``, inserting ``pts[perm]`` in order.
 
     Any permutation gives a Delaunay triangulation (tests use random ones to reach
@@ -211,7 +225,7 @@ def _delaunay_in_order(pts, perm, return_neighbors=False, return_hull=False, ret
     m, hull_next = _k.compact(tri, nbr, ntri, n, return_neighbors)
 
     table, mapping, n_merged = _labels(perm, same, return_mapping)
-    if n_merged:
+    if n_merged and warn:
         warnings.warn(f"delaunay: merged {n_merged} duplicate point(s) into the points they repeat", stacklevel=3)
     _k.relabel(tri, 3 * m, table)
     triangles = tri[: 3 * m].reshape(m, 3)
