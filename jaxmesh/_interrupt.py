@@ -97,3 +97,34 @@ class Deadline:
     def remaining(self) -> float:
         """Seconds left (inf without a limit, 0 once passed)."""
         return max(self.end - time.monotonic(), 0.0)
+
+
+def _from_interrupt(exc: BaseException) -> bool:
+    """Whether ``exc`` is a SystemError chained from a KeyboardInterrupt: the Ctrl-C arrived while
+    compiled numba code had called back into Python (``_numba_unpickle``), which CPython reports as
+    "returned a result with an exception set"."""
+    seen = 0
+    while exc is not None and seen < 64:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        if not isinstance(exc, SystemError):
+            return False
+        exc = exc.__cause__ or exc.__context__
+        seen += 1
+    return False
+
+
+def interruptible(fn):
+    """``fn`` with a Ctrl-C that numba turned into a SystemError raised as the KeyboardInterrupt it is."""
+    import functools
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except SystemError as exc:
+            if _from_interrupt(exc):
+                raise KeyboardInterrupt from exc
+            raise
+
+    return wrapper

@@ -117,3 +117,23 @@ def test_delaunay_3d_is_interrupted():
     small = delaunay_3d(p[:1000])
     assert interrupted(lambda: delaunay_3d(p), delay=1.0) < CAP
     assert np.array_equal(delaunay_3d(p[:1000]), small)
+
+
+def test_a_ctrl_c_that_numba_turned_into_a_system_error_is_a_keyboard_interrupt():
+    from jaxmesh._interrupt import interruptible
+
+    @interruptible
+    def callback_interrupted():
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:  # as CPython reports an exception left set by a native callback
+            raise SystemError("<function _numba_unpickle> returned a result with an exception set") from exc
+
+    @interruptible
+    def other_system_error():
+        raise SystemError("something else")
+
+    with pytest.raises(KeyboardInterrupt):
+        callback_interrupted()
+    with pytest.raises(SystemError, match="something else"):
+        other_system_error()

@@ -34,7 +34,7 @@ import warnings
 
 import numpy as np
 
-from .._interrupt import TIME_LIMIT, Deadline
+from .._interrupt import TIME_LIMIT, Deadline, interruptible
 
 from .._kernels import carving, segment_insertion, trilinks
 from ..errors import InternalError, MeshError
@@ -265,6 +265,7 @@ def _size_bound(size, size_is_area: bool, cx: np.ndarray, cy: np.ndarray) -> np.
     return h if size_is_area else (math.sqrt(3.0) / 4.0) * h * h
 
 
+@interruptible
 def refine(
     mesh: TriMesh,
     *,
@@ -395,6 +396,7 @@ def refine(
     return (out, info) if return_info else out
 
 
+@interruptible
 def refine_cdt(cdt, *, min_angle=None, max_area=None, size=None, size_is_area=False, max_steiner=None,
                boundary_steiner=True, conforming=False, insertion="offcenter", progress=False,
                shell_angle=90.0, order="edge", time_limit=None):

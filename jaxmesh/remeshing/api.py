@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import distance as _distance
-from .._interrupt import TIME_LIMIT, Deadline
+from .._interrupt import TIME_LIMIT, Deadline, interruptible
 from ..errors import MeshError
 from ..mesh import TriMesh, as_given, as_index_array, as_points
 from .._kernels import tri_intersections as _tri_ix
@@ -258,6 +258,7 @@ def _check_lengths(target_length, min_length, max_length, mean_edge):
     return L
 
 
+@interruptible
 def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, min_length=None, max_length=None,
            feature_angle=None, features=None, boundary: str = "keep", iterations: int = 10, project: bool = True,
            check_intersections: bool = True, progress: bool = False, time_limit: float | None = None,

@@ -33,7 +33,7 @@ import time
 
 import numpy as np
 
-from .._interrupt import TIME_LIMIT, Deadline
+from .._interrupt import TIME_LIMIT, Deadline, interruptible
 from ..errors import MeshError
 from ..mesh import TriMesh, as_given, as_index_array, as_points, trusted, unpack
 from .._kernels.bvh import morton_codes
@@ -321,6 +321,7 @@ class _GrowingQueue:
                            self.p.view(np.float64), self.blk, self.bkt)
 
 
+@interruptible
 def simplify(
     vertices,
     faces=None,

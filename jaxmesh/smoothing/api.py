@@ -19,7 +19,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._interrupt import TIME_LIMIT, Deadline
+from .._interrupt import TIME_LIMIT, Deadline, interruptible
 from ..batch import MeshBatch
 from ..errors import MeshError
 from .._kernels import lawson as _lk
@@ -256,6 +256,7 @@ def _check_options(iterations, tol, flips):
         raise MeshError(f"tol={tol!r}; expected a finite number >= 0")
 
 
+@interruptible
 def smooth(
     mesh_or_points,
     cells=None,

@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._interrupt import watch_interrupts
+from .._interrupt import interruptible, watch_interrupts
 from .._kernels.order import insertion_order_3d
 from .._kernels.tet_flips import TET_FACES
 from ..errors import InternalError, MeshError
@@ -48,6 +48,7 @@ class TetDelaunayResult(NamedTuple):
     mapping: np.ndarray | None
 
 
+@interruptible
 def delaunay_3d(points, *, return_neighbors: bool = False, return_hull: bool = False,
                 return_mapping: bool = False, order=None):
     """Delaunay tetrahedralization of 3D points.

@@ -35,7 +35,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._interrupt import TIME_LIMIT, Deadline, check_interrupt
+from .._interrupt import TIME_LIMIT, Deadline, check_interrupt, interruptible
 from .._kernels.tet_flips import TET_FACES
 from ..errors import InternalError, MeshError
 from ..mesh import TetMesh, TriMesh, as_index_array, as_points
@@ -77,6 +77,7 @@ class TetrahedralizeInfo(NamedTuple):
     exempt: int = 0
 
 
+@interruptible
 def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None, holes=None, regions=None,
                    boundary_steiner=True, improve=True, max_steiner=None, max_points=None, tetgen_switches=None,
                    progress=False, time_limit=None, return_info=False):
