@@ -100,13 +100,31 @@ def _distinct(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(keep, mapping)``: the smallest index of each group of equal rows, in increasing
     order, and each row's group representative (0.0 and -0.0 are equal)."""
     p = pts + 0.0  # -0.0 -> 0.0
-    order = np.lexsort((p[:, 2], p[:, 1], p[:, 0]))
+    order = _lex_order(p)
     s = p[order]
     new = np.ones(len(s), bool)
     new[1:] = (s[1:] != s[:-1]).any(axis=1)
     group = np.cumsum(new) - 1
-    first = np.full(group[-1] + 1 if len(s) else 0, len(p), np.int64)
-    np.minimum.at(first, group, order)
+    # lexsort is stable: a group's first row in sorted order is its smallest index (np.minimum.at
+    # over the groups gave the same in ~1 s more at 3M points, during which Ctrl-C waits)
+    first = order[new]
     mapping = np.empty(len(p), np.int64)
     mapping[order] = first[group]
     return np.flatnonzero(mapping == np.arange(len(p))), mapping
+
+
+def _lex_order(p: np.ndarray) -> np.ndarray:
+    """``np.lexsort((p[:, 2], p[:, 1], p[:, 0]))``: a stable sort by x, then a lexsort of the rows whose
+    x repeats only (none, mostly: 3M random points took 2.7 s in the full lexsort, NumPy's C code,
+    where Ctrl-C waits)."""
+    order = np.argsort(p[:, 0], kind="stable")
+    x = p[order, 0]
+    tie = np.zeros(len(p), bool)
+    tie[1:] = x[1:] == x[:-1]
+    if tie.any():
+        run = tie.copy()
+        run[:-1] |= tie[1:]  # every row of a run of equal x, its first one too
+        at = np.flatnonzero(run)
+        sub = order[at]  # in x order, equal x by index (stable): the tied runs keep their places
+        order[at] = sub[np.lexsort((p[sub, 2], p[sub, 1], p[sub, 0]))]
+    return order
