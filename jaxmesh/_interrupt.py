@@ -30,6 +30,7 @@ __all__ = ["Deadline", "TIME_LIMIT", "check_time_limit", "check_interrupt", "wat
 # (it raises KeyboardInterrupt) and also records the signal; check_interrupt() between chunks
 # raises it again when it was dropped.
 _PENDING = threading.Event()
+_DEPTH = threading.local()  # calls of interruptible functions in progress in this thread
 
 
 def _recording_int_handler(signum, frame):
@@ -39,10 +40,12 @@ def _recording_int_handler(signum, frame):
 
 def watch_interrupts() -> None:
     """Record SIGINTs from now on (see the module notes), where Python's default handler is in place
-    and this is the main thread (a handler of the caller's own is left alone); forget any earlier one."""
-    _PENDING.clear()
+    and this is the main thread (a handler of the caller's own is left alone); forget any earlier one,
+    unless this is a call inside another long call (whose Ctrl-C it must not forget)."""
     if threading.current_thread() is not threading.main_thread():
         return
+    if getattr(_DEPTH, "n", 0) <= 1:
+        _PENDING.clear()
     try:
         if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
             signal.signal(signal.SIGINT, _recording_int_handler)
@@ -120,11 +123,14 @@ def interruptible(fn):
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        _DEPTH.n = getattr(_DEPTH, "n", 0) + 1
         try:
             return fn(*args, **kwargs)
         except SystemError as exc:
             if _from_interrupt(exc):
                 raise KeyboardInterrupt from exc
             raise
+        finally:
+            _DEPTH.n -= 1
 
     return wrapper

@@ -137,3 +137,36 @@ def test_a_ctrl_c_that_numba_turned_into_a_system_error_is_a_keyboard_interrupt(
         callback_interrupted()
     with pytest.raises(SystemError, match="something else"):
         other_system_error()
+
+
+def test_a_dropped_ctrl_c_is_raised_at_the_next_check_and_a_nested_call_keeps_it():
+    from jaxmesh import _interrupt
+
+    previous = signal.getsignal(signal.SIGINT)
+    try:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+        @_interrupt.interruptible
+        def inner():
+            _interrupt.Deadline(None)  # a long call's start: inside another, the pending Ctrl-C stays
+            return "inner done"
+
+        @_interrupt.interruptible
+        def outer():
+            deadline = _interrupt.Deadline(None)
+            try:  # a SIGINT whose KeyboardInterrupt got lost (as in a gc callback)
+                signal.getsignal(signal.SIGINT)(signal.SIGINT, None)
+            except KeyboardInterrupt:
+                pass
+            assert inner() == "inner done"
+            deadline.expired()  # raises it again
+            return "not interrupted"
+
+        with pytest.raises(KeyboardInterrupt):
+            outer()
+        assert outer.__wrapped__ is not None
+        # a fresh call forgets a Ctrl-C from before it
+        _interrupt._PENDING.set()
+        assert inner() == "inner done" and not _interrupt._PENDING.is_set()
+    finally:
+        signal.signal(signal.SIGINT, previous)

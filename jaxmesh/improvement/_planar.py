@@ -23,6 +23,7 @@ import time
 
 import numpy as np
 
+from .._interrupt import check_interrupt
 from .._kernels import frontal as _fk
 from .._kernels import tri_improve as _ti
 from .._kernels import tri_polish as _tp
@@ -174,6 +175,7 @@ def converge(st: PlanarState, plan: Plan, history: list, rounds: int, name: str,
     """Rounds until no progress, ``rounds``, or the deadline; rows appended when ``keep``."""
     last = record(st, plan.kind, "start")
     for r in range(rounds):
+        check_interrupt()  # a Ctrl-C Python dropped (jaxmesh._interrupt)
         if time.perf_counter() >= plan.deadline:
             return "time_limit"
         row = one_round(st, plan, f"{name} {r + 1}" if not keep else name)

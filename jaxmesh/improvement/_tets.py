@@ -32,6 +32,7 @@ import time
 
 import numpy as np
 
+from .._interrupt import check_interrupt
 from .._kernels import tet_flips as _flips
 from .._kernels import tet_insert as _insert
 from .._kernels import tet_quality as _quality
@@ -232,6 +233,7 @@ def _schedule(p, tets, nbr, locked, kind, rule, insertion, max_passes, deadline,
 
     bar = tqdm(total=max_passes, desc="improve", unit="pass", disable=not progress, leave=False)
     for k in range(max_passes):
+        check_interrupt()
         if time.perf_counter() >= deadline:
             reason = "time_limit"
             break

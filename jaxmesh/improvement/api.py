@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from .._interrupt import interruptible, watch_interrupts
 from .._kernels import frontal as _fk
 from .._kernels import quality_flips as _qf
 from .._numba import kernel_array
@@ -70,6 +71,7 @@ class ImproveInfo:
         return np.array([row[key] for row in self.history], dtype=np.float64)
 
 
+@interruptible
 def improve(mesh_or_points, cells=None, *, objective: str | None = None, boundary: str = "fixed", fixed=None,
             max_passes: int = 8, time_limit: float | None = None, insertion: bool = True, removal: bool = True,
             smoothing: str | None = "laplace", target_size=None, tol: float | None = None, evaluator: str = "numba",
@@ -119,6 +121,7 @@ def improve(mesh_or_points, cells=None, *, objective: str | None = None, boundar
     the input's; the domain (area, boundary, constrained edges) is the input's.
     """
     t0 = time.perf_counter()
+    watch_interrupts()  # a Ctrl-C Python drops is raised between passes (jaxmesh._interrupt)
     points, cell_arr, mesh = unpack(mesh_or_points, cells, names=("points", "cells"))
     width = np.shape(cell_arr)[1] if np.ndim(cell_arr) == 2 else None
     if isinstance(mesh, TetMesh) or width == 4:
