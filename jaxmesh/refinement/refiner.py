@@ -43,6 +43,7 @@ from .._numba import kernel_array
 from ..mesh import TriMesh, check_tiny, trusted
 from . import _kernels as _k
 from . import _pack_kernels as _pk
+from .fallback import never_worse
 from .insertion import insertion_value
 
 __all__ = ["refine", "RefineInfo", "default_max_steiner"]
@@ -104,6 +105,10 @@ class RefineInfo:
     size_rounds: refinement rounds against the sizing function (0 without one).
     cdt: the :class:`~jaxmesh.triangulation.cdt.CDTInfo` of the triangulation refined
         (None when an existing mesh was refined).
+    returned_input: True when the run stopped short (any status but ``"done"`` and
+        ``"boundary_steiner"``) with a smaller smallest angle than the input's, so the
+        input mesh came back unrefined, ``unresolved`` its triangles that miss the
+        bounds (never worse than the input; :mod:`jaxmesh.refinement.fallback`).
     """
 
     n_steiner: int = 0
@@ -115,6 +120,7 @@ class RefineInfo:
     status: str = "done"
     size_rounds: int = 0
     cdt: object = None
+    returned_input: bool = False
 
 
 def default_max_steiner(n_vertices: int, domain_area: float, smallest_area_bound: float) -> int:
@@ -393,6 +399,7 @@ def refine(
     diag2 = float(np.ptp(mesh.points[:, 0]) ** 2 + np.ptp(mesh.points[:, 1]) ** 2)
     out, info = _refine_packed(opts, st, P, piece_src, piece_tri, mesh.points, mesh.point_data, table,
                                "max_area" in mesh.cell_data, max_steiner, diag2, None)
+    out, info = never_worse(out, info, lambda: mesh, opts.theta, opts.max_area)
     return (out, info) if return_info else out
 
 
@@ -432,8 +439,11 @@ def refine_cdt(cdt, *, min_angle=None, max_area=None, size=None, size_is_area=Fa
     st = _State(points, m, vcap, cap)
     P, piece_src, piece_tri = _pk.pack_cdt(cdt.tri, cdt.nbr, cdt.con, cdt.alive, region, fixed, st.X, st.M, st.F,
                                           st.V, n)
-    return _refine_packed(opts, st, P, piece_src, piece_tri, points, cdt.point_data, table,
-                          "max_area" in cdt.cell_data, max_steiner, diag2, cdt.info)
+    out, info = _refine_packed(opts, st, P, piece_src, piece_tri, points, cdt.point_data, table,
+                               "max_area" in cdt.cell_data, max_steiner, diag2, cdt.info)
+    from ..triangulation.cdt import cdt_mesh
+
+    return never_worse(out, info, lambda: cdt_mesh(cdt), opts.theta, opts.max_area)
 
 
 @dataclasses.dataclass(frozen=True)
