@@ -147,10 +147,9 @@ T_JUNCTION = {"op": "cdt", "split": True,
               "segments": [[5, 1], [2, 0], [3, 4]]}
 
 
-@pytest.mark.xfail(strict=True, reason="triangulation/cdt.py split_intersections: segment (4,0)-(1,3) passes "
-                   "exactly through vertex (3,1) (a T with segment (3,4)-(3,1)) but its output pieces go "
-                   "(4,0)-(2.8,1.2)-(1,3) through the rounded crossing with (1,0)-(4,2), missing the vertex")
 def test_split_intersections_keeps_a_vertex_on_a_crossed_segment():
+    """Segment (4,0)-(1,3) passes exactly through vertex (3,1) and crosses (1,0)-(4,2): it is split at the
+    vertex before the crossings bend it (the bent pieces used to go (4,0)-(2.8,1.2)-(1,3), missing the vertex)."""
     assert run(T_JUNCTION)["outcome"] == "ok"
 
 

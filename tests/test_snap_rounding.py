@@ -30,8 +30,9 @@ from test_cdt import assert_valid_cdt, output_index
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
-#: Seeds of :func:`grid_case` whose splitting rounds do not converge (found with
-#: benchmarks/snap_rounding.py: 5 of 40,000 cases).
+#: Seeds of :func:`grid_case` whose splitting rounds did not converge (found with
+#: benchmarks/snap_rounding.py: 5 of 40,000 cases) until crossed segments were first split at
+#: the vertices lying on them; the tests turn that split off to reach snap rounding.
 FAILING_SEEDS = [185, 429, 25310, 34620, 36825]
 
 
@@ -152,13 +153,24 @@ def test_failing_seeds_give_a_valid_cdt(seed):
     def old_behaviour(*args):
         raise MeshError("split_intersections: segments still cross after 16 rounds of splitting")
 
-    with mock.patch.object(cdt, "_snap_fallback", old_behaviour), pytest.raises(MeshError, match="still cross"):
+    # These seeds failed because a crossed segment ran exactly through a vertex: the rounded crossing bent
+    # it off the vertex, round after round. Without the split at such vertices, they still fail ...
+    def no_presplit():
+        return mock.patch.object(cdt, "_split_at_vertices_on", lambda *args: None)
+
+    with no_presplit(), mock.patch.object(cdt, "_snap_fallback", old_behaviour), \
+            pytest.raises(MeshError, match="still cross"):
         quiet(P, S, split_intersections=True)  # the splitting rounds alone do not converge
-    mesh, info = quiet(P, S, split_intersections=True)
+    with no_presplit():  # ... and snap rounding resolves them
+        mesh, info = quiet(P, S, split_intersections=True)
     assert_snapped(mesh, info, P, S, complete=not info.exterior_removed)
     assert info.snap_pixel == (2.0**-50, 2.0**-50)  # the ulp of [4, 8)
     assert (mesh.point_data["source"] == -1).sum() == info.n_intersections > 0
     assert 0 < info.max_displacement < 1e-14
+    mesh, info = quiet(P, S, split_intersections=True)  # with the split, the rounds converge: nothing moves
+    assert info.snap_rounds == 0 and info.moved_segments == ()
+    assert_valid_cdt(mesh)
+    assert_no_crossings(mesh.points, mesh.segments)
 
 
 def test_split_without_snap_reports_nothing_moved():
@@ -181,8 +193,8 @@ def test_random_grid_pslgs_snap_rounded(seed, n, k, force):
     S = rng.integers(0, n, (k, 2))
     S = S[S[:, 0] != S[:, 1]]
     mesh, info = forced(P, S) if force else quiet(P, S, split_intersections=True)
-    if info.snap_rounds == 0:
-        assert not force and info.moved_segments == ()
+    if info.snap_rounds == 0:  # no crossing, or (forced too) only segments through vertices, split there first
+        assert info.moved_segments == ()
         return
     assert_snapped(mesh, info, P, S, complete=not info.exterior_removed)
 

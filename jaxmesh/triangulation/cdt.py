@@ -202,6 +202,14 @@ def _split_crossings(x, y, sa, sb, src):
     max_entries = 64 * len(sa) + 1_000_000
     is_new = np.ones(len(sa), bool)
     pairs, candidates, complete = crossing_search.segment_crossings(x, y, sa, sb, is_new, max_entries, 64 * len(sa) + 100_000)
+    if len(pairs):
+        cut = _split_at_vertices_on(x, y, sa, sb, src, np.unique(pairs))
+        if cut is not None:  # a crossed segment passes through a vertex: split it there first, search again
+            sa, sb, src = cut
+            given = (x, y, sa, sb, src)
+            is_new = np.ones(len(sa), bool)
+            pairs, candidates, complete = crossing_search.segment_crossings(x, y, sa, sb, is_new, max_entries,
+                                                                            64 * len(sa) + 100_000)
     candidates = src[candidates]
     for _ in range(MAX_SPLIT_ROUNDS):
         if len(pairs) == 0:
@@ -220,16 +228,57 @@ def _split_crossings(x, y, sa, sb, src):
     return _snap_fallback(*given)
 
 
+def _split_at_vertices_on(x, y, sa, sb, src, segs):
+    """The segments ``segs`` (about to be split at rounded crossing points, which bend them) split first at
+    the vertices lying exactly inside them, or None when none does: once bent, a piece would no longer pass
+    through such a vertex and the output would miss it. Exact orient2d; each segment against the vertices
+    in its box. Returns new ``(sa, sb, src)``."""
+    pieces = {}
+    for s in np.asarray(segs, np.int64).tolist():
+        a, b = int(sa[s]), int(sb[s])
+        lo_x, hi_x = min(x[a], x[b]), max(x[a], x[b])
+        lo_y, hi_y = min(y[a], y[b]), max(y[a], y[b])
+        inside = np.flatnonzero((x >= lo_x) & (x <= hi_x) & (y >= lo_y) & (y <= hi_y))
+        inside = inside[(inside != a) & (inside != b)]
+        inside = inside[((x[inside] != x[a]) | (y[inside] != y[a])) & ((x[inside] != x[b]) | (y[inside] != y[b]))]
+        if len(inside) == 0:
+            continue
+        m = len(inside)
+        o = orient2d_batch(np.tile([x[a], y[a]], (m, 1)), np.tile([x[b], y[b]], (m, 1)),
+                           np.stack([x[inside], y[inside]], axis=1))
+        on = inside[o == 0.0]
+        if len(on) == 0:
+            continue
+        # order along the segment (exact: collinear points in the box sort by the longer axis)
+        key = x[on] if hi_x - lo_x >= hi_y - lo_y else y[on]
+        forward = (x[b] > x[a]) if hi_x - lo_x >= hi_y - lo_y else (y[b] > y[a])
+        on = on[np.argsort(key if forward else -key, kind="stable")]
+        chain = np.concatenate([[a], on, [b]])
+        pieces[s] = chain
+    if not pieces:
+        return None
+    new_a, new_b, new_src = [], [], []
+    for s in range(len(sa)):
+        chain = pieces.get(s)
+        if chain is None:
+            new_a.append(sa[s]), new_b.append(sb[s]), new_src.append(src[s])
+        else:
+            new_a.extend(chain[:-1].tolist()), new_b.extend(chain[1:].tolist()), new_src.extend([src[s]] * (len(chain) - 1))
+    return (np.asarray(new_a, np.int64), np.asarray(new_b, np.int64), np.asarray(new_src, np.int64))
+
+
 def _snap_fallback(x, y, sa, sb, src):
     """:func:`._snap.snap_round` of the segments, and its counts for :class:`CDTInfo`."""
     x, y, sa, sb, out_src, n_new, report = _snap.snap_round(x, y, sa, sb, src)
-    moved = src[np.asarray(report.moved, np.int64)].tolist() if report.moved else []
-    order = np.argsort(moved, kind="stable")
+    worst: dict[int, float] = {}  # per input segment (one may be several pieces here), its largest displacement
+    for row, d in zip(np.asarray(report.moved, np.int64).tolist(), report.displacement):
+        s = int(src[row])
+        worst[s] = max(worst.get(s, 0.0), float(d))
     counts = {
         "snap_rounds": report.rounds,
         "snap_pixel": report.pixel,
-        "moved_segments": tuple(int(moved[i]) for i in order),
-        "displacements": tuple(float(report.displacement[i]) for i in order),
+        "moved_segments": tuple(sorted(worst)),
+        "displacements": tuple(worst[s] for s in sorted(worst)),
         "max_displacement": max(report.displacement, default=0.0),
         "displacement_bound": report.bound,
     }
