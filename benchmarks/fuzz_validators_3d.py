@@ -129,7 +129,7 @@ def check_tetrahedralize(surf_points, surf_faces, mesh, info) -> list[str]:
             problems.append(f"boundary faces != input triangles ({len(got - exp)} extra, {len(exp - got)} missing)")
         if vol6 != want6:
             problems.append(f"volume {vol6} != enclosed volume {want6} (x6, scaled)")
-    elif abs(vol6 - want6) > 1e-9 * want6:
+    elif abs(vol6 - want6) * 10**9 > want6:  # integers: no float overflow at 2**1000
         problems.append(f"volume moved by {float(Fraction(vol6 - want6, want6)):.3g} (relative)")
     return problems
 

@@ -85,8 +85,23 @@ def shift_container(obj, k):
     from .mesh import PSLG, TriMesh
 
     if isinstance(obj, TriMesh):
-        return obj.replace(points=shifted(obj.points, k))
+        return obj.replace(points=shifted(obj.points, k), cell_data=shift_cell_areas(obj.cell_data, k))
     if isinstance(obj, PSLG):
         return obj.replace(vertices=shifted(obj.vertices, k), holes=shifted(obj.holes, k),
                            regions=shift_regions(obj.regions, k))
     return shifted(obj, k)
+
+
+def wrap_size(size, k: int, is_area: bool):
+    """A sizing function of the caller's units for points times 2**k: lengths (or areas) times 2**k (4**k)."""
+    if size is None or not callable(size):
+        return size
+    power = 2 * k if is_area else k
+    return lambda p: np.ldexp(np.asarray(size(np.ldexp(p, -k)), np.float64), power)
+
+
+def shift_cell_areas(cell_data: dict, k: int) -> dict:
+    """Cell data with its per-cell area bounds (``"max_area"``) times 4**k."""
+    if "max_area" not in cell_data:
+        return cell_data
+    return {**cell_data, "max_area": np.ldexp(np.asarray(cell_data["max_area"], np.float64), 2 * k)}

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from ._scale import shift_container, shift_regions, shifted, unit_shift
+from ._scale import shift_cell_areas, shift_container, shift_regions, shifted, unit_shift, wrap_size
 from .errors import MeshError
 from .mesh import PSLG, TriMesh
 from .refinement import RefineInfo, refine
@@ -153,13 +153,6 @@ def _input_shift(pslg_or_vertices, holes, regions) -> int:
     return unit_shift(xy, *seeds)
 
 
-def _shift_size(size, k: int, is_area: bool):
-    if size is None or not callable(size):
-        return size
-    power = 2 * k if is_area else k
-    return lambda p: np.ldexp(np.asarray(size(np.ldexp(p, -k)), np.float64), power)
-
-
 def _triangulate_rescaled(k, pslg_or_vertices, segments, holes, regions, kwargs, triangle_switches, **rest):
     """:func:`triangulate` of the input times 2**k (exact), its points scaled back by 2**-k.
 
@@ -169,7 +162,7 @@ def _triangulate_rescaled(k, pslg_or_vertices, segments, holes, regions, kwargs,
     kw, flags = merge_switches(triangle_switches, kwargs)
     if kw.get("max_area") is not None:
         kw["max_area"] = math.ldexp(float(kw["max_area"]), 2 * k)
-    kw["size"] = _shift_size(kw.get("size"), k, bool(kw.get("size_is_area")))
+    kw["size"] = wrap_size(kw.get("size"), k, bool(kw.get("size_is_area")))
     letters = ("r" if flags["refine"] else "") + ("O" if flags["ignore_holes"] else "")
     out = triangulate(shift_container(pslg_or_vertices, k), segments, shifted(holes, k), shift_regions(regions, k),
                       triangle_switches=letters or None, **kw, **rest)
@@ -178,7 +171,7 @@ def _triangulate_rescaled(k, pslg_or_vertices, segments, holes, regions, kwargs,
     if not np.array_equal(np.ldexp(points, k), mesh.points):
         raise MeshError(f"the mesh's new vertices are not representable at this scale (the input is scaled by "
                         f"2**{-k} from unit size, below the normal range of doubles); scale the input up")
-    mesh = mesh.replace(points=points)
+    mesh = mesh.replace(points=points, cell_data=shift_cell_areas(mesh.cell_data, -k))
     return (mesh, _unscale_info(info, k)) if rest["return_info"] else mesh
 
 

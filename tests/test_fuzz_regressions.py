@@ -153,10 +153,10 @@ def test_split_intersections_keeps_a_vertex_on_a_crossed_segment():
     assert run(T_JUNCTION)["outcome"] == "ok"
 
 
-@pytest.mark.xfail(strict=True, reason="tetrahedra/meshing.py: the enclosed-volume check is in floats, so a unit "
-                   "cube scaled by 1e-300 (volume 0) or 2**1000 (nan) is refused as 'encloses no measurable volume'")
 @pytest.mark.parametrize("scale", [1e-300, 2.0 ** -540, 2.0 ** 500, 2.0 ** 1000])
 def test_tetrahedralize_a_cube_far_from_unit_scale(scale):
+    """Once refused as 'encloses no measurable volume' (the volume check in floats: 0 at 1e-300, nan at 2**1000);
+    now meshed at unit scale by an exact power of two and scaled back."""
     v, f = _cube(None)
     assert run({"op": "tetrahedralize", "points": (v * scale).tolist(), "faces": f.tolist()})["outcome"] == "ok"
 

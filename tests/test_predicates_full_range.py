@@ -311,3 +311,41 @@ def test_snap_rounding_lengths_come_back_in_the_callers_units():
     assert got.snap_pixel == tuple(math.ldexp(h, -600) for h in ref.snap_pixel)
     assert got.max_displacement == math.ldexp(ref.max_displacement, -600)
     assert got.moved_segments == ref.moved_segments
+
+
+@pytest.mark.parametrize("k", [500, -500, 1000, -1000])
+def test_tetrahedralize_is_scale_invariant(k):
+    import trimesh
+
+    m = trimesh.creation.icosphere(1)
+    v, f = np.asarray(m.vertices, float) * 0.9, np.asarray(m.faces)
+    ref = jaxmesh.tetrahedralize(jaxmesh.TriMesh(v, f), max_volume=0.05)
+    vol = math.ldexp(0.05, 3 * k) if abs(3 * k) < 1000 else None
+    got = jaxmesh.tetrahedralize(jaxmesh.TriMesh(np.ldexp(v, k), f), max_volume=vol)
+    if vol is None:
+        ref = jaxmesh.tetrahedralize(jaxmesh.TriMesh(v, f))
+    np.testing.assert_array_equal(got.tets, ref.tets)
+    np.testing.assert_array_equal(got.points, np.ldexp(ref.points, k))
+
+
+@pytest.mark.parametrize("k", [500, -500])
+def test_refine_of_a_mesh_is_scale_invariant(k):
+    v, s = _pslg()
+    mesh = jaxmesh.triangulate(v / 8, s)
+    ref = jaxmesh.refine(mesh, min_angle=30)
+    got = jaxmesh.refine(mesh.replace(points=np.ldexp(mesh.points, k)), min_angle=30)
+    np.testing.assert_array_equal(got.points, np.ldexp(ref.points, k))
+    np.testing.assert_array_equal(got.triangles, ref.triangles)
+
+
+def test_regions_area_bounds_are_rescaled_both_ways():
+    v, s = _pslg()
+    regions = np.array([[0.5, 0.5, 7.0, 0.02]])
+    ref = jaxmesh.triangulate(v / 8, s, regions=regions * [1 / 8, 1 / 8, 1, 1 / 64], min_angle=25)
+    k = -450
+    got = jaxmesh.triangulate(np.ldexp(v / 8, k), s, regions=regions * [2.0**k / 8, 2.0**k / 8, 1, 4.0**k / 64],
+                              min_angle=25)
+    np.testing.assert_array_equal(got.points, np.ldexp(ref.points, k))
+    np.testing.assert_array_equal(got.cell_data["max_area"], np.ldexp(ref.cell_data["max_area"], 2 * k))
+    again = jaxmesh.refine(got, min_angle=25)  # the output's area bounds are in the caller's units
+    np.testing.assert_array_equal(again.points, got.points)

@@ -40,6 +40,7 @@ from .._kernels import carving, segment_insertion, trilinks
 from ..errors import InternalError, MeshError
 from .._kernels import lawson as _lk
 from .._numba import kernel_array
+from .._scale import shift_cell_areas, unit_shift, wrap_size
 from ..mesh import TriMesh, check_tiny, trusted
 from . import _kernels as _k
 from . import _pack_kernels as _pk
@@ -342,6 +343,13 @@ def refine(
     """
     if not isinstance(mesh, TriMesh) or mesh.points.shape[1] != 2:
         raise MeshError("refine needs a 2D TriMesh (the output of jaxmesh.triangulate)")
+    shift = unit_shift(mesh.points)
+    if shift:  # far from unit scale: refined at unit scale, exactly (jaxmesh._scale), and scaled back
+        return _refine_rescaled(shift, mesh, dict(
+            min_angle=min_angle, max_area=None if max_area is None else math.ldexp(float(max_area), 2 * shift),
+            size=wrap_size(size, shift, size_is_area), size_is_area=size_is_area, max_steiner=max_steiner,
+            boundary_steiner=boundary_steiner, conforming=conforming, insertion=insertion, progress=progress,
+            shell_angle=shell_angle, order=order, time_limit=time_limit, return_info=return_info))
     opts = _Options.check(min_angle, max_area, size, size_is_area, max_steiner, boundary_steiner, conforming,
                           insertion, progress, shell_angle, order, time_limit)
     tri0 = kernel_array(mesh.triangles, np.int64)  # a Mesh's arrays are read-only (jaxmesh._numba)
@@ -401,6 +409,19 @@ def refine(
                                "max_area" in mesh.cell_data, max_steiner, diag2, None)
     out, info = never_worse(out, info, lambda: mesh, opts.theta, opts.max_area)
     return (out, info) if return_info else out
+
+
+def _refine_rescaled(k: int, mesh: TriMesh, options: dict):
+    """:func:`refine` of the mesh times 2**k (its area bounds times 4**k), the points scaled back."""
+    out = refine(mesh.replace(points=np.ldexp(mesh.points, k), cell_data=shift_cell_areas(mesh.cell_data, k)),
+                 **options)
+    got, info = out if options["return_info"] else (out, None)
+    points = np.ldexp(got.points, -k)
+    if not np.array_equal(np.ldexp(points, k), got.points):
+        raise MeshError(f"refine: the new vertices are not representable at this scale (the mesh is 2**{-k} times "
+                        "unit size, below the normal range of doubles); scale it up")
+    got = got.replace(points=points, cell_data=shift_cell_areas(got.cell_data, -k))
+    return (got, info) if options["return_info"] else got
 
 
 @interruptible

@@ -29,6 +29,7 @@ The pipeline (each step a whole-mesh pass, repeated in rounds):
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from typing import NamedTuple
@@ -37,6 +38,7 @@ import numpy as np
 
 from .._interrupt import TIME_LIMIT, Deadline, check_interrupt, interruptible
 from .._kernels.tet_flips import TET_FACES
+from .._scale import unit_shift
 from ..errors import InternalError, MeshError
 from ..mesh import TetMesh, TriMesh, as_index_array, as_points
 
@@ -152,6 +154,13 @@ def tetrahedralize(surface, *, max_radius_edge=None, max_volume=None, size=None,
                         "(the regular tet has 0.612; TetGen's default bound is 2, its tightest usable ~1.1)")
     V = _positive(max_volume, "max_volume")
     pts, tris = _surface_arrays(surface)
+    shift = unit_shift(pts)
+    if shift:  # far from unit scale: meshed at unit scale, exactly (jaxmesh._scale), and scaled back
+        return _rescaled(shift, pts, tris, dict(
+            max_radius_edge=B, max_volume=None if V is None else math.ldexp(V, 3 * shift),
+            size=size if size is None or isinstance(size, str) else math.ldexp(float(size), shift),
+            boundary_steiner=boundary_steiner, improve=improve, max_steiner=max_steiner, max_points=max_points,
+            progress=progress, time_limit=time_limit, return_info=return_info))
     from .surface_checks import check_closed_surface
 
     report = check_closed_surface(pts, tris)
@@ -248,6 +257,18 @@ def _positive(value, name):
 
 #: Most interior seed points (a size far below the surface's spacing is refused).
 MAX_SEEDS = 5_000_000
+
+
+def _rescaled(k: int, pts, tris, options: dict):
+    """:func:`tetrahedralize` of the surface times 2**k, its points scaled back by 2**-k (exactly, or an error)."""
+    out = tetrahedralize(TriMesh(np.ldexp(pts, k), tris), **options)
+    mesh, info = out if options["return_info"] else (out, None)
+    points = np.ldexp(mesh.points, -k)
+    if not np.array_equal(np.ldexp(points, k), mesh.points):
+        raise MeshError(f"tetrahedralize: the new vertices are not representable at this scale (the surface is "
+                        f"2**{-k} times unit size, below the normal range of doubles); scale it up")
+    mesh = mesh.replace(points=points)
+    return (mesh, info) if options["return_info"] else mesh
 
 
 def _spacing(size, p, f) -> float:
