@@ -199,12 +199,13 @@ def test_simplify_a_patch_far_from_unit_scale():
         assert run(case)["outcome"] == "ok"
 
 
-@pytest.mark.xfail(strict=True, reason="optimal/diagrams.py voronoi: subnormal sites (multiples of 2**-1060) give "
-                   "cells whose vertices are nearer another site, the cells covering 0.58 of the clip box "
-                   "(8ac32eb's exact rescaling covers 2**+-500, not subnormals)")
 def test_voronoi_of_three_subnormal_sites():
+    """Sites at multiples of 2**-1060 once gave cells whose vertices were nearer another site (covering 0.58 of the
+    clip box): the centres cannot be represented there. Now a MeshError says so; 2**-900 still works."""
     pts = np.array([[1, -2], [2, 2], [1, -1]]) * 2.0 ** -1060
-    assert run({"op": "voronoi", "points": pts.tolist()})["outcome"] == "ok"
+    with pytest.raises(jaxmesh.MeshError, match="not representable at this scale"):
+        jaxmesh.voronoi(pts)
+    assert run({"op": "voronoi", "points": (pts * 2.0**160).tolist()})["outcome"] == "ok"
 
 
 @pytest.mark.xfail(strict=True, reason="smoothing (2D) Laplace on subnormal points (integers times 2**-1074): the "

@@ -216,14 +216,17 @@ def _diagram_near_unit(pts, w, tri, nbr, hidden, region: Clip, spec) -> VoronoiD
                                         else shifted(np.asarray(spec, np.float64), k))
     d = _diagram(pk, shifted(w, 2 * k), tri, nbr, hidden, as_clip(spec_k, pk))
 
-    def back(a, e):
+    def back(a, e, exact=True):
         out = np.ldexp(a, e)
+        if exact and not np.array_equal(np.ldexp(out, -e), a, equal_nan=True):
+            raise MeshError(f"voronoi: the cell vertices are not representable at this scale (the sites are 2**{-k} "
+                            "times unit size, so the vertices would be rounded to a few bits); scale the sites up")
         out.flags.writeable = False
         return out
 
     return dataclasses.replace(d, points=readonly_copy(pts), weights=readonly_copy(w), clip=region,
                                vertices=back(d.vertices, -k),  # rays are unit vectors: unchanged
-                               polygon_points=back(d.polygon_points, -k), areas=back(d.areas, -2 * k))
+                               polygon_points=back(d.polygon_points, -k), areas=back(d.areas, -2 * k, exact=False))
 
 
 def _diagram(pts, w, tri, nbr, hidden, region: Clip) -> VoronoiDiagram:
