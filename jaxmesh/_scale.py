@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from .errors import MeshError
+
 SAFE_LO = 2.0**-64
 SAFE_HI = 2.0**64
 _MIN_NORMAL_EXP = -1021  # frexp exponent of 2**-1022, the smallest normal double
@@ -105,3 +107,25 @@ def shift_cell_areas(cell_data: dict, k: int) -> dict:
     if "max_area" not in cell_data:
         return cell_data
     return {**cell_data, "max_area": np.ldexp(np.asarray(cell_data["max_area"], np.float64), 2 * k)}
+
+
+def scale_back(a, k: int, what: str, *, allow_overflow: bool = False) -> np.ndarray:
+    """``a * 2**-k`` (an output computed at unit scale, back in the caller's units), or a MeshError naming
+    ``what`` when that loses precision at the output's own scale: more than one ulp of its largest finite
+    magnitude (the whole output below the normal range; a value tiny beside the others may round, as it would
+    have in the caller's units). ``allow_overflow``: entries beyond the largest double become +-inf (e.g. far
+    circumcentres) instead of an error."""
+    a = np.asarray(a, np.float64)
+    with np.errstate(all="ignore"):
+        out = np.ldexp(a, -k)
+        finite = np.isfinite(a)
+        if allow_overflow:
+            finite &= np.isfinite(out)
+        if finite.any():
+            scale = float(np.max(np.abs(a[finite])))
+            err = np.abs(np.ldexp(out[finite], k) - a[finite])
+            if not (err <= scale * 2.0**-52).all() or not np.isfinite(out[finite]).all():
+                raise MeshError(f"{what} are not representable at this scale (the input is 2**{-k} times unit "
+                                "size, and the output would leave the range of doubles or lose its precision); "
+                                "rescale the input")
+    return out

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from ._scale import shift_cell_areas, shift_container, shift_regions, shifted, unit_shift, wrap_size
+from ._scale import scale_back, shift_cell_areas, shift_container, shift_regions, shifted, unit_shift, wrap_size
 from .errors import MeshError
 from .mesh import PSLG, TriMesh
 from .refinement import RefineInfo, refine
@@ -167,10 +167,7 @@ def _triangulate_rescaled(k, pslg_or_vertices, segments, holes, regions, kwargs,
     out = triangulate(shift_container(pslg_or_vertices, k), segments, shifted(holes, k), shift_regions(regions, k),
                       triangle_switches=letters or None, **kw, **rest)
     mesh, info = out if rest["return_info"] else (out, None)
-    points = np.ldexp(mesh.points, -k)
-    if not np.array_equal(np.ldexp(points, k), mesh.points):
-        raise MeshError(f"the mesh's new vertices are not representable at this scale (the input is scaled by "
-                        f"2**{-k} from unit size, below the normal range of doubles); scale the input up")
+    points = scale_back(mesh.points, k, "triangulate: the mesh's new vertices")
     mesh = mesh.replace(points=points, cell_data=shift_cell_areas(mesh.cell_data, -k))
     return (mesh, _unscale_info(info, k)) if rest["return_info"] else mesh
 

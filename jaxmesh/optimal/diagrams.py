@@ -15,7 +15,7 @@ import warnings
 
 import numpy as np
 
-from .._scale import shift_container, shifted, unit_shift
+from .._scale import scale_back, shift_container, shifted, unit_shift
 from ..errors import InternalError, MeshError
 from ..mesh import PSLG, TriMesh, as_points, readonly_copy
 from ..triangulation.points import quiet_delaunay  # at import time: a call-time import can race another thread's
@@ -216,17 +216,16 @@ def _diagram_near_unit(pts, w, tri, nbr, hidden, region: Clip, spec) -> VoronoiD
                                         else shifted(np.asarray(spec, np.float64), k))
     d = _diagram(pk, shifted(w, 2 * k), tri, nbr, hidden, as_clip(spec_k, pk))
 
-    def back(a, e, exact=True):
-        out = np.ldexp(a, e)
-        if exact and not np.array_equal(np.ldexp(out, -e), a, equal_nan=True):
-            raise MeshError(f"voronoi: the cell vertices are not representable at this scale (the sites are 2**{-k} "
-                            "times unit size, so the vertices would be rounded to a few bits); scale the sites up")
+    def back(a, what, e=1, overflow=False):
+        out = np.ldexp(a, -e * k) if what is None else scale_back(a, k, what, allow_overflow=overflow)
         out.flags.writeable = False
         return out
 
     return dataclasses.replace(d, points=readonly_copy(pts), weights=readonly_copy(w), clip=region,
-                               vertices=back(d.vertices, -k),  # rays are unit vectors: unchanged
-                               polygon_points=back(d.polygon_points, -k), areas=back(d.areas, -2 * k, exact=False))
+                               # far circumcentres may overflow to inf; rays are unit vectors: unchanged
+                               vertices=back(d.vertices, "voronoi: the cell vertices", overflow=True),
+                               polygon_points=back(d.polygon_points, "voronoi: the clipped cells"),
+                               areas=back(d.areas, None, e=2))
 
 
 def _diagram(pts, w, tri, nbr, hidden, region: Clip) -> VoronoiDiagram:

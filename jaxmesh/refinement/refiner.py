@@ -40,7 +40,7 @@ from .._kernels import carving, segment_insertion, trilinks
 from ..errors import InternalError, MeshError
 from .._kernels import lawson as _lk
 from .._numba import kernel_array
-from .._scale import shift_cell_areas, unit_shift, wrap_size
+from .._scale import scale_back, shift_cell_areas, unit_shift, wrap_size
 from ..mesh import TriMesh, check_tiny, trusted
 from . import _kernels as _k
 from . import _pack_kernels as _pk
@@ -416,10 +416,7 @@ def _refine_rescaled(k: int, mesh: TriMesh, options: dict):
     out = refine(mesh.replace(points=np.ldexp(mesh.points, k), cell_data=shift_cell_areas(mesh.cell_data, k)),
                  **options)
     got, info = out if options["return_info"] else (out, None)
-    points = np.ldexp(got.points, -k)
-    if not np.array_equal(np.ldexp(points, k), got.points):
-        raise MeshError(f"refine: the new vertices are not representable at this scale (the mesh is 2**{-k} times "
-                        "unit size, below the normal range of doubles); scale it up")
+    points = scale_back(got.points, k, "refine: the new vertices")
     got = got.replace(points=points, cell_data=shift_cell_areas(got.cell_data, -k))
     return (got, info) if options["return_info"] else got
 

@@ -38,7 +38,7 @@ import numpy as np
 
 from .._interrupt import TIME_LIMIT, Deadline, check_interrupt, interruptible
 from .._kernels.tet_flips import TET_FACES
-from .._scale import unit_shift
+from .._scale import scale_back, unit_shift
 from ..errors import InternalError, MeshError
 from ..mesh import TetMesh, TriMesh, as_index_array, as_points
 
@@ -263,10 +263,7 @@ def _rescaled(k: int, pts, tris, options: dict):
     """:func:`tetrahedralize` of the surface times 2**k, its points scaled back by 2**-k (exactly, or an error)."""
     out = tetrahedralize(TriMesh(np.ldexp(pts, k), tris), **options)
     mesh, info = out if options["return_info"] else (out, None)
-    points = np.ldexp(mesh.points, -k)
-    if not np.array_equal(np.ldexp(points, k), mesh.points):
-        raise MeshError(f"tetrahedralize: the new vertices are not representable at this scale (the surface is "
-                        f"2**{-k} times unit size, below the normal range of doubles); scale it up")
+    points = scale_back(mesh.points, k, "tetrahedralize: the new vertices")
     mesh = mesh.replace(points=points)
     return (mesh, info) if options["return_info"] else mesh
 
