@@ -225,3 +225,20 @@ def test_improve_tets_with_a_nearly_flat_tet_raises_no_linalg_error():
            [0.07419080927503507, 0.3661224706102455, 0.38473878646802195]]
     out = run({"op": "improve_tets", "points": pts, "tet_mode": "zero_volume", "expect": "any"})
     assert out["outcome"] in ("ok", "mesh_error"), out
+
+
+#: fuzz cdt case 1383 (a segment soup at 1e-300, rescaled by the exact power of two jaxmesh itself applies):
+#: integer-like coordinates that are not exactly on the integer grid's lines.
+SOUP_1383 = {"op": "cdt", "split": True,
+             "vertices": [[0.0, 4.018157276948503], [4.018157276948503, 2.6787715179656684], [5.357543035931337, 0.0],
+                          [4.018157276948503, 0.0], [0.0, 0.0], [2.6787715179656684, 1.3393857589828342],
+                          [0.0, 4.018157276948503], [4.018157276948503, 2.6787715179656684],
+                          [1.3393857589828342, 2.6787715179656684], [5.357543035931337, 2.6787715179656684]],
+             "segments": [[2, 3], [6, 8], [9, 4], [7, 9], [7, 2], [8, 1], [3, 6], [1, 9], [5, 7], [6, 1], [8, 0],
+                          [3, 5], [3, 6], [1, 9], [1, 0], [5, 7], [4, 1], [2, 7], [5, 3], [8, 4]]}
+
+
+@pytest.mark.xfail(strict=True, reason="triangulation/cdt.py split_intersections: input segment 6 (3, 6) loses a "
+                   "piece (3, 9) inside the domain (found by the recheck fuzz after 57b066c; not yet traced)")
+def test_split_intersections_soup_1383_covers_every_segment():
+    assert run(SOUP_1383)["outcome"] == "ok"
