@@ -172,25 +172,11 @@ def _triangulate_rescaled(k, pslg_or_vertices, segments, holes, regions, kwargs,
     return (mesh, _unscale_info(info, k)) if rest["return_info"] else mesh
 
 
-#: CDTInfo's lengths (snap rounding's pixel and displacements): scaled back with the points.
-_CDT_LENGTHS = ("snap_pixel", "displacements", "max_displacement", "displacement_bound")
-
-
 def _unscale_info(info, k: int):
     """The info of a rescaled run in the caller's units (its CDTInfo's lengths times 2**-k)."""
-    def cdt_back(c):
-        changes = {}
-        for name in _CDT_LENGTHS:
-            v = getattr(c, name, None)
-            if isinstance(v, tuple):
-                changes[name] = tuple(math.ldexp(float(x), -k) for x in v)
-            elif isinstance(v, float):
-                changes[name] = math.ldexp(v, -k)
-        return dataclasses.replace(c, **changes)
-
     if isinstance(info, RefineInfo):
-        return info if info.cdt is None else dataclasses.replace(info, cdt=cdt_back(info.cdt))
-    return cdt_back(info)
+        return info if info.cdt is None else dataclasses.replace(info, cdt=info.cdt.rescaled(-k))
+    return info.rescaled(-k)
 
 
 def merge_switches(triangle_switches: str | None, kwargs: dict) -> tuple[dict, dict]:

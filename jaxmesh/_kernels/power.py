@@ -44,6 +44,7 @@ from __future__ import annotations
 from numba import njit, objmode
 
 from . import exact_rational
+from .predicates import IC_HI, IC_LO, UNDERFLOW_GUARD, in_window
 from .expansions import EPSILON, _difference, expansion_diff, expansion_product, expansion_value
 from .expansions import fast_expansion_sum_zeroelim as _sum
 
@@ -51,22 +52,15 @@ POWER_ERRBOUND_A = (16.0 + 256.0 * EPSILON) * EPSILON
 # Underflow and the window of exact expansion arithmetic, as for incircle (see
 # :mod:`.predicates`): a weight is a squared length, so its window is the square of the
 # coordinates' (a multiple of 2**-450 times 2**-450 keeps every product >= 2**-900).
-UNDERFLOW_GUARD = 2.0**-1000  # normal: no subnormal arithmetic in the filter
-XY_LO, XY_HI = 2.0**-173, 2.0**244
+XY_LO, XY_HI = IC_LO, IC_HI
 W_LO, W_HI = 2.0**-398, 2.0**488
-
-
-@njit(cache=True, inline="always")
-def _ok(v, lo, hi):
-    a = abs(v)
-    return a == 0.0 or (a >= lo and a <= hi)
 
 
 @njit(cache=True)
 def _in_window(ax, ay, aw, bx, by, bw, px, py, pw):
-    return (_ok(ax, XY_LO, XY_HI) and _ok(ay, XY_LO, XY_HI) and _ok(aw, W_LO, W_HI)
-            and _ok(bx, XY_LO, XY_HI) and _ok(by, XY_LO, XY_HI) and _ok(bw, W_LO, W_HI)
-            and _ok(px, XY_LO, XY_HI) and _ok(py, XY_LO, XY_HI) and _ok(pw, W_LO, W_HI))
+    return (in_window(ax, XY_LO, XY_HI) and in_window(ay, XY_LO, XY_HI) and in_window(aw, W_LO, W_HI)
+            and in_window(bx, XY_LO, XY_HI) and in_window(by, XY_LO, XY_HI) and in_window(bw, W_LO, W_HI)
+            and in_window(px, XY_LO, XY_HI) and in_window(py, XY_LO, XY_HI) and in_window(pw, W_LO, W_HI))
 
 
 @njit(cache=True)
@@ -101,8 +95,8 @@ def _cross(px, py, qx, qy):
 @njit(cache=True)
 def power_exact(ax, ay, aw, bx, by, bw, cx, cy, cw, px, py, pw):
     """The determinant of :func:`power_test` in exact arithmetic (its sign exact; value within an ulp)."""
-    if not (_in_window(ax, ay, aw, bx, by, bw, px, py, pw) and _ok(cx, XY_LO, XY_HI) and _ok(cy, XY_LO, XY_HI)
-            and _ok(cw, W_LO, W_HI)):
+    if not (_in_window(ax, ay, aw, bx, by, bw, px, py, pw) and in_window(cx, XY_LO, XY_HI) and in_window(cy, XY_LO, XY_HI)
+            and in_window(cw, W_LO, W_HI)):
         return _power_far(ax, ay, aw, bx, by, bw, cx, cy, cw, px, py, pw)
     la, adx, ady = _lift_exact(ax, ay, aw, px, py, pw)
     lb, bdx, bdy = _lift_exact(bx, by, bw, px, py, pw)
