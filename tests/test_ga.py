@@ -470,15 +470,15 @@ def test_the_ga_stops_at_its_time_budget(field):
     seed_v, _ = M.greedy(field, len(field.hull) + 40)
     # a budget the initial population already spends: no generation may start
     res = run_ga(field, [seed_v], GAOptions(population=6, generations=10_000, patience=10_000, time_limit=0.0))
-    assert res.reason == "time limit" and res.generations == 0 and res.history == []
+    assert res.reason == "time_limit" and res.generations == 0 and res.history == []
     assert len(res.vertices) == len(seed_v)
     # a small budget: some generations, stopped by the budget, not the cap or stagnation
     res = run_ga(field, [seed_v], GAOptions(population=6, generations=10_000, patience=10_000, time_limit=0.5))
-    assert res.reason == "time limit" and res.generations == len(res.history) < 10_000
+    assert res.reason == "time_limit" and res.generations == len(res.history) < 10_000
     _, info = jaxmesh.scan_to_mesh(field, len(field.hull) + 40, method="ga", return_info=True,
                                    options=GAOptions(population=6, generations=10_000, patience=10_000,
                                                      time_limit=0.0))
-    assert info.reason == "time limit"
+    assert info.reason == "time_limit"
     with pytest.raises(MeshError, match="time_limit"):
         run_ga(field, [seed_v], GAOptions(time_limit=-1.0))
 
@@ -515,7 +515,7 @@ def test_cli_scan2mesh_time_limit(tmp_path):
     out = tmp_path / "dem.stl"
     assert main(["scan2mesh", str(src), "-o", str(out), "--vertices", "30", "--time-limit", "0.0001",
                  "--generations", "100000", "--report", "--no-progress"]) == 0
-    assert json.loads((tmp_path / "dem.scan2mesh.json").read_text())["reason"] == "time limit"
+    assert json.loads((tmp_path / "dem.scan2mesh.json").read_text())["reason"] == "time_limit"
     assert main(["scan2mesh", str(src), "-o", str(out), "--vertices", "30", "--time-limit", "0",
                  "--generations", "2", "--report", "--no-progress"]) == 0  # 0: no budget
     assert json.loads((tmp_path / "dem.scan2mesh.json").read_text())["reason"] == "generation cap"

@@ -268,7 +268,7 @@ def run_ga(samples: Samples, seeds: list, options: GAOptions = GAOptions(), weig
     generation with its ``history`` entry (``entry["seconds"]``: the time since the
     start): at most ``options.generations`` times (the cap); the time budget
     (``options.time_limit``) or stagnation can end the run sooner, and ``reason``
-    says which ("generation cap", "time limit", "stagnation").
+    says which ("generation cap", "time_limit", "stagnation").
     """
     if not seeds:
         raise MeshError("run_ga needs at least one seed genome")
@@ -364,7 +364,7 @@ def _evolve(samples, seeds, o, weights, progress, pool, fixed, rng, t_start, tim
     for g in range(1, o.generations + 1):
         t = time.perf_counter()
         if o.time_limit is not None and t - t_start + last > o.time_limit:
-            reason = "time limit"
+            reason = "time_limit"
             break
         gen = g
         order = np.argsort(fit, kind="stable")
