@@ -429,9 +429,9 @@ def _check_empty(Pin, segments, rings):
 
 
 def _check_split_chains(V, segs, mesh, info, P, where, Pin, problems):
-    """split_intersections / refinement: along each input segment, the output vertices within a
-    rounding tolerance of it, in order, are joined by output segments, except for pieces outside
-    the domain (their midpoint in no triangle)."""
+    """split_intersections / refinement: along each input segment, from each endpoint or input vertex
+    exactly on it to the next, a path of output segments through output vertices within a rounding
+    tolerance of it, in order, except across pieces outside the domain (their midpoint in no triangle)."""
     out = {tuple(sorted(e)) for e in np.asarray(mesh.segments, dtype=np.int64).reshape(-1, 2).tolist()}
     scale = float(np.abs(np.asarray(mesh.points, float)).max()) or 1.0
     pts = np.asarray(mesh.points, float) / scale
@@ -448,20 +448,48 @@ def _check_split_chains(V, segs, mesh, info, P, where, Pin, problems):
         L2 = float(d @ d)
         if L2 == 0.0:
             continue
-        near = []
+        near, optional = [], set()
         for v in cand:
             w = pts[v] - A
             t = float(w @ d) / L2
-            if src[v] >= 0:
-                if fv_on(Pin[a], Pin[b], P[v]):
-                    near.append((t, v))
-            elif -1e-12 <= t <= 1 + 1e-12 and float(np.linalg.norm(w - t * d)) <= tol:
+            close = -1e-12 <= t <= 1 + 1e-12 and float(np.linalg.norm(w - t * d)) <= tol
+            if src[v] >= 0 and fv_on(Pin[a], Pin[b], P[v]):
                 near.append((t, v))
+            elif close:  # a rounded crossing or split point, or an input vertex one rounded onto: the output
+                near.append((t, v))  # may stop there or pass it by (a piece of another segment within rounding)
+                optional.add(v)
         near.sort()
-        for (_, u), (_, v) in zip(near, near[1:]):
-            if (min(u, v), max(u, v)) in out:
-                continue
-            mid = (P[u][0] + P[v][0], P[u][1] + P[v][1])
-            if covered(P, tlist, mid):
-                problems.append(f"input segment {s} {(a, b)}: piece {(u, v)} inside the domain is no output segment")
-                return
+        gap = _chain_gap([v for _, v in near], optional, out, P, tlist)
+        if gap is not None:
+            problems.append(f"input segment {s} {(a, b)}: piece {gap} inside the domain is no output segment")
+            return
+
+
+def _chain_gap(chain, optional, out, P, tlist):
+    """The first pair ``(u, v)`` of consecutive required vertices of ``chain`` (vertices in order along an input
+    segment, all within rounding of it) that the output does not connect, or None. Required: the endpoints and
+    the input vertices exactly on the segment; the others may be passed by or stopped at. Connected: by output
+    segments between vertices of the chain, or across consecutive pieces outside the domain (their midpoint in
+    no triangle). A connected path of points within rounding of the segment covers it between its ends, in any
+    order (rounded points a few ulps apart may sort either way along it)."""
+    index = {v: k for k, v in enumerate(chain)}
+    parent = list(range(len(chain)))
+
+    def find(k):
+        while parent[k] != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    for u, v in out:
+        if u in index and v in index:
+            parent[find(index[u])] = find(index[v])
+    for k in range(len(chain) - 1):
+        u, v = chain[k], chain[k + 1]
+        if not covered(P, tlist, (P[u][0] + P[v][0], P[u][1] + P[v][1])):
+            parent[find(k)] = find(k + 1)
+    required = [k for k, v in enumerate(chain) if v not in optional]
+    for i, j in zip(required, required[1:]):
+        if find(i) != find(j):
+            return (chain[i], chain[j])
+    return None

@@ -83,6 +83,27 @@ def test_cdt_validator_rejects_a_missing_segment_and_a_wrong_domain():
     assert diag == [] or any("segment" in x or "Delaunay" in x for x in diag)
 
 
+def test_chain_validator_needs_vertices_on_a_segment_and_allows_rounded_ones_either_way():
+    """fuzz_validators._chain_gap on segment a-b: v exactly on it is required, q (1e-17 off) may be skipped or
+    used; rounded points that sort either way along the segment still connect; a piece outside the domain is
+    no gap."""
+    a, q, v, b, top, bottom = 0, 1, 2, 3, 4, 5
+    P = [(0.0, 0.0), (1.0, 1e-17), (2.0, 0.0), (4.0, 0.0), (2.0, 2.0), (2.0, -2.0)]
+    both = [[a, b, top], [b, a, bottom]]
+    chain, optional = [a, q, v, b], {q}
+
+    def gap(segments, tris=both):
+        return fv._chain_gap(chain, optional, {tuple(sorted(e)) for e in segments}, P, tris)
+
+    assert gap([(a, q), (q, v), (v, b)]) is None
+    assert gap([(a, v), (v, b)]) is None  # q passed by
+    assert gap([(a, q), (q, b)]) == (a, v)  # v skipped: a T-junction
+    assert gap([(a, q), (v, b)]) == (a, v)  # a piece missing inside the domain
+    assert gap([(q, v), (a, v), (v, b)]) is None
+    assert gap([(v, b)], tris=[[v, b, top]]) is None  # a-v outside the domain
+    assert fv._chain_gap([a, v, q, b], optional, {(a, q), (1, 2), (2, 3)}, P, both) is None  # q sorted after v
+
+
 def test_tet_validator_rejects_a_missing_tet_and_checks_insphere():
     rng = np.random.default_rng(1)
     p = rng.random((25, 3))
@@ -238,7 +259,8 @@ SOUP_1383 = {"op": "cdt", "split": True,
                           [3, 5], [3, 6], [1, 9], [1, 0], [5, 7], [4, 1], [2, 7], [5, 3], [8, 4]]}
 
 
-@pytest.mark.xfail(strict=True, reason="triangulation/cdt.py split_intersections: input segment 6 (3, 6) loses a "
-                   "piece (3, 9) inside the domain (found by the recheck fuzz after 57b066c; not yet traced)")
 def test_split_intersections_soup_1383_covers_every_segment():
+    """Once reported invalid: segment 6's crossing points round onto input vertex 9, a few ulps off the segment
+    (and other rounded crossing points sort either way along it). The output was right; the validator now
+    follows any path of output segments within rounding of the segment (fuzz_validators._chain_gap)."""
     assert run(SOUP_1383)["outcome"] == "ok"
