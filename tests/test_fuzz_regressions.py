@@ -185,16 +185,11 @@ def test_tetrahedralize_a_cube_far_from_unit_scale(scale):
 PLANAR = [[0, 0], [1, 0], [0, 1], [1, 1], [0.4, 0.3], [0.6, 0.7]]
 
 
-@pytest.mark.xfail(strict=True, reason="improvement (2D): the default target size underflows to 0 (2**-540, "
-                   "1e-300) or overflows to nan (1e300): MeshError 'target size ... is not a positive finite number'")
 @pytest.mark.parametrize("scale", [2.0 ** -540, 1e-300, 1e300])
 def test_improve_planar_far_from_unit_scale(scale):
     assert run({"op": "improve2d", "points": (np.array(PLANAR) * scale).tolist()})["outcome"] == "ok"
 
 
-@pytest.mark.xfail(strict=True, reason="smoothing (2D): ODT at 1e300 / 2**1000 returns non-finite points; "
-                   "ODT and Laplace at 2**-500 and 1e300 lower the worst angle (26.6 -> 0.31 / 19.9 degrees) "
-                   "despite keep_worst")
 @pytest.mark.parametrize("method,scale", [("odt", 1e300), ("odt", 2.0 ** -500), ("laplace", 1e300),
                                           ("laplace", 2.0 ** -500)])
 def test_smooth_planar_far_from_unit_scale(method, scale):
@@ -202,9 +197,6 @@ def test_smooth_planar_far_from_unit_scale(method, scale):
     assert run(case)["outcome"] == "ok"
 
 
-@pytest.mark.xfail(strict=True, reason="remeshing: a flat 2x2 grid patch scaled by 2**500 raises "
-                   "'OverflowError: cannot convert float infinity to integer'; by 1e300 or 2**-500 a RemeshError "
-                   "'face 0 has zero area' for faces of positive area")
 @pytest.mark.parametrize("scale", [2.0 ** 500, 1e300, 2.0 ** -500])
 def test_remesh_a_patch_far_from_unit_scale(scale):
     v, f = grid_patch(2)
@@ -229,16 +221,11 @@ def test_voronoi_of_three_subnormal_sites():
     assert run({"op": "voronoi", "points": (pts * 2.0**160).tolist()})["outcome"] == "ok"
 
 
-@pytest.mark.xfail(strict=True, reason="smoothing (2D) Laplace on subnormal points (integers times 2**-1074): the "
-                   "Delaunay triangulation of 4 points comes back with triangle (1, 3, 0) clockwise (exact orient2d)")
 def test_laplace_smoothing_of_subnormal_points_keeps_orientation():
     pts = np.array([[24520, 15829], [-13720, -22359], [15273, -17244], [18480, -3458]]) * 2.0 ** -1074
     assert run({"op": "smooth2d", "points": pts.tolist(), "method": "laplace"})["outcome"] == "ok"
 
 
-@pytest.mark.xfail(strict=True, reason="improvement (tets): a mesh with a nearly flat tet (the rounded midpoint of "
-                   "an edge as its fourth vertex, so exact orient3d != 0) raises numpy's LinAlgError 'Singular "
-                   "matrix' instead of improving it or a MeshError")
 def test_improve_tets_with_a_nearly_flat_tet_raises_no_linalg_error():
     pts = [[0.9471266832508698, 0.9366971196650944, 0.9711932258720696],
            [0.9812832501386184, 0.6479608950347402, 0.1718495163657281],

@@ -8,7 +8,9 @@ import time
 
 import numpy as np
 
+from .. import _rescaled_call as _rc
 from .._interrupt import interruptible, watch_interrupts
+from .._scale import wrap_size
 from .._kernels import frontal as _fk
 from .._kernels import quality_flips as _qf
 from .._numba import kernel_array
@@ -123,6 +125,12 @@ def improve(mesh_or_points, cells=None, *, objective: str | None = None, boundar
     t0 = time.perf_counter()
     watch_interrupts()  # a Ctrl-C Python drops is raised between passes (jaxmesh._interrupt)
     points, cell_arr, mesh = unpack(mesh_or_points, cells, names=("points", "cells"))
+    shift = _rc.exponent(points)
+    if shift:  # far from unit scale: improved at unit scale, exactly, and scaled back (_improve_rescaled)
+        return _improve_rescaled(shift, mesh_or_points, cells, mesh, dict(
+            objective=objective, boundary=boundary, fixed=fixed, max_passes=max_passes, time_limit=time_limit,
+            insertion=insertion, removal=removal, smoothing=smoothing, target_size=target_size, tol=tol,
+            evaluator=evaluator, progress=progress, return_info=return_info))
     width = np.shape(cell_arr)[1] if np.ndim(cell_arr) == 2 else None
     if isinstance(mesh, TetMesh) or width == 4:
         from ._tets import improve_tets
@@ -135,6 +143,32 @@ def improve(mesh_or_points, cells=None, *, objective: str | None = None, boundar
         raise MeshError(f"evaluator={evaluator!r}; expected 'numba' or 'jax'")
     return _improve_triangles(points, cell_arr, mesh, objective, boundary, fixed, max_passes, time_limit,
                               insertion, removal, smoothing, target_size, tol, progress, return_info, t0, evaluator)
+
+
+def _improve_rescaled(k: int, mesh_or_points, cells, mesh, options: dict):
+    """:func:`improve` of the input times 2**k, its output points times 2**-k: bit for bit the
+    unit-scale result scaled back. Length-valued: the argument ``target_size`` (a number times
+    2**k, a function wrapped by :func:`jaxmesh._scale.wrap_size`); no field of :class:`ImproveInfo`
+    (objectives, angles, counts and times do not change with the scale). Inputs so small that the
+    new vertices cannot be represented at their scale (subnormal coordinates) are returned as they
+    are (counter-clockwise), and the info's notes say so."""
+    size = options["target_size"]
+    size = wrap_size(size, k, False) if callable(size) else _rc.shift_length(size, k, "target_size")
+    unit = dict(options, target_size=size, return_info=True)
+    shifted = _rc.shift_points(mesh_or_points, k)
+    try:
+        body, info = _rc.points_back(improve(shifted, cells, **unit), k, mesh is not None, True,
+                                     "improve: the new vertices")
+    except MeshError as e:
+        if "not representable at this scale" not in str(e):
+            raise
+        kept = dict(unit, max_passes=0, insertion=False, removal=False, smoothing=None)
+        body, info = _rc.points_back(improve(shifted, cells, **kept), k, mesh is not None, True,
+                                     "improve: the vertices")
+        info = dataclasses.replace(info, notes=info.notes + (
+            "returned unchanged: the input is so small (subnormal coordinates) that new vertex positions cannot "
+            "be represented at its scale; multiply it by a power of two to improve it",))
+    return _rc.as_result(body, info, mesh is not None, options["return_info"])
 
 
 def check_common(objective, names, boundary, max_passes, time_limit, tol):

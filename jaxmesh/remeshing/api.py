@@ -21,8 +21,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import _rescaled_call as _rc
 from .. import distance as _distance
 from .._interrupt import TIME_LIMIT, Deadline, interruptible
+from .._scale import scale_back
 from ..errors import MeshError
 from ..mesh import TriMesh, as_given, as_index_array, as_points
 from .._kernels import tri_intersections as _tri_ix
@@ -301,10 +303,29 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
     Raises :class:`RemeshError` (a :class:`~jaxmesh.MeshError`) for non-manifold or inconsistently
     oriented input, zero-area faces, features that are not edges, bad parameters.
     """
-    times = {}
     t0 = time.perf_counter()
-    deadline = Deadline(time_limit)
     points, faces, given = _input(mesh)
+    k = _rc.exponent(points)
+    if k:  # far from unit scale: remeshed at unit scale, exactly, and scaled back (see _remesh)
+        _check_lengths(target_length, min_length, max_length, 1.0)
+        points = np.ldexp(np.asarray(points, np.float64), k)
+        target_length, min_length, max_length, tolerance = (
+            _rc.shift_length(x, k, name) for x, name in ((target_length, "target_length"), (min_length, "min_length"),
+                                                         (max_length, "max_length"), (tolerance, "tolerance")))
+    Vout, Fout, info = _remesh(points, faces, k, t0, target_length, adaptive, tolerance, min_length, max_length,
+                               feature_angle, features, boundary, iterations, project, check_intersections, progress,
+                               time_limit)
+    return as_given(given, TriMesh(Vout, Fout), info, return_info)
+
+
+def _remesh(points, faces, k, t0, target_length, adaptive, tolerance, min_length, max_length, feature_angle,
+            features, boundary, iterations, project, check_intersections, progress, time_limit):
+    """:func:`remesh` of points at unit scale (the caller's times 2**k, the length arguments too): the
+    output points and the info in the caller's units. Length-valued: the arguments ``target_length``,
+    ``tolerance``, ``min_length``, ``max_length``; the info's ``target_length`` and ``hausdorff`` (and the
+    distance quoted in the tolerance warning). ``(points, faces, info)``."""
+    times = {}
+    deadline = Deadline(time_limit)
     inp = _validate(points, faces)
     P, f, dim = inp.P, inp.f, inp.dim
     T, VH = _halfedges(P, f)
@@ -338,22 +359,23 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
         t2 = time.perf_counter()
         haus = float(_distance.surface_distance((Vout, Fout), (P, f)).hausdorff)
         times["distance"] = time.perf_counter() - t2
-        if haus > float(tolerance):
-            warnings.warn(f"remesh: the output is {haus:.4g} from the input, more than tolerance={tolerance}",
-                          RuntimeWarning, stacklevel=2)
+        haus = math.ldexp(haus, -k)
+        if haus > math.ldexp(float(tolerance), -k):
+            warnings.warn(f"remesh: the output is {haus:.4g} from the input, more than tolerance="
+                          f"{math.ldexp(float(tolerance), -k)!r}", RuntimeWarning, stacklevel=4)
     n_ix = None
     if check_intersections:
         t3 = time.perf_counter()
         n_ix = _self_intersections(Vout, Fout, P, f)
         times["intersections"] = time.perf_counter() - t3
-    Vout = Vout[:, :dim].copy()
+    Vout = scale_back(Vout[:, :dim], k, "remesh: the new vertices") if k else Vout[:, :dim].copy()
     info = RemeshInfo(
-        target_length=float(np.mean(A.S[: A.nv][A.VH[: A.nv] >= 0])) if adaptive else L,
+        target_length=math.ldexp(float(np.mean(A.S[: A.nv][A.VH[: A.nv] >= 0])) if adaptive else L, -k),
         iterations=len(stats[0]), splits=tuple(stats[0]), collapses=tuple(stats[1]), flips=tuple(stats[2]),
         reverted=tuple(stats[3]), n_features=int(np.sum((E == 1) & ((T < 0) | (np.arange(len(E)) < T)))),
         n_corners=int(np.sum((VT == 2) & (VH >= 0))), hausdorff=haus, capped=tuple(capped), self_intersections=n_ix,
         times=times, stop_reason=TIME_LIMIT if deadline.hit else "iterations")
-    return as_given(given, TriMesh(Vout, Fout), info, return_info)
+    return Vout, Fout, info
 
 
 def _self_intersections(Vout, Fout, P, f) -> int:
@@ -363,7 +385,7 @@ def _self_intersections(Vout, Fout, P, f) -> int:
     if len(pairs) and not _tri_ix.intersecting_pairs(P, f, max_pairs=1).n_pairs:
         i, j = (int(x) for x in pairs[0])
         warnings.warn(f"remesh: the output intersects itself ({len(pairs)}{'+' if len(pairs) == 100 else ''} pairs "
-                      f"of faces, e.g. {i} and {j}) where the input does not", RuntimeWarning, stacklevel=3)
+                      f"of faces, e.g. {i} and {j}) where the input does not", RuntimeWarning, stacklevel=5)
     return int(len(pairs))
 
 

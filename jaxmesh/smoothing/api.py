@@ -19,6 +19,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _rescaled_call as _rc
 from .._interrupt import TIME_LIMIT, Deadline, interruptible
 from ..batch import MeshBatch
 from ..errors import MeshError
@@ -32,6 +33,7 @@ from . import _prep
 from . import _prep_kernels as _pk
 from . import _staged
 from . import _sweeps as _sw
+from ._far_scale import smooth_rescaled
 from .energy import odt_energy  # re-exported: jaxmesh.smoothing's one ODT energy (Chen & Xu 2004)
 from .methods import METHOD_TYPES, Quasiconvex, method_value
 
@@ -340,6 +342,12 @@ def smooth(
     put back, repeatedly, so no output element is inverted or degenerate when no
     input element was. ``info.guard`` says when this fired.
     """
+    shift = _rc.exponent(mesh_or_points.points if isinstance(mesh_or_points, (TriMesh, TetMesh)) else mesh_or_points)
+    if shift:  # far from unit scale: smoothed at unit scale, exactly, and scaled back (._far_scale)
+        return smooth_rescaled(smooth, shift, mesh_or_points, cells, dict(
+            method=method, iterations=iterations, tol=tol, fixed=fixed, boundary=boundary, flips=flips, size=size,
+            constrained_edges=constrained_edges, keep_worst=keep_worst, criterion=criterion,
+            placement_tol=placement_tol, progress=progress, time_limit=time_limit, return_info=return_info))
     t_phase = time.perf_counter()
     prob = _prep.problem(mesh_or_points, cells, fixed=fixed, boundary=boundary, constrained_edges=constrained_edges)
     spec = method_value(method, criterion=criterion, placement_tol=placement_tol, dim=prob.dim)
