@@ -306,13 +306,12 @@ class _OverlapBlock:
 
 #: Families that swap process-wide state in ``warnings.catch_warnings`` (and ``contextlib.redirect_*``) blocks,
 #: which two threads at once can leave swapped for good: where, and the owners' fix.
-GLOBAL_SWAPS = {
-    "improve": "improvement/_frontal_remesh.py:150 (boundary_cdt) silences triangulate",
-}
-#: Families that did (cdt.py's and diagrams.py's catch_warnings around delaunay, now quiet_delaunay): the
+GLOBAL_SWAPS: dict = {}
+#: Families that did (cdt.py's and diagrams.py's catch_warnings around delaunay, now quiet_delaunay; improve's
+#: around triangulate in _frontal_remesh.boundary_cdt, now gone: it refuses repeated vertices first): the
 #: forced overlap must leave the state alone. io's meshio calls still capture meshio's prints and warnings,
 #: but one at a time (io/meshio_bridge.py's lock), so the threads test checks its state like the others'.
-FIXED_SWAPS = ["triangulate cdt", "triangulate refine", "quadtree_mesh", "voronoi"]
+FIXED_SWAPS = ["triangulate cdt", "triangulate refine", "quadtree_mesh", "voronoi", "improve"]
 
 
 @pytest.mark.parametrize("name", FIXED_SWAPS + [

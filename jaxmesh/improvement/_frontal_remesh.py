@@ -11,7 +11,6 @@ between two corners are first spaced again along it at the target size.
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -147,9 +146,12 @@ def boundary_cdt(vertices, edges, in_points, in_tri):
     """
     from ..meshing import triangulate
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        cdt = triangulate(PSLG(vertices, edges))
+    # triangulate warns only where vertices repeat (a segment between two copies is dropped) or about
+    # hole / region seeds (none here): repeated vertices are refused first, so it has nothing to say (and no
+    # warnings.catch_warnings is needed, which would swap the process-wide filters: not thread-safe)
+    if len(np.unique(np.asarray(vertices, np.float64), axis=0)) != len(vertices):
+        raise InternalError("the boundary's constrained Delaunay triangulation was given repeated vertices")
+    cdt = triangulate(PSLG(vertices, edges))
     if len(cdt.points) != len(vertices):
         raise InternalError("the boundary's constrained Delaunay triangulation added or merged vertices")
     tri = kernel_array(cdt.triangles, np.int64)
