@@ -48,6 +48,26 @@ def _checked_neighbours(xyz, tets: np.ndarray) -> np.ndarray:
     return nbr
 
 
+def check_output_conforms(tets: np.ndarray, n: int) -> None:
+    """MeshError when the tets made from a conforming, positively oriented input do not conform.
+
+    Flips and insertions replace tets by tets covering the same space, so on a mesh that is
+    embedded (no two tets overlap) every new face is new. An input whose tets pass
+    :func:`_checked_neighbours` face by face but overlap elsewhere (a nearly flat tet lying
+    across other tets, glued to them only at an edge or a vertex) can make a face that
+    already exists; then the input is at fault, and this says so."""
+    if len(tets) == 0:
+        return
+    nbr = kernel_array(_topology.neighbors(tets, n), np.int64)
+    i, j = np.nonzero(nbr == -2)
+    bad = int(i[0]) if len(i) else int(_flips.first_unpaired_face(kernel_array(tets, np.int64), nbr))
+    if bad >= 0:
+        face = sorted(np.delete(tets[bad], j[0]).tolist()) if len(i) else None
+        what = f"face {face} in three or more tets" if face else f"tet {tets[bad].tolist()} overlapping a neighbour"
+        raise MeshError(f"the input tets overlap: each face is shared correctly, but the tets cover some space twice "
+                        f"(a nearly flat tet lying across others?): improving them made {what}")
+
+
 def _objective_code(objective: str) -> int:
     if objective not in OBJECTIVES:
         raise ValueError(f"unknown objective {objective!r}; expected one of {sorted(OBJECTIVES)}")
@@ -111,4 +131,5 @@ def tet_topology_pass(points, tets, objective: str = "min-dihedral-sine", *, tol
                                                   np.int64(max_passes))
     if status == _flips.BROKEN:
         raise InternalError("tet_flips.improve_topology", status, "new tets did not match the old outer faces")
+    check_output_conforms(out, len(p))
     return out, _stats(raw, status, before, _summary(xyz, out, kind))

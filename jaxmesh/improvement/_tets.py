@@ -41,7 +41,7 @@ from .._numba import kernel_array
 from ..errors import InternalError, MeshError
 from ..mesh import TetMesh, as_given, as_index_array, as_points, trusted
 from ..predicates import orient3d_array
-from ._tet_topology import OBJECTIVES, _checked_neighbours
+from ._tet_topology import OBJECTIVES, _checked_neighbours, check_output_conforms
 from .api import TET_OBJECTIVES, ImproveInfo, check_common, fixed_mask
 
 #: Objective code -> its value on the regular tet (larger is better).
@@ -104,6 +104,7 @@ def improve_tets(points, cell_arr, mesh, *, objective=None, boundary="fixed", fi
     tol = 1e-3 * abs(REGULAR[kind]) if tol is None else float(tol)
     xyz, out_t, history, reason = _schedule(p, tets, nbr, locked, kind, rule, bool(insertion), int(max_passes),
                                             deadline, tol, bool(progress))
+    check_output_conforms(out_t, len(xyz[0]))
     out_p = np.stack(xyz, axis=1)
     vsrc = np.full(len(out_p), -1, np.int64)
     vsrc[: len(p)] = np.arange(len(p))
@@ -297,13 +298,20 @@ def cell_sources(p, tets, out_p, out_t) -> np.ndarray:
 
 
 def _min_barycentric(p, tets, z) -> np.ndarray:
-    """The smallest barycentric coordinate of z in each tet (broadcast over leading axes)."""
+    """The smallest barycentric coordinate of z in each tet (broadcast over leading axes), by
+    Cramer's rule; -inf for a tet that is flat in floating point (a nearly flat input tet,
+    exactly positive, can be: np.linalg.solve would raise "Singular matrix" for it)."""
     a, b, c, d = (p[tets[..., i]] for i in range(4))
-    m = np.stack([b - a, c - a, d - a], axis=-1)
+    u, v, w = b - a, c - a, d - a
+    r = np.broadcast_to(z - a, u.shape)
+    vw = np.cross(v, w)
+    det = np.einsum("...k,...k->...", u, vw)
     with np.errstate(all="ignore"):
-        lam = np.linalg.solve(m, (z - a)[..., None])[..., 0]
+        lam = np.stack([np.einsum("...k,...k->...", r, vw), np.einsum("...k,...k->...", u, np.cross(r, w)),
+                        np.einsum("...k,...k->...", u, np.cross(v, r))], axis=-1) / det[..., None]
     lam = np.concatenate([1.0 - lam.sum(axis=-1, keepdims=True), lam], axis=-1)
-    return np.nan_to_num(lam.min(axis=-1), nan=-np.inf)
+    low = lam.min(axis=-1)
+    return np.where((det != 0) & np.isfinite(low), low, -np.inf)
 
 
 def _output(mesh, out_p, out_t, vsrc, csrc) -> TetMesh:
