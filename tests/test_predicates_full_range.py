@@ -349,3 +349,50 @@ def test_regions_area_bounds_are_rescaled_both_ways():
     np.testing.assert_array_equal(got.cell_data["max_area"], np.ldexp(ref.cell_data["max_area"], 2 * k))
     again = jaxmesh.refine(got, min_angle=25)  # the output's area bounds are in the caller's units
     np.testing.assert_array_equal(again.points, got.points)
+
+
+SQUARE_HOLE = (np.array([[0, 0], [4, 0], [4, 4], [0, 4], [1, 1], [2, 1.5], [2, 2], [1, 2]], float),
+               np.array([[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4]]))
+
+
+@pytest.mark.parametrize("k", [600, -600, 1000, -1000])
+@pytest.mark.parametrize("method", ["quadtree", "bubble"])
+def test_quadtree_mesh_is_scale_invariant(k, method):
+    v, s = SQUARE_HOLE
+    ref = jaxmesh.quadtree_mesh(jaxmesh.PSLG(v, s, holes=[[1.5, 1.6]]), method=method)
+    got = jaxmesh.quadtree_mesh(jaxmesh.PSLG(np.ldexp(v, k), s, holes=np.ldexp([[1.5, 1.6]], k)), method=method)
+    assert np.array_equal(got.triangles, ref.triangles) and np.array_equal(got.segments, ref.segments)
+    assert np.array_equal(got.points, np.ldexp(ref.points, k))
+
+
+def test_quadtree_mesh_of_subnormal_input_says_it_cannot_be_represented():
+    v, s = SQUARE_HOLE
+    with pytest.raises(jaxmesh.MeshError, match="not representable at this scale"):
+        jaxmesh.quadtree_mesh(jaxmesh.PSLG(np.ldexp(v, -1070), s))
+
+
+@pytest.mark.parametrize("k", [600, -600, 1000, -1000])
+def test_optimal_triangulation_is_scale_invariant(k):
+    """Every built-in criterion, on points and (the DP) on a polygon: the same triangles, the value times
+    2**(k * power of length) (an area of 2**1200 is inf, as it is in the caller's units)."""
+    from jaxmesh.optimal import CRITERIA
+
+    rng = np.random.default_rng(0)
+    pts = rng.random((11, 3))
+    ang = np.sort(rng.random(9)) * 2 * np.pi
+    poly = np.c_[np.cos(ang), np.sin(ang)] * (0.5 + 0.5 * rng.random(9))[:, None]
+    power = {"max-min-height": 1, "min-max-area": 2, "max-min-area": 2, "min-max-edge": 1,
+             "min-max-circumradius": 1, "min-weight": 1}
+    for name in CRITERIA:
+        runs = [(pts if name == "min-max-slope" else pts[:, :2], "auto")]
+        runs += [] if name == "min-max-slope" else [(poly, "polygon-dp")]
+        for q, method in runs:
+            try:
+                ref, ri = jaxmesh.optimal_triangulation(q, name, method=method, return_info=True)
+            except jaxmesh.MeshError:  # no polynomial method for this criterion on a point set
+                continue
+            got, gi = jaxmesh.optimal_triangulation(np.ldexp(q, k), name, method=method, return_info=True)
+            assert np.array_equal(got, ref), (name, method)
+            with np.errstate(over="ignore", under="ignore"):
+                want = float(np.ldexp(ri.value, k * power.get(name, 0)))
+            assert gi.value == want, (name, method, gi.value, want)

@@ -29,6 +29,7 @@ import time
 
 import numpy as np
 
+from .._scale import shift_container, unit_shift
 from ..errors import MeshError
 from ..mesh import PSLG, TriMesh, as_index_array, as_points
 from ._criteria import CRITERIA, Criterion, criterion as _criterion, triangle_costs
@@ -246,6 +247,13 @@ def optimal_triangulation(points, criterion="min-max-angle", *, segments=None, m
         segments = as_index_array(segments, "segments", 2, len(p))
     polygon = order is not None
     start = None
+    user_p = p
+    # far from unit scale, a built-in criterion (homogeneous in the coordinates: its optimum does not move) runs
+    # on the points times 2**k, exactly; the values come back in the caller's units (times 2**(-k * power))
+    builtin = isinstance(crit, Criterion) and crit.name in _LENGTH_POWER
+    k = unit_shift(p, None if domain is None else domain.holes) if builtin else 0
+    if k:
+        p, domain = np.ldexp(p, k), None if domain is None else shift_container(domain, k)
     if domain is not None:
         chosen, tri, exact, status, details, start = _domain_run(crit, p, domain, method, options, progress)
     else:
@@ -262,6 +270,10 @@ def optimal_triangulation(points, criterion="min-max-angle", *, segments=None, m
             dval = float("nan")
     else:
         dval = value if chosen == "delaunay" else _evaluate(crit, p, _delaunay(p, segments))[0]
+    if k:
+        with np.errstate(over="ignore"):  # an area beyond the largest double is inf in the caller's units
+            value, dval = (float(np.ldexp(x, -k * _LENGTH_POWER[crit.name])) for x in (value, dval))
+    p = user_p
     info = OptimalInfo(crit.name, chosen, value, exact, dval, worst, time.perf_counter() - t0, status, details)
     out = tri
     if container is not None:
@@ -269,6 +281,13 @@ def optimal_triangulation(points, criterion="min-max-angle", *, segments=None, m
         seg = container.segments if len(container.segments) else None
         out = TriMesh(pts, tri, segments=seg)
     return (out, info) if return_info else out
+
+
+#: Each built-in criterion's value as a power of length (0: angles and ratios, 1: lengths, 2: areas).
+_LENGTH_POWER = {"min-max-angle": 0, "max-min-angle": 0, "max-min-height": 1, "min-max-eccentricity": 0,
+                 "min-max-slope": 0, "min-max-aspect-ratio": 0, "min-max-area": 2, "max-min-area": 2,
+                 "min-max-edge": 1, "min-max-circumradius": 1, "min-weight": 1, "min-sum-aspect-ratio": 0,
+                 "min-sum-max-angle": 0}
 
 
 def _polygon_cdt(p: np.ndarray, ring: np.ndarray) -> np.ndarray:

@@ -44,6 +44,7 @@ import time
 
 import numpy as np
 
+from .._scale import scale_back, shift_container, unit_shift
 from ..errors import MeshError
 from ..mesh import PSLG, TriMesh, trusted
 from ..triangulation import flip_for_quality
@@ -133,6 +134,13 @@ def quadtree_mesh(pslg, segments=None, holes=None, *, method="quadtree", size=No
         raise MeshError(f"size must be a positive finite number, got {size!r}")
     if int(max_triangles) < 1:
         raise MeshError(f"max_triangles must be positive, got {max_triangles!r}")
+    k = unit_shift(p.vertices, p.holes, None if p.regions is None else np.asarray(p.regions)[:, :2])
+    if k:  # far from unit scale: mesh the PSLG times 2**k (exact), scale the points back (the info has no lengths)
+        out = quadtree_mesh(shift_container(p, k), method=method, size=None if size is None else math.ldexp(size, k),
+                            max_triangles=max_triangles, progress=progress, return_info=True)
+        mesh = out[0].replace(points=scale_back(out[0].points, k, "quadtree_mesh: the mesh's new vertices"))
+        return _with_info(as_arrays, mesh, out[1]) if return_info else \
+            ((mesh.points, mesh.triangles) if as_arrays else mesh)
     cdt = cdt_arrays(p)  # validates: crossing segments raise MeshError here
     if cdt.tri is None:
         mesh = _empty_mesh(p)
