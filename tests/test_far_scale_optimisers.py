@@ -158,3 +158,18 @@ def test_remesh_refuses_a_length_out_of_range_for_the_scale():
         jaxmesh.remesh((v * 1e-300, f), target_length=1e20)
     with pytest.raises(jaxmesh.MeshError, match="target_length"):
         jaxmesh.remesh((v * 1e-300, f), target_length=-1.0)
+
+
+def test_smooth_odt_energy_scales_its_energies_and_the_stop_reason():
+    k = 150  # the energies (length**4) stay within the double range: 2**600 times the unit ones
+    p0, _, i0 = jaxmesh.smooth(PLANAR, PLANAR_TRI, method="odt-energy", iterations=30, return_info=True)
+    p1, _, i1 = jaxmesh.smooth(np.ldexp(PLANAR, k), PLANAR_TRI, method="odt-energy", iterations=30, return_info=True)
+    assert _same(np.ldexp(p0, k), p1)
+    for key in ("energy_before", "energy_after"):
+        assert i1.solver[key] == i0.solver[key] * 2.0 ** (4 * k)
+        assert [r[key] * 2.0 ** (4 * k) for r in i0.solver["rounds"]] == [r[key] for r in i1.solver["rounds"]]
+    _, _, i0 = jaxmesh.smooth(PLANAR, PLANAR_TRI, method="laplace", iterations=50, tol=1e-2, return_info=True)
+    _, _, i1 = jaxmesh.smooth(np.ldexp(PLANAR, -k), PLANAR_TRI, method="laplace", iterations=50, tol=1e-2,
+                              return_info=True)
+    assert i0.converged and i1.converged
+    assert i1.stop_reason == f"largest move {i0.history['max_move'][-1] * 2.0**-k:.3g} <= tol * mean edge length"
