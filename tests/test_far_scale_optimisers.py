@@ -173,3 +173,17 @@ def test_smooth_odt_energy_scales_its_energies_and_the_stop_reason():
                               return_info=True)
     assert i0.converged and i1.converged
     assert i1.stop_reason == f"largest move {i0.history['max_move'][-1] * 2.0**-k:.3g} <= tol * mean edge length"
+
+
+def test_subnormal_input_is_still_improved_by_flips():
+    """A kite split along its bad diagonal, at a subnormal scale: the points stay, the diagonal flips."""
+    pts = np.array([[0, 0], [4, -1], [8, 0], [4, 1]], float) * 2.0**-1070
+    bad = np.array([[0, 1, 2], [0, 2, 3]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow or cast warnings on the way
+        p, t, info = jaxmesh.improve(pts, bad, return_info=True)
+    assert _same(p, pts)
+    assert sorted(map(sorted, t.tolist())) == [[0, 1, 3], [1, 2, 3]]
+    assert info.history[-1]["min_angle"] > 2 * info.history[0]["min_angle"] - 1e-9
+    ref = jaxmesh.improve(np.ldexp(pts, 1070), bad)
+    assert _same(t, ref[1])  # the flips the unit-scale call makes

@@ -71,6 +71,7 @@ class Plan:
     progress: bool = False
     evaluator: str = "numba"
     sized_by_input: bool = True
+    moves: bool = True  # False: no vertex moves either (flips only: the points stay the input's, bit for bit)
     start: object = None  # the input's state: the in-place passes split and collapse only with a target size
 
     @property
@@ -145,7 +146,7 @@ def worst_first_pass(st: PlanarState, plan: Plan, ops: dict, times: dict) -> Non
     eq = EQUILATERAL[plan.kind]
     worst = _floor(st, plan.kind)
     goal = min(worst + MARGIN * abs(eq), eq - (1.0 - GOAL) * abs(eq))
-    if plan.evaluator == "jax":
+    if plan.evaluator == "jax" and plan.moves:
         from ._candidates import jax_moves
 
         t0 = time.perf_counter()
@@ -156,7 +157,7 @@ def worst_first_pass(st: PlanarState, plan: Plan, ops: dict, times: dict) -> Non
         ops["jax_candidates"] = ops.get("jax_candidates", 0) + evaluated
     st.stamp = _timed(times, "worst_first", _tp.polish, st.x, st.y, st.tri, st.nbr, st.con, st.talive, st.vt,
                       st.valive, st.locked, st.deg, st.h, st.source, st.free, st.meta, plan.kind, goal,
-                      STEP * abs(eq), np.int64(VISITS), plan.evaluator != "jax", plan.removal, plan.insertion,
+                      STEP * abs(eq), np.int64(VISITS), plan.moves and plan.evaluator != "jax", plan.removal, plan.insertion,
                       st.mark, st.stamp, counts)
     for name, slot in (("visited", _tp.C_VISITED), ("flip", _tp.C_FLIP), ("move", _tp.C_MOVE),
                        ("collapse", _tp.C_COLLAPSE), ("split", _tp.C_SPLIT)):

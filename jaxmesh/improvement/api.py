@@ -162,13 +162,23 @@ def _improve_rescaled(k: int, mesh_or_points, cells, mesh, options: dict):
     except MeshError as e:
         if "not representable at this scale" not in str(e):
             raise
-        kept = dict(unit, max_passes=0, insertion=False, removal=False, smoothing=None)
-        body, info = _rc.points_back(improve(shifted, cells, **kept), k, mesh is not None, True,
+        body, info = _rc.points_back(_flips_only(shifted, cells, unit), k, mesh is not None, True,
                                      "improve: the vertices")
         info = dataclasses.replace(info, notes=info.notes + (
-            "returned unchanged: the input is so small (subnormal coordinates) that new vertex positions cannot "
-            "be represented at its scale; multiply it by a power of two to improve it",))
+            "flips only, the vertices kept: the input is so small (subnormal coordinates) that moved or new vertex "
+            "positions cannot be represented at its scale; multiply it by a power of two to improve it fully",))
     return _rc.as_result(body, info, mesh is not None, options["return_info"])
+
+
+def _flips_only(mesh_or_points, cells, options: dict):
+    """:func:`improve` with neither insertion, removal, smoothing nor vertex moves (tets: the input as it is)."""
+    points, cell_arr, mesh = unpack(mesh_or_points, cells, names=("points", "cells"))
+    o = dict(options, insertion=False, removal=False, smoothing=None)
+    if isinstance(mesh, TetMesh) or (np.ndim(cell_arr) == 2 and np.shape(cell_arr)[1] == 4):
+        return improve(mesh_or_points, cells, **dict(o, max_passes=0))
+    return _improve_triangles(points, cell_arr, mesh, o["objective"], o["boundary"], o["fixed"], o["max_passes"],
+                              o["time_limit"], False, False, None, o["target_size"], o["tol"], o["progress"], True,
+                              time.perf_counter(), o["evaluator"], moves=False)
 
 
 def check_common(objective, names, boundary, max_passes, time_limit, tol):
@@ -226,7 +236,8 @@ def sizes(target_size, points, tri) -> np.ndarray:
 
 
 def _improve_triangles(points, cell_arr, mesh, objective, boundary, fixed, max_passes, time_limit, insertion,
-                       removal, smoothing, target_size, tol, progress, return_info, t0, evaluator="numba"):
+                       removal, smoothing, target_size, tol, progress, return_info, t0, evaluator="numba",
+                       moves=True):
     from ..triangulation.flips import prepare
 
     objective = "angles" if objective is None else objective
@@ -247,7 +258,7 @@ def _improve_triangles(points, cell_arr, mesh, objective, boundary, fixed, max_p
     plan = _planar.Plan(kind=TRIANGLE_OBJECTIVES[objective], slide=boundary == "slide", insertion=bool(insertion),
                         removal=bool(removal), smoothing=_planar.SMOOTHING_RULES[smoothing],
                         max_passes=int(max_passes), deadline=deadline, tol=float(tol), progress=bool(progress),
-                        evaluator=evaluator, sized_by_input=target_size is None)
+                        evaluator=evaluator, sized_by_input=target_size is None, moves=moves)
     st, history, reason, notes = _planar.improve_planar(p, tri, nbr, con, mask, h, plan)
     out_p, out_t, seg, seg_rows, vsrc = st.compact()
     csrc = cell_sources(p, tri, nbr, con, out_p, out_t)
@@ -309,7 +320,7 @@ def grid_hints(centroids, queries) -> np.ndarray:
     size = span / cells
 
     def key(q):
-        k = np.clip(((q - lo) / size).astype(np.int64), 0, cells - 1)
+        k = np.clip((q - lo) / size, 0, cells - 1).astype(np.int64)  # clipped first: no out-of-range cast
         return k[:, 0] * cells + k[:, 1]
 
     kb = key(centroids)
