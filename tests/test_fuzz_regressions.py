@@ -251,3 +251,32 @@ def test_split_intersections_soup_1383_covers_every_segment():
     (and other rounded crossing points sort either way along it). The output was right; the validator now
     follows any path of output segments within rounding of the segment (fuzz_validators._chain_gap)."""
     assert run(SOUP_1383)["outcome"] == "ok"
+
+
+#: fuzz delaunay3d cases 1537, 26320, 17948 (tet mode zero_volume), shrunk: the Delaunay tets of these points
+#: plus the tet (0, 1, m, 2), m the rounded midpoint of edge (0, 1). Not conforming meshes: the validator's
+#: "face (0, 1, 2) in 3 tets" / "both tets on one side" of the smoothed output was the input's own fault
+#: (smoothing keeps connectivity); now smoothing refuses such input, and improvement refuses tets that overlap
+#: although each face is shared correctly once its flips make a face a third time.
+FACE_IN_3_TETS = [[0.1668178359811302, 0.5844174012430234, 0.9455779418493993],
+                  [0.0618408642262368, 0.29328401762931533, 0.6189215229243618],
+                  [0.6198869866178136, 0.8706365825776576, 0.13655954727117714],
+                  [0.9736797589824855, 0.13829620862714276, 0.22131054159254393],
+                  [0.24296941051921295, 0.7215919222487223, 0.9948218318275388]]
+SAME_SIDE = [[0.8383148685133037, 0.13462326763909116, 0.5327869766269854],
+             [0.8729629398441515, 0.22917050305765263, 0.5209189128363946],
+             [0.8413146311532519, 0.4062831446468824, 0.9933317878035369],
+             [0.5324120672317207, 0.9999469793748577, 0.9782310785496295]]
+OVERLAPPING = [[0.24475126151089677, 0.2963041916371367, 0.6606162065096671],
+               [0.20003219050595566, 0.06691356533889525, 0.9415298369730016],
+               [0.10147454595609484, 0.26348776324468115, 0.06880881667134897],
+               [0.770736816980884, 0.24207427826528505, 0.5400463900686037],
+               [0.09093287661785299, 0.1059821537307929, 0.782390090157354]]
+
+
+@pytest.mark.parametrize("op,pts,message", [("smooth_tets", FACE_IN_3_TETS, "shared by more than two tets"),
+                                            ("smooth_tets", SAME_SIDE, "same side"),
+                                            ("improve_tets", OVERLAPPING, "input tets overlap")])
+def test_tets_that_are_no_conforming_mesh_give_a_mesh_error(op, pts, message):
+    out = run({"op": op, "points": pts, "tet_mode": "zero_volume", "expect": "any"})
+    assert out["outcome"] == "mesh_error" and message in out["detail"], out

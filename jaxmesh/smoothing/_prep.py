@@ -134,6 +134,30 @@ def _orient_tets(p: np.ndarray, t: np.ndarray) -> np.ndarray:
     return t.copy() if majority > 0 else t[:, [0, 2, 1, 3]].copy()
 
 
+def _tet_boundary_vertices(t: np.ndarray, n: int) -> np.ndarray:
+    """The vertices of the faces that only one tet has, after checking that the (positively
+    oriented) tets conform: MeshError naming a face that three or more tets share, or two tets
+    on the same side of their common face (they overlap). Smoothing keeps the connectivity,
+    so such an input would come back just as broken."""
+    from .._kernels import tet_flips as _tf
+
+    if len(t) == 0:
+        return np.zeros(0, np.int64)
+    nbr = kernel_array(topology.neighbors(t, n), np.int64)
+    i, j = np.nonzero(nbr == -2)
+    if len(i):
+        face = np.delete(t[i[0]], j[0])
+        raise MeshError(f"face {sorted(face.tolist())} of tets[{int(i[0])}] = {t[i[0]].tolist()} is shared by more "
+                        "than two tets (non-manifold)")
+    bad = int(_tf.first_unpaired_face(kernel_array(t, np.int64), nbr))
+    if bad >= 0:
+        raise MeshError(f"tets[{bad}] = {t[bad].tolist()} shares a face with a tet on the same side of it "
+                        "(overlapping tets)")
+    ti, tj = np.nonzero(nbr == -1)
+    keep = np.arange(4)[None, :] != tj[:, None]
+    return t[ti][keep]
+
+
 def _slide_lines(p: np.ndarray, hard: np.ndarray, movable: np.ndarray):
     """Sliding directions for vertices whose two hard edges are exactly collinear.
 
@@ -213,9 +237,8 @@ def problem(mesh_or_points, cells, *, fixed, boundary: str, constrained_edges) -
     else:
         nbr = con = None
         constrained = np.zeros((0, 2), np.int64)
-        faces = topology.boundary_faces(t, n)
         hard = np.zeros((0, 2), np.int64)
-        movable[faces.reshape(-1)] = False
+        movable[_tet_boundary_vertices(t, n)] = False
     direction = np.zeros_like(p)
     ends = np.full((n, 2), -1, np.int64)
     if d == 2:

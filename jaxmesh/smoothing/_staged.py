@@ -98,17 +98,40 @@ def _moved(X, X_old):
 
 
 def _check(P, touched, q_old, fq_old, floor, real):
-    """(bad, q, fq, energy per cell) at corners P; only touched cells can be bad.
+    """(bad, unsure, q, fq, energy per cell) at corners P; only touched cells can be bad.
 
-    Bad: inverted or flat (q <= 0), degenerate and worse than before (q below
-    SHAPE_TAU and below q_old), or below the quality floor and worse than before
-    (fq below min(fq_old, floor)).
+    Bad: inverted, flat or not a number (not q > 0), degenerate and worse than before
+    (q below SHAPE_TAU and below q_old), or below the quality floor and worse than before
+    (fq below min(fq_old, floor)). Unsure: touched cells, not bad, whose sign in floating
+    point may be wrong (:func:`._sweeps.sign_unsure`); :func:`exact_bad` decides them.
     """
     q = _sw.shape_quality(P)
     fq = _sw.floor_quality(P)
-    bad = real & touched & ((q <= 0) | ((q < _sw.SHAPE_TAU) & (q < q_old)) | (fq < jnp.minimum(fq_old, floor)))
+    bad = real & touched & (~(q > 0) | ((q < _sw.SHAPE_TAU) & (q < q_old)) | (fq < jnp.minimum(fq_old, floor)))
+    unsure = real & touched & ~bad & _sw.sign_unsure(P, q)
     e = jnp.where(real, _sw.odt_energy_cells(P), 0.0)
-    return bad, q, jnp.where(real, fq, jnp.inf), e
+    return bad, unsure, q, jnp.where(real, fq, jnp.inf), e
+
+
+def exact_bad(X, corner_ids) -> np.ndarray:
+    """Which of the cells with these corners (rows of vertex ids, positively oriented) are not
+    positive by the exact orient2d / orient3d at positions X (host arrays, one per axis)."""
+    from .. import predicates
+
+    pts = np.stack([np.asarray(x) for x in X], axis=1)
+    rows = [pts[corner_ids[:, j]] for j in range(corner_ids.shape[1])]
+    sign = predicates.orient2d_array(*rows) if len(X) == 2 else predicates.orient3d_array(*rows)
+    return ~(sign > 0)
+
+
+def _settle(bad, unsure, X, cells_np, rows=None) -> np.ndarray:
+    """The bad cells (indices into ``rows``, or cells when None) once the unsure ones are judged exactly."""
+    B = np.flatnonzero(np.asarray(bad))
+    U = np.flatnonzero(np.asarray(unsure))
+    if len(U):
+        ids = cells_np[U if rows is None else rows[U]]
+        B = np.union1d(B, U[exact_bad(X, ids)])
+    return B
 
 
 def _touched(moved_corners):
@@ -117,6 +140,10 @@ def _touched(moved_corners):
 
 def _any(b):
     return jnp.any(b)
+
+
+def _any_of(a, b):
+    return jnp.any(a | b)
 
 
 def _min(v):
@@ -226,7 +253,7 @@ def check_at(X, C, real):
     P = corners(X, C)
     touched = jnp.zeros_like(real)
     zero = jnp.zeros_like(real, jnp.float64)
-    _, q, fq, e = call(_check, P, touched, zero, zero, jnp.float64(-jnp.inf), real)
+    _, _, q, fq, e = call(_check, P, touched, zero, zero, jnp.float64(-jnp.inf), real)
     return Checked(X, P, q, fq, e)
 
 
@@ -238,7 +265,7 @@ def recheck(checked: Checked, X, C, real, rows, dummy_cell) -> Checked:
     Rj = jax.device_put(pad)
     CR = tuple(call(_take, c, Rj) for c in C)
     zero = jnp.zeros(len(pad), jnp.float64)
-    _, q_R, fq_R, e_R = call(_check, corners(X, CR), jnp.zeros(len(pad), bool), zero, zero, jnp.float64(-jnp.inf),
+    _, _, q_R, fq_R, e_R = call(_check, corners(X, CR), jnp.zeros(len(pad), bool), zero, zero, jnp.float64(-jnp.inf),
                              call(_take, real, Rj))
     q, fq, e = (call(_put, v, Rj, vr) for v, vr in ((checked.q, q_R), (checked.fq, fq_R), (checked.e, e_R)))
     return Checked(X, None, q, fq, e, C=C)
@@ -271,10 +298,13 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
     moved = call(_moved, X_new, X_old)
     touched = call(_touched, tuple(call(_gather, moved, c) for c in C))
     P = corners(X_new, C)
-    bad, q, fq, e = call(_check, P, touched, base.q, base.fq, floor, real)
-    if not bool(call(_any, bad)):
+    bad, unsure, q, fq, e = call(_check, P, touched, base.q, base.fq, floor, real)
+    if not bool(call(_any_of, bad, unsure)):
         return Checked(X_new, P, q, fq, e), 0, False
     cells_np, cell_table, over_v, over_c, n_real, dummy_cell = host
+    B = _settle(bad, unsure, X_new, cells_np)
+    if len(B) == 0:  # the unsure cells are positive
+        return Checked(X_new, P, q, fq, e), 0, False
     d = len(X_new)
     # host copies: the rounds after the first touch few vertices, so they run on small arrays
     Xo = [np.asarray(x) for x in X_old]  # read-only views of the device arrays
@@ -282,7 +312,6 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
     X_np = [x.copy() for x in Xn]
     alpha = np.ones(len(Xo[0]))
     still = np.asarray(moved).copy()  # vertices whose current position differs from X_old
-    B = np.flatnonzero(np.asarray(bad))
     X = X_new
     rechecked = []
     for _ in range(rounds):
@@ -308,9 +337,9 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
         corner_ids = cells_np[pad]  # (len(pad), k); padding rows are the padding cell (real False)
         touched_np = still[corner_ids].any(axis=1)
         PR = tuple(tuple(jax.device_put(X_np[a][corner_ids[:, j]]) for a in range(d)) for j in range(corner_ids.shape[1]))
-        bad_R, _, _, _ = call(_check, PR, jax.device_put(touched_np), call(_take, base.q, Rj),
-                              call(_take, base.fq, Rj), floor, call(_take, real, Rj))
-        B = pad[np.flatnonzero(np.asarray(bad_R))]
+        bad_R, unsure_R, _, _, _ = call(_check, PR, jax.device_put(touched_np), call(_take, base.q, Rj),
+                                        call(_take, base.fq, Rj), floor, call(_take, real, Rj))
+        B = pad[_settle(bad_R, unsure_R, X_np, cells_np, pad)]
         if len(B) == 0:
             X = tuple(jax.device_put(x) for x in X_np)
             # the cells checked after the first round, at the accepted position
@@ -319,7 +348,7 @@ def guard(base: Checked, X_new, C, real, tables, keep: bool, host=None, rounds: 
             pad[: len(U)] = U
             Uj = jax.device_put(pad)
             CU = tuple(call(_take, c, Uj) for c in C)
-            _, q_U, fq_U, e_U = call(_check, corners(X, CU), jnp.zeros_like(Uj, bool), call(_take, base.q, Uj),
+            _, _, q_U, fq_U, e_U = call(_check, corners(X, CU), jnp.zeros_like(Uj, bool), call(_take, base.q, Uj),
                                      call(_take, base.fq, Uj), floor, call(_take, real, Uj))
             q, fq, e = (call(_put, v, Uj, vu) for v, vu in ((q, q_U), (fq, fq_U), (e, e_U)))
             return Checked(X, None, q, fq, e, C=C), int((alpha < 1.0).sum()), False

@@ -48,6 +48,12 @@ _barrier = jax.lax.optimization_barrier
 
 #: Elements below this shape quality (1 = equilateral / regular) count as degenerate.
 SHAPE_TAU = 1e-4
+#: A cell whose float shape quality is at least EXACT_BELOW, with its sum of squared edge lengths
+#: between SCALE_RANGE[0] and SCALE_RANGE[1], is positive for sure (the rounding error of the
+#: quality is a few units of 2**-52 there: no product under- or overflows); any other cell the
+#: guard would accept is judged by the exact orient2d / orient3d (:mod:`jaxmesh.predicates`).
+EXACT_BELOW = 2.0 ** -30
+SCALE_RANGE = (2.0 ** -600, 2.0 ** 600)
 #: Halvings of a vertex's step before the guard puts it back.
 HALVINGS = 2
 #: Rounds of "put back the vertices of bad elements" before everything is put back.
@@ -108,6 +114,12 @@ def shape_quality(P):
         return safe_div(4.0 * math.sqrt(3.0) * measure, ss, 0.0)
     rms3 = jnp.where(ss > 0, (jnp.where(ss > 0, ss, 1.0) / 6.0) ** 1.5, 0.0)
     return safe_div(6.0 * math.sqrt(2.0) * measure, rms3, 0.0)
+
+
+def sign_unsure(P, q):
+    """Cells whose float shape quality ``q`` > 0 might still be wrong in sign (see EXACT_BELOW)."""
+    ss = _sum_sq_edges(P)
+    return (q < EXACT_BELOW) | ~(ss > SCALE_RANGE[0]) | ~(ss < SCALE_RANGE[1])
 
 
 def _min_dihedral_sine(P):
