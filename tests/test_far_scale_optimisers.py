@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import jaxmesh
 from jaxmesh._scale import unit_shift
@@ -187,3 +189,17 @@ def test_subnormal_input_is_still_improved_by_flips():
     assert info.history[-1]["min_angle"] > 2 * info.history[0]["min_angle"] - 1e-9
     ref = jaxmesh.improve(np.ldexp(pts, 1070), bad)
     assert _same(t, ref[1])  # the flips the unit-scale call makes
+
+
+@settings(max_examples=12)
+@given(k=st.integers(-1000, 1000), seed=st.integers(0, 2**16), op=st.sampled_from(["improve", "smooth"]))
+def test_any_power_of_two_scale_is_the_unit_scale_result_scaled(k, seed, op):
+    """Random points at 2**k for any k the doubles allow (the result scaled back must be normal numbers, so
+    k stays within +-1000 for points near 1): the same output as at unit scale, scaled by 2**k."""
+    p = np.random.default_rng(seed).random((12, 2)) * 0.99 + 0.005
+    t = jaxmesh.delaunay(p)
+    call = (lambda x: jaxmesh.improve(x, t, max_passes=1)) if op == "improve" else \
+        (lambda x: jaxmesh.smooth(x, t, method="odt", iterations=3))
+    p0, t0 = call(p)
+    p1, t1 = call(np.ldexp(p, k))
+    assert _same(np.ldexp(p0, k), p1) and _same(t0, t1)
