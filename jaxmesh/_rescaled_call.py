@@ -20,18 +20,15 @@ from .errors import MeshError
 
 
 def exponent(points) -> int:
-    """:func:`unit_shift` of the points, 0 for anything that is not a finite real (n, d) array (the
-    call's own validation then names what is wrong)."""
+    """:func:`unit_shift` of the points, 0 for anything that is not a real (n, d) array (the call's own
+    validation then names what is wrong)."""
     try:
         a = np.asarray(points)
     except (TypeError, ValueError):
         return 0
     if a.ndim != 2 or a.size == 0 or not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
         return 0
-    a = a.astype(np.float64)
-    if not np.isfinite(a).all():
-        return 0
-    return unit_shift(a)
+    return unit_shift(a)  # 0 where a coordinate is infinite; NaN ignored (the call then names it, same index)
 
 
 def shift_points(mesh_or_points, k: int):

@@ -121,6 +121,11 @@ def improve(mesh_or_points, cells=None, *, objective: str | None = None, boundar
     ``point_data`` is not carried (inserted vertices have none). Every element of the result
     is positively oriented by the exact predicates; its worst objective value is at least
     the input's; the domain (area, boundary, constrained edges) is the input's.
+
+    Scale: points far from unit scale (beyond 2**+-64) are improved at unit scale, multiplied by an
+    exact power of two, ``target_size`` with them, and scaled back: the result at scale 2**k is the
+    unit-scale one times 2**k, bit for bit. Subnormal inputs, where new positions cannot be
+    represented, are improved by flips only (``info.notes`` says so).
     """
     t0 = time.perf_counter()
     watch_interrupts()  # a Ctrl-C Python drops is raised between passes (jaxmesh._interrupt)

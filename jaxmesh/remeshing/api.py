@@ -302,6 +302,11 @@ def remesh(mesh, target_length=None, *, adaptive: bool = False, tolerance=None, 
     over with respect to the input (each collapse, flip and relaxation step is checked).
     Raises :class:`RemeshError` (a :class:`~jaxmesh.MeshError`) for non-manifold or inconsistently
     oriented input, zero-area faces, features that are not edges, bad parameters.
+
+    Scale: points far from unit scale (beyond 2**+-64) are remeshed at unit scale, multiplied by an
+    exact power of two, the length arguments with them, and scaled back with ``info.target_length``
+    and ``info.hausdorff``: the result at scale 2**k is the unit-scale one times 2**k, bit for bit
+    (a MeshError where the new vertices cannot be represented, among subnormal coordinates).
     """
     t0 = time.perf_counter()
     points, faces, given = _input(mesh)
