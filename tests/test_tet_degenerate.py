@@ -155,14 +155,26 @@ def test_smoothing_a_valid_mesh_with_a_sliver_glued_on_a_hull_face():
     np.testing.assert_array_equal(op, p)
 
 
+FACE_IN_3_TETS = [[0.1668178359811302, 0.5844174012430234, 0.9455779418493993],
+                  [0.0618408642262368, 0.29328401762931533, 0.6189215229243618],
+                  [0.6198869866178136, 0.8706365825776576, 0.13655954727117714],
+                  [0.9736797589824855, 0.13829620862714276, 0.22131054159254393],
+                  [0.24296941051921295, 0.7215919222487223, 0.9948218318275388]]
+
+
 def test_smoothing_refuses_a_face_in_three_tets():
-    p, t = with_flat_tet([[0.1668178359811302, 0.5844174012430234, 0.9455779418493993],
-                          [0.0618408642262368, 0.29328401762931533, 0.6189215229243618],
-                          [0.6198869866178136, 0.8706365825776576, 0.13655954727117714],
-                          [0.9736797589824855, 0.13829620862714276, 0.22131054159254393],
-                          [0.24296941051921295, 0.7215919222487223, 0.9948218318275388]])
+    p, t = with_flat_tet(FACE_IN_3_TETS)
     with pytest.raises(jaxmesh.MeshError, match=r"face \[0, 1, 2\] .* shared by more than two tets"):
         jaxmesh.smooth(p, t, iterations=5)
+
+
+def test_the_refusal_names_the_tet_as_given_when_all_are_negative():
+    p, t = with_flat_tet(FACE_IN_3_TETS)
+    t = t[:, [1, 0, 2, 3]]
+    with pytest.raises(jaxmesh.MeshError, match=r"shared by more than two tets") as err:
+        jaxmesh.smooth(p, t, iterations=5)
+    i = int(str(err.value).split("tets[")[1].split("]")[0])
+    assert f"= {t[i].tolist()} is shared" in str(err.value)
 
 
 def test_smoothing_refuses_two_tets_on_one_side_of_their_face():

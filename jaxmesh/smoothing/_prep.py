@@ -134,11 +134,12 @@ def _orient_tets(p: np.ndarray, t: np.ndarray) -> np.ndarray:
     return t.copy() if majority > 0 else t[:, [0, 2, 1, 3]].copy()
 
 
-def _tet_boundary_vertices(t: np.ndarray, n: int) -> np.ndarray:
+def _tet_boundary_vertices(t: np.ndarray, n: int, given: np.ndarray) -> np.ndarray:
     """The vertices of the faces that only one tet has, after checking that the (positively
     oriented) tets conform: MeshError naming a face that three or more tets share, or two tets
     on the same side of their common face (they overlap). Smoothing keeps the connectivity,
-    so such an input would come back just as broken."""
+    so such an input would come back just as broken. ``given``: the tets as the caller gave them
+    (for the messages)."""
     from .._kernels import tet_flips as _tf
 
     if len(t) == 0:
@@ -147,11 +148,11 @@ def _tet_boundary_vertices(t: np.ndarray, n: int) -> np.ndarray:
     i, j = np.nonzero(nbr == -2)
     if len(i):
         face = np.delete(t[i[0]], j[0])
-        raise MeshError(f"face {sorted(face.tolist())} of tets[{int(i[0])}] = {t[i[0]].tolist()} is shared by more "
+        raise MeshError(f"face {sorted(face.tolist())} of tets[{int(i[0])}] = {given[i[0]].tolist()} is shared by more "
                         "than two tets (non-manifold)")
     bad = int(_tf.first_unpaired_face(kernel_array(t, np.int64), nbr))
     if bad >= 0:
-        raise MeshError(f"tets[{bad}] = {t[bad].tolist()} shares a face with a tet on the same side of it "
+        raise MeshError(f"tets[{bad}] = {given[bad].tolist()} shares a face with a tet on the same side of it "
                         "(overlapping tets)")
     ti, tj = np.nonzero(nbr == -1)
     keep = np.arange(4)[None, :] != tj[:, None]
@@ -221,9 +222,9 @@ def problem(mesh_or_points, cells, *, fixed, boundary: str, constrained_edges) -
     else:
         if width != 4:
             raise MeshError(f"cells has shape {c.shape}; 3D points need tets (m, 4) (surface smoothing is not supported)")
-        t = as_index_array(c, "cells", 4, len(p))
-        check_distinct_vertices(t, "cells")
-        t = _orient_tets(p, t)
+        given = as_index_array(c, "cells", 4, len(p))
+        check_distinct_vertices(given, "cells")
+        t = _orient_tets(p, given)
     n, d = p.shape
     if d == 3 and boundary == "slide":
         raise MeshError("boundary='slide' is for 2D meshes; tet boundary vertices stay fixed")
@@ -238,7 +239,7 @@ def problem(mesh_or_points, cells, *, fixed, boundary: str, constrained_edges) -
         nbr = con = None
         constrained = np.zeros((0, 2), np.int64)
         hard = np.zeros((0, 2), np.int64)
-        movable[_tet_boundary_vertices(t, n)] = False
+        movable[_tet_boundary_vertices(t, n, given)] = False
     direction = np.zeros_like(p)
     ends = np.full((n, 2), -1, np.int64)
     if d == 2:
