@@ -124,6 +124,8 @@ def interruptible(fn):
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         _DEPTH.n = getattr(_DEPTH, "n", 0) + 1
+        if _DEPTH.n == 1 and threading.current_thread() is threading.main_thread():
+            _PENDING.clear()  # a Ctrl-C from before the outermost call (already raised then) is not this call's
         try:
             return fn(*args, **kwargs)
         except SystemError as exc:

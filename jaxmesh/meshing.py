@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ._interrupt import interruptible
 from ._scale import scale_back, shift_cell_areas, shift_container, shift_regions, shifted, unit_shift, wrap_size
 from .errors import MeshError
 from .mesh import PSLG, TriMesh
@@ -33,6 +34,7 @@ REFINE_DEFAULTS = {
 }
 
 
+@interruptible
 def triangulate(
     pslg_or_vertices,
     segments=None,

@@ -170,3 +170,62 @@ def test_a_dropped_ctrl_c_is_raised_at_the_next_check_and_a_nested_call_keeps_it
         assert inner() == "inner done" and not _interrupt._PENDING.is_set()
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 1000])
+def test_delaunay_2d_in_chunks_is_the_one_call_triangulation(chunk):
+    """The 2D insertion kernel paused every ``chunk`` points and resumed gives the triangulation of one
+    call bit for bit (duplicates and collinear runs included: they pause mid-way too)."""
+    from jaxmesh.triangulation import _insert_kernels as K
+    from jaxmesh.triangulation import points as P
+
+    rng = np.random.default_rng(chunk)
+    xy = rng.random((3000, 2))
+    xy[::4] = np.round(xy[::4] * 8) / 8  # duplicates and points on grid lines
+    xs, ys = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])
+    one = K.triangulate(xs, ys)
+    got = P._insert_in_chunks(xs, ys, chunk)
+    assert got[4] == one[4] == K.OK and got[2] == one[2]
+    for a, b in ((got[0], one[0]), (got[1], one[1])):
+        assert np.array_equal(a[: 3 * one[2]], b[: 3 * one[2]])
+    assert np.array_equal(got[3], one[3])
+
+
+def test_delaunay_2d_and_the_cdt_stop_at_the_chunk_after_a_ctrl_c(monkeypatch):
+    """A Ctrl-C during the point insertion (here raised from inside the third chunk, as a SIGINT is seen
+    when the kernel returns) ends jaxmesh.delaunay and triangulate there: no later chunk runs."""
+    from jaxmesh.triangulation import _insert_kernels as K
+    from jaxmesh.triangulation import points as P
+
+    p = np.random.default_rng(0).random((20_000, 2))
+    ref = jaxmesh.delaunay(p)
+    calls, kernel = [], K.resume
+
+    def resume(*args):
+        calls.append(1)
+        out = kernel(*args)
+        if len(calls) == 3:
+            _thread.interrupt_main()
+        return out
+
+    monkeypatch.setattr(P, "CHUNK", 1000)
+    monkeypatch.setattr(P._k, "resume", resume)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        for call in (lambda: jaxmesh.delaunay(p), lambda: jaxmesh.triangulate(p, [[0, 1]])):
+            calls.clear()
+            with pytest.raises(KeyboardInterrupt):
+                call()
+            assert len(calls) == 3
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    monkeypatch.undo()
+    assert np.array_equal(jaxmesh.delaunay(p), ref)
+
+
+def test_a_ctrl_c_from_before_a_call_is_forgotten():
+    from jaxmesh import _interrupt
+
+    _interrupt._PENDING.set()  # as left by a KeyboardInterrupt the handler raised and the caller caught
+    assert len(jaxmesh.triangulate(SQUARE, max_area=0.01).triangles) > 0
+    assert not _interrupt._PENDING.is_set()

@@ -65,6 +65,7 @@ ALL_EQUAL = 1  #: every point is the same point
 ALL_COLLINEAR = 2  #: the distinct points lie on one line
 BROKEN = 3  #: an internal invariant failed (a bug; never expected)
 NEED_ROOM = 4  #: (internal) the flip stack is full
+PAUSED = 5  #: (internal) the points up to the chunk's end are in; more to insert
 
 
 @njit(cache=True, inline="always")
@@ -346,11 +347,12 @@ def _real_around(tri, nbr, s, ghost):
 
 
 @njit(cache=True)
-def _insert_points(x, y, tri, nbr, same, stack, state, i1, i2):
-    """Insert points ``state[2] ..`` (skipping i1, i2) into the triangulation, in order.
+def _insert_points(x, y, tri, nbr, same, stack, state, i1, i2, end):
+    """Insert points ``state[2] .. end - 1`` (skipping i1, i2) into the triangulation, in order.
 
     ``state = [ntri, last real triangle, next point, pending flips]`` is read and
-    written back. Returns OK, BROKEN, or NEED_ROOM when the flip stack is full:
+    written back. Returns OK (all n points in), PAUSED (the points before ``end``
+    in, ``state[2] == end``), BROKEN, or NEED_ROOM when the flip stack is full:
     then the point ``state[2]`` is half inserted, with ``state[3]`` edge slots
     still to check in ``stack``, and the caller resumes with a larger stack.
     ``stack`` is an argument, never reassigned here, so the loop runs free of
@@ -370,7 +372,8 @@ def _insert_points(x, y, tri, nbr, same, stack, state, i1, i2):
         state[3] = 0
         last = _real_around(tri, nbr, last, ghost)
         first += 1
-    for p in range(first, n):
+    stop = min(end, n)
+    for p in range(first, stop):
         if p == i1 or p == i2:
             continue
         px = x[p]
@@ -416,9 +419,9 @@ def _insert_points(x, y, tri, nbr, same, stack, state, i1, i2):
             return BROKEN
     state[0] = ntri
     state[1] = last
-    state[2] = n
+    state[2] = max(stop, first)
     state[3] = 0
-    return OK
+    return OK if stop >= n else PAUSED
 
 
 @njit(cache=True)
@@ -434,17 +437,29 @@ def triangulate(x, y, stack_size=256):
     the layout of the module docstring, ghost triangles included (``GHOST == n``);
     ``ntri`` the slots used; ``same`` (n,) int64, the vertex each point was merged
     into (itself when inserted); ``status`` one of OK, ALL_EQUAL, ALL_COLLINEAR,
-    BROKEN.
+    BROKEN. In one call; :func:`begin` and :func:`resume` do the same in chunks.
     """
+    tri, nbr, same, state, stack, i1, i2, status = begin(x, y, stack_size)
+    if status == OK:
+        status, stack = resume(x, y, tri, nbr, same, stack, state, i1, i2, x.shape[0])
+    return tri, nbr, state[0], same, status
+
+
+@njit(cache=True)
+def begin(x, y, stack_size=256):
+    """The first triangle and its ghosts: ``(tri, nbr, same, state, stack, i1, i2, status)`` for
+    :func:`resume` (status OK), or ALL_EQUAL / ALL_COLLINEAR."""
     n = x.shape[0]
     ghost = n
     same = np.arange(n)
     cap = 2 * n + 16
     tri = np.empty(3 * cap, np.int64)
     nbr = np.empty(3 * cap, np.int64)
+    state = np.array([4, 0, 1, 0], np.int64)
+    stack = np.empty(max(stack_size, 4), np.int64)
     i0, i1, i2, status = _first_triangle(x, y)
     if status != OK:
-        return tri[:0], nbr[:0], 0, same, status
+        return tri[:0], nbr[:0], same, state, stack, i1, i2, status
 
     # Triangle 0 = (i0, i1, i2); ghosts 1, 2, 3 across its edges 0, 1, 2.
     v = (i0, i1, i2)
@@ -465,17 +480,23 @@ def triangulate(x, y, stack_size=256):
         h = 3 * (_pv(j) + 1) + 1
         nbr[g] = h
         nbr[h] = g
+    return tri, nbr, same, state, stack, i1, i2, OK
 
-    state = np.array([4, 0, 1, 0], np.int64)
-    stack = np.empty(max(stack_size, 4), np.int64)
+
+@njit(cache=True)
+def resume(x, y, tri, nbr, same, stack, state, i1, i2, end):
+    """Insert the points from ``state[2]`` up to ``end`` (see :func:`_insert_points`): ``(status, stack)``,
+    status OK (all in), PAUSED (more to come: call again with a later ``end``) or BROKEN; the stack
+    returned (it doubles when a point's flips need more) is the one to pass next."""
+    status = BROKEN
     for _ in range(64):  # each retry doubles the stack: 64 retries cover any cap
-        status = _insert_points(x, y, tri, nbr, same, stack, state, i1, i2)
+        status = _insert_points(x, y, tri, nbr, same, stack, state, i1, i2, end)
         if status != NEED_ROOM:
             break
         bigger = np.empty(2 * stack.shape[0], np.int64)
         bigger[: state[3]] = stack[: state[3]]
         stack = bigger
-    return tri, nbr, state[0], same, status
+    return status, stack
 
 
 @njit(cache=True)

@@ -56,6 +56,7 @@ import warnings
 
 import numpy as np
 
+from .._interrupt import interruptible
 from .._kernels.predicates import orient2d_batch
 from ..errors import InternalError, MeshError
 from .._numba import kernel_array
@@ -392,6 +393,7 @@ def _output_point_data(pslg: PSLG, point_src: np.ndarray) -> dict:
     return data
 
 
+@interruptible
 def constrained_delaunay(
     pslg_or_vertices,
     segments=None,

@@ -16,6 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._interrupt import check_interrupt, interruptible, watch_interrupts
 from .._scale import shifted, unit_shift
 from ..errors import InternalError, MeshError
 from ..mesh import PSLG, TetMesh, TriMesh, as_points, is_batch
@@ -65,6 +66,7 @@ def _degenerate_message(pts: np.ndarray, status: int) -> str:
     return f"all {k} distinct points are collinear: there is no 2D triangulation of them"
 
 
+@interruptible
 def delaunay(points, *, return_neighbors: bool = False, return_hull: bool = False, return_mapping: bool = False):
     """Delaunay triangulation of 2D points (and tetrahedralization of 3D points).
 
@@ -194,6 +196,7 @@ def _labels(perm, same, want_mapping: bool):
     return smallest[perm], smallest[mapping], n_merged
 
 
+@interruptible
 def quiet_delaunay(points, *, return_neighbors: bool = False, return_hull: bool = False,
                    return_mapping: bool = False):
     """:func:`delaunay` of 2D points without the duplicate-points warning, for callers that report
@@ -208,6 +211,29 @@ def quiet_delaunay(points, *, return_neighbors: bool = False, return_hull: bool 
     return _delaunay_in_order(pts, insertion_order(pts), return_neighbors, return_hull, return_mapping, warn=False)
 
 
+#: Points inserted per kernel call: between calls a Ctrl-C is raised (about 0.1 s of work each).
+CHUNK = 200_000
+
+
+def _insert_in_chunks(xs, ys, chunk: int | None = None):
+    """:func:`._insert_kernels.triangulate` in calls of ``chunk`` (default :data:`CHUNK`) insertions, a
+    KeyboardInterrupt checked between them (the same triangulation bit for bit: the kernel resumes where
+    it paused)."""
+    chunk = CHUNK if chunk is None else chunk
+    if len(xs) <= chunk:
+        return _k.triangulate(xs, ys)
+    watch_interrupts()
+    tri, nbr, same, state, stack, i1, i2, status = _k.begin(xs, ys)
+    for _ in range(len(xs) // chunk + 2):  # each call but the last inserts `chunk` points
+        if status not in (_k.OK, _k.PAUSED) or int(state[2]) >= len(xs):
+            break
+        status, stack = _k.resume(xs, ys, tri, nbr, same, stack, state, i1, i2, int(state[2]) + chunk)
+        check_interrupt()
+    else:  # pragma: no cover - an invariant of the kernel failed
+        raise InternalError("triangulation._insert_kernels.resume", status, "the chunks did not reach the last point")
+    return tri, nbr, int(state[0]), same, status
+
+
 def _delaunay_in_order(pts, perm, return_neighbors=False, return_hull=False, return_mapping=False, warn=True):
     """:func:`delaunay` of validated ``pts (n, 2) float64``, inserting ``pts[perm]`` in order.
 
@@ -216,7 +242,7 @@ def _delaunay_in_order(pts, perm, return_neighbors=False, return_hull=False, ret
     """
     n = len(pts)
     xs, ys = gather_xy(pts, perm)
-    tri, nbr, ntri, same, status = _k.triangulate(xs, ys)
+    tri, nbr, ntri, same, status = _insert_in_chunks(xs, ys)
     del xs, ys
     if status in (_k.ALL_EQUAL, _k.ALL_COLLINEAR):
         raise MeshError(_degenerate_message(pts, status))
