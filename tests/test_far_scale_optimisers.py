@@ -18,6 +18,8 @@ from jaxmesh._scale import unit_shift
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
 
+import fuzz_ops  # noqa: E402
+import fuzz_validators as fv  # noqa: E402
 import fuzz_validators_3d as fv3  # noqa: E402
 from fuzz_cases import grid_patch  # noqa: E402
 
@@ -114,16 +116,28 @@ def test_tets_are_improved_and_smoothed_at_unit_scale_too():
         assert _same(np.ldexp(p0, -800), p1) and _same(t0, t1)
 
 
-def test_subnormal_points_come_back_unchanged_with_a_note():
-    """Moved or inserted vertices cannot be represented among subnormal coordinates: the input is
-    returned (valid, counter-clockwise) and the info says why."""
-    pts = np.round(PLANAR[:12] * 40000) * 2.0**-1074
+def test_subnormal_points_improve_by_flips_only_and_smooth_on_their_grid():
+    """Among subnormal coordinates moved or inserted vertices cannot be represented exactly: improve keeps
+    the points (flips only) and says so; smooth rounds its moves to the representable positions, puts back
+    those that would invert a triangle or lower the worst angle, and flips to Delaunay again."""
+    pts = np.unique(np.round(PLANAR * 300) * 2.0**-1074, axis=0)
     tri = jaxmesh.delaunay(pts)
     p, t, info = jaxmesh.improve(pts, tri, max_passes=2, return_info=True)
     assert _same(p, pts) and any("subnormal" in n for n in info.notes)
     assert fv3.check_fixed_boundary_2d(pts, tri, p, t) == []
-    p, t, info = jaxmesh.smooth(pts, tri, method="odt", return_info=True)
-    assert _same(p, pts) and "subnormal" in info.guard
+    for method in ("odt", "laplace", "cvt"):
+        for flips in (True, False):
+            p, t, info = jaxmesh.smooth(pts, tri, method=method, flips=flips, return_info=True)
+            assert "subnormal" in info.guard and (p != pts).any()
+            assert fv3.check_fixed_boundary_2d(pts, tri, p, t) == []  # exact: valid, same boundary and area
+            assert fuzz_ops._planar_check(pts, tri, p, t) == []  # ... and the worst angle kept
+            if flips:
+                assert fv.check_delaunay2d(p, t) == []
+    q = np.random.default_rng(3).random((20, 3))
+    tets = jaxmesh.delaunay(q)
+    q = np.round(q * 300) * 2.0**-1074  # tets: left unmoved, said so
+    p, _, info = jaxmesh.smooth(q, tets, return_info=True)
+    assert _same(p, q) and "no vertex moved" in info.guard
 
 
 def _patch(n=3):

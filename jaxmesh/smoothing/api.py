@@ -345,7 +345,8 @@ def smooth(
     Scale: points far from unit scale (beyond 2**+-64) are smoothed at unit scale, multiplied by
     an exact power of two, and scaled back with the length-valued info fields (:mod:`._far_scale`):
     the result at scale 2**k is the unit-scale one times 2**k, bit for bit. Subnormal inputs, where
-    moved positions cannot be represented, come back unmoved (``info.guard`` says so).
+    moved positions cannot be represented exactly, get them rounded to the nearest representable ones
+    under the same guard (2D, fixed boundary; else unmoved; ``info.guard`` says so).
     """
     shift = _rc.exponent(mesh_or_points.points if isinstance(mesh_or_points, (TriMesh, TetMesh)) else mesh_or_points)
     if shift:  # far from unit scale: smoothed at unit scale, exactly, and scaled back (._far_scale)
