@@ -109,10 +109,11 @@ def shift_cell_areas(cell_data: dict, k: int) -> dict:
     return {**cell_data, "max_area": np.ldexp(np.asarray(cell_data["max_area"], np.float64), 2 * k)}
 
 
-def scale_back(a, k: int, what: str, *, allow_overflow: bool = False) -> np.ndarray:
+def scale_back(a, k: int, what: str, *, allow_overflow: bool = False, reference: float = 0.0) -> np.ndarray:
     """``a * 2**-k`` (an output computed at unit scale, back in the caller's units), or a MeshError naming
     ``what`` when that loses precision at the output's own scale: more than one ulp of its largest finite
-    magnitude (the whole output below the normal range; a value tiny beside the others may round, as it would
+    magnitude, or of ``reference`` (at unit scale, e.g. the input's largest coordinate) when that is larger
+    (the whole output below the normal range; a value tiny beside the others may round, as it would
     have in the caller's units). ``allow_overflow``: entries beyond the largest double become +-inf (e.g. far
     circumcentres) instead of an error."""
     a = np.asarray(a, np.float64)
@@ -122,7 +123,7 @@ def scale_back(a, k: int, what: str, *, allow_overflow: bool = False) -> np.ndar
         if allow_overflow:
             finite &= np.isfinite(out)
         if finite.any():
-            scale = float(np.max(np.abs(a[finite])))
+            scale = max(float(np.max(np.abs(a[finite]))), float(reference))
             err = np.abs(np.ldexp(out[finite], k) - a[finite])
             if not (err <= scale * 2.0**-52).all() or not np.isfinite(out[finite]).all():
                 raise MeshError(f"{what} are not representable at this scale (the input is 2**{-k} times unit "

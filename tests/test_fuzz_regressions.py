@@ -212,6 +212,14 @@ def test_simplify_a_patch_far_from_unit_scale():
         assert run(case)["outcome"] == "ok"
 
 
+def test_voronoi_whose_only_vertex_rounds_near_zero_at_1e_300():
+    """fuzz weighted case 10574: three sites on a circle of radius 5e-300 around 0; the centre comes out a few
+    units of 2**-1074 from 0. It was refused as 'not representable' (judged against its own magnitude); it is
+    exact to far below the sites' precision, so it is returned (and the validator accepts it)."""
+    pts = [[0.0, -5e-300], [3e-300, 4e-300], [-4e-300, -3e-300]]
+    assert run({"op": "voronoi", "points": pts})["outcome"] == "ok"
+
+
 def test_voronoi_of_three_subnormal_sites():
     """Sites at multiples of 2**-1060 once gave cells whose vertices were nearer another site (covering 0.58 of the
     clip box): the centres cannot be represented there. Now a MeshError says so; 2**-900 still works."""

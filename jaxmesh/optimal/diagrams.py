@@ -216,8 +216,10 @@ def _diagram_near_unit(pts, w, tri, nbr, hidden, region: Clip, spec) -> VoronoiD
                                         else shifted(np.asarray(spec, np.float64), k))
     d = _diagram(pk, shifted(w, 2 * k), tri, nbr, hidden, as_clip(spec_k, pk))
 
+    ref = float(np.max(np.abs(pk))) if len(pk) else 0.0  # a cell vertex near 0 may round beside the sites' scale
+
     def back(a, what, e=1, overflow=False):
-        out = np.ldexp(a, -e * k) if what is None else scale_back(a, k, what, allow_overflow=overflow)
+        out = np.ldexp(a, -e * k) if what is None else scale_back(a, k, what, allow_overflow=overflow, reference=ref)
         out.flags.writeable = False
         return out
 
