@@ -262,7 +262,7 @@ def main(argv=None):
     ap.add_argument("--family", required=True, choices=FAMILIES)
     ap.add_argument("--cases", type=int, default=2000)
     ap.add_argument("--start", type=int, default=0)
-    ap.add_argument("--only", type=int, default=None, help="run case I only")
+    ap.add_argument("--only", type=int, default=None, help="run case I only (its record: out/fuzz_F_caseI.json)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--time-limit", type=float, default=10.0)
@@ -276,6 +276,8 @@ def main(argv=None):
     if args.minimise and rec["findings"]:
         from fuzz_shrink import shrink_findings
         shrink_findings(rec, args)
+    if args.only is not None and not args.out:  # one case: never over the family's record
+        args.out = str(HERE / "out" / f"fuzz_{args.family}_case{args.only}.json")
     out = Path(args.out) if args.out else HERE / "out" / f"fuzz_{args.family}.json"
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps(rec, indent=1, default=str))

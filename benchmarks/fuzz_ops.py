@@ -213,8 +213,12 @@ def op_improve_tets(jm, c):
 
 def _tets_check(p, t, out, mode="plain"):
     op, ot = (out.points, out.tets) if hasattr(out, "tets") else out
-    if mode == "zero_volume":  # the input is no conforming mesh (an extra flat tet): only finiteness is asked
-        return [] if np.isfinite(np.asarray(op, float)).all() else ["non-finite output point"]
+    if mode == "zero_volume":  # an extra, nearly flat tet glued on face (0, 1, 2)
+        faults: list[str] = []
+        fv3.tet_structure(fv.to_ints(np.asarray(p, float))[0], t, faults)
+        if faults:  # no conforming mesh (the face in three tets, ...): only a MeshError is a right answer
+            return [f"a non-conforming input was accepted ({faults[0]})"]
+        # else a valid mesh with a sliver: checked like any other
     ot = np.asarray(ot, np.int64)
     if c_sign(p, t) < 0:  # all inverted on input: accept the output in either orientation
         if len(ot) and fv.orient3d(*[tuple(x) for x in fv.to_ints(np.asarray(op)[ot[0]])[0]]) < 0:
