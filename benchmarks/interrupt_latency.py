@@ -62,6 +62,12 @@ OPERATIONS = {
     "delaunay_3d": ("from jaxmesh.tetrahedra.delaunay import delaunay_3d\n"
                     "p = np.random.default_rng(0).random((3_000_000, 3))\ndelaunay_3d(p[:5000])",
                     "delaunay_3d(p)"),
+    "delaunay": ("p = np.random.default_rng(0).random((12_000_000, 2))\njaxmesh.delaunay(p[:300_000])",
+                 "jaxmesh.delaunay(p)"),
+    "cdt": ("n = 3_000_000\nring = np.exp(2j * np.pi * np.arange(n) / n)\n"
+            "v = np.r_[np.c_[ring.real, ring.imag], np.random.default_rng(0).random((n, 2)) - 0.5]\n"
+            "s = np.c_[np.arange(n), (np.arange(n) + 1) % n]\njaxmesh.triangulate(v[:3000], s[:2999])",
+            "jaxmesh.triangulate(v, s)"),
     "simplify": (ICOSPHERE.format(8) + "jaxmesh.simplify(*_small, 50)",
                  "jaxmesh.simplify(V, F, 1000)"),
     "remesh": (ICOSPHERE.format(6) + "jaxmesh.remesh(_small, iterations=2)",

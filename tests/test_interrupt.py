@@ -229,3 +229,33 @@ def test_a_ctrl_c_from_before_a_call_is_forgotten():
     _interrupt._PENDING.set()  # as left by a KeyboardInterrupt the handler raised and the caller caught
     assert len(jaxmesh.triangulate(SQUARE, max_area=0.01).triangles) > 0
     assert not _interrupt._PENDING.is_set()
+
+
+def test_insertion_order_in_steps_is_the_one_call_order_and_stops_at_a_ctrl_c(monkeypatch):
+    from jaxmesh._kernels import order as O
+
+    rng = np.random.default_rng(3)
+    p = rng.random((5000, 2))
+    p[::3] = np.round(p[::3] * 16) / 16  # equal keys: the sort must stay stable across steps
+    for brio in (True, False):
+        one = O.radix_argsort(*O.order_keys(p, O.HILBERT_BITS, O.BRIO_FIRST, O.BRIO_RATIO if brio else 0.0, 0x5EED))
+        monkeypatch.setattr(O, "CHUNK", 700)
+        assert np.array_equal(O.insertion_order(p, brio=brio), one)
+        monkeypatch.undo()
+    calls, kernel = [], O.keys_range
+
+    def keys_range(*args):
+        calls.append(1)
+        kernel(*args)
+        if len(calls) == 2:
+            _thread.interrupt_main()
+
+    monkeypatch.setattr(O, "CHUNK", 700)
+    monkeypatch.setattr(O, "keys_range", keys_range)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            jaxmesh.delaunay(p)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert len(calls) == 2

@@ -145,7 +145,18 @@ def order_keys(points, bits, first, ratio, seed):
     Round 0 takes about ``first`` points, round r about ``first * ratio**r``
     cumulatively; ``ratio <= 1`` or ``first >= n`` gives a single round (pure
     Hilbert order). Returns ``(keys (n,) int64, number of key bits)``.
+    :func:`key_grid` and :func:`keys_range` do the same over row ranges.
     """
+    n = points.shape[0]
+    xmin, ymin, scale, bounds = key_grid(points, bits, first, ratio)
+    keys = np.empty(n, np.int64)
+    keys_range(points, bits, seed, xmin, ymin, scale, bounds, keys, 0, n)
+    return keys, _key_bits(2 * bits, len(bounds))
+
+
+@njit(cache=True)
+def key_grid(points, bits, first, ratio):
+    """The grid of :func:`order_keys`: ``(xmin, ymin, scale, round bounds)``."""
     n = points.shape[0]
     xmin = np.inf
     xmax = -np.inf
@@ -159,9 +170,14 @@ def order_keys(points, bits, first, ratio, seed):
     side = max(xmax - xmin, ymax - ymin)
     top = (1 << bits) - 1
     scale = top / side if side > 0.0 else 0.0
-    bounds = _round_bounds(n, first, ratio)
-    keys = np.empty(n, np.int64)
-    for i in range(n):  # serial: two threads measured no faster (see jaxmesh._numba)
+    return xmin, ymin, scale, _round_bounds(n, first, ratio)
+
+
+@njit(cache=True)
+def keys_range(points, bits, seed, xmin, ymin, scale, bounds, keys, lo, hi):
+    """``keys[lo:hi]`` of :func:`order_keys` on the grid of :func:`key_grid`."""
+    top = (1 << bits) - 1
+    for i in range(lo, hi):  # serial: two threads measured no faster (see jaxmesh._numba)
         ix = min(max(int((points[i, 0] - xmin) * scale), 0), top)
         iy = min(max(int((points[i, 1] - ymin) * scale), 0), top)
         h = _hilbert_index(ix, iy, bits)
@@ -170,7 +186,11 @@ def order_keys(points, bits, first, ratio, seed):
         while u >= bounds[r]:
             r += 1
         keys[i] = (r << (2 * bits)) | h
-    return keys, _key_bits(2 * bits, len(bounds))
+
+
+def key_bits(bits, bounds) -> int:
+    """The number of key bits of :func:`order_keys`."""
+    return int(_key_bits(2 * bits, len(bounds)))
 
 
 #: Bits per coordinate of the 3D Hilbert grid (2**10 cells a side; 30-bit curve keys).
@@ -256,35 +276,50 @@ def radix_argsort(keys, key_bits):
     """Stable argsort of non-negative int64 ``keys < 2**key_bits`` (LSD radix sort).
 
     Returns (n,) int64. ``ceil(key_bits / RADIX_BITS)`` passes of equal digits,
-    a pass skipped when every key has the same digit.
+    a pass skipped when every key has the same digit (:func:`radix_pass` is one).
     """
     n = keys.shape[0]
-    passes = max(1, -(-key_bits // RADIX_BITS))
-    digit = -(-key_bits // passes)
-    radix = 1 << digit
-    mask = radix - 1
+    passes, digit = radix_digits(key_bits)
     idx = np.arange(n)
     k = keys.copy()
     idx2 = np.empty(n, np.int64)
     k2 = np.empty(n, np.int64)
-    count = np.empty(radix + 1, np.int64)
+    count = np.empty((1 << digit) + 1, np.int64)
     for shift in range(0, passes * digit, digit):
-        count[:] = 0
-        for i in range(n):
-            count[((k[i] >> shift) & mask) + 1] += 1
-        if count.max() == n:
-            continue
-        for d in range(radix):
-            count[d + 1] += count[d]
-        for i in range(n):
-            d = (k[i] >> shift) & mask
-            pos = count[d]
-            count[d] = pos + 1
-            k2[pos] = k[i]
-            idx2[pos] = idx[i]
-        k, k2 = k2, k
-        idx, idx2 = idx2, idx
+        if radix_pass(k, idx, k2, idx2, count, shift, digit):
+            k, k2 = k2, k
+            idx, idx2 = idx2, idx
     return idx
+
+
+@njit(cache=True)
+def radix_digits(key_bits):
+    """``(passes, digit bits)`` of :func:`radix_argsort`."""
+    passes = max(1, -(-key_bits // RADIX_BITS))
+    return passes, -(-key_bits // passes)
+
+
+@njit(cache=True)
+def radix_pass(k, idx, k2, idx2, count, shift, digit):
+    """One stable pass on the digit at ``shift``: ``k``, ``idx`` scattered into ``k2``, ``idx2``. Returns
+    False (nothing written) when every key has the same digit there."""
+    n = k.shape[0]
+    radix = 1 << digit
+    mask = radix - 1
+    count[:] = 0
+    for i in range(n):
+        count[((k[i] >> shift) & mask) + 1] += 1
+    if count.max() == n:
+        return False
+    for d in range(radix):
+        count[d + 1] += count[d]
+    for i in range(n):
+        d = (k[i] >> shift) & mask
+        pos = count[d]
+        count[d] = pos + 1
+        k2[pos] = k[i]
+        idx2[pos] = idx[i]
+    return True
 
 
 @njit(cache=True)
@@ -310,8 +345,37 @@ def insertion_order(points: np.ndarray, *, brio: bool = True, bits: int = HILBER
     Deterministic (the rounds come from a fixed hash of the point index), and
     stable: points with equal keys keep their index order.
     """
-    keys, key_bits = order_keys(points, bits, BRIO_FIRST, BRIO_RATIO if brio else 0.0, 0x5EED)
-    return radix_argsort(keys, key_bits)
+    if len(points) <= CHUNK:
+        keys, key_bits = order_keys(points, bits, BRIO_FIRST, BRIO_RATIO if brio else 0.0, 0x5EED)
+        return radix_argsort(keys, key_bits)
+    return _order_in_steps(points, bits, brio)
+
+
+#: Rows per kernel call of a large :func:`insertion_order` (a Ctrl-C is raised between calls).
+CHUNK = 1_000_000
+
+
+def _order_in_steps(points, bits, brio):
+    """:func:`insertion_order` in steps of :data:`CHUNK` rows (keys) and one radix pass (the sort), a
+    KeyboardInterrupt checked between them: the same permutation."""
+    from .._interrupt import check_interrupt, watch_interrupts
+
+    watch_interrupts()
+    n = len(points)
+    xmin, ymin, scale, bounds = key_grid(points, bits, BRIO_FIRST, BRIO_RATIO if brio else 0.0)
+    keys = np.empty(n, np.int64)
+    for lo in range(0, n, CHUNK):
+        keys_range(points, bits, 0x5EED, xmin, ymin, scale, bounds, keys, lo, min(lo + CHUNK, n))
+        check_interrupt()
+    passes, digit = radix_digits(key_bits(bits, bounds))
+    idx, k = np.arange(n), keys
+    idx2, k2 = np.empty(n, np.int64), np.empty(n, np.int64)
+    count = np.empty((1 << digit) + 1, np.int64)
+    for shift in range(0, passes * digit, digit):
+        if radix_pass(k, idx, k2, idx2, count, shift, digit):
+            k, k2, idx, idx2 = k2, k, idx2, idx
+        check_interrupt()
+    return idx
 
 
 def insertion_order_3d(points: np.ndarray, *, brio: bool = True, bits: int = HILBERT_BITS_3D) -> np.ndarray:
