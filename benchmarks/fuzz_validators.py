@@ -486,7 +486,7 @@ def _chain_gap(chain, optional, out, P, tlist):
             parent[find(index[u])] = find(index[v])
     for k in range(len(chain) - 1):
         u, v = chain[k], chain[k + 1]
-        if not covered(P, tlist, (P[u][0] + P[v][0], P[u][1] + P[v][1])):
+        if find(k) != find(k + 1) and not covered(P, tlist, (P[u][0] + P[v][0], P[u][1] + P[v][1])):
             parent[find(k)] = find(k + 1)
     required = [k for k, v in enumerate(chain) if v not in optional]
     for i, j in zip(required, required[1:]):
