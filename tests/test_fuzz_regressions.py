@@ -288,3 +288,17 @@ OVERLAPPING = [[0.24475126151089677, 0.2963041916371367, 0.6606162065096671],
 def test_tets_that_are_no_conforming_mesh_give_a_mesh_error(op, pts, message):
     out = run({"op": op, "points": pts, "tet_mode": "zero_volume", "expect": "any"})
     assert out["outcome"] == "mesh_error" and message in out["detail"], out
+
+
+@pytest.mark.xfail(strict=True, reason="refinement/refiner.py: near-collinear overlapping segments (fuzz refine case "
+                   "53230, collinear_overlap*1e-300, min_angle 28): after 163 Steiner points edge (28, 257) is not "
+                   "locally Delaunay (exact incircle) and no output segment; Steiner points a few ulps apart (found "
+                   "by the final fuzz run; not yet traced)")
+def test_refinement_of_near_collinear_overlaps_stays_delaunay():
+    case = make_case("refine", 0, 53230)
+    v, s = np.array(case["vertices"]), np.array(case["segments"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mesh, info = jaxmesh.triangulate(v, s, split_intersections=True, min_angle=28, max_steiner=163,
+                                         return_info=True)
+    assert fv.check_cdt(v, s, [], mesh, info.cdt, split=True, rings=None, tol_rel=1e-9) == []
