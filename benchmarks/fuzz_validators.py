@@ -262,9 +262,9 @@ def covered(P, tris, p2):
     return False
 
 
-def _component_roots(tris, edges):
-    """Connected components of triangles across shared edges: one triangle index per component."""
-    parent = list(range(len(tris)))
+def _finder(n):
+    """Union-find over ``range(n)``: ``(parent, find)``; join a and b with ``parent[find(a)] = find(b)``."""
+    parent = list(range(n))
 
     def find(x):
         while parent[x] != x:
@@ -272,6 +272,12 @@ def _component_roots(tris, edges):
             x = parent[x]
         return x
 
+    return parent, find
+
+
+def _component_roots(tris, edges):
+    """Connected components of triangles across shared edges: one triangle index per component."""
+    parent, find = _finder(len(tris))
     for lst in edges.values():
         if len(lst) == 2:
             parent[find(lst[0][0])] = find(lst[1][0])
@@ -473,14 +479,7 @@ def _chain_gap(chain, optional, out, P, tlist):
     no triangle). A connected path of points within rounding of the segment covers it between its ends, in any
     order (rounded points a few ulps apart may sort either way along it)."""
     index = {v: k for k, v in enumerate(chain)}
-    parent = list(range(len(chain)))
-
-    def find(k):
-        while parent[k] != k:
-            parent[k] = parent[parent[k]]
-            k = parent[k]
-        return k
-
+    parent, find = _finder(len(chain))
     for u, v in out:
         if u in index and v in index:
             parent[find(index[u])] = find(index[v])
